@@ -1,0 +1,30 @@
+"""fx: a headless, data-oriented particle-effects simulator in Taichi.
+
+Importing fx does nothing observable: no ti.init, no fields, no printing. Call fx.init() once per
+process (or let the first Particles start the defaults).
+"""
+
+import os
+
+# Taichi prints a version banner on import; fx keeps stdout for the user's own output.
+os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
+
+from fx.errors import (  # noqa: E402
+    CapacityError, FxError, NumericalError, OutputError, ParameterError, RuntimeConfigError, StabilityError,
+)
+from fx.forces import (  # noqa: E402
+    Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, Rates, SpherePenalty, Springs, Vortex, Wind,
+)
+from fx.integrators import Euler, SymplecticEuler  # noqa: E402
+from fx.runtime import init  # noqa: E402
+from fx.simulation import Simulation  # noqa: E402
+from fx.state import Particles  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Attractor", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
+    "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "Rates",
+    "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
+    "Vortex", "Wind", "init",
+]

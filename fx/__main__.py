@@ -1,0 +1,3 @@
+from fx.cli import main
+
+raise SystemExit(main())

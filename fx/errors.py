@@ -1,0 +1,33 @@
+"""The errors fx raises: one base class, one subclass per kind of fault.
+
+Every message names the offending value and what would have been allowed, so the CLI can
+print it as one line and exit with code 2.
+"""
+
+
+class FxError(Exception):
+    """Base of every error fx raises on purpose."""
+
+
+class ParameterError(FxError, ValueError):
+    """An argument or parameter is of the wrong type, shape or range."""
+
+
+class RuntimeConfigError(FxError, RuntimeError):
+    """fx.init() was asked for settings that conflict with the running Taichi runtime."""
+
+
+class StabilityError(FxError):
+    """A fixed step is larger than the integrator's stability bound for the scene's forces."""
+
+
+class NumericalError(FxError, ArithmeticError):
+    """The state became non-finite (NaN or Inf)."""
+
+
+class CapacityError(FxError):
+    """A particle pool has no room for the particles asked for."""
+
+
+class OutputError(FxError, OSError):
+    """An output file cannot be written where or in the format asked for."""

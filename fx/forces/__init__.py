@@ -1,0 +1,13 @@
+"""Forces, one module per family; see fx.forces.base for the hooks they implement."""
+
+from fx.forces.base import Force, PairForce, Rates
+from fx.forces.constant import Constant, ConstantAcceleration, ConstantForce, Gravity
+from fx.forces.drag import Drag, Wind
+from fx.forces.fields import Attractor, PlaneWall, SpherePenalty
+from fx.forces.flow import CurlNoise, FlowField, Vortex
+from fx.forces.springs import Springs
+
+__all__ = [
+    "Attractor", "Constant", "ConstantAcceleration", "ConstantForce", "CurlNoise", "Drag", "FlowField",
+    "Force", "Gravity", "PairForce", "PlaneWall", "Rates", "SpherePenalty", "Springs", "Vortex", "Wind",
+]

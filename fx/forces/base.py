@@ -1,0 +1,84 @@
+"""What every force shares: the hook it implements and the rates it reports for the stability bound.
+
+A force is a parameter object: it holds constants (baked into the compiled kernel), never
+particle data. Local forces depend only on the particle's own state and implement one hook,
+
+    @ti.func accel(self, i, x, v, t) -> vec3   # m/s^2, independent of mass (gravity, wind, flow)
+    @ti.func force(self, i, x, v, t) -> vec3   # N, divided by the particle's mass (drag, walls)
+
+with i the slot, x (m) and v (m/s) the state to evaluate at (an integrator's stage state, not
+necessarily the stored one) and t (s) the time. The simulation fuses every local force of a scene
+into one kernel with a ti.static loop, so a scene compiles exactly the terms it uses.
+
+N-ary forces (springs) couple particles; they subclass PairForce and fill a per-slot force
+buffer by gathering over a neighbour table (no float atomics, so results do not depend on
+thread count).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import taichi as ti
+
+
+@dataclasses.dataclass(frozen=True)
+class Rates:
+    """The fastest rates a force adds to the linearised dynamics, for the stability bound.
+
+    omega: rad/s, an upper bound on the largest natural frequency (sqrt of stiffness / mass);
+    gamma: 1/s, an upper bound on the largest damping rate (damping coefficient / mass).
+    For a sum of forces the stiffnesses add (omega^2) and so do the damping rates (Gershgorin).
+    """
+
+    omega: float = 0.0
+    gamma: float = 0.0
+
+    def __add__(self, other: "Rates") -> "Rates":
+        return Rates(math.hypot(self.omega, other.omega), self.gamma + other.gamma)
+
+
+def max_inv_mass(particles) -> float:
+    """Largest 1/m (1/kg) over live particles; 0 when all are pinned or none is live."""
+    slots = np.flatnonzero(particles.alive.to_numpy())
+    return float(particles.inv_mass.to_numpy()[slots].max()) if slots.size else 0.0
+
+
+def max_speed(particles) -> float:
+    """Largest |v| (m/s) over live particles."""
+    slots = np.flatnonzero(particles.alive.to_numpy())
+    return float(np.linalg.norm(particles.vel.to_numpy()[slots], axis=1).max()) if slots.size else 0.0
+
+
+class Force:
+    """Base of all forces (parameters only)."""
+
+    local = True
+
+    @property
+    def returns_acceleration(self) -> bool:
+        return hasattr(type(self), "accel")
+
+    def stiffness(self, particles) -> Rates:
+        """The rates this force adds for these particles (see Rates)."""
+        return Rates()
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
+        return f"{type(self).__name__}({fields})"
+
+
+class PairForce(Force):
+    """Base of N-ary forces: bound to a pool, they add into a per-slot force buffer (N)."""
+
+    local = False
+
+    def bind(self, particles) -> None:
+        """Resolve particle ids to slots and allocate the force's own tables."""
+        raise NotImplementedError
+
+    def accumulate(self, x, v, out) -> None:
+        """Add this force (N) on every slot, evaluated at positions x and velocities v, into out."""
+        raise NotImplementedError

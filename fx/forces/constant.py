@@ -1,0 +1,55 @@
+"""Constant forces: the same on every particle at every time (the notes' force type 1)."""
+
+from __future__ import annotations
+
+import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.forces.base import Force
+
+
+@ti.data_oriented
+class Gravity(Force):
+    """Uniform gravity: a = g  [m/s^2], the same for every mass. Adds no stiffness.
+
+    g: (3,) m/s^2, default (0, -9.81, 0) (y is up).
+    """
+
+    def __init__(self, g=(0.0, -9.81, 0.0)):
+        self.g = validate.vector3("g", g)
+
+    @ti.func
+    def accel(self, i, x, v, t):
+        return ti.Vector(self.g)
+
+
+@ti.data_oriented
+class ConstantForce(Force):
+    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less)."""
+
+    def __init__(self, force):
+        self.value = validate.vector3("force", force)
+
+    @ti.func
+    def force(self, i, x, v, t):
+        return ti.Vector(self.value)
+
+
+@ti.data_oriented
+class ConstantAcceleration(Force):
+    """A constant acceleration: a = A  [m/s^2] whatever the mass (gravity is the usual case)."""
+
+    def __init__(self, accel):
+        self.value = validate.vector3("accel", accel)
+
+    @ti.func
+    def accel(self, i, x, v, t):
+        return ti.Vector(self.value)
+
+
+def Constant(force=None, accel=None):
+    """A constant force (N, divided by mass) or a constant acceleration (m/s^2): give exactly one."""
+    if (force is None) == (accel is None):
+        raise ParameterError("Constant needs exactly one of force=(fx, fy, fz) [N] or accel=(ax, ay, az) [m/s^2]")
+    return ConstantForce(force) if force is not None else ConstantAcceleration(accel)

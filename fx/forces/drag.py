@@ -1,0 +1,72 @@
+"""Velocity-dependent forces: drag through still air, and wind (the notes' force type 3)."""
+
+from __future__ import annotations
+
+import math
+
+import taichi as ti
+
+from fx import validate
+from fx.forces.base import Force, Rates, max_inv_mass, max_speed
+
+
+@ti.data_oriented
+class Drag(Force):
+    """Drag through still air: f = -c v - c2 |v| v  [N].
+
+    c: kg/s, linear (Stokes) coefficient, >= 0; the velocity relaxes at rate c/m (1/s).
+    quadratic: kg/m, the c2 of the quadratic (Newton) term, >= 0; for a sphere in air
+        c2 = rho C_d A / 2 (rho = 1.2 kg/m^3, C_d ~ 0.47).
+    Rates: gamma = (c + 2 c2 |v|max) / m, the largest eigenvalue of the drag Jacobian.
+    """
+
+    def __init__(self, c, quadratic=0.0):
+        self.c = validate.scalar("c", c, low=0.0)
+        self.quadratic = validate.scalar("quadratic", quadratic, low=0.0)
+
+    @ti.func
+    def force(self, i, x, v, t):
+        f = -self.c * v
+        if ti.static(self.quadratic > 0.0):
+            f -= self.quadratic * v.norm() * v
+        return f
+
+    def stiffness(self, particles) -> Rates:
+        rate = self.c + 2.0 * self.quadratic * max_speed(particles)
+        return Rates(gamma=rate * max_inv_mass(particles))
+
+
+@ti.data_oriented
+class Wind(Force):
+    """Pull toward the air's velocity: a = k (w(t) - v)  [m/s^2], whatever the mass.
+
+    velocity: (3,) m/s, the mean air velocity w0.
+    rate: 1/s, the coupling k (1/k is the time a particle takes to pick up the wind), > 0.
+    gust: unitless, >= 0; w(t) = w0 (1 + gust * n(t)) with the smooth, deterministic gust signal
+        n(t) = (sin(2 pi f t) + 0.5 sin(2 pi 2.37 f t + 1.3)) / 1.5 in [-1, 1]
+        (two incommensurate tones, so gusts do not repeat visibly).
+    gust_frequency: Hz, f, > 0.
+    Rates: gamma = k.
+    """
+
+    def __init__(self, velocity, rate=1.0, gust=0.0, gust_frequency=0.5):
+        self.velocity = validate.vector3("velocity", velocity)
+        self.rate = validate.scalar("rate", rate, low=0.0, low_open=True)
+        self.gust = validate.scalar("gust", gust, low=0.0)
+        self.gust_frequency = validate.scalar("gust_frequency", gust_frequency, low=0.0, low_open=True)
+
+    @ti.func
+    def air_velocity(self, t):
+        w = ti.Vector(self.velocity)
+        if ti.static(self.gust > 0.0):
+            phase = 2.0 * math.pi * self.gust_frequency * t
+            n = (ti.sin(phase) + 0.5 * ti.sin(2.37 * phase + 1.3)) / 1.5
+            w *= 1.0 + self.gust * n
+        return w
+
+    @ti.func
+    def accel(self, i, x, v, t):
+        return self.rate * (self.air_velocity(t) - v)
+
+    def stiffness(self, particles) -> Rates:
+        return Rates(gamma=self.rate)

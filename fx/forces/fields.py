@@ -1,0 +1,109 @@
+"""Force fields: walls, spheres and attractors that act by position (the notes' force type 2)."""
+
+from __future__ import annotations
+
+import math
+
+import taichi as ti
+
+from fx import validate
+from fx.forces.base import Force, Rates, max_inv_mass
+
+# Below this distance from a sphere's centre the outward normal is undefined; push along +y.
+_MIN_RADIUS = 1e-9  # m
+
+
+class Penalty(Force):
+    """Base of penalty contacts: a spring-dashpot that acts only while a particle is inside.
+
+        f = (-k d - c (v . n)) n  [N]   when d < 0, else 0
+
+    d (m) is the signed distance outside the obstacle, n its outward unit normal. The dashpot acts
+    both ways while in contact, so a linear contact has the analytic restitution
+    e = exp(-zeta pi / sqrt(1 - zeta^2)), zeta = c / (2 sqrt(k m)); contact time pi sqrt(m / k).
+    stiffness: N/m, k > 0; damping: kg/s, c >= 0. Rates: omega^2 = k/m, gamma = c/m.
+    """
+
+    def __init__(self, stiffness, damping):
+        self.k = validate.scalar("stiffness", stiffness, low=0.0, low_open=True)
+        self.c = validate.scalar("damping", damping, low=0.0)
+
+    @ti.func
+    def contact(self, d, n, v):
+        f = ti.Vector([0.0, 0.0, 0.0])
+        if d < 0.0:
+            f = (-self.k * d - self.c * v.dot(n)) * n
+        return f
+
+    def stiffness(self, particles) -> Rates:
+        inv_m = max_inv_mass(particles)
+        return Rates(omega=math.sqrt(self.k * inv_m), gamma=self.c * inv_m)
+
+
+@ti.data_oriented
+class PlaneWall(Penalty):
+    """A penalty wall: the half-space behind the plane through `point` with normal `normal`.
+
+    point: (3,) m; normal: (3,) the side particles stay on (normalised here). d = (x - p) . n.
+    """
+
+    def __init__(self, point=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), stiffness=1e4, damping=0.0):
+        super().__init__(stiffness, damping)
+        self.point = validate.vector3("point", point)
+        self.normal = validate.unit_vector3("normal", normal)
+
+    @ti.func
+    def force(self, i, x, v, t):
+        n = ti.Vector(self.normal)
+        return self.contact((x - ti.Vector(self.point)).dot(n), n, v)
+
+
+@ti.data_oriented
+class SpherePenalty(Penalty):
+    """A penalty sphere: keeps particles outside a ball (inside=False) or inside a shell (inside=True).
+
+    center: (3,) m; radius: m > 0. Outside: d = |x - c| - R, n = (x - c)/|x - c|;
+    inside: d = R - |x - c|, n = -(x - c)/|x - c|. At the centre itself n falls back to +y.
+    """
+
+    def __init__(self, center=(0.0, 0.0, 0.0), radius=1.0, stiffness=1e4, damping=0.0, inside=False):
+        super().__init__(stiffness, damping)
+        self.center = validate.vector3("center", center)
+        self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
+        self.inside = bool(inside)
+
+    @ti.func
+    def force(self, i, x, v, t):
+        r = x - ti.Vector(self.center)
+        dist = r.norm()
+        n = ti.Vector([0.0, 1.0, 0.0])
+        if dist > _MIN_RADIUS:
+            n = r / dist
+        d = dist - self.radius
+        if ti.static(self.inside):
+            d, n = -d, -n
+        return self.contact(d, n, v)
+
+
+@ti.data_oriented
+class Attractor(Force):
+    """A softened point attractor: a = G (c - x) / (|c - x|^2 + eps^2)^(3/2)  [m/s^2].
+
+    center: (3,) m; strength: G in m^3/s^2 (negative repels); softening: eps in m, > 0, which keeps
+    the pull finite at the centre. Rates: omega^2 = 2 |G| / eps^3 (the largest gradient, at r = 0,
+    is |G| / eps^3; doubled for margin).
+    """
+
+    def __init__(self, center=(0.0, 0.0, 0.0), strength=1.0, softening=0.1):
+        self.center = validate.vector3("center", center)
+        self.strength = validate.scalar("strength", strength)
+        self.softening = validate.scalar("softening", softening, low=0.0, low_open=True)
+
+    @ti.func
+    def accel(self, i, x, v, t):
+        r = ti.Vector(self.center) - x
+        s = r.dot(r) + self.softening**2
+        return self.strength * r / (s * ti.sqrt(s))
+
+    def stiffness(self, particles) -> Rates:
+        return Rates(omega=math.sqrt(2.0 * abs(self.strength) / self.softening**3))

@@ -1,0 +1,104 @@
+"""Flow fields: particles dragged toward a moving air velocity u(x, t) (the notes' force type 2).
+
+    a = k (u(x, t) - v)  [m/s^2]
+
+k (1/s) is the coupling rate: large k makes a tracer that follows the flow, small k a heavy mote
+that lags it. Each field implements @ti.func velocity(self, x, t) -> vec3 in m/s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from fx import validate
+from fx.forces.base import Force, Rates
+from fx.rng import uniform_np
+
+
+class FlowField(Force):
+    """Base of flow fields: a = rate (u(x, t) - v). Rates: gamma = rate, omega^2 = rate |grad u|."""
+
+    velocity_gradient = 0.0  # 1/s, an upper bound on |grad u|, set by subclasses
+
+    def __init__(self, rate):
+        self.rate = validate.scalar("rate", rate, low=0.0, low_open=True)
+
+    @ti.func
+    def accel(self, i, x, v, t):
+        return self.rate * (self.velocity(x, t) - v)
+
+    def stiffness(self, particles) -> Rates:
+        return Rates(omega=math.sqrt(self.rate * self.velocity_gradient), gamma=self.rate)
+
+
+@ti.data_oriented
+class Vortex(FlowField):
+    """A rigid vortex: u(x) = W a x (x - c)  [m/s], rotation at W rad/s about the axis a through c.
+
+    center: (3,) m; axis: (3,) unit direction (normalised here); angular_velocity: rad/s, W
+    (positive is counter-clockwise looking down the axis); rate: 1/s, the coupling k.
+    """
+
+    def __init__(self, center=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0), angular_velocity=2 * math.pi, rate=1.0):
+        super().__init__(rate)
+        self.center = validate.vector3("center", center)
+        self.axis = validate.unit_vector3("axis", axis)
+        self.angular_velocity = validate.scalar("angular_velocity", angular_velocity)
+        self.velocity_gradient = abs(self.angular_velocity)
+
+    @ti.func
+    def velocity(self, x, t):
+        return self.angular_velocity * ti.Vector(self.axis).cross(x - ti.Vector(self.center))
+
+
+@ti.data_oriented
+class CurlNoise(FlowField):
+    """Divergence-free turbulence: the curl of a random-Fourier vector potential  [m/s].
+
+        u(x, t) = A sqrt(3/M) sum_m (khat_m x b_m) cos(k_m . x + phi_m + w_m t)
+
+    M modes with |k_m| = 2 pi / scale, random directions khat_m and b_m (unit, uniform on the
+    sphere) and phases phi_m, all from fx.rng with `seed`. Each term is the curl of
+    (b_m / |k_m|) sin(...), so div u = 0 exactly and motes swirl without bunching up; the RMS
+    speed is A (each term has mean square 1/3 of A^2 sqrt(3/M)^2 M).
+    amplitude: m/s, A >= 0; scale: m, the eddy size (> 0); evolution: rad/s, how fast each mode's
+    phase drifts (w_m is drawn in [0.5, 1.5] x evolution; 0 = a frozen field); modes: M >= 1.
+    """
+
+    def __init__(self, amplitude=1.0, scale=1.0, rate=1.0, evolution=0.0, modes=16, seed=0):
+        super().__init__(rate)
+        self.amplitude = validate.scalar("amplitude", amplitude, low=0.0)
+        self.scale = validate.scalar("scale", scale, low=0.0, low_open=True)
+        self.evolution = validate.scalar("evolution", evolution)
+        self.modes = validate.integer("modes", modes, low=1)
+        self.seed = validate.integer("seed", seed, low=0)
+        wavenumber = 2.0 * math.pi / self.scale
+        index = np.arange(self.modes)
+        khat = _unit_vectors(self.seed, index, stream=0)
+        b = _unit_vectors(self.seed, index, stream=2)
+        gain = self.amplitude * math.sqrt(3.0 / self.modes)
+        self._wavevectors = tuple(map(tuple, (wavenumber * khat).tolist()))
+        self._directions = tuple(map(tuple, (gain * np.cross(khat, b)).tolist()))
+        self._phases = tuple((2.0 * math.pi * uniform_np(self.seed, index, 4)).tolist())
+        self._speeds = tuple((self.evolution * (0.5 + uniform_np(self.seed, index, 5))).tolist())
+        # |grad u| <= sum over modes of |k| |khat x b| gain
+        self.velocity_gradient = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
+
+    @ti.func
+    def velocity(self, x, t):
+        u = ti.Vector([0.0, 0.0, 0.0])
+        for m in ti.static(range(self.modes)):
+            arg = ti.Vector(self._wavevectors[m]).dot(x) + self._phases[m] + self._speeds[m] * t
+            u += ti.Vector(self._directions[m]) * ti.cos(arg)
+        return u
+
+
+def _unit_vectors(seed, index, stream):
+    """Uniform directions on the unit sphere (Archimedes: z uniform in [-1, 1], azimuth uniform)."""
+    z = 2.0 * uniform_np(seed, index, stream) - 1.0
+    azimuth = 2.0 * math.pi * uniform_np(seed, index, stream + 1)
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], axis=1)

@@ -1,0 +1,136 @@
+"""Springs: the N-ary force of the notes (force type 4), damped along the spring.
+
+For a spring between particles i and j with dx = x_i - x_j, L = |dx|, d = dx / L, dv = v_i - v_j:
+
+    f_i = -ks (L - r) d - kd (dv . d) d  [N],   f_j = -f_i
+
+ks: N/m, stiffness (> 0); kd: kg/s, dashpot along the spring (>= 0); r: m, rest length (>= 0).
+A stretched spring (L > r) pulls its ends together, a compressed one pushes them apart.
+A zero-rest-length spring is written f_i = -ks dx - kd (dv . d) d, which needs no direction.
+Coincident ends (L < 1e-9 m) have no direction: the elastic part of an r > 0 spring and the
+dashpot are then zero, never NaN.
+
+Each spring's force is computed once, in a per-spring pass, then every particle gathers the forces
+of its springs through a neighbour table (CSR, in spring order): no float atomics, so the sum order
+and the result are the same on any thread count, and f_j = -f_i holds bit for bit.
+
+Rates (Gershgorin): omega_max^2 <= max_i (1/m_i) (sum_s ks_s + sum_{s, other end free} ks_s),
+gamma <= max_i (1/m_i) (sum_s kd_s + sum_{s, other end free} kd_s), for free particles i.
+"""
+
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.forces.base import PairForce, Rates
+
+MIN_LENGTH = 1e-9  # m; shorter springs are treated as coincident (no direction)
+
+
+@ti.data_oriented
+class Springs(PairForce):
+    """Damped springs between pairs of particles (parameters; tables are built by bind()).
+
+    pairs: (S, 2) particle ids; rest: m, scalar or (S,); ks: N/m, scalar or (S,); kd: kg/s,
+    scalar or (S,).
+    """
+
+    def __init__(self, pairs, rest=1.0, ks=1.0, kd=0.0):
+        try:
+            pairs = np.asarray(pairs)
+        except (TypeError, ValueError):
+            pairs = None
+        if pairs is None or pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.shape[0] < 1 or not np.issubdtype(pairs.dtype, np.integer):
+            shape = None if pairs is None else pairs.shape
+            raise ParameterError(f"pairs has shape {shape}; allowed: integer particle ids of shape (S, 2), S >= 1")
+        if np.any(pairs[:, 0] == pairs[:, 1]):
+            k = int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])
+            raise ParameterError(f"pairs[{k}]={pairs[k].tolist()} joins a particle to itself; allowed: two different ids")
+        self.pairs = pairs.astype(np.int64)
+        count = len(self.pairs)
+        self.rest = validate.per_item("rest", rest, count, low=0.0)
+        self.ks = validate.per_item("ks", ks, count, low=0.0, low_open=True)
+        self.kd = validate.per_item("kd", kd, count, low=0.0)
+        self._bound = None
+
+    @property
+    def count(self) -> int:
+        return len(self.pairs)
+
+    def bind(self, particles) -> None:
+        if self._bound is not None and self._bound is not particles:
+            raise ParameterError("these Springs are already bound to another Particles pool; make a new Springs")
+        a = particles.slots_of(self.pairs[:, 0], name="pairs")
+        b = particles.slots_of(self.pairs[:, 1], name="pairs")
+        self._bound = particles
+        self._slots = np.stack([a, b], axis=1)
+        count, real = self.count, particles.real
+        self.end_a = ti.field(ti.i32, count)
+        self.end_b = ti.field(ti.i32, count)
+        self.rest_length = ti.field(real, count)
+        self.stiffness_ks = ti.field(real, count)
+        self.damping_kd = ti.field(real, count)
+        self.spring_force = ti.Vector.field(3, real, count)
+        self.end_a.from_numpy(a)
+        self.end_b.from_numpy(b)
+        np_real = self.rest_length.to_numpy().dtype
+        self.rest_length.from_numpy(self.rest.astype(np_real))
+        self.stiffness_ks.from_numpy(self.ks.astype(np_real))
+        self.damping_kd.from_numpy(self.kd.astype(np_real))
+
+        # CSR neighbour table: entries of slot i are 2*s (i is end a of spring s) or 2*s + 1 (end b)
+        slots = np.concatenate([a, b])
+        codes = np.concatenate([2 * np.arange(count), 2 * np.arange(count) + 1]).astype(np.int32)
+        order = np.lexsort((codes, slots))
+        offsets = np.zeros(particles.capacity + 1, dtype=np.int32)
+        np.add.at(offsets, slots + 1, 1)
+        self.offsets = ti.field(ti.i32, particles.capacity + 1)
+        self.entries = ti.field(ti.i32, 2 * count)
+        self.offsets.from_numpy(np.cumsum(offsets).astype(np.int32))
+        self.entries.from_numpy(codes[order])
+
+    @ti.kernel
+    def _compute(self, x: ti.template(), v: ti.template()):
+        for s in range(self.count):
+            i, j = self.end_a[s], self.end_b[s]
+            dx = x[i] - x[j]
+            length = dx.norm()
+            f = ti.Vector([0.0, 0.0, 0.0])
+            if self.rest_length[s] == 0.0:
+                f = -self.stiffness_ks[s] * dx
+            if length > MIN_LENGTH:
+                d = dx / length
+                if self.rest_length[s] > 0.0:
+                    f = -self.stiffness_ks[s] * (length - self.rest_length[s]) * d
+                f -= self.damping_kd[s] * (v[i] - v[j]).dot(d) * d
+            self.spring_force[s] = f
+
+    @ti.kernel
+    def _gather(self, out: ti.template()):
+        for i in range(self.offsets.shape[0] - 1):
+            total = ti.Vector([0.0, 0.0, 0.0])
+            for e in range(self.offsets[i], self.offsets[i + 1]):
+                code = self.entries[e]
+                f = self.spring_force[code >> 1]
+                total += f if (code & 1) == 0 else -f
+            out[i] += total
+
+    def accumulate(self, x, v, out) -> None:
+        self._compute(x, v)
+        self._gather(out)
+
+    def stiffness(self, particles) -> Rates:
+        inv_m = particles.inv_mass.to_numpy()
+        a, b = self._slots[:, 0], self._slots[:, 1]
+        row_ks = np.zeros(particles.capacity)
+        row_kd = np.zeros(particles.capacity)
+        for end, other in ((a, b), (b, a)):
+            # diagonal term of row `end`, plus the off-diagonal term when the other end is free
+            weight = 1.0 + (inv_m[other] > 0)
+            np.add.at(row_ks, end, weight * self.ks)
+            np.add.at(row_kd, end, weight * self.kd)
+        return Rates(omega=math.sqrt(float(np.max(inv_m * row_ks))), gamma=float(np.max(inv_m * row_kd)))

@@ -1,0 +1,122 @@
+"""The Taichi runtime: the one place `ti.init` is called.
+
+`fx.init()` is idempotent for the same settings and refuses other settings once the runtime
+is up, because a second `ti.init` would silently discard every field already allocated.
+Anything that needs Taichi calls `ensure_init()`, which starts the defaults if the user did not.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import sys
+
+import taichi as ti
+
+from fx.errors import ParameterError, RuntimeConfigError
+
+ARCHES = ("cpu", "gpu")
+PRECISIONS = ("f32", "f64")
+
+
+@dataclasses.dataclass(frozen=True)
+class RuntimeConfig:
+    """Parameters of the running Taichi runtime (fixed for the life of the process).
+
+    arch: what the user asked for, "cpu" or "gpu".
+    backend: what Taichi gave, e.g. "x64", "arm64", "cuda", "vulkan".
+    threads: CPU worker threads (None: Taichi's default, one per core).
+    precision: "f32" or "f64", the float type of every field and kernel.
+    seed: the default seed of the counter-based RNG (fx.rng); Taichi's own RNG is never used.
+    """
+
+    arch: str
+    backend: str
+    threads: int | None
+    precision: str
+    seed: int
+
+    @property
+    def real(self):
+        """The Taichi float type of every field: ti.f32 or ti.f64."""
+        return ti.f64 if self.precision == "f64" else ti.f32
+
+
+_current: RuntimeConfig | None = None
+
+
+def _validate(arch, threads, precision, seed):
+    if arch not in ARCHES:
+        raise ParameterError(f"arch={arch!r} is not supported; use one of {', '.join(ARCHES)}")
+    if precision not in PRECISIONS:
+        raise ParameterError(
+            f"precision={precision!r} is not supported; use one of {', '.join(PRECISIONS)}"
+        )
+    if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+        raise ParameterError(f"threads={threads!r} is not allowed; use a positive integer or None")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise ParameterError(f"seed={seed!r} is not allowed; use an integer in [0, 2**32)")
+
+
+def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", seed: int = 0) -> RuntimeConfig:
+    """Start the Taichi runtime once per process and return its settings.
+
+    arch="gpu" tries CUDA, then Vulkan, and falls back to the CPU; the backend it got is in the
+    returned config and is said on stderr. Calling again with the same settings is a no-op;
+    with other settings it raises RuntimeConfigError (restart the process to change them).
+    """
+    global _current
+    _validate(arch, threads, precision, seed)
+    wanted = (arch, threads, precision, seed)
+    if _current is not None:
+        have = (_current.arch, _current.threads, _current.precision, _current.seed)
+        if wanted != have:
+            raise RuntimeConfigError(
+                f"fx is already initialised with arch={_current.arch!r}, threads={_current.threads!r}, "
+                f"precision={_current.precision!r}, seed={_current.seed!r}; "
+                f"cannot switch to arch={arch!r}, threads={threads!r}, precision={precision!r}, "
+                f"seed={seed!r} in the same process"
+            )
+        return _current
+
+    options = dict(
+        default_fp=ti.f64 if precision == "f64" else ti.f32,
+        default_ip=ti.i32,
+        random_seed=seed,
+        log_level=ti.WARN,  # no "[Taichi] Starting on arch=..." chatter on every run
+        offline_cache=True,
+    )
+    if threads is not None:
+        options["cpu_max_num_threads"] = threads
+    # ti.init prints "[Taichi] Starting on arch=..." to stdout unconditionally; stdout belongs to
+    # the user's output (tables, piped data), so swallow it and report the backend ourselves.
+    with contextlib.redirect_stdout(io.StringIO()):
+        ti.init(arch=ti.cpu if arch == "cpu" else ti.gpu, **options)
+    backend = ti.lang.impl.current_cfg().arch.name
+    _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed)
+    if arch == "gpu":
+        note = "" if backend in ("cuda", "vulkan", "metal", "opengl", "gles") else " (no GPU backend found)"
+        print(f"fx: running on {backend}{note}", file=sys.stderr)
+    return _current
+
+
+def ensure_init() -> RuntimeConfig:
+    """The running config, starting the defaults (cpu, f32, seed 0) if fx.init() was not called."""
+    return _current if _current is not None else init()
+
+
+def current() -> RuntimeConfig | None:
+    """The running config, or None before fx.init()."""
+    return _current
+
+
+def real():
+    """The float type of fields and kernels (starts the runtime if needed)."""
+    return ensure_init().real
+
+
+def machine_epsilon() -> float:
+    """Unit roundoff of the running precision."""
+    return 2.0**-52 if ensure_init().precision == "f64" else 2.0**-23
+

@@ -1,0 +1,203 @@
+"""Particles: the time-varying state of a particle pool, as SoA Taichi fields.
+
+State only: no parameters, no stepping. A pool has a fixed capacity; each slot holds one particle
+or is free. Columns, one Taichi field each, shape (capacity,) or (capacity, k):
+
+    pos:      (capacity, 3) m, world frame
+    vel:      (capacity, 3) m/s, world frame
+    mass:     (capacity,) kg, > 0 (kept for pinned particles too, so forces() can report m*g)
+    inv_mass: (capacity,) 1/kg; 0 = pinned: forces do not change its velocity (infinite inertia),
+              so it moves at its own velocity, and stays put when that is zero
+    age:      (capacity,) s since the particle was added
+    life:     (capacity,) s; the particle is retired once age >= life (inf = never)
+    alive:    (capacity,) u8, 1 while the slot holds a live particle
+    id:       (capacity,) i64, spawn index, unique over the pool's history
+
+and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
+"""
+
+
+import numpy as np
+import taichi as ti
+
+from fx import validate
+from fx.errors import CapacityError, ParameterError
+from fx.runtime import ensure_init
+
+# name -> (components, default value, meaning and unit)
+OPTIONAL_COLUMNS = {
+    "color": (3, (1.0, 1.0, 1.0), "linear RGB, unitless, may exceed 1 for HDR"),
+    "size": (1, 0.01, "radius, m"),
+    "orientation": (4, (1.0, 0.0, 0.0, 0.0), "unit quaternion (w, x, y, z), body to world"),
+    "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
+}
+
+CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
+MAX_CAPACITY = 2**31 - 1
+
+
+@ti.kernel
+def _scatter(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
+    for k in range(slots.shape[0]):
+        column[slots[k]] = values[k]
+
+
+@ti.kernel
+def _scatter_vector(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
+    for k in range(slots.shape[0]):
+        for c in ti.static(range(column.n)):
+            column[slots[k]][c] = values[k, c]
+
+
+@ti.data_oriented
+class Particles:
+    """A fixed-capacity particle pool (state; see the module docstring for the columns)."""
+
+    def __init__(self, capacity: int, columns=()):
+        runtime = ensure_init()
+        capacity = validate.integer("capacity", capacity, low=1)
+        if capacity > MAX_CAPACITY:
+            raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
+        columns = tuple(columns)
+        for name in columns:
+            validate.choice("columns entry", name, tuple(OPTIONAL_COLUMNS))
+        self.capacity = capacity
+        self.columns = tuple(dict.fromkeys(columns))
+        self.real = runtime.real
+        self._next_id = 0
+
+        real = self.real
+        self.pos = ti.Vector.field(3, real, capacity)
+        self.vel = ti.Vector.field(3, real, capacity)
+        self.mass = ti.field(real, capacity)
+        self.inv_mass = ti.field(real, capacity)
+        self.age = ti.field(real, capacity)
+        self.life = ti.field(real, capacity)
+        self.alive = ti.field(ti.u8, capacity)
+        self.id = ti.field(ti.i64, capacity)
+        self.extra = {}
+        for name in self.columns:
+            width = OPTIONAL_COLUMNS[name][0]
+            self.extra[name] = ti.field(real, capacity) if width == 1 else ti.Vector.field(width, real, capacity)
+
+    # ------------------------------------------------------------------ host-side API
+    def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, **columns) -> np.ndarray:
+        """Add particles into the lowest free slots and return their ids (int64, ascending).
+
+        pos: (n, 3) m; vel: (3,) or (n, 3) m/s; mass: scalar or (n,) kg > 0; life: scalar or (n,)
+        s > 0 (inf = immortal); pinned: bool or (n,); optional columns by name, scalar/row or (n, k).
+        Raises CapacityError when fewer than n slots are free (nothing is added then).
+        """
+        pos_arr = np.asarray(pos, dtype=np.float64) if _is_numeric(pos) else None
+        if pos_arr is None or pos_arr.ndim != 2 or pos_arr.shape[1] != 3 or pos_arr.shape[0] < 1:
+            shape = None if pos_arr is None else pos_arr.shape
+            raise ParameterError(f"pos has shape {shape}; allowed: an array of shape (n, 3) with n >= 1")
+        n = pos_arr.shape[0]
+        pos_arr = validate.per_item("pos", pos_arr, n, width=3)
+        vel_arr = validate.per_item("vel", vel, n, width=3)
+        mass_arr = validate.per_item("mass", mass, n, low=0.0, low_open=True)
+        life_arr = validate.per_item("life", life, n, low=0.0, low_open=True, allow_inf=True)
+        try:
+            pinned_arr = np.broadcast_to(np.asarray(pinned, dtype=bool), (n,))
+        except ValueError:
+            raise ParameterError(f"pinned has shape {np.shape(pinned)}; allowed: a bool or shape ({n},)") from None
+        unknown = set(columns) - set(self.columns)
+        if unknown:
+            name = sorted(unknown)[0]
+            have = ", ".join(self.columns) or "none"
+            raise ParameterError(f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)")
+        extra = {}
+        for name in self.columns:
+            width, default, _ = OPTIONAL_COLUMNS[name]
+            extra[name] = validate.per_item(name, columns.get(name, default), n, width=None if width == 1 else width)
+
+        free = np.flatnonzero(self.alive.to_numpy() == 0)
+        if free.size < n:
+            raise CapacityError(
+                f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free"
+            )
+        slots = free[:n].astype(np.int32)
+        ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
+        self._next_id += n
+
+        inv_mass = np.where(pinned_arr, 0.0, 1.0 / mass_arr)
+        self._write(slots, pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass,
+                    age=np.zeros(n), life=life_arr, id=ids, alive=np.ones(n, dtype=np.uint8), **extra)
+        return ids
+
+    def _write(self, slots: np.ndarray, **values):
+        """Write per-slot values (numpy) into the named columns."""
+        np_real = np.float64 if self.real == ti.f64 else np.float32
+        for name, value in values.items():
+            column = self.column(name)
+            if name == "alive":
+                value = np.ascontiguousarray(value, dtype=np.uint8)
+            elif name == "id":
+                value = np.ascontiguousarray(value, dtype=np.int64)
+            else:
+                value = np.ascontiguousarray(value, dtype=np_real)
+            (_scatter_vector if value.ndim == 2 else _scatter)(column, slots, value)
+
+    def column(self, name: str):
+        """The Taichi field holding a column, core or optional."""
+        if name in CORE_COLUMNS:
+            return getattr(self, name)
+        if name in self.extra:
+            return self.extra[name]
+        raise ParameterError(f"no column {name!r}; this pool has: {', '.join(CORE_COLUMNS + self.columns)}")
+
+    def live_slots(self) -> np.ndarray:
+        """Slots of the live particles, ordered by particle id."""
+        slots = np.flatnonzero(self.alive.to_numpy())
+        return slots[np.argsort(self.id.to_numpy()[slots], kind="stable")]
+
+    def slots_of(self, ids, name: str = "ids") -> np.ndarray:
+        """Slots (int32) of the live particles with these ids; ParameterError for any that is not live."""
+        ids = np.asarray(ids)
+        if ids.size and not np.issubdtype(ids.dtype, np.integer):
+            raise ParameterError(f"{name} must be integer particle ids; got dtype {ids.dtype}")
+        live = self.live_slots()
+        live_ids = self.id.to_numpy()[live]
+        where = np.minimum(np.searchsorted(live_ids, ids), max(live_ids.size - 1, 0))
+        known = (live_ids[where] == ids) if live_ids.size else np.zeros(ids.shape, dtype=bool)
+        if not np.all(known):
+            missing = int(ids[~known].flat[0])
+            raise ParameterError(
+                f"{name} contains particle id {missing}, which is not a live particle "
+                f"(live ids: {_id_range(live_ids)})"
+            )
+        return live[where].astype(np.int32)
+
+    @property
+    def count(self) -> int:
+        """Number of live particles."""
+        return int(self.alive.to_numpy().sum())
+
+    def state(self) -> dict:
+        """The live particles as numpy arrays, ordered by id.
+
+        Keys: id (n,), pos (n, 3), vel (n, 3), mass (n,), pinned (n,) bool, age (n,), life (n,),
+        then each optional column.
+        """
+        slots = self.live_slots()
+        out = {"id": self.id.to_numpy()[slots]}
+        for name in ("pos", "vel", "mass"):
+            out[name] = self.column(name).to_numpy()[slots]
+        out["pinned"] = self.inv_mass.to_numpy()[slots] == 0
+        for name in ("age", "life") + self.columns:
+            out[name] = self.column(name).to_numpy()[slots]
+        return out
+
+
+def _is_numeric(value) -> bool:
+    try:
+        np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _id_range(ids: np.ndarray) -> str:
+    if ids.size == 0:
+        return "none"
+    return f"{int(ids.min())}..{int(ids.max())}" if ids.size > 1 else str(int(ids[0]))
