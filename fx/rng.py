@@ -34,8 +34,8 @@ def _pcg(v):
 def hash_u32(seed, index, stream):
     """32 random bits for (seed, index, stream); index may be 64-bit."""
     idx = ti.cast(index, ti.i64)
-    lo = ti.cast(idx & 0xFFFFFFFF, ti.u32)
-    hi = ti.cast((idx >> 32) & 0xFFFFFFFF, ti.u32)
+    lo = ti.cast(idx & ti.i64(0xFFFFFFFF), ti.u32)
+    hi = ti.cast((idx >> ti.i64(32)) & ti.i64(0xFFFFFFFF), ti.u32)
     h = _pcg(ti.cast(stream, ti.u32))
     h = _pcg(h ^ hi)
     h = _pcg(h ^ lo)

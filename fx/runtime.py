@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import os
 import sys
 
 import taichi as ti
@@ -91,14 +92,45 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
         options["cpu_max_num_threads"] = threads
     # ti.init prints "[Taichi] Starting on arch=..." to stdout unconditionally; stdout belongs to
     # the user's output (tables, piped data), so swallow it and report the backend ourselves.
+    target = ti.cpu if arch == "cpu" else _pick_gpu()
     with contextlib.redirect_stdout(io.StringIO()):
-        ti.init(arch=ti.cpu if arch == "cpu" else ti.gpu, **options)
+        ti.init(arch=target or ti.cpu, **options)
     backend = ti.lang.impl.current_cfg().arch.name
     _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed)
     if arch == "gpu":
-        note = "" if backend in ("cuda", "vulkan", "metal", "opengl", "gles") else " (no GPU backend found)"
+        note = "" if target is not None else " (no CUDA, Vulkan or Metal device found)"
         print(f"fx: running on {backend}{note}", file=sys.stderr)
     return _current
+
+
+def _pick_gpu():
+    """The first GPU arch this machine supports (CUDA, then Vulkan, then Metal), or None.
+
+    Probed one by one rather than with ti.gpu, whose probing crashed (SIGSEGV) on a machine
+    without a GPU. The C++ probes log to stderr ("libcuda.so lib not found"), which is noise
+    here: the outcome is reported in one line by init().
+    """
+    from taichi.lang.misc import is_arch_supported
+
+    with _quiet_stderr():
+        for arch in (ti.cuda, ti.vulkan, ti.metal):
+            if is_arch_supported(arch):
+                return arch
+    return None
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 (C++ logging included) for the duration."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def ensure_init() -> RuntimeConfig:

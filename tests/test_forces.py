@@ -1,0 +1,170 @@
+"""Every force against its formula on hand-picked states, with its sign conventions.
+
+The engine's numbers come from sim.forces(): the net force in N (m a for acceleration-type forces).
+Expected values are worked out by hand from the formula in each force's docstring.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import fx
+from conftest import net_forces, pool
+
+F32 = dict(rtol=1e-6, atol=1e-6)
+
+
+def test_gravity_is_mass_times_g():
+    f = net_forces([fx.Gravity((0, -9.81, 0))], pos=[[0, 0, 0], [1, 0, 0]], mass=[1.0, 3.0])
+    np.testing.assert_allclose(f, [[0, -9.81, 0], [0, -29.43, 0]], **F32)
+
+
+def test_constant_force_and_constant_acceleration():
+    f = net_forces([fx.Constant(force=(1, 2, 3))], pos=[[0, 0, 0]], mass=2.0)
+    np.testing.assert_allclose(f, [[1, 2, 3]], **F32)
+    f = net_forces([fx.Constant(accel=(1, 2, 3))], pos=[[0, 0, 0]], mass=2.0)
+    np.testing.assert_allclose(f, [[2, 4, 6]], **F32)
+
+
+def test_linear_drag_opposes_velocity():
+    # f = -c v = -0.5 * (2, 0, -4)
+    f = net_forces([fx.Drag(0.5)], pos=[[0, 0, 0]], vel=[[2, 0, -4]])
+    np.testing.assert_allclose(f, [[-1, 0, 2]], **F32)
+
+
+def test_quadratic_drag():
+    # v = (3, 4, 0), |v| = 5: f = -c v - c2 |v| v = -(0.1 + 0.2 * 5) * v = -1.1 * (3, 4, 0)
+    f = net_forces([fx.Drag(0.1, quadratic=0.2)], pos=[[0, 0, 0]], vel=[[3, 4, 0]])
+    np.testing.assert_allclose(f, [[-3.3, -4.4, 0]], **F32)
+
+
+def test_wind_pulls_toward_air_velocity():
+    # a = k (w - v) = 2 * ((5, 0, 0) - (1, 1, 0)) = (8, -2, 0); m = 0.5 -> f = (4, -1, 0)
+    f = net_forces([fx.Wind((5, 0, 0), rate=2.0)], pos=[[0, 0, 0]], vel=[[1, 1, 0]], mass=0.5)
+    np.testing.assert_allclose(f, [[4, -1, 0]], **F32)
+
+
+def test_wind_gusts_follow_their_signal_over_time():
+    # w(t) = w0 (1 + gust n(t)), n(t) = (sin(2 pi f t) + 0.5 sin(2.37 * 2 pi f t + 1.3)) / 1.5
+    wind = fx.Wind((2, 0, 0), rate=1.0, gust=0.5, gust_frequency=0.25)
+    p = pool([[0, 0, 0]], pinned=True)  # pinned at rest: the state stays put while time passes
+    sim = fx.Simulation(p, forces=[wind], dt=0.3)
+    seen = []
+    for _ in range(6):
+        t = sim.time
+        phase = 2 * math.pi * 0.25 * t
+        n = (math.sin(phase) + 0.5 * math.sin(2.37 * phase + 1.3)) / 1.5
+        seen.append((sim.forces()[0, 0], 2 * (1 + 0.5 * n)))
+        sim.step()
+    got, expected = np.array(seen).T
+    np.testing.assert_allclose(got, expected, **F32)
+    assert np.ptp(got) > 0.25  # it really gusts
+
+
+def test_vortex_velocity_is_rigid_rotation():
+    # u = W a x (x - c), a = +y, W = 2, c = (1, 0, 0); at x = (2, 0, 0): u = 2 * (0,1,0) x (1,0,0) = (0, 0, -2)
+    vortex = fx.Vortex(center=(1, 0, 0), axis=(0, 3, 0), angular_velocity=2.0, rate=4.0)
+    f = net_forces([vortex], pos=[[2, 0, 0]], vel=[[0, 0, 1]])
+    np.testing.assert_allclose(f, [[0, 0, 4 * (-2 - 1)]], **F32)
+
+
+def test_curl_noise_is_divergence_free_with_the_stated_rms_speed():
+    noise = fx.CurlNoise(amplitude=1.5, scale=2.0, rate=1.0, modes=16, seed=3)
+    rng = np.random.default_rng(0)
+    centres = rng.uniform(-5, 5, size=(400, 3))
+    u = net_forces([noise], pos=centres)  # rate 1, m 1, v 0: f = u(x)
+    rms = math.sqrt(np.mean(np.sum(u**2, axis=1)))
+    assert rms == pytest.approx(1.5, rel=0.15)
+
+    # central differences of each component along its own axis; div u = 0 up to O(e^2) and f32
+    e = 1e-2
+    div = np.zeros(len(centres))
+    for axis in range(3):
+        step = np.zeros(3)
+        step[axis] = e
+        plus = net_forces([noise], pos=centres + step)[:, axis]
+        minus = net_forces([noise], pos=centres - step)[:, axis]
+        div += (plus - minus) / (2 * e)
+    gradient_scale = 1.5 * 2 * math.pi / 2.0  # |u| / eddy size
+    assert np.max(np.abs(div)) < 2e-3 * gradient_scale
+
+
+def test_curl_noise_depends_only_on_its_seed():
+    at = [[0.3, -1.2, 2.5], [4.0, 0.1, -0.7]]
+    a = net_forces([fx.CurlNoise(seed=1)], pos=at)
+    b = net_forces([fx.CurlNoise(seed=1)], pos=at)
+    c = net_forces([fx.CurlNoise(seed=2)], pos=at)
+    np.testing.assert_array_equal(a, b)
+    assert np.max(np.abs(a - c)) > 1e-3
+
+
+def test_plane_wall_pushes_out_only_when_inside():
+    # d = (x - p) . n = -0.01 m, v . n = -1 m/s: f = (-k d - c v.n) n = (100 * 0.01 + 2 * 1) n = 3 n
+    wall = fx.PlaneWall(point=(0, 1, 0), normal=(0, 1, 0), stiffness=100.0, damping=2.0)
+    f = net_forces([wall], pos=[[0, 0.99, 0], [0, 1.5, 0]], vel=[[0, -1, 0], [0, -1, 0]])
+    np.testing.assert_allclose(f, [[0, 3, 0], [0, 0, 0]], **F32)
+
+
+def test_sphere_penalty_outside_and_inside():
+    # outside mode: x at distance 0.5 from c, R = 1 -> d = -0.5, n = +x: f = 10 * 0.5 n = (5, 0, 0)
+    ball = fx.SpherePenalty(center=(0, 0, 0), radius=1.0, stiffness=10.0)
+    f = net_forces([ball], pos=[[0.5, 0, 0], [2, 0, 0]])
+    np.testing.assert_allclose(f, [[5, 0, 0], [0, 0, 0]], **F32)
+    # inside mode: x at distance 3 from c, R = 2 -> d = -1, n = -x: f = 10 * 1 * n = (-10, 0, 0)
+    shell = fx.SpherePenalty(center=(0, 0, 0), radius=2.0, stiffness=10.0, inside=True)
+    f = net_forces([shell], pos=[[3, 0, 0], [1, 0, 0]])
+    np.testing.assert_allclose(f, [[-10, 0, 0], [0, 0, 0]], **F32)
+
+
+def test_sphere_penalty_at_its_centre_is_finite():
+    f = net_forces([fx.SpherePenalty(radius=1.0, stiffness=10.0)], pos=[[0, 0, 0]])
+    np.testing.assert_allclose(f, [[0, 10, 0]], **F32)
+
+
+def test_attractor_pulls_toward_its_centre():
+    # r = c - x = (-3, 4, 0), |r|^2 = 25, eps = 0: a = G r / 125; with eps = 1e-3 the change is < 1e-7
+    attractor = fx.Attractor(center=(0, 4, 0), strength=250.0, softening=1e-3)
+    f = net_forces([attractor], pos=[[3, 0, 0]])
+    np.testing.assert_allclose(f, [[-6, 8, 0]], rtol=1e-5)
+    repeller = fx.Attractor(center=(0, 4, 0), strength=-250.0, softening=1e-3)
+    np.testing.assert_allclose(net_forces([repeller], pos=[[3, 0, 0]]), [[6, -8, 0]], rtol=1e-5)
+
+
+def test_stretched_spring_pulls_ends_together_compressed_pushes_apart():
+    stretched = net_forces([fx.Springs([(0, 1)], rest=1.0, ks=3.0)], pos=[[0, 0, 0], [0, 2, 0]])
+    np.testing.assert_allclose(stretched, [[0, 3, 0], [0, -3, 0]], **F32)
+    compressed = net_forces([fx.Springs([(0, 1)], rest=1.0, ks=3.0)], pos=[[0, 0, 0], [0, 0.5, 0]])
+    np.testing.assert_allclose(compressed, [[0, -1.5, 0], [0, 1.5, 0]], **F32)
+
+
+def test_spring_dashpot_acts_along_the_spring_only():
+    # d = (-1, 0, 0); dv = v0 - v1 = (-2, 5, 0): dv . d = 2, f0 = -kd 2 d = (2 kd, 0, 0) with kd = 0.5
+    springs = fx.Springs([(0, 1)], rest=1.0, ks=7.0, kd=0.5)
+    f = net_forces([springs], pos=[[0, 0, 0], [1, 0, 0]], vel=[[-1, 5, 0], [1, 0, 0]])
+    np.testing.assert_allclose(f, [[1, 0, 0], [-1, 0, 0]], **F32)
+
+
+def test_zero_rest_length_spring_is_minus_k_dx():
+    springs = fx.Springs([(0, 1)], rest=0.0, ks=2.0)
+    f = net_forces([springs], pos=[[1, 2, 3], [0, 0, 0]])
+    np.testing.assert_allclose(f, [[-2, -4, -6], [2, 4, 6]], **F32)
+
+
+def test_coincident_spring_ends_give_zero_force_not_nan():
+    springs = fx.Springs([(0, 1), (2, 3)], rest=[1.0, 0.0], ks=5.0, kd=1.0)
+    f = net_forces([springs], pos=[[1, 1, 1]] * 4, vel=[[0, 1, 0], [0, 0, 0], [1, 0, 0], [0, 0, 0]])
+    np.testing.assert_array_equal(f, np.zeros((4, 3)))
+
+
+def test_per_spring_parameters():
+    springs = fx.Springs([(0, 1), (1, 2)], rest=[1.0, 2.0], ks=[1.0, 10.0])
+    f = net_forces([springs], pos=[[0, 0, 0], [3, 0, 0], [6, 0, 0]])
+    # spring 0: stretch 2, pulls 0 toward +x by 2; spring 1: stretch 1, ks 10 pulls 1 toward +x by 10
+    np.testing.assert_allclose(f, [[2, 0, 0], [-2 + 10, 0, 0], [-10, 0, 0]], **F32)
+
+
+def test_forces_add_up():
+    forces = [fx.Gravity((0, -10, 0)), fx.Drag(1.0), fx.Constant(force=(1, 0, 0))]
+    f = net_forces(forces, pos=[[0, 0, 0]], vel=[[0, -2, 0]], mass=2.0)
+    np.testing.assert_allclose(f, [[1, -20 + 2, 0]], **F32)

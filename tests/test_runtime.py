@@ -1,0 +1,60 @@
+"""fx.init: the one ti.init, idempotent, refusing conflicting settings; nothing happens at import."""
+
+import subprocess
+import sys
+
+import pytest
+
+import fx
+
+
+def run_python(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
+def test_init_is_idempotent_for_the_same_settings(runtime):
+    assert fx.init(arch="cpu", precision="f32", seed=0) is runtime
+    assert runtime.backend in ("x64", "arm64")
+
+
+def test_init_with_other_settings_is_refused(runtime):
+    with pytest.raises(fx.RuntimeConfigError, match=r"already initialised with arch='cpu'.*cannot switch to .*precision='f64'"):
+        fx.init(precision="f64")
+    with pytest.raises(fx.RuntimeConfigError, match=r"threads=2"):
+        fx.init(threads=2)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(arch="tpu"), r"arch='tpu' is not supported; use one of cpu, gpu"),
+        (dict(precision="f16"), r"precision='f16' is not supported; use one of f32, f64"),
+        (dict(threads=0), r"threads=0 is not allowed; use a positive integer or None"),
+        (dict(seed=-1), r"seed=-1 is not allowed"),
+    ],
+)
+def test_init_rejects_unknown_settings(kwargs, message):
+    with pytest.raises(fx.ParameterError, match=message):
+        fx.init(**kwargs)
+
+
+def test_import_does_nothing_observable():
+    result = run_python(
+        "import fx, effects, render, fx.cli\n"
+        "import taichi as ti\n"
+        "assert fx.runtime.current() is None, 'fx.init ran at import'\n"
+        "assert ti.lang.impl.get_runtime().prog is None, 'ti.init ran at import'\n"
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout == "" and result.stderr == ""
+
+
+def test_init_prints_nothing_on_cpu_and_says_which_backend_a_gpu_request_got():
+    cpu = run_python("import fx; fx.init(threads=1); print(fx.runtime.current().backend)")
+    assert cpu.returncode == 0, cpu.stderr
+    assert cpu.stdout.strip() in ("x64", "arm64") and cpu.stderr == ""
+
+    gpu = run_python("import fx; print(fx.init(arch='gpu').backend)")
+    assert gpu.returncode == 0, gpu.stderr
+    backend = gpu.stdout.strip()
+    assert f"fx: running on {backend}" in gpu.stderr
