@@ -17,7 +17,7 @@ def _parser() -> argparse.ArgumentParser:
     commands.add_parser("list", help="list the effect presets, one per line")
     bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
     bench.add_argument("--particles", type=int, default=1_000_000, help="particle count (default 1e6)")
-    bench.add_argument("--repeats", type=int, default=7, help="timed runs per variant (default 7)")
+    bench.add_argument("--repeats", type=int, default=15, help="timed runs per variant (default 15)")
     return parser
 
 
