@@ -13,9 +13,9 @@ from fx.errors import (  # noqa: E402
     CapacityError, FxError, NumericalError, OutputError, ParameterError, RuntimeConfigError, StabilityError,
 )
 from fx.forces import (  # noqa: E402
-    Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, Rates, SpherePenalty, Springs, Vortex, Wind,
+    Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, Rates, SpherePenalty, Springs, Vortex, Wind,
 )
-from fx.integrators import Euler, SymplecticEuler  # noqa: E402
+from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
 from fx.runtime import init  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
 from fx.state import Particles  # noqa: E402
@@ -23,7 +23,7 @@ from fx.state import Particles  # noqa: E402
 __version__ = "0.1.0"
 
 __all__ = [
-    "Attractor", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
+    "Advect", "Attractor", "Exponential", "Midpoint", "RK4", "XPBD", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "Rates",
     "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
     "Vortex", "Wind", "init",

@@ -73,7 +73,7 @@ class _HandKernel:
                 self.v[i] = v
                 self.x[i] += H * v
                 self.age[i] += H
-                if self.age[i] >= self.life[i]:
+                if self.age[i] + 0.5 * H >= self.life[i]:
                     self.alive[i] = ti.u8(0)
 
 
@@ -97,7 +97,7 @@ class _NumpyStep:
         self.v[live] = v
         self.x[live] += np.float32(H) * v
         self.age[live] += np.float32(H)
-        self.alive &= self.age < self.life
+        self.alive &= self.age + np.float32(0.5 * H) < self.life
 
 
 def _time_interleaved(variants: dict, repeats: int) -> dict:
@@ -173,8 +173,12 @@ def main(argv=None) -> int:
         if getattr(args, name) < 1:
             print(f"fx bench: error: --{name}={getattr(args, name)} is not allowed; use an integer >= 1", file=sys.stderr)
             return 2
-    fx.init(threads=args.threads)
-    bench_step(args.particles, args.steps, args.repeats)
+    try:
+        fx.init(threads=args.threads)
+        bench_step(args.particles, args.steps, args.repeats)
+    except fx.FxError as error:
+        print(f"fx bench: error: {error}", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -1,70 +1,404 @@
-"""Time integrators: how a step turns accelerations into new positions and velocities.
+"""Time integrators: how a substep of h seconds turns forces into new positions and velocities.
 
-Stepping only: an integrator owns no particle data. Every integrator works on any Simulation;
-the simulation supplies the fused acceleration of the scene's forces, a(i, x, v, t) in m/s^2.
+Stepping only: an integrator holds its settings and, once bound to a simulation, its own stage
+buffers (allocated only when chosen); never particle data. Every integrator works on any
+Simulation, through three @ti.func hooks the simulation provides:
 
-The one-stage methods below differ only in which velocity moves the position:
+    sim.acceleration(i, x, v, t)  m/s^2, all forces on slot i evaluated at (x, v, t)
+    sim.drift(i, x, v, t)         m/s, dx/dt: v, or the flow velocity for advected tracers
+    sim.commit(i, x0, v0, x, v, t, h)  store the new state (or keep x0, v0 if it is not finite)
 
-    Euler (the notes' method):  x' = x + h v,   v' = v + h a(x, v, t)
-    SymplecticEuler:            v' = v + h a(x, v, t),   x' = x + h v'
-
-(h in s.) Both are first order and cost one force evaluation per step.
+| method          | order | force evals | stability (x'' = -w^2 x - g x')                      |
+|-----------------|-------|-------------|------------------------------------------------------|
+| Euler           | 1     | 1           | none undamped; h < g/w^2 damped; h g < 2 drag         |
+| SymplecticEuler | 1     | 1           | h^2 w^2 + 2 h g < 4                                   |
+| Midpoint (RK2)  | 2     | 2           | none undamped (|R|^2 = 1 + (hw)^4/4); h g < 2 drag    |
+| RK4             | 4     | 4           | h w < 2.83 undamped; h g < 2.785 drag                 |
+| Exponential     | exact | 1           | unconditional (gravity, constant, linear drag, wind)  |
+| XPBD            | 1     | 1 + sweeps  | springs unconditional; other forces as symplectic     |
 """
 
-from __future__ import annotations
+import math
 
+import numpy as np
 import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.forces.springs import MIN_LENGTH, Springs
+from fx.stability import largest_stable_step, symplectic_euler_step
 
 
 class Integrator:
-    """Base of integrators (stepping; settings only)."""
+    """Base of integrators (stepping)."""
 
     name = "integrator"
     order = 1
-    evaluations = 1  # force evaluations per step
+    evaluations = 1  # force evaluations per substep
+    implicit_forces = ()  # force types the method treats implicitly (left out of the stability bound)
 
     def bind(self, sim) -> None:
-        """Allocate stage buffers for this simulation (none for one-stage methods)."""
+        """Check the scene suits the method and allocate stage buffers (none by default)."""
 
     def step(self, sim, h: float, t: float) -> None:
         """Advance every live particle of sim by h seconds from time t."""
-        sim.advance_one_stage(self, h, t)
+        raise NotImplementedError
+
+    def amplification(self, z):
+        """R(z) for y' = lambda y, z = h lambda (complex array)."""
+        raise NotImplementedError
+
+    def stable_step(self, omega: float, gamma: float, first_order: bool = False) -> float:
+        """Largest stable substep (s) for these rates; inf if unlimited, 0 if none."""
+        return largest_stable_step(self.amplification, omega, gamma)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
 
 @ti.data_oriented
-class Euler(Integrator):
+class OneStage(Integrator):
+    """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v')."""
+
+    def step(self, sim, h, t):
+        p = sim.particles
+        sim.accumulate_pair_forces(p.pos, p.vel)
+        self._step(sim, h, t)
+
+    @ti.kernel
+    def _step(self, sim: ti.template(), h: float, t: float):
+        p = sim.particles
+        for i in range(p.capacity):
+            if p.alive[i]:
+                x, v = p.pos[i], p.vel[i]
+                x_new, v_new = self.update(sim, i, x, v, t, h)
+                sim.commit(i, x, v, x_new, v_new, t, h)
+
+
+@ti.data_oriented
+class Euler(OneStage):
     """Explicit (forward) Euler, the method of the notes: p(t + h) = p(t) + h pdot(t).
 
-    x' = x + h v and v' = v + h a, both from the old state. Order 1, one force evaluation.
-    Stability: undamped oscillators gain energy by (1 + h^2 w^2) every step at any h (no stable
-    step); a damped spring needs h < c/k; pure drag needs h gamma < 2 (and < 1 for no sign flips).
+    x' = x + h v, v' = v + h a, both from the old state. Order 1, one force evaluation, R = 1 + z.
+    Undamped oscillators gain energy by (1 + h^2 w^2) every step at any h: no stable step.
     """
 
     name = "euler"
 
     @ti.func
-    def update(self, x, v, a, h):
-        return x + h * v, v + h * a
+    def update(self, sim, i, x, v, t, h):
+        return x + h * sim.drift(i, x, v, t), v + h * sim.acceleration(i, x, v, t)
+
+    def amplification(self, z):
+        return 1.0 + z
 
 
 @ti.data_oriented
-class SymplecticEuler(Integrator):
-    """Symplectic (semi-implicit) Euler: v' = v + h a, then x' = x + h v'.
+class SymplecticEuler(OneStage):
+    """Symplectic (semi-implicit) Euler: v' = v + h a(x, v), then x' = x + h v'.
 
-    Order 1, one force evaluation. Stability: h w < 2 undamped, h^2 w^2 + 2 h gamma < 4 with
-    damping, h gamma < 2 for pure drag. Energy oscillates within ~h w / 2 and does not drift.
-    Under constant g: v_n = v0 + n g h, x_n = x0 + n h v0 + g h^2 n (n + 1) / 2.
+    Order 1, one force evaluation. Stable for h^2 w^2 + 2 h g < 4 (h w < 2 undamped, h g < 2
+    drag); energy oscillates within ~h w / 2 and does not drift. Under constant g:
+    v_n = v0 + n g h, x_n = x0 + n h v0 + g h^2 n (n + 1) / 2 (a y error of -g h t / 2).
+    For advected tracers (x' = u(x)) it is plain Euler.
     """
 
     name = "symplectic_euler"
 
     @ti.func
-    def update(self, x, v, a, h):
-        v_new = v + h * a
-        return x + h * v_new, v_new
+    def update(self, sim, i, x, v, t, h):
+        v_new = v + h * sim.acceleration(i, x, v, t)
+        return x + h * sim.drift(i, x, v_new, t), v_new
+
+    def amplification(self, z):
+        return 1.0 + z  # used for advected tracers only
+
+    def stable_step(self, omega, gamma, first_order=False):
+        if first_order:
+            return super().stable_step(omega, gamma)
+        return symplectic_euler_step(omega, gamma)
 
 
-INTEGRATORS = {cls.name: cls for cls in (Euler, SymplecticEuler)}
+@ti.data_oriented
+class Exponential(OneStage):
+    """The exact update for a = A - k v (constant acceleration plus linear drag and wind).
+
+    With z = k h, e = exp(-z), phi1 = (1 - e) / z, phi2 = (z - 1 + e) / z^2 (Taylor series for
+    z < 0.1, where the closed forms cancel):
+        v' = e v + h phi1 A,     x' = x + h phi1 v + h^2 phi2 A
+    Exact at any h, including h k > 2 where explicit methods diverge; unconditionally stable;
+    one evaluation (each force's @ti.func affine(i, t) -> (A or F, k or c)). Gusting wind is
+    sampled at mid-step, so a time-varying w(t) is integrated to second order.
+    Scenes with other forces (springs, flow and force fields, quadratic drag) are refused.
+    """
+
+    name = "exponential"
+    order = math.inf
+
+    def bind(self, sim):
+        unsupported = [repr(f) for f in sim.force_list if not getattr(f, "affine_exact", False)]
+        if unsupported or sim.advection is not None:
+            names = ", ".join(unsupported + ([repr(sim.advection)] if sim.advection is not None else []))
+            raise ParameterError(
+                f"integrator=Exponential is exact only for Gravity, Constant, linear Drag and Wind; "
+                f"this scene also has {names}; use RK4, SymplecticEuler or XPBD"
+            )
+
+    @ti.func
+    def update(self, sim, i, x, v, t, h):
+        accel, rate = sim.affine(i, t + 0.5 * h)
+        z = rate * h
+        e = ti.exp(-z)
+        phi1 = 0.0
+        phi2 = 0.0
+        if z < 0.1:
+            # sum_k (-z)^k / (k + 1)!  and  sum_k (-z)^k / (k + 2)!, k = 0..6 (error < z^7 / 8!)
+            term1 = 1.0
+            term2 = 0.5
+            for k in ti.static(range(7)):
+                phi1 += term1
+                phi2 += term2
+                term1 *= -z / (k + 2)
+                term2 *= -z / (k + 3)
+        else:
+            phi1 = (1.0 - e) / z
+            phi2 = (z - 1.0 + e) / (z * z)
+        return x + h * phi1 * v + h * h * phi2 * accel, e * v + h * phi1 * accel
+
+    def stable_step(self, omega, gamma, first_order=False):
+        return math.inf
+
+
+@ti.data_oriented
+class ExplicitRK(Integrator):
+    """An explicit Runge-Kutta method whose stages each use only the one before:
+    stage s is evaluated at y0 + h a[s-1] k[s-1], and y' = y0 + h sum_s b[s] k[s].
+
+    Two stage buffers (position and velocity at the stage) plus two accumulators when more than
+    the last weight is non-zero; allocated only when the method is bound to a simulation.
+    """
+
+    def __init__(self, a, b, c):
+        self.a, self.b, self.c = tuple(a), tuple(b), tuple(c)
+        self.evaluations = len(self.b)
+        self._accumulate = any(w != 0.0 for w in self.b[:-1])
+
+    def bind(self, sim):
+        p = sim.particles
+        self.stage_x = ti.Vector.field(3, p.real, p.capacity)
+        self.stage_v = ti.Vector.field(3, p.real, p.capacity)
+        if self._accumulate:
+            self.sum_x = ti.Vector.field(3, p.real, p.capacity)
+            self.sum_v = ti.Vector.field(3, p.real, p.capacity)
+
+    def step(self, sim, h, t):
+        p = sim.particles
+        for s in range(self.evaluations):
+            if s == 0:
+                sim.accumulate_pair_forces(p.pos, p.vel)
+            else:
+                sim.accumulate_pair_forces(self.stage_x, self.stage_v)
+            self._stage(sim, s, h, t)
+
+    @ti.kernel
+    def _stage(self, sim: ti.template(), s: ti.template(), h: float, t: float):
+        p = sim.particles
+        last = ti.static(s == len(self.b) - 1)
+        for i in range(p.capacity):
+            if p.alive[i]:
+                x0, v0 = p.pos[i], p.vel[i]
+                xs, vs = x0, v0
+                if ti.static(s > 0):
+                    xs, vs = self.stage_x[i], self.stage_v[i]
+                ts = t + self.c[s] * h
+                kx = sim.drift(i, xs, vs, ts)
+                kv = sim.acceleration(i, xs, vs, ts)
+                if ti.static(self._accumulate):
+                    if ti.static(s == 0):
+                        self.sum_x[i] = self.b[s] * kx
+                        self.sum_v[i] = self.b[s] * kv
+                    elif ti.static(not last):
+                        self.sum_x[i] += self.b[s] * kx
+                        self.sum_v[i] += self.b[s] * kv
+                if ti.static(last):
+                    dx = self.b[s] * kx
+                    dv = self.b[s] * kv
+                    if ti.static(self._accumulate):
+                        dx += self.sum_x[i]
+                        dv += self.sum_v[i]
+                    sim.commit(i, x0, v0, x0 + h * dx, v0 + h * dv, t, h)
+                else:
+                    self.stage_x[i] = x0 + (h * self.a[s]) * kx
+                    self.stage_v[i] = v0 + (h * self.a[s]) * kv
+
+    def amplification(self, z):
+        stage = np.ones_like(z)
+        total = np.zeros_like(z)
+        for s, weight in enumerate(self.b):
+            k = z * stage
+            total = total + weight * k
+            if s < len(self.a):
+                stage = 1.0 + self.a[s] * k
+        return 1.0 + total
+
+
+@ti.data_oriented
+class Midpoint(ExplicitRK):
+    """The explicit midpoint method (RK2): k1 = f(y), k2 = f(y + h/2 k1), y' = y + h k2.
+
+    Order 2, two force evaluations. R = 1 + z + z^2/2: on an undamped oscillator |R|^2 =
+    1 + (h w)^4 / 4 > 1, so energy grows slowly at any h; with damping g it is stable for
+    (h w)^3 / 4 < g / w roughly; h g < 2 for pure drag. Good for flow fields (a vortex tracer
+    keeps its radius within 10 % over 50 turns at 30 fps, where Euler spirals out 600-fold).
+    """
+
+    name = "midpoint"
+    order = 2
+
+    def __init__(self):
+        super().__init__(a=(0.5,), b=(0.0, 1.0), c=(0.0, 0.5))
+
+    def __repr__(self):
+        return "Midpoint()"
+
+
+@ti.data_oriented
+class RK4(ExplicitRK):
+    """The classic fourth-order Runge-Kutta method.
+
+    Order 4, four force evaluations. Stable for h w < 2 sqrt(2) = 2.83 on an undamped oscillator
+    (slightly dissipative there) and h g < 2.785 for drag. At equal force evaluations it beats
+    the first-order methods by orders of magnitude on smooth forces (not on contact).
+    """
+
+    name = "rk4"
+    order = 4
+
+    def __init__(self):
+        super().__init__(a=(0.5, 0.5, 1.0), b=(1 / 6, 1 / 3, 1 / 3, 1 / 6), c=(0.0, 0.5, 0.5, 1.0))
+
+    def __repr__(self):
+        return "RK4()"
+
+
+@ti.data_oriented
+class XPBD(Integrator):
+    """Extended position-based dynamics for stiff springs (Macklin, Mueller, Chentanez 2016).
+
+    Each substep: a symplectic-Euler predictor under every force but the springs, then
+    `iterations` Gauss-Seidel sweeps projecting each spring as a compliant distance constraint,
+    then v = (x - x_prev) / h. For spring s with C = |dx| - r, n = dx / |dx|,
+    compliance alpha~ = 1 / (ks h^2) and damping gamma = kd / (ks h) (Macklin eq. 26):
+
+        dlambda = (-C - alpha~ lambda - gamma n . (dx_i - dx_j)) / ((1 + gamma)(w_i + w_j) + alpha~)
+        x_i += w_i dlambda n,   x_j -= w_j dlambda n,   lambda += dlambda
+
+    (w = 1/m, dx_i = x_i - x_i_prev). The sweep visits springs colour by colour (a greedy graph
+    colouring: no two springs of a colour share a particle), so each colour runs in parallel
+    without atomics and the result does not depend on the thread count.
+    Order 1. Springs are unconditionally stable (they are implicit); the other forces keep the
+    symplectic Euler bound. With many small substeps and one iteration it converges to the
+    elastic answer ("Small Steps", Macklin et al. 2019); with few substeps it is stiffer and damped.
+    """
+
+    name = "xpbd"
+    implicit_forces = (Springs,)
+
+    def __init__(self, iterations: int = 1):
+        self.iterations = validate.integer("iterations", iterations, low=1)
+
+    def __repr__(self):
+        return f"XPBD(iterations={self.iterations})"
+
+    def bind(self, sim):
+        springs = [f for f in sim.force_list if isinstance(f, Springs)]
+        p = sim.particles
+        self.springs = springs
+        self.prev_x = ti.Vector.field(3, p.real, p.capacity)
+        self.prev_v = ti.Vector.field(3, p.real, p.capacity)
+        self.colours = []  # per Springs: (lambda field, order field, [(start, end) per colour])
+        for force in springs:
+            order, spans = _colour_springs(force._slots)
+            lam = ti.field(p.real, force.count)
+            order_field = ti.field(ti.i32, force.count)
+            order_field.from_numpy(order)
+            self.colours.append((lam, order_field, spans))
+
+    def step(self, sim, h, t):
+        self._predict(sim, h, t)
+        for force, (lam, order, spans) in zip(self.springs, self.colours):
+            lam.fill(0.0)
+        for _ in range(self.iterations):
+            for force, (lam, order, spans) in zip(self.springs, self.colours):
+                for start, end in spans:
+                    self._project(sim.particles, force, lam, order, start, end, h)
+        self._finish(sim, h, t)
+
+    @ti.kernel
+    def _predict(self, sim: ti.template(), h: float, t: float):
+        p = sim.particles
+        for i in range(p.capacity):
+            if p.alive[i]:
+                x, v = p.pos[i], p.vel[i]
+                self.prev_x[i], self.prev_v[i] = x, v
+                v_new = v + h * sim.acceleration(i, x, v, t)
+                p.vel[i] = v_new
+                p.pos[i] = x + h * sim.drift(i, x, v_new, t)
+
+    @ti.kernel
+    def _project(self, p: ti.template(), force: ti.template(), lam: ti.template(), order: ti.template(),
+                 start: ti.i32, end: ti.i32, h: float):
+        for k in range(start, end):
+            s = order[k]
+            i, j = force.end_a[s], force.end_b[s]
+            wi, wj = p.inv_mass[i], p.inv_mass[j]
+            dx = p.pos[i] - p.pos[j]
+            length = dx.norm()
+            if force.active(s) and wi + wj > 0.0 and length > MIN_LENGTH:
+                n = dx / length
+                ks = force.stiffness_ks[s]
+                alpha = 1.0 / (ks * h * h)
+                gamma = force.damping_kd[s] / (ks * h)
+                moved = (p.pos[i] - self.prev_x[i]) - (p.pos[j] - self.prev_x[j])
+                c = length - force.rest_length[s]
+                dlam = (-c - alpha * lam[s] - gamma * n.dot(moved)) / ((1.0 + gamma) * (wi + wj) + alpha)
+                p.pos[i] += wi * dlam * n
+                p.pos[j] -= wj * dlam * n
+                lam[s] += dlam
+
+    @ti.kernel
+    def _finish(self, sim: ti.template(), h: float, t: float):
+        p = sim.particles
+        for i in range(p.capacity):
+            if p.alive[i]:
+                x = p.pos[i]
+                sim.commit(i, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h)
+
+    def stable_step(self, omega, gamma, first_order=False):
+        return SymplecticEuler().stable_step(omega, gamma, first_order)
+
+
+def _colour_springs(slots: np.ndarray):
+    """Greedy colouring of springs (rows of slot pairs) so no two of a colour share a particle.
+
+    Returns the spring indices sorted by colour (then index) and the (start, end) span of each
+    colour. A chain gets 2 colours; a node of degree d forces at least d.
+    """
+    colour_of = np.empty(len(slots), dtype=np.int64)
+    used: dict[int, set] = {}
+    for s, (i, j) in enumerate(slots.tolist()):
+        taken = used.get(i, set()) | used.get(j, set())
+        colour = 0
+        while colour in taken:
+            colour += 1
+        colour_of[s] = colour
+        used.setdefault(i, set()).add(colour)
+        used.setdefault(j, set()).add(colour)
+    order = np.lexsort((np.arange(len(slots)), colour_of)).astype(np.int32)
+    counts = np.bincount(colour_of)
+    ends = np.cumsum(counts)
+    spans = [(int(e - c), int(e)) for c, e in zip(counts, ends)]
+    return order, spans
+
+
+INTEGRATORS = {cls.name: cls for cls in (Euler, SymplecticEuler, Midpoint, RK4, Exponential, XPBD)}

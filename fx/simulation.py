@@ -1,58 +1,93 @@
 """Simulation: the step recipe that advances a particle pool under a scene's forces.
 
 Stepping only: it owns no particle data (that is fx.Particles) and no force parameters (those
-are the force objects). Each step of dt seconds is `substeps` substeps of h = dt / substeps:
+are the force objects). Each step of dt seconds is S substeps of h = dt / S, and each substep is
 
-    accumulate N-ary forces (springs) from the state at the start of the substep
-    -> one fused kernel per particle: local accelerations + N-ary force / m, integrate, age, retire
+    integrator stages: gather N-ary forces (springs) -> fused per-particle kernel of the local
+    forces and the update -> commit: NaN/Inf sentinel, store, age, retire
+    -> rotation (particles that tumble)
 
-Positions and velocities are updated in place: safe because every N-ary force was gathered into
-its own buffer before the fused kernel runs, and local forces read only their own particle.
+then, once per step (frame), the sentinel is read. S is chosen from the stability bound
+(substeps="auto") or fixed by the user, who then gets StabilityError beyond the bound.
+
+Positions and velocities are updated in place: safe because N-ary forces are gathered into their
+own buffer before each stage kernel runs, multi-stage methods keep their stages in their own
+buffers, and local forces read only their own particle.
 """
 
+import math
+import warnings
 
 import numpy as np
 import taichi as ti
 
-from fx import validate
-from fx.errors import ParameterError
-from fx.forces.base import Force
+from fx import snapshot as snapshots
+from fx import stability, validate
+from fx.errors import NumericalError, ParameterError, StabilityError
+from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
 from fx.state import Particles
+
+_FIELD_NAMES = {1: "pos", 2: "vel", 3: "pos and vel"}
 
 
 @ti.data_oriented
 class Simulation:
-    """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping)."""
+    """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping).
+
+    substeps: "auto" (the fewest per dt that are stable with a 10 % margin) or a fixed count;
+    a fixed count beyond the stability bound raises StabilityError unless allow_unstable=True
+    (then it warns). rotation: an fx.Rotation for pools with orientation and angvel columns.
+    """
 
     def __init__(self, particles: Particles, forces=(), integrator: Integrator | None = None,
-                 dt: float = 1.0 / 30.0, substeps: int = 1):
+                 dt: float = 1.0 / 30.0, substeps="auto", allow_unstable: bool = False, rotation=None):
         if not isinstance(particles, Particles):
             raise ParameterError(f"particles={particles!r} is not allowed; pass an fx.Particles pool")
+        if isinstance(forces, Force) or not isinstance(forces, (list, tuple)):
+            raise ParameterError(f"forces={forces!r} is not allowed; pass a list of forces, e.g. [fx.Gravity()]")
         forces = list(forces)
         for k, force in enumerate(forces):
             if not isinstance(force, Force):
                 raise ParameterError(f"forces[{k}]={force!r} is not a force; use fx.Gravity, fx.Drag, fx.Springs, ...")
         integrator = SymplecticEuler() if integrator is None else integrator
         if not isinstance(integrator, Integrator):
-            raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.SymplecticEuler(), ...")
+            raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.SymplecticEuler(), fx.RK4(), ...")
         self.dt = validate.scalar("dt", dt, low=0.0, low_open=True)
-        self.substeps = validate.integer("substeps", substeps, low=1)
+        self.auto_substeps = substeps == "auto"
+        self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
+        self.allow_unstable = bool(allow_unstable)
         self.particles = particles
-        self.force_list = tuple(forces)
         self.integrator = integrator
         self.steps_done = 0
 
-        self._accel_terms = tuple(f for f in forces if f.local and f.returns_acceleration)
-        self._force_terms = tuple(f for f in forces if f.local and not f.returns_acceleration)
-        self._pair_forces = tuple(f for f in forces if not f.local)
+        advection = [f for f in forces if f.advects]
+        if len(advection) > 1:
+            raise ParameterError(f"forces has {len(advection)} Advect entries; allowed: at most one per scene")
+        self.advection = advection[0] if advection else None
+        self._advected = self.advection is not None  # a plain bool for ti.static
+        self.force_list = tuple(f for f in forces if not f.advects)
+        local = [f for f in self.force_list if f.local]
+        self._accel_terms = tuple(f for f in local if f.returns_acceleration)
+        self._force_terms = tuple(f for f in local if not f.returns_acceleration)
+        self._pair_forces = tuple(f for f in self.force_list if not f.local)
+        self._explicit_pairs = tuple(f for f in self._pair_forces if not isinstance(f, integrator.implicit_forces))
         for force in self._pair_forces:
             force.bind(particles)
-        self._has_pairs = bool(self._pair_forces)
-        # the N-ary force buffer (N per slot); a 1-slot dummy keeps kernels compilable without springs
-        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._has_pairs else 1)
+        # the N-ary force buffer (N per slot); a 1-slot stand-in keeps kernels compilable without springs
+        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
         self._net_force = None
+        # NaN/Inf sentinel: how many particles went non-finite, and the smallest (id * 4 + field code)
+        self._bad_count = ti.field(ti.i32, ())
+        self._bad_key = ti.field(ti.i64, ())
+        self._reset_sentinel()
+        self.rotation = rotation
+        if rotation is not None:
+            rotation.bind(self)
         integrator.bind(self)
+        self._stability_version = None
+        self._report = None
+        self._check_stability()
 
     @property
     def time(self) -> float:
@@ -61,24 +96,82 @@ class Simulation:
 
     # ------------------------------------------------------------------ the step recipe
     def step(self) -> None:
-        """Advance by dt: `substeps` substeps of dt / substeps."""
+        """Advance by dt: `substeps` substeps of dt / substeps; then check the state is finite."""
+        if self._stability_version != self.particles.version:
+            self._check_stability()
         h = self.dt / self.substeps
         for k in range(self.substeps):
             t = self.time + k * h
             self.integrator.step(self, h, t)
+            if self.rotation is not None:
+                self.rotation.step(self, h, t)
         self.steps_done += 1
+        self._check_finite()
 
     def run(self, steps: int) -> None:
         """Advance by `steps` x dt."""
         for _ in range(validate.integer("steps", steps, low=0)):
             self.step()
 
+    # ------------------------------------------------------------------ stability
+    def _rates(self):
+        """(combined Rates, [(force, Rates)]) of the forces the integrator treats explicitly."""
+        explicit = [f for f in self.force_list if not isinstance(f, self.integrator.implicit_forces)]
+        if self.advection is not None:
+            explicit = [self.advection]  # tracers ignore every other force
+        each = [(f, f.stiffness(self.particles)) for f in explicit]
+        total = Rates()
+        for _, rates in each:
+            total = total + rates
+        return total, each
+
+    def _check_stability(self) -> None:
+        total, each = self._rates()
+        first_order = self.advection is not None
+        bound = self.integrator.stable_step(total.omega, total.gamma, first_order)
+        limiting, smallest = None, math.inf
+        for force, rates in each:
+            own = self.integrator.stable_step(rates.omega, rates.gamma, first_order)
+            if own < smallest:
+                limiting, smallest = force, own
+        if self.auto_substeps:
+            if bound == 0.0:
+                raise StabilityError(
+                    f"{self.integrator.name} has no stable step for this scene (omega {total.omega:.4g} rad/s, "
+                    f"gamma {total.gamma:.4g} 1/s, set by {limiting!r}); use SymplecticEuler, RK4 or XPBD, "
+                    f"or fix substeps with allow_unstable=True"
+                )
+            self.substeps = stability.auto_substeps(self.dt, bound)
+        self._report = stability.StabilityReport(
+            integrator=self.integrator.name, omega=total.omega, gamma=total.gamma, bound=bound,
+            limiting_force=None if limiting is None or math.isinf(smallest) else repr(limiting),
+            dt=self.dt, substeps=self.substeps, auto=self.auto_substeps,
+        )
+        self._stability_version = self.particles.version
+        if not self._report.stable:
+            message = (
+                f"substep {self._report.step:.4g} s (dt={self.dt:.4g} s / substeps={self.substeps}) exceeds the "
+                f"{self.integrator.name} stability bound {bound:.4g} s set by {self._report.limiting_force}; "
+                f"use substeps >= {stability.auto_substeps(self.dt, bound) if bound > 0 else 'any (none is stable)'}, "
+                f"substeps='auto', or another integrator"
+            )
+            if not self.allow_unstable:
+                raise StabilityError(message)
+            warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+    def stability(self) -> stability.StabilityReport:
+        """The stability bound, the substeps in use and the force that set the bound."""
+        if self._stability_version != self.particles.version:
+            self._check_stability()
+        return self._report
+
     # ------------------------------------------------------------------ force evaluation
-    def accumulate_pair_forces(self, x, v) -> None:
-        """Fill pair_force (N per slot) with the N-ary forces at positions x, velocities v."""
-        if self._has_pairs:
+    def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
+        """Fill pair_force (N per slot) with the explicit N-ary forces (or all) at (x, v)."""
+        forces = self._pair_forces if everything else self._explicit_pairs
+        if forces:
             self.pair_force.fill(0.0)
-            for force in self._pair_forces:
+            for force in forces:
                 force.accumulate(x, v, self.pair_force)
 
     @ti.func
@@ -90,37 +183,92 @@ class Simulation:
             accel += self._accel_terms[k].accel(i, x, v, t)
         for k in ti.static(range(len(self._force_terms))):
             force += self._force_terms[k].force(i, x, v, t)
-        if ti.static(self._has_pairs):
-            force += self.pair_force[i]
         return accel, force
 
     @ti.func
     def acceleration(self, i, x, v, t):
-        """Net acceleration (m/s^2) of slot i at (x, v, t); zero for pinned particles."""
+        """Net acceleration (m/s^2) of slot i at (x, v, t) under the explicit forces; 0 if pinned."""
         accel, force = self.local_terms(i, x, v, t)
+        if ti.static(self._explicit_pairs):
+            force += self.pair_force[i]
         inv_m = self.particles.inv_mass[i]
         a = ti.Vector([0.0, 0.0, 0.0])
         if inv_m > 0.0:
             a = accel + inv_m * force
         return a
 
-    # ------------------------------------------------------------------ one-stage methods
-    def advance_one_stage(self, integrator, h: float, t: float) -> None:
-        """One substep of a one-stage integrator (it provides @ti.func update(x, v, a, h))."""
-        p = self.particles
-        self.accumulate_pair_forces(p.pos, p.vel)
-        self._advance(integrator, h, t)
+    @ti.func
+    def affine(self, i, t):
+        """(A m/s^2, k 1/s) with acceleration = A - k v on slot i (Exponential's view); 0 if pinned."""
+        accel = ti.Vector([0.0, 0.0, 0.0])
+        rate = 0.0
+        force = ti.Vector([0.0, 0.0, 0.0])
+        damping = 0.0
+        for k in ti.static(range(len(self._accel_terms))):
+            a, r = self._accel_terms[k].affine(i, t)
+            accel += a
+            rate += r
+        for k in ti.static(range(len(self._force_terms))):
+            f, c = self._force_terms[k].affine(i, t)
+            force += f
+            damping += c
+        inv_m = self.particles.inv_mass[i]
+        total_accel = ti.Vector([0.0, 0.0, 0.0])
+        total_rate = 0.0
+        if inv_m > 0.0:
+            total_accel = accel + inv_m * force
+            total_rate = rate + inv_m * damping
+        return total_accel, total_rate
 
-    @ti.kernel
-    def _advance(self, integrator: ti.template(), h: float, t: float):
+    @ti.func
+    def drift(self, i, x, v, t):
+        """dx/dt of slot i (m/s): its velocity, or the flow velocity for advected tracers."""
+        dxdt = v
+        if ti.static(self._advected):
+            dxdt = self.advection.velocity(x, t)
+        return dxdt
+
+    @ti.func
+    def commit(self, i, x_old, v_old, x_new, v_new, t, h):
+        """Store slot i's new state, or keep the old one and tell the sentinel if it is not finite;
+        then age the particle by h and retire it at the end of the substep nearest its life
+        (age + h/2 >= life), so a life of 1 s at 60 fps lasts exactly 60 steps although the
+        float sum of 60 x (1/60) falls short of 1."""
         p = self.particles
-        for i in range(p.capacity):
-            if p.alive[i]:
-                x, v = p.pos[i], p.vel[i]
-                p.pos[i], p.vel[i] = integrator.update(x, v, self.acceleration(i, x, v, t), h)
-                p.age[i] += h
-                if p.age[i] >= p.life[i]:
-                    p.alive[i] = ti.u8(0)
+        if ti.static(self._advected):
+            v_new = self.advection.velocity(x_new, t + h)
+        bad_x = ti.math.isnan(x_new).any() or ti.math.isinf(x_new).any()
+        bad_v = ti.math.isnan(v_new).any() or ti.math.isinf(v_new).any()
+        if bad_x or bad_v:
+            code = ti.cast(1 if bad_x else 0, ti.i64) + ti.cast(2 if bad_v else 0, ti.i64)
+            ti.atomic_add(self._bad_count[None], 1)
+            ti.atomic_min(self._bad_key[None], p.id[i] * 4 + code)
+            p.pos[i] = x_old
+            p.vel[i] = v_old
+        else:
+            p.pos[i] = x_new
+            p.vel[i] = v_new
+        p.age[i] += h
+        if p.age[i] + 0.5 * h >= p.life[i]:
+            p.alive[i] = ti.u8(0)
+
+    # ------------------------------------------------------------------ the sentinel
+    def _reset_sentinel(self) -> None:
+        self._bad_count[None] = 0
+        self._bad_key[None] = np.iinfo(np.int64).max
+
+    def _check_finite(self) -> None:
+        count = int(self._bad_count[None])
+        if count == 0:
+            return
+        key = int(self._bad_key[None])
+        self._reset_sentinel()
+        raise NumericalError(
+            f"frame {self.steps_done}: particle id {key // 4} got a non-finite {_FIELD_NAMES[key % 4]} "
+            f"({count} particle-substeps in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
+            f"substeps={self.substeps}; those particles keep their last finite values. "
+            f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
+        )
 
     # ------------------------------------------------------------------ inspection
     def state(self) -> dict:
@@ -131,12 +279,12 @@ class Simulation:
         """(n, 3) N: the net force on each live particle now (ordered by id), m a + sum of forces.
 
         Pinned particles report the force that acts on them (m g included) even though it does
-        not move them.
+        not move them. Springs count here even when the integrator treats them as constraints.
         """
         p = self.particles
         if self._net_force is None:
             self._net_force = ti.Vector.field(3, p.real, p.capacity)
-        self.accumulate_pair_forces(p.pos, p.vel)
+        self.accumulate_pair_forces(p.pos, p.vel, everything=True)
         self._evaluate_net_force(self.time)
         return self._net_force.to_numpy()[p.live_slots()]
 
@@ -145,7 +293,17 @@ class Simulation:
         p = self.particles
         for i in range(p.capacity):
             accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
+            if ti.static(self._pair_forces):
+                force += self.pair_force[i]
             self._net_force[i] = p.mass[i] * accel + force
+
+    def snapshot(self) -> snapshots.Snapshot:
+        """The complete state now (every slot, ids, step count), to restore() bit for bit."""
+        return snapshots.take(self)
+
+    def restore(self, snap: snapshots.Snapshot) -> None:
+        """Put the state back to a snapshot of this pool; continuing is bit-identical."""
+        snapshots.restore(self, snap)
 
     def __repr__(self) -> str:
         return (f"Simulation(particles={self.particles.count}/{self.particles.capacity}, "

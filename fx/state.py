@@ -58,13 +58,12 @@ class Particles:
         capacity = validate.integer("capacity", capacity, low=1)
         if capacity > MAX_CAPACITY:
             raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
-        columns = tuple(columns)
-        for name in columns:
-            validate.choice("columns entry", name, tuple(OPTIONAL_COLUMNS))
+        columns = validate.names("columns", columns, tuple(OPTIONAL_COLUMNS))
         self.capacity = capacity
-        self.columns = tuple(dict.fromkeys(columns))
+        self.columns = columns
         self.real = runtime.real
         self._next_id = 0
+        self.version = 0  # bumped whenever particles are added or restored (stability is then re-checked)
 
         real = self.real
         self.pos = ti.Vector.field(3, real, capacity)
@@ -88,28 +87,21 @@ class Particles:
         s > 0 (inf = immortal); pinned: bool or (n,); optional columns by name, scalar/row or (n, k).
         Raises CapacityError when fewer than n slots are free (nothing is added then).
         """
-        pos_arr = np.asarray(pos, dtype=np.float64) if _is_numeric(pos) else None
-        if pos_arr is None or pos_arr.ndim != 2 or pos_arr.shape[1] != 3 or pos_arr.shape[0] < 1:
-            shape = None if pos_arr is None else pos_arr.shape
+        shape = np.shape(pos) if _is_numeric(pos) else None
+        if shape is None or len(shape) != 2 or shape[1] != 3 or shape[0] < 1:
             raise ParameterError(f"pos has shape {shape}; allowed: an array of shape (n, 3) with n >= 1")
-        n = pos_arr.shape[0]
-        pos_arr = validate.per_item("pos", pos_arr, n, width=3)
+        n = shape[0]
+        pos_arr = validate.per_item("pos", pos, n, width=3)
         vel_arr = validate.per_item("vel", vel, n, width=3)
-        mass_arr = validate.per_item("mass", mass, n, low=0.0, low_open=True)
+        mass_arr = validate.per_item("mass", mass, n, low=1.0 / validate.LIMIT)
         life_arr = validate.per_item("life", life, n, low=0.0, low_open=True, allow_inf=True)
-        try:
-            pinned_arr = np.broadcast_to(np.asarray(pinned, dtype=bool), (n,))
-        except ValueError:
-            raise ParameterError(f"pinned has shape {np.shape(pinned)}; allowed: a bool or shape ({n},)") from None
+        pinned_arr = validate.flags("pinned", pinned, n)
         unknown = set(columns) - set(self.columns)
         if unknown:
             name = sorted(unknown)[0]
             have = ", ".join(self.columns) or "none"
             raise ParameterError(f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)")
-        extra = {}
-        for name in self.columns:
-            width, default, _ = OPTIONAL_COLUMNS[name]
-            extra[name] = validate.per_item(name, columns.get(name, default), n, width=None if width == 1 else width)
+        extra = {name: _column_values(name, columns.get(name, OPTIONAL_COLUMNS[name][1]), n) for name in self.columns}
 
         free = np.flatnonzero(self.alive.to_numpy() == 0)
         if free.size < n:
@@ -119,6 +111,7 @@ class Particles:
         slots = free[:n].astype(np.int32)
         ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
         self._next_id += n
+        self.version += 1
 
         inv_mass = np.where(pinned_arr, 0.0, 1.0 / mass_arr)
         self._write(slots, pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass,
@@ -137,6 +130,11 @@ class Particles:
             else:
                 value = np.ascontiguousarray(value, dtype=np_real)
             (_scatter_vector if value.ndim == 2 else _scatter)(column, slots, value)
+
+    @property
+    def all_columns(self) -> tuple:
+        """Names of every allocated column, core first."""
+        return CORE_COLUMNS + self.columns
 
     def column(self, name: str):
         """The Taichi field holding a column, core or optional."""
@@ -187,6 +185,20 @@ class Particles:
         for name in ("age", "life") + self.columns:
             out[name] = self.column(name).to_numpy()[slots]
         return out
+
+
+def _column_values(name: str, value, n: int) -> np.ndarray:
+    """Checked values of an optional column for n particles."""
+    width = OPTIONAL_COLUMNS[name][0]
+    low = 0.0 if name in ("color", "size") else None
+    values = validate.per_item(name, value, n, width=None if width == 1 else width, low=low)
+    if name == "orientation":
+        norm = np.linalg.norm(values, axis=1)
+        if np.any(norm < 1e-6):
+            k = int(np.flatnonzero(norm < 1e-6)[0])
+            raise ParameterError(f"orientation[{k}]={values[k].tolist()} is not a rotation; use a non-zero quaternion (w, x, y, z)")
+        values = values / norm[:, None]
+    return values
 
 
 def _is_numeric(value) -> bool:

@@ -102,18 +102,21 @@ def test_spring_ends_get_exactly_opposite_forces():
     np.testing.assert_array_equal(f[0], -f[1])
 
 
-def test_integrators_are_interchangeable_on_one_scene():
-    results = {}
-    for integrator in (fx.Euler(), fx.SymplecticEuler()):
-        p = pool([[0, 1, 0], [1, 1, 0]], vel=[[1, 0, 0], [0, 0, 0]])
-        sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=4.0)],
-                            integrator=integrator, dt=0.01)
-        sim.run(10)
-        results[integrator.name] = sim.state()["pos"]
-    assert np.all(np.isfinite(results["euler"])) and np.all(np.isfinite(results["symplectic_euler"]))
-    # same scene, different methods: they agree to first order in h (10 steps of 0.01: ~ h * t)
-    np.testing.assert_allclose(results["euler"], results["symplectic_euler"], atol=0.01)
-    assert np.max(np.abs(results["euler"] - results["symplectic_euler"])) > 1e-4
+@pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(), fx.XPBD()],
+                         ids=lambda i: i.name)
+def test_integrators_are_interchangeable_on_one_scene(integrator):
+    # a damped spring pendulum under gravity, 1 s; every method lands near the RK4 answer at h = 1e-3
+    def run(integrator, substeps):
+        p = pool([[0, 1, 0], [1, 1, 0]], vel=[[0, 0, 0], [0, 0, 1]], pinned=[True, False])
+        sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=40.0, kd=2.0)],
+                            integrator=integrator, dt=0.01, substeps=substeps)
+        sim.run(100)
+        return sim.state()["pos"][1]
+
+    reference = run(fx.RK4(), 10)
+    got = run(integrator, "auto")
+    assert np.all(np.isfinite(got))
+    np.testing.assert_allclose(got, reference, atol=0.05)
 
 
 def test_particles_retire_when_their_life_runs_out():
@@ -128,3 +131,27 @@ def test_particles_retire_when_their_life_runs_out():
     # the freed slot is reused, with a new id
     assert p.add(pos=[[5, 5, 5]]).tolist() == [2]
     assert sim.state()["id"].tolist() == [1, 2]
+
+
+@pytest.mark.parametrize("fps", [24, 30, 60, 100])
+def test_a_one_second_life_lasts_exactly_one_second_of_steps(fps):
+    # 1/fps is not exact in binary, and the float32 sum of fps x (1/fps) can fall short of 1
+    p = fx.Particles(capacity=1)
+    p.add(pos=[[0, 0, 0]], life=1.0)
+    sim = fx.Simulation(p, forces=[fx.Gravity()], dt=1.0 / fps)
+    sim.run(fps - 1)
+    assert p.count == 1
+    sim.step()
+    assert p.count == 0
+
+
+def test_springs_to_a_retired_particle_go_slack_and_never_grab_its_successor():
+    p = fx.Particles(capacity=2)
+    p.add(pos=[[0, 0, 0], [1, 0, 0]], life=[float("inf"), 0.1])
+    sim = fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=0.5, ks=10.0)], dt=0.1)
+    sim.step()
+    assert sim.state()["id"].tolist() == [0]
+    np.testing.assert_array_equal(sim.forces(), [[0, 0, 0]])
+    p.add(pos=[[0, 3, 0]])  # reuses id 1's slot as id 2
+    np.testing.assert_array_equal(sim.forces(), [[0, 0, 0], [0, 0, 0]])
+    assert sim.stability().omega == 0.0

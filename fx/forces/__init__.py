@@ -4,10 +4,10 @@ from fx.forces.base import Force, PairForce, Rates
 from fx.forces.constant import Constant, ConstantAcceleration, ConstantForce, Gravity
 from fx.forces.drag import Drag, Wind
 from fx.forces.fields import Attractor, PlaneWall, SpherePenalty
-from fx.forces.flow import CurlNoise, FlowField, Vortex
+from fx.forces.flow import Advect, CurlNoise, FlowField, Vortex
 from fx.forces.springs import Springs
 
 __all__ = [
-    "Attractor", "Constant", "ConstantAcceleration", "ConstantForce", "CurlNoise", "Drag", "FlowField",
+    "Advect", "Attractor", "Constant", "ConstantAcceleration", "ConstantForce", "CurlNoise", "Drag", "FlowField",
     "Force", "Gravity", "PairForce", "PlaneWall", "Rates", "SpherePenalty", "Springs", "Vortex", "Wind",
 ]

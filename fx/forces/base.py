@@ -7,8 +7,12 @@ particle data. Local forces depend only on the particle's own state and implemen
     @ti.func force(self, i, x, v, t) -> vec3   # N, divided by the particle's mass (drag, walls)
 
 with i the slot, x (m) and v (m/s) the state to evaluate at (an integrator's stage state, not
-necessarily the stored one) and t (s) the time. The simulation fuses every local force of a scene
-into one kernel with a ti.static loop, so a scene compiles exactly the terms it uses.
+necessarily the stored one) and t (s) the time. Forces that are affine in v with constant
+coefficients also give @ti.func affine(self, i, t) -> (A, k) with accel = A - k v (or force
+= F - c v) and set affine_exact, which the Exponential integrator needs.
+
+The simulation fuses every local force of a scene into one kernel with a ti.static loop, so a
+scene compiles exactly the terms it uses.
 
 N-ary forces (springs) couple particles; they subclass PairForce and fill a per-slot force
 buffer by gathering over a neighbour table (no float atomics, so results do not depend on
@@ -56,6 +60,8 @@ class Force:
     """Base of all forces (parameters only)."""
 
     local = True
+    advects = False  # True for Advect: it replaces x' = v by x' = u(x, t)
+    affine_exact = False  # True when affine(i, t) describes the force exactly
 
     @property
     def returns_acceleration(self) -> bool:
@@ -66,7 +72,8 @@ class Force:
         return Rates()
 
     def __repr__(self) -> str:
-        fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_"))
+        shown = (bool, int, float, str, tuple)
+        fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_") and isinstance(v, shown))
         return f"{type(self).__name__}({fields})"
 
 

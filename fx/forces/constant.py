@@ -19,9 +19,15 @@ class Gravity(Force):
     def __init__(self, g=(0.0, -9.81, 0.0)):
         self.g = validate.vector3("g", g)
 
+    affine_exact = True
+
     @ti.func
     def accel(self, i, x, v, t):
         return ti.Vector(self.g)
+
+    @ti.func
+    def affine(self, i, t):
+        return ti.Vector(self.g), 0.0
 
 
 @ti.data_oriented
@@ -31,9 +37,15 @@ class ConstantForce(Force):
     def __init__(self, force):
         self.value = validate.vector3("force", force)
 
+    affine_exact = True
+
     @ti.func
     def force(self, i, x, v, t):
         return ti.Vector(self.value)
+
+    @ti.func
+    def affine(self, i, t):
+        return ti.Vector(self.value), 0.0
 
 
 @ti.data_oriented
@@ -43,9 +55,15 @@ class ConstantAcceleration(Force):
     def __init__(self, accel):
         self.value = validate.vector3("accel", accel)
 
+    affine_exact = True
+
     @ti.func
     def accel(self, i, x, v, t):
         return ti.Vector(self.value)
+
+    @ti.func
+    def affine(self, i, t):
+        return ti.Vector(self.value), 0.0
 
 
 def Constant(force=None, accel=None):

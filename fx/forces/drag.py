@@ -31,6 +31,14 @@ class Drag(Force):
             f -= self.quadratic * v.norm() * v
         return f
 
+    @property
+    def affine_exact(self) -> bool:
+        return self.quadratic == 0.0
+
+    @ti.func
+    def affine(self, i, t):
+        return ti.Vector([0.0, 0.0, 0.0]), self.c
+
     def stiffness(self, particles) -> Rates:
         rate = self.c + 2.0 * self.quadratic * max_speed(particles)
         return Rates(gamma=rate * max_inv_mass(particles))
@@ -64,9 +72,15 @@ class Wind(Force):
             w *= 1.0 + self.gust * n
         return w
 
+    affine_exact = True
+
     @ti.func
     def accel(self, i, x, v, t):
         return self.rate * (self.air_velocity(t) - v)
+
+    @ti.func
+    def affine(self, i, t):
+        return self.rate * self.air_velocity(t), self.rate
 
     def stiffness(self, particles) -> Rates:
         return Rates(gamma=self.rate)

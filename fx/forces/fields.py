@@ -70,7 +70,7 @@ class SpherePenalty(Penalty):
         super().__init__(stiffness, damping)
         self.center = validate.vector3("center", center)
         self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
-        self.inside = bool(inside)
+        self.inside = validate.flag("inside", inside)
 
     @ti.func
     def force(self, i, x, v, t):
@@ -89,7 +89,7 @@ class SpherePenalty(Penalty):
 class Attractor(Force):
     """A softened point attractor: a = G (c - x) / (|c - x|^2 + eps^2)^(3/2)  [m/s^2].
 
-    center: (3,) m; strength: G in m^3/s^2 (negative repels); softening: eps in m, > 0, which keeps
+    center: (3,) m; strength: G in m^3/s^2 (negative repels); softening: eps in m, >= 1e-6, which keeps
     the pull finite at the centre. Rates: omega^2 = 2 |G| / eps^3 (the largest gradient, at r = 0,
     is |G| / eps^3; doubled for margin).
     """
@@ -97,7 +97,7 @@ class Attractor(Force):
     def __init__(self, center=(0.0, 0.0, 0.0), strength=1.0, softening=0.1):
         self.center = validate.vector3("center", center)
         self.strength = validate.scalar("strength", strength)
-        self.softening = validate.scalar("softening", softening, low=0.0, low_open=True)
+        self.softening = validate.scalar("softening", softening, low=1e-6)
 
     @ti.func
     def accel(self, i, x, v, t):

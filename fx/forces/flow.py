@@ -14,6 +14,7 @@ import numpy as np
 import taichi as ti
 
 from fx import validate
+from fx.errors import ParameterError
 from fx.forces.base import Force, Rates
 from fx.rng import uniform_np
 
@@ -74,7 +75,7 @@ class CurlNoise(FlowField):
         self.scale = validate.scalar("scale", scale, low=0.0, low_open=True)
         self.evolution = validate.scalar("evolution", evolution)
         self.modes = validate.integer("modes", modes, low=1)
-        self.seed = validate.integer("seed", seed, low=0)
+        self.seed = validate.seed("seed", seed)
         wavenumber = 2.0 * math.pi / self.scale
         index = np.arange(self.modes)
         khat = _unit_vectors(self.seed, index, stream=0)
@@ -102,3 +103,29 @@ def _unit_vectors(seed, index, stream):
     azimuth = 2.0 * math.pi * uniform_np(seed, index, stream + 1)
     r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
     return np.stack([r * np.cos(azimuth), r * np.sin(azimuth), z], axis=1)
+
+
+@ti.data_oriented
+class Advect(Force):
+    """Massless tracers: every particle moves with the flow, x' = u(x, t)  [m/s].
+
+    Not a force but a change of the equation of motion: the integrators step x' = u(x, t)
+    instead of x' = v, and each particle's velocity is set to u at its new position (so streaks
+    and motion blur see it). Other forces are then ignored. At most one per scene.
+    Rates: omega = |grad u| (a rigid vortex has the eigenvalues +-i W), so explicit Euler and
+    symplectic Euler (which is Euler here) have no stable step on a vortex; RK4 needs h W < 2.83.
+    """
+
+    advects = True
+
+    def __init__(self, field: FlowField):
+        if not isinstance(field, FlowField):
+            raise ParameterError(f"field={field!r} is not allowed; use a flow field such as fx.Vortex or fx.CurlNoise")
+        self.field = field
+
+    @ti.func
+    def velocity(self, x, t):
+        return self.field.velocity(x, t)
+
+    def stiffness(self, particles) -> Rates:
+        return Rates(omega=self.field.velocity_gradient)

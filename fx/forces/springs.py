@@ -8,7 +8,8 @@ ks: N/m, stiffness (> 0); kd: kg/s, dashpot along the spring (>= 0); r: m, rest 
 A stretched spring (L > r) pulls its ends together, a compressed one pushes them apart.
 A zero-rest-length spring is written f_i = -ks dx - kd (dv . d) d, which needs no direction.
 Coincident ends (L < 1e-9 m) have no direction: the elastic part of an r > 0 spring and the
-dashpot are then zero, never NaN.
+dashpot are then zero, never NaN. A spring whose end has retired (age >= life) goes slack for
+good: it remembers its ends' ids, so a new particle in a reused slot is never pulled by it.
 
 Each spring's force is computed once, in a per-spring pass, then every particle gathers the forces
 of its springs through a neighbour table (CSR, in spring order): no float atomics, so the sum order
@@ -44,9 +45,11 @@ class Springs(PairForce):
             pairs = np.asarray(pairs)
         except (TypeError, ValueError):
             pairs = None
-        if pairs is None or pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.shape[0] < 1 or not np.issubdtype(pairs.dtype, np.integer):
+        if pairs is None or pairs.ndim != 2 or pairs.shape[1] != 2 or pairs.shape[0] < 1:
             shape = None if pairs is None else pairs.shape
             raise ParameterError(f"pairs has shape {shape}; allowed: integer particle ids of shape (S, 2), S >= 1")
+        if pairs.dtype.kind not in "iu" or pairs.min() < 0 or pairs.max() >= 2**63:
+            raise ParameterError(f"pairs has dtype {pairs.dtype} or ids out of range; allowed: particle ids, integers >= 0")
         if np.any(pairs[:, 0] == pairs[:, 1]):
             k = int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])
             raise ParameterError(f"pairs[{k}]={pairs[k].tolist()} joins a particle to itself; allowed: two different ids")
@@ -55,22 +58,35 @@ class Springs(PairForce):
         self.rest = validate.per_item("rest", rest, count, low=0.0)
         self.ks = validate.per_item("ks", ks, count, low=0.0, low_open=True)
         self.kd = validate.per_item("kd", kd, count, low=0.0)
-        self._bound = None
+        self.particles = None
 
     @property
     def count(self) -> int:
         return len(self.pairs)
 
+    def __repr__(self) -> str:
+        def span(values):
+            low, high = float(values.min()), float(values.max())
+            return f"{low:g}" if low == high else f"{low:g}..{high:g}"
+
+        return f"Springs({self.count} springs, rest={span(self.rest)}, ks={span(self.ks)}, kd={span(self.kd)})"
+
     def bind(self, particles) -> None:
-        if self._bound is not None and self._bound is not particles:
-            raise ParameterError("these Springs are already bound to another Particles pool; make a new Springs")
+        if self.particles is not None:
+            if self.particles is not particles:
+                raise ParameterError("these Springs are already bound to another Particles pool; make a new Springs")
+            return
         a = particles.slots_of(self.pairs[:, 0], name="pairs")
         b = particles.slots_of(self.pairs[:, 1], name="pairs")
-        self._bound = particles
+        self.particles = particles
         self._slots = np.stack([a, b], axis=1)
         count, real = self.count, particles.real
         self.end_a = ti.field(ti.i32, count)
         self.end_b = ti.field(ti.i32, count)
+        self.id_a = ti.field(ti.i64, count)
+        self.id_b = ti.field(ti.i64, count)
+        self.id_a.from_numpy(self.pairs[:, 0])
+        self.id_b.from_numpy(self.pairs[:, 1])
         self.rest_length = ti.field(real, count)
         self.stiffness_ks = ti.field(real, count)
         self.damping_kd = ti.field(real, count)
@@ -93,6 +109,13 @@ class Springs(PairForce):
         self.offsets.from_numpy(np.cumsum(offsets).astype(np.int32))
         self.entries.from_numpy(codes[order])
 
+    @ti.func
+    def active(self, s):
+        """Whether both ends of spring s are the live particles it was made for."""
+        p = self.particles
+        i, j = self.end_a[s], self.end_b[s]
+        return p.alive[i] and p.alive[j] and p.id[i] == self.id_a[s] and p.id[j] == self.id_b[s]
+
     @ti.kernel
     def _compute(self, x: ti.template(), v: ti.template()):
         for s in range(self.count):
@@ -100,9 +123,11 @@ class Springs(PairForce):
             dx = x[i] - x[j]
             length = dx.norm()
             f = ti.Vector([0.0, 0.0, 0.0])
-            if self.rest_length[s] == 0.0:
+            if not self.active(s):
+                pass
+            elif self.rest_length[s] == 0.0:
                 f = -self.stiffness_ks[s] * dx
-            if length > MIN_LENGTH:
+            if self.active(s) and length > MIN_LENGTH:
                 d = dx / length
                 if self.rest_length[s] > 0.0:
                     f = -self.stiffness_ks[s] * (length - self.rest_length[s]) * d
@@ -124,13 +149,19 @@ class Springs(PairForce):
         self._gather(out)
 
     def stiffness(self, particles) -> Rates:
+        self.bind(particles)
         inv_m = particles.inv_mass.to_numpy()
+        alive = particles.alive.to_numpy().astype(bool)
+        ids = particles.id.to_numpy()
         a, b = self._slots[:, 0], self._slots[:, 1]
+        active = alive[a] & alive[b] & (ids[a] == self.pairs[:, 0]) & (ids[b] == self.pairs[:, 1])
+        a, b = a[active], b[active]
+        ks, kd = self.ks[active], self.kd[active]
         row_ks = np.zeros(particles.capacity)
         row_kd = np.zeros(particles.capacity)
         for end, other in ((a, b), (b, a)):
             # diagonal term of row `end`, plus the off-diagonal term when the other end is free
             weight = 1.0 + (inv_m[other] > 0)
-            np.add.at(row_ks, end, weight * self.ks)
-            np.add.at(row_kd, end, weight * self.kd)
+            np.add.at(row_ks, end, weight * ks)
+            np.add.at(row_kd, end, weight * kd)
         return Rates(omega=math.sqrt(float(np.max(inv_m * row_ks))), gamma=float(np.max(inv_m * row_kd)))
