@@ -16,6 +16,7 @@ from fx.forces import (  # noqa: E402
     Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, Rates, SpherePenalty, Springs, Vortex, Wind,
 )
 from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
+from fx.rigid import AngularDrag, ConstantTorque, Rotation, thin_plate  # noqa: E402
 from fx.runtime import init  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
 from fx.state import Particles  # noqa: E402
@@ -23,7 +24,8 @@ from fx.state import Particles  # noqa: E402
 __version__ = "0.1.0"
 
 __all__ = [
-    "Advect", "Attractor", "Exponential", "Midpoint", "RK4", "XPBD", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
+    "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "RK4", "Rotation", "XPBD",
+    "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "Rates",
     "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
     "Vortex", "Wind", "init",

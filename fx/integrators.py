@@ -26,7 +26,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.forces.springs import MIN_LENGTH, Springs
-from fx.stability import largest_stable_step, symplectic_euler_step
+from fx.stability import largest_monotone_step, largest_stable_step, symplectic_euler_step
 
 
 class Integrator:
@@ -52,6 +52,10 @@ class Integrator:
         """Largest stable substep (s) for these rates; inf if unlimited, 0 if none."""
         return largest_stable_step(self.amplification, omega, gamma)
 
+    def monotone_step(self, gamma: float) -> float:
+        """Largest substep (s) at which drag of rate gamma decays without overshoot."""
+        return largest_monotone_step(self.amplification, gamma)
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -68,6 +72,7 @@ class OneStage(Integrator):
     @ti.kernel
     def _step(self, sim: ti.template(), h: float, t: float):
         p = sim.particles
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             if p.alive[i]:
                 x, v = p.pos[i], p.vel[i]
@@ -161,11 +166,15 @@ class Exponential(OneStage):
                 term1 *= -z / (k + 2)
                 term2 *= -z / (k + 3)
         else:
-            phi1 = (1.0 - e) / z
-            phi2 = (z - 1.0 + e) / (z * z)
+            big = ti.max(z, 0.1)  # = z here; spelled so the compiler sees no division by zero
+            phi1 = (1.0 - e) / big
+            phi2 = (big - 1.0 + e) / (big * big)
         return x + h * phi1 * v + h * h * phi2 * accel, e * v + h * phi1 * accel
 
     def stable_step(self, omega, gamma, first_order=False):
+        return math.inf
+
+    def monotone_step(self, gamma):
         return math.inf
 
 
@@ -204,6 +213,7 @@ class ExplicitRK(Integrator):
     def _stage(self, sim: ti.template(), s: ti.template(), h: float, t: float):
         p = sim.particles
         last = ti.static(s == len(self.b) - 1)
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             if p.alive[i]:
                 x0, v0 = p.pos[i], p.vel[i]
@@ -337,6 +347,7 @@ class XPBD(Integrator):
     @ti.kernel
     def _predict(self, sim: ti.template(), h: float, t: float):
         p = sim.particles
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             if p.alive[i]:
                 x, v = p.pos[i], p.vel[i]
@@ -348,6 +359,7 @@ class XPBD(Integrator):
     @ti.kernel
     def _project(self, p: ti.template(), force: ti.template(), lam: ti.template(), order: ti.template(),
                  start: ti.i32, end: ti.i32, h: float):
+        ti.loop_config(serialize=p.serial)
         for k in range(start, end):
             s = order[k]
             i, j = force.end_a[s], force.end_b[s]
@@ -369,10 +381,14 @@ class XPBD(Integrator):
     @ti.kernel
     def _finish(self, sim: ti.template(), h: float, t: float):
         p = sim.particles
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             if p.alive[i]:
                 x = p.pos[i]
                 sim.commit(i, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h)
+
+    def amplification(self, z):
+        return 1.0 + z  # the symplectic Euler predictor's, for the forces it treats explicitly
 
     def stable_step(self, omega, gamma, first_order=False):
         return SymplecticEuler().stable_step(omega, gamma, first_order)

@@ -28,7 +28,7 @@ from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
 from fx.state import Particles
 
-_FIELD_NAMES = {1: "pos", 2: "vel", 3: "pos and vel"}
+_FIELD_BITS = {1: "pos", 2: "vel", 4: "orientation/angvel"}
 
 
 @ti.data_oriented
@@ -134,6 +134,7 @@ class Simulation:
             own = self.integrator.stable_step(rates.omega, rates.gamma, first_order)
             if own < smallest:
                 limiting, smallest = force, own
+        monotone = self.integrator.monotone_step(total.gamma)
         if self.auto_substeps:
             if bound == 0.0:
                 raise StabilityError(
@@ -141,9 +142,9 @@ class Simulation:
                     f"gamma {total.gamma:.4g} 1/s, set by {limiting!r}); use SymplecticEuler, RK4 or XPBD, "
                     f"or fix substeps with allow_unstable=True"
                 )
-            self.substeps = stability.auto_substeps(self.dt, bound)
+            self.substeps = stability.auto_substeps(self.dt, bound, monotone)
         self._report = stability.StabilityReport(
-            integrator=self.integrator.name, omega=total.omega, gamma=total.gamma, bound=bound,
+            integrator=self.integrator.name, omega=total.omega, gamma=total.gamma, bound=bound, monotone=monotone,
             limiting_force=None if limiting is None or math.isinf(smallest) else repr(limiting),
             dt=self.dt, substeps=self.substeps, auto=self.auto_substeps,
         )
@@ -169,10 +170,8 @@ class Simulation:
     def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
         """Fill pair_force (N per slot) with the explicit N-ary forces (or all) at (x, v)."""
         forces = self._pair_forces if everything else self._explicit_pairs
-        if forces:
-            self.pair_force.fill(0.0)
-            for force in forces:
-                force.accumulate(x, v, self.pair_force)
+        for k, force in enumerate(forces):
+            force.accumulate(x, v, self.pair_force, overwrite=k == 0)
 
     @ti.func
     def local_terms(self, i, x, v, t):
@@ -240,9 +239,7 @@ class Simulation:
         bad_x = ti.math.isnan(x_new).any() or ti.math.isinf(x_new).any()
         bad_v = ti.math.isnan(v_new).any() or ti.math.isinf(v_new).any()
         if bad_x or bad_v:
-            code = ti.cast(1 if bad_x else 0, ti.i64) + ti.cast(2 if bad_v else 0, ti.i64)
-            ti.atomic_add(self._bad_count[None], 1)
-            ti.atomic_min(self._bad_key[None], p.id[i] * 4 + code)
+            self.report_non_finite(i, (1 if bad_x else 0) + (2 if bad_v else 0))
             p.pos[i] = x_old
             p.vel[i] = v_old
         else:
@@ -253,6 +250,13 @@ class Simulation:
             p.alive[i] = ti.u8(0)
 
     # ------------------------------------------------------------------ the sentinel
+    @ti.func
+    def report_non_finite(self, i, field_bits):
+        """Tell the sentinel that slot i got non-finite values (bits: 1 pos, 2 vel, 4 rotation).
+        Integer atomics only, so the report is the same on every thread count."""
+        ti.atomic_add(self._bad_count[None], 1)
+        ti.atomic_min(self._bad_key[None], self.particles.id[i] * 8 + ti.cast(field_bits, ti.i64))
+
     def _reset_sentinel(self) -> None:
         self._bad_count[None] = 0
         self._bad_key[None] = np.iinfo(np.int64).max
@@ -263,8 +267,9 @@ class Simulation:
             return
         key = int(self._bad_key[None])
         self._reset_sentinel()
+        fields = " and ".join(name for bit, name in _FIELD_BITS.items() if key % 8 & bit)
         raise NumericalError(
-            f"frame {self.steps_done}: particle id {key // 4} got a non-finite {_FIELD_NAMES[key % 4]} "
+            f"frame {self.steps_done}: particle id {key // 8} got a non-finite {fields} "
             f"({count} particle-substeps in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
             f"substeps={self.substeps}; those particles keep their last finite values. "
             f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
@@ -291,6 +296,7 @@ class Simulation:
     @ti.kernel
     def _evaluate_net_force(self, t: float):
         p = self.particles
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
             if ti.static(self._pair_forces):

@@ -19,9 +19,12 @@ import math
 
 import numpy as np
 
-# A "stable" range narrower than this (in h |lambda|) is a rounding artefact, not a usable step:
-# explicit Euler and RK2 on an undamped oscillator have |R| > 1 for every h > 0 in exact arithmetic.
-_NEGLIGIBLE = 1e-3
+# |R| is computed in float64: allow its rounding, so RK4's |R(iy)| = 1 - y^6/72 + ... counts as
+# stable at tiny y. A "stable" range narrower than _NEGLIGIBLE (in h |lambda|) is then a rounding
+# artefact, not a usable step: explicit Euler and RK2 on an undamped oscillator have |R| > 1 for
+# every h > 0 in exact arithmetic (|R|^2 = 1 + y^2 and 1 + y^4 / 4).
+_ROUNDING = 1e-12
+_NEGLIGIBLE = 1e-2
 
 MARGIN = 0.9  # auto substeps use at most this fraction of the bound
 
@@ -45,7 +48,7 @@ def largest_stable_step(amplification, omega: float, gamma: float) -> float:
         return math.inf
 
     def stable(h):
-        return bool(np.all(np.abs(amplification(h * lam)) <= 1.0))
+        return bool(np.all(np.abs(amplification(h * lam)) <= 1.0 + _ROUNDING))
 
     grid = np.geomspace(1e-9, 1e3, 1200) / scale
     unstable = [h for h in grid if not stable(h)]
@@ -62,6 +65,23 @@ def largest_stable_step(amplification, omega: float, gamma: float) -> float:
     return 0.0 if low * scale < _NEGLIGIBLE else low
 
 
+def largest_monotone_step(amplification, gamma: float) -> float:
+    """The largest h (s) with R(-h gamma) >= 0: pure drag then decays without overshooting and
+    flipping the velocity's sign every step (h gamma <= 1 for the Euler methods; RK2 and RK4 never
+    overshoot). inf when gamma is 0."""
+    if gamma == 0.0:
+        return math.inf
+    grid = np.geomspace(1e-6, 1e3, 1200) / gamma
+    negative = grid[np.real(amplification(-gamma * grid + 0j)) < 0.0]
+    if negative.size == 0:
+        return math.inf
+    low, high = 0.0, float(negative[0])
+    for _ in range(80):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if np.real(amplification(complex(-gamma * mid))) >= 0.0 else (low, mid)
+    return low
+
+
 def symplectic_euler_step(omega: float, gamma: float) -> float:
     """Symplectic Euler's bound, h^2 omega^2 + 2 h gamma < 4, solved for h (s)."""
     if omega == 0.0 and gamma == 0.0:
@@ -74,6 +94,7 @@ class StabilityReport:
     """What sim.stability() returns (a record; all times in s, rates in 1/s).
 
     bound: the largest stable substep for the scene's combined rates (inf: unlimited; 0: none).
+    monotone: the largest substep at which drag decays without overshoot (auto substeps keep it).
     limiting_force: the force whose own bound is smallest (None when nothing limits the step).
     substeps: the substeps per dt in use; step: dt / substeps; auto: chosen automatically;
     stable: step <= bound.
@@ -83,6 +104,7 @@ class StabilityReport:
     omega: float
     gamma: float
     bound: float
+    monotone: float
     limiting_force: str | None
     dt: float
     substeps: int
@@ -104,8 +126,12 @@ class StabilityReport:
                 f"gamma {self.gamma:.4g} 1/s; using {self.substeps} substeps ({mode}) of {self.step:.4g} s")
 
 
-def auto_substeps(dt: float, bound: float) -> int:
-    """Fewest substeps per dt that keep each within MARGIN of the bound."""
-    if math.isinf(bound):
-        return 1
-    return max(1, math.ceil(dt / (MARGIN * bound) - 1e-12))
+def auto_substeps(dt: float, bound: float, monotone: float = math.inf) -> int:
+    """Fewest substeps per dt that keep each within MARGIN of the stability bound and within the
+    monotone step (no overshoot under drag)."""
+    count = 1
+    if not math.isinf(bound):
+        count = max(count, math.ceil(dt / (MARGIN * bound) - 1e-9))
+    if not math.isinf(monotone):
+        count = max(count, math.ceil(dt / monotone - 1e-9))
+    return count

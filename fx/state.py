@@ -34,6 +34,10 @@ OPTIONAL_COLUMNS = {
 
 CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
 MAX_CAPACITY = 2**31 - 1
+# Below this capacity kernels run their particle loop on one thread: starting Taichi's CPU thread
+# pool costs ~100 us a launch here, more than a few thousand particle updates (measured: 124 us
+# parallel vs 20 us serial for 51 particles). Results are identical either way (no float atomics).
+SERIAL_BELOW = 2048
 
 
 @ti.kernel
@@ -60,6 +64,7 @@ class Particles:
             raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
         columns = validate.names("columns", columns, tuple(OPTIONAL_COLUMNS))
         self.capacity = capacity
+        self.serial = capacity < SERIAL_BELOW
         self.columns = columns
         self.real = runtime.real
         self._next_id = 0
@@ -78,6 +83,7 @@ class Particles:
         for name in self.columns:
             width = OPTIONAL_COLUMNS[name][0]
             self.extra[name] = ti.field(real, capacity) if width == 1 else ti.Vector.field(width, real, capacity)
+            setattr(self, name, self.extra[name])  # p.color etc., for kernels
 
     # ------------------------------------------------------------------ host-side API
     def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, **columns) -> np.ndarray:

@@ -1,14 +1,48 @@
-"""Shared fixtures and helpers: one Taichi runtime per test process (cpu, f32, seed 0)."""
+"""Shared fixtures and helpers: one Taichi runtime per test process (cpu, seed 0).
+
+The precision is float32 unless FX_TEST_PRECISION=f64 is set; tests/test_precision.py reruns the
+numerics suites that way in a subprocess (a process can hold only one precision).
+"""
+
+import os
+import warnings
 
 import numpy as np
 import pytest
 
 import fx
 
+PRECISION = os.environ.get("FX_TEST_PRECISION", "f32")
+
+
+def by_precision(f32, f64):
+    """The value (a tolerance, usually) for the precision this test process runs in."""
+    return f64 if PRECISION == "f64" else f32
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "f64: needs float64 arithmetic; runs in the f64 subprocess only")
+
+
+def pytest_collection_modifyitems(config, items):
+    if PRECISION == "f64":
+        return
+    skip = pytest.mark.skip(reason="needs float64: run by tests/test_precision.py in an f64 subprocess")
+    for item in items:
+        if "f64" in item.keywords:
+            item.add_marker(skip)
+
 
 @pytest.fixture(scope="session", autouse=True)
 def runtime():
-    return fx.init(arch="cpu", precision="f32", seed=0)
+    return fx.init(arch="cpu", precision=PRECISION, seed=0)
+
+
+def unstable_simulation(*args, **kwargs):
+    """A Simulation that is allowed to exceed its stability bound, without the warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return fx.Simulation(*args, allow_unstable=True, **kwargs)
 
 
 def pool(pos, vel=None, mass=1.0, pinned=False, capacity=None):

@@ -102,19 +102,26 @@ def test_spring_ends_get_exactly_opposite_forces():
     np.testing.assert_array_equal(f[0], -f[1])
 
 
+def _damped_pendulum(integrator, substeps):
+    """A damped spring pendulum under gravity after 1 s: the free end's position."""
+    p = pool([[0, 1, 0], [1, 1, 0]], vel=[[0, 0, 0], [0, 0, 1]], pinned=[True, False])
+    sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=40.0, kd=2.0)],
+                        integrator=integrator, dt=0.01, substeps=substeps)
+    sim.run(100)
+    return sim.state()["pos"][1]
+
+
+@pytest.fixture(scope="module")
+def pendulum_reference():
+    return _damped_pendulum(fx.RK4(), 4)  # h = 2.5e-3 s: RK4 error ~1e-7 m
+
+
 @pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(), fx.XPBD()],
                          ids=lambda i: i.name)
-def test_integrators_are_interchangeable_on_one_scene(integrator):
-    # a damped spring pendulum under gravity, 1 s; every method lands near the RK4 answer at h = 1e-3
-    def run(integrator, substeps):
-        p = pool([[0, 1, 0], [1, 1, 0]], vel=[[0, 0, 0], [0, 0, 1]], pinned=[True, False])
-        sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=40.0, kd=2.0)],
-                            integrator=integrator, dt=0.01, substeps=substeps)
-        sim.run(100)
-        return sim.state()["pos"][1]
-
-    reference = run(fx.RK4(), 10)
-    got = run(integrator, "auto")
+def test_integrators_are_interchangeable_on_one_scene(integrator, pendulum_reference):
+    # every method, with its own automatic substeps, lands near the fine RK4 answer
+    reference = pendulum_reference
+    got = _damped_pendulum(integrator, "auto")
     assert np.all(np.isfinite(got))
     np.testing.assert_allclose(got, reference, atol=0.05)
 

@@ -86,6 +86,7 @@ class PairForce(Force):
         """Resolve particle ids to slots and allocate the force's own tables."""
         raise NotImplementedError
 
-    def accumulate(self, x, v, out) -> None:
-        """Add this force (N) on every slot, evaluated at positions x and velocities v, into out."""
+    def accumulate(self, x, v, out, overwrite: bool = False) -> None:
+        """Add this force (N) on every slot, evaluated at positions x and velocities v, into out
+        (or write it there, with overwrite, which saves clearing the buffer first)."""
         raise NotImplementedError

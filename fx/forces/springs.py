@@ -118,6 +118,7 @@ class Springs(PairForce):
 
     @ti.kernel
     def _compute(self, x: ti.template(), v: ti.template()):
+        ti.loop_config(serialize=self.particles.serial)
         for s in range(self.count):
             i, j = self.end_a[s], self.end_b[s]
             dx = x[i] - x[j]
@@ -135,18 +136,22 @@ class Springs(PairForce):
             self.spring_force[s] = f
 
     @ti.kernel
-    def _gather(self, out: ti.template()):
+    def _gather(self, out: ti.template(), overwrite: ti.template()):
+        ti.loop_config(serialize=self.particles.serial)
         for i in range(self.offsets.shape[0] - 1):
             total = ti.Vector([0.0, 0.0, 0.0])
             for e in range(self.offsets[i], self.offsets[i + 1]):
                 code = self.entries[e]
                 f = self.spring_force[code >> 1]
                 total += f if (code & 1) == 0 else -f
-            out[i] += total
+            if ti.static(overwrite):
+                out[i] = total
+            else:
+                out[i] += total
 
-    def accumulate(self, x, v, out) -> None:
+    def accumulate(self, x, v, out, overwrite: bool = False) -> None:
         self._compute(x, v)
-        self._gather(out)
+        self._gather(out, overwrite)
 
     def stiffness(self, particles) -> Rates:
         self.bind(particles)

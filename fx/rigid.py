@@ -1,0 +1,156 @@
+"""Rotation for particles that tumble (confetti): orientation and angular velocity.
+
+Each particle is a small rigid body with principal moments of inertia I = m * inertia (the
+inertia per unit mass, m^2, in the body frame). State lives in the pool's optional columns:
+
+    orientation: unit quaternion q = (w, x, y, z), body to world
+    angvel:      angular velocity omega in the body frame, rad/s
+
+One substep of h seconds (stepping, no data of its own):
+
+    Euler's equations in the body frame, I omega' = tau - omega x (I omega), by RK4 with the
+    torque tau (N m, body frame) held over the substep;
+    q' = q (x) exp(h omega_mid / 2), the exact rotation for the mid-step angular velocity,
+    then q' / |q'| so |q| = 1 to rounding however long it runs.
+
+Torques are small classes like forces, with @ti.func torque(self, i, q, w, x, v, t) -> vec3
+(N m, body frame).
+"""
+
+import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+
+
+def thin_plate(width: float, height: float) -> tuple:
+    """Inertia per unit mass (m^2) of a thin rectangular plate in the body x-y plane, normal +z:
+    (height^2 / 12, width^2 / 12, (width^2 + height^2) / 12)."""
+    a = validate.scalar("width", width, low=0.0, low_open=True)
+    b = validate.scalar("height", height, low=0.0, low_open=True)
+    return (b * b / 12.0, a * a / 12.0, (a * a + b * b) / 12.0)
+
+
+@ti.func
+def quat_mul(a, b):
+    """Hamilton product of quaternions (w, x, y, z)."""
+    return ti.Vector([
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ])
+
+
+@ti.func
+def quat_exp(r):
+    """exp of the pure quaternion (0, r / 2): the rotation by |r| radians about r / |r|."""
+    angle = r.norm()
+    half = 0.5 * angle
+    # sin(half) / angle, with its series near 0 (no division by a vanishing angle)
+    s = 0.5 - angle * angle / 48.0
+    if angle > 1e-4:
+        s = ti.sin(half) / angle
+    return ti.Vector([ti.cos(half), s * r[0], s * r[1], s * r[2]])
+
+
+@ti.func
+def rotate(q, v):
+    """v rotated by the unit quaternion q (body to world)."""
+    u = ti.Vector([q[1], q[2], q[3]])
+    t = 2.0 * u.cross(v)
+    return v + q[0] * t + u.cross(t)
+
+
+@ti.data_oriented
+class ConstantTorque:
+    """A constant torque tau (N m) in the body frame."""
+
+    def __init__(self, torque):
+        self.value = validate.vector3("torque", torque)
+
+    @ti.func
+    def torque(self, i, q, w, x, v, t):
+        return ti.Vector(self.value)
+
+    def __repr__(self):
+        return f"ConstantTorque({self.value})"
+
+
+@ti.data_oriented
+class AngularDrag:
+    """Rotational drag: tau = -c omega (N m), c in N m s; spin decays at rate c / I."""
+
+    def __init__(self, c):
+        self.c = validate.scalar("c", c, low=0.0)
+
+    @ti.func
+    def torque(self, i, q, w, x, v, t):
+        return -self.c * w
+
+    def __repr__(self):
+        return f"AngularDrag({self.c})"
+
+
+@ti.data_oriented
+class Rotation:
+    """Stepping for tumbling particles (see the module docstring).
+
+    inertia: (3,) m^2, principal moments per unit mass (e.g. thin_plate(0.01, 0.02));
+    torques: torque terms (ConstantTorque, AngularDrag, or any class with the torque hook).
+    """
+
+    def __init__(self, inertia, torques=()):
+        inertia = validate.vector3("inertia", inertia)
+        if min(inertia) <= 0.0:
+            raise ParameterError(f"inertia={inertia} is not allowed; use three positive moments per unit mass (m^2)")
+        self.inertia = inertia
+        if not isinstance(torques, (list, tuple)):
+            raise ParameterError(f"torques={torques!r} is not allowed; pass a list of torques")
+        for k, term in enumerate(torques):
+            if not hasattr(type(term), "torque"):
+                raise ParameterError(f"torques[{k}]={term!r} is not a torque; use fx.rigid.ConstantTorque, AngularDrag, ...")
+        self.torques = tuple(torques)
+
+    def __repr__(self):
+        return f"Rotation(inertia={self.inertia}, torques={list(self.torques)!r})"
+
+    def bind(self, sim) -> None:
+        missing = [c for c in ("orientation", "angvel") if c not in sim.particles.columns]
+        if missing:
+            raise ParameterError(
+                f"rotation needs the pool's columns orientation and angvel; missing: {', '.join(missing)} "
+                f"(create fx.Particles(..., columns=['orientation', 'angvel']))"
+            )
+
+    def step(self, sim, h: float, t: float) -> None:
+        self._rotate(sim, h, t)
+
+    @ti.kernel
+    def _rotate(self, sim: ti.template(), h: float, t: float):
+        p = sim.particles
+        inertia = ti.Vector(self.inertia)
+        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
+        for i in range(p.capacity):
+            if p.alive[i]:
+                q, w = p.orientation[i], p.angvel[i]
+                x, v = p.pos[i], p.vel[i]
+                mass = p.mass[i]
+                tau = ti.Vector([0.0, 0.0, 0.0])
+                for k in ti.static(range(len(self.torques))):
+                    tau += self.torques[k].torque(i, q, w, x, v, t)
+                torque_rate = tau / (mass * inertia)  # tau / I, held over the substep
+                k1 = torque_rate - w.cross(inertia * w) / inertia
+                w2 = w + 0.5 * h * k1
+                k2 = torque_rate - w2.cross(inertia * w2) / inertia
+                w3 = w + 0.5 * h * k2
+                k3 = torque_rate - w3.cross(inertia * w3) / inertia
+                w4 = w + h * k3
+                k4 = torque_rate - w4.cross(inertia * w4) / inertia
+                w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                q_new = quat_mul(q, quat_exp(h * 0.5 * (w + w_new)))
+                q_new /= q_new.norm()
+                if not (ti.math.isnan(q_new).any() or ti.math.isnan(w_new).any() or ti.math.isinf(w_new).any()):
+                    p.orientation[i], p.angvel[i] = q_new, w_new
+                else:
+                    sim.report_non_finite(i, 4)

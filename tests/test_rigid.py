@@ -1,0 +1,75 @@
+"""Rotation (fx.Rotation): spin-up under torque, torque-free precession, unit quaternions."""
+
+import math
+
+import numpy as np
+import pytest
+
+import fx
+from conftest import by_precision
+
+
+def spinning(w, inertia, torques=(), dt=1e-3, mass=1.0, orientation=(1, 0, 0, 0)):
+    p = fx.Particles(capacity=1, columns=["orientation", "angvel"])
+    p.add(pos=[[0, 0, 0]], mass=mass, orientation=orientation, angvel=w)
+    sim = fx.Simulation(p, forces=[], dt=dt, rotation=fx.Rotation(inertia, torques))
+    return p, sim
+
+
+def test_constant_torque_spins_up_linearly():
+    # tau about a principal axis, w along it: no gyroscopic term, w_z(t) = tau t / (m I_z)
+    inertia = fx.thin_plate(0.02, 0.01)
+    p, sim = spinning([0, 0, 0.5], inertia, [fx.ConstantTorque((0, 0, 2e-5))], dt=0.01, mass=0.01)
+    rates = []
+    for _ in range(5):
+        sim.run(20)
+        rates.append(sim.state()["angvel"][0, 2])
+    expected = 0.5 + 2e-5 / (0.01 * inertia[2]) * 0.2 * np.arange(1, 6)
+    np.testing.assert_allclose(rates, expected, rtol=by_precision(1e-5, 1e-12))
+
+
+def test_torque_free_symmetric_body_precesses_at_the_analytic_rate():
+    # I1 = I2 = 1, I3 = 2: in the body frame w_perp turns about z at W = (I3 - I1) / I1 * w3
+    inertia, w0 = (1.0, 1.0, 2.0), np.array([0.3, 0.0, 2.0])
+    p, sim = spinning(w0, inertia, dt=1e-2)
+    precession = (inertia[2] - inertia[0]) / inertia[0] * w0[2]
+    sim.run(300)
+    t = sim.time
+    expected = [0.3 * math.cos(precession * t), 0.3 * math.sin(precession * t), 2.0]
+    np.testing.assert_allclose(sim.state()["angvel"][0], expected, atol=by_precision(2e-5, 1e-8))
+
+
+def test_angular_momentum_is_conserved_in_the_world_frame():
+    # an asymmetric plate tumbling freely: L = R(q) I w stays fixed while w and q wander
+    inertia = fx.thin_plate(0.03, 0.01)
+    p, sim = spinning([1.0, 2.0, 0.5], inertia, dt=2e-3)
+
+    def world_momentum():
+        state = sim.state()
+        w, (qw, qx, qy, qz) = state["angvel"][0].astype(float), state["orientation"][0].astype(float)
+        rot = np.array([
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+            [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+            [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+        ])
+        return rot @ (np.array(inertia) * w)
+
+    start = world_momentum()
+    sim.run(500)
+    assert np.abs(sim.state()["angvel"][0] - [1.0, 2.0, 0.5]).max() > 0.1  # it really tumbles
+    np.testing.assert_allclose(world_momentum(), start, atol=by_precision(1e-5, 1e-9) * np.linalg.norm(start))
+
+
+def test_quaternions_stay_unit_over_ten_thousand_steps():
+    p, sim = spinning([3.0, -7.0, 11.0], fx.thin_plate(0.02, 0.015), [fx.AngularDrag(1e-9)], dt=1 / 60, mass=1e-3)
+    sim.run(10_000)
+    assert abs(np.linalg.norm(sim.state()["orientation"][0]) - 1) < 1e-6
+
+
+def test_rotation_needs_the_columns():
+    p = fx.Particles(capacity=1)
+    p.add(pos=[[0, 0, 0]])
+    with pytest.raises(fx.ParameterError, match=r"rotation needs the pool's columns orientation and angvel; missing: orientation, angvel"):
+        fx.Simulation(p, rotation=fx.Rotation((1, 1, 1)))
+    with pytest.raises(fx.ParameterError, match=r"inertia=.* use three positive moments"):
+        fx.Rotation((1, 0, 1))
