@@ -168,6 +168,11 @@ def main(argv=None) -> int:
     step.add_argument("--steps", type=int, default=20)
     step.add_argument("--repeats", type=int, default=15)
     step.add_argument("--threads", type=int, default=None)
+    integrators = commands.add_parser("integrators", help="particle-steps/s per integrator; strand speed vs error")
+    integrators.add_argument("--particles", type=int, default=1_000_000)
+    integrators.add_argument("--steps", type=int, default=10)
+    integrators.add_argument("--repeats", type=int, default=7)
+    integrators.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
     for name in ("particles", "steps", "repeats"):
         if getattr(args, name) < 1:
@@ -175,7 +180,16 @@ def main(argv=None) -> int:
             return 2
     try:
         fx.init(threads=args.threads)
-        bench_step(args.particles, args.steps, args.repeats)
+        if args.command == "step":
+            bench_step(args.particles, args.steps, args.repeats)
+        else:
+            from fx import bench_integrators
+
+            runtime = fx.runtime.current()
+            print(f"backend {runtime.backend}, {runtime.precision}, taichi {'.'.join(map(str, ti.__version__))}")
+            print("\n".join(bench_integrators.free_particles(args.particles, args.repeats)))
+            print()
+            print("\n".join(bench_integrators.strands()))
     except fx.FxError as error:
         print(f"fx bench: error: {error}", file=sys.stderr)
         return 2

@@ -77,16 +77,18 @@ class Simulation:
         # the N-ary force buffer (N per slot); a 1-slot stand-in keeps kernels compilable without springs
         self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
         self._net_force = None
-        # NaN/Inf sentinel: how many particles went non-finite, and the smallest (id * 4 + field code)
-        self._bad_count = ti.field(ti.i32, ())
+        # NaN/Inf sentinel: how many particles went non-finite, and the smallest (id * 8 + field bits)
+        self._bad_count = ti.field(ti.i64, ())
         self._bad_key = ti.field(ti.i64, ())
-        self._reset_sentinel()
+        self._sentinel_out = np.zeros(2, dtype=np.int64)
+        self._take_sentinel(self._sentinel_out)
         self.rotation = rotation
         if rotation is not None:
             rotation.bind(self)
         integrator.bind(self)
         self._stability_version = None
         self._report = None
+        self._warned = None
         self._check_stability()
 
     @property
@@ -158,7 +160,9 @@ class Simulation:
             )
             if not self.allow_unstable:
                 raise StabilityError(message)
-            warnings.warn(message, RuntimeWarning, stacklevel=3)
+            if message != self._warned:  # once per distinct bound, not on every re-check
+                self._warned = message
+                warnings.warn(message, RuntimeWarning, stacklevel=3)
 
     def stability(self) -> stability.StabilityReport:
         """The stability bound, the substeps in use and the force that set the bound."""
@@ -257,16 +261,18 @@ class Simulation:
         ti.atomic_add(self._bad_count[None], 1)
         ti.atomic_min(self._bad_key[None], self.particles.id[i] * 8 + ti.cast(field_bits, ti.i64))
 
-    def _reset_sentinel(self) -> None:
+    @ti.kernel
+    def _take_sentinel(self, out: ti.types.ndarray()):
+        """Copy (count, key) out and reset them, in one launch."""
+        out[0], out[1] = self._bad_count[None], self._bad_key[None]
         self._bad_count[None] = 0
-        self._bad_key[None] = np.iinfo(np.int64).max
+        self._bad_key[None] = ti.i64(9223372036854775807)  # int64 max: no report yet
 
     def _check_finite(self) -> None:
-        count = int(self._bad_count[None])
+        self._take_sentinel(self._sentinel_out)
+        count, key = (int(v) for v in self._sentinel_out)
         if count == 0:
             return
-        key = int(self._bad_key[None])
-        self._reset_sentinel()
         fields = " and ".join(name for bit, name in _FIELD_BITS.items() if key % 8 & bit)
         raise NumericalError(
             f"frame {self.steps_done}: particle id {key // 8} got a non-finite {fields} "

@@ -24,7 +24,8 @@ class Snapshot:
 
 def take(sim) -> Snapshot:
     p = sim.particles
-    columns = {name: p.column(name).to_numpy() for name in p.all_columns}
+    columns = p.core_arrays()
+    columns.update({name: p.extra[name].to_numpy() for name in p.columns})
     return Snapshot(columns=columns, next_id=p._next_id, steps_done=sim.steps_done,
                     capacity=p.capacity, optional=p.columns)
 
@@ -38,8 +39,7 @@ def restore(sim, snap: Snapshot) -> None:
             f"snapshot does not fit this pool: snapshot capacity {snap.capacity}, columns {list(snap.optional)}; "
             f"pool capacity {p.capacity}, columns {list(p.columns)}"
         )
-    for name, values in snap.columns.items():
-        p.column(name).from_numpy(np.ascontiguousarray(values))
+    p.write(np.arange(p.capacity), snap.columns)
     p._next_id = snap.next_id
     p.version += 1
     sim.steps_done = snap.steps_done

@@ -41,16 +41,16 @@ SERIAL_BELOW = 2048
 
 
 @ti.kernel
-def _scatter(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
-    for k in range(slots.shape[0]):
-        column[slots[k]] = values[k]
-
-
-@ti.kernel
 def _scatter_vector(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
     for k in range(slots.shape[0]):
         for c in ti.static(range(column.n)):
             column[slots[k]][c] = values[k, c]
+
+
+@ti.kernel
+def _scatter(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
+    for k in range(slots.shape[0]):
+        column[slots[k]] = values[k]
 
 
 @ti.data_oriented
@@ -85,6 +85,61 @@ class Particles:
             self.extra[name] = ti.field(real, capacity) if width == 1 else ti.Vector.field(width, real, capacity)
             setattr(self, name, self.extra[name])  # p.color etc., for kernels
 
+    # ------------------------------------------------------------------ host <-> fields
+    # The core columns move in one kernel each way: Taichi compiles a kernel per field it
+    # touches, and per-field to_numpy/from_numpy would cost ~45 ms of compilation each per pool.
+    @ti.kernel
+    def _core_out(self, pos: ti.types.ndarray(), vel: ti.types.ndarray(), mass: ti.types.ndarray(),
+                  inv_mass: ti.types.ndarray(), age: ti.types.ndarray(), life: ti.types.ndarray(),
+                  alive: ti.types.ndarray(), ids: ti.types.ndarray()):
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.capacity):
+            for c in ti.static(range(3)):
+                pos[i, c] = self.pos[i][c]
+                vel[i, c] = self.vel[i][c]
+            mass[i], inv_mass[i], age[i], life[i] = self.mass[i], self.inv_mass[i], self.age[i], self.life[i]
+            alive[i], ids[i] = self.alive[i], self.id[i]
+
+    @ti.kernel
+    def _core_in(self, slots: ti.types.ndarray(), pos: ti.types.ndarray(), vel: ti.types.ndarray(),
+                 mass: ti.types.ndarray(), inv_mass: ti.types.ndarray(), age: ti.types.ndarray(),
+                 life: ti.types.ndarray(), alive: ti.types.ndarray(), ids: ti.types.ndarray()):
+        ti.loop_config(serialize=self.serial)
+        for k in range(slots.shape[0]):
+            i = slots[k]
+            for c in ti.static(range(3)):
+                self.pos[i][c] = pos[k, c]
+                self.vel[i][c] = vel[k, c]
+            self.mass[i], self.inv_mass[i], self.age[i], self.life[i] = mass[k], inv_mass[k], age[k], life[k]
+            self.alive[i], self.id[i] = alive[k], ids[k]
+
+    def core_arrays(self) -> dict:
+        """Every core column over all slots (free ones included), as numpy arrays."""
+        np_real = np.float64 if self.real == ti.f64 else np.float32
+        n = self.capacity
+        out = {"pos": np.empty((n, 3), np_real), "vel": np.empty((n, 3), np_real)}
+        for name in ("mass", "inv_mass", "age", "life"):
+            out[name] = np.empty(n, np_real)
+        out["alive"] = np.empty(n, np.uint8)
+        out["id"] = np.empty(n, np.int64)
+        self._core_out(out["pos"], out["vel"], out["mass"], out["inv_mass"], out["age"], out["life"],
+                       out["alive"], out["id"])
+        return out
+
+    def write(self, slots: np.ndarray, values: dict) -> None:
+        """Write per-slot values into columns: all core columns together, optional ones by name."""
+        np_real = np.float64 if self.real == ti.f64 else np.float32
+        slots = np.ascontiguousarray(slots, dtype=np.int32)
+        core = {name: values[name] for name in CORE_COLUMNS}
+        cast = {name: np.ascontiguousarray(v, dtype=np.uint8 if name == "alive" else np.int64 if name == "id" else np_real)
+                for name, v in core.items()}
+        self._core_in(slots, cast["pos"], cast["vel"], cast["mass"], cast["inv_mass"], cast["age"], cast["life"],
+                      cast["alive"], cast["id"])
+        for name in self.columns:
+            if name in values:
+                value = np.ascontiguousarray(values[name], dtype=np_real)
+                (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
+
     # ------------------------------------------------------------------ host-side API
     def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, **columns) -> np.ndarray:
         """Add particles into the lowest free slots and return their ids (int64, ascending).
@@ -109,7 +164,7 @@ class Particles:
             raise ParameterError(f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)")
         extra = {name: _column_values(name, columns.get(name, OPTIONAL_COLUMNS[name][1]), n) for name in self.columns}
 
-        free = np.flatnonzero(self.alive.to_numpy() == 0)
+        free = np.flatnonzero(self.core_arrays()["alive"] == 0)
         if free.size < n:
             raise CapacityError(
                 f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free"
@@ -120,22 +175,9 @@ class Particles:
         self.version += 1
 
         inv_mass = np.where(pinned_arr, 0.0, 1.0 / mass_arr)
-        self._write(slots, pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass,
-                    age=np.zeros(n), life=life_arr, id=ids, alive=np.ones(n, dtype=np.uint8), **extra)
+        self.write(slots, dict(pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass, age=np.zeros(n),
+                               life=life_arr, id=ids, alive=np.ones(n, dtype=np.uint8), **extra))
         return ids
-
-    def _write(self, slots: np.ndarray, **values):
-        """Write per-slot values (numpy) into the named columns."""
-        np_real = np.float64 if self.real == ti.f64 else np.float32
-        for name, value in values.items():
-            column = self.column(name)
-            if name == "alive":
-                value = np.ascontiguousarray(value, dtype=np.uint8)
-            elif name == "id":
-                value = np.ascontiguousarray(value, dtype=np.int64)
-            else:
-                value = np.ascontiguousarray(value, dtype=np_real)
-            (_scatter_vector if value.ndim == 2 else _scatter)(column, slots, value)
 
     @property
     def all_columns(self) -> tuple:
@@ -150,18 +192,20 @@ class Particles:
             return self.extra[name]
         raise ParameterError(f"no column {name!r}; this pool has: {', '.join(CORE_COLUMNS + self.columns)}")
 
-    def live_slots(self) -> np.ndarray:
-        """Slots of the live particles, ordered by particle id."""
-        slots = np.flatnonzero(self.alive.to_numpy())
-        return slots[np.argsort(self.id.to_numpy()[slots], kind="stable")]
+    def live_slots(self, core: dict | None = None) -> np.ndarray:
+        """Slots of the live particles, ordered by particle id (core: core_arrays(), if at hand)."""
+        core = self.core_arrays() if core is None else core
+        slots = np.flatnonzero(core["alive"])
+        return slots[np.argsort(core["id"][slots], kind="stable")]
 
     def slots_of(self, ids, name: str = "ids") -> np.ndarray:
         """Slots (int32) of the live particles with these ids; ParameterError for any that is not live."""
         ids = np.asarray(ids)
         if ids.size and not np.issubdtype(ids.dtype, np.integer):
             raise ParameterError(f"{name} must be integer particle ids; got dtype {ids.dtype}")
-        live = self.live_slots()
-        live_ids = self.id.to_numpy()[live]
+        core = self.core_arrays()
+        live = self.live_slots(core)
+        live_ids = core["id"][live]
         where = np.minimum(np.searchsorted(live_ids, ids), max(live_ids.size - 1, 0))
         known = (live_ids[where] == ids) if live_ids.size else np.zeros(ids.shape, dtype=bool)
         if not np.all(known):
@@ -175,7 +219,7 @@ class Particles:
     @property
     def count(self) -> int:
         """Number of live particles."""
-        return int(self.alive.to_numpy().sum())
+        return int(self.core_arrays()["alive"].sum())
 
     def state(self) -> dict:
         """The live particles as numpy arrays, ordered by id.
@@ -183,13 +227,13 @@ class Particles:
         Keys: id (n,), pos (n, 3), vel (n, 3), mass (n,), pinned (n,) bool, age (n,), life (n,),
         then each optional column.
         """
-        slots = self.live_slots()
-        out = {"id": self.id.to_numpy()[slots]}
-        for name in ("pos", "vel", "mass"):
-            out[name] = self.column(name).to_numpy()[slots]
-        out["pinned"] = self.inv_mass.to_numpy()[slots] == 0
-        for name in ("age", "life") + self.columns:
-            out[name] = self.column(name).to_numpy()[slots]
+        core = self.core_arrays()
+        slots = self.live_slots(core)
+        out = {name: core[name][slots] for name in ("id", "pos", "vel", "mass")}
+        out["pinned"] = core["inv_mass"][slots] == 0
+        out["age"], out["life"] = core["age"][slots], core["life"][slots]
+        for name in self.columns:
+            out[name] = self.extra[name].to_numpy()[slots]
         return out
 
 

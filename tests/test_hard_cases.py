@@ -64,8 +64,9 @@ def test_t1_symplectic_euler_energy_stays_within_h_omega_without_drift():
     assert np.all(deviation.max(axis=0) <= h * omega), deviation.max(axis=0)
     # no drift: for the fastest (80 periods) the deviation's envelope over the last quarter is that
     # of the first quarter (explicit Euler would have grown 1.25^1000-fold)
+    # (the envelope is sampled at discrete phases, so the two maxima differ by ~1e-5 anyway)
     early, late = deviation[:250, 2].max(), deviation[-250:, 2].max()
-    assert late <= early * (1 + by_precision(1e-3, 1e-6)), (early, late)
+    assert late <= early * (1 + 1e-3), (early, late)
 
 
 def test_t1_explicit_euler_energy_grows_by_exactly_one_plus_h2_omega2_per_step():
@@ -516,7 +517,7 @@ def test_t12_float32_stagnates_far_from_the_origin():
     if PRECISION == "f32":
         assert moved == 0.0
     else:
-        assert moved == pytest.approx(0.01, rel=1e-9)
+        assert moved == pytest.approx(0.01, rel=1e-7)  # 1000 roundings of ulp(1000) / 2 = 5.7e-14 each
 
 
 @pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(),

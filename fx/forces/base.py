@@ -46,14 +46,16 @@ class Rates:
 
 def max_inv_mass(particles) -> float:
     """Largest 1/m (1/kg) over live particles; 0 when all are pinned or none is live."""
-    slots = np.flatnonzero(particles.alive.to_numpy())
-    return float(particles.inv_mass.to_numpy()[slots].max()) if slots.size else 0.0
+    core = particles.core_arrays()
+    live = core["alive"] == 1
+    return float(core["inv_mass"][live].max()) if live.any() else 0.0
 
 
 def max_speed(particles) -> float:
     """Largest |v| (m/s) over live particles."""
-    slots = np.flatnonzero(particles.alive.to_numpy())
-    return float(np.linalg.norm(particles.vel.to_numpy()[slots], axis=1).max()) if slots.size else 0.0
+    core = particles.core_arrays()
+    live = core["alive"] == 1
+    return float(np.linalg.norm(core["vel"][live], axis=1).max()) if live.any() else 0.0
 
 
 class Force:

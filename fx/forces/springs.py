@@ -85,18 +85,10 @@ class Springs(PairForce):
         self.end_b = ti.field(ti.i32, count)
         self.id_a = ti.field(ti.i64, count)
         self.id_b = ti.field(ti.i64, count)
-        self.id_a.from_numpy(self.pairs[:, 0])
-        self.id_b.from_numpy(self.pairs[:, 1])
         self.rest_length = ti.field(real, count)
         self.stiffness_ks = ti.field(real, count)
         self.damping_kd = ti.field(real, count)
         self.spring_force = ti.Vector.field(3, real, count)
-        self.end_a.from_numpy(a)
-        self.end_b.from_numpy(b)
-        np_real = self.rest_length.to_numpy().dtype
-        self.rest_length.from_numpy(self.rest.astype(np_real))
-        self.stiffness_ks.from_numpy(self.ks.astype(np_real))
-        self.damping_kd.from_numpy(self.kd.astype(np_real))
 
         # CSR neighbour table: entries of slot i are 2*s (i is end a of spring s) or 2*s + 1 (end b)
         slots = np.concatenate([a, b])
@@ -106,8 +98,23 @@ class Springs(PairForce):
         np.add.at(offsets, slots + 1, 1)
         self.offsets = ti.field(ti.i32, particles.capacity + 1)
         self.entries = ti.field(ti.i32, 2 * count)
-        self.offsets.from_numpy(np.cumsum(offsets).astype(np.int32))
-        self.entries.from_numpy(codes[order])
+        np_real = np.float64 if real == ti.f64 else np.float32
+        self._load(a.astype(np.int32), b.astype(np.int32), self.pairs[:, 0].copy(), self.pairs[:, 1].copy(),
+                   self.rest.astype(np_real), self.ks.astype(np_real), self.kd.astype(np_real),
+                   np.cumsum(offsets).astype(np.int32), codes[order])
+
+    @ti.kernel
+    def _load(self, a: ti.types.ndarray(), b: ti.types.ndarray(), id_a: ti.types.ndarray(), id_b: ti.types.ndarray(),
+              rest: ti.types.ndarray(), ks: ti.types.ndarray(), kd: ti.types.ndarray(),
+              offsets: ti.types.ndarray(), entries: ti.types.ndarray()):
+        """All of bind()'s tables in one kernel (one compilation instead of nine)."""
+        for s in range(self.count):
+            self.end_a[s], self.end_b[s], self.id_a[s], self.id_b[s] = a[s], b[s], id_a[s], id_b[s]
+            self.rest_length[s], self.stiffness_ks[s], self.damping_kd[s] = rest[s], ks[s], kd[s]
+        for i in range(offsets.shape[0]):
+            self.offsets[i] = offsets[i]
+        for e in range(entries.shape[0]):
+            self.entries[e] = entries[e]
 
     @ti.func
     def active(self, s):
@@ -155,9 +162,8 @@ class Springs(PairForce):
 
     def stiffness(self, particles) -> Rates:
         self.bind(particles)
-        inv_m = particles.inv_mass.to_numpy()
-        alive = particles.alive.to_numpy().astype(bool)
-        ids = particles.id.to_numpy()
+        core = particles.core_arrays()
+        inv_m, alive, ids = core["inv_mass"], core["alive"].astype(bool), core["id"]
         a, b = self._slots[:, 0], self._slots[:, 1]
         active = alive[a] & alive[b] & (ids[a] == self.pairs[:, 0]) & (ids[b] == self.pairs[:, 1])
         a, b = a[active], b[active]
