@@ -168,3 +168,43 @@ def test_forces_add_up():
     forces = [fx.Gravity((0, -10, 0)), fx.Drag(1.0), fx.Constant(force=(1, 0, 0))]
     f = net_forces(forces, pos=[[0, 0, 0]], vel=[[0, -2, 0]], mass=2.0)
     np.testing.assert_allclose(f, [[1, -20 + 2, 0]], **F32)
+
+
+def test_reported_rates_follow_each_formula():
+    p = pool([[0, 0, 0], [1, 0, 0]], vel=[[3, 4, 0], [0, 0, 0]], mass=[0.5, 2.0])
+    assert fx.Drag(1.0, quadratic=0.1).stiffness(p).gamma == pytest.approx((1.0 + 2 * 0.1 * 5.0) / 0.5)
+    assert fx.Wind((1, 0, 0), rate=3.0).stiffness(p) == fx.Rates(0.0, 3.0)
+    wall = fx.PlaneWall(stiffness=200.0, damping=1.0).stiffness(p)
+    assert (wall.omega, wall.gamma) == pytest.approx((math.sqrt(200.0 / 0.5), 1.0 / 0.5))
+    assert fx.Vortex(angular_velocity=4.0, rate=2.0).stiffness(p).omega == pytest.approx(math.sqrt(8.0))
+    assert fx.Gravity().stiffness(p) == fx.Rates()
+    combined = fx.Rates(3.0, 1.0) + fx.Rates(4.0, 2.0)
+    assert (combined.omega, combined.gamma) == (5.0, 3.0)  # stiffnesses (omega^2) and damping rates add
+
+
+def test_spring_gershgorin_bound_covers_the_true_largest_frequency():
+    # a random network at rest length with pinned nodes and unequal masses: the linearised
+    # stiffness is K = sum_s ks d d^T per spring; omega_max^2 = the largest eigenvalue of M^-1 K
+    rng = np.random.default_rng(2)
+    n = 30
+    pos = rng.normal(size=(n, 3))
+    pairs = sorted({tuple(sorted(rng.choice(n, 2, replace=False))) for _ in range(80)})
+    ks = rng.uniform(1, 20, len(pairs))
+    mass = rng.uniform(0.1, 3, n)
+    pinned = np.arange(n) < 4
+    p = fx.Particles(capacity=n)
+    p.add(pos=pos, mass=mass, pinned=pinned)
+    rest = [np.linalg.norm(pos[i] - pos[j]) for i, j in pairs]
+    springs = fx.Springs(pairs, rest=rest, ks=ks, kd=0.0)
+    bound = springs.stiffness(p).omega
+    stiffness = np.zeros((3 * n, 3 * n))
+    for (i, j), k in zip(pairs, ks):
+        d = (pos[i] - pos[j]) / np.linalg.norm(pos[i] - pos[j])
+        block = k * np.outer(d, d)
+        for a, b, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
+            stiffness[3 * a:3 * a + 3, 3 * b:3 * b + 3] += sign * block
+    free = np.repeat(~pinned, 3)
+    inv_sqrt_m = 1 / np.sqrt(np.repeat(mass, 3)[free])
+    reduced = stiffness[np.ix_(free, free)] * inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
+    exact = math.sqrt(np.linalg.eigvalsh(reduced).max())
+    assert exact <= bound <= 3 * exact  # safe, and not uselessly loose
