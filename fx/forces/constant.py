@@ -1,7 +1,5 @@
 """Constant forces: the same on every particle at every time (the notes' force type 1)."""
 
-from __future__ import annotations
-
 import taichi as ti
 
 from fx import validate
@@ -10,37 +8,16 @@ from fx.forces.base import Force
 
 
 @ti.data_oriented
-class Gravity(Force):
-    """Uniform gravity: a = g  [m/s^2], the same for every mass. Adds no stiffness.
-
-    g: (3,) m/s^2, default (0, -9.81, 0) (y is up).
-    """
-
-    def __init__(self, g=(0.0, -9.81, 0.0)):
-        self.g = validate.vector3("g", g)
+class ConstantAcceleration(Force):
+    """A constant acceleration: a = A  [m/s^2] whatever the mass. Adds no stiffness."""
 
     affine_exact = True
+
+    def __init__(self, accel):
+        self.value = validate.vector3("accel", accel)
 
     @ti.func
     def accel(self, i, x, v, t):
-        return ti.Vector(self.g)
-
-    @ti.func
-    def affine(self, i, t):
-        return ti.Vector(self.g), 0.0
-
-
-@ti.data_oriented
-class ConstantForce(Force):
-    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less)."""
-
-    def __init__(self, force):
-        self.value = validate.vector3("force", force)
-
-    affine_exact = True
-
-    @ti.func
-    def force(self, i, x, v, t):
         return ti.Vector(self.value)
 
     @ti.func
@@ -49,16 +26,34 @@ class ConstantForce(Force):
 
 
 @ti.data_oriented
-class ConstantAcceleration(Force):
-    """A constant acceleration: a = A  [m/s^2] whatever the mass (gravity is the usual case)."""
+class Gravity(ConstantAcceleration):
+    """Uniform gravity: a = g  [m/s^2], the same for every mass.
 
-    def __init__(self, accel):
-        self.value = validate.vector3("accel", accel)
+    g: (3,) m/s^2, default (0, -9.81, 0) (y is up).
+    """
+
+    def __init__(self, g=(0.0, -9.81, 0.0)):
+        self.value = validate.vector3("g", g)
+
+    @property
+    def g(self):
+        return self.value
+
+    def __repr__(self) -> str:
+        return f"Gravity(g={self.value})"
+
+
+@ti.data_oriented
+class ConstantForce(Force):
+    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less)."""
 
     affine_exact = True
 
+    def __init__(self, force):
+        self.value = validate.vector3("force", force)
+
     @ti.func
-    def accel(self, i, x, v, t):
+    def force(self, i, x, v, t):
         return ti.Vector(self.value)
 
     @ti.func
