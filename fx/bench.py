@@ -2,8 +2,9 @@
 kernel and a NumPy version of the same arithmetic, in one process.
 
 The scene: N free particles under gravity + wind + linear drag, symplectic Euler, one substep of
-1/60 s, with ageing and retirement (life = inf), so all three variants do the same work:
-read alive, x, v, 1/m, age, life; write x, v, age. Timings exclude JIT compilation (a warm-up
+1/60 s, with ageing and retirement (life = inf) and the engine's NaN/Inf test, so the engine and
+the hand kernel do the same work: read alive, x, v, 1/m, age, life; write x, v, age. A second
+hand kernel without the NaN test shows what that test costs; NumPy does the bare arithmetic. Timings exclude JIT compilation (a warm-up
 step first), call ti.sync() before reading the clock, and report the median of `repeats` runs
 of `steps` steps each, with the spread (min..max).
 """
@@ -18,6 +19,7 @@ import numpy as np
 import taichi as ti
 
 import fx
+from fx.simulation import is_finite
 
 GRAVITY = (0.0, -9.81, 0.0)
 WIND = (3.0, 0.0, 1.0)
@@ -63,6 +65,30 @@ class _HandKernel:
 
     @ti.kernel
     def step(self):
+        """With the engine's NaN/Inf test: keep the old state and flag the particle if not finite."""
+        g = ti.Vector(GRAVITY)
+        w = ti.Vector(WIND)
+        for i in self.x:
+            if self.alive[i]:
+                x, v = self.x[i], self.v[i]
+                a = g + WIND_RATE * (w - v) + self.inv_m[i] * (-DRAG * v)
+                v_new = v + H * a
+                x_new = x + H * v_new
+                bad_x = not is_finite(x_new.sum())
+                bad_v = not is_finite(v_new.sum())
+                bad = bad_x or bad_v
+                if bad:
+                    x_new, v_new = x, v
+                self.x[i], self.v[i] = x_new, v_new
+                self.age[i] += H
+                if self.age[i] + 0.5 * H >= self.life[i]:
+                    self.alive[i] = ti.u8(0)
+                elif bad:
+                    self.alive[i] |= ti.cast(((1 if bad_x else 0) + (2 if bad_v else 0)) << 1, ti.u8)
+
+    @ti.kernel
+    def step_unchecked(self):
+        """The bare arithmetic: no NaN/Inf test."""
         g = ti.Vector(GRAVITY)
         w = ti.Vector(WIND)
         for i in self.x:
@@ -132,9 +158,11 @@ def bench_step(n: int, steps: int, repeats: int) -> dict:
     """Print the step benchmark's table and return the median seconds per step of each variant."""
     runtime = fx.runtime.ensure_init()
     numpy_steps = max(1, steps // 4)
+    hand = _HandKernel(n)
     results = _time_interleaved({
         "engine": (_engine(n), steps, True),
-        "hand kernel": (_HandKernel(n).step, steps, True),
+        "hand kernel": (hand.step, steps, True),
+        "hand, no NaN test": (hand.step_unchecked, steps, True),
         "numpy": (_NumpyStep(n).step, numpy_steps, False),
     }, repeats)
     lines = [
@@ -143,18 +171,20 @@ def bench_step(n: int, steps: int, repeats: int) -> dict:
         f"taichi {'.'.join(map(str, ti.__version__))}, numpy {np.__version__}, python {platform.python_version()}",
         f"median of {repeats} runs of {steps} steps (numpy: {numpy_steps}), variants interleaved; spread is min..max",
         "",
-        f"{'variant':<12} {'ms/step':>9} {'spread':>17} {'particle-steps/s':>17}",
+        f"{'variant':<18} {'ms/step':>9} {'spread':>17} {'particle-steps/s':>17}",
     ]
     medians = {}
     for name, samples in results.items():
         med = statistics.median(samples)
         medians[name] = med
         spread = f"{min(samples) * 1e3:.2f}..{max(samples) * 1e3:.2f}"
-        lines.append(f"{name:<12} {med * 1e3:9.3f} {spread:>17} {n / med:17.3e}")
+        lines.append(f"{name:<18} {med * 1e3:9.3f} {spread:>17} {n / med:17.3e}")
     lines += [
         "",
-        f"engine / hand kernel speed: {medians['hand kernel'] / medians['engine']:.2f}x",
-        f"engine / numpy speed:       {medians['numpy'] / medians['engine']:.1f}x",
+        f"engine / hand kernel speed:              {medians['hand kernel'] / medians['engine']:.2f}x",
+        f"engine / hand kernel without NaN test:   {medians['hand, no NaN test'] / medians['engine']:.2f}x",
+        f"engine / numpy speed:                    {medians['numpy'] / medians['engine']:.1f}x",
+        "(the engine tests for NaN/Inf on the last substep of every step; with one substep, on all)",
     ]
     print("\n".join(lines))
     return medians

@@ -6,7 +6,8 @@ Simulation, through three @ti.func hooks the simulation provides:
 
     sim.acceleration(i, x, v, t)  m/s^2, all forces on slot i evaluated at (x, v, t)
     sim.drift(i, x, v, t)         m/s, dx/dt: v, or the flow velocity for advected tracers
-    sim.commit(i, x0, v0, x, v, t, h)  store the new state (or keep x0, v0 if it is not finite)
+    sim.commit(i, x0, v0, x, v, t, h, check)  store the new state; with check (the last substep
+                                       of a frame), keep x0, v0 and flag the particle if it is not finite
 
 | method          | order | force evals | stability (x'' = -w^2 x - g x')                      |
 |-----------------|-------|-------------|------------------------------------------------------|
@@ -40,8 +41,8 @@ class Integrator:
     def bind(self, sim) -> None:
         """Check the scene suits the method and allocate stage buffers (none by default)."""
 
-    def step(self, sim, h: float, t: float) -> None:
-        """Advance every live particle of sim by h seconds from time t."""
+    def step(self, sim, h: float, t: float, check: bool) -> None:
+        """Advance every live particle of sim by h seconds from time t (check: test for NaN/Inf)."""
         raise NotImplementedError
 
     def amplification(self, z):
@@ -64,20 +65,20 @@ class Integrator:
 class OneStage(Integrator):
     """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v')."""
 
-    def step(self, sim, h, t):
+    def step(self, sim, h, t, check):
         p = sim.particles
         sim.accumulate_pair_forces(p.pos, p.vel)
-        self._step(sim, h, t)
+        self._step(sim, h, t, check)
 
     @ti.kernel
-    def _step(self, sim: ti.template(), h: float, t: float):
+    def _step(self, sim: ti.template(), h: float, t: float, check: ti.template()):
         p = sim.particles
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
+        for i in p.alive:  # a struct-for over the pool: measured as fast as a hand-written kernel
             if p.alive[i]:
                 x, v = p.pos[i], p.vel[i]
                 x_new, v_new = self.update(sim, i, x, v, t, h)
-                sim.commit(i, x, v, x_new, v_new, t, h)
+                sim.commit(i, x, v, x_new, v_new, t, h, check)
 
 
 @ti.data_oriented
@@ -200,17 +201,17 @@ class ExplicitRK(Integrator):
             self.sum_x = ti.Vector.field(3, p.real, p.capacity)
             self.sum_v = ti.Vector.field(3, p.real, p.capacity)
 
-    def step(self, sim, h, t):
+    def step(self, sim, h, t, check):
         p = sim.particles
         for s in range(self.evaluations):
             if s == 0:
                 sim.accumulate_pair_forces(p.pos, p.vel)
             else:
                 sim.accumulate_pair_forces(self.stage_x, self.stage_v)
-            self._stage(sim, s, h, t)
+            self._stage(sim, s, h, t, check and s == self.evaluations - 1)
 
     @ti.kernel
-    def _stage(self, sim: ti.template(), s: ti.template(), h: float, t: float):
+    def _stage(self, sim: ti.template(), s: ti.template(), h: float, t: float, check: ti.template()):
         p = sim.particles
         last = ti.static(s == len(self.b) - 1)
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
@@ -236,7 +237,7 @@ class ExplicitRK(Integrator):
                     if ti.static(self._accumulate):
                         dx += self.sum_x[i]
                         dv += self.sum_v[i]
-                    sim.commit(i, x0, v0, x0 + h * dx, v0 + h * dv, t, h)
+                    sim.commit(i, x0, v0, x0 + h * dx, v0 + h * dv, t, h, check)
                 else:
                     self.stage_x[i] = x0 + (h * self.a[s]) * kx
                     self.stage_v[i] = v0 + (h * self.a[s]) * kv
@@ -334,7 +335,7 @@ class XPBD(Integrator):
             order_field.from_numpy(order)
             self.colours.append((lam, order_field, spans))
 
-    def step(self, sim, h, t):
+    def step(self, sim, h, t, check):
         self._predict(sim, h, t)
         for force, (lam, order, spans) in zip(self.springs, self.colours):
             lam.fill(0.0)
@@ -342,7 +343,7 @@ class XPBD(Integrator):
             for force, (lam, order, spans) in zip(self.springs, self.colours):
                 for start, end in spans:
                     self._project(sim.particles, force, lam, order, start, end, h)
-        self._finish(sim, h, t)
+        self._finish(sim, h, t, check)
 
     @ti.kernel
     def _predict(self, sim: ti.template(), h: float, t: float):
@@ -379,13 +380,13 @@ class XPBD(Integrator):
                 lam[s] += dlam
 
     @ti.kernel
-    def _finish(self, sim: ti.template(), h: float, t: float):
+    def _finish(self, sim: ti.template(), h: float, t: float, check: ti.template()):
         p = sim.particles
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             if p.alive[i]:
                 x = p.pos[i]
-                sim.commit(i, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h)
+                sim.commit(i, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h, check)
 
     def amplification(self, z):
         return 1.0 + z  # the symplectic Euler predictor's, for the forces it treats explicitly

@@ -123,11 +123,11 @@ class Rotation:
                 f"(create fx.Particles(..., columns=['orientation', 'angvel']))"
             )
 
-    def step(self, sim, h: float, t: float) -> None:
-        self._rotate(sim, h, t)
+    def step(self, sim, h: float, t: float, check: bool) -> None:
+        self._rotate(sim, h, t, check)
 
     @ti.kernel
-    def _rotate(self, sim: ti.template(), h: float, t: float):
+    def _rotate(self, sim: ti.template(), h: float, t: float, check: ti.template()):
         p = sim.particles
         inertia = ti.Vector(self.inertia)
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
@@ -150,7 +150,10 @@ class Rotation:
                 w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
                 q_new = quat_mul(q, quat_exp(h * 0.5 * (w + w_new)))
                 q_new /= q_new.norm()
-                if not (ti.math.isnan(q_new).any() or ti.math.isnan(w_new).any() or ti.math.isinf(w_new).any()):
-                    p.orientation[i], p.angvel[i] = q_new, w_new
+                bad = False
+                if ti.static(check):
+                    bad = not sim.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
+                if bad:
+                    p.alive[i] |= sim.non_finite_flags(4)
                 else:
-                    sim.report_non_finite(i, 4)
+                    p.orientation[i], p.angvel[i] = q_new, w_new

@@ -31,6 +31,18 @@ from fx.state import Particles
 _FIELD_BITS = {1: "pos", 2: "vel", 4: "orientation/angvel"}
 
 
+@ti.func
+def is_finite(value):
+    """False for NaN and +-Inf: the exponent bits are all ones exactly then (IEEE 754). One integer
+    test instead of isnan + isinf, and immune to fast-math assuming NaNs away."""
+    result = True
+    if ti.static(ti.lang.impl.get_runtime().default_fp == ti.f64):
+        result = (ti.bit_cast(value, ti.u64) & ti.u64(0x7FF0000000000000)) != ti.u64(0x7FF0000000000000)
+    else:
+        result = (ti.bit_cast(value, ti.u32) & ti.u32(0x7F800000)) != ti.u32(0x7F800000)
+    return result
+
+
 @ti.data_oriented
 class Simulation:
     """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping).
@@ -77,11 +89,7 @@ class Simulation:
         # the N-ary force buffer (N per slot); a 1-slot stand-in keeps kernels compilable without springs
         self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
         self._net_force = None
-        # NaN/Inf sentinel: how many particles went non-finite, and the smallest (id * 8 + field bits)
-        self._bad_count = ti.field(ti.i64, ())
-        self._bad_key = ti.field(ti.i64, ())
-        self._sentinel_out = np.zeros(2, dtype=np.int64)
-        self._take_sentinel(self._sentinel_out)
+        self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _take_sentinel
         self.rotation = rotation
         if rotation is not None:
             rotation.bind(self)
@@ -104,9 +112,10 @@ class Simulation:
         h = self.dt / self.substeps
         for k in range(self.substeps):
             t = self.time + k * h
-            self.integrator.step(self, h, t)
+            last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)
+            self.integrator.step(self, h, t, last)
             if self.rotation is not None:
-                self.rotation.step(self, h, t)
+                self.rotation.step(self, h, t, last)
         self.steps_done += 1
         self._check_finite()
 
@@ -232,7 +241,7 @@ class Simulation:
         return dxdt
 
     @ti.func
-    def commit(self, i, x_old, v_old, x_new, v_new, t, h):
+    def commit(self, i, x_old, v_old, x_new, v_new, t, h, check: ti.template()):
         """Store slot i's new state, or keep the old one and tell the sentinel if it is not finite;
         then age the particle by h and retire it at the end of the substep nearest its life
         (age + h/2 >= life), so a life of 1 s at 60 fps lasts exactly 60 steps although the
@@ -240,33 +249,51 @@ class Simulation:
         p = self.particles
         if ti.static(self._advected):
             v_new = self.advection.velocity(x_new, t + h)
-        bad_x = ti.math.isnan(x_new).any() or ti.math.isinf(x_new).any()
-        bad_v = ti.math.isnan(v_new).any() or ti.math.isinf(v_new).any()
-        if bad_x or bad_v:
-            self.report_non_finite(i, (1 if bad_x else 0) + (2 if bad_v else 0))
-            p.pos[i] = x_old
-            p.vel[i] = v_old
-        else:
-            p.pos[i] = x_new
-            p.vel[i] = v_new
+        # The NaN/Inf test runs on the frame's last substep only (check): it doubles the cost of a
+        # simple step (measured: 2.1 -> 3.9 ms on 1e6 particles), and NaN persists once it appears.
+        # One test per vector: NaN and Inf propagate into the sum.
+        bad_x, bad_v = False, False
+        if ti.static(check):
+            bad_x = not is_finite(x_new.sum())
+            bad_v = not is_finite(v_new.sum())
+        bad = bad_x or bad_v
+        if bad:
+            x_new, v_new = x_old, v_old
+        p.pos[i] = x_new
+        p.vel[i] = v_new
         p.age[i] += h
         if p.age[i] + 0.5 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
+        elif bad:
+            p.alive[i] |= self.non_finite_flags((1 if bad_x else 0) + (2 if bad_v else 0))
 
     # ------------------------------------------------------------------ the sentinel
+    # A particle that goes non-finite keeps its old values and gets a flag in the high bits of its
+    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite). Once per step (frame) one
+    # pass over the alive bytes counts the flags, finds the smallest flagged id (integer atomics:
+    # the same answer on every thread count) and clears them.
     @ti.func
-    def report_non_finite(self, i, field_bits):
-        """Tell the sentinel that slot i got non-finite values (bits: 1 pos, 2 vel, 4 rotation).
-        Integer atomics only, so the report is the same on every thread count."""
-        ti.atomic_add(self._bad_count[None], 1)
-        ti.atomic_min(self._bad_key[None], self.particles.id[i] * 8 + ti.cast(field_bits, ti.i64))
+    def is_finite(self, value):
+        return is_finite(value)
+
+    @ti.func
+    def non_finite_flags(self, field_bits):
+        """The alive-byte flags for field bits (1 pos, 2 vel, 4 rotation)."""
+        return ti.cast(field_bits << 1, ti.u8)
 
     @ti.kernel
     def _take_sentinel(self, out: ti.types.ndarray()):
-        """Copy (count, key) out and reset them, in one launch."""
-        out[0], out[1] = self._bad_count[None], self._bad_key[None]
-        self._bad_count[None] = 0
-        self._bad_key[None] = ti.i64(9223372036854775807)  # int64 max: no report yet
+        """out = (flagged particles, smallest id * 8 + its field bits); flags are cleared."""
+        p = self.particles
+        out[0] = 0
+        out[1] = ti.i64(9223372036854775807)  # int64 max: nothing flagged
+        ti.loop_config(serialize=p.serial)
+        for i in range(p.capacity):
+            flags = ti.cast(p.alive[i], ti.i64) >> 1
+            if flags != 0:
+                ti.atomic_add(out[0], 1)
+                ti.atomic_min(out[1], p.id[i] * 8 + flags)
+                p.alive[i] = ti.u8(1)
 
     def _check_finite(self) -> None:
         self._take_sentinel(self._sentinel_out)
@@ -276,7 +303,7 @@ class Simulation:
         fields = " and ".join(name for bit, name in _FIELD_BITS.items() if key % 8 & bit)
         raise NumericalError(
             f"frame {self.steps_done}: particle id {key // 8} got a non-finite {fields} "
-            f"({count} particle-substeps in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
+            f"({count} particles in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
             f"substeps={self.substeps}; those particles keep their last finite values. "
             f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
         )

@@ -47,14 +47,14 @@ class Rates:
 def max_inv_mass(particles) -> float:
     """Largest 1/m (1/kg) over live particles; 0 when all are pinned or none is live."""
     core = particles.core_arrays()
-    live = core["alive"] == 1
+    live = core["alive"] != 0
     return float(core["inv_mass"][live].max()) if live.any() else 0.0
 
 
 def max_speed(particles) -> float:
     """Largest |v| (m/s) over live particles."""
     core = particles.core_arrays()
-    live = core["alive"] == 1
+    live = core["alive"] != 0
     return float(np.linalg.norm(core["vel"][live], axis=1).max()) if live.any() else 0.0
 
 
