@@ -1,0 +1,125 @@
+"""Cameras: plain data that map world points (m) to pixels, depth and pixels per metre.
+
+Perspective (pinhole): look-at from `eye` to `target`, vertical field of view `fov` (degrees),
+y up. With d = p - eye in the camera basis (right, up, forward):
+
+    z = d . forward,  px = W/2 + f (d . right) / z,  py = H/2 + f (d . up) / z,  ppu = f / z
+    f = (H / 2) / tan(fov / 2)   (pixels; the same f horizontally, so pixels are square)
+
+Orthographic: the same basis, px = W/2 + s (d . right), py = H/2 + s (d . up), s = H / height.
+Pixel (i, j) covers [i, i+1) x [j, j+1) with j up (the row flip happens only when writing u8).
+Points with z < near are culled. A CameraPath interpolates keyframes for a moving camera.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from fx import validate
+from fx.errors import ParameterError
+
+# layout of the packed camera passed to kernels (see Camera.packed)
+PACKED = 20
+
+
+@dataclasses.dataclass(frozen=True)
+class Camera:
+    """A camera (parameters). kind: "perspective" or "orthographic"; eye, target, up: (3,) m;
+    fov: degrees (perspective); height: m of world shown vertically (orthographic); near: m."""
+
+    eye: tuple = (0.0, 1.0, 5.0)
+    target: tuple = (0.0, 1.0, 0.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    fov: float = 45.0
+    kind: str = "perspective"
+    height: float = 4.0
+    near: float = 0.05
+
+    def __post_init__(self):
+        for name in ("eye", "target", "up"):
+            object.__setattr__(self, name, validate.vector3(name, getattr(self, name)))
+        validate.choice("kind", self.kind, ("perspective", "orthographic"))
+        validate.scalar("fov", self.fov, low=1.0, high=179.0)
+        validate.scalar("height", self.height, low=0.0, low_open=True)
+        validate.scalar("near", self.near, low=0.0, low_open=True)
+        if np.linalg.norm(np.subtract(self.target, self.eye)) < 1e-9:
+            raise ParameterError(f"eye={self.eye} and target={self.target} coincide; the camera needs a direction")
+        forward = np.subtract(self.target, self.eye)
+        if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward):
+            raise ParameterError(f"up={self.up} is parallel to the view direction; use another up vector")
+
+    def basis(self):
+        """(right, up, forward) unit vectors of the camera frame."""
+        forward = np.subtract(self.target, self.eye)
+        forward = forward / np.linalg.norm(forward)
+        right = np.cross(forward, self.up)
+        right /= np.linalg.norm(right)
+        return right, np.cross(right, forward), forward
+
+    def focal(self, height_px: int) -> float:
+        """f in pixels (perspective) or pixels per metre (orthographic)."""
+        if self.kind == "orthographic":
+            return height_px / self.height
+        return (height_px / 2) / math.tan(math.radians(self.fov) / 2)
+
+    def packed(self, width: int, height: int) -> np.ndarray:
+        """The camera as float32 numbers for kernels: eye, right, up, forward, f, W/2, H/2, ortho, near."""
+        right, up, forward = self.basis()
+        out = np.zeros(PACKED, dtype=np.float32)
+        out[0:3], out[3:6], out[6:9], out[9:12] = self.eye, right, up, forward
+        out[12] = self.focal(height)
+        out[13], out[14] = width / 2, height / 2
+        out[15] = 1.0 if self.kind == "orthographic" else 0.0
+        out[16] = self.near
+        return out
+
+    def project(self, points, width: int, height: int):
+        """Project (n, 3) points: (px, py, depth, ppu, visible) as numpy arrays."""
+        pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        right, up, forward = self.basis()
+        d = pts - np.asarray(self.eye)
+        z = d @ forward
+        f = self.focal(height)
+        if self.kind == "orthographic":
+            scale = np.full(len(pts), f)
+        else:
+            scale = np.where(z > 0, f / np.where(z > 0, z, 1.0), 0.0)
+        px = width / 2 + scale * (d @ right)
+        py = height / 2 + scale * (d @ up)
+        return px, py, z, scale, z >= self.near
+
+    def at(self, t: float) -> "Camera":
+        return self
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraPath:
+    """A moving camera: keyframes [(t seconds, Camera)], linearly interpolated in eye, target, up,
+    fov and height, held before the first and after the last."""
+
+    keys: tuple
+
+    def __post_init__(self):
+        keys = tuple(sorted(self.keys, key=lambda k: k[0]))
+        if not keys or any(not isinstance(c, Camera) for _, c in keys):
+            raise ParameterError("CameraPath needs keyframes [(t, Camera), ...]")
+        if len({c.kind for _, c in keys}) > 1:
+            raise ParameterError("CameraPath keyframes must all be perspective or all orthographic")
+        object.__setattr__(self, "keys", keys)
+
+    def at(self, t: float) -> Camera:
+        times = [k for k, _ in self.keys]
+        if t <= times[0]:
+            return self.keys[0][1]
+        if t >= times[-1]:
+            return self.keys[-1][1]
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        (t0, a), (t1, b) = self.keys[k], self.keys[k + 1]
+        u = (t - t0) / (t1 - t0)
+
+        def mix(x, y):
+            return tuple((1 - u) * np.asarray(x) + u * np.asarray(y))
+
+        return dataclasses.replace(a, eye=mix(a.eye, b.eye), target=mix(a.target, b.target), up=mix(a.up, b.up),
+                                   fov=(1 - u) * a.fov + u * b.fov, height=(1 - u) * a.height + u * b.height)

@@ -1,0 +1,271 @@
+"""Primitives rasterised into a linear HDR float32 RGB buffer (W, H), j up.
+
+All footprints are energy-normalised: a point, streak or strand segment adds exactly its energy
+(linear RGB summed over pixels) to the buffer when it lies inside the frame, whatever its size.
+
+- points: bilinear 4 taps below 1 px radius; above, a gaussian with sigma = r / 2 cut at 3 sigma
+  (radius clamped to 24 px) and renormalised over its taps. The footprint never shrinks below
+  MIN_FOOTPRINT px, so a tiny spark keeps its energy in a stable blob instead of shimmering.
+- streaks: motion-blur capsules from x - v * shutter to x, drawn as points every half pixel,
+  each with energy / count (so a streak and a point of the same energy have the same total).
+- strands: polylines; each segment adds coverage clamp(w/2 + 0.5 - d, 0, 1) (d = pixel-centre
+  distance to the segment), renormalised to the segment's energy L * length * width. Segments are
+  half-open (a pixel whose nearest point is the segment's end belongs to the next one), so joints
+  are not counted twice. Widths below 1 px are drawn 1 px wide and dimmed by the ratio.
+- quads: opaque oriented rectangles through a visibility pass, atomic_min of
+  (float bits of depth << 32 | slot) per pixel, deterministic whatever the thread schedule;
+  then a resolve pass shades the winner two-sided by its normal and a light.
+- translucent points: weighted blended order-independent transparency (McGuire & Bavoil 2013):
+  accumulate (a c, a) and log(1 - a) per pixel, then composite over what is below.
+"""
+
+import math
+
+import numpy as np
+import taichi as ti
+
+MIN_FOOTPRINT = 0.7  # px
+MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
+NO_QUAD = 0x7FFFFFFFFFFFFFFF
+
+
+@ti.func
+def camera_project(cam: ti.template(), p):
+    """(px, py, depth z, pixels per metre) of world point p under the packed camera (camera.PACKED)."""
+    eye = ti.Vector([cam[0], cam[1], cam[2]])
+    right = ti.Vector([cam[3], cam[4], cam[5]])
+    up = ti.Vector([cam[6], cam[7], cam[8]])
+    forward = ti.Vector([cam[9], cam[10], cam[11]])
+    d = ti.cast(p, ti.f32) - eye
+    z = d.dot(forward)
+    scale = cam[12]
+    if cam[15] == 0.0:
+        scale = cam[12] / ti.max(z, 1e-6)
+    return cam[13] + scale * d.dot(right), cam[14] + scale * d.dot(up), z, scale
+
+
+@ti.data_oriented
+class Raster:
+    """The frame buffers of one resolution (state) and the kernels that draw into them."""
+
+    def __init__(self, width: int, height: int):
+        self.width, self.height = width, height
+        self.hdr = ti.Vector.field(3, ti.f32, (width, height))
+        self.vis = ti.field(ti.i64, (width, height))
+        self.accum = ti.Vector.field(4, ti.f32, (width, height))
+        self.log_t = ti.field(ti.f32, (width, height))
+
+    # ------------------------------------------------------------------ frame setup
+    @ti.kernel
+    def clear(self, bottom: ti.types.ndarray(), top: ti.types.ndarray()):
+        """Fill with a vertical gradient (linear RGB) and reset the visibility and OIT buffers."""
+        for i, j in self.hdr:
+            u = (j + 0.5) / self.height
+            self.hdr[i, j] = ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
+            self.vis[i, j] = ti.i64(NO_QUAD)
+            self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
+            self.log_t[i, j] = 0.0
+
+    def energy(self) -> float:
+        """Sum of the HDR buffer over pixels and channels (float64)."""
+        return float(self.hdr.to_numpy().astype(np.float64).sum())
+
+    # ------------------------------------------------------------------ splats
+    @ti.func
+    def splat(self, px, py, radius, e):
+        """Add energy e (vec3) at pixel position (px, py) with footprint radius (px)."""
+        r = ti.max(radius, MIN_FOOTPRINT)
+        if r < 1.0:
+            # bilinear: the 4 pixel centres around (px, py); weights sum to 1
+            x, y = px - 0.5, py - 0.5
+            i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
+            fx, fy = x - i0, y - j0
+            for di, dj in ti.static(ti.ndrange(2, 2)):
+                i, j = i0 + di, j0 + dj
+                if 0 <= i < self.width and 0 <= j < self.height:
+                    w = (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy)
+                    self.hdr[i, j] += w * e
+        else:
+            sigma = ti.min(r, MAX_RADIUS) / 2.0
+            reach = ti.cast(ti.ceil(3.0 * sigma), ti.i32)
+            ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
+            inv = 1.0 / (2.0 * sigma * sigma)
+            total = 0.0
+            for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
+                dx, dy = ci + di + 0.5 - px, cj + dj + 0.5 - py
+                total += ti.exp(-(dx * dx + dy * dy) * inv)
+            for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
+                i, j = ci + di, cj + dj
+                if 0 <= i < self.width and 0 <= j < self.height:
+                    dx, dy = i + 0.5 - px, j + 0.5 - py
+                    self.hdr[i, j] += (ti.exp(-(dx * dx + dy * dy) * inv) / total) * e
+
+    @ti.kernel
+    def points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
+               size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
+               streak: ti.template()):
+        """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
+
+        energy: per particle, times its colour (the `color` column if use_color, else `color`);
+        size: world radius in m (the `size` column if use_size).
+        """
+        for k in p.alive:
+            if p.alive[k]:
+                x = p.pos[k]
+                px, py, z, ppu = camera_project(cam, x)
+                if z >= cam[16]:
+                    c = ti.Vector([color[0], color[1], color[2]])
+                    if ti.static(use_color):
+                        c = ti.cast(p.color[k], ti.f32)
+                    radius = size
+                    if ti.static(use_size):
+                        radius = ti.cast(p.size[k], ti.f32)
+                    e = energy * c
+                    if ti.static(streak):
+                        qx, qy, qz, qppu = camera_project(cam, x - p.vel[k] * shutter)
+                        if qz < cam[16]:
+                            qx, qy = px, py
+                        length = ti.sqrt((px - qx) ** 2 + (py - qy) ** 2)
+                        count = ti.min(ti.cast(ti.ceil(length / 0.5), ti.i32), 512) + 1
+                        for s in range(count):
+                            u = (s + 0.5) / count
+                            self.splat(qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
+                    else:
+                        self.splat(px, py, radius * ppu, e)
+
+    @ti.kernel
+    def strands(self, p: ti.template(), cam: ti.types.ndarray(), root: ti.types.ndarray(), tip: ti.types.ndarray(),
+                radiance: float, width: float, nodes: ti.i32, strand_count: ti.i32):
+        """Strands of `nodes` consecutive slots each (strand s = slots s*nodes ... s*nodes + nodes - 1),
+        colour from root to tip, world width `width` m, radiance per px^2."""
+        for seg in range(strand_count * (nodes - 1)):
+            s, k = seg // (nodes - 1), seg % (nodes - 1)
+            a_slot = s * nodes + k
+            ax, ay, az, appu = camera_project(cam, p.pos[a_slot])
+            bx, by, bz, bppu = camera_project(cam, p.pos[a_slot + 1])
+            if az >= cam[16] and bz >= cam[16] and p.alive[a_slot] and p.alive[a_slot + 1]:
+                u = (k + 0.5) / (nodes - 1)
+                c = ti.Vector([root[0], root[1], root[2]]) * (1 - u) + ti.Vector([tip[0], tip[1], tip[2]]) * u
+                w_true = width * 0.5 * (appu + bppu)
+                w = ti.max(w_true, 1.0)
+                dx, dy = bx - ax, by - ay
+                length2 = dx * dx + dy * dy
+                length = ti.sqrt(length2)
+                last = k == nodes - 2
+                e = radiance * c * (w_true / w) * ti.max(length, 1e-3) * w
+                reach = w / 2 + 1.0
+                i0 = ti.max(ti.cast(ti.floor(ti.min(ax, bx) - reach), ti.i32), 0)
+                i1 = ti.min(ti.cast(ti.ceil(ti.max(ax, bx) + reach), ti.i32), self.width - 1)
+                j0 = ti.max(ti.cast(ti.floor(ti.min(ay, by) - reach), ti.i32), 0)
+                j1 = ti.min(ti.cast(ti.ceil(ti.max(ay, by) + reach), ti.i32), self.height - 1)
+                total = 0.0
+                for pass_ in ti.static(range(2)):
+                    for i, j in ti.ndrange((i0, i1 + 1), (j0, j1 + 1)):
+                        qx, qy = i + 0.5 - ax, j + 0.5 - ay
+                        t = (qx * dx + qy * dy) / ti.max(length2, 1e-12)
+                        if t < 1.0 or last:  # half-open: the end belongs to the next segment
+                            t = ti.min(ti.max(t, 0.0), 1.0)
+                            ex, ey = qx - t * dx, qy - t * dy
+                            cover = ti.min(ti.max(w / 2 + 0.5 - ti.sqrt(ex * ex + ey * ey), 0.0), 1.0)
+                            if ti.static(pass_ == 0):
+                                total += cover
+                            elif cover > 0.0:
+                                self.hdr[i, j] += (cover / total) * e
+
+    @ti.kernel
+    def quads_visibility(self, p: ti.template(), cam: ti.types.ndarray(), half_w: float, half_h: float):
+        """Depth test of oriented rectangles (body x-y plane, normal +z, from `orientation`)."""
+        for k in p.alive:
+            if p.alive[k]:
+                q = ti.cast(p.orientation[k], ti.f32)
+                centre = ti.cast(p.pos[k], ti.f32)
+                cx, cy, cz, cppu = camera_project(cam, centre)
+                if cz >= cam[16]:
+                    ex = _rotate(q, ti.Vector([half_w, 0.0, 0.0]))
+                    ey = _rotate(q, ti.Vector([0.0, half_h, 0.0]))
+                    xs = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    ys = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    for c in ti.static(range(4)):
+                        sx = 1.0 if c == 0 or c == 3 else -1.0
+                        sy = 1.0 if c < 2 else -1.0
+                        vx, vy, vz, vppu = camera_project(cam, centre + sx * ex + sy * ey)
+                        xs[c], ys[c] = vx, vy
+                    i0 = ti.max(ti.cast(ti.floor(xs.min()), ti.i32), 0)
+                    i1 = ti.min(ti.cast(ti.ceil(xs.max()), ti.i32), self.width - 1)
+                    j0 = ti.max(ti.cast(ti.floor(ys.min()), ti.i32), 0)
+                    j1 = ti.min(ti.cast(ti.ceil(ys.max()), ti.i32), self.height - 1)
+                    key = (ti.cast(ti.bit_cast(ti.max(cz, 0.0), ti.i32), ti.i64) << 32) | ti.cast(k, ti.i64)
+                    for i, j in ti.ndrange((i0, i1 + 1), (j0, j1 + 1)):
+                        if _inside_quad(xs, ys, i + 0.5, j + 0.5):
+                            ti.atomic_min(self.vis[i, j], key)
+
+    @ti.kernel
+    def quads_resolve(self, p: ti.template(), cam: ti.types.ndarray(), light: ti.types.ndarray(), energy: float,
+                      ambient: float):
+        """Shade each pixel's winning quad: colour * (ambient + (1 - ambient) |n . l|), two-sided."""
+        l_dir = ti.Vector([light[0], light[1], light[2]])
+        for i, j in self.vis:
+            key = self.vis[i, j]
+            if key != ti.i64(NO_QUAD):
+                k = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
+                n = _rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
+                shade = ambient + (1.0 - ambient) * ti.abs(n.dot(l_dir))
+                self.hdr[i, j] = energy * shade * ti.cast(p.color[k], ti.f32)
+
+    @ti.kernel
+    def translucent(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), alpha: float,
+                    size: float, use_color: ti.template(), use_size: ti.template(), use_alpha_col: ti.template()):
+        """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators."""
+        for k in p.alive:
+            if p.alive[k]:
+                px, py, z, ppu = camera_project(cam, p.pos[k])
+                if z >= cam[16]:
+                    c = ti.Vector([color[0], color[1], color[2]])
+                    if ti.static(use_color):
+                        c = ti.cast(p.color[k], ti.f32)
+                    radius = size
+                    if ti.static(use_size):
+                        radius = ti.cast(p.size[k], ti.f32)
+                    r = ti.min(ti.max(radius * ppu, MIN_FOOTPRINT), MAX_RADIUS)
+                    a0 = alpha * ti.min(1.0, (radius * ppu / r) ** 2)  # sub-footprint motes fade, not vanish
+                    sigma = r / 2.0
+                    reach = ti.cast(ti.ceil(3.0 * sigma), ti.i32)
+                    ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
+                    for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
+                        i, j = ci + di, cj + dj
+                        if 0 <= i < self.width and 0 <= j < self.height:
+                            dx, dy = i + 0.5 - px, j + 0.5 - py
+                            a = ti.min(a0 * ti.exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma)), 0.999)
+                            self.accum[i, j] += ti.Vector([a * c[0], a * c[1], a * c[2], a])
+                            self.log_t[i, j] += ti.log(1.0 - a)
+
+    @ti.kernel
+    def composite_translucent(self):
+        """hdr = hdr T + (sum a c / sum a) (1 - T), T = prod (1 - a)."""
+        for i, j in self.hdr:
+            acc = self.accum[i, j]
+            if acc[3] > 0.0:
+                t = ti.exp(self.log_t[i, j])
+                average = ti.Vector([acc[0], acc[1], acc[2]]) / acc[3]
+                self.hdr[i, j] = self.hdr[i, j] * t + average * (1.0 - t)
+
+
+@ti.func
+def _rotate(q, v):
+    u = ti.Vector([q[1], q[2], q[3]])
+    t = 2.0 * u.cross(v)
+    return v + q[0] * t + u.cross(t)
+
+
+@ti.func
+def _inside_quad(xs, ys, x, y):
+    """Whether (x, y) lies inside the convex quad with corners (xs[c], ys[c]) in order, either winding."""
+    sign_pos, sign_neg = 0, 0
+    for c in ti.static(range(4)):
+        n = (c + 1) % 4
+        cross = (xs[n] - xs[c]) * (y - ys[c]) - (ys[n] - ys[c]) * (x - xs[c])
+        if cross > 0:
+            sign_pos += 1
+        elif cross < 0:
+            sign_neg += 1
+    return sign_pos == 0 or sign_neg == 0

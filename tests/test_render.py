@@ -1,0 +1,290 @@
+"""The renderer: energy conservation, projection, opaque visibility, tone mapping, files, goldens."""
+
+import math
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from PIL import Image
+
+import fx
+import render
+from render import writers
+from render.post import srgb_to_linear
+
+W = H = 128
+BLACK = render.Look(background=((0, 0, 0), (0, 0, 0)), tonemap="clamp", dither=False)
+CAMERA = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=90)  # f = H / 2 px, z = 5 at the origin
+
+
+def scene_of(pool, layers, camera=CAMERA, look=BLACK):
+    sim = fx.Simulation(pool, forces=[], dt=1 / 30)
+    return render.Scene([sim], layers, camera, look, fps=30)
+
+
+def drawn_energy(scene, size=(W, H)):
+    renderer = render.Renderer(*size)
+    renderer.render(scene)
+    return renderer.raster.energy(), renderer
+
+
+def pool(pos, vel=None, columns=()):
+    pos = np.asarray(pos, dtype=float)
+    p = fx.Particles(capacity=len(pos), columns=columns)
+    p.add(pos=pos, vel=np.zeros_like(pos) if vel is None else vel)
+    return p
+
+
+# ------------------------------------------------------------------ energy conservation
+
+
+@pytest.mark.parametrize("size", [0.001, 0.01, 0.05, 0.15], ids=["sub-pixel", "0.26px", "1.3px", "3.8px"])
+def test_interior_points_add_exactly_their_energy(size):
+    rng = np.random.default_rng(0)
+    p = pool(rng.uniform(-2, 2, (500, 3)) * [1, 1, 0.2])
+    color = (0.5, 1.0, 0.25)
+    energy, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", color=color, energy=2.0, size=size)]),)
+    expected = 500 * 2.0 * sum(color) * (H / 512) ** 2
+    assert energy == pytest.approx(expected, rel=1e-5)
+
+
+def test_a_streak_and_a_point_of_the_same_energy_have_the_same_total():
+    p = pool([[0.3, -0.2, 0]], vel=[[30.0, 12.0, 0]])  # a 2 m streak over half a frame at 30 fps
+    streak, renderer = drawn_energy(scene_of(p, [render.Layer(p, "streaks", energy=5.0, size=0.02)]))
+    point, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", energy=5.0, size=0.02)]))
+    assert streak == pytest.approx(point, rel=1e-5)
+    lit = renderer.raster.hdr.to_numpy().sum(axis=2) > 0
+    assert lit.sum() > 10  # a 7 px streak, where the dot lights 4 pixels
+
+
+def test_strands_add_radiance_times_length_times_width():
+    nodes = 6
+    pos = np.stack([np.linspace(-1.5, 1.2, nodes), 0.4 * np.sin(np.linspace(0, 3, nodes)), np.zeros(nodes)], axis=1)
+    p = pool(np.concatenate([pos, pos + [0, -1.0, 0]]))
+    layer = render.Layer(p, "strands", energy=0.5, width=0.03, nodes=nodes, root=(1, 0.5, 0.2), tip=(0.2, 0.4, 1))
+    energy, _ = drawn_energy(scene_of(p, [layer]))
+    px, py, _, ppu, _ = CAMERA.project(p.state()["pos"], W, H)
+    expected = 0.0
+    for s in range(2):
+        for k in range(nodes - 1):
+            a, b = s * nodes + k, s * nodes + k + 1
+            u = (k + 0.5) / (nodes - 1)
+            colour = (1 - u) * np.array(layer.root) + u * np.array(layer.tip)
+            width = 0.03 * 0.5 * (ppu[a] + ppu[b])  # 0.384 px: drawn 1 px wide, dimmed by the ratio
+            expected += 0.5 * colour.sum() * width * math.hypot(px[b] - px[a], py[b] - py[a])
+    assert energy == pytest.approx(expected, rel=1e-5)
+
+
+def test_points_behind_the_camera_are_culled():
+    p = pool([[0, 0, 6.0], [0, 0, 4.96]])  # behind the eye, and in front of it but nearer than `near`
+    energy, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", size=0.01)]))
+    assert energy == 0.0
+
+
+# ------------------------------------------------------------------ projection
+
+
+def test_perspective_projection_of_known_points():
+    # fov 90 at 128 px: f = 64 px; (1, 0.5, 0) seen from z = 5: (64 + 64/5, 64 + 32/5), ppu 12.8
+    px, py, z, ppu, visible = CAMERA.project([[1, 0.5, 0], [0, 0, -5], [0, 0, 6]], W, H)
+    np.testing.assert_allclose(px[:2], [64 + 12.8, 64])
+    np.testing.assert_allclose(py[:2], [64 + 6.4, 64])
+    np.testing.assert_allclose(z, [5, 10, -1])
+    np.testing.assert_allclose(ppu[:2], [12.8, 6.4])
+    assert visible.tolist() == [True, True, False]
+
+
+def test_orthographic_projection_of_known_points():
+    camera = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), kind="orthographic", height=4.0)  # 32 px per m
+    px, py, z, ppu, visible = camera.project([[1, 0.5, 0], [1, 0.5, -20]], W, H)
+    np.testing.assert_allclose(px, [96, 96])
+    np.testing.assert_allclose(py, [80, 80])
+    np.testing.assert_allclose(ppu, [32, 32])
+
+
+def test_the_kernels_put_a_point_where_the_camera_projects_it():
+    p = pool([[1.0, 0.5, 0.0]])
+    _, renderer = drawn_energy(scene_of(p, [render.Layer(p, "points", energy=10.0, size=0.001)]))
+    hdr = renderer.raster.hdr.to_numpy().sum(axis=2)  # indexed [i, j], j up
+    i, j = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5, indexing="ij")
+    centroid = (hdr * i).sum() / hdr.sum(), (hdr * j).sum() / hdr.sum()
+    np.testing.assert_allclose(centroid, (76.8, 70.4), atol=1e-4)
+
+
+def test_a_camera_path_interpolates_its_keyframes():
+    a = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=40)
+    b = render.Camera(eye=(2, 0, 5), target=(0, 0, 0), fov=60)
+    path = render.CameraPath(((0.0, a), (2.0, b)))
+    middle = path.at(1.0)
+    assert middle.eye == pytest.approx((1, 0, 5)) and middle.fov == pytest.approx(50)
+    assert path.at(-1.0) == a and path.at(5.0) == b
+
+
+# ------------------------------------------------------------------ opaque quads
+
+
+def quad_scene(order):
+    # two flakes facing the camera, overlapping; red at z = 0.5 (nearer), blue at z = 0
+    items = [((0.0, 0.0, 0.5), (1.0, 0.0, 0.0)), ((0.5, 0.3, 0.0), (0.0, 0.0, 1.0))]
+    items = [items[k] for k in order]
+    p = fx.Particles(capacity=2, columns=["orientation", "color"])
+    p.add(pos=[pos for pos, _ in items], color=[c for _, c in items])
+    layer = render.Layer(p, "quads", half_size=(0.6, 0.4), light=(0, 0, 1), ambient=0.2)
+    return scene_of(p, [layer])
+
+
+def test_the_nearer_quad_wins_whatever_the_order_and_runs_are_bit_identical():
+    frames = [render.Renderer(W, H).render(quad_scene(order)) for order in ((0, 1), (1, 0), (0, 1))]
+    np.testing.assert_array_equal(frames[0], frames[1])
+    np.testing.assert_array_equal(frames[0], frames[2])
+    centre = frames[0][H // 2, W // 2]
+    assert centre[0] > 200 and centre[2] == 0  # the red (nearer) flake, lit face-on
+    corner_of_blue = frames[0][H - 1 - 71, 76]  # pixel (76, 71): inside blue, outside red
+    assert corner_of_blue[2] > 200 and corner_of_blue[0] == 0
+
+
+def test_quads_shade_by_their_normal_two_sided():
+    p = fx.Particles(capacity=2, columns=["orientation", "color"])
+    tilt = math.radians(60)
+    p.add(pos=[[-1, 0, 0], [1, 0, 0]], color=(1, 1, 1),
+          orientation=[[1, 0, 0, 0], [math.cos(tilt / 2), math.sin(tilt / 2), 0, 0]])
+    frame = render.Renderer(W, H).render(scene_of(p, [render.Layer(p, "quads", half_size=(0.4, 0.4),
+                                                                   light=(0, 0, 1), ambient=0.0)]))
+    face_on, tilted = frame[H // 2, W // 2 - 13, 0], frame[H // 2, W // 2 + 13, 0]
+    # |n . l| = 1 and cos 60 = 0.5, encoded as sRGB
+    assert face_on == 255 and tilted == round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))
+
+
+# ------------------------------------------------------------------ tone mapping and sRGB
+
+
+def encoded(values, tonemap="clamp", exposure=1.0):
+    renderer = render.Renderer(len(values), 1)
+    hdr = np.repeat(np.asarray(values, dtype=np.float32)[:, None, None], 3, axis=2)
+    renderer.raster.hdr.from_numpy(hdr)
+    look = render.Look(tonemap=tonemap, exposure=exposure, dither=False)
+    return renderer.post.finish(renderer.raster.hdr, look)[0, :, 0]
+
+
+@pytest.mark.parametrize("tonemap", ["aces", "reinhard", "clamp"])
+def test_tone_maps_are_monotone(tonemap):
+    ramp = np.geomspace(1e-4, 1e3, 256)
+    out = encoded(ramp, tonemap).astype(int)
+    assert np.all(np.diff(out) >= 0) and out[0] < 10 and out[-1] >= 250
+
+
+def test_srgb_matches_the_standard_at_known_points():
+    # IEC 61966-2-1: linear 0.0031308 -> 0.04045 (10.3 / 255); 0.0508761 -> 0.25 (63.75);
+    # 0.5 -> 0.735357 (187.5); 1 -> 1; above 1 clamps
+    out = encoded([0.0, 0.0031308, 0.0508761, 0.5, 1.0, 4.0])
+    np.testing.assert_array_equal(out, [0, 10, 64, 188, 255, 255])
+    np.testing.assert_allclose(srgb_to_linear([0.04045, 0.25, 0.735357]), [0.0031308, 0.0508761, 0.5], rtol=1e-4)
+
+
+def test_dither_changes_values_by_at_most_one_level_and_keeps_the_mean():
+    renderer = render.Renderer(64, 64)
+    renderer.raster.hdr.from_numpy(np.full((64, 64, 3), 0.02, np.float32))
+    plain = renderer.post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=False)).astype(int)
+    dithered = renderer.post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=True)).astype(int)
+    assert np.abs(dithered - plain).max() <= 1 and len(np.unique(dithered)) == 2
+    assert abs(dithered.mean() - plain.mean()) < 0.5
+
+
+# ------------------------------------------------------------------ files
+
+
+def frames_of(count, w=16, h=8):
+    return np.stack([np.full((h, w, 3), 20 * k, np.uint8) for k in range(count)])
+
+
+@pytest.mark.parametrize("fps, delay", [(25, 40), (30, 30), (50, 20), (60, 20), (10, 100)])
+def test_gif_round_trip(tmp_path, fps, delay):
+    path = tmp_path / "a.gif"
+    writers.write(path, frames_of(5), fps)
+    with Image.open(path) as gif:
+        assert gif.n_frames == 5 and gif.size == (16, 8) and gif.info["loop"] == 0
+        delays = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            delays.append(gif.info["duration"])
+    assert delays == [delay] * 5
+    np.testing.assert_array_equal(iio.imread(path, index=None)[3, ..., :3], frames_of(5)[3])
+
+
+def test_png_sequence_and_single_png(tmp_path):
+    files = writers.write(tmp_path / "f.png", frames_of(3), 30)
+    assert [f.name for f in files] == ["f_0000.png", "f_0001.png", "f_0002.png"]
+    assert writers.write(tmp_path / "one.png", frames_of(1), 30)[0].name == "one.png"
+    np.testing.assert_array_equal(iio.imread(files[2]), frames_of(3)[2])
+
+
+def test_bad_outputs_are_refused_before_anything_is_written(tmp_path):
+    with pytest.raises(fx.OutputError, match=r"unknown extension '.avi'; use one of .png, .gif, .mp4, .webp"):
+        writers.check_output(tmp_path / "a.avi")
+    with pytest.raises(fx.OutputError, match=r"output folder .* does not exist"):
+        writers.check_output(tmp_path / "missing" / "a.gif")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_mp4_without_the_extra_says_how_to_get_it(tmp_path):
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        with pytest.raises(fx.OutputError, match=r"MP4 output needs the mp4 extra: pip install 'fx\[mp4\]'"):
+            writers.check_output(tmp_path / "a.mp4")
+    else:
+        writers.write(tmp_path / "a.mp4", frames_of(4, 32, 16), 25)
+        assert (tmp_path / "a.mp4").stat().st_size > 0
+
+
+def test_an_existing_file_is_replaced_only_by_a_complete_one(tmp_path, monkeypatch):
+    path = tmp_path / "a.gif"
+    writers.write(path, frames_of(2), 25)
+    before = path.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(iio, "imwrite", broken)
+    with pytest.raises(RuntimeError, match="disk full"):
+        writers.write(path, frames_of(4), 25)
+    assert path.read_bytes() == before and [f.name for f in tmp_path.iterdir()] == ["a.gif"]
+
+
+# ------------------------------------------------------------------ golden images
+
+
+def golden_scene():
+    """A deterministic 128x128 scene with every primitive: sparks, a streak, strands, flakes, dust."""
+    rng = np.random.default_rng(4)
+    sparks = pool(rng.normal(0, 0.8, (300, 3)), vel=rng.normal(0, 3, (300, 3)))
+    hair_nodes = 8
+    hair = pool(np.concatenate([np.stack([np.full(hair_nodes, x), -0.2 - 0.2 * np.arange(hair_nodes),
+                                          0.1 * np.arange(hair_nodes)], 1) for x in (-1.6, -1.3, -1.0)]))
+    flakes = fx.Particles(capacity=6, columns=["orientation", "color"])
+    q = rng.normal(size=(6, 4))
+    flakes.add(pos=rng.uniform(-1.5, 1.5, (6, 3)) * [1, 1, 0.3] + [0.8, 0.6, 0], orientation=q,
+               color=rng.uniform(0.2, 1, (6, 3)))
+    dust = pool(rng.uniform(-1, 1, (60, 3)) * [1.5, 0.5, 0.5] + [0, -1.2, 0])
+    layers = [
+        render.Layer(sparks, "streaks", color=(1.0, 0.6, 0.25), energy=0.6, size=0.01),
+        render.Layer(hair, "strands", energy=0.8, width=0.02, nodes=hair_nodes, root=(0.4, 0.25, 0.1), tip=(1, 0.8, 0.5)),
+        render.Layer(flakes, "quads", half_size=(0.15, 0.1), energy=0.9),
+        render.Layer(dust, "translucent", color=(0.6, 0.7, 0.9), alpha=0.4, size=0.06),
+    ]
+    look = render.Look(background=((0.02, 0.02, 0.05), (0.0, 0.0, 0.01)), bloom=0.5, bloom_threshold=0.5)
+    return scene_of(sparks, layers, look=look)
+
+
+def test_golden_frame(image_regression):
+    frame = render.Renderer(W, H).render(golden_scene())
+    # float atomics sum in thread order: allow a little difference (pytest --force-regen rewrites it)
+    image_regression.check(_png_bytes(frame), diff_threshold=0.5)
+
+
+def _png_bytes(frame):
+    import io
+
+    buffer = io.BytesIO()
+    Image.fromarray(frame).save(buffer, format="PNG")
+    return buffer.getvalue()
