@@ -203,15 +203,22 @@ def main(argv=None) -> int:
     integrators.add_argument("--steps", type=int, default=10)
     integrators.add_argument("--repeats", type=int, default=7)
     integrators.add_argument("--threads", type=int, default=None)
+    rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame vs NumPy")
+    rendering.add_argument("--repeats", type=int, default=7)
+    rendering.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
     for name in ("particles", "steps", "repeats"):
-        if getattr(args, name) < 1:
+        if getattr(args, name, 1) < 1:
             print(f"fx bench: error: --{name}={getattr(args, name)} is not allowed; use an integer >= 1", file=sys.stderr)
             return 2
     try:
         fx.init(threads=args.threads)
         if args.command == "step":
             bench_step(args.particles, args.steps, args.repeats)
+        elif args.command == "render":
+            from render import bench as render_bench
+
+            print("\n".join(render_bench.run(args.repeats)))
         else:
             from fx import bench_integrators
 

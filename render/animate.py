@@ -35,18 +35,16 @@ class Renderer:
         camera = scene.camera.at(scene.time)
         cam = camera.packed(self.width, self.height)
         bottom, top = (np.asarray(c, dtype=np.float32) for c in look.background)
-        raster.clear(bottom, top)
+        kinds = {layer.kind for layer in scene.layers}
+        raster.clear(bottom, top, "quads" in kinds, "translucent" in kinds)
         scale = (self.height / REFERENCE_HEIGHT) ** 2
-        order = {"quads": 0, "translucent": 1, "points": 2, "streaks": 2, "strands": 2}
-        composited = False
-        for layer in sorted(scene.layers, key=lambda layer: order[layer.kind]):
-            if layer.kind != "translucent" and not composited and any(l.kind == "translucent" for l in scene.layers) \
-                    and order[layer.kind] > 1:
+        # opaque first, translucent composited over it, additive light on top
+        for group in (("quads",), ("translucent",), ("points", "streaks", "strands")):
+            for layer in scene.layers:
+                if layer.kind in group:
+                    self._draw(layer, cam, scale, scene.fps)
+            if group == ("translucent",) and "translucent" in kinds:
                 raster.composite_translucent()
-                composited = True
-            self._draw(layer, cam, scale, scene.fps)
-        if not composited and any(l.kind == "translucent" for l in scene.layers):
-            raster.composite_translucent()
         return self.post.finish(raster.hdr, look)
 
     def _draw(self, layer, cam, scale, fps):
@@ -56,7 +54,7 @@ class Renderer:
         use_color, use_size = layer.color == "column", layer.size == "column"
         if layer.kind in ("points", "streaks"):
             raster.points(p, cam, color, layer.energy * scale, size, layer.shutter / fps, use_color, use_size,
-                          layer.kind == "streaks")
+                          layer.kind == "streaks", layer.filter == "nearest")
         elif layer.kind == "strands":
             raster.strands(p, cam, np.asarray(layer.root, np.float32), np.asarray(layer.tip, np.float32),
                            layer.energy, layer.width, layer.nodes, p.capacity // layer.nodes)

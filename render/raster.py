@@ -3,8 +3,9 @@
 All footprints are energy-normalised: a point, streak or strand segment adds exactly its energy
 (linear RGB summed over pixels) to the buffer when it lies inside the frame, whatever its size.
 
-- points: bilinear 4 taps below 1 px radius; above, a gaussian with sigma = r / 2 cut at 3 sigma
-  (radius clamped to 24 px) and renormalised over its taps. The footprint never shrinks below
+- points: bilinear 4 taps below 1 px radius; above, a gaussian with sigma = r / 2 cut at 2 sigma
+  (radius clamped to 24 px) and renormalised over its taps (the normalisation is separable:
+  sum_x * sum_y, so it costs 2 (2R + 1) exponentials, not (2R + 1)^2). The footprint never shrinks below
   MIN_FOOTPRINT px, so a tiny spark keeps its energy in a stable blob instead of shimmering.
 - streaks: motion-blur capsules from x - v * shutter to x, drawn as points every half pixel,
   each with energy / count (so a streak and a point of the same energy have the same total).
@@ -57,14 +58,17 @@ class Raster:
 
     # ------------------------------------------------------------------ frame setup
     @ti.kernel
-    def clear(self, bottom: ti.types.ndarray(), top: ti.types.ndarray()):
-        """Fill with a vertical gradient (linear RGB) and reset the visibility and OIT buffers."""
+    def clear(self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), quads: ti.template(),
+              translucent: ti.template()):
+        """Fill with a vertical gradient (linear RGB); reset the visibility and OIT buffers if used."""
         for i, j in self.hdr:
             u = (j + 0.5) / self.height
             self.hdr[i, j] = ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
-            self.vis[i, j] = ti.i64(NO_QUAD)
-            self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
-            self.log_t[i, j] = 0.0
+            if ti.static(quads):
+                self.vis[i, j] = ti.i64(NO_QUAD)
+            if ti.static(translucent):
+                self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                self.log_t[i, j] = 0.0
 
     def energy(self) -> float:
         """Sum of the HDR buffer over pixels and channels (float64)."""
@@ -87,13 +91,15 @@ class Raster:
                     self.hdr[i, j] += w * e
         else:
             sigma = ti.min(r, MAX_RADIUS) / 2.0
-            reach = ti.cast(ti.ceil(3.0 * sigma), ti.i32)
+            reach = ti.cast(ti.ceil(2.0 * sigma), ti.i32)
             ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
             inv = 1.0 / (2.0 * sigma * sigma)
-            total = 0.0
-            for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
-                dx, dy = ci + di + 0.5 - px, cj + dj + 0.5 - py
-                total += ti.exp(-(dx * dx + dy * dy) * inv)
+            sum_x, sum_y = 0.0, 0.0
+            for d in range(-reach, reach + 1):
+                dx, dy = ci + d + 0.5 - px, cj + d + 0.5 - py
+                sum_x += ti.exp(-dx * dx * inv)
+                sum_y += ti.exp(-dy * dy * inv)
+            total = sum_x * sum_y
             for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
                 i, j = ci + di, cj + dj
                 if 0 <= i < self.width and 0 <= j < self.height:
@@ -103,11 +109,12 @@ class Raster:
     @ti.kernel
     def points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
                size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
-               streak: ti.template()):
+               streak: ti.template(), nearest: ti.template()):
         """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
 
         energy: per particle, times its colour (the `color` column if use_color, else `color`);
-        size: world radius in m (the `size` column if use_size).
+        size: world radius in m (the `size` column if use_size); nearest: all energy into the one
+        pixel under the point (the cheapest splat; it shimmers as points cross pixel edges).
         """
         for k in p.alive:
             if p.alive[k]:
@@ -130,6 +137,10 @@ class Raster:
                         for s in range(count):
                             u = (s + 0.5) / count
                             self.splat(qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
+                    elif ti.static(nearest):
+                        i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
+                        if 0 <= i < self.width and 0 <= j < self.height:
+                            self.hdr[i, j] += e
                     else:
                         self.splat(px, py, radius * ppu, e)
 

@@ -43,9 +43,11 @@ class Layer:
     light: tuple = (0.3, 1.0, 0.5)
     ambient: float = 0.25
     alpha: float = 0.5
+    filter: str = "smooth"
 
     def __post_init__(self):
         validate.choice("kind", self.kind, KINDS)
+        validate.choice("filter", self.filter, ("smooth", "nearest"))
         columns = getattr(self.particles, "columns", None)
         if columns is None:
             raise ParameterError(f"particles={self.particles!r} is not allowed; pass an fx.Particles pool")
