@@ -1,14 +1,59 @@
-"""Effect presets: one module per preset, each a pure function params -> scene description.
+"""Effect presets: one module per preset, each a parameter model and a pure build function.
 
-The presets (fireworks, confetti, rain, dust, hair) arrive with issue #5; until then none is
-registered.
+    import effects
+    effects.names()                                    # the presets
+    scene = effects.build("fireworks", {"burst.count": 400}, seed=3)
 """
 
-import fx  # noqa: F401  (keeps Taichi's import banner off, as everywhere in fx)
+import importlib
 
-_PRESETS: dict = {}
+import fx  # noqa: F401  (keeps Taichi's import banner off, as everywhere in fx)
+from fx import params as parameter_trees
+from fx.errors import ParameterError
+
+# name -> (module, one-line description)
+_PRESETS = {
+    "fireworks": ("effects.fireworks", "rockets with spark trails bursting into peony, ring, willow and crossette"),
+}
 
 
 def names() -> list[str]:
     """Registered preset names, sorted."""
     return sorted(_PRESETS)
+
+
+def describe(name: str) -> str:
+    return _PRESETS[_known(name)][1]
+
+
+def _known(name: str) -> str:
+    if name not in _PRESETS:
+        import difflib
+
+        close = difflib.get_close_matches(name, names(), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise ParameterError(f"unknown preset {name!r}{hint} (presets: {', '.join(names())})")
+    return name
+
+
+def module(name: str):
+    return importlib.import_module(_PRESETS[_known(name)][0])
+
+
+def model(name: str):
+    """The preset's parameter model class."""
+    return next(v for k, v in vars(module(name)).items() if k.endswith("Params") and k[:-6].lower() == name)
+
+
+def parameters(name: str, overrides=None, toml=None, sets=()):
+    """The preset's validated parameters: defaults <- TOML tree <- overrides <- --set strings."""
+    return parameter_trees.build(model(name), overrides, toml, sets)
+
+
+def build(name: str, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=()):
+    """The preset's scene, ready for render.animate."""
+    return module(name).build(parameters(name, overrides, toml, sets), seed=seed, fps=fps)
+
+
+def default_frames(name: str) -> int:
+    return getattr(module(name), "DEFAULT_FRAMES", 90)

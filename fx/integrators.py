@@ -73,12 +73,22 @@ class OneStage(Integrator):
     @ti.kernel
     def _step(self, sim: ti.template(), h: float, t: float, check: ti.template()):
         p = sim.particles
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in p.alive:  # a struct-for over the pool: measured as fast as a hand-written kernel
-            if p.alive[i]:
-                x, v = p.pos[i], p.vel[i]
-                x_new, v_new = self.update(sim, i, x, v, t, h)
-                sim.commit(i, x, v, x_new, v_new, t, h, check)
+        if ti.static(p.serial):
+            # small pools: a thread pool costs more than it saves (loop_config needs a range-for)
+            ti.loop_config(serialize=True)
+            for i in range(p.capacity):
+                self._advance_one(sim, i, h, t, check)
+        else:
+            for i in p.alive:  # a struct-for: measured as fast as a hand-written kernel, a range-for is not
+                self._advance_one(sim, i, h, t, check)
+
+    @ti.func
+    def _advance_one(self, sim: ti.template(), i, h, t, check: ti.template()):
+        p = sim.particles
+        if p.alive[i]:
+            x, v = p.pos[i], p.vel[i]
+            x_new, v_new = self.update(sim, i, x, v, t, h)
+            sim.commit(i, x, v, x_new, v_new, t, h, check)
 
 
 @ti.data_oriented

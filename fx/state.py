@@ -26,7 +26,8 @@ from fx.runtime import ensure_init
 
 # name -> (components, default value, meaning and unit)
 OPTIONAL_COLUMNS = {
-    "color": (3, (1.0, 1.0, 1.0), "linear RGB, unitless, may exceed 1 for HDR"),
+    "color": (3, (1.0, 1.0, 1.0), "linear RGB, unitless, may exceed 1 for HDR (what is drawn)"),
+    "tint": (3, (1.0, 1.0, 1.0), "linear RGB the particle was born with (colour-over-life multiplies it)"),
     "size": (1, 0.01, "radius, m"),
     "orientation": (4, (1.0, 0.0, 0.0, 0.0), "unit quaternion (w, x, y, z), body to world"),
     "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
@@ -113,6 +114,18 @@ class Particles:
             self.mass[i], self.inv_mass[i], self.age[i], self.life[i] = mass[k], inv_mass[k], age[k], life[k]
             self.alive[i], self.id[i] = alive[k], ids[k]
 
+    @ti.kernel
+    def _index_out(self, alive: ti.types.ndarray(), ids: ti.types.ndarray()):
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.capacity):
+            alive[i], ids[i] = self.alive[i], self.id[i]
+
+    def index_arrays(self):
+        """(alive, id) over all slots: the cheap part of core_arrays() that bookkeeping needs."""
+        alive, ids = np.empty(self.capacity, np.uint8), np.empty(self.capacity, np.int64)
+        self._index_out(alive, ids)
+        return alive, ids
+
     def core_arrays(self) -> dict:
         """Every core column over all slots (free ones included), as numpy arrays."""
         np_real = np.float64 if self.real == ti.f64 else np.float32
@@ -164,7 +177,7 @@ class Particles:
             raise ParameterError(f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)")
         extra = {name: _column_values(name, columns.get(name, OPTIONAL_COLUMNS[name][1]), n) for name in self.columns}
 
-        free = np.flatnonzero(self.core_arrays()["alive"] == 0)
+        free = np.flatnonzero(self.index_arrays()[0] == 0)
         if free.size < n:
             raise CapacityError(
                 f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free"
@@ -194,18 +207,18 @@ class Particles:
 
     def live_slots(self, core: dict | None = None) -> np.ndarray:
         """Slots of the live particles, ordered by particle id (core: core_arrays(), if at hand)."""
-        core = self.core_arrays() if core is None else core
-        slots = np.flatnonzero(core["alive"])
-        return slots[np.argsort(core["id"][slots], kind="stable")]
+        alive, ids = self.index_arrays() if core is None else (core["alive"], core["id"])
+        slots = np.flatnonzero(alive)
+        return slots[np.argsort(ids[slots], kind="stable")]
 
     def slots_of(self, ids, name: str = "ids") -> np.ndarray:
         """Slots (int32) of the live particles with these ids; ParameterError for any that is not live."""
         ids = np.asarray(ids)
         if ids.size and not np.issubdtype(ids.dtype, np.integer):
             raise ParameterError(f"{name} must be integer particle ids; got dtype {ids.dtype}")
-        core = self.core_arrays()
-        live = self.live_slots(core)
-        live_ids = core["id"][live]
+        alive, all_ids = self.index_arrays()
+        live = self.live_slots({"alive": alive, "id": all_ids})
+        live_ids = all_ids[live]
         where = np.minimum(np.searchsorted(live_ids, ids), max(live_ids.size - 1, 0))
         known = (live_ids[where] == ids) if live_ids.size else np.zeros(ids.shape, dtype=bool)
         if not np.all(known):
@@ -216,10 +229,25 @@ class Particles:
             )
         return live[where].astype(np.int32)
 
+    def retire(self, ids) -> None:
+        """Retire the live particles with these ids now (their slots become free)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        if ids.size:
+            slots = self.slots_of(ids)
+            core = self.core_arrays()
+            values = {name: core[name][slots] for name in CORE_COLUMNS}
+            values["alive"] = np.zeros(slots.size, dtype=np.uint8)
+            self.write(slots, values)
+            self.version += 1
+
+    def free_slots(self) -> int:
+        """How many more particles fit."""
+        return self.capacity - self.count
+
     @property
     def count(self) -> int:
         """Number of live particles."""
-        return int(self.core_arrays()["alive"].sum())
+        return int(np.count_nonzero(self.index_arrays()[0]))
 
     def state(self) -> dict:
         """The live particles as numpy arrays, ordered by id.

@@ -72,10 +72,11 @@ class Layer:
 class Scene:
     """Simulations, layers, camera and look at a frame rate (state: the simulations advance).
 
-    before_frame: callables f(scene) run at the start of every frame (emitters, kinematics).
+    before_frame, after_frame: callables f(scene) run at the start and end of every frame
+    (emitters, sub-emitters on death, colour over life).
     """
 
-    def __init__(self, simulations, layers, camera, look=None, fps: float = 30.0, before_frame=()):
+    def __init__(self, simulations, layers, camera, look=None, fps: float = 30.0, before_frame=(), after_frame=()):
         self.simulations = list(simulations)
         self.layers = list(layers)
         if not isinstance(camera, (Camera, CameraPath)):
@@ -84,6 +85,8 @@ class Scene:
         self.look = Look() if look is None else look
         self.fps = validate.scalar("fps", fps, low=1.0, high=240.0)
         self.before_frame = list(before_frame)
+        self.after_frame = list(after_frame)
+        self.emitters = []
         self.frame = 0
         for sim in self.simulations:
             if abs(sim.dt * self.fps - 1.0) > 1e-9:
@@ -94,9 +97,16 @@ class Scene:
         return self.frame / self.fps
 
     def advance(self) -> None:
-        """One frame: the hooks, then one step of every simulation."""
+        """One frame: the before hooks, one step of every simulation, the after hooks."""
         for hook in self.before_frame:
             hook(self)
         for sim in self.simulations:
             sim.step()
         self.frame += 1
+        for hook in self.after_frame:
+            hook(self)
+
+    @property
+    def dropped(self) -> int:
+        """Particles the scene's emitters could not spawn because a pool was full."""
+        return sum(emitter.dropped for emitter in self.emitters)

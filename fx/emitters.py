@@ -1,0 +1,224 @@
+"""Emitters: where, when and how particles are born, and how they look over their lives.
+
+Parameters only, plus each emitter's counters (spawned, carried fraction, dropped). Emission is
+decided on the host and is deterministic: the number per frame comes from the rate with its
+fractional remainder carried over (so it does not depend on the frame rate) plus bursts, and
+every random draw is fx.rng of (the emitter's own seed, its spawn index, a stream), so adding an
+emitter to a scene never reshuffles another's particles.
+
+Capacity policy: when a pool is full, new particles are dropped (live ones are never
+overwritten); the emitter counts them in `dropped`, and the scene reports the total once.
+
+Shapes (positions, m): point, ball (uniform in volume: r = R u^(1/3)), sphere (shell), disk
+(uniform in area: r = R sqrt(u)), box, line. Directions: uniform in a cone of half-angle `spread`
+about `direction` (uniform on the spherical cap: cos theta uniform in [cos spread, 1]); a spread
+of 180 degrees is the whole sphere.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.rng import hash_u32_np, uniform, uniform_np
+
+SHAPES = ("point", "ball", "sphere", "disk", "box", "line")
+
+
+def _basis(axis):
+    """Two unit vectors perpendicular to axis (and to each other)."""
+    axis = np.asarray(axis, dtype=float)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(axis, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
+
+
+def sample_shape(shape, center, radius, size, axis, seed, index, stream=0):
+    """(n, 3) positions for spawn indices `index` (see the module docstring)."""
+    index = np.asarray(index, dtype=np.int64)
+    u = [uniform_np(seed, index, stream + k) for k in range(3)]
+    center = np.asarray(center, dtype=float)
+    if shape == "point":
+        offset = np.zeros((index.size, 3))
+    elif shape in ("ball", "sphere"):
+        direction = cone_directions((0, 0, 1), 180.0, seed, index, stream + 3)
+        r = radius * (np.cbrt(u[0]) if shape == "ball" else 1.0)
+        offset = direction * np.reshape(r, (-1, 1))
+    elif shape == "disk":
+        a, b = _basis(axis)
+        r, phi = radius * np.sqrt(u[0]), 2 * math.pi * u[1]
+        offset = (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+    elif shape == "box":
+        offset = (np.stack(u, axis=1) - 0.5) * np.asarray(size, dtype=float)
+    else:  # line from center - size/2 to center + size/2
+        offset = (u[0] - 0.5)[:, None] * np.asarray(size, dtype=float)
+    return center + offset
+
+
+def cone_directions(axis, spread_deg, seed, index, stream=0):
+    """(n, 3) unit directions uniform on the cap of half-angle spread_deg about axis."""
+    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    cos_max = math.cos(math.radians(spread_deg))
+    z = 1.0 - uniform_np(seed, index, stream) * (1.0 - cos_max)
+    phi = 2 * math.pi * uniform_np(seed, index, stream + 1)
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    a, b = _basis(axis)
+    return (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b + z[:, None] * axis
+
+
+@dataclasses.dataclass(frozen=True)
+class Burst:
+    """`count` particles at `time` s, repeated `cycles` times every `interval` s, each cycle firing
+    with `probability` (drawn from the emitter's random stream, so the same seed fires the same)."""
+
+    time: float = 0.0
+    count: int = 10
+    cycles: int = 1
+    interval: float = 1.0
+    probability: float = 1.0
+
+
+class DeathWatch:
+    """Finds the particles of a pool that died during a frame (for sub-emitters on death).
+
+    before() records the live particles; deaths() returns the state rows of those gone since.
+    Meant for small pools (rockets, stars): it reads the pool's state on the host.
+    """
+
+    def __init__(self, pool):
+        self.pool = pool
+        self._before = None
+
+    def before(self) -> None:
+        self._before = self.pool.state()
+
+    def deaths(self) -> dict:
+        now = set(self.pool.state()["id"].tolist())
+        rows = ~np.isin(self._before["id"], list(now))
+        return {name: values[rows] for name, values in self._before.items()}
+
+
+class Emitter:
+    """One source of particles into one pool (parameters + counters).
+
+    rate: particles/s; bursts: Burst list; shape/center/radius/size/axis: where; direction and
+    spread (degrees), speed (lo, hi) m/s: initial velocity; life (lo, hi) s; tints: colours to pick
+    from (tint column); sizes (lo, hi) m (size column); mass kg; key: an integer naming the emitter
+    within its scene, which makes its random streams its own.
+    """
+
+    def __init__(self, pool, key: int, seed: int = 0, rate: float = 0.0, bursts=(), shape="point",
+                 center=(0.0, 0.0, 0.0), radius=0.0, size=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0),
+                 direction=(0.0, 1.0, 0.0), spread=0.0, speed=(0.0, 0.0), life=(1.0, 1.0), tints=((1.0, 1.0, 1.0),),
+                 sizes=(0.01, 0.01), mass=1.0):
+        self.pool = pool
+        self.seed = int(hash_u32_np(validate.seed("seed", seed), validate.integer("key", key, low=0), 7))
+        self.rate = validate.scalar("rate", rate, low=0.0)
+        self.bursts = tuple(bursts)
+        self.shape = validate.choice("shape", shape, SHAPES)
+        self.center, self.radius, self.size, self.axis = center, radius, size, axis
+        self.direction, self.spread = validate.unit_vector3("direction", direction), validate.scalar("spread", spread, low=0.0, high=180.0)
+        self.speed, self.life, self.sizes = tuple(speed), tuple(life), tuple(sizes)
+        if self.life[0] <= 0 or self.life[1] < self.life[0]:
+            raise ParameterError(f"life={self.life} is not allowed; use (lo, hi) with 0 < lo <= hi")
+        self.tints = np.asarray(tints, dtype=float).reshape(-1, 3)
+        self.mass = mass
+        self.spawned = 0
+        self.dropped = 0
+        self._carry = 0.0
+
+    def count_in(self, t0: float, dt: float) -> int:
+        """How many to spawn for the frame [t0, t0 + dt): rate with carry-over, plus bursts."""
+        self._carry += self.rate * dt
+        n = int(math.floor(self._carry + 1e-9))
+        self._carry -= n
+        for k, burst in enumerate(self.bursts):
+            for cycle in range(burst.cycles):
+                t = burst.time + cycle * burst.interval
+                if t0 - 1e-9 <= t < t0 + dt - 1e-9:
+                    fire = burst.probability >= 1.0 or uniform_np(self.seed, k * 1000 + cycle, 99) < burst.probability
+                    n += burst.count if fire else 0
+        return n
+
+    def emit(self, t0: float, dt: float, origin=None, velocity=None, tint=None) -> np.ndarray:
+        """Spawn this frame's particles; returns their ids (see spawn)."""
+        return self.spawn(self.count_in(t0, dt), origin, velocity, tint)
+
+    def spawn(self, n: int, origin=None, velocity=None, tint=None) -> np.ndarray:
+        """Add n particles (at `origin` instead of the shape's centre, plus `velocity` inherited, with
+        `tint` instead of a random pick); returns their ids. Beyond capacity they are dropped and counted."""
+        room = self.pool.free_slots()
+        if n > room:
+            self.dropped += n - room
+            n = room
+        if n <= 0:
+            return np.zeros(0, dtype=np.int64)
+        index = self.spawned + np.arange(n)
+        self.spawned += n
+        s = self.seed
+        pos = sample_shape(self.shape, self.center if origin is None else origin, self.radius, self.size,
+                           self.axis, s, index, stream=10)
+        speed = self.speed[0] + (self.speed[1] - self.speed[0]) * uniform_np(s, index, 20)
+        vel = cone_directions(self.direction, self.spread, s, index, stream=21) * speed[:, None]
+        if velocity is not None:
+            vel = vel + np.asarray(velocity, dtype=float)
+        life = self.life[0] + (self.life[1] - self.life[0]) * uniform_np(s, index, 30)
+        columns = {}
+        if "tint" in self.pool.columns:
+            pick = (uniform_np(s, index, 40) * len(self.tints)).astype(int) % len(self.tints)
+            columns["tint"] = self.tints[pick] if tint is None else np.broadcast_to(tint, (n, 3))
+            if "color" in self.pool.columns:
+                columns["color"] = columns["tint"]
+        if "size" in self.pool.columns:
+            columns["size"] = self.sizes[0] + (self.sizes[1] - self.sizes[0]) * uniform_np(s, index, 50)
+        return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, **columns)
+
+
+@ti.data_oriented
+class LifeLook:
+    """Colour over life: color = tint * brightness(age / life) * (1 - flicker * noise), per frame.
+
+    brightness: piecewise-linear keys ((u, value), ...) over u = age / life in [0, 1]; flicker: the
+    depth of a per-particle, per-frame hash noise in [0, 1) (sparks twinkle; same on every run).
+    """
+
+    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0):
+        self.pool = pool
+        self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
+        self.flicker = float(flicker)
+        self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel literal must fit an i32
+
+    @ti.func
+    def brightness(self, u):
+        value = self.keys[0][1]
+        for k in ti.static(range(len(self.keys) - 1)):
+            u0, v0 = self.keys[k]
+            u1, v1 = self.keys[k + 1]
+            if u >= u0:
+                value = v0 + (v1 - v0) * ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
+        return value
+
+    @ti.kernel
+    def _apply(self, frame: ti.i32):
+        p = self.pool
+        ti.loop_config(serialize=p.serial)
+        for i in range(p.capacity):
+            if p.alive[i]:
+                u = ti.min(p.age[i] / p.life[i], 1.0)
+                b = self.brightness(u)
+                if ti.static(self.flicker > 0.0):
+                    from_hash = _frame_noise(self.seed, p.id[i], frame)
+                    b *= 1.0 - self.flicker * from_hash
+                p.color[i] = p.tint[i] * b
+
+    def apply(self, frame: int) -> None:
+        self._apply(frame)
+
+
+@ti.func
+def _frame_noise(seed, particle_id, frame):
+    return uniform(ti.cast(seed, ti.u32) ^ (ti.cast(frame, ti.u32) * ti.u32(2654435761)), particle_id, 3)
