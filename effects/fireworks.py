@@ -73,10 +73,9 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0) -> render.S
     g = fx.Gravity((0.0, -9.81, 0.0))
     launch, burst, spark = params.launch, params.burst, params.spark
     max_rockets = launch.count * launch.salvos
-    star_factor = 4 if "crossette" in burst.patterns else 1
     rockets = fx.Particles(max(4, max_rockets), columns=["tint", "color"])
     stars = fx.Particles(max(4, max_rockets * 16), columns=["tint", "color"])
-    sparks = fx.Particles(max(64, max_rockets * burst.count * star_factor // 2 + 64), columns=["tint", "color"])
+    sparks = fx.Particles(max_rockets * burst.count + 64, columns=["tint", "color"])
     willows = fx.Particles(max(64, max_rockets * burst.count), columns=["tint", "color"])
     trails = fx.Particles(4000, columns=["tint", "color"])
 

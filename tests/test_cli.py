@@ -1,0 +1,59 @@
+"""The fx command as a user types it, in subprocesses: output, exit codes, one-line errors, no stray files."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+FX = [sys.executable, "-m", "fx"]
+
+
+def fx_cmd(*args, cwd=None):
+    env = dict(os.environ, CI="1")
+    return subprocess.run([*FX, *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=env)
+
+
+def test_list_and_show():
+    listed = fx_cmd("list")
+    assert listed.returncode == 0 and listed.stdout.startswith("fireworks")
+    shown = fx_cmd("show", "fireworks")
+    assert shown.returncode == 0
+    assert "burst.count" in shown.stdout and "sparks per burst" in shown.stdout and "[1, 5000]" in shown.stdout
+
+
+def test_render_writes_a_gif(tmp_path):
+    out = tmp_path / "fw.gif"
+    result = fx_cmd("render", "fireworks", "--frames", "4", "--size", "64x48", "--set", "burst.count=30", "-o", str(out),
+                    "--verbose")
+    assert result.returncode == 0, result.stderr
+    assert out.stat().st_size > 0 and "wrote" in result.stdout and "simulate" in result.stdout
+    assert [p.name for p in tmp_path.iterdir()] == ["fw.gif"]  # no temporaries left
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["render", "firework"], "unknown preset 'firework'; did you mean 'fireworks'?"),
+        (["render", "fireworks", "--set", "burst.cout=3"], "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
+        (["render", "fireworks", "--set", "burst.count=abc"], "burst.count='abc'"),
+        (["render", "fireworks", "--set", "burst.count=-1"], "greater than or equal to 1"),
+        (["render", "fireworks", "--set", "launch.speed=nan"], "launch.speed=nan is not allowed; use a finite number"),
+        (["render", "fireworks", "--frames", "0"], "--frames 0 is out of range"),
+        (["render", "fireworks", "--fps", "-5"], "--fps -5 is out of range"),
+        (["render", "fireworks", "--size", "0x10"], "--size '0x10' is out of range"),
+        (["render", "fireworks", "--size", "big"], "--size 'big' is not allowed"),
+        (["render", "fireworks", "--params", "missing.toml"], "parameter file 'missing.toml' does not exist"),
+        (["render", "fireworks", "-o", "nowhere/x.gif"], "output folder 'nowhere' does not exist"),
+        (["render", "fireworks", "-o", "x.avi"], "unknown extension '.avi'"),
+        (["show", "rian"], "unknown preset 'rian'"),
+    ],
+)
+def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):
+    result = fx_cmd(*args, cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("fx: error:") and message in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert list(Path(tmp_path).rglob("*.gif")) == [] and list(Path(tmp_path).rglob("*.avi")) == []

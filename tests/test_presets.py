@@ -1,0 +1,75 @@
+"""Presets render, and show their character on state."""
+
+import numpy as np
+import pytest
+
+import effects
+import fx
+import render
+
+
+def test_every_preset_renders_a_few_small_frames():
+    for name in effects.names():
+        scene = effects.build(name, seed=1)
+        renderer = render.Renderer(96, 64)
+        for _ in range(40):
+            scene.advance()
+        frame = renderer.render(scene)
+        for sim in scene.simulations:
+            assert np.all(np.isfinite(sim.state()["pos"]))
+        assert frame.max() > 60, name  # something bright is on screen
+
+
+@pytest.mark.parametrize("pattern", ["peony", "ring", "willow", "crossette"])
+def test_fireworks_bursts_spawn_the_pattern_count_per_rocket(pattern):
+    scene = effects.build("fireworks", {"burst.count": 120, "burst.patterns": [pattern], "launch.salvos": 2}, seed=2)
+    for _ in range(110):
+        scene.advance()
+    rockets = scene.rockets_launched[0]
+    sparks, willows, stars = (e.spawned for e in scene.emitters[2:5])
+    assert rockets == 4 and scene.dropped == 0
+    if pattern == "crossette":  # count // 24 = 5 stars per rocket, each splitting into 4 sparks
+        assert (stars, sparks, willows) == (rockets * 5, rockets * 5 * 4, 0)
+    else:
+        assert sparks + willows == rockets * 120 and stars == 0
+
+
+def test_fireworks_sparks_fade_over_their_life():
+    scene = effects.build("fireworks", {"burst.patterns": ["peony"], "spark.flicker": 0.0}, seed=3)
+    sparks = scene.emitters[2].pool
+    for _ in range(75):
+        scene.advance()
+    state = sparks.state()
+    young = state["age"] / state["life"] < 0.3
+    old = state["age"] / state["life"] > 0.7
+    assert young.any() and old.any()
+    brightness = state["color"].sum(axis=1) / state["tint"].sum(axis=1)
+    assert brightness[old].mean() < 0.5 * brightness[young].mean()
+
+
+def test_fireworks_are_deterministic_and_seeded():
+    def final(seed):
+        scene = effects.build("fireworks", seed=seed)
+        for _ in range(60):
+            scene.advance()
+        return scene.emitters[2].pool.state()["pos"]
+
+    np.testing.assert_array_equal(final(4), final(4))
+    assert final(4).shape != final(5).shape or not np.array_equal(final(4), final(5))
+
+
+def test_parameters_are_validated_with_clear_messages(tmp_path):
+    with pytest.raises(fx.ParameterError, match=r"unknown parameter 'burst.cout'; did you mean 'burst.count'\?"):
+        effects.parameters("fireworks", sets=["burst.cout=3"])
+    with pytest.raises(fx.ParameterError, match=r"launch.speed=900.0: input should be less than or equal to 80"):
+        effects.parameters("fireworks", {"launch.speed": 900.0})
+    with pytest.raises(fx.ParameterError, match=r"burst.palette='neon'"):
+        effects.parameters("fireworks", sets=["burst.palette=neon"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[burst]\ncount = = 3\n")
+    with pytest.raises(fx.ParameterError, match=r"is not valid TOML: .*line 2"):
+        fx.params.load_toml(bad)
+    good = tmp_path / "good.toml"
+    good.write_text("[burst]\ncount = 50\n[launch]\nsalvos = 1\n")
+    p = effects.parameters("fireworks", toml=fx.params.load_toml(good), sets=["burst.count=60"])
+    assert p.burst.count == 60 and p.launch.salvos == 1  # --set wins over the file
