@@ -48,7 +48,7 @@ def test_add_rejects_bad_arrays(kwargs, message):
 
 
 def test_unknown_column_is_refused():
-    with pytest.raises(fx.ParameterError, match=r"columns entry='colour' is not allowed; use one of color, size"):
+    with pytest.raises(fx.ParameterError, match=r"columns entry='colour' is not allowed; use one of color, tint, size"):
         fx.Particles(capacity=4, columns=["colour"])
     with pytest.raises(fx.ParameterError, match=r"columns='color' is not allowed; use a list of names"):
         fx.Particles(capacity=4, columns="color")

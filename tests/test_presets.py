@@ -50,12 +50,14 @@ def test_fireworks_sparks_fade_over_their_life():
 def test_fireworks_are_deterministic_and_seeded():
     def final(seed):
         scene = effects.build("fireworks", seed=seed)
-        for _ in range(60):
+        for _ in range(50):
             scene.advance()
         return scene.emitters[2].pool.state()["pos"]
 
-    np.testing.assert_array_equal(final(4), final(4))
-    assert final(4).shape != final(5).shape or not np.array_equal(final(4), final(5))
+    first, again, other = final(4), final(4), final(5)
+    assert len(first) > 100
+    np.testing.assert_array_equal(first, again)
+    assert first.shape != other.shape or not np.array_equal(first, other)
 
 
 def test_parameters_are_validated_with_clear_messages(tmp_path):
@@ -73,3 +75,18 @@ def test_parameters_are_validated_with_clear_messages(tmp_path):
     good.write_text("[burst]\ncount = 50\n[launch]\nsalvos = 1\n")
     p = effects.parameters("fireworks", toml=fx.params.load_toml(good), sets=["burst.count=60"])
     assert p.burst.count == 60 and p.launch.salvos == 1  # --set wins over the file
+
+
+@pytest.mark.parametrize("wind", [4.0, -3.0])
+def test_rain_leans_with_the_wind_and_splashes_on_the_ground(wind):
+    scene = effects.build("rain", {"wind.speed": wind, "wind.gust": 0.0, "drops.rate": 600.0}, seed=1)
+    for _ in range(40):
+        scene.advance()
+    drops = scene.drops.state()
+    # at terminal velocity a drop moves with the wind sideways and at fall_speed down
+    np.testing.assert_allclose(np.median(drops["vel"][:, 0]), wind, atol=0.05)
+    np.testing.assert_allclose(np.median(drops["vel"][:, 1]), -9.0, atol=0.05)
+    assert drops["pos"][:, 1].min() > -0.5  # landed drops were retired
+    splashes = scene.splashes.state()
+    assert len(splashes["id"]) > 50 and np.all(splashes["pos"][:, 1] < 1.0)
+    assert scene.dropped == 0
