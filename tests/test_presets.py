@@ -90,3 +90,16 @@ def test_rain_leans_with_the_wind_and_splashes_on_the_ground(wind):
     splashes = scene.splashes.state()
     assert len(splashes["id"]) > 50 and np.all(splashes["pos"][:, 1] < 1.0)
     assert scene.dropped == 0
+
+
+def test_dust_drifts_slowly_and_stays_in_its_volume():
+    scene = effects.build("dust", {"motes.count": 300}, seed=2)
+    for _ in range(90):
+        scene.advance()
+    state = scene.motes.state()
+    speed = np.linalg.norm(state["vel"], axis=1)
+    assert np.median(speed) < 0.3 and speed.max() < 1.0  # slow air: RMS 0.12 m/s
+    half = np.array([3.0, 2.0, 2.0]) + 0.6  # the 6 x 4 x 4 m volume, with a margin for 3 s of drift
+    assert np.all(np.abs(state["pos"] - [0, 2, 0]) <= half)
+    lit = state["color"].sum(axis=1) / state["tint"].sum(axis=1)
+    assert lit.max() > 3 * np.median(lit)  # motes in the beam shine brighter than the rest

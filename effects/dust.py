@@ -1,0 +1,100 @@
+"""Dust: motes drifting in a slow curl-noise flow inside a shaft of light.
+
+Each mote is dragged toward a divergence-free curl-noise air velocity, a = k (u(x, t) - v), so
+motes swirl without bunching up; the flow is position dependent, so they use RK4 with automatic
+substeps. Motes fade in and out over their lives and are lit by where they are in the beam:
+brightness exp(-d^2 / (2 w^2)) of their distance d to the beam's axis. They are drawn as soft
+translucent sprites, composited order-independently.
+"""
+
+import numpy as np
+import taichi as ti
+
+import fx
+import render
+from fx.emitters import Burst, Emitter, LifeLook
+from fx.params import Params, field
+
+
+class MoteParams(Params):
+    count: int = field(1200, "motes in the air at a time", "", ge=1, le=100000)
+    life: float = field(8.0, "mean mote life", "s", ge=0.5, le=60.0)
+    size: float = field(0.018, "mote radius", "m", ge=0.001, le=0.2)
+    alpha: float = field(0.55, "peak opacity of a mote", "", ge=0.0, le=1.0)
+
+
+class FlowParams(Params):
+    speed: float = field(0.12, "RMS speed of the air", "m/s", ge=0.0, le=5.0)
+    scale: float = field(1.6, "eddy size", "m", gt=0.05, le=50.0)
+    coupling: float = field(1.5, "how fast motes pick up the air's velocity", "1/s", gt=0.0, le=50.0)
+    evolution: float = field(0.25, "how fast the eddies change", "rad/s", ge=0.0, le=10.0)
+
+
+class BeamParams(Params):
+    width: float = field(0.6, "beam half-width (gaussian sigma)", "m", gt=0.01, le=10.0)
+    brightness: float = field(1.4, "light on a mote at the beam's centre", "", ge=0.0, le=50.0)
+    ambient: float = field(0.12, "light on a mote outside the beam", "", ge=0.0, le=10.0)
+
+
+class DustParams(Params):
+    """Parameters of the dust preset."""
+
+    motes: MoteParams = MoteParams()
+    flow: FlowParams = FlowParams()
+    beam: BeamParams = BeamParams()
+
+
+DEFAULT_FRAMES = 120
+VOLUME = (6.0, 4.0, 4.0)  # m: the room's air the motes live in, centred at (0, 2, 0)
+BEAM_FROM, BEAM_TO = (-2.2, 4.4, -1.0), (1.4, 0.0, 0.6)  # a shaft from a high window to the floor
+
+
+@ti.data_oriented
+class BeamLight:
+    """color = tint * life brightness * (ambient + brightness * exp(-d^2 / (2 w^2)))."""
+
+    def __init__(self, pool, start, end, width, brightness, ambient):
+        self.pool = pool
+        self.start = tuple(float(c) for c in start)
+        axis = np.subtract(end, start)
+        self.axis = tuple((axis / np.linalg.norm(axis)).tolist())
+        self.width, self.brightness, self.ambient = float(width), float(brightness), float(ambient)
+
+    @ti.kernel
+    def apply(self):
+        p = self.pool
+        for i in range(p.capacity):
+            if p.alive[i]:
+                r = p.pos[i] - ti.Vector(self.start)
+                along = r.dot(ti.Vector(self.axis))
+                d2 = r.dot(r) - along * along
+                light = self.ambient + self.brightness * ti.exp(-d2 / (2.0 * self.width * self.width))
+                p.color[i] *= light
+
+
+def build(params: DustParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
+    dt = 1.0 / fps
+    m, f, b = params.motes, params.flow, params.beam
+    motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"])
+    noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
+    sim = fx.Simulation(motes, forces=[noise, fx.Gravity((0.0, -0.004, 0.0))], integrator=fx.RK4(), dt=dt)
+    emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,
+                      bursts=[Burst(time=0.0, count=int(0.8 * m.count))], spread=180.0, speed=(0.0, 0.05),
+                      life=(0.6 * m.life, 1.4 * m.life), tints=((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7)),
+                      mass=1e-6)
+    fade = LifeLook(motes, ((0.0, 0.0), (0.15, 1.0), (0.8, 1.0), (1.0, 0.0)))
+    beam = BeamLight(motes, BEAM_FROM, BEAM_TO, b.width, b.brightness, b.ambient)
+    def before_frame(scene):
+        emitter.emit(scene.time, dt)
+
+    def after_frame(scene):
+        fade.apply(scene.frame)
+        beam.apply()
+
+    layers = [render.Layer(motes, "translucent", color="column", alpha=m.alpha, size=m.size)]
+    camera = render.Camera(eye=(0.0, 1.9, 6.5), target=(0.0, 1.9, 0.0), fov=52.0)
+    look = render.Look(background=((0.012, 0.01, 0.008), (0.03, 0.025, 0.02)), bloom=0.3, bloom_threshold=0.8)
+    scene = render.Scene([sim], layers, camera, look, fps=fps, before_frame=[before_frame], after_frame=[after_frame])
+    scene.emitters = [emitter]
+    scene.motes = motes
+    return scene
