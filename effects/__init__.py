@@ -14,6 +14,7 @@ from fx.errors import ParameterError
 # name -> (module, one-line description)
 _PRESETS = {
     "fireworks": ("effects.fireworks", "rockets with spark trails bursting into peony, ring, willow and crossette"),
+    "confetti": ("effects.confetti", "cannon bursts of tumbling, fluttering flakes that settle on the floor"),
     "dust": ("effects.dust", "motes drifting in slow curl-noise air through a shaft of light"),
     "rain": ("effects.rain", "streaking drops at terminal velocity in gusting wind, splashing on the ground"),
 }

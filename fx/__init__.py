@@ -13,7 +13,7 @@ from fx.errors import (  # noqa: E402
     CapacityError, FxError, NumericalError, OutputError, ParameterError, RuntimeConfigError, StabilityError,
 )
 from fx.forces import (  # noqa: E402
-    Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, Rates, SpherePenalty, Springs, Vortex, Wind,
+    Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, PlateDrag, Rates, SpherePenalty, Springs, Vortex, Wind,
 )
 from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
 from fx.rigid import AngularDrag, ConstantTorque, Rotation, thin_plate  # noqa: E402
@@ -26,7 +26,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "RK4", "Rotation", "XPBD",
     "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
-    "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "Rates",
+    "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "PlateDrag", "Rates",
     "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
     "Vortex", "Wind", "init",
 ]

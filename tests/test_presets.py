@@ -103,3 +103,19 @@ def test_dust_drifts_slowly_and_stays_in_its_volume():
     assert np.all(np.abs(state["pos"] - [0, 2, 0]) <= half)
     lit = state["color"].sum(axis=1) / state["tint"].sum(axis=1)
     assert lit.max() > 3 * np.median(lit)  # motes in the beam shine brighter than the rest
+
+
+def test_confetti_flakes_spin_in_flight_and_come_to_rest_on_the_ground():
+    scene = effects.build("confetti", {"cannon.count": 120, "cannon.shots": 1}, seed=3)
+    for _ in range(20):
+        scene.advance()
+    flying = scene.flakes.state()
+    assert np.median(np.linalg.norm(flying["angvel"], axis=1)) > 3.0  # tumbling
+    assert np.median(flying["pos"][:, 1]) > 0.5
+    assert np.all(np.abs(np.linalg.norm(flying["orientation"], axis=1) - 1) < 1e-5)
+    for _ in range(130):
+        scene.advance()
+    rest = scene.flakes.state()
+    assert np.mean(rest["pos"][:, 1] < 0.02) > 0.95  # on the floor (within the penalty's give)
+    assert np.median(np.linalg.norm(rest["vel"], axis=1)) < 0.01
+    assert np.median(np.linalg.norm(rest["angvel"], axis=1)) < 0.1

@@ -7,6 +7,7 @@ import math
 import taichi as ti
 
 from fx import validate
+from fx.errors import ParameterError
 from fx.forces.base import Force, Rates, max_inv_mass, max_speed
 
 
@@ -84,3 +85,39 @@ class Wind(Force):
 
     def stiffness(self, particles) -> Rates:
         return Rates(gamma=self.rate)
+
+
+@ti.data_oriented
+class PlateDrag(Force):
+    """Drag on thin plates that depends on how they face the air (confetti flutter):
+
+        f = -c_n (v . n) n - c_t (v - (v . n) n)  [N],   n = R(q) (0, 0, 1)
+
+    with q the particle's orientation (the pool's orientation column, body normal +z): a flake
+    falling flat meets strong drag, one falling edge-on slips through, so tumbling flakes flutter
+    and drift sideways. normal: kg/s, c_n >= 0; tangential: kg/s, c_t >= 0.
+    Rates: gamma = max(c_n, c_t) / m.
+    """
+
+    def __init__(self, particles, normal, tangential):
+        if "orientation" not in particles.columns:
+            raise ParameterError("PlateDrag needs the pool's orientation column (Particles(..., columns=['orientation']))")
+        self.particles = particles
+        self.normal_c = validate.scalar("normal", normal, low=0.0)
+        self.tangential_c = validate.scalar("tangential", tangential, low=0.0)
+
+    def __repr__(self) -> str:
+        return f"PlateDrag(normal={self.normal_c}, tangential={self.tangential_c})"
+
+    @ti.func
+    def force(self, i, x, v, t):
+        q = self.particles.orientation[i]
+        u = ti.Vector([q[1], q[2], q[3]])
+        z = ti.Vector([0.0, 0.0, 1.0])
+        tz = 2.0 * u.cross(z)
+        n = z + q[0] * tz + u.cross(tz)
+        vn = v.dot(n) * n
+        return -self.normal_c * vn - self.tangential_c * (v - vn)
+
+    def stiffness(self, particles) -> Rates:
+        return Rates(gamma=max(self.normal_c, self.tangential_c) * max_inv_mass(particles))

@@ -45,17 +45,29 @@ class PlaneWall(Penalty):
     """A penalty wall: the half-space behind the plane through `point` with normal `normal`.
 
     point: (3,) m; normal: (3,) the side particles stay on (normalised here). d = (x - p) . n.
+    friction: kg/s, viscous friction on the tangential velocity while in contact,
+    f_t = -friction (v - (v . n) n), so things that land slide to rest. Rates add friction/m.
     """
 
-    def __init__(self, point=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), stiffness=1e4, damping=0.0):
+    def __init__(self, point=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), stiffness=1e4, damping=0.0, friction=0.0):
         super().__init__(stiffness, damping)
         self.point = validate.vector3("point", point)
         self.normal = validate.unit_vector3("normal", normal)
+        self.friction = validate.scalar("friction", friction, low=0.0)
 
     @ti.func
     def force(self, i, x, v, t):
         n = ti.Vector(self.normal)
-        return self.contact((x - ti.Vector(self.point)).dot(n), n, v)
+        d = (x - ti.Vector(self.point)).dot(n)
+        f = self.contact(d, n, v)
+        if ti.static(self.friction > 0.0):
+            if d < 0.0:
+                f -= self.friction * (v - v.dot(n) * n)
+        return f
+
+    def stiffness(self, particles) -> Rates:
+        rates = super().stiffness(particles)
+        return Rates(rates.omega, rates.gamma + self.friction * max_inv_mass(particles))
 
 
 @ti.data_oriented
