@@ -16,6 +16,7 @@ _PRESETS = {
     "fireworks": ("effects.fireworks", "rockets with spark trails bursting into peony, ring, willow and crossette"),
     "confetti": ("effects.confetti", "cannon bursts of tumbling, fluttering flakes that settle on the floor"),
     "dust": ("effects.dust", "motes drifting in slow curl-noise air through a shaft of light"),
+    "hair": ("effects.hair", "strands on a swaying, turning head: stretch and bend springs, head collision"),
     "rain": ("effects.rain", "streaking drops at terminal velocity in gusting wind, splashing on the ground"),
 }
 

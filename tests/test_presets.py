@@ -119,3 +119,20 @@ def test_confetti_flakes_spin_in_flight_and_come_to_rest_on_the_ground():
     assert np.mean(rest["pos"][:, 1] < 0.02) > 0.95  # on the floor (within the penalty's give)
     assert np.median(np.linalg.norm(rest["vel"], axis=1)) < 0.01
     assert np.median(np.linalg.norm(rest["angvel"], axis=1)) < 0.1
+
+
+def test_hair_roots_follow_the_head_and_strain_stays_under_two_percent():
+    from effects.hair import _yaw, head_pose
+
+    scene = effects.build("hair", {"strands.count": 40}, seed=1)
+    worst = 0.0
+    for _ in range(45):
+        scene.advance()
+        pos = scene.hair.state()["pos"].reshape(40, scene.nodes, 3).astype(float)
+        strain = np.abs(np.linalg.norm(np.diff(pos, axis=1), axis=2) / scene.rest - 1)
+        worst = max(worst, strain.max())
+    assert worst < 0.02, worst
+    centre, yaw = head_pose(scene.head_params, scene.time)
+    expected_roots = centre + scene.head_params.radius * _yaw(scene.root_directions, yaw)
+    np.testing.assert_allclose(pos[:, 0], expected_roots, atol=1e-4)
+    assert np.ptp(pos[:, -1, 0]) > 0.05  # the tips hang and swing, not a rigid block
