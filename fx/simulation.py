@@ -96,6 +96,7 @@ class Simulation:
         integrator.bind(self)
         self._stability_version = None
         self._report = None
+        self._rates_seen = None
         self._warned = None
         self._check_stability()
 
@@ -138,6 +139,12 @@ class Simulation:
 
     def _check_stability(self) -> None:
         total, each = self._rates()
+        key = (total, tuple(rates for _, rates in each))
+        if key == self._rates_seen and self._report is not None:
+            # new particles, same rates (emitters add particles every frame): nothing to redo
+            self._stability_version = self.particles.version
+            return
+        self._rates_seen = key
         first_order = self.advection is not None
         bound = self.integrator.stable_step(total.omega, total.gamma, first_order)
         limiting, smallest = None, math.inf

@@ -51,14 +51,13 @@ def largest_stable_step(amplification, omega: float, gamma: float) -> float:
         return bool(np.all(np.abs(amplification(h * lam)) <= 1.0 + _ROUNDING))
 
     grid = np.geomspace(1e-9, 1e3, 1200) / scale
-    unstable = [h for h in grid if not stable(h)]
-    if not unstable:
+    ok = np.all(np.abs(amplification(np.outer(grid, lam))) <= 1.0 + _ROUNDING, axis=1)  # one vectorised scan
+    if ok.all():
         return math.inf
-    high = unstable[0]
-    below = grid[grid < high]
-    if below.size == 0:
+    first_bad = int(np.argmin(ok))
+    if first_bad == 0:
         return 0.0
-    low = float(below[-1])
+    low, high = float(grid[first_bad - 1]), float(grid[first_bad])
     for _ in range(80):
         mid = 0.5 * (low + high)
         low, high = (mid, high) if stable(mid) else (low, mid)

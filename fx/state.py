@@ -36,9 +36,9 @@ OPTIONAL_COLUMNS = {
 CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
 MAX_CAPACITY = 2**31 - 1
 # Below this capacity kernels run their particle loop on one thread: starting Taichi's CPU thread
-# pool costs ~100 us a launch here, more than a few thousand particle updates (measured: 124 us
+# pool costs ~100 us a launch here, more than several thousand particle updates (measured: 124 us
 # parallel vs 20 us serial for 51 particles). Results are identical either way (no float atomics).
-SERIAL_BELOW = 2048
+SERIAL_BELOW = 8192
 
 
 @ti.kernel
