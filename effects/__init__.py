@@ -54,9 +54,9 @@ def parameters(name: str, overrides=None, toml=None, sets=()):
     return parameter_trees.build(model(name), overrides, toml, sets)
 
 
-def build(name: str, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=()):
-    """The preset's scene, ready for render.animate."""
-    return module(name).build(parameters(name, overrides, toml, sets), seed=seed, fps=fps)
+def build(name: str, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=(), integrator=None):
+    """The preset's scene, ready for render.animate (integrator: replace the preset's choice)."""
+    return module(name).build(parameters(name, overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
 
 
 def default_frames(name: str) -> int:

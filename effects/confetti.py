@@ -63,7 +63,7 @@ class GroundSpinDamping:
         return tau
 
 
-def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
+def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
     c, f = params.cannon, params.flake
     total = 2 * c.count * c.shots
@@ -74,7 +74,7 @@ def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0) -> render.Sc
                          damping=2.0 * (40.0 * f.mass / 2e-4 * f.mass) ** 0.5, friction=20.0 * f.mass)
     rotation = fx.Rotation(inertia, [fx.AngularDrag(0.05 * plate_i), GroundSpinDamping(60.0 * plate_i, 0.02)])
     sim = fx.Simulation(flakes, forces=[fx.Gravity(), fx.PlateDrag(flakes, f.drag_face, f.drag_edge), floor],
-                        dt=dt, rotation=rotation)
+                        integrator=integrator or fx.SymplecticEuler(), dt=dt, rotation=rotation)
     cannons = []
     for key, (x, direction) in enumerate(((-2.6, (0.42, 1.0, -0.1)), (2.6, (-0.42, 1.0, -0.1))), start=1):
         cannons.append(Emitter(

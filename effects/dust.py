@@ -72,12 +72,12 @@ class BeamLight:
                 p.color[i] *= light
 
 
-def build(params: DustParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
+def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
     m, f, b = params.motes, params.flow, params.beam
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"])
     noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
-    sim = fx.Simulation(motes, forces=[noise, fx.Gravity((0.0, -0.004, 0.0))], integrator=fx.RK4(), dt=dt)
+    sim = fx.Simulation(motes, forces=[noise, fx.Gravity((0.0, -0.004, 0.0))], integrator=integrator or fx.RK4(), dt=dt)
     emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,
                       bursts=[Burst(time=0.0, count=int(0.8 * m.count))], spread=180.0, speed=(0.0, 0.05),
                       life=(0.6 * m.life, 1.4 * m.life), tints=((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7)),

@@ -16,6 +16,7 @@ import fx
 import render
 from fx.emitters import Burst, DeathWatch, Emitter, LifeLook, cone_directions
 from fx.params import Params, field
+from effects._common import fresh as _fresh
 
 PALETTES = {
     "classic": ((3.0, 0.55, 0.15), (0.4, 1.1, 3.0), (2.6, 2.2, 0.6), (2.6, 0.35, 1.8), (0.5, 2.6, 0.9)),
@@ -68,7 +69,7 @@ class FireworksParams(Params):
 DEFAULT_FRAMES = 120
 
 
-def build(params: FireworksParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
+def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
     g = fx.Gravity((0.0, -9.81, 0.0))
     launch, burst, spark = params.launch, params.burst, params.spark
@@ -82,7 +83,7 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0) -> render.S
     def drag(rate):
         return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
 
-    sims = [fx.Simulation(pool, forces=[g, drag(rate)], integrator=fx.Exponential(), dt=dt)
+    sims = [fx.Simulation(pool, forces=[g, drag(rate)], integrator=_fresh(integrator) or fx.Exponential(), dt=dt)
             for pool, rate in ((rockets, 0.25), (stars, spark.drag), (sparks, spark.drag),
                                (willows, 2.0 * spark.drag + 0.4), (trails, 2.5))]
     palette = PALETTES[burst.palette]
@@ -99,7 +100,8 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0) -> render.S
                             tints=((2.4, 1.2, 0.4),))
     trail_per_frame = max(1, int(round(110 * dt)))  # ~110 trail sparks per rocket per second
     rocket_deaths, star_deaths = DeathWatch(rockets), DeathWatch(stars)
-    looks = [LifeLook(sparks, ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), spark.flicker, seed),
+    embers = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3)))  # sparks redden as they cool
+    looks = [LifeLook(sparks, ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), spark.flicker, seed, embers),
              LifeLook(willows, ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), spark.flicker * 0.6, seed + 1),
              LifeLook(stars, ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
              LifeLook(trails, ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),

@@ -100,7 +100,7 @@ def _yaw(directions, angle):
     return directions @ rot.T
 
 
-def build(params: HairParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
+def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
     st, head = params.strands, params.head
     n, nodes = st.count, st.nodes
@@ -125,7 +125,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0) -> render.Scene:
     collider = HeadCollider(head.radius + 0.006, stiffness=COLLIDER_STIFFNESS * st.stiffness, damping=0.5 * st.damping)
     collider.centre[None] = centre0.tolist()
     forces.append(collider)
-    sim = fx.Simulation(hair, forces=forces, integrator=fx.SymplecticEuler(), dt=dt)
+    sim = fx.Simulation(hair, forces=forces, integrator=integrator or fx.SymplecticEuler(), dt=dt)
     root_slots = np.arange(n) * nodes
     sim.run(int(round(PREROLL * fps)))  # settle under gravity with the head still: frame 0 shows draped hair
 

@@ -47,6 +47,8 @@ def _parser() -> argparse.ArgumentParser:
     rend.add_argument("--size", type=_size, default=(512, 384), help="WIDTHxHEIGHT (default 512x384)")
     rend.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     rend.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
+    rend.add_argument("--integrator", help="replace the preset's integrator: euler, symplectic_euler, midpoint, "
+                                           "rk4, exponential, xpbd")
     rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif)")
     rend.add_argument("--verbose", action="store_true", help="print the time split: simulate, render, encode")
     bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
@@ -75,7 +77,13 @@ def _render(args) -> int:
     parameters = effects.parameters(args.preset, toml=toml, sets=args.sets)
     fx.init(arch=args.arch, seed=args.seed)
     start = time.perf_counter()
-    scene = effects.module(args.preset).build(parameters, seed=args.seed, fps=args.fps)
+    integrator = None
+    if args.integrator is not None:
+        from fx.integrators import INTEGRATORS
+
+        validate.choice("--integrator", args.integrator, tuple(INTEGRATORS))
+        integrator = INTEGRATORS[args.integrator]()
+    scene = effects.module(args.preset).build(parameters, seed=args.seed, fps=args.fps, integrator=integrator)
     timings = render.animate(scene, frames, out, size=args.size, fps=args.fps)
     files = timings["files"]
     where = str(files[0]) if len(files) == 1 else f"{files[0]} ... {files[-1].name} ({len(files)} files)"

@@ -10,7 +10,9 @@ Capacity policy: when a pool is full, new particles are dropped (live ones are n
 overwritten); the emitter counts them in `dropped`, and the scene reports the total once.
 
 Shapes (positions, m): point, ball (uniform in volume: r = R u^(1/3)), sphere (shell), disk
-(uniform in area: r = R sqrt(u)), box, line. Directions: uniform in a cone of half-angle `spread`
+(uniform in area: r = R sqrt(u)), box, line, cone (uniform in the volume of a cone with its apex
+at the centre, opening along `axis` with half-angle size[0] degrees, `radius` long: depth
+R u^(1/3), then uniform over that depth's disk). Directions: uniform in a cone of half-angle `spread`
 about `direction` (uniform on the spherical cap: cos theta uniform in [cos spread, 1]); a spread
 of 180 degrees is the whole sphere.
 """
@@ -25,7 +27,7 @@ from fx import validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32_np, uniform, uniform_np
 
-SHAPES = ("point", "ball", "sphere", "disk", "box", "line")
+SHAPES = ("point", "ball", "sphere", "disk", "box", "line", "cone")
 
 
 def _basis(axis):
@@ -52,6 +54,13 @@ def sample_shape(shape, center, radius, size, axis, seed, index, stream=0):
         a, b = _basis(axis)
         r, phi = radius * np.sqrt(u[0]), 2 * math.pi * u[1]
         offset = (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+    elif shape == "cone":
+        a, b = _basis(axis)
+        depth = radius * np.cbrt(u[0])
+        r = depth * math.tan(math.radians(size[0])) * np.sqrt(u[1])
+        phi = 2 * math.pi * u[2]
+        axis_unit = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        offset = depth[:, None] * axis_unit + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
     elif shape == "box":
         offset = (np.stack(u, axis=1) - 0.5) * np.asarray(size, dtype=float)
     else:  # line from center - size/2 to center + size/2
@@ -180,15 +189,18 @@ class Emitter:
 
 @ti.data_oriented
 class LifeLook:
-    """Colour over life: color = tint * brightness(age / life) * (1 - flicker * noise), per frame.
+    """Colour over life: color = tint * colour(u) * brightness(u) * (1 - flicker * noise), per
+    frame, with u = age / life in [0, 1].
 
-    brightness: piecewise-linear keys ((u, value), ...) over u = age / life in [0, 1]; flicker: the
-    depth of a per-particle, per-frame hash noise in [0, 1) (sparks twinkle; same on every run).
+    brightness: piecewise-linear keys ((u, value), ...); colour: piecewise-linear RGB keys
+    ((u, (r, g, b)), ...), white if not given; flicker: the depth of a per-particle, per-frame hash
+    noise in [0, 1) (sparks twinkle; the same on every run).
     """
 
-    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0):
+    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, colour=None):
         self.pool = pool
         self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
+        self.colour_keys = tuple((float(u), tuple(float(c) for c in rgb)) for u, rgb in sorted(colour or ()))
         self.flicker = float(flicker)
         self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel literal must fit an i32
 
@@ -202,6 +214,19 @@ class LifeLook:
                 value = v0 + (v1 - v0) * ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
         return value
 
+    @ti.func
+    def colour(self, u):
+        value = ti.Vector([1.0, 1.0, 1.0])
+        if ti.static(len(self.colour_keys) > 0):
+            value = ti.Vector(self.colour_keys[0][1])
+            for k in ti.static(range(len(self.colour_keys) - 1)):
+                u0, c0 = self.colour_keys[k]
+                u1, c1 = self.colour_keys[k + 1]
+                if u >= u0:
+                    w = ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
+                    value = ti.Vector(c0) * (1.0 - w) + ti.Vector(c1) * w
+        return value
+
     @ti.kernel
     def _apply(self, frame: ti.i32):
         p = self.pool
@@ -213,7 +238,7 @@ class LifeLook:
                 if ti.static(self.flicker > 0.0):
                     from_hash = _frame_noise(self.seed, p.id[i], frame)
                     b *= 1.0 - self.flicker * from_hash
-                p.color[i] = p.tint[i] * b
+                p.color[i] = p.tint[i] * self.colour(u) * b
 
     def apply(self, frame: int) -> None:
         self._apply(frame)

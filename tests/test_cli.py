@@ -17,7 +17,8 @@ def fx_cmd(*args, cwd=None):
 
 def test_list_and_show():
     listed = fx_cmd("list")
-    assert listed.returncode == 0 and listed.stdout.startswith("fireworks")
+    assert listed.returncode == 0
+    assert [line.split()[0] for line in listed.stdout.splitlines()] == ["confetti", "dust", "fireworks", "hair", "rain"]
     shown = fx_cmd("show", "fireworks")
     assert shown.returncode == 0
     assert "burst.count" in shown.stdout and "sparks per burst" in shown.stdout and "[1, 5000]" in shown.stdout

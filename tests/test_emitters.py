@@ -60,3 +60,23 @@ def test_cone_directions_are_uniform_on_the_cap():
     assert cos.mean() == pytest.approx((1 + math.cos(math.radians(30))) / 2, abs=0.002)
     azimuth = np.arctan2(d[:, 2], d[:, 0])
     assert np.histogram(azimuth, bins=8)[0].min() > 4500  # 5000 expected per octant
+
+
+def test_cone_positions_fill_the_cone_uniformly():
+    pos = sample_shape("cone", (0, 0, 0), 2.0, (20.0, 0, 0), (0, 1, 0), seed=6, index=np.arange(40_000))
+    depth = pos[:, 1]
+    radial = np.hypot(pos[:, 0], pos[:, 2])
+    assert depth.min() >= 0 and depth.max() <= 2.0
+    assert np.all(radial <= depth * math.tan(math.radians(20)) + 1e-12)
+    # uniform in volume: the part below half the length holds (1/2)^3 = 1/8 of the particles
+    assert np.mean(depth < 1.0) == pytest.approx(1 / 8, abs=0.01)
+
+
+def test_life_look_applies_brightness_and_colour_ramps():
+    p = fx.Particles(capacity=3, columns=["tint", "color"])
+    p.add(pos=np.zeros((3, 3)), life=1.0, tint=[[2.0, 2.0, 2.0]] * 3)
+    sim = fx.Simulation(p, forces=[], dt=0.25)
+    sim.run(2)  # age 0.5: brightness 0.5 between (0, 1) and (1, 0); colour halfway white -> red
+    look = fx.emitters.LifeLook(p, ((0.0, 1.0), (1.0, 0.0)), colour=((0.0, (1, 1, 1)), (1.0, (1, 0, 0))))
+    look.apply(0)
+    np.testing.assert_allclose(p.state()["color"], [[1.0, 0.5, 0.5]] * 3, rtol=1e-6)
