@@ -184,6 +184,8 @@ class Emitter:
                 columns["color"] = columns["tint"]
         if "size" in self.pool.columns:
             columns["size"] = self.sizes[0] + (self.sizes[1] - self.sizes[0]) * uniform_np(s, index, 50)
+            if "birth_size" in self.pool.columns:
+                columns["birth_size"] = columns["size"]
         return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, **columns)
 
 
@@ -194,22 +196,27 @@ class LifeLook:
 
     brightness: piecewise-linear keys ((u, value), ...); colour: piecewise-linear RGB keys
     ((u, (r, g, b)), ...), white if not given; flicker: the depth of a per-particle, per-frame hash
-    noise in [0, 1) (sparks twinkle; the same on every run).
+    noise in [0, 1) (sparks twinkle; the same on every run); size: piecewise-linear keys
+    ((u, factor), ...) for size = birth_size * factor (needs the size and birth_size columns).
     """
 
-    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, colour=None):
+    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, colour=None, size=None):
         self.pool = pool
+        if size is not None and not {"size", "birth_size"} <= set(pool.columns):
+            raise ParameterError("size over life needs the pool's size and birth_size columns")
+        self.size_keys = tuple((float(u), float(v)) for u, v in sorted(size or ()))
         self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
         self.colour_keys = tuple((float(u), tuple(float(c) for c in rgb)) for u, rgb in sorted(colour or ()))
         self.flicker = float(flicker)
         self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel literal must fit an i32
 
     @ti.func
-    def brightness(self, u):
-        value = self.keys[0][1]
-        for k in ti.static(range(len(self.keys) - 1)):
-            u0, v0 = self.keys[k]
-            u1, v1 = self.keys[k + 1]
+    def ramp(self, keys: ti.template(), u):
+        """A piecewise-linear ramp of scalar keys ((u, value), ...) at u, held beyond its ends."""
+        value = keys[0][1]
+        for k in ti.static(range(len(keys) - 1)):
+            u0, v0 = keys[k]
+            u1, v1 = keys[k + 1]
             if u >= u0:
                 value = v0 + (v1 - v0) * ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
         return value
@@ -234,11 +241,13 @@ class LifeLook:
         for i in range(p.capacity):
             if p.alive[i]:
                 u = ti.min(p.age[i] / p.life[i], 1.0)
-                b = self.brightness(u)
+                b = self.ramp(self.keys, u)
                 if ti.static(self.flicker > 0.0):
                     from_hash = _frame_noise(self.seed, p.id[i], frame)
                     b *= 1.0 - self.flicker * from_hash
                 p.color[i] = p.tint[i] * self.colour(u) * b
+                if ti.static(len(self.size_keys) > 0):
+                    p.size[i] = p.birth_size[i] * self.ramp(self.size_keys, u)
 
     def apply(self, frame: int) -> None:
         self._apply(frame)

@@ -28,7 +28,8 @@ from fx.runtime import ensure_init
 OPTIONAL_COLUMNS = {
     "color": (3, (1.0, 1.0, 1.0), "linear RGB, unitless, may exceed 1 for HDR (what is drawn)"),
     "tint": (3, (1.0, 1.0, 1.0), "linear RGB the particle was born with (colour-over-life multiplies it)"),
-    "size": (1, 0.01, "radius, m"),
+    "size": (1, 0.01, "radius, m (what is drawn)"),
+    "birth_size": (1, 0.01, "radius at birth, m (size-over-life multiplies it)"),
     "orientation": (4, (1.0, 0.0, 0.0, 0.0), "unit quaternion (w, x, y, z), body to world"),
     "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
 }

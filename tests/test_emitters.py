@@ -80,3 +80,15 @@ def test_life_look_applies_brightness_and_colour_ramps():
     look = fx.emitters.LifeLook(p, ((0.0, 1.0), (1.0, 0.0)), colour=((0.0, (1, 1, 1)), (1.0, (1, 0, 0))))
     look.apply(0)
     np.testing.assert_allclose(p.state()["color"], [[1.0, 0.5, 0.5]] * 3, rtol=1e-6)
+
+
+def test_life_look_scales_size_over_life():
+    p = fx.Particles(capacity=2, columns=["tint", "color", "size", "birth_size"])
+    emitter = Emitter(p, key=3, sizes=(0.02, 0.02), life=(2.0, 2.0))
+    emitter.spawn(2)
+    sim = fx.Simulation(p, forces=[], dt=0.5)
+    sim.run(3)  # u = 0.75 between (0.5, 2) and (1, 0): factor 1
+    fx.emitters.LifeLook(p, size=((0.0, 1.0), (0.5, 2.0), (1.0, 0.0))).apply(0)
+    np.testing.assert_allclose(p.state()["size"], [0.02, 0.02], rtol=1e-6)
+    with pytest.raises(fx.ParameterError, match="size and birth_size columns"):
+        fx.emitters.LifeLook(fx.Particles(capacity=1, columns=["tint", "color"]), size=((0, 1), (1, 2)))
