@@ -64,7 +64,7 @@ class Renderer:
             raster.quads_resolve(p, cam, (light / np.linalg.norm(light)).astype(np.float32), layer.energy,
                                  layer.ambient)
         else:
-            raster.translucent(p, cam, color, layer.alpha, size, use_color, use_size, False)
+            raster.translucent(p, cam, color, layer.alpha, size, use_color, use_size)
 
 
 def _progress(total: int, label: str):

@@ -25,6 +25,8 @@ import math
 import numpy as np
 import taichi as ti
 
+from fx.rigid import rotate
+
 MIN_FOOTPRINT = 0.7  # px
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
 NO_QUAD = 0x7FFFFFFFFFFFFFFF
@@ -121,12 +123,7 @@ class Raster:
                 x = p.pos[k]
                 px, py, z, ppu = camera_project(cam, x)
                 if z >= cam[16]:
-                    c = ti.Vector([color[0], color[1], color[2]])
-                    if ti.static(use_color):
-                        c = ti.cast(p.color[k], ti.f32)
-                    radius = size
-                    if ti.static(use_size):
-                        radius = ti.cast(p.size[k], ti.f32)
+                    c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
                     e = energy * c
                     if ti.static(streak):
                         qx, qy, qz, qppu = camera_project(cam, x - p.vel[k] * shutter)
@@ -192,8 +189,8 @@ class Raster:
                 centre = ti.cast(p.pos[k], ti.f32)
                 cx, cy, cz, cppu = camera_project(cam, centre)
                 if cz >= cam[16]:
-                    ex = _rotate(q, ti.Vector([half_w, 0.0, 0.0]))
-                    ey = _rotate(q, ti.Vector([0.0, half_h, 0.0]))
+                    ex = rotate(q, ti.Vector([half_w, 0.0, 0.0]))
+                    ey = rotate(q, ti.Vector([0.0, half_h, 0.0]))
                     xs = ti.Vector([0.0, 0.0, 0.0, 0.0])
                     ys = ti.Vector([0.0, 0.0, 0.0, 0.0])
                     for c in ti.static(range(4)):
@@ -219,24 +216,19 @@ class Raster:
             key = self.vis[i, j]
             if key != ti.i64(NO_QUAD):
                 k = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
-                n = _rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
+                n = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
                 shade = ambient + (1.0 - ambient) * ti.abs(n.dot(l_dir))
                 self.hdr[i, j] = energy * shade * ti.cast(p.color[k], ti.f32)
 
     @ti.kernel
     def translucent(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), alpha: float,
-                    size: float, use_color: ti.template(), use_size: ti.template(), use_alpha_col: ti.template()):
+                    size: float, use_color: ti.template(), use_size: ti.template()):
         """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators."""
         for k in p.alive:
             if p.alive[k]:
                 px, py, z, ppu = camera_project(cam, p.pos[k])
                 if z >= cam[16]:
-                    c = ti.Vector([color[0], color[1], color[2]])
-                    if ti.static(use_color):
-                        c = ti.cast(p.color[k], ti.f32)
-                    radius = size
-                    if ti.static(use_size):
-                        radius = ti.cast(p.size[k], ti.f32)
+                    c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
                     r = ti.min(ti.max(radius * ppu, MIN_FOOTPRINT), MAX_RADIUS)
                     a0 = alpha * ti.min(1.0, (radius * ppu / r) ** 2)  # sub-footprint motes fade, not vanish
                     sigma = r / 2.0
@@ -262,10 +254,16 @@ class Raster:
 
 
 @ti.func
-def _rotate(q, v):
-    u = ti.Vector([q[1], q[2], q[3]])
-    t = 2.0 * u.cross(v)
-    return v + q[0] * t + u.cross(t)
+def _colour_and_size(p: ti.template(), k, color: ti.template(), size, use_color: ti.template(),
+                     use_size: ti.template()):
+    """A particle's colour (its color column, or the layer's) and world radius (size column, or the layer's)."""
+    c = ti.Vector([color[0], color[1], color[2]])
+    if ti.static(use_color):
+        c = ti.cast(p.color[k], ti.f32)
+    radius = size
+    if ti.static(use_size):
+        radius = ti.cast(p.size[k], ti.f32)
+    return c, radius
 
 
 @ti.func

@@ -9,6 +9,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.forces.base import Force, Rates, max_inv_mass, max_speed
+from fx.rigid import rotate
 
 
 @ti.data_oriented
@@ -111,11 +112,7 @@ class PlateDrag(Force):
 
     @ti.func
     def force(self, i, x, v, t):
-        q = self.particles.orientation[i]
-        u = ti.Vector([q[1], q[2], q[3]])
-        z = ti.Vector([0.0, 0.0, 1.0])
-        tz = 2.0 * u.cross(z)
-        n = z + q[0] * tz + u.cross(tz)
+        n = rotate(self.particles.orientation[i], ti.Vector([0.0, 0.0, 1.0]))
         vn = v.dot(n) * n
         return -self.normal_c * vn - self.tangential_c * (v - vn)
 
