@@ -40,7 +40,7 @@ class BurstParams(Params):
     count: int = field(260, "sparks per burst (stars for crossette)", "", ge=1, le=5000)
     speed: float = field(15.0, "spark speed at the burst", "m/s", ge=1.0, le=60.0)
     patterns: list[Literal["peony", "ring", "willow", "crossette"]] = field(
-        ["peony", "ring", "willow", "crossette"], "patterns, cycled through by rocket", "")
+        ["peony", "ring", "willow", "crossette"], "patterns, cycled through by rocket", "", min_length=1)
     palette: Literal["classic", "gold", "ice"] = field("classic", "colour palette", "")
 
 

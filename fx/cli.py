@@ -69,6 +69,8 @@ def _render(args) -> int:
     if not 1.0 <= args.fps <= 240.0:
         raise ParameterError(f"--fps {args.fps:g} is out of range; use 1 to 240")
     validate.seed("--seed", args.seed)
+    if args.out is not None and not args.out.strip():
+        raise ParameterError("-o '' is not allowed; give a file name such as out/rain.gif")
     out = Path(args.out) if args.out else Path("out") / f"{args.preset}.gif"
     if args.out is None:
         out.parent.mkdir(exist_ok=True)
@@ -84,16 +86,24 @@ def _render(args) -> int:
         validate.choice("--integrator", args.integrator, tuple(INTEGRATORS))
         integrator = INTEGRATORS[args.integrator]()
     scene = effects.module(args.preset).build(parameters, seed=args.seed, fps=args.fps, integrator=integrator)
+    built = time.perf_counter() - start
     timings = render.animate(scene, frames, out, size=args.size, fps=args.fps)
     files = timings["files"]
     where = str(files[0]) if len(files) == 1 else f"{files[0]} ... {files[-1].name} ({len(files)} files)"
-    print(f"wrote {where}: {frames} frames, {args.size[0]}x{args.size[1]}, {args.fps:g} fps")
+    played = ""
+    if out.suffix.lower() == ".gif":
+        delay = render.writers.gif_delay_ms(args.fps)
+        if abs(delay - 1000.0 / args.fps) > 0.5:
+            played = f" (GIF stores {delay} ms a frame, so it plays at {1000.0 / delay:.3g} fps)"
+    print(f"wrote {where}: {frames} frames, {args.size[0]}x{args.size[1]}, {args.fps:g} fps{played}")
     if scene.dropped:
         print(f"fx: note: {scene.dropped} particles were not spawned because a pool was full", file=sys.stderr)
     if args.verbose:
         total = time.perf_counter() - start
-        print(f"simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
-              f"encode {timings['encode']:.2f} s, total {total:.2f} s (after start-up)")
+        other = total - built - timings["simulate"] - timings["render"] - timings["encode"]
+        print(f"build {built:.2f} s, simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
+              f"encode {timings['encode']:.2f} s, compiling and other {other:.2f} s, total {total:.2f} s "
+              f"(after start-up)")
     return 0
 
 

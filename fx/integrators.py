@@ -49,8 +49,15 @@ class Integrator:
         """R(z) for y' = lambda y, z = h lambda (complex array)."""
         raise NotImplementedError
 
+    # Methods that are stable on oscillators only thanks to damping (Euler, Midpoint) must not count
+    # on it: the forces report an upper bound on gamma (Gershgorin), and a smaller true damping
+    # gives a smaller stable step, so the bound would be unsafe (a damped hair chain blew up).
+    needs_damping = False
+
     def stable_step(self, omega: float, gamma: float, first_order: bool = False) -> float:
         """Largest stable substep (s) for these rates; inf if unlimited, 0 if none."""
+        if self.needs_damping and omega > 0.0:
+            gamma = 0.0
         return largest_stable_step(self.amplification, omega, gamma)
 
     def monotone_step(self, gamma: float) -> float:
@@ -100,6 +107,7 @@ class Euler(OneStage):
     """
 
     name = "euler"
+    needs_damping = True
 
     @ti.func
     def update(self, sim, i, x, v, t, h):
@@ -157,7 +165,7 @@ class Exponential(OneStage):
             names = ", ".join(unsupported + ([repr(sim.advection)] if sim.advection is not None else []))
             raise ParameterError(
                 f"integrator=Exponential is exact only for Gravity, Constant, linear Drag and Wind; "
-                f"this scene also has {names}; use RK4, SymplecticEuler or XPBD"
+                f"this scene also has {names}; use rk4, symplectic_euler or xpbd"
             )
 
     @ti.func
@@ -275,6 +283,7 @@ class Midpoint(ExplicitRK):
 
     name = "midpoint"
     order = 2
+    needs_damping = True
 
     def __init__(self):
         super().__init__(a=(0.5,), b=(0.0, 1.0), c=(0.0, 0.5))

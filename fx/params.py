@@ -18,12 +18,13 @@ from fx.errors import ParameterError
 class Params(pydantic.BaseModel):
     """Base of preset parameter models (parameters: frozen, strict about unknown keys)."""
 
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True)
 
 
-def field(default, help: str, unit: str = "", ge=None, le=None, gt=None):
+def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None):
     """A documented leaf parameter."""
-    return pydantic.Field(default, description=help, ge=ge, le=le, gt=gt, json_schema_extra={"unit": unit})
+    return pydantic.Field(default, description=help, ge=ge, le=le, gt=gt, min_length=min_length,
+                          json_schema_extra={"unit": unit})
 
 
 def rows(model_cls, prefix: str = ""):

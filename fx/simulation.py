@@ -157,7 +157,7 @@ class Simulation:
             if bound == 0.0:
                 raise StabilityError(
                     f"{self.integrator.name} has no stable step for this scene (omega {total.omega:.4g} rad/s, "
-                    f"gamma {total.gamma:.4g} 1/s, set by {limiting!r}); use SymplecticEuler, RK4 or XPBD, "
+                    f"gamma {total.gamma:.4g} 1/s, set by {limiting!r}); use symplectic_euler, rk4 or xpbd, "
                     f"or fix substeps with allow_unstable=True"
                 )
             self.substeps = stability.auto_substeps(self.dt, bound, monotone)

@@ -84,6 +84,10 @@ def write(path, frames, fps: float) -> list[Path]:
             with _atomic(target) as tmp:
                 iio.imwrite(tmp, frame)
             written.append(target)
+        if len(frames) > 1:  # a longer earlier render of the same sequence must not leave stale frames
+            for old in path.parent.glob(f"{path.stem}_[0-9][0-9][0-9][0-9]{path.suffix}"):
+                if int(old.stem.rsplit("_", 1)[1]) >= len(frames):
+                    old.unlink()
         return written
     with _atomic(path) as tmp:
         if kind == "gif":

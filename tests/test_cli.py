@@ -49,6 +49,11 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "-o", "nowhere/x.gif"], "output folder 'nowhere' does not exist"),
         (["render", "fireworks", "-o", "x.avi"], "unknown extension '.avi'"),
         (["show", "rian"], "unknown preset 'rian'"),
+        (["render", "fireworks", "--set", "burst.patterns=[]"], "burst.patterns=[]: list should have at least 1 item"),
+        (["render", "fireworks", "--set", "burst.count=true"], "burst.count=True: input should be a valid integer"),
+        (["render", "fireworks", "-o", ""], "-o '' is not allowed"),
+        (["render", "hair", "--integrator", "euler", "--frames", "1"], "euler has no stable step for this scene"),
+        (["render", "dust", "--integrator", "exponential", "--frames", "1"], "Exponential is exact only for"),
     ],
 )
 def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):

@@ -197,6 +197,12 @@ def test_t2_auto_substeps_respect_the_true_threshold(integrator):
     # a damped chain at 30 fps: the chosen substep must sit inside the exact bound for its omega_max
     n, k, mass, kd = 50, 98.1, 1e-3, 0.002
     p, springs, rest = _chain(n, k=k, mass=mass, kd=kd)
+    if integrator.needs_damping:
+        # Euler and Midpoint are stable on an oscillator only through its damping, and the forces
+        # report an upper bound on damping: the guard refuses rather than trust it
+        with pytest.raises(fx.StabilityError, match="has no stable step for this scene"):
+            fx.Simulation(p, forces=[springs, fx.Gravity()], integrator=integrator, dt=1 / 30)
+        return
     sim = fx.Simulation(p, forces=[springs, fx.Gravity()], integrator=integrator, dt=1 / 30)
     report = sim.stability()
     m = mass / n

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fx
-from conftest import pool
+from conftest import pool, unstable_simulation
 
 G = np.array([0.0, -9.81, 0.0])
 X0 = np.array([1.0, 2.0, -0.5])
@@ -105,8 +105,16 @@ def test_spring_ends_get_exactly_opposite_forces():
 def _damped_pendulum(integrator, substeps):
     """A damped spring pendulum under gravity after 1 s: the free end's position."""
     p = pool([[0, 1, 0], [1, 1, 0]], vel=[[0, 0, 0], [0, 0, 1]], pinned=[True, False])
-    sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=40.0, kd=2.0)],
-                        integrator=integrator, dt=0.01, substeps=substeps)
+    forces = [fx.Gravity(), fx.Springs([(0, 1)], rest=1.0, ks=40.0, kd=2.0)]
+    if integrator.needs_damping:
+        # Euler and Midpoint are stable here only thanks to the dashpot, which the automatic bound
+        # does not count on (forces report an upper bound on damping); 10 substeps are inside it
+        return _run(unstable_simulation(p, forces=forces, integrator=integrator, dt=0.01, substeps=10))
+    sim = fx.Simulation(p, forces=forces, integrator=integrator, dt=0.01, substeps=substeps)
+    return _run(sim)
+
+
+def _run(sim):
     sim.run(100)
     return sim.state()["pos"][1]
 

@@ -218,6 +218,12 @@ def test_png_sequence_and_single_png(tmp_path):
     np.testing.assert_array_equal(iio.imread(files[2]), frames_of(3)[2])
 
 
+def test_a_shorter_png_sequence_replaces_a_longer_one_whole(tmp_path):
+    writers.write(tmp_path / "f.png", frames_of(5), 30)
+    writers.write(tmp_path / "f.png", frames_of(2), 30)
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["f_0000.png", "f_0001.png"]
+
+
 def test_bad_outputs_are_refused_before_anything_is_written(tmp_path):
     with pytest.raises(fx.OutputError, match=r"unknown extension '.avi'; use one of .png, .gif, .mp4, .webp"):
         writers.check_output(tmp_path / "a.avi")

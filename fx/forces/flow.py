@@ -22,7 +22,7 @@ from fx.rng import uniform_np
 class FlowField(Force):
     """Base of flow fields: a = rate (u(x, t) - v). Rates: gamma = rate, omega^2 = rate |grad u|."""
 
-    velocity_gradient = 0.0  # 1/s, an upper bound on |grad u|, set by subclasses
+    _gradient_bound = 0.0  # 1/s, an upper bound on |grad u|, set by subclasses
 
     def __init__(self, rate):
         self.rate = validate.scalar("rate", rate, low=0.0, low_open=True)
@@ -32,7 +32,7 @@ class FlowField(Force):
         return self.rate * (self.velocity(x, t) - v)
 
     def stiffness(self, particles) -> Rates:
-        return Rates(omega=math.sqrt(self.rate * self.velocity_gradient), gamma=self.rate)
+        return Rates(omega=math.sqrt(self.rate * self._gradient_bound), gamma=self.rate)
 
 
 @ti.data_oriented
@@ -48,7 +48,7 @@ class Vortex(FlowField):
         self.center = validate.vector3("center", center)
         self.axis = validate.unit_vector3("axis", axis)
         self.angular_velocity = validate.scalar("angular_velocity", angular_velocity)
-        self.velocity_gradient = abs(self.angular_velocity)
+        self._gradient_bound = abs(self.angular_velocity)
 
     @ti.func
     def velocity(self, x, t):
@@ -86,7 +86,7 @@ class CurlNoise(FlowField):
         self._phases = tuple((2.0 * math.pi * uniform_np(self.seed, index, 4)).tolist())
         self._speeds = tuple((self.evolution * (0.5 + uniform_np(self.seed, index, 5))).tolist())
         # |grad u| <= sum over modes of |k| |khat x b| gain
-        self.velocity_gradient = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
+        self._gradient_bound = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
 
     @ti.func
     def velocity(self, x, t):
@@ -128,4 +128,4 @@ class Advect(Force):
         return self.field.velocity(x, t)
 
     def stiffness(self, particles) -> Rates:
-        return Rates(omega=self.field.velocity_gradient)
+        return Rates(omega=self.field._gradient_bound)
