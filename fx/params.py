@@ -46,12 +46,28 @@ def rows(model_cls, prefix: str = ""):
                 if getattr(meta, attr, None) is not None:
                     high = (attr, getattr(meta, attr))
         span = ""
-        if low or high:
+        choices = _choices(annotation)
+        if choices:
+            span = choices[0] if choices[0].startswith("a list") else "one of " + ", ".join(choices)
+        elif low or high:
             left = f"{'[' if low and low[0] == 'ge' else '('}{low[1] if low else '-inf'}"
             right = f"{high[1] if high else 'inf'}{']' if high and high[0] == 'le' else ')'}"
             span = f"{left}, {right}"
         out.append((key, info.default, extra.get("unit", ""), span, info.description or ""))
     return out
+
+
+def _choices(annotation) -> list:
+    """The allowed values of a Literal (or a list of Literal) annotation, else []."""
+    import typing
+
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) is typing.Literal:
+        return [str(a) for a in args]
+    if typing.get_origin(annotation) is list and args:
+        inner = _choices(args[0])
+        return [f"a list from {', '.join(inner)}"] if inner else []
+    return []
 
 
 def _leaf_names(model_cls):

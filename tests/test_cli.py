@@ -22,6 +22,7 @@ def test_list_and_show():
     shown = fx_cmd("show", "fireworks")
     assert shown.returncode == 0
     assert "burst.count" in shown.stdout and "sparks per burst" in shown.stdout and "[1, 5000]" in shown.stdout
+    assert "one of classic, gold, ice" in shown.stdout
 
 
 def test_render_writes_a_gif(tmp_path):
