@@ -182,8 +182,4 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
 def _set_velocities(pool, ids, velocities):
     """Give freshly spawned particles exact velocities (patterns with a designed shape)."""
     if len(ids):
-        slots = pool.slots_of(ids)
-        core = pool.core_arrays()
-        values = {name: core[name][slots] for name in core}
-        values["vel"] = np.asarray(velocities, dtype=float)
-        pool.write(slots, values)
+        pool.update(pool.slots_of(ids), vel=np.asarray(velocities, dtype=float))

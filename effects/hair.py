@@ -133,10 +133,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None)
         t0, t1 = scene.time, scene.time + dt
         (c0, yaw0), (c1, yaw1) = head_pose(head, t0), head_pose(head, t1)
         start, end = c0 + head.radius * _yaw(scalp, yaw0), c1 + head.radius * _yaw(scalp, yaw1)
-        core = hair.core_arrays()
-        values = {name: core[name][root_slots] for name in core}
-        values["pos"], values["vel"] = start, (end - start) / dt  # pinned: they move with their velocity
-        hair.write(root_slots, values)
+        hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
         collider.centre[None] = c0.tolist()
         collider.velocity[None] = ((c1 - c0) / dt).tolist()
         collider.start[None] = sim.time  # the simulation's clock (it ran the pre-roll first)
@@ -146,10 +143,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None)
     head_pool.add(pos=[centre0], pinned=True, color=(0.55, 0.36, 0.27))
 
     def move_head(scene):
-        core = head_pool.core_arrays()
-        values = {name: core[name][:1] for name in core}
-        values["pos"] = np.asarray([scene.head_centre])
-        head_pool.write(np.arange(1), values)
+        head_pool.update([0], pos=np.asarray([scene.head_centre]))
 
     layers = [
         render.Layer(head_pool, "translucent", color="column", alpha=0.97, size=head.radius * 1.05),

@@ -141,7 +141,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     for key, value in flat.items():
         if key not in names:
             close = difflib.get_close_matches(key, names, n=1)
-            hint = f"; did you mean {close[0]!r}?" if close else f"; see the list with fx show"
+            hint = f"; did you mean {close[0]!r}?" if close else "; see the list with fx show"
             raise ParameterError(f"unknown parameter {key!r}{hint}")
         if isinstance(value, float) and not math.isfinite(value):
             raise ParameterError(f"{key}={value!r} is not allowed; use a finite number")

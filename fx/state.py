@@ -230,15 +230,20 @@ class Particles:
             )
         return live[where].astype(np.int32)
 
+    def update(self, slots, **changes) -> None:
+        """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v))."""
+        slots = np.asarray(slots, dtype=np.int32)
+        if slots.size:
+            core = self.core_arrays()
+            values = {name: core[name][slots] for name in CORE_COLUMNS}
+            values.update(changes)
+            self.write(slots, values)
+
     def retire(self, ids) -> None:
         """Retire the live particles with these ids now (their slots become free)."""
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size:
-            slots = self.slots_of(ids)
-            core = self.core_arrays()
-            values = {name: core[name][slots] for name in CORE_COLUMNS}
-            values["alive"] = np.zeros(slots.size, dtype=np.uint8)
-            self.write(slots, values)
+            self.update(self.slots_of(ids), alive=np.zeros(ids.size, dtype=np.uint8))
             self.version += 1
 
     def free_slots(self) -> int:

@@ -20,8 +20,6 @@ All footprints are energy-normalised: a point, streak or strand segment adds exa
   accumulate (a c, a) and log(1 - a) per pixel, then composite over what is below.
 """
 
-import math
-
 import numpy as np
 import taichi as ti
 

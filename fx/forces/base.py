@@ -25,7 +25,6 @@ import dataclasses
 import math
 
 import numpy as np
-import taichi as ti
 
 
 @dataclasses.dataclass(frozen=True)
