@@ -56,7 +56,15 @@ def parameters(name: str, overrides=None, toml=None, sets=()):
 
 def build(name: str, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=(), integrator=None):
     """The preset's scene, ready for render.animate (integrator: replace the preset's choice)."""
-    return module(name).build(parameters(name, overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
+    return build_from(name, parameters(name, overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
+
+
+def build_from(name: str, params, seed: int = 0, fps: float = 30.0, integrator=None):
+    """The preset's scene from validated parameters, with its meta (preset, parameters, seed)
+    recorded for snapshots."""
+    scene = module(name).build(params, seed=seed, fps=fps, integrator=integrator)
+    scene.meta = {"preset": name, "parameters": params.model_dump(mode="json"), "seed": seed}
+    return scene
 
 
 def default_frames(name: str) -> int:

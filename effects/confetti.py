@@ -67,7 +67,7 @@ def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integrator=N
     dt = 1.0 / fps
     c, f = params.cannon, params.flake
     total = 2 * c.count * c.shots
-    flakes = fx.Particles(total + 16, columns=["orientation", "angvel", "tint", "color"])
+    flakes = fx.Particles(total + 16, columns=["orientation", "angvel", "tint", "color"], name="flakes")
     inertia = fx.thin_plate(f.width, f.height)
     plate_i = f.mass * min(inertia)
     floor = fx.PlaneWall(point=(0.0, FLOOR_HEIGHT, 0.0), normal=(0, 1, 0), stiffness=40.0 * f.mass / 2e-4,

@@ -75,7 +75,7 @@ class BeamLight:
 def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
     m, f, b = params.motes, params.flow, params.beam
-    motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"])
+    motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"], name="motes")
     noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
     sim = fx.Simulation(motes, forces=[noise, fx.Gravity((0.0, -0.004, 0.0))], integrator=integrator or fx.RK4(), dt=dt)
     emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,

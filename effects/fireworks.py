@@ -74,11 +74,11 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     g = fx.Gravity((0.0, -9.81, 0.0))
     launch, burst, spark = params.launch, params.burst, params.spark
     max_rockets = launch.count * launch.salvos
-    rockets = fx.Particles(max(4, max_rockets), columns=["tint", "color"])
-    stars = fx.Particles(max(4, max_rockets * 16), columns=["tint", "color"])
-    sparks = fx.Particles(max_rockets * burst.count + 64, columns=["tint", "color"])
-    willows = fx.Particles(max(64, max_rockets * burst.count), columns=["tint", "color"])
-    trails = fx.Particles(4000, columns=["tint", "color"])
+    rockets = fx.Particles(max(4, max_rockets), columns=["tint", "color"], name="rockets")
+    stars = fx.Particles(max(4, max_rockets * 16), columns=["tint", "color"], name="stars")
+    sparks = fx.Particles(max_rockets * burst.count + 64, columns=["tint", "color"], name="sparks")
+    willows = fx.Particles(max(64, max_rockets * burst.count), columns=["tint", "color"], name="willows")
+    trails = fx.Particles(4000, columns=["tint", "color"], name="trails")
 
     def drag(rate):
         return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
@@ -106,8 +106,6 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
              LifeLook(stars, ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
              LifeLook(trails, ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
              LifeLook(rockets, ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4)]
-    rocket_count = [0]
-
     def burst_at(row_pos, row_vel, tint, pattern, rocket_index):
         n = burst.count
         if pattern == "ring":
@@ -137,8 +135,7 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
         t = scene.time
         rocket_deaths.before()
         star_deaths.before()
-        new = rocket_emitter.emit(t, dt)
-        rocket_count[0] += len(new)
+        rocket_emitter.emit(t, dt)
         alive = rockets.state()
         if len(alive["id"]):  # one batch for every rocket's trail
             origins = np.repeat(alive["pos"], trail_per_frame, axis=0)
@@ -175,7 +172,6 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     scene = render.Scene(sims, layers, camera, look, fps=fps, before_frame=[before_frame],
                          after_frame=[after_frame])
     scene.emitters = [rocket_emitter, trail_emitter, *spark_emitters.values()]
-    scene.rockets_launched = rocket_count
     return scene
 
 

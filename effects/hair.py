@@ -112,7 +112,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None)
     k = np.arange(nodes)
     # strands start straight out from the scalp (clear of the head), then a pre-roll lets them drape
     pos = roots[:, None, :] + k[None, :, None] * rest * _yaw(scalp, yaw0)[:, None, :]
-    hair = fx.Particles(n * nodes)
+    hair = fx.Particles(n * nodes, name="hair")
     pinned = np.tile(k == 0, n)
     hair.add(pos=pos.reshape(-1, 3), mass=st.node_mass, pinned=pinned)
     base = (np.arange(n) * nodes)[:, None]
@@ -139,7 +139,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None)
         collider.start[None] = sim.time  # the simulation's clock (it ran the pre-roll first)
         scene.head_centre = c1
 
-    head_pool = fx.Particles(1, columns=["color"])
+    head_pool = fx.Particles(1, columns=["color"], name="head")
     head_pool.add(pos=[centre0], pinned=True, color=(0.55, 0.36, 0.27))
 
     def move_head(scene):

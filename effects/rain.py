@@ -58,8 +58,8 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     rate = G / d.fall_speed
     fall_time = HEIGHT / d.fall_speed
     capacity = int(d.rate * (fall_time + 0.5)) + 256
-    drops = fx.Particles(capacity, columns=["tint", "color"])
-    splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"])
+    drops = fx.Particles(capacity, columns=["tint", "color"], name="drops")
+    splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"], name="splashes")
     wind = fx.Wind((w.speed, 0.0, 0.0), rate=rate, gust=w.gust, gust_frequency=w.gust_frequency)
     sims = [fx.Simulation(drops, forces=[fx.Gravity((0, -G, 0)), wind], integrator=_fresh(integrator) or fx.Exponential(), dt=dt),
             fx.Simulation(splashes, forces=[fx.Gravity((0, -G, 0))], integrator=_fresh(integrator) or fx.Exponential(), dt=dt)]

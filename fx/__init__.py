@@ -19,6 +19,8 @@ from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEu
 from fx.rigid import AngularDrag, ConstantTorque, Rotation, thin_plate  # noqa: E402
 from fx.runtime import init  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
+from fx.snapshot import Snapshot, load, save  # noqa: E402
+from fx.compare import Comparison, compare  # noqa: E402
 from fx.state import Particles  # noqa: E402
 
 __version__ = "0.1.0"
@@ -28,5 +30,5 @@ __all__ = [
     "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "PlateDrag", "Rates",
     "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
-    "Vortex", "Wind", "init",
+    "Vortex", "Wind", "init", "Snapshot", "Comparison", "save", "load", "compare",
 ]

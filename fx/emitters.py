@@ -140,6 +140,14 @@ class Emitter:
         self.dropped = 0
         self._carry = 0.0
 
+    def counters(self) -> dict:
+        """The emitter's state, for snapshots: particles spawned and dropped, the carried fraction."""
+        return {"spawned": self.spawned, "dropped": self.dropped, "carry": self._carry}
+
+    def set_counters(self, counters: dict) -> None:
+        self.spawned, self.dropped = int(counters["spawned"]), int(counters["dropped"])
+        self._carry = float(counters["carry"])
+
     def count_in(self, t0: float, dt: float) -> int:
         """How many to spawn for the frame [t0, t0 + dt): rate with carry-over, plus bursts."""
         self._carry += self.rate * dt

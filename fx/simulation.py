@@ -126,12 +126,15 @@ class Simulation:
             self.step()
 
     # ------------------------------------------------------------------ stability
+    def _explicit_forces(self) -> list:
+        """The forces the integrator treats explicitly: they bound its step."""
+        if self.advection is not None:
+            return [self.advection]  # tracers ignore every other force
+        return [f for f in self.force_list if not isinstance(f, self.integrator.implicit_forces)]
+
     def _rates(self):
         """(combined Rates, [(force, Rates)]) of the forces the integrator treats explicitly."""
-        explicit = [f for f in self.force_list if not isinstance(f, self.integrator.implicit_forces)]
-        if self.advection is not None:
-            explicit = [self.advection]  # tracers ignore every other force
-        each = [(f, f.stiffness(self.particles)) for f in explicit]
+        each = [(f, f.stiffness(self.particles)) for f in self._explicit_forces()]
         total = Rates()
         for _, rates in each:
             total = total + rates
@@ -144,6 +147,23 @@ class Simulation:
             # new particles, same rates (emitters add particles every frame): nothing to redo
             self._stability_version = self.particles.version
             return
+        self._adopt_rates(key)
+
+    def restore_stability(self, substeps: int, key, pending: bool) -> None:
+        """Take back the stability state a snapshot recorded: the substeps in use, the rates they
+        were chosen for and whether a re-check was due, so a resumed run re-checks (and picks
+        substeps) exactly when the uninterrupted one would."""
+        if key is not None:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # the original run already warned
+                self._adopt_rates(key)
+        self.substeps = substeps
+        self._stability_version = None if pending else self.particles.version
+
+    def _adopt_rates(self, key) -> None:
+        """Stability bound, substeps (if auto) and report for the rates `key` = (total, per force)."""
+        total, rates_each = key
+        each = list(zip(self._explicit_forces(), rates_each))
         self._rates_seen = key
         first_order = self.advection is not None
         bound = self.integrator.stable_step(total.omega, total.gamma, first_order)
@@ -343,13 +363,15 @@ class Simulation:
                 force += self.pair_force[i]
             self._net_force[i] = p.mass[i] * accel + force
 
-    def snapshot(self) -> snapshots.Snapshot:
-        """The complete state now (every slot, ids, step count), to restore() bit for bit."""
-        return snapshots.take(self)
+    def snapshot(self, **meta) -> snapshots.Snapshot:
+        """The complete state now (every slot, ids, step count, stability state), to restore() bit
+        for bit or fx.save(); `meta` adds to what the snapshot records about its making."""
+        return snapshots.take([self], {self.particles.name: self.particles}, meta=meta)
 
     def restore(self, snap: snapshots.Snapshot) -> None:
-        """Put the state back to a snapshot of this pool; continuing is bit-identical."""
-        snapshots.restore(self, snap)
+        """Put the state back to a snapshot of this pool; continuing is bit-identical. A snapshot
+        of another pool (capacity, columns) raises ParameterError saying what differs."""
+        snapshots.restore(snap, [self], {self.particles.name: self.particles})
 
     def __repr__(self) -> str:
         return (f"Simulation(particles={self.particles.count}/{self.particles.capacity}, "

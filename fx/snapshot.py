@@ -1,45 +1,240 @@
-"""Snapshots: the complete state of a simulation at one moment, to restore bit for bit.
+"""Snapshots: the complete state of a simulation (or of a whole scene) at one moment.
 
-A Snapshot is a record: every column of the pool over all slots (free slots included, so
-restoring reproduces the slot layout and hence the exact float sums), the pool's next id and
-the simulation's step count.
+A Snapshot is a record (state, frozen once taken):
+
+    pools:       name -> PoolState: every column over every slot (free slots included, so a restore
+                 reproduces the slot layout and with it the exact float sums), the next id, capacity
+                 and optional column names;
+    simulations: per simulation, the steps done, the substeps in use and the stability memo (the
+                 force rates those substeps were chosen for), so a resumed run re-checks stability
+                 exactly when the uninterrupted one would;
+    counters:    name -> number, the host-side state of a scene (its frame, each emitter's spawned,
+                 dropped and carried fraction);
+    meta:        what made it (fx version, preset, parameters, seed, frame, time, dt, substeps,
+                 integrator, precision, arch), for people and for diff, not for restoring.
+
+take()/restore() copy to and from live simulations; save()/load() write and read a .npz file
+(arrays as they are, everything else as one JSON entry, no pickle); compare() lives in
+fx/compare.py.
 """
 
 import dataclasses
+import json
+import os
+import tempfile
+from pathlib import Path
 
 import numpy as np
+
+from fx.errors import OutputError, ParameterError
+from fx.forces.base import Rates
+
+FORMAT = 1  # bumped when the file layout changes; load() refuses newer files
+_META_KEY = "fx_snapshot"
+
+
+@dataclasses.dataclass(frozen=True)
+class PoolState:
+    """One pool: columns (name -> (capacity, ...) array), next_id, capacity, optional column names."""
+
+    columns: dict
+    next_id: int
+    capacity: int
+    optional: tuple
+
+    def live(self) -> dict:
+        """The live particles' rows ordered by id: "id" and every column but alive."""
+        alive = self.columns["alive"] & 1 == 1
+        order = np.argsort(self.columns["id"][alive], kind="stable")
+        return {name: values[alive][order] for name, values in self.columns.items() if name != "alive"}
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulationState:
+    """One simulation's stepping state: steps done, substeps, the stability memo, and whether
+    particles were added since its last stability check (then the next step re-checks)."""
+
+    steps_done: int
+    substeps: int
+    rates: tuple
+    pending: bool
 
 
 @dataclasses.dataclass(frozen=True)
 class Snapshot:
-    """columns: name -> (capacity, ...) array; next_id: the pool's next spawn index;
-    steps_done: completed steps of dt; capacity and the optional column names identify the pool."""
+    """See the module docstring."""
 
-    columns: dict
-    next_id: int
-    steps_done: int
-    capacity: int
-    optional: tuple
+    pools: dict
+    simulations: tuple
+    counters: dict
+    meta: dict
+
+    @property
+    def frame(self):
+        return self.meta.get("frame")
+
+    def __repr__(self) -> str:
+        pools = ", ".join(f"{name}: {int(np.count_nonzero(p.columns['alive'] & 1))}/{p.capacity}"
+                          for name, p in self.pools.items())
+        return f"Snapshot(preset={self.meta.get('preset')!r}, frame={self.frame}, pools={{{pools}}})"
 
 
-def take(sim) -> Snapshot:
-    p = sim.particles
-    columns = p.core_arrays()
-    columns.update({name: p.extra[name].to_numpy() for name in p.columns})
-    return Snapshot(columns=columns, next_id=p._next_id, steps_done=sim.steps_done,
-                    capacity=p.capacity, optional=p.columns)
+# ---------------------------------------------------------------------- take and restore
+def pool_state(pool) -> PoolState:
+    columns = pool.core_arrays()
+    columns.update({name: pool.extra[name].to_numpy() for name in pool.columns})
+    return PoolState(columns=columns, next_id=pool._next_id, capacity=pool.capacity, optional=tuple(pool.columns))
 
 
-def restore(sim, snap: Snapshot) -> None:
-    from fx.errors import ParameterError
+def simulation_state(sim) -> SimulationState:
+    pending = sim._stability_version != sim.particles.version
+    return SimulationState(steps_done=sim.steps_done, substeps=sim.substeps, rates=_rates_to_plain(sim._rates_seen),
+                           pending=pending)
 
-    p = sim.particles
-    if snap.capacity != p.capacity or tuple(snap.optional) != p.columns:
-        raise ParameterError(
-            f"snapshot does not fit this pool: snapshot capacity {snap.capacity}, columns {list(snap.optional)}; "
-            f"pool capacity {p.capacity}, columns {list(p.columns)}"
-        )
-    p.write(np.arange(p.capacity), snap.columns)
-    p._next_id = snap.next_id
-    p.version += 1
-    sim.steps_done = snap.steps_done
+
+def take(simulations, pools, counters=None, meta=None) -> Snapshot:
+    """A snapshot of `simulations` (a list) and the named `pools` ({name: Particles})."""
+    from fx.runtime import ensure_init
+
+    runtime = ensure_init()
+    sims = tuple(simulation_state(sim) for sim in simulations)
+    info = {"fx_version": _version(), "precision": runtime.precision, "arch": runtime.backend}
+    if simulations:
+        info.update(dt=simulations[0].dt, time=simulations[0].time, frame=simulations[0].steps_done,
+                    substeps=[s.substeps for s in simulations], integrator=[s.integrator.name for s in simulations])
+    info.update(meta or {})
+    return Snapshot(pools={name: pool_state(pool) for name, pool in pools.items()}, simulations=sims,
+                    counters=dict(counters or {}), meta=info)
+
+
+def check_fits(snap: Snapshot, simulations, pools, meta=None) -> None:
+    """ParameterError saying what differs when `snap` cannot be restored into these pools
+    (meta: the receiving scene's preset and parameters, to name the parameters that differ)."""
+    meta = meta or {}
+    problems = []
+    theirs, preset = snap.meta.get("preset"), meta.get("preset")
+    if preset is not None and theirs is not None and theirs != preset:
+        problems.append(f"it is of preset {theirs!r}, this scene is {preset!r}")
+    if sorted(snap.pools) != sorted(pools):
+        problems.append(f"it has pools {sorted(snap.pools)}, this one has {sorted(pools)}")
+    for name in sorted(set(snap.pools) & set(pools)):
+        state, pool = snap.pools[name], pools[name]
+        if state.capacity != pool.capacity:
+            problems.append(f"pool {name!r} has capacity {state.capacity} there, {pool.capacity} here")
+        if tuple(state.optional) != tuple(pool.columns):
+            problems.append(f"pool {name!r} has columns {list(state.optional)} there, {list(pool.columns)} here")
+    if len(snap.simulations) != len(simulations):
+        problems.append(f"it has {len(snap.simulations)} simulations, this one has {len(simulations)}")
+    if problems:
+        hint = _parameter_hint(snap.meta.get("parameters"), meta.get("parameters"))
+        raise ParameterError("the snapshot does not fit: " + "; ".join(problems) + hint)
+
+
+def restore(snap: Snapshot, simulations, pools, meta=None) -> None:
+    """Write `snap` back into the pools and simulations (check_fits first); continuing is bit-identical."""
+    check_fits(snap, simulations, pools, meta)
+    for name, pool in pools.items():
+        state = snap.pools[name]
+        pool.write(np.arange(pool.capacity), state.columns)
+        pool._next_id = state.next_id
+        pool.version += 1
+    for sim, state in zip(simulations, snap.simulations):
+        sim.steps_done = state.steps_done
+        sim.restore_stability(state.substeps, _rates_from_plain(state.rates), state.pending)
+
+
+def _rates_to_plain(key):
+    if key is None:
+        return None
+    total, each = key
+    return [[total.omega, total.gamma], [[r.omega, r.gamma] for r in each]]
+
+
+def _rates_from_plain(plain):
+    if plain is None:
+        return None
+    (omega, gamma), each = plain
+    return Rates(float(omega), float(gamma)), tuple(Rates(float(o), float(g)) for o, g in each)
+
+
+def _parameter_hint(theirs, ours) -> str:
+    """"(parameters that differ: a=1 there, 2 here; ...)" for two nested parameter dicts."""
+    if not theirs or not ours:
+        return ""
+    a, b = flatten(theirs), flatten(ours)
+    differ = [f"{key}={a.get(key)!r} there, {b.get(key)!r} here" for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
+    return f" (parameters that differ: {'; '.join(differ[:4])}{' ...' if len(differ) > 4 else ''})" if differ else ""
+
+
+def flatten(tree: dict, prefix: str = "") -> dict:
+    """{"burst": {"count": 3}} -> {"burst.count": 3}."""
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _version() -> str:
+    import fx
+
+    return fx.__version__
+
+
+# ---------------------------------------------------------------------- files
+def save(snap: Snapshot, path) -> Path:
+    """Write `snap` to `path` (.npz), atomically: a complete file or none, never a partial one."""
+    path = Path(path)
+    if path.suffix.lower() != ".npz":
+        raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
+    if not path.parent.is_dir():
+        raise OutputError(f"cannot write {str(path)!r}: directory {str(path.parent)!r} does not exist")
+    arrays = {f"{name}/{column}": values for name, pool in snap.pools.items() for column, values in pool.columns.items()}
+    header = {
+        "format": FORMAT, "meta": snap.meta, "counters": snap.counters,
+        "pools": {name: {"next_id": p.next_id, "capacity": p.capacity, "optional": list(p.optional),
+                         "columns": list(p.columns)} for name, p in snap.pools.items()},
+        "simulations": [dataclasses.asdict(s) for s in snap.simulations],
+    }
+    arrays[_META_KEY] = np.array(json.dumps(header))
+    try:
+        handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as error:
+        raise OutputError(f"cannot write {str(path)!r}: {error.strerror}") from None
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            np.savez_compressed(stream, **arrays)
+        os.replace(temp, path)
+    except BaseException:
+        Path(temp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load(path) -> Snapshot:
+    """Read a snapshot written by save(); ParameterError naming the file if it is not one."""
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"snapshot file {str(path)!r} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except Exception as error:  # numpy raises several kinds for a file that is not an npz
+        raise ParameterError(f"snapshot file {str(path)!r} is not a readable .npz file ({type(error).__name__})") from None
+    if _META_KEY not in arrays:
+        raise ParameterError(f"{str(path)!r} is an .npz file but not an fx snapshot (no {_META_KEY!r} entry)")
+    header = json.loads(str(arrays.pop(_META_KEY)))
+    if header.get("format", 0) > FORMAT:
+        raise ParameterError(f"snapshot file {str(path)!r} has format {header['format']}; this fx reads up to {FORMAT}")
+    pools = {}
+    for name, info in header["pools"].items():
+        missing = [c for c in info["columns"] if f"{name}/{c}" not in arrays]
+        if missing:
+            raise ParameterError(f"snapshot file {str(path)!r} is incomplete: pool {name!r} lacks {missing}")
+        pools[name] = PoolState(columns={c: arrays[f"{name}/{c}"] for c in info["columns"]}, next_id=info["next_id"],
+                                capacity=info["capacity"], optional=tuple(info["optional"]))
+    sims = tuple(SimulationState(steps_done=s["steps_done"], substeps=s["substeps"],
+                                 rates=s["rates"], pending=s["pending"]) for s in header["simulations"])
+    return Snapshot(pools=pools, simulations=sims, counters=header["counters"], meta=header["meta"])

@@ -59,8 +59,11 @@ def _scatter(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.
 class Particles:
     """A fixed-capacity particle pool (state; see the module docstring for the columns)."""
 
-    def __init__(self, capacity: int, columns=()):
+    def __init__(self, capacity: int, columns=(), name: str = "particles"):
         runtime = ensure_init()
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ParameterError(f"name={name!r} is not allowed; use a short identifier such as 'sparks'")
+        self.name = name  # how snapshots and comparisons call this pool
         capacity = validate.integer("capacity", capacity, low=1)
         if capacity > MAX_CAPACITY:
             raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
@@ -155,11 +158,13 @@ class Particles:
                 (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
 
     # ------------------------------------------------------------------ host-side API
-    def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, **columns) -> np.ndarray:
+    def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, age=0.0, **columns) -> np.ndarray:
         """Add particles into the lowest free slots and return their ids (int64, ascending).
 
         pos: (n, 3) m; vel: (3,) or (n, 3) m/s; mass: scalar or (n,) kg > 0; life: scalar or (n,)
-        s > 0 (inf = immortal); pinned: bool or (n,); optional columns by name, scalar/row or (n, k).
+        s > 0 (inf = immortal); pinned: bool or (n,); age: scalar or (n,) s, the time since birth (an
+        emitter born between substeps passes its offset; negative = born later in the coming step);
+        optional columns by name, scalar/row or (n, k).
         Raises CapacityError when fewer than n slots are free (nothing is added then).
         """
         shape = np.shape(pos) if _is_numeric(pos) else None
@@ -171,6 +176,7 @@ class Particles:
         mass_arr = validate.per_item("mass", mass, n, low=1.0 / validate.LIMIT)
         life_arr = validate.per_item("life", life, n, low=0.0, low_open=True, allow_inf=True)
         pinned_arr = validate.flags("pinned", pinned, n)
+        age_arr = validate.per_item("age", age, n)
         unknown = set(columns) - set(self.columns)
         if unknown:
             name = sorted(unknown)[0]
@@ -189,7 +195,7 @@ class Particles:
         self.version += 1
 
         inv_mass = np.where(pinned_arr, 0.0, 1.0 / mass_arr)
-        self.write(slots, dict(pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass, age=np.zeros(n),
+        self.write(slots, dict(pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass, age=age_arr,
                                life=life_arr, id=ids, alive=np.ones(n, dtype=np.uint8), **extra))
         return ids
 

@@ -8,6 +8,7 @@ additive light on top.
 
 import dataclasses
 
+from fx import snapshot as snapshots
 from fx import validate
 from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
@@ -73,7 +74,12 @@ class Scene:
     """Simulations, layers, camera and look at a frame rate (state: the simulations advance).
 
     before_frame, after_frame: callables f(scene) run at the start and end of every frame
-    (emitters, sub-emitters on death, colour over life).
+    (emitters, sub-emitters on death, colour over life). emitters: the scene's fx Emitters (their
+    counters are part of its state). meta: what built it ({"preset", "parameters", "seed"}),
+    recorded in snapshots.
+
+    The hooks may keep no state of their own between frames beyond the pools, the emitters and
+    the frame count: that is what snapshot() saves, and what makes restore() continue exactly.
     """
 
     def __init__(self, simulations, layers, camera, look=None, fps: float = 30.0, before_frame=(), after_frame=()):
@@ -88,6 +94,7 @@ class Scene:
         self.after_frame = list(after_frame)
         self.emitters = []
         self.frame = 0
+        self.meta = {}
         for sim in self.simulations:
             if abs(sim.dt * self.fps - 1.0) > 1e-9:
                 raise ParameterError(f"a simulation steps dt={sim.dt:g} s; a {self.fps:g} fps scene needs dt = 1/fps")
@@ -110,3 +117,43 @@ class Scene:
     def dropped(self) -> int:
         """Particles the scene's emitters could not spawn because a pool was full."""
         return sum(emitter.dropped for emitter in self.emitters)
+
+    def pools(self) -> dict:
+        """Every particle pool of the scene by name (the simulations' first, then the layers'); a
+        name used twice gets a suffix, "sparks", "sparks_2", in this fixed order."""
+        named, seen = {}, set()
+        for pool in [sim.particles for sim in self.simulations] + [layer.particles for layer in self.layers]:
+            if id(pool) in seen:
+                continue
+            seen.add(id(pool))
+            name, k = pool.name, 1
+            while name in named:
+                k += 1
+                name = f"{pool.name}_{k}"
+            named[name] = pool
+        return named
+
+    def counters(self) -> dict:
+        """The host-side state: the frame and each emitter's counters."""
+        out = {"frame": self.frame}
+        for k, emitter in enumerate(self.emitters):
+            out.update({f"emitter{k}.{name}": value for name, value in emitter.counters().items()})
+        return out
+
+    def snapshot(self) -> snapshots.Snapshot:
+        """The whole scene's state now (pools, simulations, emitters, frame), with its meta."""
+        meta = dict(self.meta, frame=self.frame, time=self.time, fps=self.fps)
+        return snapshots.take(self.simulations, self.pools(), self.counters(), meta)
+
+    def restore(self, snap: snapshots.Snapshot) -> None:
+        """Continue from `snap` as if the run had never stopped (ParameterError if it does not fit:
+        another preset, capacities or columns)."""
+        snapshots.check_fits(snap, self.simulations, self.pools(), self.meta)
+        emitter_keys = sorted(k for k in snap.counters if k.startswith("emitter"))
+        if len(emitter_keys) != 3 * len(self.emitters):
+            raise ParameterError(f"the snapshot does not fit: it has {len(emitter_keys) // 3} emitters, "
+                                 f"this scene has {len(self.emitters)}")
+        snapshots.restore(snap, self.simulations, self.pools(), self.meta)
+        for k, emitter in enumerate(self.emitters):
+            emitter.set_counters({name: snap.counters[f"emitter{k}.{name}"] for name in ("spawned", "dropped", "carry")})
+        self.frame = int(snap.counters["frame"])

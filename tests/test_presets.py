@@ -25,7 +25,7 @@ def test_fireworks_bursts_spawn_the_pattern_count_per_rocket(pattern):
     scene = effects.build("fireworks", {"burst.count": 120, "burst.patterns": [pattern], "launch.salvos": 2}, seed=2)
     for _ in range(110):
         scene.advance()
-    rockets = scene.rockets_launched[0]
+    rockets = scene.emitters[0].spawned
     sparks, willows, stars = (e.spawned for e in scene.emitters[2:5])
     assert rockets == 4 and scene.dropped == 0
     if pattern == "crossette":  # count // 24 = 5 stars per rocket, each splitting into 4 sparks
