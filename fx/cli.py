@@ -29,6 +29,19 @@ def _size(text: str):
     return width, height
 
 
+def _preset_arguments(parser) -> None:
+    """What picks a scene: the preset, its parameters, seed, frame rate, backend and integrator."""
+    parser.add_argument("preset")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a parameter (repeatable), e.g. --set burst.count=400")
+    parser.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (before --set)")
+    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
+    parser.add_argument("--integrator", help="replace the preset's integrator: euler, symplectic_euler, midpoint, "
+                                             "rk4, exponential, xpbd")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fx", description="Headless particle-effects simulator: render presets to GIF/MP4/PNG.")
     parser.add_argument("--version", action="version", version=f"fx {fx.__version__}")
@@ -38,54 +51,77 @@ def _parser() -> argparse.ArgumentParser:
     show = commands.add_parser("show", help="a preset's parameters: name, default, unit, range, help")
     show.add_argument("preset")
     rend = commands.add_parser("render", help="simulate and render a preset to a file")
-    rend.add_argument("preset")
-    rend.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                      help="override a parameter (repeatable), e.g. --set burst.count=400")
-    rend.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (before --set)")
+    _preset_arguments(rend)
     rend.add_argument("--frames", type=int, help="frames to render (default: the preset's)")
-    rend.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
     rend.add_argument("--size", type=_size, default=(512, 384), help="WIDTHxHEIGHT (default 512x384)")
-    rend.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    rend.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
-    rend.add_argument("--integrator", help="replace the preset's integrator: euler, symplectic_euler, midpoint, "
-                                           "rk4, exponential, xpbd")
     rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif)")
     rend.add_argument("--verbose", action="store_true", help="print the time split: simulate, render, encode")
+    snap = commands.add_parser("snapshot", help="simulate a preset to a frame and save its state (.npz)")
+    _preset_arguments(snap)
+    snap.add_argument("--frame", type=int, required=True, help="frames to simulate before the snapshot (0 = as built)")
+    snap.add_argument("-o", "--out", help="output .npz (default out/PRESET-frameN.npz)")
+    diff = commands.add_parser("diff", help="compare two snapshots by particle id; exit 0 equal, 1 different")
+    diff.add_argument("a", help="snapshot .npz (compared)")
+    diff.add_argument("b", help="snapshot .npz (the reference)")
+    diff.add_argument("--atol", type=float, default=0.0, help="absolute tolerance (default 0: bit for bit)")
+    diff.add_argument("--rtol", type=float, default=0.0, help="relative tolerance, of |b| (default 0)")
     bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
     bench.add_argument("--particles", type=int, default=1_000_000, help="particle count (default 1e6)")
     bench.add_argument("--repeats", type=int, default=15, help="timed runs per variant (default 15)")
     return parser
 
 
-def _render(args) -> int:
+def _check_preset_arguments(args) -> None:
+    """Everything but the parameters, checked before any work (one line each)."""
     import effects
-    import render
-    from fx import params
 
     effects.module(args.preset)  # unknown preset: one line before anything else
-    frames = effects.default_frames(args.preset) if args.frames is None else args.frames
-    if frames < 1 or frames > 100_000:
-        raise ParameterError(f"--frames {frames} is out of range; use 1 to 100000")
     if not 1.0 <= args.fps <= 240.0:
         raise ParameterError(f"--fps {args.fps:g} is out of range; use 1 to 240")
     validate.seed("--seed", args.seed)
-    if args.out is not None and not args.out.strip():
-        raise ParameterError("-o '' is not allowed; give a file name such as out/rain.gif")
-    out = Path(args.out) if args.out else Path("out") / f"{args.preset}.gif"
-    if args.out is None:
-        out.parent.mkdir(exist_ok=True)
-    render.writers.check_output(out)
-    toml = params.load_toml(args.params) if args.params else None
-    parameters = effects.parameters(args.preset, toml=toml, sets=args.sets)
-    fx.init(arch=args.arch, seed=args.seed)
-    start = time.perf_counter()
-    integrator = None
     if args.integrator is not None:
         from fx.integrators import INTEGRATORS
 
         validate.choice("--integrator", args.integrator, tuple(INTEGRATORS))
+
+
+def _output(args, default: Path) -> Path:
+    if args.out is not None and not args.out.strip():
+        raise ParameterError(f"-o '' is not allowed; give a file name such as {default}")
+    out = Path(args.out) if args.out else default
+    if args.out is None:
+        out.parent.mkdir(exist_ok=True)
+    return out
+
+
+def _scene(args):
+    """The preset's scene from the parsed arguments (validated parameters first, then fx.init)."""
+    import effects
+    from fx import params
+
+    toml = params.load_toml(args.params) if args.params else None
+    parameters = effects.parameters(args.preset, toml=toml, sets=args.sets)
+    fx.init(arch=args.arch, seed=args.seed)
+    integrator = None
+    if args.integrator is not None:
+        from fx.integrators import INTEGRATORS
+
         integrator = INTEGRATORS[args.integrator]()
-    scene = effects.module(args.preset).build(parameters, seed=args.seed, fps=args.fps, integrator=integrator)
+    return effects.build_from(args.preset, parameters, seed=args.seed, fps=args.fps, integrator=integrator)
+
+
+def _render(args) -> int:
+    import effects
+    import render
+
+    _check_preset_arguments(args)
+    frames = effects.default_frames(args.preset) if args.frames is None else args.frames
+    if frames < 1 or frames > 100_000:
+        raise ParameterError(f"--frames {frames} is out of range; use 1 to 100000")
+    out = _output(args, Path("out") / f"{args.preset}.gif")
+    render.writers.check_output(out)
+    start = time.perf_counter()
+    scene = _scene(args)
     built = time.perf_counter() - start
     timings = render.animate(scene, frames, out, size=args.size, fps=args.fps)
     files = timings["files"]
@@ -105,6 +141,31 @@ def _render(args) -> int:
               f"encode {timings['encode']:.2f} s, compiling and other {other:.2f} s, total {total:.2f} s "
               f"(after start-up)")
     return 0
+
+
+def _snapshot(args) -> int:
+    _check_preset_arguments(args)
+    if not 0 <= args.frame <= 100_000:
+        raise ParameterError(f"--frame {args.frame} is out of range; use 0 to 100000")
+    out = _output(args, Path("out") / f"{args.preset}-frame{args.frame}.npz")
+    from fx import snapshot
+
+    snapshot.check_output(out)
+    scene = _scene(args)
+    for _ in range(args.frame):
+        scene.advance()
+    snap = scene.snapshot()
+    fx.save(snap, out)
+    counts = ", ".join(f"{name} {int(pool.columns['alive'].astype(bool).sum())}" for name, pool in snap.pools.items())
+    print(f"wrote {out}: {args.preset} at frame {args.frame} (t = {scene.time:.4g} s), particles: {counts}")
+    return 0
+
+
+def _diff(args) -> int:
+    report = fx.compare(args.a, args.b, atol=validate.scalar("--atol", args.atol, low=0.0),
+                        rtol=validate.scalar("--rtol", args.rtol, low=0.0))
+    print(report)
+    return 0 if report.equal else 1
 
 
 def _show(args) -> int:
@@ -134,6 +195,10 @@ def main(argv=None) -> int:
             return _show(args)
         if args.command == "render":
             return _render(args)
+        if args.command == "snapshot":
+            return _snapshot(args)
+        if args.command == "diff":
+            return _diff(args)
         if args.command == "bench":
             from fx import bench
 

@@ -70,24 +70,33 @@ class Comparison:
             raise AssertionError("snapshots differ\n" + str(self))
 
     def __str__(self) -> str:
-        rows = [("pool", "column", "max abs", "max rel", "differ", "first ids")]
+        """A short table: one row per column that differs at all; identical pools in one line."""
+        rows = [("pool", "column", "max abs", "max rel", "beyond tol", "first ids")]
+        same = []
         for pool in self.pools:
-            for c in pool.columns:
+            changed = [c for c in pool.columns if c.max_abs > 0]
+            if not changed and not pool.only_in_a and not pool.only_in_b:
+                same.append(f"{pool.name} ({pool.compared})")
+            for c in changed:
                 rows.append((pool.name, c.column, f"{c.max_abs:.3g}", f"{c.max_rel:.3g}", str(c.count),
                              ", ".join(map(str, c.first_ids)) or "-"))
             for label, ids in (("only in a", pool.only_in_a), ("only in b", pool.only_in_b)):
                 if ids:
                     shown = ", ".join(map(str, ids[:FIRST_IDS])) + (" ..." if len(ids) > FIRST_IDS else "")
                     rows.append((pool.name, label, "", "", str(len(ids)), shown))
-        widths = [max(len(row[k]) for row in rows) for k in range(6)]
-        lines = ["  ".join(cell.ljust(widths[k]) for k, cell in enumerate(row)).rstrip() for row in rows]
+        lines = []
+        if len(rows) > 1:
+            widths = [max(len(row[k]) for row in rows) for k in range(6)]
+            lines = ["  ".join(cell.ljust(widths[k]) for k, cell in enumerate(row)).rstrip() for row in rows]
+        if same:
+            lines.append("identical: " + ", ".join(same))
         lines += [f"pool {name!r} only in a" for name in self.pools_only_in_a]
         lines += [f"pool {name!r} only in b" for name in self.pools_only_in_b]
         lines += [f"note: {note}" for note in self.notes]
         verdict = "equal" if self.equal else "differ"
         tolerance = "bit for bit" if self.atol == 0 and self.rtol == 0 else f"atol {self.atol:g}, rtol {self.rtol:g}"
         particles = sum(p.compared for p in self.pools)
-        lines.append(f"{verdict} ({tolerance}; {particles} particles in {len(self.pools)} pools compared)")
+        lines.append(f"{verdict} ({tolerance}; {particles} particles matched by id in {len(self.pools)} pools)")
         return "\n".join(lines)
 
 

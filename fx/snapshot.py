@@ -20,13 +20,12 @@ fx/compare.py.
 
 import dataclasses
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from fx.errors import OutputError, ParameterError
+from fx.files import atomic, check_folder
 from fx.forces.base import Rates
 
 FORMAT = 1  # bumped when the file layout changes; load() refuses newer files
@@ -184,13 +183,17 @@ def _version() -> str:
 
 
 # ---------------------------------------------------------------------- files
+def check_output(path) -> None:
+    """OutputError, before any work, when a snapshot cannot be written to `path`."""
+    if Path(path).suffix.lower() != ".npz":
+        raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
+    check_folder(path, "snap.npz")
+
+
 def save(snap: Snapshot, path) -> Path:
     """Write `snap` to `path` (.npz), atomically: a complete file or none, never a partial one."""
     path = Path(path)
-    if path.suffix.lower() != ".npz":
-        raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
-    if not path.parent.is_dir():
-        raise OutputError(f"cannot write {str(path)!r}: directory {str(path.parent)!r} does not exist")
+    check_output(path)
     arrays = {f"{name}/{column}": values for name, pool in snap.pools.items() for column, values in pool.columns.items()}
     header = {
         "format": FORMAT, "meta": snap.meta, "counters": snap.counters,
@@ -199,17 +202,8 @@ def save(snap: Snapshot, path) -> Path:
         "simulations": [dataclasses.asdict(s) for s in snap.simulations],
     }
     arrays[_META_KEY] = np.array(json.dumps(header))
-    try:
-        handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as error:
-        raise OutputError(f"cannot write {str(path)!r}: {error.strerror}") from None
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            np.savez_compressed(stream, **arrays)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
+    with atomic(path) as temp, open(temp, "wb") as stream:
+        np.savez_compressed(stream, **arrays)
     return path
 
 

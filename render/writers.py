@@ -7,13 +7,12 @@ a multiple of 10 ms, at least 20 ms (browsers play shorter delays as ~100 ms); G
 MP4 needs the `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
 """
 
-import contextlib
-import os
 from pathlib import Path
 
 import numpy as np
 
 from fx.errors import OutputError
+from fx.files import atomic, check_folder
 
 FORMATS = {".png": "png", ".gif": "gif", ".mp4": "mp4", ".webp": "webp"}
 
@@ -31,13 +30,7 @@ def check_output(path) -> str:
     """Refuse, before any work, an output that cannot be written: unknown extension, a missing or
     read-only folder, MP4 without its extra. Returns the format."""
     kind = output_format(path)
-    folder = Path(path).parent
-    if not folder.is_dir():
-        raise OutputError(f"output folder {str(folder)!r} does not exist; create it or choose another -o path")
-    if not os.access(folder, os.W_OK):
-        raise OutputError(f"output folder {str(folder)!r} is not writable; choose another -o path")
-    if Path(path).is_dir():
-        raise OutputError(f"output {str(path)!r} is a folder; give a file name such as {str(Path(path) / 'out.gif')!r}")
+    check_folder(path, "out.gif")
     if kind == "mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
@@ -49,18 +42,6 @@ def check_output(path) -> str:
 def gif_delay_ms(fps: float) -> int:
     """The GIF frame delay for fps: a multiple of 10 ms, at least 20 ms."""
     return max(20, int(round(1000.0 / fps / 10.0)) * 10)
-
-
-@contextlib.contextmanager
-def _atomic(path: Path):
-    """Yield a temporary path beside `path` (same extension); rename it into place on success."""
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
 
 
 def sequence_paths(path, count: int) -> list[Path]:
@@ -81,7 +62,7 @@ def write(path, frames, fps: float) -> list[Path]:
     if kind == "png":
         written = []
         for frame, target in zip(frames, sequence_paths(path, len(frames))):
-            with _atomic(target) as tmp:
+            with atomic(target) as tmp:
                 iio.imwrite(tmp, frame)
             written.append(target)
         if len(frames) > 1:  # a longer earlier render of the same sequence must not leave stale frames
@@ -89,7 +70,7 @@ def write(path, frames, fps: float) -> list[Path]:
                 if int(old.stem.rsplit("_", 1)[1]) >= len(frames):
                     old.unlink()
         return written
-    with _atomic(path) as tmp:
+    with atomic(path) as tmp:
         if kind == "gif":
             iio.imwrite(tmp, frames, duration=gif_delay_ms(fps), loop=0)
         elif kind == "webp":
