@@ -83,20 +83,18 @@ def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integrator=N
             direction=direction, spread=c.spread, speed=(0.7 * c.speed, c.speed), life=(1e9, 1e9),
             tints=PALETTE, mass=f.mass))
 
-    def before_frame(scene):
+    def after_frame(scene):
         for cannon in cannons:
-            ids = cannon.emit(scene.time, dt)
+            ids = cannon.emit(scene.time - dt, dt)
             if len(ids):
                 _tumble(flakes, ids, cannon.seed, f.spin)
-
-    def after_frame(scene):
         _shade_colour(flakes)
 
     layers = [render.Layer(flakes, "quads", half_size=(f.width / 2, f.height / 2), light=(0.3, 1.0, 0.6),
                            ambient=0.35, energy=1.0)]
     camera = render.Camera(eye=(0.0, 1.5, 5.0), target=(0.0, 1.4, 0.0), fov=62.0)
     look = render.Look(background=((0.22, 0.2, 0.19), (0.045, 0.05, 0.07)), tonemap="aces", exposure=1.1)
-    scene = render.Scene([sim], layers, camera, look, fps=fps, before_frame=[before_frame], after_frame=[after_frame])
+    scene = render.Scene([sim], layers, camera, look, fps=fps, after_frame=[after_frame])
     scene.emitters = cannons
     scene.flakes = flakes
     return scene

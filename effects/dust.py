@@ -84,17 +84,16 @@ def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None)
                       mass=1e-6)
     fade = LifeLook(motes, ((0.0, 0.0), (0.15, 1.0), (0.8, 1.0), (1.0, 0.0)))
     beam = BeamLight(motes, BEAM_FROM, BEAM_TO, b.width, b.brightness, b.ambient)
-    def before_frame(scene):
-        emitter.emit(scene.time, dt)
 
     def after_frame(scene):
+        emitter.emit(scene.time - dt, dt)
         fade.apply(scene.frame)
         beam.apply()
 
     layers = [render.Layer(motes, "translucent", color="column", alpha=m.alpha, size=m.size)]
     camera = render.Camera(eye=(0.0, 1.9, 6.5), target=(0.0, 1.9, 0.0), fov=52.0)
     look = render.Look(background=((0.012, 0.01, 0.008), (0.03, 0.025, 0.02)), bloom=0.3, bloom_threshold=0.8)
-    scene = render.Scene([sim], layers, camera, look, fps=fps, before_frame=[before_frame], after_frame=[after_frame])
+    scene = render.Scene([sim], layers, camera, look, fps=fps, after_frame=[after_frame])
     scene.emitters = [emitter]
     scene.motes = motes
     return scene

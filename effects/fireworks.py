@@ -106,7 +106,8 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
              LifeLook(stars, ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
              LifeLook(trails, ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
              LifeLook(rockets, ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4)]
-    def burst_at(row_pos, row_vel, tint, pattern, rocket_index):
+    def burst_at(row_pos, row_vel, tint, pattern, rocket_index, since):
+        """Burst `since` s ago at row_pos (where the rocket died) with its velocity row_vel."""
         n = burst.count
         if pattern == "ring":
             emitter = spark_emitters["sparks"]
@@ -116,46 +117,47 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
             b = np.cross(normal, a)
             phi = 2 * math.pi * (np.arange(n) + 0.5) / n
             dirs = np.cos(phi)[:, None] * a + np.sin(phi)[:, None] * b
-            ids = emitter.spawn(n, origin=row_pos, tint=tint)
-            _set_velocities(emitter.pool, ids, row_vel * 0.3 + dirs[: len(ids)] * burst.speed)
+            _spawn_moving(emitter, n, row_pos, row_vel * 0.3 + dirs * burst.speed, tint, since)
         elif pattern == "willow":
             emitter = spark_emitters["willow"]
             emitter.speed = (0.55 * burst.speed, 0.75 * burst.speed)
-            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=(2.9, 1.7, 0.45))
+            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=(2.9, 1.7, 0.45), since=since)
         elif pattern == "crossette":
             emitter = spark_emitters["stars"]
             emitter.speed = (0.7 * burst.speed, 0.8 * burst.speed)
-            emitter.spawn(max(4, n // 24), origin=row_pos, velocity=row_vel * 0.3, tint=tint)
+            emitter.spawn(max(4, n // 24), origin=row_pos, velocity=row_vel * 0.3, tint=tint, since=since)
         else:  # peony
             emitter = spark_emitters["sparks"]
             emitter.speed = (0.85 * burst.speed, 1.0 * burst.speed)
-            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=tint)
+            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=tint, since=since)
+
+    trail_since = (np.arange(trail_per_frame) + 0.5) / trail_per_frame * dt  # spread over the frame: no beads
 
     def before_frame(scene):
-        t = scene.time
         rocket_deaths.before()
         star_deaths.before()
-        rocket_emitter.emit(t, dt)
-        alive = rockets.state()
-        if len(alive["id"]):  # one batch for every rocket's trail
-            origins = np.repeat(alive["pos"], trail_per_frame, axis=0)
-            trail_emitter.spawn(len(origins), origin=origins, velocity=np.repeat(alive["vel"], trail_per_frame, axis=0) * 0.15)
 
     def after_frame(scene):
+        dead_stars = star_deaths.deaths()  # first: a rocket's crossette below may reuse their slots
         dead = rocket_deaths.deaths()
-        for pos, vel, tint, rocket_id in zip(dead["pos"], dead["vel"], dead["tint"], dead["id"]):
+        for pos, vel, tint, rocket_id, since in zip(dead["pos"], dead["vel"], dead["tint"], dead["id"], dead["since"]):
             pattern = burst.patterns[int(rocket_id) % len(burst.patterns)]
-            burst_at(pos, vel, tint, pattern, int(rocket_id))
-        dead = star_deaths.deaths()
-        for pos, vel, tint in zip(dead["pos"], dead["vel"], dead["tint"]):
-            emitter = spark_emitters["sparks"]
-            ids = emitter.spawn(4, origin=pos, tint=tint)
+            burst_at(pos - vel * since, vel, tint, pattern, int(rocket_id), since)
+        for pos, vel, tint, since in zip(dead_stars["pos"], dead_stars["vel"], dead_stars["tint"], dead_stars["since"]):
             speed = 0.45 * burst.speed
             sideways = np.cross(vel, [0.0, 0.0, 1.0])
             sideways = sideways / max(np.linalg.norm(sideways), 1e-9)
             up = np.cross([0.0, 0.0, 1.0], sideways)
-            dirs = np.array([sideways, -sideways, up, -up])[: len(ids)]
-            _set_velocities(emitter.pool, ids, vel * 0.5 + dirs * speed)
+            dirs = np.array([sideways, -sideways, up, -up])
+            _spawn_moving(spark_emitters["sparks"], 4, pos - vel * since, vel * 0.5 + dirs * speed, tint, since)
+        rocket_emitter.emit(scene.time - dt, dt)
+        alive = rockets.state()
+        if len(alive["id"]):  # one batch for every rocket's trail, each spark born along the frame's path
+            since = np.tile(trail_since, len(alive["id"]))
+            born = since <= np.repeat(alive["age"], trail_per_frame)  # a new rocket trails only since its birth
+            rocket_vel = np.repeat(alive["vel"], trail_per_frame, axis=0)[born]
+            origins = np.repeat(alive["pos"], trail_per_frame, axis=0)[born] - rocket_vel * since[born, None]
+            trail_emitter.spawn(len(origins), origin=origins, velocity=rocket_vel * 0.15, since=since[born])
         for look in looks:
             look.apply(scene.frame)
 
@@ -175,7 +177,11 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     return scene
 
 
-def _set_velocities(pool, ids, velocities):
-    """Give freshly spawned particles exact velocities (patterns with a designed shape)."""
+def _spawn_moving(emitter, n, origin, velocities, tint, since):
+    """Spawn n sparks born `since` s ago at origin with exact velocities (patterns with a designed
+    shape): the emitter places them, then each gets its own velocity and the matching position."""
+    ids = emitter.spawn(n, origin=origin, tint=tint, since=0.0)
     if len(ids):
-        pool.update(pool.slots_of(ids), vel=np.asarray(velocities, dtype=float))
+        velocities = np.asarray(velocities, dtype=float)[: len(ids)]
+        emitter.pool.update(emitter.pool.slots_of(ids), vel=velocities, pos=origin + velocities * since,
+                            age=np.full(len(ids), since))

@@ -71,18 +71,19 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     splash_emitter = Emitter(splashes, key=2, seed=seed, direction=(0, 1, 0), spread=60.0,
                              speed=(0.5 * sp.speed, sp.speed), life=(0.18, 0.35), tints=((0.8, 0.85, 1.0),))
 
-    def before_frame(scene):
-        # drops are born moving with the current air so they fall straight into their lean
-        drop_emitter.emit(scene.time, dt, velocity=(w.speed, 0.0, 0.0))
-
     def after_frame(scene):
         state = drops.state()
         landed = state["pos"][:, 1] <= 0.0
         if landed.any():
-            where = state["pos"][landed] * [1, 0, 1]
+            pos, vel = state["pos"][landed], state["vel"][landed]
+            since = np.clip(pos[:, 1] / np.minimum(vel[:, 1], -1e-6), 0.0, dt)  # when each crossed y = 0
+            where = (pos - vel * since[:, None]) * [1, 0, 1]
             drops.retire(state["id"][landed])
             if sp.count:
-                splash_emitter.spawn(len(where) * sp.count, origin=np.repeat(where, sp.count, axis=0))
+                splash_emitter.spawn(len(where) * sp.count, origin=np.repeat(where, sp.count, axis=0),
+                                     since=np.repeat(since, sp.count))
+        # drops are born moving with the mean air so they fall straight into their lean
+        drop_emitter.emit(scene.time - dt, dt, velocity=(w.speed, 0.0, 0.0))
 
     layers = [
         render.Layer(drops, "streaks", color="column", energy=params.look.energy, size=0.008, shutter=1.0),
@@ -91,7 +92,7 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
     look = render.Look(background=((0.035, 0.04, 0.055), (0.008, 0.01, 0.018)), bloom=0.25,
                        bloom_threshold=0.6, exposure=params.look.exposure)
-    scene = render.Scene(sims, layers, camera, look, fps=fps, before_frame=[before_frame], after_frame=[after_frame])
+    scene = render.Scene(sims, layers, camera, look, fps=fps, after_frame=[after_frame])
     scene.emitters = [drop_emitter, splash_emitter]
     scene.drops, scene.splashes = drops, splashes
     return scene

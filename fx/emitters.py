@@ -6,6 +6,11 @@ fractional remainder carried over (so it does not depend on the frame rate) plus
 every random draw is fx.rng of (the emitter's own seed, its spawn index, a stream), so adding an
 emitter to a scene never reshuffles another's particles.
 
+Sub-frame birth: each particle has its own birth time within the frame (the rate stream's are
+evenly spaced, a burst's are its time). Emitters run after the frame is stepped and place each
+particle where its initial velocity has carried it since birth, age = time since birth, so a
+frame never shows a sheet of particles born together, and a scene moves the same at any frame rate.
+
 Capacity policy: when a pool is full, new particles are dropped (live ones are never
 overwritten); the emitter counts them in `dropped`, and the scene reports the total once.
 
@@ -94,21 +99,30 @@ class Burst:
 class DeathWatch:
     """Finds the particles of a pool that died during a frame (for sub-emitters on death).
 
-    before() records the live particles; deaths() returns the state rows of those gone since.
-    Meant for small pools (rockets, stars): it reads the pool's state on the host.
+    before() records which slots hold live particles; deaths() returns, for those that retired
+    since, their rows as they died (every column; a retired slot keeps its last values until it
+    is reused: call deaths() before anything is added to the pool) and "since": how long ago each died,
+    age - life in s, so a sub-emitter can place its burst where and when the death happened.
+    Meant for small pools (rockets, stars): it copies the pool to the host.
     """
 
     def __init__(self, pool):
         self.pool = pool
-        self._before = None
+        self._slots = self._ids = None
 
     def before(self) -> None:
-        self._before = self.pool.state()
+        alive, ids = self.pool.index_arrays()
+        self._slots = np.flatnonzero(alive & 1)
+        self._ids = ids[self._slots]
 
     def deaths(self) -> dict:
-        now = set(self.pool.state()["id"].tolist())
-        rows = ~np.isin(self._before["id"], list(now))
-        return {name: values[rows] for name, values in self._before.items()}
+        columns = self.pool.core_arrays()
+        dead = self._slots[(columns["alive"][self._slots] & 1 == 0) & (columns["id"][self._slots] == self._ids)]
+        dead = dead[np.argsort(columns["id"][dead], kind="stable")]
+        rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
+        rows.update({name: self.pool.extra[name].to_numpy()[dead] for name in self.pool.columns})
+        rows["since"] = np.maximum(rows["age"] - rows["life"], 0.0).astype(float)
+        return rows
 
 
 class Emitter:
@@ -150,28 +164,47 @@ class Emitter:
 
     def count_in(self, t0: float, dt: float) -> int:
         """How many to spawn for the frame [t0, t0 + dt): rate with carry-over, plus bursts."""
+        return len(self.birth_times(t0, dt))
+
+    def birth_times(self, t0: float, dt: float) -> np.ndarray:
+        """The birth time of each particle due in [t0, t0 + dt), in s, in spawn order: the rate
+        stream's j-th is born when the carried count reaches j (t0 + (j - carry) / rate), then
+        the bursts at their times. Advances the carry."""
+        carry = self._carry
         self._carry += self.rate * dt
         n = int(math.floor(self._carry + 1e-9))
         self._carry -= n
+        times = [t0 + np.minimum((np.arange(1, n + 1) - carry) / self.rate, dt)] if n else []
         for k, burst in enumerate(self.bursts):
             for cycle in range(burst.cycles):
                 t = burst.time + cycle * burst.interval
                 if t0 - 1e-9 <= t < t0 + dt - 1e-9:
                     fire = burst.probability >= 1.0 or uniform_np(self.seed, k * 1000 + cycle, 99) < burst.probability
-                    n += burst.count if fire else 0
-        return n
+                    if fire:
+                        times.append(np.full(burst.count, max(t, t0)))
+        return np.concatenate(times) if times else np.zeros(0)
 
     def emit(self, t0: float, dt: float, origin=None, velocity=None, tint=None) -> np.ndarray:
-        """Spawn this frame's particles; returns their ids (see spawn)."""
-        return self.spawn(self.count_in(t0, dt), origin, velocity, tint)
+        """Spawn the particles born during the frame [t0, t0 + dt) as they are at its end: call it
+        after stepping that frame. Each has flown from its own birth time (see spawn's `since`),
+        so emission looks and moves the same at any frame rate, with no bands or beads of
+        particles born together; returns their ids."""
+        births = self.birth_times(t0, dt)
+        return self.spawn(len(births), origin, velocity, tint, since=t0 + dt - births)
 
-    def spawn(self, n: int, origin=None, velocity=None, tint=None) -> np.ndarray:
+    def spawn(self, n: int, origin=None, velocity=None, tint=None, since=0.0) -> np.ndarray:
         """Add n particles (at `origin` instead of the shape's centre, plus `velocity` inherited, with
-        `tint` instead of a random pick); returns their ids. Beyond capacity they are dropped and counted."""
+        `tint` instead of a random pick); returns their ids. Beyond capacity they are dropped and counted.
+
+        since: s >= 0, scalar or (n,), how long ago each particle was born: it starts at its birth
+        position + v * since, with age = since. That flight ignores acceleration and colliders, an
+        error of |a| since^2 / 2 (keep since within a frame)."""
+        since = np.broadcast_to(np.asarray(since, dtype=float), (max(n, 0),))
         room = self.pool.free_slots()
         if n > room:
             self.dropped += n - room
             n = room
+            since = since[:n]
         if n <= 0:
             return np.zeros(0, dtype=np.int64)
         index = self.spawned + np.arange(n)
@@ -183,6 +216,7 @@ class Emitter:
         vel = cone_directions(self.direction, self.spread, s, index, stream=21) * speed[:, None]
         if velocity is not None:
             vel = vel + np.asarray(velocity, dtype=float)
+        pos = pos + vel * since[:, None]
         life = self.life[0] + (self.life[1] - self.life[0]) * uniform_np(s, index, 30)
         columns = {}
         if "tint" in self.pool.columns:
@@ -194,7 +228,7 @@ class Emitter:
             columns["size"] = self.sizes[0] + (self.sizes[1] - self.sizes[0]) * uniform_np(s, index, 50)
             if "birth_size" in self.pool.columns:
                 columns["birth_size"] = columns["size"]
-        return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, **columns)
+        return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, age=since, **columns)
 
 
 @ti.data_oriented

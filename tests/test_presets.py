@@ -80,7 +80,7 @@ def test_parameters_are_validated_with_clear_messages(tmp_path):
 @pytest.mark.parametrize("wind", [4.0, -3.0])
 def test_rain_leans_with_the_wind_and_splashes_on_the_ground(wind):
     scene = effects.build("rain", {"wind.speed": wind, "wind.gust": 0.0, "drops.rate": 600.0}, seed=1)
-    for _ in range(40):
+    for _ in range(48):  # drops fall 12 m at 9 m/s: the first land after 40 frames
         scene.advance()
     drops = scene.drops.state()
     # at terminal velocity a drop moves with the wind sideways and at fall_speed down
