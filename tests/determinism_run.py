@@ -1,7 +1,8 @@
-"""Run a spring-and-flow scene with a given thread count and print a digest of its final state.
+"""Print a digest of a final state, with a given thread count (used by test_determinism.py).
 
-Used by test_determinism.py in subprocesses (a process holds one Taichi runtime, and with it one
-thread count). Usage: python determinism_run.py THREADS
+A process holds one Taichi runtime, and with it one thread count, so each run is a subprocess.
+Usage: python determinism_run.py THREADS             a spring-and-flow scene of 10,000 particles
+       python determinism_run.py THREADS SEED [SEED]  every preset's regression case, a line each
 """
 
 import hashlib
@@ -12,8 +13,7 @@ import numpy as np
 import fx
 
 
-def main(threads: int) -> None:
-    fx.init(threads=threads)
+def spring_scene_state() -> dict:
     rng = np.random.default_rng(5)
     n = 10000  # above fx.state.SERIAL_BELOW, so the loops really run in parallel
     p = fx.Particles(capacity=n)
@@ -25,12 +25,43 @@ def main(threads: int) -> None:
               fx.Drag(0.05), fx.PlaneWall(point=(0, -3, 0), stiffness=500.0)]
     sim = fx.Simulation(p, forces=forces, integrator=fx.RK4(), dt=1 / 30)
     sim.run(20)
-    state = sim.state()
-    digest = hashlib.sha256()
-    for name in ("id", "pos", "vel"):
-        digest.update(np.ascontiguousarray(state[name]).tobytes())
-    print(digest.hexdigest())
+    return sim.state()
+
+
+def preset_states(name: str, seed: int) -> list:
+    import effects
+    from regression_cases import CASES
+
+    params, frames = CASES[name]
+    scene = effects.build(name, params, seed=seed)
+    for _ in range(max(frames)):
+        scene.advance()
+    return [pool.live() for pool in scene.snapshot().pools.values()]
+
+
+def digest(states) -> str:
+    h = hashlib.sha256()
+    for state in states:
+        for key in sorted(state):
+            h.update(key.encode())
+            h.update(np.ascontiguousarray(state[key]).tobytes())
+    return h.hexdigest()
+
+
+def main(argv) -> None:
+    fx.init(threads=int(argv[0]))
+    import fx.state
+
+    fx.state.SERIAL_BELOW = 0  # small pools too run their loops on every thread, as large ones do
+    if len(argv) == 1:
+        print(digest([spring_scene_state()]))
+        return
+    from regression_cases import CASES
+
+    for seed in argv[1:]:
+        for name in sorted(CASES):
+            print(f"{name} {seed} {digest(preset_states(name, int(seed)))}")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]))
+    main(sys.argv[1:])

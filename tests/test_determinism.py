@@ -1,14 +1,19 @@
-"""The same scene gives a bit-identical state on every run and every thread count."""
+"""The same scene, preset, parameters and seed give a bit-identical state on every run and every
+thread count; another seed gives another state."""
 
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+from regression_cases import CASES, SEED
+
 SCRIPT = Path(__file__).with_name("determinism_run.py")
 
 
-def digest(threads: int) -> str:
-    result = subprocess.run([sys.executable, str(SCRIPT), str(threads)], capture_output=True, text=True, timeout=300)
+def digest(threads: int, *preset) -> str:
+    result = subprocess.run([sys.executable, str(SCRIPT), str(threads), *map(str, preset)], capture_output=True,
+                            text=True, timeout=300, cwd=SCRIPT.parent)
     assert result.returncode == 0, result.stderr
     return result.stdout.strip()
 
@@ -17,3 +22,40 @@ def test_state_is_bit_identical_across_runs_and_thread_counts():
     one, two, two_again = digest(1), digest(2), digest(2)
     assert len(one) == 64
     assert one == two == two_again
+
+
+def test_presets_are_bit_identical_across_thread_counts_and_differ_by_seed():
+    one = digest(1, SEED).splitlines()
+    both = digest(2, SEED, SEED + 1).splitlines()
+    two, other = both[: len(CASES)], both[len(CASES):]
+    assert len(one) == len(CASES)
+    assert one == two
+    for line, other_line in zip(one, other):
+        assert line.split()[2] != other_line.split()[2], line.split()[0]
+
+
+def test_adding_an_emitter_does_not_reshuffle_another():
+    import fx
+    from fx.emitters import Emitter
+
+    def fire(with_second: bool):
+        pool = fx.Particles(400, columns=["tint"])
+        first = Emitter(pool, key=1, seed=9, rate=120.0, shape="ball", radius=1.0, spread=40.0, speed=(1, 3),
+                        life=(0.5, 2.0), tints=((1, 0, 0), (0, 1, 0)))
+        emitters = [first]
+        if with_second:  # another emitter into the same pool, spawning first
+            emitters.insert(0, Emitter(pool, key=2, seed=9, rate=90.0, shape="box", size=(1, 1, 1), speed=(0, 1)))
+        ids = []
+        for frame in range(10):
+            for emitter in emitters:
+                spawned = emitter.emit(frame / 30, 1 / 30)
+                if emitter is first:
+                    ids.extend(spawned)
+        state = pool.state()
+        rows = np.isin(state["id"], ids)
+        return {name: state[name][rows] for name in ("pos", "vel", "life", "tint")}
+
+    alone, together = fire(False), fire(True)
+    assert len(alone["pos"]) == 40
+    for name in alone:
+        np.testing.assert_array_equal(alone[name], together[name])

@@ -1,0 +1,39 @@
+"""How far one float32 ulp moves each regression case: the basis of the tolerances in
+regression_cases.py. Usage: python tests/snapshot_sensitivity.py"""
+
+import numpy as np
+
+import effects
+import fx
+from regression_cases import CASES, SEED
+
+
+def nudge_positions(scene) -> None:
+    for sim in scene.simulations:
+        pool = sim.particles
+        state = pool.state()
+        if len(state["id"]):
+            up = np.nextafter(state["pos"].astype(np.float32), np.float32(np.inf))
+            pool.update(pool.slots_of(state["id"]), pos=up)
+
+
+def main() -> None:
+    for name, (params, frames) in CASES.items():
+        a, b = effects.build(name, params, seed=SEED), effects.build(name, params, seed=SEED)
+        start = frames[0] // 2
+        for _ in range(start):
+            a.advance()
+            b.advance()
+        nudge_positions(b)
+        for frame in range(start + 1, max(frames) + 1):
+            a.advance()
+            b.advance()
+            if frame in frames:
+                report = fx.compare(a.snapshot(), b.snapshot())
+                worst = {column: max((c.max_abs for p in report.pools for c in p.columns if c.column == column), default=0.0)
+                         for column in ("pos", "vel", "age", "life")}
+                print(f"{name:10s} frame {frame:3d}  " + "  ".join(f"{k} {v:.2g}" for k, v in worst.items()))
+
+
+if __name__ == "__main__":
+    main()
