@@ -50,9 +50,9 @@ def digest(states) -> str:
 
 def main(argv) -> None:
     fx.init(threads=int(argv[0]))
-    import fx.state
+    from fx import state
 
-    fx.state.SERIAL_BELOW = 0  # small pools too run their loops on every thread, as large ones do
+    state.SERIAL_BELOW = 0  # small pools too run their loops on every thread, as large ones do
     if len(argv) == 1:
         print(digest([spring_scene_state()]))
         return
