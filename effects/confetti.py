@@ -12,7 +12,7 @@ import taichi as ti
 
 import fx
 import render
-from fx.emitters import Burst, Emitter
+from fx.emitters import Burst, Emitter, Flight
 from fx.params import Params, field
 from fx.rng import uniform_np
 
@@ -75,13 +75,16 @@ def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integrator=N
     rotation = fx.Rotation(inertia, [fx.AngularDrag(0.05 * plate_i), GroundSpinDamping(60.0 * plate_i, 0.02)])
     sim = fx.Simulation(flakes, forces=[fx.Gravity(), fx.PlateDrag(flakes, f.drag_face, f.drag_edge), floor],
                         integrator=integrator or fx.SymplecticEuler(), dt=dt, rotation=rotation)
+    # from birth to the frame's end a flake flies under gravity and the plate drag averaged over
+    # orientations, (c_n + 2 c_t) / 3 (the tumble's lift is left out for that fraction of a frame)
+    flight = Flight((0.0, -9.81, 0.0), (f.drag_face + 2.0 * f.drag_edge) / 3.0 / f.mass)
     cannons = []
     for key, (x, direction) in enumerate(((-2.6, (0.42, 1.0, -0.1)), (2.6, (-0.42, 1.0, -0.1))), start=1):
         cannons.append(Emitter(
             flakes, key=key, seed=seed, shape="disk", center=(x, 0.1, 0.0), radius=0.08, axis=direction,
             bursts=[Burst(time=0.05 + 0.15 * (key - 1), count=c.count, cycles=c.shots, interval=c.interval)],
             direction=direction, spread=c.spread, speed=(0.7 * c.speed, c.speed), life=(1e9, 1e9),
-            tints=PALETTE, mass=f.mass))
+            tints=PALETTE, mass=f.mass, flight=flight))
 
     def after_frame(scene):
         for cannon in cannons:
@@ -110,11 +113,29 @@ def _tumble(pool, ids, seed, spin):
     axis = np.stack([uniform_np(seed, ids, 80 + k) - 0.5 for k in range(3)], axis=1)
     axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-9)
     spins = axis * spin * (0.5 + uniform_np(seed, ids, 90))[:, None]
+    # born `age` s before now: turn each flake on by its free spin since (q exp(w t / 2), body frame)
+    age = pool.core_arrays()["age"][slots].astype(float)
+    quats = _quat_mul(quats, _quat_exp(spins * age[:, None]))
     orientation = pool.extra["orientation"].to_numpy()
     angvel = pool.extra["angvel"].to_numpy()
     orientation[slots], angvel[slots] = quats, spins
     pool.extra["orientation"].from_numpy(orientation)
     pool.extra["angvel"].from_numpy(angvel)
+
+
+def _quat_mul(a, b):
+    """Hamilton products of rows of quaternions (w, x, y, z)."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=1)
+
+
+def _quat_exp(r):
+    """Rows of rotations by |r| radians about r / |r|, as unit quaternions."""
+    angle = np.linalg.norm(r, axis=1, keepdims=True)
+    scale = np.where(angle > 1e-9, np.sin(0.5 * angle) / np.maximum(angle, 1e-300), 0.5)
+    return np.concatenate([np.cos(0.5 * angle), scale * r], axis=1)
 
 
 def _shade_colour(pool):

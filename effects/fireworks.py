@@ -14,7 +14,7 @@ import numpy as np
 
 import fx
 import render
-from fx.emitters import Burst, DeathWatch, Emitter, LifeLook, cone_directions
+from fx.emitters import Burst, DeathWatch, Emitter, Flight, LifeLook, cone_directions
 from fx.params import Params, field
 from effects._common import fresh as _fresh
 
@@ -80,24 +80,27 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     willows = fx.Particles(max(64, max_rockets * burst.count), columns=["tint", "color"], name="willows")
     trails = fx.Particles(4000, columns=["tint", "color"], name="trails")
 
+    gravity = (0.0, -9.81, 0.0)
+    drag_rates = {rockets: 0.25, stars: spark.drag, sparks: spark.drag, willows: 2.0 * spark.drag + 0.4, trails: 2.5}
+    flights = {pool: Flight(gravity, rate) for pool, rate in drag_rates.items()}  # exact sub-frame births
+
     def drag(rate):
         return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
 
-    sims = [fx.Simulation(pool, forces=[g, drag(rate)], integrator=_fresh(integrator) or fx.Exponential(), dt=dt)
-            for pool, rate in ((rockets, 0.25), (stars, spark.drag), (sparks, spark.drag),
-                               (willows, 2.0 * spark.drag + 0.4), (trails, 2.5))]
+    sims = [fx.Simulation(pool, forces=[fx.Gravity(gravity), drag(rate)], integrator=_fresh(integrator) or fx.Exponential(),
+                          dt=dt) for pool, rate in drag_rates.items()]
     palette = PALETTES[burst.palette]
     rocket_emitter = Emitter(
         rockets, key=1, seed=seed, shape="line", center=(0.0, 0.0, 0.0), size=(launch.width, 0.0, 4.0),
         bursts=[Burst(time=0.05, count=launch.count, cycles=launch.salvos, interval=launch.interval)],
         direction=(0, 1, 0), spread=launch.spread, speed=(0.92 * launch.speed, 1.05 * launch.speed),
-        life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=palette)
-    spark_emitters = {name: Emitter(pool, key=key, seed=seed, life=life, spread=180.0)
+        life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=palette, flight=flights[rockets])
+    spark_emitters = {name: Emitter(pool, key=key, seed=seed, life=life, spread=180.0, flight=flights[pool])
                       for name, pool, key, life in (("sparks", sparks, 2, (0.75 * spark.life, 1.1 * spark.life)),
                                                     ("willow", willows, 3, (1.6 * spark.life, 2.2 * spark.life)),
                                                     ("stars", stars, 4, (0.55, 0.7)))}
     trail_emitter = Emitter(trails, key=5, seed=seed, spread=180.0, speed=(0.0, 1.5), life=(0.35, 0.7),
-                            tints=((2.4, 1.2, 0.4),))
+                            tints=((2.4, 1.2, 0.4),), flight=flights[trails])
     trail_per_frame = max(1, int(round(110 * dt)))  # ~110 trail sparks per rocket per second
     rocket_deaths, star_deaths = DeathWatch(rockets), DeathWatch(stars)
     embers = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3)))  # sparks redden as they cool
@@ -137,26 +140,42 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
         rocket_deaths.before()
         star_deaths.before()
 
+    def split_star(pos, vel, tint, since):
+        """A crossette star ends in four sparks, sideways and up/down from its path."""
+        speed = 0.45 * burst.speed
+        sideways = np.cross(vel, [0.0, 0.0, 1.0])
+        sideways = sideways / max(np.linalg.norm(sideways), 1e-9)
+        up = np.cross([0.0, 0.0, 1.0], sideways)
+        dirs = np.array([sideways, -sideways, up, -up])
+        _spawn_moving(spark_emitters["sparks"], 4, pos, vel * 0.5 + dirs * speed, tint, since)
+
     def after_frame(scene):
         dead_stars = star_deaths.deaths()  # first: a rocket's crossette below may reuse their slots
-        dead = rocket_deaths.deaths()
-        for pos, vel, tint, rocket_id, since in zip(dead["pos"], dead["vel"], dead["tint"], dead["id"], dead["since"]):
-            pattern = burst.patterns[int(rocket_id) % len(burst.patterns)]
-            burst_at(pos - vel * since, vel, tint, pattern, int(rocket_id), since)
-        for pos, vel, tint, since in zip(dead_stars["pos"], dead_stars["vel"], dead_stars["tint"], dead_stars["since"]):
-            speed = 0.45 * burst.speed
-            sideways = np.cross(vel, [0.0, 0.0, 1.0])
-            sideways = sideways / max(np.linalg.norm(sideways), 1e-9)
-            up = np.cross([0.0, 0.0, 1.0], sideways)
-            dirs = np.array([sideways, -sideways, up, -up])
-            _spawn_moving(spark_emitters["sparks"], 4, pos - vel * since, vel * 0.5 + dirs * speed, tint, since)
+        dead_rockets = rocket_deaths.deaths()
+        # every death of the frame in the order it happened: sparks get the same ids at any frame rate
+        events = sorted([(-since, 0, k) for k, since in enumerate(dead_rockets["since"])] +
+                        [(-since, 1, k) for k, since in enumerate(dead_stars["since"])])
+        for _, kind, k in events:
+            dead, pool = (dead_rockets, rockets) if kind == 0 else (dead_stars, stars)
+            since = dead["since"][k]
+            where, speed = _flown_back(flights[pool], dead["pos"][k], dead["vel"][k], since)
+            if kind == 0:
+                rocket_id = int(dead["id"][k])
+                burst_at(where, speed, dead["tint"][k], burst.patterns[rocket_id % len(burst.patterns)], rocket_id, since)
+            else:
+                split_star(where, speed, dead["tint"][k], since)
         rocket_emitter.emit(scene.time - dt, dt)
-        alive = rockets.state()
-        if len(alive["id"]):  # one batch for every rocket's trail, each spark born along the frame's path
-            since = np.tile(trail_since, len(alive["id"]))
-            born = since <= np.repeat(alive["age"], trail_per_frame)  # a new rocket trails only since its birth
-            rocket_vel = np.repeat(alive["vel"], trail_per_frame, axis=0)[born]
-            origins = np.repeat(alive["pos"], trail_per_frame, axis=0)[born] - rocket_vel * since[born, None]
+        # trails: every rocket of the frame (those that died in it too, up to their death), sparks born
+        # along its path in birth order, then by rocket: the same ids at any frame rate
+        flying = {name: np.concatenate([rockets.state()[name], dead_rockets[name]]) for name in ("id", "pos", "vel", "age")}
+        died = np.concatenate([np.zeros(len(flying["id"]) - len(dead_rockets["id"])), dead_rockets["since"]])
+        order = np.argsort(flying["id"], kind="stable")
+        flying, died = {name: values[order] for name, values in flying.items()}, died[order]
+        if len(flying["id"]):
+            since = np.repeat(trail_since[::-1], len(flying["id"]))
+            rows = np.tile(np.arange(len(flying["id"])), trail_per_frame)
+            born = (since <= flying["age"][rows]) & (since >= died[rows])  # while the rocket flew
+            origins, rocket_vel = flights[rockets].fly(flying["pos"][rows][born], flying["vel"][rows][born], -since[born])
             trail_emitter.spawn(len(origins), origin=origins, velocity=rocket_vel * 0.15, since=since[born])
         for look in looks:
             look.apply(scene.frame)
@@ -177,11 +196,17 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     return scene
 
 
+def _flown_back(flight, pos, vel, since):
+    """Where and how fast a particle that died `since` s ago was then: its flight run backwards."""
+    where, speed = flight.fly(np.asarray([pos], dtype=float), np.asarray([vel], dtype=float), [-since])
+    return where[0], speed[0]
+
+
 def _spawn_moving(emitter, n, origin, velocities, tint, since):
     """Spawn n sparks born `since` s ago at origin with exact velocities (patterns with a designed
-    shape): the emitter places them, then each gets its own velocity and the matching position."""
-    ids = emitter.spawn(n, origin=origin, tint=tint, since=0.0)
+    shape): the emitter places them, then each gets its own velocity and flies from the origin."""
+    ids = emitter.spawn(n, origin=origin, tint=tint)
     if len(ids):
         velocities = np.asarray(velocities, dtype=float)[: len(ids)]
-        emitter.pool.update(emitter.pool.slots_of(ids), vel=velocities, pos=origin + velocities * since,
-                            age=np.full(len(ids), since))
+        pos, vel = emitter.flight.fly(np.broadcast_to(origin, velocities.shape), velocities, np.full(len(ids), since))
+        emitter.pool.update(emitter.pool.slots_of(ids), vel=vel, pos=pos, age=np.full(len(ids), since))

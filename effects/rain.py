@@ -10,7 +10,7 @@ import numpy as np
 
 import fx
 import render
-from fx.emitters import Emitter
+from fx.emitters import Emitter, Flight
 from fx.params import Params, field
 from effects._common import fresh as _fresh
 
@@ -67,9 +67,10 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     drop_emitter = Emitter(drops, key=1, seed=seed, rate=d.rate, shape="box",
                            center=(0.0, HEIGHT, -d.area / 2 + 6.0), size=(d.area * 1.3, 0.5, d.area),
                            direction=(0, -1, 0), speed=(d.fall_speed, d.fall_speed), life=(3 * fall_time, 3 * fall_time),
-                           tints=cool)
+                           tints=cool, flight=Flight((0.0, -G, 0.0), rate, (w.speed, 0.0, 0.0)))
     splash_emitter = Emitter(splashes, key=2, seed=seed, direction=(0, 1, 0), spread=60.0,
-                             speed=(0.5 * sp.speed, sp.speed), life=(0.18, 0.35), tints=((0.8, 0.85, 1.0),))
+                             speed=(0.5 * sp.speed, sp.speed), life=(0.18, 0.35), tints=((0.8, 0.85, 1.0),),
+                             flight=Flight((0.0, -G, 0.0)))
 
     def after_frame(scene):
         state = drops.state()
@@ -77,6 +78,8 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
         if landed.any():
             pos, vel = state["pos"][landed], state["vel"][landed]
             since = np.clip(pos[:, 1] / np.minimum(vel[:, 1], -1e-6), 0.0, dt)  # when each crossed y = 0
+            order = np.argsort(-since, kind="stable")  # splash in landing order: the same at any frame rate
+            pos, vel, since = pos[order], vel[order], since[order]
             where = (pos - vel * since[:, None]) * [1, 0, 1]
             drops.retire(state["id"][landed])
             if sp.count:

@@ -85,6 +85,34 @@ def cone_directions(axis, spread_deg, seed, index, stream=0):
 
 
 @dataclasses.dataclass(frozen=True)
+class Flight:
+    """How a particle moves between its birth and the moment it is spawned (parameters): under
+    constant gravity g (m/s^2) and linear drag towards the air velocity w (m/s) at `rate` k (1/s),
+
+        a = g + k (w - v),   v_inf = w + g / k,
+        v(t) = v_inf + (v0 - v_inf) e^(-k t),   x(t) = x0 + v_inf t + (v0 - v_inf)(1 - e^(-k t)) / k
+
+    exactly (k = 0: v = v0 + g t, x = x0 + v0 t + g t^2 / 2). Give an emitter the flight of the
+    forces its pool feels and sub-frame birth is exact for them; other forces are then left out
+    for at most one frame."""
+
+    gravity: tuple = (0.0, 0.0, 0.0)
+    rate: float = 0.0
+    air: tuple = (0.0, 0.0, 0.0)
+
+    def fly(self, pos: np.ndarray, vel: np.ndarray, t: np.ndarray):
+        """(positions, velocities) after flying t s (t: (n,), pos and vel: (n, 3))."""
+        g = np.asarray(self.gravity, dtype=float)
+        t = np.asarray(t, dtype=float)[:, None]
+        if self.rate == 0.0:
+            return pos + vel * t + 0.5 * g * t * t, vel + g * t
+        k = float(self.rate)
+        v_inf = np.asarray(self.air, dtype=float) + g / k
+        decay = -np.expm1(-k * t)  # 1 - e^(-k t), accurate for small k t
+        return pos + v_inf * t + (vel - v_inf) * decay / k, vel - (vel - v_inf) * decay
+
+
+@dataclasses.dataclass(frozen=True)
 class Burst:
     """`count` particles at `time` s, repeated `cycles` times every `interval` s, each cycle firing
     with `probability` (drawn from the emitter's random stream, so the same seed fires the same)."""
@@ -100,7 +128,7 @@ class DeathWatch:
     """Finds the particles of a pool that died during a frame (for sub-emitters on death).
 
     before() records which slots hold live particles; deaths() returns, for those that retired
-    since, their rows as they died (every column; a retired slot keeps its last values until it
+    since, in the order they died, their rows as they died (every column; a retired slot keeps its last values until it
     is reused: call deaths() before anything is added to the pool) and "since": how long ago each died,
     age - life in s, so a sub-emitter can place its burst where and when the death happened.
     Meant for small pools (rockets, stars): it copies the pool to the host.
@@ -118,7 +146,9 @@ class DeathWatch:
     def deaths(self) -> dict:
         columns = self.pool.core_arrays()
         dead = self._slots[(columns["alive"][self._slots] & 1 == 0) & (columns["id"][self._slots] == self._ids)]
-        dead = dead[np.argsort(columns["id"][dead], kind="stable")]
+        since = np.maximum(columns["age"][dead] - columns["life"][dead], 0.0).astype(float)
+        # in the order they died (then by id): the same at any frame rate, so their sub-emitters' ids are too
+        dead = dead[np.lexsort((columns["id"][dead], -since))]
         rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
         rows.update({name: self.pool.extra[name].to_numpy()[dead] for name in self.pool.columns})
         rows["since"] = np.maximum(rows["age"] - rows["life"], 0.0).astype(float)
@@ -131,13 +161,14 @@ class Emitter:
     rate: particles/s; bursts: Burst list; shape/center/radius/size/axis: where; direction and
     spread (degrees), speed (lo, hi) m/s: initial velocity; life (lo, hi) s; tints: colours to pick
     from (tint column); sizes (lo, hi) m (size column); mass kg; key: an integer naming the emitter
-    within its scene, which makes its random streams its own.
+    within its scene, which makes its random streams its own; flight: how particles move from
+    their birth to their spawning (a Flight; straight lines by default).
     """
 
     def __init__(self, pool, key: int, seed: int = 0, rate: float = 0.0, bursts=(), shape="point",
                  center=(0.0, 0.0, 0.0), radius=0.0, size=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0),
                  direction=(0.0, 1.0, 0.0), spread=0.0, speed=(0.0, 0.0), life=(1.0, 1.0), tints=((1.0, 1.0, 1.0),),
-                 sizes=(0.01, 0.01), mass=1.0):
+                 sizes=(0.01, 0.01), mass=1.0, flight=Flight()):
         self.pool = pool
         self.seed = int(hash_u32_np(validate.seed("seed", seed), validate.integer("key", key, low=0), 7))
         self.rate = validate.scalar("rate", rate, low=0.0)
@@ -150,6 +181,9 @@ class Emitter:
             raise ParameterError(f"life={self.life} is not allowed; use (lo, hi) with 0 < lo <= hi")
         self.tints = np.asarray(tints, dtype=float).reshape(-1, 3)
         self.mass = mass
+        if not isinstance(flight, Flight):
+            raise ParameterError(f"flight={flight!r} is not allowed; use fx.emitters.Flight(gravity, rate, air)")
+        self.flight = flight
         self.spawned = 0
         self.dropped = 0
         self._carry = 0.0
@@ -196,9 +230,9 @@ class Emitter:
         """Add n particles (at `origin` instead of the shape's centre, plus `velocity` inherited, with
         `tint` instead of a random pick); returns their ids. Beyond capacity they are dropped and counted.
 
-        since: s >= 0, scalar or (n,), how long ago each particle was born: it starts at its birth
-        position + v * since, with age = since. That flight ignores acceleration and colliders, an
-        error of |a| since^2 / 2 (keep since within a frame)."""
+        since: s >= 0, scalar or (n,), how long ago each particle was born: it starts where the
+        emitter's Flight has carried it since, with age = since. The flight knows gravity and
+        linear drag only, not colliders or other forces (keep since within a frame)."""
         since = np.broadcast_to(np.asarray(since, dtype=float), (max(n, 0),))
         room = self.pool.free_slots()
         if n > room:
@@ -216,7 +250,7 @@ class Emitter:
         vel = cone_directions(self.direction, self.spread, s, index, stream=21) * speed[:, None]
         if velocity is not None:
             vel = vel + np.asarray(velocity, dtype=float)
-        pos = pos + vel * since[:, None]
+        pos, vel = self.flight.fly(pos, vel, since)
         life = self.life[0] + (self.life[1] - self.life[0]) * uniform_np(s, index, 30)
         columns = {}
         if "tint" in self.pool.columns:

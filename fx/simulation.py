@@ -270,9 +270,10 @@ class Simulation:
     @ti.func
     def commit(self, i, x_old, v_old, x_new, v_new, t, h, check: ti.template()):
         """Store slot i's new state, or keep the old one and tell the sentinel if it is not finite;
-        then age the particle by h and retire it at the end of the substep nearest its life
-        (age + h/2 >= life), so a life of 1 s at 60 fps lasts exactly 60 steps although the
-        float sum of 60 x (1/60) falls short of 1."""
+        then age the particle by h and retire it at the end of the first substep that reaches its
+        life: age >= life - h/1000, so a particle is alive at time t exactly when t - birth < life,
+        at any frame rate (the h/1000 absorbs the float shortfall of sums like 60 x (1/60) < 1, so
+        a life of 1 s at 60 fps lasts exactly 60 steps)."""
         p = self.particles
         if ti.static(self._advected):
             v_new = self.advection.velocity(x_new, t + h)
@@ -289,7 +290,7 @@ class Simulation:
         p.pos[i] = x_new
         p.vel[i] = v_new
         p.age[i] += h
-        if p.age[i] + 0.5 * h >= p.life[i]:
+        if p.age[i] + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
         elif bad:
             p.alive[i] |= self.non_finite_flags((1 if bad_x else 0) + (2 if bad_v else 0))
