@@ -55,6 +55,12 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "-o", ""], "-o '' is not allowed"),
         (["render", "hair", "--integrator", "euler", "--frames", "1"], "euler has no stable step for this scene"),
         (["render", "dust", "--integrator", "exponential", "--frames", "1"], "Exponential is exact only for"),
+        (["snapshot", "fireworks", "--frame", "-1"], "--frame -1 is out of range"),
+        (["snapshot", "fireworks", "--frame", "2", "-o", "x.gif"], "snapshot file 'x.gif' must end in .npz"),
+        (["snapshot", "fireworks", "--frame", "2", "--set", "burst.cont=2"], "did you mean 'burst.count'?"),
+        (["snapshot", "fireworks"], "the following arguments are required: --frame"),
+        (["diff", "a.npz", "b.npz"], "snapshot file 'a.npz' does not exist"),
+        (["diff", "a.npz", "b.npz", "--atol", "-1"], "--atol=-1.0 is out of range"),
     ],
 )
 def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):
@@ -63,4 +69,21 @@ def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fx: error:") and message in lines[0], result.stderr
     assert "Traceback" not in result.stderr
-    assert list(Path(tmp_path).rglob("*.gif")) == [] and list(Path(tmp_path).rglob("*.avi")) == []
+    assert list(Path(tmp_path).rglob("*.*")) == []  # nothing written, not even a temporary
+
+
+def test_snapshot_then_diff(tmp_path):
+    def snapshot(name, *extra):
+        result = fx_cmd("snapshot", "fireworks", "--frame", "3", "--set", "burst.count=20", *extra, "-o", name, cwd=tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert f"wrote {name}: fireworks at frame 3" in result.stdout
+
+    snapshot("a.npz")
+    snapshot("b.npz")
+    snapshot("c.npz", "--seed", "5")
+    same = fx_cmd("diff", "a.npz", "b.npz", cwd=tmp_path)
+    assert same.returncode == 0 and "equal (bit for bit" in same.stdout
+    other = fx_cmd("diff", "c.npz", "a.npz", cwd=tmp_path)
+    assert other.returncode == 1 and "differ" in other.stdout and "note: seed: 5 in a, 0 in b" in other.stdout
+    assert "rockets  pos" in other.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz", "b.npz", "c.npz"]
