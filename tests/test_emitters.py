@@ -6,7 +6,21 @@ import numpy as np
 import pytest
 
 import fx
-from fx.emitters import Burst, Emitter, cone_directions, sample_shape
+from fx.emitters import Burst, Emitter, Flight, cone_directions, sample_shape
+
+N = 40_000
+CHI2_19_DOF_AT_1E3 = 43.82  # chi-square critical value, 19 degrees of freedom, p = 0.001
+
+
+def assert_uniform(values, lo, hi, bins=20):
+    """Pearson's chi-square test of a histogram against the uniform distribution on [lo, hi]
+    (the seeds are fixed, so this either always passes or always fails)."""
+    values = np.asarray(values)
+    assert values.min() >= lo - 1e-9 and values.max() <= hi + 1e-9
+    counts = np.histogram(values, bins=bins, range=(lo, hi))[0]
+    expected = len(values) / bins
+    chi2 = float(((counts - expected) ** 2 / expected).sum())
+    assert chi2 < CHI2_19_DOF_AT_1E3, f"chi-square {chi2:.1f} for {bins} bins"
 
 
 def run_emitter(fps, seconds=3.0, **kwargs):
@@ -37,18 +51,99 @@ def test_burst_probability_is_deterministic():
     assert counts[0] == counts[1] and 25 < counts[0] < 55 and counts[2] != counts[0]
 
 
+def test_a_rate_stream_is_born_evenly_spaced_in_time_within_frames():
+    # one particle every 1/90 s at a point, flying at 9 m/s: spawned three a frame at 30 fps,
+    # they lie 0.1 m apart along their path, not in clumps born together
+    p = fx.Particles(64)
+    emitter = Emitter(p, key=1, rate=90.0, direction=(1, 0, 0), speed=(9.0, 9.0), life=(10.0, 10.0))
+    sim = fx.Simulation(p, forces=[], dt=1 / 30)
+    for frame in range(4):
+        sim.step()
+        emitter.emit(frame / 30, 1 / 30)  # after stepping the frame, as scenes do
+    state = p.state()
+    assert len(state["id"]) == 12
+    np.testing.assert_allclose(np.sort(state["pos"][:, 0]), 0.1 * np.arange(12), atol=1e-5)
+    np.testing.assert_allclose(state["age"], state["pos"][:, 0] / 9.0, atol=1e-6)
+
+
+def test_a_flight_is_the_exact_motion_under_gravity_and_linear_drag():
+    flight = Flight(gravity=(0.0, -9.81, 0.0), rate=2.0, air=(3.0, 0.0, 0.0))
+    x0, v0 = np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 4.0, -2.0]])
+    t = np.array([0.4])
+    x, v = flight.fly(x0, v0, t)
+    # RK4 on a = g + k (w - v) with 4000 steps as the reference
+    xs, vs, h = x0[0].copy(), v0[0].copy(), 0.4 / 4000
+
+    def accel(vel):
+        return np.array([0.0, -9.81, 0.0]) + 2.0 * (np.array([3.0, 0.0, 0.0]) - vel)
+
+    for _ in range(4000):
+        k1v, k1x = accel(vs), vs
+        k2v, k2x = accel(vs + h / 2 * k1v), vs + h / 2 * k1v
+        k3v, k3x = accel(vs + h / 2 * k2v), vs + h / 2 * k2v
+        k4v, k4x = accel(vs + h * k3v), vs + h * k3v
+        xs, vs = xs + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x), vs + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    np.testing.assert_allclose(x[0], xs, atol=1e-10)
+    np.testing.assert_allclose(v[0], vs, atol=1e-10)
+    back, speed = flight.fly(x, v, -t)  # and it runs backwards to where it started
+    np.testing.assert_allclose(back, x0, atol=1e-12)
+    np.testing.assert_allclose(speed, v0, atol=1e-12)
+    free, _ = Flight(gravity=(0.0, -10.0, 0.0)).fly(x0, v0, t)
+    np.testing.assert_allclose(free[0], [0.4, 1.0 + 1.6 - 0.8, -0.8], atol=1e-12)
+
+
 def test_a_full_pool_drops_new_particles_and_counts_them():
     emitter, p = run_emitter(30, seconds=1.0, rate=100.0, capacity=10)
     assert p.count == 10 and emitter.spawned == 10 and emitter.dropped == 90
 
 
 def test_ball_positions_are_uniform_in_volume():
-    pos = sample_shape("ball", (0, 0, 0), 2.0, None, None, seed=3, index=np.arange(40_000))
+    pos = sample_shape("ball", (0, 0, 0), 2.0, None, None, seed=3, index=np.arange(N))
     r = np.linalg.norm(pos, axis=1)
     assert r.max() <= 2.0
     # the fraction inside radius R/2 of a uniform ball is 1/8
     assert np.mean(r < 1.0) == pytest.approx(1 / 8, abs=0.01)
     np.testing.assert_allclose(pos.mean(axis=0), 0, atol=0.03)
+    assert_uniform((r / 2.0) ** 3, 0, 1)  # the volume inside r grows as r^3
+    assert_uniform(pos[:, 2] / r, -1, 1)  # and its direction is uniform (Archimedes)
+
+
+def test_sphere_positions_are_uniform_on_the_shell():
+    pos = sample_shape("sphere", (1, 2, 3), 0.5, None, None, seed=4, index=np.arange(N)) - [1, 2, 3]
+    np.testing.assert_allclose(np.linalg.norm(pos, axis=1), 0.5, rtol=1e-12)
+    assert_uniform(pos[:, 1] / 0.5, -1, 1)  # a uniform sphere has uniform height (Archimedes)
+    assert_uniform(np.arctan2(pos[:, 2], pos[:, 0]), -math.pi, math.pi)
+
+
+def test_disk_positions_are_uniform_in_area_in_the_plane_of_the_axis():
+    axis = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
+    pos = sample_shape("disk", (0, 0, 0), 3.0, None, axis, seed=5, index=np.arange(N))
+    np.testing.assert_allclose(pos @ axis, 0, atol=1e-12)
+    r = np.linalg.norm(pos, axis=1)
+    assert_uniform((r / 3.0) ** 2, 0, 1)  # the area inside r grows as r^2
+    u = np.cross(axis, [0.0, 0.0, 1.0])
+    assert_uniform(np.arctan2(pos @ np.cross(axis, u), pos @ u), -math.pi, math.pi)
+
+
+def test_box_and_line_positions_are_uniform_and_independent():
+    pos = sample_shape("box", (0, 1, 0), None, (2.0, 4.0, 1.0), None, seed=6, index=np.arange(N))
+    for k, side in enumerate((2.0, 4.0, 1.0)):
+        assert_uniform(pos[:, k] - (1.0 if k == 1 else 0.0), -side / 2, side / 2)
+    assert np.abs(np.corrcoef(pos.T)[np.triu_indices(3, 1)]).max() < 0.02
+    line = sample_shape("line", (0, 0, 0), None, (3.0, 0.0, 4.0), None, seed=7, index=np.arange(N))
+    np.testing.assert_allclose(np.cross(line, [3.0, 0.0, 4.0]), 0, atol=1e-12)  # on the segment
+    assert_uniform(line @ np.array([0.6, 0.0, 0.8]), -2.5, 2.5)
+
+
+def test_speeds_lives_and_tints_are_uniform_over_their_ranges():
+    p = fx.Particles(N, columns=["tint"])
+    tints = ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0))
+    Emitter(p, key=3, seed=8, speed=(2.0, 5.0), life=(0.5, 1.5), tints=tints).spawn(N)
+    state = p.state()
+    assert_uniform(np.linalg.norm(state["vel"], axis=1), 2.0, 5.0)
+    assert_uniform(state["life"], 0.5, 1.5)
+    picks = np.array([tints.index(tuple(row)) for row in np.rint(state["tint"]).astype(int)])
+    assert np.bincount(picks).min() > N / 4 * 0.97
 
 
 def test_cone_directions_are_uniform_on_the_cap():
@@ -56,6 +151,7 @@ def test_cone_directions_are_uniform_on_the_cap():
     np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1, rtol=1e-12)
     cos = d[:, 1]
     assert cos.min() >= math.cos(math.radians(30)) - 1e-12
+    assert_uniform(cos, math.cos(math.radians(30)), 1.0)
     # uniform on the cap: cos(theta) uniform in [cos 30, 1]
     assert cos.mean() == pytest.approx((1 + math.cos(math.radians(30))) / 2, abs=0.002)
     azimuth = np.arctan2(d[:, 2], d[:, 0])
