@@ -177,9 +177,7 @@ def test_t2_fifty_link_chain_threshold_is_two_over_omega_max(bound):
     kick = np.zeros((n + 1, 3))
     kick[1:, 0] = rng.normal(0, 1e-4, n)
     sim = unstable_simulation(p, forces=[springs], integrator=fx.SymplecticEuler(), dt=H, substeps=1)
-    snap = sim.snapshot()
-    snap.columns["pos"][:] = (state["pos"] + kick).astype(snap.columns["pos"].dtype)
-    sim.restore(snap)
+    p.update(p.slots_of(state["id"]), pos=state["pos"] + kick)
     try:
         sim.run(300)
         stretch = np.abs(np.diff(p.pos.to_numpy()[:, 0]) - rest).max()
@@ -501,7 +499,7 @@ def test_t11_injected_nan_is_caught_by_the_sentinel():
     sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1), (1, 2)], rest=1.0, ks=10.0)], dt=1 / 30)
     sim.run(2)
     snap = sim.snapshot()
-    snap.columns["vel"][2, 1] = np.nan
+    snap.pools["particles"].columns["vel"][2, 1] = np.nan  # add() refuses NaN; a stored state can hold one
     sim.restore(snap)
     with pytest.raises(fx.NumericalError, match=r"frame 3: particle id 1 got a non-finite pos and vel"):
         sim.step()
