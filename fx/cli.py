@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import fx
-from fx import validate
+from fx import interrupts, validate
 from fx.errors import FxError, ParameterError
 
 
@@ -94,13 +94,19 @@ def _output(args, default: Path) -> Path:
     return out
 
 
-def _scene(args):
-    """The preset's scene from the parsed arguments (validated parameters first, then fx.init)."""
+def _parameters(args):
+    """The preset's validated parameters: defaults <- --params TOML <- --set."""
     import effects
     from fx import params
 
     toml = params.load_toml(args.params) if args.params else None
-    parameters = effects.parameters(args.preset, toml=toml, sets=args.sets)
+    return effects.parameters(args.preset, toml=toml, sets=args.sets)
+
+
+def _scene(args, parameters):
+    """The preset's scene (fx.init first: the backend and seed the user chose)."""
+    import effects
+
     fx.init(arch=args.arch, seed=args.seed)
     integrator = None
     if args.integrator is not None:
@@ -113,15 +119,18 @@ def _scene(args):
 def _render(args) -> int:
     import effects
     import render
+    from render.animate import check_memory
 
     _check_preset_arguments(args)
     frames = effects.default_frames(args.preset) if args.frames is None else args.frames
     if frames < 1 or frames > 100_000:
         raise ParameterError(f"--frames {frames} is out of range; use 1 to 100000")
+    parameters = _parameters(args)
     out = _output(args, Path("out") / f"{args.preset}.gif")
     render.writers.check_output(out)
+    check_memory(frames, args.size)
     start = time.perf_counter()
-    scene = _scene(args)
+    scene = _scene(args, parameters)
     built = time.perf_counter() - start
     timings = render.animate(scene, frames, out, size=args.size, fps=args.fps)
     files = timings["files"]
@@ -147,11 +156,12 @@ def _snapshot(args) -> int:
     _check_preset_arguments(args)
     if not 0 <= args.frame <= 100_000:
         raise ParameterError(f"--frame {args.frame} is out of range; use 0 to 100000")
+    parameters = _parameters(args)
     out = _output(args, Path("out") / f"{args.preset}-frame{args.frame}.npz")
     from fx import snapshot
 
     snapshot.check_output(out)
-    scene = _scene(args)
+    scene = _scene(args, parameters)
     for _ in range(args.frame):
         scene.advance()
     snap = scene.snapshot()
@@ -185,28 +195,36 @@ def _show(args) -> int:
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        if args.command == "list":
-            import effects
-
-            for name in effects.names():
-                print(f"{name:<12} {effects.describe(name)}")
-            return 0
-        if args.command == "show":
-            return _show(args)
-        if args.command == "render":
-            return _render(args)
-        if args.command == "snapshot":
-            return _snapshot(args)
-        if args.command == "diff":
-            return _diff(args)
-        if args.command == "bench":
-            from fx import bench
-
-            return bench.main(["step", "--particles", str(args.particles), "--repeats", str(args.repeats)])
+        with interrupts.sigterm_raises():
+            return _run(args)
     except FxError as error:
         print(f"fx: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("fx: interrupted", file=sys.stderr)
-        return 130
+        print("fx: interrupted; nothing was written", file=sys.stderr)
+        return interrupts.EXIT_INTERRUPTED
+    except interrupts.Terminated:
+        print("fx: terminated; nothing was written", file=sys.stderr)
+        return interrupts.EXIT_TERMINATED
+
+
+def _run(args) -> int:
+    if args.command == "list":
+        import effects
+
+        for name in effects.names():
+            print(f"{name:<12} {effects.describe(name)}")
+        return 0
+    if args.command == "show":
+        return _show(args)
+    if args.command == "render":
+        return _render(args)
+    if args.command == "snapshot":
+        return _snapshot(args)
+    if args.command == "diff":
+        return _diff(args)
+    if args.command == "bench":
+        from fx import bench
+
+        return bench.main(["step", "--particles", str(args.particles), "--repeats", str(args.repeats)])
     return 0

@@ -147,7 +147,7 @@ def _compare_pool(name, a: dict, b: dict, atol, rtol) -> PoolDifference:
 
 
 def _meta_notes(a: dict, b: dict) -> tuple:
-    from fx.snapshot import flatten
+    from fx.params import flatten
 
     notes = []
     for key in ("preset", "seed", "frame", "integrator", "substeps", "precision", "arch", "fx_version"):

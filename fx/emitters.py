@@ -235,8 +235,9 @@ class Emitter:
         linear drag only, not colliders or other forces (keep since within a frame)."""
         since = np.broadcast_to(np.asarray(since, dtype=float), (max(n, 0),))
         room = self.pool.free_slots()
-        if n > room:
+        if n > room:  # the last ones are dropped, with their per-particle origins, velocities, tints
             self.dropped += n - room
+            origin, velocity, tint = (_first_rows(value, n, room) for value in (origin, velocity, tint))
             n = room
             since = since[:n]
         if n <= 0:
@@ -263,6 +264,14 @@ class Emitter:
             if "birth_size" in self.pool.columns:
                 columns["birth_size"] = columns["size"]
         return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, age=since, **columns)
+
+
+def _first_rows(value, n: int, keep: int):
+    """value[:keep] if it has one row per particle (n rows), else value (shared by all)."""
+    if value is None:
+        return None
+    array = np.asarray(value, dtype=float)
+    return array[:keep] if array.ndim == 2 and len(array) == n else value
 
 
 @ti.data_oriented

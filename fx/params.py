@@ -5,9 +5,11 @@ Every leaf field declares its unit and range in the model (Field(description=...
 json_schema_extra={"unit": ...})), so `fx show` can print the tree and errors can say what is allowed.
 """
 
+import dataclasses
 import difflib
 import math
 import tomllib
+import typing
 from pathlib import Path
 
 import pydantic
@@ -27,47 +29,67 @@ def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_len
                           json_schema_extra={"unit": unit})
 
 
-def rows(model_cls, prefix: str = ""):
-    """(name, default, unit, range, help) for every leaf of a model class, depth first."""
+@dataclasses.dataclass(frozen=True)
+class Leaf:
+    """One leaf parameter of a model: its dotted name, type (int, float, str, bool), default, unit,
+    help, numeric range (low/high, each open or closed, None = unbounded) and, for Literal types,
+    the allowed choices (is_list: a list of them, at least min_length long)."""
+
+    name: str
+    kind: type
+    default: object
+    unit: str
+    help: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple = ()
+    is_list: bool = False
+    min_length: int | None = None
+
+    @property
+    def span(self) -> str:
+        """The allowed values in words: "[1, 5000]", "(0.05, 10.0]", "one of a, b", "a list from a, b"."""
+        if self.choices:
+            return f"{'a list from' if self.is_list else 'one of'} {', '.join(map(str, self.choices))}"
+        if self.low is None and self.high is None:
+            return ""
+        left = f"{'(' if self.low_open or self.low is None else '['}{'-inf' if self.low is None else self.low}"
+        right = f"{'inf' if self.high is None else self.high}{')' if self.high_open or self.high is None else ']'}"
+        return f"{left}, {right}"
+
+
+def leaves(model_cls, prefix: str = "") -> list:
+    """Every leaf of a model class as a Leaf, depth first."""
     out = []
     for name, info in model_cls.model_fields.items():
         key = f"{prefix}{name}"
         annotation = info.annotation
         if isinstance(annotation, type) and issubclass(annotation, Params):
-            out += rows(annotation, key + ".")
+            out += leaves(annotation, key + ".")
             continue
-        extra = info.json_schema_extra or {}
-        low = high = None
+        bounds = {}
         for meta in info.metadata:
-            for attr in ("ge", "gt"):
+            for attr in ("ge", "gt", "le", "lt", "min_length"):
                 if getattr(meta, attr, None) is not None:
-                    low = (attr, getattr(meta, attr))
-            for attr in ("le", "lt"):
-                if getattr(meta, attr, None) is not None:
-                    high = (attr, getattr(meta, attr))
-        span = ""
-        choices = _choices(annotation)
-        if choices:
-            span = choices[0] if choices[0].startswith("a list") else "one of " + ", ".join(choices)
-        elif low or high:
-            left = f"{'[' if low and low[0] == 'ge' else '('}{low[1] if low else '-inf'}"
-            right = f"{high[1] if high else 'inf'}{']' if high and high[0] == 'le' else ')'}"
-            span = f"{left}, {right}"
-        out.append((key, info.default, extra.get("unit", ""), span, info.description or ""))
+                    bounds[attr] = getattr(meta, attr)
+        args = typing.get_args(annotation)
+        is_list = typing.get_origin(annotation) is list
+        literal = args[0] if is_list and args else annotation
+        choices = typing.get_args(literal) if typing.get_origin(literal) is typing.Literal else ()
+        kind = type(choices[0]) if choices else annotation
+        out.append(Leaf(
+            name=key, kind=kind, default=info.default, unit=(info.json_schema_extra or {}).get("unit", ""),
+            help=info.description or "", low=bounds.get("ge", bounds.get("gt")), high=bounds.get("le", bounds.get("lt")),
+            low_open="gt" in bounds, high_open="lt" in bounds, choices=choices, is_list=is_list,
+            min_length=bounds.get("min_length")))
     return out
 
 
-def _choices(annotation) -> list:
-    """The allowed values of a Literal (or a list of Literal) annotation, else []."""
-    import typing
-
-    args = typing.get_args(annotation)
-    if typing.get_origin(annotation) is typing.Literal:
-        return [str(a) for a in args]
-    if typing.get_origin(annotation) is list and args:
-        inner = _choices(args[0])
-        return [f"a list from {', '.join(inner)}"] if inner else []
-    return []
+def rows(model_cls):
+    """(name, default, unit, range, help) for every leaf of a model class, depth first."""
+    return [(leaf.name, leaf.default, leaf.unit, leaf.span, leaf.help) for leaf in leaves(model_cls)]
 
 
 def _leaf_names(model_cls):
@@ -102,11 +124,12 @@ def _merge(base: dict, extra: dict) -> dict:
     return out
 
 
-def _flatten(tree: dict, prefix: str = "") -> dict:
+def flatten(tree: dict, prefix: str = "") -> dict:
+    """{"burst": {"count": 3}} -> {"burst.count": 3}."""
     out = {}
     for key, value in tree.items():
         if isinstance(value, dict):
-            out.update(_flatten(value, f"{prefix}{key}."))
+            out.update(flatten(value, f"{prefix}{key}."))
         else:
             out[f"{prefix}{key}"] = value
     return out
@@ -129,7 +152,7 @@ def load_toml(path) -> dict:
 
 def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     """The model from defaults <- a TOML tree <- overrides (dict of dotted keys) <- --set strings."""
-    flat = dict(_flatten(toml or {}))
+    flat = dict(flatten(toml or {}))
     for key, value in (overrides or {}).items():
         flat[key] = value
     for item in sets:
@@ -157,4 +180,4 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
 
 def as_flat_dict(params) -> dict:
     """Every leaf of a model instance by dotted name (for metadata and caching)."""
-    return _flatten(params.model_dump())
+    return flatten(params.model_dump())

@@ -330,7 +330,7 @@ class Simulation:
             return
         fields = " and ".join(name for bit, name in _FIELD_BITS.items() if key % 8 & bit)
         raise NumericalError(
-            f"frame {self.steps_done}: particle id {key // 8} got a non-finite {fields} "
+            f"frame {self.steps_done}: particle id {key // 8} of pool {self.particles.name!r} got a non-finite {fields} "
             f"({count} particles in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
             f"substeps={self.substeps}; those particles keep their last finite values. "
             f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"

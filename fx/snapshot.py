@@ -160,20 +160,11 @@ def _parameter_hint(theirs, ours) -> str:
     """"(parameters that differ: a=1 there, 2 here; ...)" for two nested parameter dicts."""
     if not theirs or not ours:
         return ""
+    from fx.params import flatten
+
     a, b = flatten(theirs), flatten(ours)
     differ = [f"{key}={a.get(key)!r} there, {b.get(key)!r} here" for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
     return f" (parameters that differ: {'; '.join(differ[:4])}{' ...' if len(differ) > 4 else ''})" if differ else ""
-
-
-def flatten(tree: dict, prefix: str = "") -> dict:
-    """{"burst": {"count": 3}} -> {"burst.count": 3}."""
-    out = {}
-    for key, value in tree.items():
-        if isinstance(value, dict):
-            out.update(flatten(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
 
 
 def _version() -> str:

@@ -20,7 +20,7 @@ and the optional columns a scene asks for (allocated only then): see OPTIONAL_CO
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import memory, validate
 from fx.errors import CapacityError, ParameterError
 from fx.runtime import ensure_init
 
@@ -40,6 +40,14 @@ MAX_CAPACITY = 2**31 - 1
 # pool costs ~100 us a launch here, more than several thousand particle updates (measured: 124 us
 # parallel vs 20 us serial for 51 particles). Results are identical either way (no float atomics).
 SERIAL_BELOW = 8192
+
+
+def bytes_per_particle(columns=(), precision: str = "f32") -> int:
+    """An estimate of the memory one particle slot takes: its fields, and as much again for the
+    integrators' stage buffers, neighbour tables and the host copies taken while emitting."""
+    real = 8 if precision == "f64" else 4
+    floats = 3 + 3 + 4 + sum(OPTIONAL_COLUMNS[name][0] for name in columns)  # pos, vel, mass, inv_mass, age, life
+    return 2 * (floats * real + 1 + 8)  # + alive (u8) and id (i64)
 
 
 @ti.kernel
@@ -68,6 +76,8 @@ class Particles:
         if capacity > MAX_CAPACITY:
             raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
         columns = validate.names("columns", columns, tuple(OPTIONAL_COLUMNS))
+        memory.reserve(capacity * bytes_per_particle(columns, runtime.precision),
+                       f"a pool of {capacity:,} particles ({name!r})", "use a smaller capacity (fewer particles)")
         self.capacity = capacity
         self.serial = capacity < SERIAL_BELOW
         self.columns = columns

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from fx import validate
+from fx import memory, validate
 from fx.errors import ParameterError
 from render import writers
 from render.raster import Raster
@@ -80,6 +80,15 @@ def _progress(total: int, label: str):
     return progress
 
 
+def check_memory(frames: int, size) -> None:
+    """CapacityError up front when the frames animate() keeps for encoding would not fit in
+    memory: frames x width x height x 3 bytes, plus the renderer's float buffers."""
+    width, height = size
+    frame_bytes = frames * width * height * 3
+    buffers = width * height * 4 * 3 * 4  # HDR image, bloom levels and scratch, float32 RGB
+    memory.check(frame_bytes + buffers, f"{frames} frames of {width}x{height}", "render fewer frames or a smaller size")
+
+
 def animate(scene, frames: int, out, size=(512, 512), fps=None) -> dict:
     """Simulate and render `frames` frames of scene into `out` (.gif, .mp4, .webp, or .png frames).
 
@@ -91,6 +100,7 @@ def animate(scene, frames: int, out, size=(512, 512), fps=None) -> dict:
     if abs(fps - scene.fps) > 1e-9:
         raise ParameterError(f"fps={fps:g} differs from the scene's {scene.fps:g}; build the scene at that fps")
     writers.check_output(out)
+    check_memory(frames, size)
     width, height = size
     renderer = Renderer(width, height)
     timings = {"simulate": 0.0, "render": 0.0, "encode": 0.0}

@@ -7,6 +7,7 @@ a multiple of 10 ms, at least 20 ms (browsers play shorter delays as ~100 ms); G
 MP4 needs the `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
 """
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -60,11 +61,12 @@ def write(path, frames, fps: float) -> list[Path]:
     frames = np.asarray(frames, dtype=np.uint8)
     path = Path(path)
     if kind == "png":
-        written = []
-        for frame, target in zip(frames, sequence_paths(path, len(frames))):
-            with atomic(target) as tmp:
-                iio.imwrite(tmp, frame)
-            written.append(target)
+        written = sequence_paths(path, len(frames))
+        # every frame goes to its temporary first; only when all are complete are they renamed,
+        # so an interrupted sequence leaves the old one whole
+        with contextlib.ExitStack() as stack:
+            for frame, target in zip(frames, written):
+                iio.imwrite(stack.enter_context(atomic(target)), frame)
         if len(frames) > 1:  # a longer earlier render of the same sequence must not leave stale frames
             for old in path.parent.glob(f"{path.stem}_[0-9][0-9][0-9][0-9]{path.suffix}"):
                 if int(old.stem.rsplit("_", 1)[1]) >= len(frames):

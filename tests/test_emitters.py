@@ -97,6 +97,15 @@ def test_a_full_pool_drops_new_particles_and_counts_them():
     assert p.count == 10 and emitter.spawned == 10 and emitter.dropped == 90
 
 
+def test_a_nearly_full_pool_keeps_the_first_of_per_particle_origins():
+    p = fx.Particles(capacity=5)
+    emitter = Emitter(p, key=1, life=(10.0, 10.0))
+    origins = np.arange(24.0).reshape(8, 3)
+    ids = emitter.spawn(8, origin=origins, velocity=origins * 0, since=np.zeros(8))
+    assert len(ids) == 5 and emitter.dropped == 3
+    np.testing.assert_array_equal(p.state()["pos"], origins[:5])
+
+
 def test_ball_positions_are_uniform_in_volume():
     pos = sample_shape("ball", (0, 0, 0), 2.0, None, None, seed=3, index=np.arange(N))
     r = np.linalg.norm(pos, axis=1)

@@ -1,0 +1,115 @@
+"""Faults and nothing lost: Ctrl-C and SIGTERM mid-render, memory refused up front, interrupted
+PNG sequences, unreadable inputs, MP4 without its extra, a full pool reported once."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import fx
+from fx import memory
+from fx.errors import CapacityError, OutputError
+from render import writers
+
+FX = [sys.executable, "-m", "fx"]
+
+
+def fx_cmd(*args, cwd):
+    return subprocess.run([*FX, *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=dict(os.environ, CI="1"))
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_path, signum, code):
+    (tmp_path / "show.gif").write_bytes(b"the user's old render")
+    # long enough to be still simulating when the signal comes (about 1 ms a frame at 32x24)
+    process = subprocess.Popen([*FX, "render", "rain", "--frames", "100000", "--size", "32x24", "-o", "show.gif"],
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=dict(os.environ, CI="1"))
+    time.sleep(8.0)  # start-up (imports, fx.init, build) is over: the frames are being made
+    assert process.poll() is None, process.communicate()
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == code, stderr
+    assert stderr.strip().splitlines() == [f"fx: {'interrupted' if code == 130 else 'terminated'}; nothing was written"]
+    assert (tmp_path / "show.gif").read_bytes() == b"the user's old render"
+    assert [p.name for p in tmp_path.iterdir()] == ["show.gif"]
+
+
+def test_an_interrupted_png_sequence_leaves_the_old_one_whole(tmp_path, monkeypatch):
+    import imageio.v3 as iio
+
+    target = tmp_path / "f.png"
+    old = writers.write(target, np.zeros((4, 8, 8, 3), np.uint8), 30)
+    before = {p.name: p.read_bytes() for p in old}
+    real_write, calls = iio.imwrite, []
+
+    def write_then_stop(path, image, **kwargs):
+        calls.append(path)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real_write(path, image, **kwargs)
+
+    monkeypatch.setattr(iio, "imwrite", write_then_stop)
+    with pytest.raises(KeyboardInterrupt):
+        writers.write(target, np.full((6, 8, 8, 3), 200, np.uint8), 30)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_memory_that_is_not_there_is_refused_up_front_with_the_estimate(tmp_path, monkeypatch):
+    result = fx_cmd("render", "fireworks", "--frames", "100000", "--size", "4096x4096", "-o", "x.gif", cwd=tmp_path)
+    assert result.returncode == 2
+    assert "100000 frames of 4096x4096 would need about 5.03 TB of memory, but" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setattr(memory, "available", lambda: 50e6)  # a 50 MB machine
+    with pytest.raises(CapacityError, match=r"a pool of 1,000,000 particles \('big'\) would need about 98 MB of "
+                                            r"memory, but 50 MB is available; use a smaller capacity"):
+        fx.Particles(1_000_000, name="big")
+
+
+def test_unreadable_or_invalid_parameter_files_name_the_file_and_line(tmp_path):
+    (tmp_path / "bad.toml").write_text("[burst]\ncount = 400\npalette = gold\n")
+    result = fx_cmd("render", "fireworks", "--params", "bad.toml", cwd=tmp_path)
+    assert result.returncode == 2 and "parameter file 'bad.toml' is not valid TOML" in result.stderr
+    assert "line 3" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    (tmp_path / "folder.toml").mkdir()
+    result = fx_cmd("render", "fireworks", "--params", "folder.toml", cwd=tmp_path)
+    assert result.returncode == 2 and "parameter file 'folder.toml' cannot be read" in result.stderr
+    (tmp_path / "wrong.toml").write_text("[burst]\ncount = 'many'\n")
+    result = fx_cmd("render", "fireworks", "--params", "wrong.toml", cwd=tmp_path)
+    assert result.returncode == 2 and "burst.count='many'" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "folder.toml", "wrong.toml"]
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write into any folder")
+def test_an_unwritable_output_folder_is_refused(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    with pytest.raises(OutputError, match="is not writable"):
+        writers.check_output(locked / "x.gif")
+
+
+def test_an_output_folder_that_is_a_file_or_missing_is_refused(tmp_path):
+    (tmp_path / "file").write_text("")
+    for path in (tmp_path / "file" / "x.gif", tmp_path / "missing" / "x.gif"):
+        with pytest.raises(OutputError, match="does not exist"):
+            writers.check_output(path)
+
+
+def test_mp4_without_its_extra_says_how_to_get_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import fails as if not installed
+    with pytest.raises(OutputError, match=r"MP4 output needs the mp4 extra: pip install 'fx\[mp4\]'"):
+        writers.check_output("out/x.mp4")
+
+
+def test_a_full_pool_is_reported_once_per_run(tmp_path):
+    # 8 rockets every 0.06 s that burn 5 s trail ~40,000 sparks: far beyond the trail pool's 4,000
+    result = fx_cmd("render", "fireworks", "--set", "launch.count=8", "--set", "launch.interval=0.06",
+                    "--set", "launch.fuse=5", "--set", "launch.salvos=100", "--frames", "40", "--size", "32x24", "-o", "f.gif", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    notes = [line for line in result.stderr.splitlines() if "not spawned" in line]
+    assert len(notes) == 1 and notes[0].startswith("fx: note: ") and "because a pool was full" in notes[0]
+    assert int(notes[0].split()[2]) > 1000
