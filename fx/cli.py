@@ -15,6 +15,8 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but its errors are one line and exit code 2 like every other fx error."""
 
     def error(self, message):
+        if message.endswith("expected one argument"):  # e.g. --size -64x48: argparse took the value for an option
+            message += "; write a value that starts with '-' as --option=value"
         print(f"fx: error: {message}", file=sys.stderr)
         raise SystemExit(2)
 

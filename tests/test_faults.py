@@ -64,7 +64,8 @@ def test_memory_that_is_not_there_is_refused_up_front_with_the_estimate(tmp_path
     assert result.returncode == 2
     assert "100000 frames of 4096x4096 would need about 5.03 TB of memory, but" in result.stderr
     assert list(tmp_path.iterdir()) == []
-    monkeypatch.setattr(memory, "available", lambda: 50e6)  # a 50 MB machine
+    monkeypatch.setattr(memory, "available", lambda: 50e6)  # a 50 MB machine, on which nothing was allocated yet
+    monkeypatch.setattr(memory, "_reserved", 0)
     with pytest.raises(CapacityError, match=r"a pool of 1,000,000 particles \('big'\) would need about 98 MB of "
                                             r"memory, but 50 MB is available; use a smaller capacity"):
         fx.Particles(1_000_000, name="big")

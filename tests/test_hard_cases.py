@@ -501,7 +501,7 @@ def test_t11_injected_nan_is_caught_by_the_sentinel():
     snap = sim.snapshot()
     snap.pools["particles"].columns["vel"][2, 1] = np.nan  # add() refuses NaN; a stored state can hold one
     sim.restore(snap)
-    with pytest.raises(fx.NumericalError, match=r"frame 3: particle id 1 got a non-finite pos and vel"):
+    with pytest.raises(fx.NumericalError, match=r"frame 3: particle id 1 of pool 'particles' got a non-finite pos and vel"):
         sim.step()
     state = sim.state()
     # the particle that went bad keeps its last finite values; the injected one never was finite

@@ -72,6 +72,27 @@ def test_any_valid_parameters_simulate_and_render_without_nan(name):
     simulate()
 
 
+def top_of_every_range(name):
+    """Every leaf at the top of its range (the longest list of choices, the last choice)."""
+    tree = {}
+    for leaf in leaves(effects.model(name)):
+        if leaf.choices:
+            tree[leaf.name] = list(leaf.choices) if leaf.is_list else leaf.choices[-1]
+        else:
+            tree[leaf.name] = leaf.kind(leaf.high - (1e-3 if leaf.high_open else 0))
+    return tree
+
+
+# hair at the top (20,000 strands of 128 nodes, 2.56 million particles with springs) works too, but
+# its pre-roll takes about 2 minutes here (measured 123 s), too long for the suite
+@pytest.mark.parametrize("name", [n for n in effects.names() if n != "hair"])
+def test_the_top_of_every_range_at_once_simulates(name):
+    scene = effects.build(name, top_of_every_range(name), seed=2)
+    for _ in range(FRAMES):
+        scene.advance()
+    assert sum(sim.particles.count for sim in scene.simulations) > 0
+
+
 @pytest.mark.parametrize("name", effects.names())
 def test_any_invalid_value_raises_the_parameter_error(name):
     model_leaves = leaves(effects.model(name))
