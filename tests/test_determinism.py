@@ -11,22 +11,29 @@ from regression_cases import CASES, SEED
 SCRIPT = Path(__file__).with_name("determinism_run.py")
 
 
-def digest(threads: int, *preset) -> str:
-    result = subprocess.run([sys.executable, str(SCRIPT), str(threads), *map(str, preset)], capture_output=True,
-                            text=True, timeout=300, cwd=SCRIPT.parent)
-    assert result.returncode == 0, result.stderr
-    return result.stdout.strip()
+def start(threads: int, *seeds) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, str(SCRIPT), str(threads), *map(str, seeds)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=SCRIPT.parent)
+
+
+def digests(*processes) -> list:
+    """Each process's output lines (they run side by side: each has its own Taichi runtime)."""
+    out = []
+    for process in processes:
+        stdout, stderr = process.communicate(timeout=300)
+        assert process.returncode == 0, stderr
+        out.append(stdout.strip().splitlines())
+    return out
 
 
 def test_state_is_bit_identical_across_runs_and_thread_counts():
-    one, two, two_again = digest(1), digest(2), digest(2)
+    (one,), (two,), (two_again,) = digests(start(1), start(2), start(2))
     assert len(one) == 64
     assert one == two == two_again
 
 
 def test_presets_are_bit_identical_across_thread_counts_and_differ_by_seed():
-    one = digest(1, SEED).splitlines()
-    both = digest(2, SEED, SEED + 1).splitlines()
+    one, both = digests(start(1, SEED), start(2, SEED, SEED + 1))
     two, other = both[: len(CASES)], both[len(CASES):]
     assert len(one) == len(CASES)
     assert one == two

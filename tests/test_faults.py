@@ -22,21 +22,27 @@ def fx_cmd(*args, cwd):
     return subprocess.run([*FX, *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=dict(os.environ, CI="1"))
 
 
-@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
-def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_path, signum, code):
-    (tmp_path / "show.gif").write_bytes(b"the user's old render")
-    # long enough to be still simulating when the signal comes (about 1 ms a frame at 32x24)
-    process = subprocess.Popen([*FX, "render", "rain", "--frames", "100000", "--size", "32x24", "-o", "show.gif"],
-                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               env=dict(os.environ, CI="1"))
-    time.sleep(8.0)  # start-up (imports, fx.init, build) is over: the frames are being made
-    assert process.poll() is None, process.communicate()
-    process.send_signal(signum)
-    _, stderr = process.communicate(timeout=120)
-    assert process.returncode == code, stderr
-    assert stderr.strip().splitlines() == [f"fx: {'interrupted' if code == 130 else 'terminated'}; nothing was written"]
-    assert (tmp_path / "show.gif").read_bytes() == b"the user's old render"
-    assert [p.name for p in tmp_path.iterdir()] == ["show.gif"]
+def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_path):
+    runs = {}
+    for signum in (signal.SIGINT, signal.SIGTERM):  # side by side, each in its own folder
+        folder = tmp_path / signum.name
+        folder.mkdir()
+        (folder / "show.gif").write_bytes(b"the user's old render")
+        # long enough to be still simulating when the signal comes (about 1 ms a frame at 32x24)
+        runs[signum] = (folder, subprocess.Popen(
+            [*FX, "render", "rain", "--frames", "100000", "--size", "32x24", "-o", "show.gif"], cwd=folder,
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, CI="1")))
+    time.sleep(10.0)  # start-up (imports, fx.init, build) is over: the frames are being made
+    for signum, (folder, process) in runs.items():
+        assert process.poll() is None, process.communicate()
+        process.send_signal(signum)
+    for signum, (folder, process) in runs.items():
+        _, stderr = process.communicate(timeout=120)
+        code, word = (130, "interrupted") if signum == signal.SIGINT else (143, "terminated")
+        assert process.returncode == code, stderr
+        assert stderr.strip().splitlines() == [f"fx: {word}; nothing was written"]
+        assert (folder / "show.gif").read_bytes() == b"the user's old render"
+        assert [p.name for p in folder.iterdir()] == ["show.gif"]
 
 
 def test_an_interrupted_png_sequence_leaves_the_old_one_whole(tmp_path, monkeypatch):

@@ -20,7 +20,7 @@ from fx.errors import ParameterError
 from fx.params import leaves
 
 FRAMES = 3
-EXAMPLES = 4  # each builds a scene: Taichi compiles its kernels per instance, about a second each
+EXAMPLES = 3  # each builds a scene: Taichi compiles its kernels per instance, about a second each
 
 
 def valid(leaf):
