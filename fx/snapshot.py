@@ -124,6 +124,10 @@ def check_fits(snap: Snapshot, simulations, pools, meta=None) -> None:
             problems.append(f"pool {name!r} has columns {list(state.optional)} there, {list(pool.columns)} here")
     if len(snap.simulations) != len(simulations):
         problems.append(f"it has {len(snap.simulations)} simulations, this one has {len(simulations)}")
+    dt = snap.meta.get("dt")
+    if simulations and dt is not None and abs(dt - simulations[0].dt) > 1e-12 * dt:
+        problems.append(f"it steps dt={dt:.6g} s (fps {1 / dt:.4g}), this one dt={simulations[0].dt:.6g} s "
+                        f"(fps {1 / simulations[0].dt:.4g})")
     if problems:
         hint = _parameter_hint(snap.meta.get("parameters"), meta.get("parameters"))
         raise ParameterError("the snapshot does not fit: " + "; ".join(problems) + hint)

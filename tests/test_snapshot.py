@@ -73,6 +73,8 @@ def test_restoring_into_a_scene_it_does_not_fit_says_what_differs():
     bigger = effects.build("fireworks", {"burst.count": 80}, seed=1)
     with pytest.raises(ParameterError, match=r"pool 'sparks' has capacity 784 there, 1024 here.*burst\.count=60 there, 80 here"):
         bigger.restore(small)
+    with pytest.raises(ParameterError, match=r"it steps dt=0.0333333 s \(fps 30\), this one dt=0.0166667 s \(fps 60\)"):
+        effects.build("rain", {"drops.rate": 200.0}, seed=1, fps=60).restore(rain)
     plain = fx.Simulation(fx.Particles(8), dt=0.1).snapshot()
     coloured = fx.Simulation(fx.Particles(8, columns=["color"]), dt=0.1)
     with pytest.raises(ParameterError, match=r"columns \[\] there, \['color'\] here"):
