@@ -36,7 +36,7 @@ class SplashParams(Params):
 
 class RainLookParams(Params):
     exposure: float = field(1.0, "exposure multiplier", "", gt=0.0, le=20.0)
-    energy: float = field(0.9, "light per drop", "", ge=0.0, le=100.0)
+    energy: float = field(1.4, "light per drop", "", ge=0.0, le=100.0)
 
 
 class RainParams(Params):
@@ -50,6 +50,7 @@ class RainParams(Params):
 
 DEFAULT_FRAMES = 90
 HEIGHT = 12.0  # m: drops are born this high, already at their terminal speed
+FALLOFF = 7.0  # m from the camera: beyond it drops and splashes dim as (FALLOFF / depth)^2
 
 
 def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
@@ -89,8 +90,9 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
         drop_emitter.emit(scene.time - dt, dt, velocity=(w.speed, 0.0, 0.0))
 
     layers = [
-        render.Layer(drops, "streaks", color="column", energy=params.look.energy, size=0.008, shutter=1.0),
-        render.Layer(splashes, "points", color="column", energy=0.5 * params.look.energy, size=0.01),
+        # lit, not glowing: the far drops and splashes send less light (no bright band at the horizon)
+        render.Layer(drops, "streaks", color="column", energy=params.look.energy, size=0.008, shutter=1.0, falloff=FALLOFF),
+        render.Layer(splashes, "points", color="column", energy=0.5 * params.look.energy, size=0.01, falloff=FALLOFF),
     ]
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
     look = render.Look(background=((0.035, 0.04, 0.055), (0.008, 0.01, 0.018)), bloom=0.25,

@@ -54,7 +54,7 @@ class Renderer:
         use_color, use_size = layer.color == "column", layer.size == "column"
         if layer.kind in ("points", "streaks"):
             raster.points(p, cam, color, layer.energy * scale, size, layer.shutter / fps, use_color, use_size,
-                          layer.kind == "streaks", layer.filter == "nearest")
+                          layer.kind == "streaks", layer.filter == "nearest", layer.falloff)
         elif layer.kind == "strands":
             raster.strands(p, cam, np.asarray(layer.root, np.float32), np.asarray(layer.tip, np.float32),
                            layer.energy, layer.width, layer.nodes, p.capacity // layer.nodes)

@@ -50,7 +50,7 @@ def run(repeats: int = 7) -> list[str]:
     focal = CAMERA.focal(SIZE) / 5.0  # px per m at the particles' depth
 
     def splat(radius_px, nearest=False):
-        return lambda: raster.points(p, cam, white, 1.0, radius_px / focal, 0.0, False, False, False, nearest)
+        return lambda: raster.points(p, cam, white, 1.0, radius_px / focal, 0.0, False, False, False, nearest, 0.0)
 
     rows = [
         ("points, nearest pixel", n, _timed(splat(0.5, nearest=True), repeats)),
@@ -86,7 +86,7 @@ def run(repeats: int = 7) -> list[str]:
 
     streaks = _pool(100_000, seed=1, speed=6.0)  # ~10 m/s: ~15 px over half a 30 fps frame
     rows.append(("streaks (~15 px long)", 100_000, _timed(
-        lambda: raster.points(streaks, cam, white, 1.0, 0.5 / focal, 0.5 / 30, False, False, True, False), repeats)))
+        lambda: raster.points(streaks, cam, white, 1.0, 0.5 / focal, 0.5 / 30, False, False, True, False, 0.0), repeats)))
 
     strands, nodes = 2000, 32
     rng = np.random.default_rng(2)

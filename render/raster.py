@@ -109,12 +109,14 @@ class Raster:
     @ti.kernel
     def points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
                size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
-               streak: ti.template(), nearest: ti.template()):
+               streak: ti.template(), nearest: ti.template(), falloff: float):
         """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
 
         energy: per particle, times its colour (the `color` column if use_color, else `color`);
         size: world radius in m (the `size` column if use_size); nearest: all energy into the one
-        pixel under the point (the cheapest splat; it shimmers as points cross pixel edges).
+        pixel under the point (the cheapest splat; it shimmers as points cross pixel edges);
+        falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a lit (not
+        glowing) object sends to the camera (0: no falloff).
         """
         for k in p.alive:
             if p.alive[k]:
@@ -123,6 +125,8 @@ class Raster:
                 if z >= cam[16]:
                     c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
                     e = energy * c
+                    if falloff > 0.0 and z > falloff:
+                        e *= (falloff / z) ** 2
                     if ti.static(streak):
                         qx, qy, qz, qppu = camera_project(cam, x - p.vel[k] * shutter)
                         if qz < cam[16]:

@@ -28,6 +28,8 @@ class Layer:
     particles per strand (strands are consecutive slots). root, tip: strand colours.
     half_size: (w/2, h/2) of a quad in m. light: direction towards the light (quads).
     ambient: unlit fraction of a quad's shade. alpha: peak opacity of a translucent sprite.
+    falloff: m, points and streaks farther than this from the camera dim as (falloff / depth)^2,
+    as lit objects do (rain, splashes); 0 keeps every particle's light (glowing sparks).
     """
 
     particles: object
@@ -45,6 +47,7 @@ class Layer:
     ambient: float = 0.25
     alpha: float = 0.5
     filter: str = "smooth"
+    falloff: float = 0.0
 
     def __post_init__(self):
         validate.choice("kind", self.kind, KINDS)
@@ -65,6 +68,7 @@ class Layer:
             self.size = validate.scalar("size", self.size, low=0.0)
         validate.scalar("energy", self.energy, low=0.0)
         validate.scalar("shutter", self.shutter, low=0.0, high=1.0)
+        validate.scalar("falloff", self.falloff, low=0.0)
         validate.integer("nodes", self.nodes, low=2)
         if self.kind == "strands" and self.particles.capacity % self.nodes:
             raise ParameterError(f"nodes={self.nodes} does not divide the pool's capacity {self.particles.capacity}")

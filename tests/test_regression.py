@@ -7,6 +7,7 @@ first). The cases and their tolerances (and why they are what they are) are in r
 
 import io
 
+import numpy as np
 import pytest
 from PIL import Image
 
@@ -18,7 +19,7 @@ GOLDEN_SIZE = (128, 96)
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_preset_snapshots_match_their_references(name, fx_regression, image_regression):
+def test_preset_snapshots_match_their_references(name, fx_regression, image_regression, ndarrays_regression):
     params, frames = CASES[name]
     scene = effects.build(name, params, seed=SEED)
     pools = list(scene.pools())
@@ -37,7 +38,12 @@ def test_preset_snapshots_match_their_references(name, fx_regression, image_regr
     image = render.Renderer(*GOLDEN_SIZE).render(scene)
     buffer = io.BytesIO()
     Image.fromarray(image).save(buffer, format="PNG")
-    # float atomics in the rasterizer sum in thread order: a little difference is allowed
+    # The PNG is for eyes: image_regression judges only the mean difference, weak on sparse frames (a
+    # stale PNG can still pass: delete it and rerun to see the look anew). The frame itself must match
+    # every pixel within 3 of 255 levels: float atomics in the rasterizer sum in thread order, so the
+    # last bits of a pixel may differ, never more.
     check(image_regression.check, buffer.getvalue(), basename=f"{name}_frame{max(frames)}", diff_threshold=0.5)
+    check(ndarrays_regression.check, {"rgb": image.astype(np.int16)}, basename=f"{name}_frame{max(frames)}_rgb",
+          default_tolerance={"atol": 3, "rtol": 0})
     if failures:
         raise failures[0]

@@ -57,6 +57,16 @@ def test_a_streak_and_a_point_of_the_same_energy_have_the_same_total():
     assert lit.sum() > 10  # a 7 px streak, where the dot lights 4 pixels
 
 
+def test_falloff_dims_points_beyond_its_distance_by_the_inverse_square():
+    # the camera is at z = 5 looking down -z: depths 3 (inside the falloff of 4 m) and 8 (beyond it)
+    near, far = pool([[0.0, 0.0, 2.0]]), pool([[0.0, 0.0, -3.0]])
+    energies = [drawn_energy(scene_of(p, [render.Layer(p, "points", energy=1.0, size=0.01, falloff=4.0)]))[0]
+                for p in (near, far)]
+    unlit = drawn_energy(scene_of(far, [render.Layer(far, "points", energy=1.0, size=0.01)]))[0]
+    assert energies[0] == pytest.approx(unlit, rel=1e-6)
+    assert energies[1] == pytest.approx(unlit * (4.0 / 8.0) ** 2, rel=1e-5)
+
+
 def test_strands_add_radiance_times_length_times_width():
     nodes = 6
     pos = np.stack([np.linspace(-1.5, 1.2, nodes), 0.4 * np.sin(np.linspace(0, 3, nodes)), np.zeros(nodes)], axis=1)
