@@ -1,5 +1,7 @@
 """Small helpers shared by the presets."""
 
+from fx.integrators import INTEGRATORS
+
 
 def fresh(integrator):
     """A new integrator of the same kind (multi-stage integrators hold per-simulation buffers,
@@ -9,3 +11,24 @@ def fresh(integrator):
 
 def _settings(integrator) -> dict:
     return {"iterations": integrator.iterations} if hasattr(integrator, "iterations") else {}
+
+
+def choice(integrator, default: str, substeps="auto") -> dict:
+    """integrator= and substeps= for a preset's Simulation: a fresh copy of the caller's integrator
+    with automatic substeps, or the preset's own choice (its INTEGRATOR and SUBSTEPS, which
+    `fx bench` checks are the cheapest that meet its TOLERANCE_M at its frame rate)."""
+    if integrator is None:
+        return {"integrator": INTEGRATORS[default](), "substeps": substeps}
+    return {"integrator": fresh(integrator), "substeps": "auto"}
+
+
+def simulation(particles, forces, dt, integrator, default: str, substeps="auto", **options):
+    """A preset's Simulation with choice(): where the preset's own SUBSTEPS is a count, it is
+    raised to the automatic (stability) count if the parameters make the scene stiffer than the
+    defaults it was chosen for, so a preset never runs beyond its stability bound."""
+    import fx
+
+    sim = fx.Simulation(particles, forces=forces, dt=dt, **choice(integrator, default, "auto"), **options)
+    if integrator is None and substeps != "auto":
+        sim.auto_substeps, sim.substeps = False, max(int(substeps), sim.substeps)
+    return sim

@@ -15,6 +15,7 @@ import render
 from fx.emitters import Burst, Emitter
 from fx.params import Params, field
 from fx.rng import uniform_np
+from effects._common import simulation as _simulation
 
 PALETTE = ((0.9, 0.08, 0.1), (1.0, 0.75, 0.05), (0.1, 0.35, 0.95), (0.1, 0.75, 0.3), (0.95, 0.3, 0.65),
            (0.95, 0.95, 0.95), (0.55, 0.15, 0.8))
@@ -46,6 +47,11 @@ class ConfettiParams(Params):
 
 DEFAULT_FRAMES = 150
 FLOOR_HEIGHT = 0.0
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# flake at a frame time (0.25 px at the default camera, 1.6 cm a pixel); INTEGRATOR and SUBSTEPS
+# are the cheapest choice that meets it, and the test suite checks they still are.
+TOLERANCE_M = 0.004
+INTEGRATOR, SUBSTEPS = "symplectic_euler", 48
 
 
 @ti.data_oriented
@@ -73,8 +79,8 @@ def build(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integrator=N
     floor = fx.PlaneWall(point=(0.0, FLOOR_HEIGHT, 0.0), normal=(0, 1, 0), stiffness=40.0 * f.mass / 2e-4,
                          damping=2.0 * (40.0 * f.mass / 2e-4 * f.mass) ** 0.5, friction=20.0 * f.mass)
     rotation = fx.Rotation(inertia, [fx.AngularDrag(0.05 * plate_i), GroundSpinDamping(60.0 * plate_i, 0.02)])
-    sim = fx.Simulation(flakes, forces=[fx.Gravity(), fx.PlateDrag(flakes, f.drag_face, f.drag_edge), floor],
-                        integrator=integrator or fx.SymplecticEuler(), dt=dt, rotation=rotation)
+    sim = _simulation(flakes, [fx.Gravity(), fx.PlateDrag(flakes, f.drag_face, f.drag_edge), floor], dt, integrator,
+                      INTEGRATOR, SUBSTEPS, rotation=rotation)
     cannons = []
     for key, (x, direction) in enumerate(((-2.6, (0.42, 1.0, -0.1)), (2.6, (-0.42, 1.0, -0.1))), start=1):
         cannons.append(Emitter(

@@ -1,10 +1,10 @@
 """Dust: motes drifting in a slow curl-noise flow inside a shaft of light.
 
 Each mote is dragged toward a divergence-free curl-noise air velocity, a = k (u(x, t) - v), so
-motes swirl without bunching up; the flow is position dependent, so they use RK4 with automatic
-substeps. Motes fade in and out over their lives and are lit by where they are in the beam:
-brightness exp(-d^2 / (2 w^2)) of their distance d to the beam's axis. They are drawn as soft
-translucent sprites, composited order-independently.
+motes swirl without bunching up; symplectic Euler at two substeps a frame is the cheapest
+integrator that keeps them within TOLERANCE_M of the exact paths (`fx bench`). Motes fade in and
+out over their lives and are lit by where they are in the beam: brightness exp(-d^2 / (2 w^2)) of their distance d to the beam's axis. They are drawn as soft translucent
+sprites, composited order-independently.
 """
 
 import numpy as np
@@ -14,6 +14,7 @@ import fx
 import render
 from fx.emitters import Burst, Emitter, LifeLook
 from fx.params import Params, field
+from effects._common import simulation as _simulation
 
 
 class MoteParams(Params):
@@ -47,6 +48,11 @@ class DustParams(Params):
 DEFAULT_FRAMES = 120
 VOLUME = (6.0, 4.0, 4.0)  # m: the room's air the motes live in, centred at (0, 2, 0)
 BEAM_FROM, BEAM_TO = (-2.2, 4.4, -1.0), (1.4, 0.0, 0.6)  # a shaft from a high window to the floor
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# mote at a frame time (0.12 px at the default camera, 1.6 cm a pixel); INTEGRATOR and SUBSTEPS
+# are the cheapest choice that meets it, and the test suite checks they still are.
+TOLERANCE_M = 0.002
+INTEGRATOR, SUBSTEPS = "symplectic_euler", 2
 
 
 @ti.data_oriented
@@ -77,7 +83,7 @@ def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None)
     m, f, b = params.motes, params.flow, params.beam
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"])
     noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
-    sim = fx.Simulation(motes, forces=[noise, fx.Gravity((0.0, -0.004, 0.0))], integrator=integrator or fx.RK4(), dt=dt)
+    sim = _simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], dt, integrator, INTEGRATOR, SUBSTEPS)
     emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,
                       bursts=[Burst(time=0.0, count=int(0.8 * m.count))], spread=180.0, speed=(0.0, 0.05),
                       life=(0.6 * m.life, 1.4 * m.life), tints=((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7)),

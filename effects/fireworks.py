@@ -16,7 +16,7 @@ import fx
 import render
 from fx.emitters import Burst, DeathWatch, Emitter, LifeLook, cone_directions
 from fx.params import Params, field
-from effects._common import fresh as _fresh
+from effects._common import choice as _choice
 
 PALETTES = {
     "classic": ((3.0, 0.55, 0.15), (0.4, 1.1, 3.0), (2.6, 2.2, 0.6), (2.6, 0.35, 1.8), (0.5, 2.6, 0.9)),
@@ -67,6 +67,11 @@ class FireworksParams(Params):
 
 
 DEFAULT_FRAMES = 120
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# spark at a frame time (0.15 px at the default camera, 0.14 m a pixel); INTEGRATOR and SUBSTEPS
+# are the cheapest choice that meets it, and the test suite checks they still are.
+TOLERANCE_M = 0.02
+INTEGRATOR, SUBSTEPS = "exponential", "auto"
 
 
 def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
@@ -83,7 +88,7 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     def drag(rate):
         return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
 
-    sims = [fx.Simulation(pool, forces=[g, drag(rate)], integrator=_fresh(integrator) or fx.Exponential(), dt=dt)
+    sims = [fx.Simulation(pool, forces=[g, drag(rate)], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))
             for pool, rate in ((rockets, 0.25), (stars, spark.drag), (sparks, spark.drag),
                                (willows, 2.0 * spark.drag + 0.4), (trails, 2.5))]
     palette = PALETTES[burst.palette]

@@ -5,8 +5,8 @@ Each strand is a chain of particles: stretch springs join neighbours, softer ben
 every second node. Roots are pinned (inverse mass 0) and moved kinematically with the head:
 each frame they get the velocity that carries them to the head's new pose, so the integrator
 moves them there exactly. The head is a penalty sphere whose centre follows the sway. The scene
-uses symplectic Euler with automatic substeps, the fastest integrator to a 1e-3 m strand error
-in `python -m fx.bench integrators`.
+uses symplectic Euler at 96 substeps a frame (more if the parameters need them for stability):
+the cheapest choice that meets TOLERANCE_M in `fx bench`.
 """
 
 import math
@@ -19,6 +19,7 @@ import render
 from fx.emitters import cone_directions
 from fx.forces.base import Force, Rates, max_inv_mass
 from fx.params import Params, field
+from effects._common import simulation as _simulation
 
 
 class StrandParams(Params):
@@ -52,6 +53,13 @@ PREROLL = 1.5  # s of simulation before the first frame
 # The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
 # drags draped strands along as the head sways and stretches them (29 % at 4x); at 0.4x they slide.
 COLLIDER_STIFFNESS = 0.4
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# strand node at a frame time (2.5 px at the default camera, 2 mm a pixel: strands sliding over the
+# penalty head converge unevenly, and float32 rounding in the stiff springs alone leaves ~1 mm over
+# 0.5 s); INTEGRATOR and SUBSTEPS are the cheapest choice that meets it, and the test suite checks
+# they still are.
+TOLERANCE_M = 5e-3
+INTEGRATOR, SUBSTEPS = "symplectic_euler", 96
 
 
 @ti.data_oriented
@@ -125,7 +133,7 @@ def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None)
     collider = HeadCollider(head.radius + 0.006, stiffness=COLLIDER_STIFFNESS * st.stiffness, damping=0.5 * st.damping)
     collider.centre[None] = centre0.tolist()
     forces.append(collider)
-    sim = fx.Simulation(hair, forces=forces, integrator=integrator or fx.SymplecticEuler(), dt=dt)
+    sim = _simulation(hair, forces, dt, integrator, INTEGRATOR, SUBSTEPS)
     root_slots = np.arange(n) * nodes
     sim.run(int(round(PREROLL * fps)))  # settle under gravity with the head still: frame 0 shows draped hair
 

@@ -12,7 +12,7 @@ import fx
 import render
 from fx.emitters import Emitter
 from fx.params import Params, field
-from effects._common import fresh as _fresh
+from effects._common import choice as _choice
 
 G = 9.81
 
@@ -50,6 +50,11 @@ class RainParams(Params):
 
 DEFAULT_FRAMES = 90
 HEIGHT = 12.0  # m: drops are born this high, already at their terminal speed
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# drop or droplet at a frame time (0.25 px at the default camera, 4 cm a pixel); INTEGRATOR and
+# SUBSTEPS are the cheapest choice that meets it, and the test suite checks they still are.
+TOLERANCE_M = 0.01
+INTEGRATOR, SUBSTEPS = "exponential", "auto"
 
 
 def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
@@ -61,8 +66,8 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     drops = fx.Particles(capacity, columns=["tint", "color"])
     splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"])
     wind = fx.Wind((w.speed, 0.0, 0.0), rate=rate, gust=w.gust, gust_frequency=w.gust_frequency)
-    sims = [fx.Simulation(drops, forces=[fx.Gravity((0, -G, 0)), wind], integrator=_fresh(integrator) or fx.Exponential(), dt=dt),
-            fx.Simulation(splashes, forces=[fx.Gravity((0, -G, 0))], integrator=_fresh(integrator) or fx.Exponential(), dt=dt)]
+    sims = [fx.Simulation(drops, forces=[fx.Gravity((0, -G, 0)), wind], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS)),
+            fx.Simulation(splashes, forces=[fx.Gravity((0, -G, 0))], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))]
     cool = ((0.55, 0.65, 0.85), (0.45, 0.55, 0.8), (0.7, 0.78, 0.95))
     drop_emitter = Emitter(drops, key=1, seed=seed, rate=d.rate, shape="box",
                            center=(0.0, HEIGHT, -d.area / 2 + 6.0), size=(d.area * 1.3, 0.5, d.area),

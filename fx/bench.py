@@ -206,12 +206,22 @@ def main(argv=None) -> int:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame vs NumPy")
     rendering.add_argument("--repeats", type=int, default=7)
     rendering.add_argument("--threads", type=int, default=None)
+    report = commands.add_parser("report", help="the whole speed-vs-error report (what `fx bench` runs)")
+    report.add_argument("-o", "--out", default="out/bench")
+    report.add_argument("--quick", action="store_true")
+    report.add_argument("--arch", choices=("cpu", "gpu"), default="cpu")
+    report.add_argument("--threads", type=int, default=None)
     args = parser.parse_args(argv)
     for name in ("particles", "steps", "repeats"):
         if getattr(args, name, 1) < 1:
             print(f"fx bench: error: --{name}={getattr(args, name)} is not allowed; use an integer >= 1", file=sys.stderr)
             return 2
     try:
+        if args.command == "report":
+            from fx import bench_report
+
+            bench_report.run(args.out, quick=args.quick, arch=args.arch, threads=args.threads)
+            return 0
         fx.init(threads=args.threads)
         if args.command == "step":
             bench_step(args.particles, args.steps, args.repeats)

@@ -51,9 +51,10 @@ def _parser() -> argparse.ArgumentParser:
                                            "rk4, exponential, xpbd")
     rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif)")
     rend.add_argument("--verbose", action="store_true", help="print the time split: simulate, render, encode")
-    bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
-    bench.add_argument("--particles", type=int, default=1_000_000, help="particle count (default 1e6)")
-    bench.add_argument("--repeats", type=int, default=15, help="timed runs per variant (default 15)")
+    bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
+    bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
+    bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
+    bench.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
     return parser
 
 
@@ -135,9 +136,10 @@ def main(argv=None) -> int:
         if args.command == "render":
             return _render(args)
         if args.command == "bench":
-            from fx import bench
+            from fx import bench_report
 
-            return bench.main(["step", "--particles", str(args.particles), "--repeats", str(args.repeats)])
+            bench_report.run(args.out, quick=args.quick, arch=args.arch)
+            return 0
     except FxError as error:
         print(f"fx: error: {error}", file=sys.stderr)
         return 2

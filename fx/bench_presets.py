@@ -1,0 +1,282 @@
+"""Per preset: the cheapest integrator and substep count that meets the preset's stated accuracy
+at its frame rate ("model only what a scene needs"), and its ms per frame split into simulate,
+render and encode.
+
+Each preset module states TOLERANCE_M (m: the largest position error it accepts for any particle
+at a frame time, about a quarter of a pixel at its default camera and size), and its default
+choice INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability). The search:
+
+1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not depend
+   on how many particles there are) runs WARM frames, emitters and all, so the effect is in full
+   swing, with RK4 at its automatic substeps (not the preset's own choice, which would make the
+   start depend on what is being checked); every simulation's state is saved.
+2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene with
+   that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the chaotic
+   ones), hooks and all.
+3. Its error is the largest distance, over those frames and over the particles alive at the warm
+   state (and still alive in both runs), to the same particles in the reference run: RK4 at
+   REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is reported).
+   Particles spawned after the warm state are left out: when they appear can depend on the step
+   (a lifetime ends at a substep), which is not integration error.
+4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a test
+   can check the choice; the report also gives ms per frame).
+5. Candidates per integrator: its automatic count (the fewest substeps within 90 % of the
+   stability bound: the engine's safety margin is kept) and larger counts from LADDER; methods a
+   scene refuses (Exponential with springs, Euler on undamped oscillators) are skipped. The
+   choice is the cheapest candidate meeting the tolerance, ties to the smaller error.
+"""
+
+import dataclasses
+import math
+import statistics
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import taichi as ti
+
+import fx
+from fx import stability
+from fx.bench_problems import work_per_substep
+from fx.errors import FxError
+from fx.integrators import INTEGRATORS
+
+SAMPLE = {
+    "confetti": {"cannon.count": 60, "cannon.shots": 1},
+    "dust": {"motes.count": 300},
+    "fireworks": {"burst.count": 40, "launch.salvos": 3},
+    "hair": {"strands.count": 16},
+    "rain": {"drops.rate": 300.0},
+}
+WARM = {"confetti": 20, "dust": 30, "fireworks": 50, "hair": 0, "rain": 30}  # frames (hair: its pre-roll drapes it)
+# Frames compared: 1 s, or 0.5 s where the motion is chaotic (tumbling flakes, strands sliding over
+# the head: numerics.md T7 judges a whip over 0.5 s for that reason).
+HORIZON = {"confetti": 15, "hair": 15}
+DEFAULT_HORIZON = 30
+# The reference runs RK4 at this many times its automatic substeps (hair: 4, as its float32 floor
+# of ~0.7 mm, set by rounding in its stiff springs, is reached there already).
+REFERENCE_FACTOR = {"hair": 4}
+DEFAULT_REFERENCE_FACTOR = 8
+LADDER = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256)
+FPS = 30.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    integrator: str
+    substeps: int
+    auto: bool  # substeps is the scene's automatic count
+    cost: int  # force evaluations per particle per frame
+
+    @property
+    def label(self) -> str:
+        return f"{self.integrator} x {self.substeps}{' (auto)' if self.auto else ''}"
+
+
+class PresetAccuracy:
+    """The accuracy search of one preset (see the module docstring); state: its scenes and runs."""
+
+    def __init__(self, name: str, fps: float = FPS):
+        import effects
+
+        self.name, self.fps = name, fps
+        self.module = effects.module(name)
+        self.overrides = SAMPLE.get(name, {})
+        self.tolerance = float(self.module.TOLERANCE_M)
+        self.horizon = HORIZON.get(name, DEFAULT_HORIZON)
+        self.reference_factor = REFERENCE_FACTOR.get(name, DEFAULT_REFERENCE_FACTOR)
+        self._scenes = {}
+        # warm up with RK4 at its automatic substeps, whatever the preset's own choice, so the
+        # state every candidate starts from does not depend on the choice being checked
+        scene = self._scene("rk4")
+        for _ in range(WARM.get(name, 30)):
+            scene.advance()
+        self.warm_frame = scene.frame
+        self.warm = [sim.snapshot() for sim in scene.simulations]
+        # the particles followed: those alive at the warm state, per simulation
+        self.tracked = [set(sim.state()["id"].tolist()) for sim in scene.simulations]
+        self._tracks = {}
+
+    def _scene(self, integrator: str):
+        import effects
+
+        if integrator not in self._scenes:
+            instance = INTEGRATORS[integrator]()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                self._scenes[integrator] = effects.build(self.name, self.overrides, seed=0, fps=self.fps,
+                                                         integrator=instance)
+        return self._scenes[integrator]
+
+    def _restore(self, scene):
+        for sim, snap in zip(scene.simulations, self.warm):
+            sim.restore(snap)
+        scene.frame = self.warm_frame
+
+    def auto_substeps(self, integrator: str) -> int | None:
+        """The scene's automatic substep count with this integrator at the warm state (the largest
+        over its simulations), or None if the scene refuses the integrator."""
+        try:
+            scene = self._scene(integrator)
+            self._restore(scene)
+            counts = []
+            for sim in scene.simulations:
+                report = sim.stability()
+                counts.append(stability.auto_substeps(sim.dt, report.bound, report.monotone))
+            return max(counts)
+        except FxError:
+            return None
+
+    def candidates(self, integrator: str) -> list[Candidate]:
+        auto = self.auto_substeps(integrator)
+        if auto is None:
+            return []
+        work = work_per_substep(INTEGRATORS[integrator]())
+        counts = [auto] + [s for s in LADDER if s > auto]
+        return [Candidate(integrator, s, s == auto, work * s) for s in counts]
+
+    def track(self, integrator: str, substeps: int):
+        """Per frame of the horizon, per simulation: {id: position} of the tracked particles; None
+        if the run is refused (unstable) or goes non-finite."""
+        key = (integrator, substeps)
+        if key in self._tracks:
+            return self._tracks[key]
+        scene = self._scene(integrator)
+        self._restore(scene)
+        result = []
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                for sim in scene.simulations:
+                    sim.auto_substeps, sim.substeps = False, substeps
+                    sim.stability()  # StabilityError if S is beyond the bound
+                for _ in range(self.horizon):
+                    scene.advance()
+                    frame = []
+                    for sim, ids in zip(scene.simulations, self.tracked):
+                        state = sim.state()
+                        keep = np.isin(state["id"], list(ids)) if ids else np.zeros(len(state["id"]), bool)
+                        frame.append(dict(zip(state["id"][keep].tolist(), state["pos"][keep].astype(np.float64))))
+                    result.append(frame)
+        except FxError:
+            result = None
+        self._tracks[key] = result
+        return result
+
+    @property
+    def reference_substeps(self) -> int:
+        return self.reference_factor * self.auto_substeps("rk4")
+
+    def reference(self):
+        """The reference track: RK4 at reference_factor x its automatic substeps."""
+        return self.track("rk4", self.reference_substeps)
+
+    def reference_error(self) -> float:
+        """The reference's own error: its distance to the run at half its substeps."""
+        return distance(self.reference(), self.track("rk4", self.reference_substeps // 2))
+
+    def error(self, integrator: str, substeps: int) -> float:
+        track = self.track(integrator, substeps)
+        if track is None:
+            return math.inf
+        return distance(track, self.reference())
+
+
+def distance(a, b) -> float:
+    """Largest distance between the same particle (id, simulation) in two tracks, over frames."""
+    if a is None or b is None:
+        return math.inf
+    worst = 0.0
+    for frame_a, frame_b in zip(a, b):
+        for pool_a, pool_b in zip(frame_a, frame_b):
+            for pid in pool_a.keys() & pool_b.keys():
+                worst = max(worst, float(np.linalg.norm(pool_a[pid] - pool_b[pid])))
+    return worst
+
+
+def choose(search: PresetAccuracy, log=None) -> tuple[Candidate | None, list[dict]]:
+    """The cheapest candidate meeting the tolerance (ties: the smaller error) and every evaluated
+    candidate as a row. Candidates are tried from the cheapest up; the search stops after the
+    first cost level that has a candidate meeting the tolerance."""
+    pool = [c for name in INTEGRATORS for c in search.candidates(name)]
+    order = list(INTEGRATORS)
+    pool.sort(key=lambda c: (c.cost, order.index(c.integrator), c.substeps))
+    rows, best, best_error = [], None, math.inf
+    for c in pool:
+        if best is not None and c.cost > best.cost:
+            break
+        err = search.error(c.integrator, c.substeps)
+        ok = err <= search.tolerance
+        rows.append(dict(preset=search.name, integrator=c.integrator, substeps=c.substeps, auto=int(c.auto),
+                         cost=c.cost, error=err, tolerance=search.tolerance, meets=int(ok)))
+        if log:
+            log(f"  {search.name:<9} {c.label:<28} cost {c.cost:>4}  error {err:.3g} m {'ok' if ok else ''}")
+        if ok and err < best_error:
+            best, best_error = c, err
+    return best, rows
+
+
+def default_choice(search: PresetAccuracy) -> Candidate:
+    """The preset's own default (INTEGRATOR, SUBSTEPS) as a candidate at the warm state."""
+    name, substeps = search.module.INTEGRATOR, search.module.SUBSTEPS
+    auto = search.auto_substeps(name)
+    count = auto if substeps == "auto" else max(int(substeps), auto)  # as effects._common.simulation
+    return Candidate(name, count, count == auto, work_per_substep(INTEGRATORS[name]()) * count)
+
+
+def next_cheaper(search: PresetAccuracy, default: Candidate) -> list[Candidate]:
+    """Per integrator, its most expensive candidate that costs less than the default (or the same,
+    for other integrators: a tie must not be better)."""
+    out = []
+    for name in INTEGRATORS:
+        cands = [c for c in search.candidates(name)
+                 if c.cost < default.cost or (c.cost == default.cost and name != default.integrator)]
+        if cands:
+            out.append(max(cands, key=lambda c: (c.cost, c.substeps)))
+    return out
+
+
+# ------------------------------------------------------------------ ms per frame
+
+
+def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40) -> dict:
+    """ms per frame of the preset at its defaults: simulate (advance + sync), render (to a u8
+    frame), encode (GIF, per frame); median and spread over `frames` frames after `warm` untimed
+    ones (the first of which compile every kernel), encode over 5 writes of those frames."""
+    import effects
+    import render
+    from render import writers
+
+    scene = effects.build(name, seed=0)
+    renderer = render.Renderer(*size)
+    for k in range(warm):
+        scene.advance()
+        if k < 2:
+            renderer.render(scene)
+    simulate, draw, images = [], [], []
+    for _ in range(frames):
+        ti.sync()
+        start = time.perf_counter()
+        scene.advance()
+        ti.sync()
+        middle = time.perf_counter()
+        images.append(renderer.render(scene))
+        simulate.append(middle - start)
+        draw.append(time.perf_counter() - middle)
+    encode = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(5):
+            start = time.perf_counter()
+            writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps)
+            encode.append((time.perf_counter() - start) / frames)
+    particles = sum(sim.particles.count for sim in scene.simulations)
+    row = dict(preset=name, frames=frames, particles=particles, width=size[0], height=size[1],
+               integrator=scene.simulations[0].integrator.name,
+               substeps=max(sim.substeps for sim in scene.simulations))
+    for key, samples in (("simulate", simulate), ("render", draw), ("encode", encode)):
+        row[f"{key}_ms"] = 1e3 * statistics.median(samples)
+        row[f"{key}_min"] = 1e3 * min(samples)
+        row[f"{key}_max"] = 1e3 * max(samples)
+    return row
