@@ -161,7 +161,7 @@ def stability_axes(quick: bool) -> list[dict]:
     on a grid of rates 1.2 % apart (2 % in quick mode), with the theory."""
     rows = []
     dt = 1 / 15
-    substeps = (2, 4, 8) if quick else (1, 2, 4, 8, 16, 32)
+    substeps = (2, 4) if quick else (1, 2, 4, 8, 16, 32)
     h_max, h_min = dt / substeps[0], dt / substeps[-1]
     rates = np.exp(np.arange(math.log(1e-3 / h_max), math.log(10.0 / h_min), math.log(1.02 if quick else 1.012)))
     families = {"spring": ("euler", "symplectic_euler", "midpoint", "rk4", "xpbd"),
@@ -211,7 +211,7 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
     """Measured stability on a (stiffness, damping) grid of oscillators (m = 1) at 30 and 60 fps,
     with the theory per cell; and the theory's boundary omega(gamma) on a fine gamma grid."""
     rows, boundary = [], []
-    size = 28 if quick else 48
+    size = 20 if quick else 48
     omegas = np.geomspace(1.0, 400.0, size)
     gammas = np.geomspace(0.1, 400.0, size)
     om, ga = (a.ravel() for a in np.meshgrid(omegas, gammas, indexing="ij"))
@@ -252,7 +252,7 @@ def main(argv=None) -> int:
     runtime = fx.init(arch=args.arch, precision="f64", threads=args.threads)
     started = time.perf_counter()
     problems = bp.problems(args.quick)
-    copies, repeats = (64, 5) if args.quick else (1024, 5)
+    copies, repeats = (16, 5) if args.quick else (1024, 5)
 
     def log(text):
         print(text, file=sys.stderr, flush=True)

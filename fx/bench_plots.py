@@ -39,7 +39,17 @@ def _pyplot():
     return plt
 
 
+def _tidy(ax):
+    """Log axes without the crowded minor-tick labels."""
+    from matplotlib.ticker import NullFormatter
+
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def _save(fig, path: Path):
+    for ax in fig.get_axes():
+        _tidy(ax)
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=110, bbox_inches="tight")
     tmp.replace(path)
@@ -132,8 +142,9 @@ def stability(out: Path, rows):
         ax.set_ylabel("largest stable step h (s)")
         ax.grid(True, which="both", alpha=0.2)
         ax.legend(fontsize=6, loc="upper right")
-    axes[0].set_title("undamped spring (theory: 2/omega symplectic, 2.83/omega RK4; Euler, RK2: none)")
-    axes[1].set_title("pure drag (theory: 2/gamma Euler methods and RK2, 2.785/gamma RK4)")
+    axes[0].set_title("undamped spring (Euler, RK2: no stable step)", fontsize=10)
+    axes[1].set_title("pure drag", fontsize=10)
+    fig.suptitle("Largest stable step: measured (dots) and theory (lines)")
     _save(fig, out / "stability.png")
     plt.close(fig)
 

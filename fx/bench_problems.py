@@ -220,7 +220,7 @@ class Strand(Problem):
 
     def substeps(self, integrator, quick):
         if quick:
-            return {"symplectic_euler": (64, 128), "rk4": (32, 64), "xpbd": (16, 32, 64)}[integrator]
+            return {"symplectic_euler": (64, 128), "rk4": (32, 64), "xpbd": (16, 32)}[integrator]
         return {"symplectic_euler": _ladder(64, 512), "rk4": _ladder(32, 128), "xpbd": _ladder(8, 512)}[integrator]
 
     @property
@@ -318,7 +318,7 @@ class Contact(Problem):
 
     def substeps(self, integrator, quick):
         if quick:
-            return {"euler": (32, 64), "symplectic_euler": (4, 8, 16), "midpoint": (4, 8, 16), "rk4": (2, 4, 8)}[integrator]
+            return {"euler": (32, 64), "symplectic_euler": (4, 8), "midpoint": (4, 8), "rk4": (2, 4)}[integrator]
         low = {"euler": 32, "symplectic_euler": 2, "midpoint": 4, "rk4": 2}[integrator]
         return _ladder(low, 128 if integrator == "rk4" else 256)
 

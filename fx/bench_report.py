@@ -164,22 +164,29 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     bytes_per = bench_speed.bytes_per_particle_step(4 if runtime.precision == "f32" else 8)
     best_bw = max(bandwidth.values(), key=lambda b: b["median"])["median"]
     sizes = (1_000, 10_000, 100_000, 1_000_000) if quick else (1_000, 10_000, 100_000, 1_000_000, 10_000_000)
+    t0 = time.perf_counter()
     rows = bench_speed.throughput(sizes, repeats, _log)
     bench_accuracy.write_csv(folder / "throughput.csv", rows)
     speed_meta = dict(bandwidth=bandwidth, bytes_per_particle_step=bytes_per, bound_rate=best_bw / bytes_per)
     (folder / "speed_meta.json").write_text(json.dumps(speed_meta, indent=1))
 
+    meta["throughput_seconds"] = time.perf_counter() - t0
     _log("fx bench: render throughput")
-    render_rows = bench_speed.render_throughput(repeats, n=200_000 if quick else 1_000_000)
+    t0 = time.perf_counter()
+    render_rows = bench_speed.render_throughput(repeats, n=100_000 if quick else 1_000_000)
     bench_accuracy.write_csv(folder / "render.csv", render_rows)
 
+    meta["render_seconds"] = time.perf_counter() - t0
     _log("fx bench: per preset: ms per frame")
+    t0 = time.perf_counter()
     import effects
 
     frame_rows = [bench_presets.frame_split(name, frames=5 if quick else 20, warm=3 if quick else 40)
                   for name in effects.names()]
     bench_accuracy.write_csv(folder / "presets_frames.csv", frame_rows)
 
+    meta["frames_seconds"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     choice_rows, choices = [], {}
     if not quick:
         _log("fx bench: per preset: cheapest integrator meeting the tolerance")
@@ -193,6 +200,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
             choice_rows += evaluated
         bench_accuracy.write_csv(folder / "presets_choice.csv", choice_rows)
 
+    meta["choice_seconds"] = time.perf_counter() - t0
     figures = []
     try:
         figures = bench_plots.make_all(folder, speed_meta["bound_rate"])
@@ -302,10 +310,13 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     lines += ["## 3. Work-precision", ""] + fig("work_precision.png", "work precision")
     speed_rows = []
     for p in acc["problems"]:
-        for target in (1e-3 * p["scale"], 1e-6 * p["scale"]):
+        done = 0
+        for k in range(1, -16, -1):  # decades of error, the largest first; two per problem
+            target = 10.0**k
             costs = equal_error(conv, p["name"], target)
-            if len(costs) < 2:
+            if len(costs) < 2 or done == 2:
                 continue
+            done += 1
             fastest = min(costs, key=lambda k: costs[k]["frame_ms"])
             others = ", ".join(f"{k} {costs[k]['frame_ms'] / costs[fastest]['frame_ms']:.1f}x "
                                f"({costs[k]['evaluations'] / costs[fastest]['evaluations']:.1f}x evals)"
@@ -333,8 +344,9 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     lines += ["## 5. Throughput", ""] + fig("throughput.png", "throughput")
     bw = speed["bandwidth"]
     lines += [f"Memory-bandwidth bound: {speed['bytes_per_particle_step']} bytes per particle-step (read alive, "
-              "pos, vel, 1/m, age, life and the sentinel's alive; write pos, vel, age) over the measured copy "
-              f"bandwidth {bw['taichi']['median'] / 1e9:.1f} GB/s (Taichi kernel, all cores; NumPy copy, one core: "
+              "pos, vel, 1/m, age, life and the sentinel's alive; write pos, vel, age) over the best measured copy "
+              f"bandwidth, {max(b['median'] for b in bw.values()) / 1e9:.1f} GB/s (medians: Taichi copy kernel on "
+              f"every core {bw['taichi']['median'] / 1e9:.1f} GB/s, NumPy copy on one core "
               f"{bw['numpy']['median'] / 1e9:.1f} GB/s; read + write counted) = {speed['bound_rate']:.3g} "
               "particle-steps/s.", ""]
     lines += _table(["N", "engine ms/step", "hand kernel", "numpy", "engine / numpy", "engine / bound"],

@@ -1,0 +1,135 @@
+"""The speed-vs-error report's numeric core (no matplotlib, no timing asserted): order estimates,
+the analytic contact reference, the stability theory and a measured threshold, the per-preset
+chooser, and that every preset's default integrator is the cheapest that meets its tolerance."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import effects
+import fx
+from fx import bench_accuracy, bench_presets, bench_problems, bench_report, cli
+from fx.bench_presets import Candidate
+
+
+def test_orders_of_exact_power_laws_and_the_rounding_floor():
+    substeps = [1, 2, 4, 8, 16]
+    errors = [3.0 * (1.0 / s) ** 4 for s in substeps]
+    assert bench_problems.local_orders(substeps, errors) == pytest.approx([4.0] * 4)
+    # below the floor the halvings are rounding, not truncation: the estimate stops before them
+    errors[-1] = errors[-2] * 0.9
+    assert bench_problems.measured_order(substeps, errors, floor=errors[-1] * 1.01) == pytest.approx(4.0)
+    assert math.isnan(bench_problems.local_orders([1, 2], [math.inf, 1.0])[0])
+
+
+def test_contact_reference_matches_a_fine_integration_and_the_restitution_formula():
+    contact = bench_problems.Contact()
+    m, k, c, g = contact.m, contact.k, contact.damping, bench_problems.G
+    h = 2e-5
+    y, v, t, samples = contact.y0, 0.0, 0.0, []
+    frames = np.arange(1, contact.frames + 1) / bench_problems.FPS
+    for target in frames:  # symplectic Euler at h = 2e-5 s (contact time 31 ms): first order, error ~ v h
+        while t < target - 1e-12:
+            a = -g + ((-k * y - c * v) / m if y < 0 else 0.0)
+            v += h * a
+            y += h * v
+            t += h
+        samples.append(y)
+    np.testing.assert_allclose(contact.exact()[:, 0, 1], samples, atol=1e-3)
+    zeta = contact.zeta
+    restitution = contact.trajectory(np.array([1.0]))[2]
+    assert restitution == pytest.approx(math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=0.02)
+
+
+def test_theory_boundary_is_the_closed_form_for_symplectic_euler():
+    h, gammas = 1 / 30, np.array([0.1, 10.0, 50.0])
+    expected = np.sqrt(4 - 2 * h * gammas) / h  # h^2 w^2 + 2 h g = 4
+    np.testing.assert_allclose(bench_accuracy.theory_boundary("symplectic_euler", h, gammas), expected, rtol=1e-6)
+    # RK4 undamped: h w = 2 sqrt 2
+    assert bench_accuracy.theory_boundary("rk4", h, [1e-9])[0] == pytest.approx(2 * math.sqrt(2) / h, rel=1e-6)
+
+
+def test_a_bank_of_springs_measures_the_symplectic_euler_threshold():
+    h = 1 / 30
+    omega = np.geomspace(1.5, 2.5, 60) / h  # h omega from 1.5 to 2.5, 0.9 % apart
+    bank = bench_accuracy._Bank("spring", "symplectic_euler", omega, 0.0, h)
+    measured = bench_accuracy._threshold(omega, h, bank.bounded(1, bench_accuracy.STEPS))
+    assert 2.0 / 1.01 <= measured <= 2.0  # the last stable grid point below h omega = 2
+
+
+class _FakeSearch:
+    """Candidates and errors given directly (the chooser's logic without simulations)."""
+
+    name, tolerance = "fake", 1.0
+
+    def __init__(self, table):
+        self.table = table  # integrator -> [(substeps, auto, cost, error)]
+
+    def candidates(self, integrator):
+        return [Candidate(integrator, s, auto, cost) for s, auto, cost, _ in self.table.get(integrator, [])]
+
+    def error(self, integrator, substeps):
+        return next(e for s, _, _, e in self.table[integrator] if s == substeps)
+
+
+def test_chooser_takes_the_cheapest_that_meets_the_tolerance_and_breaks_ties_by_error():
+    search = _FakeSearch({
+        "euler": [(1, True, 1, 5.0), (2, False, 2, 0.9)],
+        "symplectic_euler": [(1, True, 1, 3.0), (2, False, 2, 0.5), (4, False, 4, 0.1)],
+        "rk4": [(1, True, 4, 1e-3)],
+    })
+    best, rows = bench_presets.choose(search)
+    assert (best.integrator, best.substeps) == ("symplectic_euler", 2)  # cost 2; ties with euler x 2 (0.9)
+    assert max(r["cost"] for r in rows) == 2  # nothing dearer was run
+    assert bench_presets.choose(_FakeSearch({"euler": [(1, True, 1, 2.0)]}))[0] is None
+
+
+def test_equal_error_interpolates_cost_on_log_log_axes():
+    rows = [dict(problem="p", integrator="a", error=e, frame_ms=t, evaluations=w)
+            for e, t, w in ((1e-2, 1.0, 10), (1e-4, 100.0, 1000))]
+    at = bench_report.equal_error(rows, "p", 1e-3)
+    assert at["a"]["frame_ms"] == pytest.approx(10.0) and at["a"]["evaluations"] == pytest.approx(100.0)
+    assert bench_report.equal_error(rows, "p", 1e-6) == {}
+
+
+@pytest.mark.parametrize("name", effects.names())
+def test_preset_default_is_the_cheapest_integrator_meeting_its_tolerance(name):
+    # the full search is in `fx bench`; here: the default meets TOLERANCE_M, and for every
+    # integrator the dearest candidate that is cheaper (or as cheap, for another integrator) does
+    # not do better. With errors falling as substeps rise, nothing cheaper meets the tolerance.
+    search = bench_presets.PresetAccuracy(name)
+    default = bench_presets.default_choice(search)
+    error = search.error(default.integrator, default.substeps)
+    assert error <= search.tolerance, (default, error)
+    for other in bench_presets.next_cheaper(search, default):
+        other_error = search.error(other.integrator, other.substeps)
+        if other.cost < default.cost:
+            assert other_error > search.tolerance, (other, other_error)
+        else:
+            assert other_error >= error, (other, other_error, error)
+
+
+def test_fx_bench_refuses_an_output_folder_whose_parent_is_missing(tmp_path, capsys):
+    assert cli.main(["bench", "-o", str(tmp_path / "missing" / "bench"), "--quick"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("fx: error:") and "does not exist" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "missing").exists()
+
+
+def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
+    import os
+
+    from fx.runtime import _pick_gpu
+
+    if fx.runtime.current().backend not in ("x64", "arm64") or _pick_gpu() is not None:
+        pytest.skip("this machine has a GPU backend")
+    out = tmp_path / "bench"
+    done = subprocess.run([sys.executable, "-m", "fx", "bench", "--arch", "gpu", "-o", str(out)],
+                          capture_output=True, text=True, timeout=120, env=dict(os.environ, CI="1"))
+    assert done.returncode == 2
+    lines = [line for line in done.stderr.splitlines() if line.startswith("fx: error")]
+    assert len(lines) == 1 and "no CUDA, Vulkan or Metal" in lines[0], done.stderr
+    assert not out.exists()
