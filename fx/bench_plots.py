@@ -101,13 +101,13 @@ def work_precision(out: Path, rows):
             axes[1, col].loglog([r["error"] for r in pts], [r["evaluations"] for r in pts], "o-", ms=3,
                                 color=COLOURS[name], label=name)
         axes[0, col].set_title(problem)
+        axes[0, col].legend(fontsize=6)
         axes[1, col].set_xlabel("max position error (m)")
         for ax in axes[:, col]:
             ax.grid(True, which="both", alpha=0.2)
             ax.invert_xaxis()
     axes[0, 0].set_ylabel("wall time per frame (ms)")
     axes[1, 0].set_ylabel("force evaluations per particle per run")
-    axes[0, 0].legend(fontsize=7)
     fig.suptitle("Work-precision: cost against error (float64; lower right is better)")
     _save(fig, out / "work_precision.png")
     plt.close(fig)
@@ -175,7 +175,7 @@ def stability_map(out: Path, cells, boundary):
     plt.close(fig)
 
 
-def throughput(out: Path, rows, bound_rate):
+def throughput(out: Path, rows, bound_rate, taichi_rate=None):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.3))
     for name in dict.fromkeys(r["variant"] for r in rows):
@@ -183,7 +183,9 @@ def throughput(out: Path, rows, bound_rate):
         ax.loglog([r["n"] for r in pts], [r["rate"] for r in pts], "o-", color=COLOURS.get(name), label=name)
         ax.fill_between([r["n"] for r in pts], [r["rate_low"] for r in pts], [r["rate_high"] for r in pts],
                         color=COLOURS.get(name), alpha=0.15)
-    ax.axhline(bound_rate, color="black", ls="--", lw=0.8, label="memory-bandwidth bound")
+    ax.axhline(bound_rate, color="black", ls="--", lw=0.8, label="bandwidth bound (best copy)")
+    if taichi_rate:
+        ax.axhline(taichi_rate, color="grey", ls=":", lw=0.8, label="bandwidth bound (Taichi copy kernel)")
     ax.set_xlabel("particles N")
     ax.set_ylabel("particle-steps per second")
     ax.set_title("Step throughput: gravity + wind + drag, symplectic Euler")
@@ -228,11 +230,12 @@ def presets(out: Path, rows):
 def make_all(out: Path, bound_rate: float | None = None) -> list[Path]:
     """Every figure whose CSV is in `out`; returns the PNGs written."""
     out = Path(out)
-    if bound_rate is None:
-        import json
+    import json
 
-        meta = out / "speed_meta.json"
-        bound_rate = json.loads(meta.read_text())["bound_rate"] if meta.exists() else None
+    meta = out / "speed_meta.json"
+    speed = json.loads(meta.read_text()) if meta.exists() else {}
+    bound_rate = bound_rate or speed.get("bound_rate")
+    taichi_rate = speed["bandwidth"]["taichi"]["median"] / speed["bytes_per_particle_step"] if speed else None
     made = []
     jobs = [("convergence.csv", convergence), ("convergence.csv", work_precision), ("stability_axes.csv", stability),
             ("render.csv", render_rates), ("presets_frames.csv", presets)]
@@ -242,7 +245,7 @@ def make_all(out: Path, bound_rate: float | None = None) -> list[Path]:
     if (out / "stability_map.csv").exists() and (out / "stability_theory.csv").exists():
         stability_map(out, read_csv(out / "stability_map.csv"), read_csv(out / "stability_theory.csv"))
     if (out / "throughput.csv").exists() and bound_rate:
-        throughput(out, read_csv(out / "throughput.csv"), bound_rate)
+        throughput(out, read_csv(out / "throughput.csv"), bound_rate, taichi_rate)
     for png in ("convergence", "work_precision", "stability", "stability_map", "throughput", "render", "presets"):
         if (out / f"{png}.png").exists():
             made.append(out / f"{png}.png")

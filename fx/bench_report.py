@@ -255,6 +255,8 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     at = {r["variant"]: r for r in through if r["n"] == n6}
     numpy_ratio = at["numpy"]["ms_per_step"] / at["engine"]["ms_per_step"]
     bound_fraction = at["engine"]["rate"] / speed["bound_rate"]
+    taichi_bound = speed["bandwidth"]["taichi"]["median"] / speed["bytes_per_particle_step"]
+    hand_fraction = at["hand kernel"]["rate"] / speed["bound_rate"]
     near = {r["variant"]: r for r in render_rows if r["case"].startswith("points, nearest")}
     splat_ratio = near["numpy"]["ms"] / near["engine"]["ms"]
     smooth = [o for o in orders if o["problem"] != "contact" and math.isfinite(o["theory"])]
@@ -278,8 +280,9 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     lines += _table(["target", "measured", ""], [
         [f"engine step >= {TARGET_NUMPY_RATIO:g}x NumPy at {n6:,} particles", f"{numpy_ratio:.1f}x",
          verdict(numpy_ratio >= TARGET_NUMPY_RATIO)],
-        [f"engine step >= {TARGET_BOUND_FRACTION} of the memory-bandwidth bound at {n6:,}", f"{bound_fraction:.2f}",
-         verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
+        [f"engine step >= {TARGET_BOUND_FRACTION} of the memory-bandwidth bound at {n6:,}",
+         f"{bound_fraction:.2f} of the best copy's bandwidth ({at['engine']['rate'] / taichi_bound:.2f} of a Taichi "
+         f"copy kernel's; the hand-written kernel: {hand_fraction:.2f})", verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
         ["nearest-pixel splatting >= the NumPy baseline (projection + splat on both sides)",
          f"{splat_ratio:.2f}x NumPy's speed", verdict(splat_ratio >= 1.0)],
         [f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
