@@ -241,16 +241,17 @@ def next_cheaper(search: PresetAccuracy, default: Candidate) -> list[Candidate]:
 # ------------------------------------------------------------------ ms per frame
 
 
-def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40) -> dict:
+def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40, renderer=None) -> dict:
     """ms per frame of the preset at its defaults: simulate (advance + sync), render (to a u8
     frame), encode (GIF, per frame); median and spread over `frames` frames after `warm` untimed
-    ones (the first of which compile every kernel), encode over 5 writes of those frames."""
+    ones (the first of which compile every kernel), encode over 5 writes of those frames. A
+    renderer of that size can be shared between presets (its kernels then compile once)."""
     import effects
     import render
     from render import writers
 
     scene = effects.build(name, seed=0)
-    renderer = render.Renderer(*size)
+    renderer = renderer or render.Renderer(*size)
     for k in range(warm):
         scene.advance()
         if k < 2:

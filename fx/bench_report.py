@@ -180,8 +180,10 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     _log("fx bench: per preset: ms per frame")
     t0 = time.perf_counter()
     import effects
+    import render
 
-    frame_rows = [bench_presets.frame_split(name, frames=5 if quick else 20, warm=3 if quick else 40)
+    renderer = render.Renderer(512, 384)
+    frame_rows = [bench_presets.frame_split(name, frames=5 if quick else 20, warm=3 if quick else 40, renderer=renderer)
                   for name in effects.names()]
     bench_accuracy.write_csv(folder / "presets_frames.csv", frame_rows)
 
