@@ -16,7 +16,7 @@ import fx
 import render
 from fx.emitters import Burst, DeathWatch, Emitter, Flight, LifeLook, cone_directions
 from fx.params import Params, field
-from effects._common import fresh as _fresh
+from effects._common import choice as _choice
 
 PALETTES = {
     "classic": ((3.0, 0.55, 0.15), (0.4, 1.1, 3.0), (2.6, 2.2, 0.6), (2.6, 0.35, 1.8), (0.5, 2.6, 0.9)),
@@ -67,11 +67,15 @@ class FireworksParams(Params):
 
 
 DEFAULT_FRAMES = 120
+# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
+# spark at a frame time (0.15 px at the default camera, 0.14 m a pixel); INTEGRATOR and SUBSTEPS
+# are the cheapest choice that meets it, and the test suite checks they still are.
+TOLERANCE_M = 0.02
+INTEGRATOR, SUBSTEPS = "exponential", "auto"
 
 
 def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
     dt = 1.0 / fps
-    g = fx.Gravity((0.0, -9.81, 0.0))
     launch, burst, spark = params.launch, params.burst, params.spark
     max_rockets = launch.count * launch.salvos
     rockets = fx.Particles(max(4, max_rockets), columns=["tint", "color"], name="rockets")
@@ -87,8 +91,8 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     def drag(rate):
         return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
 
-    sims = [fx.Simulation(pool, forces=[fx.Gravity(gravity), drag(rate)], integrator=_fresh(integrator) or fx.Exponential(),
-                          dt=dt) for pool, rate in drag_rates.items()]
+    sims = [fx.Simulation(pool, forces=[fx.Gravity(gravity), drag(rate)], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))
+            for pool, rate in drag_rates.items()]
     palette = PALETTES[burst.palette]
     rocket_emitter = Emitter(
         rockets, key=1, seed=seed, shape="line", center=(0.0, 0.0, 0.0), size=(launch.width, 0.0, 4.0),

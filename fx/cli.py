@@ -67,9 +67,10 @@ def _parser() -> argparse.ArgumentParser:
     diff.add_argument("b", help="snapshot .npz (the reference)")
     diff.add_argument("--atol", type=float, default=0.0, help="absolute tolerance (default 0: bit for bit)")
     diff.add_argument("--rtol", type=float, default=0.0, help="relative tolerance, of |b| (default 0)")
-    bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
-    bench.add_argument("--particles", type=int, default=1_000_000, help="particle count (default 1e6)")
-    bench.add_argument("--repeats", type=int, default=15, help="timed runs per variant (default 15)")
+    bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
+    bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
+    bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
+    bench.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
     return parser
 
 
@@ -226,7 +227,8 @@ def _run(args) -> int:
     if args.command == "diff":
         return _diff(args)
     if args.command == "bench":
-        from fx import bench
+        from fx import bench_report
 
-        return bench.main(["step", "--particles", str(args.particles), "--repeats", str(args.repeats)])
+        bench_report.run(args.out, quick=args.quick, arch=args.arch)
+        return 0
     return 0

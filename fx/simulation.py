@@ -153,6 +153,7 @@ class Simulation:
         """Take back the stability state a snapshot recorded: the substeps in use, the rates they
         were chosen for and whether a re-check was due, so a resumed run re-checks (and picks
         substeps) exactly when the uninterrupted one would."""
+        self.substeps = substeps
         if key is not None:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # the original run already warned
