@@ -3,9 +3,10 @@ checked at, and the tolerances (shared by test_regression.py and snapshot_sensit
 
 Tolerances are about 10x the spread one float32 ulp causes: snapshot_sensitivity.py nudges every
 live position by one ulp halfway to the first checked frame and reports the largest difference
-at each checked frame (measured 2026-12-14: fireworks, confetti, rain, dust <= 4e-6 m and
-<= 4e-7 m/s; hair 4.7e-4 m and 0.053 m/s at frame 25, because stiff springs pass the nudge
-on as fast, tiny oscillations). A machine that rounds differently (another CPU or compiler)
+at each checked frame (measured 2026-12-14 with the presets' defaults: fireworks, confetti,
+rain, dust <= 4e-6 m and <= 1.2e-6 m/s, but confetti 4.2e-5 m/s at frame 45, its flakes being
+on the floor's stiff penalty; hair 2.4e-4 m and 0.054 m/s at frame 25, because stiff springs
+pass the nudge on as fast, tiny oscillations). A machine that rounds differently (another CPU or compiler)
 then still passes, while any change of the method moves far more than that.
 """
 
@@ -19,7 +20,7 @@ CASES = {
 SEED = 1
 
 # (pos m, vel m/s) absolute tolerances; age and life (s) are sums of the same steps: 1e-5 s
-TOLERANCE = {"fireworks": (1e-4, 1e-4), "confetti": (1e-4, 1e-4), "rain": (1e-4, 1e-4), "dust": (1e-4, 1e-4),
+TOLERANCE = {"fireworks": (1e-4, 1e-4), "confetti": (1e-4, 5e-4), "rain": (1e-4, 1e-4), "dust": (1e-4, 1e-4),
              "hair": (5e-3, 0.5)}
 TIME_TOLERANCE = 1e-5
 
