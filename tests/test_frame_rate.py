@@ -7,8 +7,8 @@ time age reaches life, and sub-emitters fire in the order deaths happened. So th
 
 Tolerances (position, m) are about 3x what was measured at 2 s (2026-12-14): fireworks 6e-5
 (Exponential is exact; what is left is float32), rain 9.7e-3 (the gusting wind is sampled once
-a step), dust 3.4e-3 (RK4 on curl noise), hair 1.3e-3 (symplectic Euler, the head's path is
-piecewise linear per frame). Confetti is not held to this: its flakes tumble (torque-free
+a step), dust 1.9e-3 (symplectic Euler on curl noise), hair 1.5e-3 (symplectic Euler, the head's
+path is piecewise linear per frame). Confetti is not held to this: its flakes tumble (torque-free
 precession about the plate's intermediate axis is unstable), and from birth to the end of their
 first frame they fly without that tumble, so the two frame rates part by 0.3 m at 1 s.
 """
