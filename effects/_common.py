@@ -23,12 +23,12 @@ def choice(integrator, default: str, substeps="auto") -> dict:
 
 
 def simulation(particles, forces, dt, integrator, default: str, substeps="auto", **options):
-    """A preset's Simulation with choice(): where the preset's own SUBSTEPS is a count, it is
-    raised to the automatic (stability) count if the parameters make the scene stiffer than the
-    defaults it was chosen for, so a preset never runs beyond its stability bound."""
+    """A preset's Simulation with choice(): where the preset's own SUBSTEPS is a count, it is the
+    floor of automatic substeps (min_substeps), so they still rise to the stability bound whenever
+    the parameters, or particles born later, make the scene stiffer than the defaults it was
+    chosen for: a preset never runs beyond its stability bound."""
     import fx
 
-    sim = fx.Simulation(particles, forces=forces, dt=dt, **choice(integrator, default, "auto"), **options)
-    if integrator is None and substeps != "auto":
-        sim.auto_substeps, sim.substeps = False, max(int(substeps), sim.substeps)
-    return sim
+    floor = int(substeps) if integrator is None and substeps != "auto" else 1
+    return fx.Simulation(particles, forces=forces, dt=dt, **choice(integrator, default, "auto"), min_substeps=floor,
+                         **options)

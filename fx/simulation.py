@@ -47,13 +47,14 @@ def is_finite(value):
 class Simulation:
     """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping).
 
-    substeps: "auto" (the fewest per dt that are stable with a 10 % margin) or a fixed count;
-    a fixed count beyond the stability bound raises StabilityError unless allow_unstable=True
-    (then it warns). rotation: an fx.Rotation for pools with orientation and angvel columns.
+    substeps: "auto" (the fewest per dt that are stable with a 10 % margin, but at least
+    min_substeps, a floor for accuracy) or a fixed count; a fixed count beyond the stability
+    bound raises StabilityError unless allow_unstable=True (then it warns). rotation: an fx.Rotation for pools with orientation and angvel columns.
     """
 
     def __init__(self, particles: Particles, forces=(), integrator: Integrator | None = None,
-                 dt: float = 1.0 / 30.0, substeps="auto", allow_unstable: bool = False, rotation=None):
+                 dt: float = 1.0 / 30.0, substeps="auto", allow_unstable: bool = False, rotation=None,
+                 min_substeps: int = 1):
         if not isinstance(particles, Particles):
             raise ParameterError(f"particles={particles!r} is not allowed; pass an fx.Particles pool")
         if isinstance(forces, Force) or not isinstance(forces, (list, tuple)):
@@ -68,6 +69,7 @@ class Simulation:
         self.dt = validate.scalar("dt", dt, low=0.0, low_open=True)
         self.auto_substeps = substeps == "auto"
         self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
+        self.min_substeps = validate.integer("min_substeps", min_substeps, low=1)
         self.allow_unstable = bool(allow_unstable)
         self.particles = particles
         self.integrator = integrator
@@ -181,7 +183,7 @@ class Simulation:
                     f"gamma {total.gamma:.4g} 1/s, set by {limiting!r}); use symplectic_euler, rk4 or xpbd, "
                     f"or fix substeps with allow_unstable=True"
                 )
-            self.substeps = stability.auto_substeps(self.dt, bound, monotone)
+            self.substeps = max(self.min_substeps, stability.auto_substeps(self.dt, bound, monotone))
         self._report = stability.StabilityReport(
             integrator=self.integrator.name, omega=total.omega, gamma=total.gamma, bound=bound, monotone=monotone,
             limiting_force=None if limiting is None or math.isinf(smallest) else repr(limiting),

@@ -83,9 +83,10 @@ def largest_monotone_step(amplification, gamma: float) -> float:
 
 def symplectic_euler_step(omega: float, gamma: float) -> float:
     """Symplectic Euler's bound, h^2 omega^2 + 2 h gamma < 4, solved for h (s)."""
-    if omega == 0.0 and gamma == 0.0:
+    denominator = gamma + math.sqrt(gamma * gamma + 4.0 * omega * omega)
+    if denominator < 4.0 / 1e300:  # no rate, or one so small (5e-324 1/s) that its square underflows
         return math.inf
-    return 4.0 / (gamma + math.sqrt(gamma * gamma + 4.0 * omega * omega))
+    return 4.0 / denominator
 
 
 @dataclasses.dataclass(frozen=True)

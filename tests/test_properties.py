@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 import effects
@@ -21,6 +21,7 @@ from fx.params import leaves
 
 FRAMES = 3
 EXAMPLES = 3  # each builds a scene: Taichi compiles its kernels per instance, about a second each
+# (they found that a coupling of 5e-324 1/s, valid, made the stability bound divide by zero)
 
 
 def valid(leaf):
@@ -56,8 +57,10 @@ def every_valid_tree(name):
 
 @pytest.mark.parametrize("name", effects.names())
 def test_any_valid_parameters_simulate_and_render_without_nan(name):
+    # no shrinking: every try builds a scene, and a scene that fails before its first kernel leaves
+    # its fields in Taichi's open field tree, so a long shrink of one failure would overflow it
     @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-              suppress_health_check=[HealthCheck.too_slow])
+              phases=(Phase.explicit, Phase.generate), suppress_health_check=[HealthCheck.too_slow])
     @given(every_valid_tree(name))
     def simulate(overrides):
         scene = effects.build(name, overrides, seed=1)
