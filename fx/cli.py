@@ -51,6 +51,10 @@ def _parser() -> argparse.ArgumentParser:
                                            "rk4, exponential, xpbd")
     rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif)")
     rend.add_argument("--verbose", action="store_true", help="print the time split: simulate, render, encode")
+    from fx import sweep
+
+    sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
+                                                          "contact sheet"), _size)
     bench = commands.add_parser("bench", help="time the engine's step against a hand kernel and NumPy")
     bench.add_argument("--particles", type=int, default=1_000_000, help="particle count (default 1e6)")
     bench.add_argument("--repeats", type=int, default=15, help="timed runs per variant (default 15)")
@@ -134,6 +138,10 @@ def main(argv=None) -> int:
             return _show(args)
         if args.command == "render":
             return _render(args)
+        if args.command == "sweep":
+            from fx import sweep
+
+            return sweep.main(args)
         if args.command == "bench":
             from fx import bench
 

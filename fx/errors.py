@@ -31,3 +31,7 @@ class CapacityError(FxError):
 
 class OutputError(FxError, OSError):
     """An output file cannot be written where or in the format asked for."""
+
+
+class ClusterError(FxError, ConnectionError):
+    """A sweep's distributed engine is missing or its cluster cannot be reached."""

@@ -1,0 +1,229 @@
+"""`fx sweep`: render a grid of parameter values and seeds, and lay the variants out as a contact sheet.
+
+    from fx import sweep
+    report = sweep.run("fireworks", sets=["burst.count=100,200,400", "spark.drag=0.5:2:4"], seeds="0-3",
+                       frames=60, size=(192, 144), out="out/fireworks-sweep.png")
+    report.failures       # {variant index: one-line error} for the cells that failed
+
+Steps: check every input (grid.py says which errors stop the sweep up front and which fail one
+cell), validate each variant against the preset's parameter model, look each up in the cache
+(cache.py), run the rest as independent jobs on Dask distributed or in this process (engine.py,
+jobs.py), store what came back, and write the sheet PNG (and, with animate, the sheet GIF) through
+render/writers.py, atomically. Each cell is the variant's frame `frame` (default: the last of
+`frames`), exactly as `render.still(scene, frame=frame)` gives it.
+"""
+
+import dataclasses
+import os
+import sys
+import time
+from pathlib import Path
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.sweep import cache as caching
+from fx.sweep import engine, grid
+from fx.sweep.jobs import Job
+
+DEFAULT_SIZE = (192, 144)
+AUTO = "auto"
+
+
+@dataclasses.dataclass
+class Report:
+    """What a sweep did: the files, the variants with their labels and cache keys (None where the model
+    rejected the variant), which keys were rendered now and which came from the cache, the failed
+    cells by variant index, where the jobs ran (the engine, and host:pid per rendered key), the sheet's
+    layout (render.sheet.Layout: where each cell is), the wall time and the jobs' summed time in seconds."""
+
+    sheet: Path
+    animation: Path | None
+    variants: list
+    labels: list
+    keys: list
+    rendered: list
+    cached: list
+    failures: dict
+    engine: str
+    where: dict
+    layout: object
+    seconds: float
+    job_seconds: float
+
+
+def _progress(total: int):
+    if not sys.stderr.isatty() or os.environ.get("CI"):
+        return None
+    from rich.progress import BarColumn, Progress, TimeRemainingColumn
+
+    bar = Progress("[progress.description]{task.description}", BarColumn(), "{task.completed}/{task.total}",
+                   TimeRemainingColumn(), transient=True)
+    bar.start()
+    bar.add_task("rendering variants", total=total)
+    return bar
+
+
+def _title(preset: str, axes, frame: int, frames: int, size, animate: bool) -> str:
+    fixed = [f"{axis.key}={axis.values[0]}" for axis in axes if not axis.varied]
+    shown = f"frame {frame} of {frames}" if animate else f"frame {frame}"
+    return "  ".join([preset, *fixed, f"{shown}, {size[0]}x{size[1]}"])
+
+
+def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
+        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
+    """Run a sweep and write its sheet; see the module docstring. cache_dir: a folder, None for no
+    cache, or "auto" for .sweep-cache beside the sheet. note(str): where notes go (default stderr)."""
+    import effects
+    from fx import params
+    from render import sheet, writers
+
+    started = time.perf_counter()
+    say = note or (lambda line: print(f"fx: note: {line}", file=sys.stderr))
+    model = effects.model(preset)  # unknown preset: one line before anything else
+    frames = effects.default_frames(preset) if frames is None else frames
+    frames = validate.integer("--frames", frames, low=1, high=100_000)
+    frame = frames if frame is None else frame
+    if isinstance(frame, bool) or not isinstance(frame, int) or not 1 <= frame <= frames:
+        raise ParameterError(f"--frame {frame!r} is out of range; use 1 to --frames ({frames})")
+    fps = validate.scalar("--fps", fps, low=1.0, high=240.0)
+    size = tuple(validate.integer("--size", side, low=16, high=4096) for side in size)
+    seeds = grid.parse_seeds(seeds) if isinstance(seeds, str) else tuple(validate.seed("--seeds", s) for s in seeds)
+    if not seeds:
+        raise ParameterError("--seeds is empty; give at least one seed, e.g. 0 or 0-3")
+    defaulted = out is None
+    out = Path("out") / f"{preset}-sweep.png" if defaulted else Path(out)
+    if out.suffix.lower() != ".png":
+        raise ParameterError(f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is "
+                             f"written beside it)")
+    if defaulted:
+        out.parent.mkdir(exist_ok=True)
+    writers.check_output(out)
+    animation = out.with_suffix(".gif") if animate else None
+    axes, variants = grid.product(model, sets, seeds)
+
+    # validate every variant now: a value the model rejects fails only its cell
+    mode, length = ("animation", frames) if animate else ("still", frame)
+    keys, failures, jobs = [], {}, {}
+    for variant in variants:
+        try:
+            parameters = effects.parameters(preset, toml=toml, sets=variant.sets)
+        except ParameterError as error:
+            keys.append(None)
+            failures[variant.index] = str(error)
+            continue
+        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, size, fps)
+        keys.append(key)
+        jobs.setdefault(key, (Job(key, preset, variant.sets, variant.seed, fps, size, length, animate, toml), inputs))
+    if len(failures) == len(variants):
+        first = failures[0]
+        raise ParameterError(first if len(variants) == 1 else f"every variant was rejected; the first: {first}")
+
+    store = caching.Cache(out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir)
+    frames_by_key, cached = {}, []
+    for key, (job, _) in jobs.items():
+        hit = store.get(key, animate)
+        if hit is not None:
+            frames_by_key[key] = hit
+            cached.append(key)
+    todo = [job for key, (job, _) in jobs.items() if key not in frames_by_key]
+    how = engine.plan(len(todo), workers, cluster)
+    if how.note:
+        say(how.note)
+
+    errors, rendered, where, job_seconds = {}, [], {}, [0.0]
+    bar = _progress(len(todo)) if todo else None
+
+    def on_result(result):
+        job_seconds[0] += result.seconds
+        where[result.key] = result.where
+        if result.error is None:
+            frames_by_key[result.key] = result.frames
+            rendered.append(result.key)
+            meta = dict(jobs[result.key][1], seconds=round(result.seconds, 3), where=result.where)
+            store.put(result.key, result.frames, (frame - 1) if animate else 0, animate, meta)
+        else:
+            errors[result.key] = result.error
+        if bar is not None:
+            bar.advance(bar.task_ids[0])
+
+    try:
+        engine.run(how, todo, on_result)
+    finally:
+        if bar is not None:
+            bar.stop()
+    for variant, key in zip(variants, keys):
+        if key in errors:
+            failures[variant.index] = errors[key]
+
+    names = grid.short_names([axis.key for axis in axes if axis.varied])
+    labels = [grid.label(variant, names, len(seeds) > 1) for variant in variants]
+    innermost = len(seeds) if len(seeds) > 1 else next((len(a.values) for a in reversed(axes) if a.varied), 1)
+    title = _title(preset, axes, frame, frames, size, animate)
+    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), innermost), size, labels, title)
+    background = sheet.base(layout, labels, title, {k: v for k, v in failures.items()})
+    good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k is not None and k in frames_by_key}
+    shown = (frame - 1) if animate else 0
+    writers.write(out, sheet.compose(background, layout, {i: f[shown] for i, f in good.items()})[None], fps)
+    if animation is not None:
+        import numpy as np
+
+        movie = np.stack([sheet.compose(background, layout, {i: f[k] for i, f in good.items()})
+                          for k in range(frames)])
+        writers.write(animation, movie, fps)
+    return Report(out, animation, variants, labels, keys, rendered, cached, dict(sorted(failures.items())),
+                  how.describe(), where, layout, time.perf_counter() - started, job_seconds[0])
+
+
+def add_arguments(parser, size_type) -> None:
+    """The `fx sweep` options (size_type: the CLI's WIDTHxHEIGHT parser)."""
+    parser.add_argument("preset")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUES",
+                        help="values to sweep (repeatable): a list a,b,c, a range lo:hi:n (n values, ends "
+                             "included) or one value, e.g. --set burst.count=100,200,400 --set spark.drag=0.5:2:4")
+    parser.add_argument("--seeds", default="0", help="seeds: 0-3, 0,5,9 or 0-2,7 (default 0)")
+    parser.add_argument("--params", metavar="FILE.toml", help="base parameters from a TOML file (before --set)")
+    parser.add_argument("--frames", type=int, help="frames to simulate (default: the preset's)")
+    parser.add_argument("--frame", type=int, help="the frame each cell shows, 1 to --frames (default: the last)")
+    parser.add_argument("--gif", action="store_true", help="also render every frame and write an animated "
+                                                           "sheet (.gif beside the .png)")
+    parser.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT of each cell "
+                                                                             "(default 192x144)")
+    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--workers", type=int, help="local cluster size (default: one per core; 0: run the "
+                                                    "jobs one after another in this process)")
+    parser.add_argument("--cluster", metavar="ADDRESS", help="send the jobs to an existing Dask scheduler, "
+                                                             "e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--cache", metavar="DIR", help="cache folder (default: .sweep-cache beside the sheet)")
+    parser.add_argument("--no-cache", action="store_true", help="render every variant, store nothing")
+    parser.add_argument("-o", "--out", help="the sheet .png (default out/PRESET-sweep.png)")
+
+
+def main(args) -> int:
+    """`fx sweep` from parsed arguments: 0 when every cell rendered, 1 when some failed (the sheet
+    shows them); up-front errors raise FxError (the CLI prints one line, exit 2)."""
+    from fx import params
+
+    if args.out is not None and not args.out.strip():
+        raise ParameterError("-o '' is not allowed; give a file name such as out/fireworks-sweep.png")
+    if args.no_cache and args.cache:
+        raise ParameterError("--cache and --no-cache are both given; choose one")
+    toml = params.load_toml(args.params) if args.params else None
+    report = run(args.preset, args.sets, args.seeds, args.frames, args.frame, args.gif, args.size, args.fps, toml,
+                 args.out, None if args.no_cache else (args.cache or AUTO), args.workers, args.cluster)
+    width, height = args.size
+    layout = f"{len(report.variants)} variant{'s' if len(report.variants) != 1 else ''}, cells of {width}x{height}"
+    extra = f" and {report.animation}" if report.animation else ""
+    print(f"wrote {report.sheet}{extra}: {layout}")
+    parts = []
+    if report.rendered or not report.cached:
+        parts.append(f"rendered {len(report.rendered)} on {report.engine}")
+    if report.cached:
+        parts.append(f"{len(report.cached)} from the cache")
+    print(f"{', '.join(parts)}; {report.seconds:.1f} s in all")
+    for index, message in report.failures.items():
+        print(f"fx: variant {index + 1} ({report.labels[index]}) failed: {message}", file=sys.stderr)
+    if report.failures:
+        print(f"fx: {len(report.failures)} of {len(report.variants)} variants failed; the others are on the sheet",
+              file=sys.stderr)
+        return 1
+    return 0

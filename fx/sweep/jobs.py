@@ -1,0 +1,116 @@
+"""One sweep job, as it runs on a worker: build the variant's scene, simulate, render, return pixels.
+
+A job is plain data (it is pickled to the worker) and so is its result; errors come back as a
+one-line message in the result rather than as an exception, so a failing variant is one failed
+cell and never stops the others. The same function runs in this process when there is no cluster.
+
+On a worker, every job runs on one thread that fx owns (`run_on_worker`): Taichi's LLVM context
+must only be used from the thread that started it, and a Dask worker with several threads would
+otherwise hand jobs to any of them; that thread also runs one job at a time, since one Taichi
+runtime launches one kernel at a time. In this process (`render_job`), jobs run in the caller's
+thread, the one that started (or will start) the runtime.
+
+Each worker process starts its own Taichi runtime on its first job (fx.init, once per process), and
+keeps one Renderer per frame size for its later jobs: a new Renderer means new fields and so new
+kernel compilations (about 0.7 s on a laptop core), while every frame clears and refills all of its
+buffers, so a reused one draws exactly what a fresh one would (tests/test_sweep.py checks the cells
+against fresh single renders).
+"""
+
+import concurrent.futures
+import dataclasses
+import os
+import socket
+import threading
+import time
+
+import numpy as np
+
+_LOCK = threading.Lock()
+_TAICHI_THREAD: list = []  # the worker's one ThreadPoolExecutor(max_workers=1), made on its first job
+_RENDERERS: dict = {}  # (width, height) -> render.Renderer, kept for the process's later jobs
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """What to render (parameters of one job).
+
+    key: the cache key. sets: the variant's `--set` strings, applied over `toml` (a TOML tree or None).
+    animated: render every one of `frames` frames; else only the state after `frames` frames.
+    threads: Taichi CPU threads for the worker's runtime (None: one per core), used on its first job.
+    """
+
+    key: str
+    preset: str
+    sets: tuple[str, ...]
+    seed: int
+    fps: float
+    size: tuple[int, int]
+    frames: int
+    animated: bool
+    toml: dict | None = None
+    threads: int | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Result:
+    """What a job gave: frames (n, H, W, 3) u8 or None, the error line if it failed, seconds, where."""
+
+    key: str
+    frames: np.ndarray | None
+    error: str | None
+    seconds: float
+    where: str
+
+
+def _runtime(threads):
+    """This process's Taichi runtime: started on the first job, reused (whatever it is) after."""
+    import fx
+
+    current = fx.runtime.current()
+    return current if current is not None else fx.init(arch="cpu", threads=threads)
+
+
+def frames_of(job: Job) -> np.ndarray:
+    """Render a job in this process: (n, H, W, 3) u8 frames, exactly as render.animate (animated)
+    or render.still(frame=frames) would. Raises what building or rendering raises."""
+    import effects
+    import render
+
+    _runtime(job.threads)
+    parameters = effects.parameters(job.preset, toml=job.toml, sets=job.sets)
+    scene = effects.module(job.preset).build(parameters, seed=job.seed, fps=job.fps)
+    renderer = _RENDERERS.get(job.size)
+    if renderer is None:
+        renderer = _RENDERERS[job.size] = render.Renderer(*job.size)
+    out = np.empty((job.frames if job.animated else 1, job.size[1], job.size[0], 3), dtype=np.uint8)
+    for k in range(job.frames):
+        scene.advance()
+        if job.animated:
+            out[k] = renderer.render(scene)
+    if not job.animated:
+        out[0] = renderer.render(scene)
+    return out
+
+
+def render_job(job: Job) -> Result:
+    """Run one job; any error becomes the result's one-line message (KeyboardInterrupt still stops it)."""
+    from fx.errors import FxError
+
+    where = f"{socket.gethostname()}:{os.getpid()}"
+    start = time.perf_counter()
+    try:
+        frames = frames_of(job)
+    except FxError as error:
+        return Result(job.key, None, str(error), time.perf_counter() - start, where)
+    except Exception as error:  # a bug in one variant must not take the sweep down with it
+        return Result(job.key, None, f"{type(error).__name__}: {error}", time.perf_counter() - start, where)
+    return Result(job.key, frames, None, time.perf_counter() - start, where)
+
+
+def run_on_worker(job: Job) -> Result:
+    """render_job on this process's own Taichi thread (the same thread for every job, one at a time)."""
+    with _LOCK:
+        if not _TAICHI_THREAD:
+            _TAICHI_THREAD.append(concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="fx-taichi"))
+    return _TAICHI_THREAD[0].submit(render_job, job).result()

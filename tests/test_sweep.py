@@ -1,0 +1,218 @@
+"""fx sweep: the grid syntax, cells equal to single renders on a local 2-worker Dask cluster, the cache,
+a bad value failing only its cell, and the sequential fallback without the cluster extra."""
+
+import os
+import sys
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import effects
+import render
+from fx import cli
+from fx.errors import ParameterError
+from fx import params
+from fx.sweep import cache as caching
+from fx.sweep import engine, grid
+from fx import sweep
+from render import sheet as sheets
+
+RUN = sweep.run
+
+SIZE = (96, 64)
+FUSE = "launch.fuse=0.3"  # rockets burst by frame ~9, so a 12-frame cell has sparks in it
+
+
+def _still(scene, frame):
+    """A single render of the scene's frame `frame`, through render.still."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        return render.still(scene, os.path.join(folder, "ref.png"), frame=frame, size=SIZE)
+
+
+def cell(image, layout, index):
+    x, y = layout.box(index)
+    return image[y:y + SIZE[1], x:x + SIZE[0]]
+
+
+# ---- the grid: parsed up front, no Taichi --------------------------------------------------------
+
+MODEL = effects.model("fireworks")
+
+
+def test_lists_ranges_and_seeds():
+    assert grid.parse_set(MODEL, "burst.count=100,200,400").values == ("100", "200", "400")
+    assert grid.parse_set(MODEL, "spark.drag=0.5:2:4").values == ("0.5", "1.0", "1.5", "2.0")
+    assert grid.parse_set(MODEL, "spark.drag=0:1:4").values == ("0.0", "0.333333", "0.666667", "1.0")
+    assert grid.parse_set(MODEL, "burst.count=100:400:4").values == ("100", "200", "300", "400")
+    assert grid.parse_set(MODEL, 'burst.patterns=["ring","willow"],["peony"]').values == ('["ring","willow"]',
+                                                                                         '["peony"]')
+    assert grid.parse_set(MODEL, "burst.palette=gold").values == ("gold",)
+    assert grid.parse_seeds("0-3") == (0, 1, 2, 3)
+    assert grid.parse_seeds("0,5,9") == (0, 5, 9)
+    assert grid.parse_seeds("0-2,7") == (0, 1, 2, 7)
+    axes, variants = grid.product(MODEL, ["burst.count=1,2,3", "spark.drag=0.5:2:4", "look.bloom=1"], (0, 1))
+    assert len(variants) == 3 * 4 * 2
+    assert variants[0].sets == ("burst.count=1", "spark.drag=0.5", "look.bloom=1") and variants[0].seed == 0
+    assert variants[1].seed == 1 and variants[2].sets[1] == "spark.drag=1.0"  # seeds innermost, row-major
+    names = grid.short_names([a.key for a in axes if a.varied])
+    assert grid.label(variants[3], names, seeds_varied=True) == "count=1  drag=1.0  seed 1"
+
+
+@pytest.mark.parametrize("item, message", [
+    ("burst.cout=1,2", "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
+    ("drag=0.5:2:4", "unknown parameter 'drag'; did you mean 'spark.drag'?"),
+    ("spark.drag=0.5:2", "a range is lo:hi:n"),
+    ("spark.drag=0.5:x:3", "'x' is not a finite number"),
+    ("spark.drag=0.5:2:0", "the count '0' is not allowed"),
+    ("burst.count=1:2:3", "burst.count is a whole number and these steps are not"),
+    ("burst.palette=a:b:2", "burst.palette is not a number"),
+    ("burst.count=1,,2", "has an empty item"),
+    ("burst.count", "use name=value"),
+])
+def test_malformed_sets_fail_up_front(item, message):
+    with pytest.raises(ParameterError, match=None) as caught:
+        grid.parse_set(MODEL, item)
+    assert message in str(caught.value)
+
+
+@pytest.mark.parametrize("text, message", [("3-1", "runs backwards"), ("a", "is not allowed"),
+                                           ("1,1", "names a seed twice"), ("-1", "is not allowed")])
+def test_bad_seeds_fail_up_front(text, message):
+    with pytest.raises(ParameterError) as caught:
+        grid.parse_seeds(text)
+    assert message in str(caught.value)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "burst.cout=1,2"], "did you mean 'burst.count'?"),
+    (["--set", "burst.count=1:2"], "a range is lo:hi:n"),
+    (["--set", "burst.count=-1,-2"], "every variant was rejected; the first: burst.count=-1"),
+    (["--seeds", "4-2"], "runs backwards"),
+    (["--frames", "5", "--frame", "6"], "--frame 6 is out of range"),
+    (["--workers", "-1"], "--workers -1 is not allowed"),
+    (["--set", "burst.count=1", "--set", "burst.count=2"], "is given twice"),
+    (["-o", "{tmp}/s.gif"], "the sheet is a .png"),
+    (["-o", "{tmp}/missing/s.png"], "does not exist"),
+])
+def test_cli_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, message):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    out = [] if "-o" in args else ["-o", str(tmp_path / "s.png")]
+    assert cli.main(["sweep", "fireworks", "--frames", "2", "--size", "32x32", *out, *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- on a real local cluster -------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def cluster_address():
+    with engine.local_cluster(2) as address:
+        yield address
+
+
+def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address):
+    out = tmp_path / "sheet.png"
+    report = sweep.run("fireworks", ["burst.count=20,60", FUSE], "0,1", frames=12, animate=True, size=SIZE,
+                       out=out, cluster=cluster_address, cache_dir=None)
+    assert report.failures == {} and len(report.rendered) == 4 and report.cached == []
+    assert all(not where.endswith(f":{os.getpid()}") for where in report.where.values())  # ran on the workers
+    image = iio.imread(out)
+    movie = iio.imread(report.animation, index=None)
+    assert image.shape[:2] == report.layout.size[::-1] == movie.shape[1:3]
+    assert len(movie) > 6  # (Pillow folds identical consecutive frames into one longer frame)
+    for variant in report.variants:
+        scene = effects.build("fireworks", sets=variant.sets, seed=variant.seed)
+        frames = tmp_path / f"ref{variant.index}.png"
+        render.animate(scene, 12, frames, size=SIZE)  # 12 lossless PNG frames
+        reference = np.stack([iio.imread(p) for p in sorted(tmp_path.glob(f"ref{variant.index}_*.png"))])
+        assert reference[-1].std() > 1.0  # the cell has something in it to compare
+        # float atomics in the splatting sum in thread order; the workers run 1 thread, this process 2
+        got = cell(image, report.layout, variant.index).astype(int)
+        assert np.abs(got - reference[-1]).max() <= 1
+        assert np.mean(got != reference[-1]) < 0.01
+
+
+def test_a_bad_value_fails_only_its_cell(tmp_path, cluster_address, capsys, monkeypatch):
+    reports = []
+    monkeypatch.setattr(sweep, "run", lambda *a, **k: reports.append(RUN(*a, **k)) or reports[-1])  # keep the report
+    out = tmp_path / "sheet.png"
+    code = cli.main(["sweep", "fireworks", "--set", "burst.count=20,-5", "--set", FUSE, "--frames", "12",
+                     "--size", f"{SIZE[0]}x{SIZE[1]}", "--cluster", cluster_address, "--no-cache", "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 1
+    assert "variant 2 (count=-5) failed: burst.count=-5: input should be greater than or equal to 1" in captured.err
+    assert "1 of 2 variants failed" in captured.err and "rendered 1 on the Dask cluster" in captured.out
+    image, layout = iio.imread(out), reports[0].layout
+    failed = cell(image, layout, 1)
+    assert np.mean(np.all(failed == sheets.FAILED, axis=-1)) > 0.5  # the red panel, with its text
+    reference = _still(effects.build("fireworks", sets=("burst.count=20", FUSE), seed=0), 12)
+    assert np.abs(cell(image, layout, 0).astype(int) - reference).max() <= 1
+
+
+def test_a_job_failing_on_a_worker_does_not_stop_the_others(cluster_address):
+    from fx.sweep.jobs import Job
+
+    jobs = [Job("good", "fireworks", ("burst.count=10",), 0, 30.0, SIZE, 2, False),
+            Job("bad", "fireworks", ("burst.count=-5",), 0, 30.0, SIZE, 2, False),  # the worker refuses it
+            Job("nan", "fireworks", ("launch.speed=nan",), 0, 30.0, SIZE, 2, False)]
+    results = {}
+    engine.run(engine.Plan("remote", address=cluster_address), jobs, lambda r: results.__setitem__(r.key, r))
+    assert results["good"].error is None and results["good"].frames.shape == (1, SIZE[1], SIZE[0], 3)
+    assert "burst.count=-5" in results["bad"].error and results["bad"].frames is None
+    assert "launch.speed=nan is not allowed" in results["nan"].error
+
+
+# ---- the cache and the fallback, in this process -------------------------------------------------
+
+def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
+    calls = []
+    real = engine.render_job
+    monkeypatch.setattr(engine, "render_job", lambda job: calls.append(job.sets) or real(job))
+    cache = tmp_path / "cache"
+    common = dict(seeds="0", frames=8, size=SIZE, out=tmp_path / "s.png", cache_dir=cache, workers=0)
+    first = sweep.run("fireworks", ["burst.count=20,40", FUSE], **common)
+    assert len(calls) == 2 and len(first.rendered) == 2
+    stamps = {p.name: p.stat().st_mtime_ns for p in cache.iterdir()}
+    sheet_before = iio.imread(first.sheet)
+    again = sweep.run("fireworks", ["burst.count=20,40", FUSE], **common)
+    assert len(calls) == 2 and again.rendered == [] and sorted(again.cached) == sorted(first.rendered)
+    assert {p.name: p.stat().st_mtime_ns for p in cache.iterdir()} == stamps
+    assert np.array_equal(iio.imread(again.sheet), sheet_before)
+    changed = sweep.run("fireworks", ["burst.count=20,50", FUSE], **common)
+    assert calls[2:] == [("burst.count=50", FUSE)]  # only the new value is rendered
+    assert changed.cached == [first.keys[0]] and changed.rendered == [changed.keys[1]] != [first.keys[1]]
+    assert all(p.stat().st_mtime_ns == stamps[p.name] for p in cache.iterdir() if p.name in stamps)
+    flat = params.as_flat_dict(effects.parameters("fireworks", sets=["burst.count=20", FUSE]))
+    assert caching.key("fireworks", flat, 0, "still", 8, SIZE, 30.0)[0] == first.keys[0]
+    for changed_input in [(1, "still", 8, SIZE, 30.0), (0, "still", 9, SIZE, 30.0), (0, "animation", 8, SIZE, 30.0),
+                          (0, "still", 8, (96, 48), 30.0), (0, "still", 8, SIZE, 24.0)]:
+        assert caching.key("fireworks", flat, *changed_input)[0] != first.keys[0]
+
+
+def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` now raises ImportError
+    out = tmp_path / "s.png"
+    code = cli.main(["sweep", "fireworks", "--set", "burst.count=10,20", "--frames", "2", "--size", "96x64",
+                     "-o", str(out)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert captured.err.strip() == ("fx: note: the cluster extra is not installed, so the 2 jobs run one after "
+                                    "another in this process; pip install 'fx[cluster]' to run them in parallel")
+    assert "rendered 2 on this process, one after another" in captured.out and out.exists()
+    assert cli.main(["sweep", "fireworks", "--frames", "2", "--cluster", "tcp://127.0.0.1:8786",
+                     "-o", str(tmp_path / "t.png")]) == 2
+    assert "--cluster needs the cluster extra (Dask distributed): pip install 'fx[cluster]'" in capsys.readouterr().err
+
+
+def test_an_unreachable_cluster_is_one_line_and_no_file(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 1)
+    out = tmp_path / "s.png"
+    assert cli.main(["sweep", "fireworks", "--frames", "2", "--size", "32x32", "--no-cache",
+                     "--cluster", "tcp://127.0.0.1:9", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--cluster 'tcp://127.0.0.1:9' cannot be reached" in err and len(err.strip().splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
