@@ -129,9 +129,17 @@ def compose(base_image: np.ndarray, layout: Layout, images: dict) -> np.ndarray:
     return out
 
 
-def columns_for(count: int, innermost: int, most: int = 8) -> int:
-    """Columns for a sweep: the innermost swept axis runs along a row when it fits (2..most values),
-    else a near-square grid."""
-    if 2 <= innermost <= most:
-        return innermost
-    return max(1, min(most, int(np.ceil(np.sqrt(count)))))
+def columns_for(count: int, axes_innermost_first, most: int = 8) -> int:
+    """Columns for a grid of `count` cells whose axes have these lengths (innermost first): as many
+    whole inner axes as fit in `most` columns, so each row runs through them and each row is one value
+    of the outer axes; a near-square grid when not even the innermost axis fits."""
+    columns = 1
+    for length in axes_innermost_first:
+        if length <= 1:
+            continue
+        if columns * length > most:
+            break
+        columns *= length
+    if columns == 1 and count > 1:
+        columns = int(np.ceil(np.sqrt(count)))
+    return max(1, min(most, columns))

@@ -21,7 +21,7 @@ from render import sheet as sheets
 RUN = sweep.run
 
 SIZE = (96, 64)
-FUSE = "launch.fuse=0.3"  # rockets burst by frame ~9, so a 12-frame cell has sparks in it
+PRESET = "rain"  # the cheapest preset to build: two pools, so the fewest kernels to compile per variant
 
 
 def _still(scene, frame):
@@ -115,55 +115,58 @@ def cluster_address():
 
 
 def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address):
-    out = tmp_path / "sheet.png"
-    report = sweep.run("fireworks", ["burst.count=20,60", FUSE], "0,1", frames=12, animate=True, size=SIZE,
-                       out=out, cluster=cluster_address, cache_dir=None)
+    out, cache = tmp_path / "sheet.png", tmp_path / "cache"
+    report = sweep.run(PRESET, ["wind.speed=-4,4", "look.exposure=2"], "0,1", frames=10, animate=True, size=SIZE,
+                       out=out, cluster=cluster_address, cache_dir=cache)
     assert report.failures == {} and len(report.rendered) == 4 and report.cached == []
     assert all(not where.endswith(f":{os.getpid()}") for where in report.where.values())  # ran on the workers
     image = iio.imread(out)
     movie = iio.imread(report.animation, index=None)
     assert image.shape[:2] == report.layout.size[::-1] == movie.shape[1:3]
-    assert len(movie) > 6  # (Pillow folds identical consecutive frames into one longer frame)
-    for variant in report.variants:
-        scene = effects.build("fireworks", sets=variant.sets, seed=variant.seed)
-        frames = tmp_path / f"ref{variant.index}.png"
-        render.animate(scene, 12, frames, size=SIZE)  # 12 lossless PNG frames
+    assert len(movie) > 5  # (Pillow folds identical consecutive frames into one longer frame)
+    for variant, key in zip(report.variants, report.keys):
+        scene = effects.build(PRESET, sets=variant.sets, seed=variant.seed)
+        render.animate(scene, 10, tmp_path / f"ref{variant.index}.png", size=SIZE)  # 10 lossless PNG frames
         reference = np.stack([iio.imread(p) for p in sorted(tmp_path.glob(f"ref{variant.index}_*.png"))])
-        assert reference[-1].std() > 1.0  # the cell has something in it to compare
-        # float atomics in the splatting sum in thread order; the workers run 1 thread, this process 2
+        assert reference[-1].std() > 1.0  # there is something in the cell to compare
+        # Measured bit-identical. Allowed: 1 LSB on under 1 % of pixels, because the splats add into the
+        # HDR buffer with float atomics, which sum in thread order (the workers run 1 thread, this process 2).
         got = cell(image, report.layout, variant.index).astype(int)
-        assert np.abs(got - reference[-1]).max() <= 1
-        assert np.mean(got != reference[-1]) < 0.01
+        assert np.abs(got - reference[-1]).max() <= 1 and np.mean(got != reference[-1]) < 0.01
+        with np.load(cache / f"{key}.npz") as stored:  # every frame of the animated cell
+            frames = stored["frames"].astype(int)
+        assert frames.shape == reference.shape
+        assert np.abs(frames - reference).max() <= 1 and np.mean(frames != reference) < 0.01
+    assert report.labels == ["speed=-4  seed 0", "speed=-4  seed 1", "speed=4  seed 0", "speed=4  seed 1"]
 
 
 def test_a_bad_value_fails_only_its_cell(tmp_path, cluster_address, capsys, monkeypatch):
     reports = []
     monkeypatch.setattr(sweep, "run", lambda *a, **k: reports.append(RUN(*a, **k)) or reports[-1])  # keep the report
     out = tmp_path / "sheet.png"
-    code = cli.main(["sweep", "fireworks", "--set", "burst.count=20,-5", "--set", FUSE, "--frames", "12",
-                     "--size", f"{SIZE[0]}x{SIZE[1]}", "--cluster", cluster_address, "--no-cache", "-o", str(out)])
+    code = cli.main(["sweep", PRESET, "--set", "drops.rate=2000,-5", "--frames", "6", "--size", f"{SIZE[0]}x{SIZE[1]}",
+                     "--cluster", cluster_address, "--no-cache", "-o", str(out)])
     captured = capsys.readouterr()
     assert code == 1
-    assert "variant 2 (count=-5) failed: burst.count=-5: input should be greater than or equal to 1" in captured.err
+    assert "variant 2 (rate=-5) failed: drops.rate=-5: input should be greater than or equal to 0" in captured.err
     assert "1 of 2 variants failed" in captured.err and "rendered 1 on the Dask cluster" in captured.out
     image, layout = iio.imread(out), reports[0].layout
-    failed = cell(image, layout, 1)
-    assert np.mean(np.all(failed == sheets.FAILED, axis=-1)) > 0.5  # the red panel, with its text
-    reference = _still(effects.build("fireworks", sets=("burst.count=20", FUSE), seed=0), 12)
-    assert np.abs(cell(image, layout, 0).astype(int) - reference).max() <= 1
+    assert np.mean(np.all(cell(image, layout, 1) == sheets.FAILED, axis=-1)) > 0.5  # the red panel, with its text
+    good = cell(image, layout, 0)
+    assert not np.any(np.all(good == sheets.FAILED, axis=-1)) and good.std() > 1.0  # a rendered cell
 
 
 def test_a_job_failing_on_a_worker_does_not_stop_the_others(cluster_address):
     from fx.sweep.jobs import Job
 
-    jobs = [Job("good", "fireworks", ("burst.count=10",), 0, 30.0, SIZE, 2, False),
-            Job("bad", "fireworks", ("burst.count=-5",), 0, 30.0, SIZE, 2, False),  # the worker refuses it
-            Job("nan", "fireworks", ("launch.speed=nan",), 0, 30.0, SIZE, 2, False)]
+    jobs = [Job("good", PRESET, ("drops.rate=500",), 0, 30.0, SIZE, 2, False),
+            Job("bad", PRESET, ("drops.rate=-5",), 0, 30.0, SIZE, 2, False),  # the worker's own check refuses it
+            Job("nan", PRESET, ("wind.speed=nan",), 0, 30.0, SIZE, 2, False)]
     results = {}
     engine.run(engine.Plan("remote", address=cluster_address), jobs, lambda r: results.__setitem__(r.key, r))
     assert results["good"].error is None and results["good"].frames.shape == (1, SIZE[1], SIZE[0], 3)
-    assert "burst.count=-5" in results["bad"].error and results["bad"].frames is None
-    assert "launch.speed=nan is not allowed" in results["nan"].error
+    assert "drops.rate=-5" in results["bad"].error and results["bad"].frames is None
+    assert "wind.speed=nan is not allowed" in results["nan"].error
 
 
 # ---- the cache and the fallback, in this process -------------------------------------------------
@@ -173,37 +176,37 @@ def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
     real = engine.render_job
     monkeypatch.setattr(engine, "render_job", lambda job: calls.append(job.sets) or real(job))
     cache = tmp_path / "cache"
-    common = dict(seeds="0", frames=8, size=SIZE, out=tmp_path / "s.png", cache_dir=cache, workers=0)
-    first = sweep.run("fireworks", ["burst.count=20,40", FUSE], **common)
+    common = dict(seeds="0", frames=6, size=SIZE, out=tmp_path / "s.png", cache_dir=cache, workers=0)
+    first = sweep.run(PRESET, ["wind.speed=-4,4"], **common)
     assert len(calls) == 2 and len(first.rendered) == 2
     stamps = {p.name: p.stat().st_mtime_ns for p in cache.iterdir()}
     sheet_before = iio.imread(first.sheet)
-    again = sweep.run("fireworks", ["burst.count=20,40", FUSE], **common)
+    again = sweep.run(PRESET, ["wind.speed=-4,4"], **common)
     assert len(calls) == 2 and again.rendered == [] and sorted(again.cached) == sorted(first.rendered)
     assert {p.name: p.stat().st_mtime_ns for p in cache.iterdir()} == stamps
     assert np.array_equal(iio.imread(again.sheet), sheet_before)
-    changed = sweep.run("fireworks", ["burst.count=20,50", FUSE], **common)
-    assert calls[2:] == [("burst.count=50", FUSE)]  # only the new value is rendered
+    changed = sweep.run(PRESET, ["wind.speed=-4,6"], **common)
+    assert calls[2:] == [("wind.speed=6",)]  # only the new value is rendered
     assert changed.cached == [first.keys[0]] and changed.rendered == [changed.keys[1]] != [first.keys[1]]
     assert all(p.stat().st_mtime_ns == stamps[p.name] for p in cache.iterdir() if p.name in stamps)
-    flat = params.as_flat_dict(effects.parameters("fireworks", sets=["burst.count=20", FUSE]))
-    assert caching.key("fireworks", flat, 0, "still", 8, SIZE, 30.0)[0] == first.keys[0]
-    for changed_input in [(1, "still", 8, SIZE, 30.0), (0, "still", 9, SIZE, 30.0), (0, "animation", 8, SIZE, 30.0),
-                          (0, "still", 8, (96, 48), 30.0), (0, "still", 8, SIZE, 24.0)]:
-        assert caching.key("fireworks", flat, *changed_input)[0] != first.keys[0]
+    flat = params.as_flat_dict(effects.parameters(PRESET, sets=["wind.speed=-4"]))
+    assert caching.key(PRESET, flat, 0, "still", 6, SIZE, 30.0)[0] == first.keys[0]
+    for changed_input in [(1, "still", 6, SIZE, 30.0), (0, "still", 7, SIZE, 30.0), (0, "animation", 6, SIZE, 30.0),
+                          (0, "still", 6, (96, 48), 30.0), (0, "still", 6, SIZE, 24.0)]:
+        assert caching.key(PRESET, flat, *changed_input)[0] != first.keys[0]
 
 
 def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` now raises ImportError
     out = tmp_path / "s.png"
-    code = cli.main(["sweep", "fireworks", "--set", "burst.count=10,20", "--frames", "2", "--size", "96x64",
+    code = cli.main(["sweep", PRESET, "--set", "wind.speed=1,2", "--frames", "2", "--size", f"{SIZE[0]}x{SIZE[1]}",
                      "-o", str(out)])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     assert captured.err.strip() == ("fx: note: the cluster extra is not installed, so the 2 jobs run one after "
                                     "another in this process; pip install 'fx[cluster]' to run them in parallel")
     assert "rendered 2 on this process, one after another" in captured.out and out.exists()
-    assert cli.main(["sweep", "fireworks", "--frames", "2", "--cluster", "tcp://127.0.0.1:8786",
+    assert cli.main(["sweep", PRESET, "--frames", "2", "--cluster", "tcp://127.0.0.1:8786",
                      "-o", str(tmp_path / "t.png")]) == 2
     assert "--cluster needs the cluster extra (Dask distributed): pip install 'fx[cluster]'" in capsys.readouterr().err
 
@@ -211,7 +214,7 @@ def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monk
 def test_an_unreachable_cluster_is_one_line_and_no_file(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 1)
     out = tmp_path / "s.png"
-    assert cli.main(["sweep", "fireworks", "--frames", "2", "--size", "32x32", "--no-cache",
+    assert cli.main(["sweep", PRESET, "--frames", "2", "--size", "32x32", "--no-cache",
                      "--cluster", "tcp://127.0.0.1:9", "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "--cluster 'tcp://127.0.0.1:9' cannot be reached" in err and len(err.strip().splitlines()) == 1, err

@@ -139,7 +139,8 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
         if result.error is None:
             frames_by_key[result.key] = result.frames
             rendered.append(result.key)
-            meta = dict(jobs[result.key][1], seconds=round(result.seconds, 3), where=result.where)
+            meta = dict(jobs[result.key][1], seconds=round(result.seconds, 3), cpu=round(result.cpu, 3),
+                        where=result.where)
             store.put(result.key, result.frames, (frame - 1) if animate else 0, animate, meta)
         else:
             errors[result.key] = result.error
@@ -157,9 +158,9 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
 
     names = grid.short_names([axis.key for axis in axes if axis.varied])
     labels = [grid.label(variant, names, len(seeds) > 1) for variant in variants]
-    innermost = len(seeds) if len(seeds) > 1 else next((len(a.values) for a in reversed(axes) if a.varied), 1)
+    lengths = [len(seeds)] + [len(axis.values) for axis in reversed(axes)]
     title = _title(preset, axes, frame, frames, size, animate)
-    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), innermost), size, labels, title)
+    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), lengths), size, labels, title)
     background = sheet.base(layout, labels, title, {k: v for k, v in failures.items()})
     good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k is not None and k in frames_by_key}
     shown = (frame - 1) if animate else 0

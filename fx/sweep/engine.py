@@ -22,6 +22,10 @@ from fx.sweep.jobs import Job, Result, render_job, run_on_worker
 
 INSTALL = "pip install 'fx[cluster]'"
 CONNECT_TIMEOUT_S = 10
+# The worker's statistical profiler samples every thread's stack every 10 ms while holding the GIL;
+# a render is Python driving many small kernels, and with the profiler on, a job used about 2.5x the
+# CPU time it uses in a plain process (measured: 4.6-5.5 s against 1.7-2.0 s per fireworks variant).
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
 def available() -> bool:
@@ -74,10 +78,12 @@ def plan(jobs: int, workers: int | None = None, address: str | None = None) -> P
 @contextlib.contextmanager
 def local_cluster(workers: int):
     """A LocalCluster of `workers` single-threaded worker processes on 127.0.0.1; yields its address."""
+    import dask
     from distributed import LocalCluster
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    with dask.config.set(WORKER_CONFIG):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.ERROR)
     try:
         yield cluster.scheduler_address
     finally:

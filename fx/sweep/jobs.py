@@ -54,13 +54,15 @@ class Job:
 
 @dataclasses.dataclass(frozen=True)
 class Result:
-    """What a job gave: frames (n, H, W, 3) u8 or None, the error line if it failed, seconds, where."""
+    """What a job gave: frames (n, H, W, 3) u8 or None, the error line if it failed, its wall time and
+    the CPU time its process used meanwhile (seconds; cpu < seconds means it waited for a core), where."""
 
     key: str
     frames: np.ndarray | None
     error: str | None
     seconds: float
     where: str
+    cpu: float = 0.0
 
 
 def _runtime(threads):
@@ -98,14 +100,15 @@ def render_job(job: Job) -> Result:
     from fx.errors import FxError
 
     where = f"{socket.gethostname()}:{os.getpid()}"
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
+    frames, error = None, None
     try:
         frames = frames_of(job)
-    except FxError as error:
-        return Result(job.key, None, str(error), time.perf_counter() - start, where)
-    except Exception as error:  # a bug in one variant must not take the sweep down with it
-        return Result(job.key, None, f"{type(error).__name__}: {error}", time.perf_counter() - start, where)
-    return Result(job.key, frames, None, time.perf_counter() - start, where)
+    except FxError as caught:
+        error = str(caught)
+    except Exception as caught:  # a bug in one variant must not take the sweep down with it
+        error = f"{type(caught).__name__}: {caught}"
+    return Result(job.key, frames, error, time.perf_counter() - start, where, time.process_time() - cpu)
 
 
 def run_on_worker(job: Job) -> Result:
