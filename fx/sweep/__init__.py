@@ -193,7 +193,7 @@ def add_arguments(parser, size_type) -> None:
     parser.add_argument("--workers", type=int, help="local cluster size (default: one per core; 0: run the "
                                                     "jobs one after another in this process)")
     parser.add_argument("--cluster", metavar="ADDRESS", help="send the jobs to an existing Dask scheduler, "
-                                                             "e.g. tcp://10.0.0.5:8786")
+                                                             "e.g. tcp://HOST:8786")
     parser.add_argument("--cache", metavar="DIR", help="cache folder (default: .sweep-cache beside the sheet)")
     parser.add_argument("--no-cache", action="store_true", help="render every variant, store nothing")
     parser.add_argument("-o", "--out", help="the sheet .png (default out/PRESET-sweep.png)")

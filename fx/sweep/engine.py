@@ -62,7 +62,7 @@ def plan(jobs: int, workers: int | None = None, address: str | None = None) -> P
         raise ParameterError(f"--workers {workers!r} is not allowed; use 0 (this process) or a positive count")
     if address is not None:
         if not address.strip():
-            raise ParameterError("--cluster '' is not allowed; give a scheduler address such as tcp://10.0.0.5:8786")
+            raise ParameterError("--cluster '' is not allowed; give a scheduler address such as tcp://HOST:8786")
         if not available():
             raise ClusterError(f"--cluster needs the cluster extra (Dask distributed): {INSTALL}")
         return Plan("remote", address=address.strip())
@@ -98,7 +98,7 @@ def _connect(address: str):
     except (OSError, ValueError, TypeError) as error:
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
         raise ClusterError(f"--cluster {address!r} cannot be reached ({reason}); give the address of a "
-                           f"running Dask scheduler, e.g. tcp://10.0.0.5:8786") from None
+                           f"running Dask scheduler, e.g. tcp://HOST:8786") from None
 
 
 def _run_on(address: str, jobs: list[Job], on_result) -> None:
