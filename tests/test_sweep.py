@@ -95,6 +95,7 @@ def test_bad_seeds_fail_up_front(text, message):
     (["--workers", "-1"], "--workers -1 is not allowed"),
     (["--set", "burst.count=1", "--set", "burst.count=2"], "is given twice"),
     (["-o", "{tmp}/s.gif"], "the sheet is a .png"),
+    (["--gif", "--frames", "3000", "--size", "1024x1024", "--seeds", "0-7"], "GiB in memory"),
     (["-o", "{tmp}/missing/s.png"], "does not exist"),
 ])
 def test_cli_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, message):

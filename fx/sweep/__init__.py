@@ -27,6 +27,7 @@ from fx.sweep.jobs import Job
 
 DEFAULT_SIZE = (192, 144)
 AUTO = "auto"
+MAX_ANIMATION_BYTES = 4 * 2**30  # the animated sheet and its cells' frames, held in memory while it is written
 
 
 @dataclasses.dataclass
@@ -69,12 +70,62 @@ def _title(preset: str, axes, frame: int, frames: int, size, animate: bool) -> s
     return "  ".join([preset, *fixed, f"{shown}, {size[0]}x{size[1]}"])
 
 
-def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
-        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
-    """Run a sweep and write its sheet; see the module docstring. cache_dir: a folder, None for no
-    cache, or "auto" for .sweep-cache beside the sheet. note(str): where notes go (default stderr)."""
+def _jobs(preset, variants, toml, mode, length, size, fps, animate):
+    """Validate each variant against the preset's model: its cache key (None where the model rejects
+    it), the failures so far by variant index, and one job per distinct key with the key's inputs."""
     import effects
     from fx import params
+
+    keys, failures, jobs = [], {}, {}
+    for variant in variants:
+        try:
+            parameters = effects.parameters(preset, toml=toml, sets=variant.sets)
+        except ParameterError as error:  # a value the model rejects fails only its cell
+            keys.append(None)
+            failures[variant.index] = str(error)
+            continue
+        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, size, fps)
+        keys.append(key)
+        jobs.setdefault(key, (Job(key, preset, variant.sets, variant.seed, fps, size, length, animate, toml), inputs))
+    if len(failures) == len(variants):
+        first = failures[0]
+        raise ParameterError(first if len(variants) == 1 else f"every variant was rejected; the first: {first}")
+    return keys, failures, jobs
+
+
+def _check_memory(layout, count: int, frames: int) -> None:
+    """An animated sheet is assembled in memory: refuse, up front, one that would not fit comfortably."""
+    width, height = layout.size
+    need = frames * 3 * (width * height + count * layout.cell[0] * layout.cell[1])
+    if need > MAX_ANIMATION_BYTES:
+        raise ParameterError(f"--gif of {count} cells x {frames} frames would need {need / 2**30:.1f} GiB in memory "
+                             f"(at most {MAX_ANIMATION_BYTES / 2**30:.0f}); use fewer frames, a smaller --size or "
+                             f"fewer variants")
+
+
+def _cache_folder(folder):
+    """The cache folder, created; OutputError now, before any work, if it cannot be written."""
+    from fx.errors import OutputError
+
+    if folder is None:
+        return None
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"cache folder {str(folder)!r} cannot be made ({error.strerror}); use --cache DIR "
+                          f"or --no-cache") from None
+    if not os.access(folder, os.W_OK):
+        raise OutputError(f"cache folder {str(folder)!r} is not writable; use --cache DIR or --no-cache")
+    return folder
+
+
+def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
+        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
+    """Run a sweep and write its sheet; see the module docstring. seeds: "0-3"-style text or ints.
+    cache_dir: a folder, None for no cache, or "auto" for .sweep-cache beside the sheet.
+    note(str): where notes go (default: a line on stderr)."""
+    import effects
     from render import sheet, writers
 
     started = time.perf_counter()
@@ -87,6 +138,8 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
         raise ParameterError(f"--frame {frame!r} is out of range; use 1 to --frames ({frames})")
     fps = validate.scalar("--fps", fps, low=1.0, high=240.0)
     size = tuple(validate.integer("--size", side, low=16, high=4096) for side in size)
+    if isinstance(seeds, int):
+        seeds = (seeds,)
     seeds = grid.parse_seeds(seeds) if isinstance(seeds, str) else tuple(validate.seed("--seeds", s) for s in seeds)
     if not seeds:
         raise ParameterError("--seeds is empty; give at least one seed, e.g. 0 or 0-3")
@@ -98,29 +151,22 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
     if defaulted:
         out.parent.mkdir(exist_ok=True)
     writers.check_output(out)
+    engine.check(workers, cluster)
     animation = out.with_suffix(".gif") if animate else None
     axes, variants = grid.product(model, sets, seeds)
-
-    # validate every variant now: a value the model rejects fails only its cell
+    names = grid.short_names([axis.key for axis in axes if axis.varied])
+    labels = [grid.label(variant, names, len(seeds) > 1) for variant in variants]
+    title = _title(preset, axes, frame, frames, size, animate)
+    lengths = [len(seeds)] + [len(axis.values) for axis in reversed(axes)]
+    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), lengths), size, labels, title)
+    if animate:
+        _check_memory(layout, len(variants), frames)
     mode, length = ("animation", frames) if animate else ("still", frame)
-    keys, failures, jobs = [], {}, {}
-    for variant in variants:
-        try:
-            parameters = effects.parameters(preset, toml=toml, sets=variant.sets)
-        except ParameterError as error:
-            keys.append(None)
-            failures[variant.index] = str(error)
-            continue
-        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, size, fps)
-        keys.append(key)
-        jobs.setdefault(key, (Job(key, preset, variant.sets, variant.seed, fps, size, length, animate, toml), inputs))
-    if len(failures) == len(variants):
-        first = failures[0]
-        raise ParameterError(first if len(variants) == 1 else f"every variant was rejected; the first: {first}")
+    keys, failures, jobs = _jobs(preset, variants, toml, mode, length, size, fps, animate)
+    store = caching.Cache(_cache_folder(out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir))
 
-    store = caching.Cache(out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir)
     frames_by_key, cached = {}, []
-    for key, (job, _) in jobs.items():
+    for key in jobs:
         hit = store.get(key, animate)
         if hit is not None:
             frames_by_key[key] = hit
@@ -132,8 +178,9 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
 
     errors, rendered, where, job_seconds = {}, [], {}, [0.0]
     bar = _progress(len(todo)) if todo else None
+    shown = (frame - 1) if animate else 0
 
-    def on_result(result):
+    def on_result(result):  # as each job finishes: keep it, cache it
         job_seconds[0] += result.seconds
         where[result.key] = result.where
         if result.error is None:
@@ -141,7 +188,7 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
             rendered.append(result.key)
             meta = dict(jobs[result.key][1], seconds=round(result.seconds, 3), cpu=round(result.cpu, 3),
                         where=result.where)
-            store.put(result.key, result.frames, (frame - 1) if animate else 0, animate, meta)
+            store.put(result.key, result.frames, shown, animate, meta)
         else:
             errors[result.key] = result.error
         if bar is not None:
@@ -156,14 +203,8 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
         if key in errors:
             failures[variant.index] = errors[key]
 
-    names = grid.short_names([axis.key for axis in axes if axis.varied])
-    labels = [grid.label(variant, names, len(seeds) > 1) for variant in variants]
-    lengths = [len(seeds)] + [len(axis.values) for axis in reversed(axes)]
-    title = _title(preset, axes, frame, frames, size, animate)
-    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), lengths), size, labels, title)
-    background = sheet.base(layout, labels, title, {k: v for k, v in failures.items()})
-    good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k is not None and k in frames_by_key}
-    shown = (frame - 1) if animate else 0
+    background = sheet.base(layout, labels, title, failures)
+    good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k in frames_by_key}
     writers.write(out, sheet.compose(background, layout, {i: f[shown] for i, f in good.items()})[None], fps)
     if animation is not None:
         import numpy as np

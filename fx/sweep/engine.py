@@ -55,9 +55,9 @@ class Plan:
         return "this process, one after another"
 
 
-def plan(jobs: int, workers: int | None = None, address: str | None = None) -> Plan:
-    """Choose where `jobs` jobs run. workers=None: one per core; 0: inline. Raises ClusterError when
-    a cluster address is given but the extra is missing."""
+def check(workers: int | None = None, address: str | None = None) -> None:
+    """Refuse bad engine options before any work: a negative or non-integer --workers, an empty
+    --cluster, or --cluster without the extra (ClusterError)."""
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
         raise ParameterError(f"--workers {workers!r} is not allowed; use 0 (this process) or a positive count")
     if address is not None:
@@ -65,6 +65,13 @@ def plan(jobs: int, workers: int | None = None, address: str | None = None) -> P
             raise ParameterError("--cluster '' is not allowed; give a scheduler address such as tcp://HOST:8786")
         if not available():
             raise ClusterError(f"--cluster needs the cluster extra (Dask distributed): {INSTALL}")
+
+
+def plan(jobs: int, workers: int | None = None, address: str | None = None) -> Plan:
+    """Choose where `jobs` jobs run. workers=None: one per core; 0: inline. Raises ClusterError when
+    a cluster address is given but the extra is missing."""
+    check(workers, address)
+    if address is not None:
         return Plan("remote", address=address.strip())
     if workers == 0 or jobs == 0:
         return Plan("inline")
