@@ -8,6 +8,14 @@ a thread per core, compiling each variant's kernels in turn); `--workers N` star
 N single-threaded worker processes. The wall time is the whole command, start-up included, because
 that is what a user waits for. Runs alternate (sequential, parallel, sequential, ...) so a change in
 the machine's load falls on both sides; the medians and their ratio are printed.
+
+Taichi's offline cache: fx's kernels are compiled for each scene's fields, and the cache key depends
+on how many field trees the process made before (a job's place in its process) as well as on the
+pool sizes. Re-running the same sequential sweep therefore finds every kernel cached, while the
+cluster hands jobs to workers in a different order each time and compiles again: comparing those
+would measure the cache, not the engine. So by default (`--taichi-cache cold`) every timed command
+gets its own empty cache folder (TI_OFFLINE_CACHE_FILE_PATH), as for a sweep of values never rendered
+before; `--taichi-cache shared` uses the user's cache as it is.
 """
 
 import argparse
@@ -22,10 +30,13 @@ from pathlib import Path
 SWEEP = ["fireworks", "--set", "burst.count=100,200,400,800", "--seeds", "0-1"]
 
 
-def _time(args, out: Path) -> float:
+def _time(args, out: Path, taichi_cache) -> float:
+    env = dict(os.environ)
+    if taichi_cache is not None:
+        env["TI_OFFLINE_CACHE_FILE_PATH"] = tempfile.mkdtemp(dir=taichi_cache)
     start = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "fx", "sweep", *SWEEP, *args, "--no-cache", "-o", str(out)],
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"fx sweep failed ({done.returncode}): {done.stderr.strip()}")
@@ -39,18 +50,22 @@ def main(argv=None) -> int:
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--size", default="512x384")
     parser.add_argument("--gif", action="store_true", help="render every frame (the animated sheet) too")
+    parser.add_argument("--taichi-cache", choices=("cold", "shared"), default="cold",
+                        help="cold: an empty Taichi offline cache for every timed run (default); shared: the user's")
     args = parser.parse_args(argv)
     common = ["--frames", str(args.frames), "--size", args.size] + (["--gif"] if args.gif else [])
     sequential, parallel = [], []
     with tempfile.TemporaryDirectory() as folder:
+        caches = folder if args.taichi_cache == "cold" else None
         for k in range(args.repeats):
-            sequential.append(_time([*common, "--workers", "0"], Path(folder) / "sequential.png"))
-            parallel.append(_time([*common, "--workers", str(args.workers)], Path(folder) / "parallel.png"))
+            sequential.append(_time([*common, "--workers", "0"], Path(folder) / "sequential.png", caches))
+            parallel.append(_time([*common, "--workers", str(args.workers)], Path(folder) / "parallel.png", caches))
             print(f"run {k + 1}: one after another {sequential[-1]:.1f} s, {args.workers} workers "
                   f"{parallel[-1]:.1f} s (load average {os.getloadavg()[0]:.1f})", flush=True)
     seq, par = statistics.median(sequential), statistics.median(parallel)
     mode = "animated" if args.gif else "stills"
-    print(f"8 variants (fireworks {' '.join(SWEEP[1:])}, {args.frames} frames, {args.size}, {mode}), median of "
+    print(f"8 variants (fireworks {' '.join(SWEEP[1:])}, {args.frames} frames, {args.size}, {mode}, "
+          f"{args.taichi_cache} Taichi cache), median of "
           f"{args.repeats}: one after another {seq:.1f} s, {args.workers} local workers {par:.1f} s, "
           f"speed-up {seq / par:.2f}x")
     return 0
