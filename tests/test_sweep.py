@@ -14,7 +14,7 @@ from fx import cli
 from fx.errors import ParameterError
 from fx import params
 from fx.sweep import cache as caching
-from fx.sweep import engine, grid
+from fx.sweep import engine, grid, jobs
 from fx import sweep
 from render import sheet as sheets
 
@@ -111,8 +111,13 @@ def test_cli_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, me
 
 @pytest.fixture(scope="module")
 def cluster_address():
+    from distributed import Client
+
     with engine.local_cluster(2) as address:
         yield address
+        with Client(address, set_as_default=False) as client:  # keep the workers' kernels for the next run
+            ended = client.run(jobs.finish_worker)
+        assert True in ended.values()  # a worker that ran jobs had a runtime to end
 
 
 def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address):
@@ -158,13 +163,12 @@ def test_a_bad_value_fails_only_its_cell(tmp_path, cluster_address, capsys, monk
 
 
 def test_a_job_failing_on_a_worker_does_not_stop_the_others(cluster_address):
-    from fx.sweep.jobs import Job
-
-    jobs = [Job("good", PRESET, ("drops.rate=500",), 0, 30.0, SIZE, 2, False),
+    Job = jobs.Job
+    work = [Job("good", PRESET, ("drops.rate=500",), 0, 30.0, SIZE, 2, False),
             Job("bad", PRESET, ("drops.rate=-5",), 0, 30.0, SIZE, 2, False),  # the worker's own check refuses it
             Job("nan", PRESET, ("wind.speed=nan",), 0, 30.0, SIZE, 2, False)]
     results = {}
-    engine.run(engine.Plan("remote", address=cluster_address), jobs, lambda r: results.__setitem__(r.key, r))
+    engine.run(engine.Plan("remote", address=cluster_address), work, lambda r: results.__setitem__(r.key, r))
     assert results["good"].error is None and results["good"].frames.shape == (1, SIZE[1], SIZE[0], 3)
     assert "drops.rate=-5" in results["bad"].error and results["bad"].frames is None
     assert "wind.speed=nan is not allowed" in results["nan"].error

@@ -18,13 +18,12 @@ import logging
 import os
 
 from fx.errors import ClusterError, ParameterError
-from fx.sweep.jobs import Job, Result, render_job, run_on_worker
+from fx.sweep.jobs import Job, Result, finish_worker, render_job, run_on_worker
 
 INSTALL = "pip install 'fx[cluster]'"
 CONNECT_TIMEOUT_S = 10
-# The worker's statistical profiler samples every thread's stack every 10 ms while holding the GIL;
-# a render is Python driving many small kernels, and with the profiler on, a job used about 2.5x the
-# CPU time it uses in a plain process (measured: 4.6-5.5 s against 1.7-2.0 s per fireworks variant).
+# The worker's statistical profiler samples the stack of the thread that runs a job every 10 ms
+# (holding the GIL); a render is Python driving many small kernels, and nobody reads those profiles.
 WORKER_CONFIG = {"distributed.worker.profile.enabled": False}
 
 
@@ -108,7 +107,9 @@ def _connect(address: str):
                            f"running Dask scheduler, e.g. tcp://HOST:8786") from None
 
 
-def _run_on(address: str, jobs: list[Job], on_result) -> None:
+def _run_on(address: str, jobs: list[Job], on_result, finish: bool = False) -> None:
+    """Run the jobs on the cluster at address; finish: end the workers' Taichi runtimes afterwards,
+    writing their compiled kernels to the offline cache (for a local cluster about to close)."""
     from distributed import as_completed
 
     client = _connect(address)
@@ -122,6 +123,8 @@ def _run_on(address: str, jobs: list[Job], on_result) -> None:
                 result = Result(job.key, None, f"the worker failed: {type(error).__name__}: {error}", 0.0, "")
             on_result(result)
             future.release()
+        if finish:
+            client.run(finish_worker)
     finally:
         client.close()
 
@@ -140,4 +143,4 @@ def run(how: Plan, jobs: list[Job], on_result) -> None:
     threads = max(1, (os.cpu_count() or 1) // how.workers)
     jobs = [dataclasses.replace(job, threads=threads) for job in jobs]
     with local_cluster(how.workers) as address:
-        _run_on(address, jobs, on_result)
+        _run_on(address, jobs, on_result, finish=True)

@@ -28,6 +28,7 @@ import numpy as np
 
 _LOCK = threading.Lock()
 _TAICHI_THREAD: list = []  # the worker's one ThreadPoolExecutor(max_workers=1), made on its first job
+_FINISHED: list = []  # set once finish_worker() has ended this process's Taichi runtime
 _RENDERERS: dict = {}  # (width, height) -> render.Renderer, kept for the process's later jobs
 
 
@@ -114,6 +115,32 @@ def render_job(job: Job) -> Result:
 def run_on_worker(job: Job) -> Result:
     """render_job on this process's own Taichi thread (the same thread for every job, one at a time)."""
     with _LOCK:
+        if _FINISHED:
+            return Result(job.key, None, "this worker's Taichi runtime was ended by finish_worker()", 0.0, "")
         if not _TAICHI_THREAD:
             _TAICHI_THREAD.append(concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="fx-taichi"))
     return _TAICHI_THREAD[0].submit(render_job, job).result()
+
+
+def _end_runtime() -> None:
+    import taichi as ti
+
+    if not _FINISHED:
+        _FINISHED.append(True)
+        _RENDERERS.clear()
+        ti.reset()  # finalises the program, which writes the kernels it compiled to the offline cache
+
+
+def finish_worker() -> bool:
+    """End this worker's Taichi runtime so that the kernels it compiled reach Taichi's offline cache.
+
+    Taichi writes that cache only when its program is finalised, at a clean interpreter exit, and a
+    Dask worker is stopped without one: without this, every sweep on a local cluster would compile
+    every kernel again (about 2-4 s of LLVM per variant). Called on each local worker just before
+    the cluster closes; the worker takes no more jobs. Returns whether there was a runtime to end.
+    """
+    with _LOCK:
+        if not _TAICHI_THREAD:
+            return False
+    _TAICHI_THREAD[0].submit(_end_runtime).result()
+    return True
