@@ -11,10 +11,12 @@ runtime launches one kernel at a time. In this process (`render_job`), jobs run 
 thread, the one that started (or will start) the runtime.
 
 Each worker process starts its own Taichi runtime on its first job (fx.init, once per process), and
-keeps one Renderer per frame size for its later jobs: a new Renderer means new fields and so new
-kernel compilations (about 0.7 s on a laptop core), while every frame clears and refills all of its
-buffers, so a reused one draws exactly what a fresh one would (tests/test_sweep.py checks the cells
-against fresh single renders).
+keeps one Renderer per frame size for its later jobs: kernels are compiled for the fields they
+touch, so the post-processing kernels, which touch only the Renderer's buffers, then compile once
+per process rather than once per job; every frame clears and refills all of those buffers, so a
+reused Renderer draws exactly what a fresh one would (tests/test_sweep.py checks the cells against
+fresh single renders). `finish_worker` writes a worker's compiled kernels to Taichi's offline cache
+before a local cluster closes.
 """
 
 import concurrent.futures
