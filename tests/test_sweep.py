@@ -174,6 +174,16 @@ def test_a_job_failing_on_a_worker_does_not_stop_the_others(cluster_address):
     assert "wind.speed=nan is not allowed" in results["nan"].error
 
 
+def test_the_default_plan_starts_its_own_local_cluster():
+    work = [jobs.Job(f"j{k}", PRESET, (f"wind.speed={k}",), 0, 30.0, SIZE, 2, False) for k in range(2)]
+    how = engine.plan(len(work))
+    assert how.kind == "local" and how.workers == min(2, os.cpu_count())
+    results = []
+    engine.run(how, work, results.append)
+    assert sorted(r.key for r in results) == ["j0", "j1"] and all(r.error is None for r in results)
+    assert all(not r.where.endswith(f":{os.getpid()}") for r in results)
+
+
 # ---- the cache and the fallback, in this process -------------------------------------------------
 
 def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):

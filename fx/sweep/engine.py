@@ -87,9 +87,11 @@ def local_cluster(workers: int):
     import dask
     from distributed import LocalCluster
 
+    # the scheduler serves its HTTP routes even without a dashboard, by default on port 8787: ':0'
+    # puts them on a free port of 127.0.0.1, so a second sweep (or a user's own cluster) never collides
     with dask.config.set(WORKER_CONFIG):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=":0", silence_logs=logging.ERROR)
     try:
         yield cluster.scheduler_address
     finally:
