@@ -20,6 +20,7 @@ before; `--taichi-cache shared` uses the user's cache as it is.
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -30,17 +31,23 @@ from pathlib import Path
 SWEEP = ["fireworks", "--set", "burst.count=100,200,400,800", "--seeds", "0-1"]
 
 
-def _time(args, out: Path, taichi_cache) -> float:
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)  # the command and the workers it reaped
+    return usage.ru_utime + usage.ru_stime
+
+
+def _time(args, out: Path, taichi_cache) -> tuple[float, float]:
+    """(wall s, CPU s of the whole process tree) of one fx sweep command."""
     env = dict(os.environ)
     if taichi_cache is not None:
         env["TI_OFFLINE_CACHE_FILE_PATH"] = tempfile.mkdtemp(dir=taichi_cache)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _cpu()
     done = subprocess.run([sys.executable, "-m", "fx", "sweep", *SWEEP, *args, "--no-cache", "-o", str(out)],
                           capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"fx sweep failed ({done.returncode}): {done.stderr.strip()}")
-    return seconds
+    return seconds, _cpu() - cpu
 
 
 def main(argv=None) -> int:
@@ -54,20 +61,25 @@ def main(argv=None) -> int:
                         help="cold: an empty Taichi offline cache for every timed run (default); shared: the user's")
     args = parser.parse_args(argv)
     common = ["--frames", str(args.frames), "--size", args.size] + (["--gif"] if args.gif else [])
-    sequential, parallel = [], []
+    sequential, parallel, cpu_seq, cpu_par = [], [], [], []
     with tempfile.TemporaryDirectory() as folder:
         caches = folder if args.taichi_cache == "cold" else None
         for k in range(args.repeats):
-            sequential.append(_time([*common, "--workers", "0"], Path(folder) / "sequential.png", caches))
-            parallel.append(_time([*common, "--workers", str(args.workers)], Path(folder) / "parallel.png", caches))
-            print(f"run {k + 1}: one after another {sequential[-1]:.1f} s, {args.workers} workers "
-                  f"{parallel[-1]:.1f} s (load average {os.getloadavg()[0]:.1f})", flush=True)
+            for walls, cpus, workers, name in ((sequential, cpu_seq, 0, "sequential"),
+                                               (parallel, cpu_par, args.workers, "parallel")):
+                wall, cpu = _time([*common, "--workers", str(workers)], Path(folder) / f"{name}.png", caches)
+                walls.append(wall)
+                cpus.append(cpu)
+            print(f"run {k + 1}: one after another {sequential[-1]:.1f} s (CPU {cpu_seq[-1]:.1f} s), "
+                  f"{args.workers} workers {parallel[-1]:.1f} s (CPU {cpu_par[-1]:.1f} s); "
+                  f"load average {os.getloadavg()[0]:.1f}", flush=True)
     seq, par = statistics.median(sequential), statistics.median(parallel)
     mode = "animated" if args.gif else "stills"
     print(f"8 variants (fireworks {' '.join(SWEEP[1:])}, {args.frames} frames, {args.size}, {mode}, "
           f"{args.taichi_cache} Taichi cache), median of "
           f"{args.repeats}: one after another {seq:.1f} s, {args.workers} local workers {par:.1f} s, "
-          f"speed-up {seq / par:.2f}x")
+          f"speed-up {seq / par:.2f}x; CPU time {statistics.median(cpu_seq):.1f} s against "
+          f"{statistics.median(cpu_par):.1f} s")
     return 0
 
 
