@@ -67,6 +67,10 @@ def _parser() -> argparse.ArgumentParser:
     diff.add_argument("b", help="snapshot .npz (the reference)")
     diff.add_argument("--atol", type=float, default=0.0, help="absolute tolerance (default 0: bit for bit)")
     diff.add_argument("--rtol", type=float, default=0.0, help="relative tolerance, of |b| (default 0)")
+    from fx import sweep
+
+    sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
+                                                          "contact sheet"), _size)
     bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
     bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
     bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
@@ -226,6 +230,10 @@ def _run(args) -> int:
         return _snapshot(args)
     if args.command == "diff":
         return _diff(args)
+    if args.command == "sweep":
+        from fx import sweep
+
+        return sweep.main(args)
     if args.command == "bench":
         from fx import bench_report
 
