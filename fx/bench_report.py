@@ -380,7 +380,7 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
                   "default INTEGRATOR and SUBSTEPS; the search (fx/bench_presets.py) tries every integrator from its "
                   "automatic (stability) substep count up, cheapest first (cost: force evaluations per particle per "
                   "frame), against RK4 at many substeps, from a warm state over 1 s (0.5 s for the chaotic "
-                  "confetti and hair). tests/test_bench.py checks that each default still meets its tolerance "
+                  "confetti and hair). tests/bench_suite.py checks that each default still meets its tolerance "
                   "and that nothing cheaper does.", ""]
         lines += _table(["preset", "tolerance (m)", "cheapest meeting it", "cost", "preset default", "agree",
                          "reference (RK4 substeps, own error m)"],
@@ -392,7 +392,7 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
         lines += ["", f"Every candidate evaluated: `{rel}/presets_choice.csv`.", ""]
     else:
         lines += ["Not run with --quick (it compiles every integrator for every preset); run `fx bench` without it, "
-                  "or `pytest tests/test_bench.py`, which checks each preset's default against its tolerance.", ""]
+                  "or `pytest tests/bench_suite.py`, which checks each preset's default against its tolerance.", ""]
     lines += ["## 7. Notes", "",
               "- Work-precision and convergence run in float64: float32 cannot show errors below ~1e-7 of the scene "
               "size, where RK4's order is measured. Float64 steps cost more than the float32 default.",
