@@ -40,16 +40,7 @@ def copy_bandwidth(megabytes: int = 256, repeats: int = 7) -> dict:
     a, b = np.ones(n, np.float32), np.empty(n, np.float32)
     out = {}
     for name, fn, sync in (("taichi", lambda: _copy(dst, src), True), ("numpy", lambda: np.copyto(b, a), False)):
-        fn()
-        if sync:
-            ti.sync()
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            fn()
-            if sync:
-                ti.sync()
-            times.append(time.perf_counter() - start)
+        times = timed(fn, repeats, sync)
         moved = 2 * 4 * n
         out[name] = dict(median=moved / statistics.median(times), low=moved / max(times), high=moved / min(times))
     del src, dst
@@ -75,7 +66,9 @@ def throughput(sizes, repeats: int, log=print) -> list[dict]:
     return rows
 
 
-def _timed(fn, repeats: int, sync: bool = True) -> list:
+def timed(fn, repeats: int, sync: bool = True) -> list:
+    """Seconds of `repeats` calls of fn after one untimed call (JIT compilation), each ending with
+    ti.sync() when `sync` (kernels run asynchronously)."""
     fn()
     if sync:
         ti.sync()
@@ -156,7 +149,7 @@ def render_throughput(repeats: int, n: int = 1_000_000) -> list[dict]:
     ]
     rows = []
     for case, variant, count, fn, sync in cases:
-        times = _timed(fn, repeats, sync)
+        times = timed(fn, repeats, sync)
         med = statistics.median(times)
         rows.append(dict(case=case, variant=variant, count=count, ms=1e3 * med, ms_min=1e3 * min(times),
                          ms_max=1e3 * max(times), rate=count / med, repeats=repeats))

@@ -7,7 +7,6 @@ to numpy). Medians of `repeats` runs after a compiling warm-up, ti.sync() before
 """
 
 import statistics
-import time
 
 import numpy as np
 import taichi as ti
@@ -20,17 +19,9 @@ CAMERA = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=60)
 
 
 def _timed(fn, repeats: int, sync: bool = True) -> float:
-    fn()
-    if sync:
-        ti.sync()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        if sync:
-            ti.sync()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    from fx.bench_speed import timed
+
+    return statistics.median(timed(fn, repeats, sync))
 
 
 def _pool(n, seed=0, speed=0.0):
