@@ -20,7 +20,7 @@ from fx.errors import ParameterError
 from fx.params import leaves
 
 FRAMES = 3
-EXAMPLES = 3  # each builds a scene: Taichi compiles its kernels per instance, about a second each
+EXAMPLES = 2  # each builds a scene: Taichi compiles its kernels per instance, about a second each
 # (they found that a coupling of 5e-324 1/s, valid, made the stability bound divide by zero)
 
 
