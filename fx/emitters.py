@@ -148,10 +148,11 @@ class DeathWatch:
         dead = self._slots[(columns["alive"][self._slots] & 1 == 0) & (columns["id"][self._slots] == self._ids)]
         since = np.maximum(columns["age"][dead] - columns["life"][dead], 0.0).astype(float)
         # in the order they died (then by id): the same at any frame rate, so their sub-emitters' ids are too
-        dead = dead[np.lexsort((columns["id"][dead], -since))]
+        order = np.lexsort((columns["id"][dead], -since))
+        dead = dead[order]
         rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
         rows.update({name: self.pool.extra[name].to_numpy()[dead] for name in self.pool.columns})
-        rows["since"] = np.maximum(rows["age"] - rows["life"], 0.0).astype(float)
+        rows["since"] = since[order]
         return rows
 
 

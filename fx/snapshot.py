@@ -136,6 +136,11 @@ def check_fits(snap: Snapshot, simulations, pools, meta=None) -> None:
 def restore(snap: Snapshot, simulations, pools, meta=None) -> None:
     """Write `snap` back into the pools and simulations (check_fits first); continuing is bit-identical."""
     check_fits(snap, simulations, pools, meta)
+    write_back(snap, simulations, pools)
+
+
+def write_back(snap: Snapshot, simulations, pools) -> None:
+    """restore() without the check, for a caller that has made it."""
     for name, pool in pools.items():
         state = snap.pools[name]
         pool.write(np.arange(pool.capacity), state.columns)

@@ -152,12 +152,13 @@ class Scene:
     def restore(self, snap: snapshots.Snapshot) -> None:
         """Continue from `snap` as if the run had never stopped (ParameterError if it does not fit:
         another preset, capacities or columns)."""
-        snapshots.check_fits(snap, self.simulations, self.pools(), self.meta)
+        pools = self.pools()
+        snapshots.check_fits(snap, self.simulations, pools, self.meta)
         emitter_keys = sorted(k for k in snap.counters if k.startswith("emitter"))
         if len(emitter_keys) != 3 * len(self.emitters):
             raise ParameterError(f"the snapshot does not fit: it has {len(emitter_keys) // 3} emitters, "
                                  f"this scene has {len(self.emitters)}")
-        snapshots.restore(snap, self.simulations, self.pools(), self.meta)
+        snapshots.write_back(snap, self.simulations, pools)
         for k, emitter in enumerate(self.emitters):
             emitter.set_counters({name: snap.counters[f"emitter{k}.{name}"] for name in ("spawned", "dropped", "carry")})
         self.frame = int(snap.counters["frame"])
