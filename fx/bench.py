@@ -56,6 +56,7 @@ class _HandKernel:
         self.age = ti.field(real, n)
         self.life = ti.field(real, n)
         self.alive = ti.field(ti.u8, n)
+        self.flagged = ti.field(ti.i32, ())
         np_real = np.float64 if real == ti.f64 else np.float32
         self.x.from_numpy(pos.astype(np_real))
         self.v.from_numpy(vel.astype(np_real))
@@ -74,17 +75,16 @@ class _HandKernel:
                 a = g + WIND_RATE * (w - v) + self.inv_m[i] * (-DRAG * v)
                 v_new = v + H * a
                 x_new = x + H * v_new
-                bad_x = not is_finite(x_new.sum())
-                bad_v = not is_finite(v_new.sum())
-                bad = bad_x or bad_v
-                if bad:
-                    x_new, v_new = x, v
-                self.x[i], self.v[i] = x_new, v_new
+                ok = is_finite(x_new.sum() + v_new.sum())
+                if ok:
+                    self.x[i], self.v[i] = x_new, v_new
                 self.age[i] += H
-                if self.age[i] + 0.5 * H >= self.life[i]:
+                if self.age[i] + 1e-3 * H >= self.life[i]:
                     self.alive[i] = ti.u8(0)
-                elif bad:
-                    self.alive[i] |= ti.cast(((1 if bad_x else 0) + (2 if bad_v else 0)) << 1, ti.u8)
+                elif not ok:
+                    bits = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
+                    self.alive[i] |= ti.cast(bits << 1, ti.u8)
+                    ti.atomic_add(self.flagged[None], 1)
 
     @ti.kernel
     def step_unchecked(self):
@@ -99,7 +99,7 @@ class _HandKernel:
                 self.v[i] = v
                 self.x[i] += H * v
                 self.age[i] += H
-                if self.age[i] + 0.5 * H >= self.life[i]:
+                if self.age[i] + 1e-3 * H >= self.life[i]:
                     self.alive[i] = ti.u8(0)
 
 
@@ -123,7 +123,7 @@ class _NumpyStep:
         self.v[live] = v
         self.x[live] += np.float32(H) * v
         self.age[live] += np.float32(H)
-        self.alive &= self.age + np.float32(0.5 * H) < self.life
+        self.alive &= self.age + np.float32(1e-3 * H) < self.life
 
 
 def _time_interleaved(variants: dict, repeats: int) -> dict:

@@ -175,7 +175,7 @@ def stability_map(out: Path, cells, boundary):
     plt.close(fig)
 
 
-def throughput(out: Path, rows, bound_rate, taichi_rate=None):
+def throughput(out: Path, rows):
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.3))
     for name in dict.fromkeys(r["variant"] for r in rows):
@@ -183,9 +183,11 @@ def throughput(out: Path, rows, bound_rate, taichi_rate=None):
         ax.loglog([r["n"] for r in pts], [r["rate"] for r in pts], "o-", color=COLOURS.get(name), label=name)
         ax.fill_between([r["n"] for r in pts], [r["rate_low"] for r in pts], [r["rate_high"] for r in pts],
                         color=COLOURS.get(name), alpha=0.15)
-    ax.axhline(bound_rate, color="black", ls="--", lw=0.8, label="bandwidth bound (best copy)")
-    if taichi_rate:
-        ax.axhline(taichi_rate, color="grey", ls=":", lw=0.8, label="bandwidth bound (Taichi copy kernel)")
+    engine = [r for r in rows if r["variant"] == "engine"]
+    ns = [r["n"] for r in engine]
+    ax.loglog(ns, [r["bound_rate"] for r in engine], "k--", lw=0.8, label="bandwidth bound (best copy)")
+    ax.loglog(ns, [r["copy_taichi"] / r["bytes_per_particle_step"] for r in engine], ":", color="grey", lw=0.8,
+              label="bound from the Taichi copy")
     ax.set_xlabel("particles N")
     ax.set_ylabel("particle-steps per second")
     ax.set_title("Step throughput: gravity + wind + drag, symplectic Euler")
@@ -227,15 +229,9 @@ def presets(out: Path, rows):
     plt.close(fig)
 
 
-def make_all(out: Path, bound_rate: float | None = None) -> list[Path]:
+def make_all(out: Path) -> list[Path]:
     """Every figure whose CSV is in `out`; returns the PNGs written."""
     out = Path(out)
-    import json
-
-    meta = out / "speed_meta.json"
-    speed = json.loads(meta.read_text()) if meta.exists() else {}
-    bound_rate = bound_rate or speed.get("bound_rate")
-    taichi_rate = speed["bandwidth"]["taichi"]["median"] / speed["bytes_per_particle_step"] if speed else None
     made = []
     jobs = [("convergence.csv", convergence), ("convergence.csv", work_precision), ("stability_axes.csv", stability),
             ("render.csv", render_rates), ("presets_frames.csv", presets)]
@@ -244,8 +240,8 @@ def make_all(out: Path, bound_rate: float | None = None) -> list[Path]:
             fn(out, read_csv(out / name))
     if (out / "stability_map.csv").exists() and (out / "stability_theory.csv").exists():
         stability_map(out, read_csv(out / "stability_map.csv"), read_csv(out / "stability_theory.csv"))
-    if (out / "throughput.csv").exists() and bound_rate:
-        throughput(out, read_csv(out / "throughput.csv"), bound_rate, taichi_rate)
+    if (out / "throughput.csv").exists():
+        throughput(out, read_csv(out / "throughput.csv"))
     for png in ("convergence", "work_precision", "stability", "stability_map", "throughput", "render", "presets"):
         if (out / f"{png}.png").exists():
             made.append(out / f"{png}.png")

@@ -159,15 +159,12 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     meta["accuracy_seconds"] = time.perf_counter() - t0
 
     repeats = 5
-    _log("fx bench: memory bandwidth and step throughput (float32)")
-    bandwidth = bench_speed.copy_bandwidth(128 if quick else 256)
-    bytes_per = bench_speed.bytes_per_particle_step(4 if runtime.precision == "f32" else 8)
-    best_bw = max(bandwidth.values(), key=lambda b: b["median"])["median"]
+    _log("fx bench: step throughput and the memory-bandwidth bound (float32)")
     sizes = (1_000, 10_000, 100_000, 1_000_000) if quick else (1_000, 10_000, 100_000, 1_000_000, 10_000_000)
     t0 = time.perf_counter()
-    rows = bench_speed.throughput(sizes, repeats, _log)
+    rows = bench_speed.throughput(sizes, repeats if quick else 7, _log)
     bench_accuracy.write_csv(folder / "throughput.csv", rows)
-    speed_meta = dict(bandwidth=bandwidth, bytes_per_particle_step=bytes_per, bound_rate=best_bw / bytes_per)
+    speed_meta = speed_summary(rows)
     (folder / "speed_meta.json").write_text(json.dumps(speed_meta, indent=1))
 
     meta["throughput_seconds"] = time.perf_counter() - t0
@@ -205,7 +202,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     meta["choice_seconds"] = time.perf_counter() - t0
     figures = []
     try:
-        figures = bench_plots.make_all(folder, speed_meta["bound_rate"])
+        figures = bench_plots.make_all(folder)
     except ImportError:
         _log("fx bench: matplotlib is missing: no figures (pip install -e '.[bench]')")
     meta["seconds"] = time.perf_counter() - started
@@ -236,6 +233,14 @@ def _fmt(x, digits=3) -> str:
 def _table(header, rows) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + \
            ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+
+
+def speed_summary(rows: list[dict], n: int = 1_000_000) -> dict:
+    """The bound at the target's N (or the largest N below it): the copies measured there."""
+    n = max(r["n"] for r in rows if r["n"] <= n)
+    row = next(r for r in rows if r["n"] == n and r["variant"] == "engine")
+    return dict(n=n, bound_rate=row["bound_rate"], bytes_per_particle_step=row["bytes_per_particle_step"],
+                bandwidth=dict(taichi=dict(median=row["copy_taichi"]), numpy=dict(median=row["copy_numpy"])))
 
 
 def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> str:
@@ -349,17 +354,24 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     lines += ["## 5. Throughput", ""] + fig("throughput.png", "throughput")
     bw = speed["bandwidth"]
     lines += [f"Memory-bandwidth bound: {speed['bytes_per_particle_step']} bytes per particle-step (read alive, "
-              "pos, vel, 1/m, age, life and the sentinel's alive; write pos, vel, age) over the best measured copy "
-              f"bandwidth, {max(b['median'] for b in bw.values()) / 1e9:.1f} GB/s (medians: Taichi copy kernel on "
-              f"every core {bw['taichi']['median'] / 1e9:.1f} GB/s, NumPy copy on one core "
-              f"{bw['numpy']['median'] / 1e9:.1f} GB/s; read + write counted) = {speed['bound_rate']:.3g} "
-              "particle-steps/s.", ""]
-    lines += _table(["N", "engine ms/step", "hand kernel", "numpy", "engine / numpy", "engine / bound"],
-                    [[f"{n:,}"] + [f"{r['ms_per_step']:.3g} ({r['ms_min']:.3g}..{r['ms_max']:.3g})"
-                                    for r in (next(x for x in through if x['n'] == n and x['variant'] == v)
-                                              for v in ("engine", "hand kernel", "numpy"))]
-                     + [f"{next(x for x in through if x['n'] == n and x['variant'] == 'numpy')['ms_per_step'] / next(x for x in through if x['n'] == n and x['variant'] == 'engine')['ms_per_step']:.1f}x",
-                        f"{next(x for x in through if x['n'] == n and x['variant'] == 'engine')['rate'] / speed['bound_rate']:.2f}"]
+              "pos, vel, 1/m, age, life; write pos, vel, age) over the better of two copies of a large buffer, "
+              "measured at every N in the same interleaved repeats as the steps: NumPy's copy (libc memcpy, one "
+              "core) and a Taichi kernel copying 16-byte vectors on every core, read + write counted. At "
+              f"{speed['n']:,}: NumPy {bw['numpy']['median'] / 1e9:.1f} GB/s, Taichi {bw['taichi']['median'] / 1e9:.1f} "
+              f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s.", ""]
+
+    def row(n, variant):
+        return next(x for x in through if x["n"] == n and x["variant"] == variant)
+
+    lines += _table(["N", "steps per run", "engine ms/step", "hand kernel", "numpy", "engine / numpy", "best copy GB/s",
+                     "engine / bound", "hand / bound"],
+                    [[f"{n:,}", f"{row(n, 'engine')['steps_per_run']}"]
+                     + [f"{r['ms_per_step']:.3g} ({r['ms_min']:.3g}..{r['ms_max']:.3g})"
+                        for r in (row(n, v) for v in ("engine", "hand kernel", "numpy"))]
+                     + [f"{row(n, 'numpy')['ms_per_step'] / row(n, 'engine')['ms_per_step']:.1f}x",
+                        f"{max(row(n, 'engine')['copy_taichi'], row(n, 'engine')['copy_numpy']) / 1e9:.1f}",
+                        f"{row(n, 'engine')['rate'] / row(n, 'engine')['bound_rate']:.2f}",
+                        f"{row(n, 'hand kernel')['rate'] / row(n, 'engine')['bound_rate']:.2f}"]
                      for n in dict.fromkeys(r["n"] for r in through)])
     lines += ["", "Render (512 x 512):", ""] + fig("render.png", "render")
     lines += _table(["case", "variant", "count", "ms (spread)", "per second"],

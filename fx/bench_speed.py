@@ -16,11 +16,11 @@ import fx
 from fx import bench
 
 # The engine's free-particle step (symplectic Euler, fx.bench's scene) reads alive (u8), pos, vel,
-# inv_mass, age, life and writes pos, vel, age; the per-frame sentinel reads alive again. Every
-# line it writes was read first, so there is no extra write-allocate traffic.
+# inv_mass, age, life and writes pos, vel, age (the per-frame sentinel reads one counter, not the
+# particles). Every line it writes was read first, so there is no extra write-allocate traffic.
 def bytes_per_particle_step(real_bytes: int = 4) -> int:
-    """Bytes each particle's step must move between memory and the cores (f32: 66)."""
-    read = 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes + 1
+    """Bytes each particle's step must move between memory and the cores (f32: 65)."""
+    read = 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes
     write = 3 * real_bytes + 3 * real_bytes + real_bytes
     return read + write
 
@@ -31,36 +31,57 @@ def _copy(dst: ti.template(), src: ti.template()):
         dst[i] = src[i]
 
 
-def copy_bandwidth(megabytes: int = 256, repeats: int = 7) -> dict:
-    """Measured copy bandwidth in bytes/s (read + write counted), by a Taichi kernel on every core
-    and by NumPy (one core); median and spread of `repeats` copies of a `megabytes` array."""
-    n = megabytes * 2**20 // 4
-    src, dst = ti.field(ti.f32, n), ti.field(ti.f32, n)
-    src.fill(1.0)
-    a, b = np.ones(n, np.float32), np.empty(n, np.float32)
-    out = {}
-    for name, fn, sync in (("taichi", lambda: _copy(dst, src), True), ("numpy", lambda: np.copyto(b, a), False)):
-        times = timed(fn, repeats, sync)
-        moved = 2 * 4 * n
-        out[name] = dict(median=moved / statistics.median(times), low=moved / max(times), high=moved / min(times))
-    del src, dst
-    return out
+class CopyBandwidth:
+    """Two copies of a `megabytes` buffer, for the bound: NumPy's (libc memcpy, one core, streaming
+    stores) and a Taichi kernel on every core, moving 16-byte vectors (a copy of single floats is
+    limited by the loop's per-element cost, not by memory: it measured 6-14 GB/s against 17-24).
+    Each copy moves 2 x megabytes (read + write counted)."""
+
+    def __init__(self, megabytes: int = 256):
+        n = megabytes * 2**20 // 16
+        self.moved = 2 * 16 * n
+        self.src, self.dst = ti.Vector.field(4, ti.f32, n), ti.Vector.field(4, ti.f32, n)
+        self.src.fill(1.0)
+        self.a = np.ones(4 * n, np.float32)
+        self.b = np.empty_like(self.a)
+
+    def variants(self) -> dict:
+        """name -> (copy function, copies per run, needs ti.sync), for fx.bench._time_interleaved."""
+        return {"copy (taichi)": (lambda: _copy(self.dst, self.src), 3, True),
+                "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False)}
 
 
-def throughput(sizes, repeats: int, log=print) -> list[dict]:
-    """Particle-steps/s of the engine step, the hand kernel and NumPy against N."""
+def steps_per_run(n: int) -> int:
+    """About 2e7 particle-steps per timed run (tens of ms: a run of a few ms is at the mercy of one
+    late thread wake-up), between 2 and 500 launches."""
+    return max(2, min(500, int(2e7 // n)))
+
+
+def throughput(sizes, repeats: int, log=print, megabytes: int = 256) -> list[dict]:
+    """Particle-steps/s of the engine step, the hand kernel and NumPy against N, each row with the
+    bandwidth bound measured in the same repeats: the copies take their turns with the steps, so a
+    burst of load from other processes on this shared machine hits the bound and the step alike.
+
+    bound_rate = the better copy's median bandwidth / bytes_per_particle_step()."""
+    copies = CopyBandwidth(megabytes)
+    bytes_per = bytes_per_particle_step(4 if fx.runtime.real() == ti.f32 else 8)
     rows = []
     for n in sizes:
-        steps = max(2, int(2e6 // n))  # about 2e6 particle-steps per timed run
+        steps = steps_per_run(n)
         hand = bench._HandKernel(n)
         variants = {"engine": (bench._engine(n), steps, True), "hand kernel": (hand.step, steps, True),
-                    "numpy": (bench._NumpyStep(n).step, max(1, steps // 8), False)}
+                    "numpy": (bench._NumpyStep(n).step, max(1, steps // 8), False), **copies.variants()}
         samples = bench._time_interleaved(variants, repeats)
+        bandwidth = {name: copies.moved / statistics.median(samples.pop(name)) for name in copies.variants()}
+        bound = max(bandwidth.values()) / bytes_per
         for name, times in samples.items():
             med = statistics.median(times)
             rows.append(dict(variant=name, n=n, ms_per_step=1e3 * med, ms_min=1e3 * min(times), ms_max=1e3 * max(times),
-                             rate=n / med, rate_low=n / max(times), rate_high=n / min(times), repeats=repeats))
-        log(f"  throughput N={n:>9,}: engine {n / statistics.median(samples['engine']):.3g}/s, "
+                             rate=n / med, rate_low=n / max(times), rate_high=n / min(times), repeats=repeats,
+                             steps_per_run=steps, bound_rate=bound, copy_taichi=bandwidth["copy (taichi)"],
+                             copy_numpy=bandwidth["copy (numpy)"], bytes_per_particle_step=bytes_per))
+        engine = n / statistics.median(samples["engine"])
+        log(f"  throughput N={n:>9,}: engine {engine:.3g}/s ({engine / bound:.2f} of the bound), "
             f"numpy {n / statistics.median(samples['numpy']):.3g}/s")
         del hand, variants
     return rows

@@ -154,6 +154,6 @@ class Rotation:
                 if ti.static(check):
                     bad = not sim.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
                 if bad:
-                    p.alive[i] |= sim.non_finite_flags(4)
+                    sim.flag_non_finite(i, 4)
                 else:
                     p.orientation[i], p.angvel[i] = q_new, w_new

@@ -92,6 +92,7 @@ class Simulation:
         self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
         self._net_force = None
         self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _take_sentinel
+        self._flagged = ti.field(ti.i32, ())  # non-finite events since the last sentinel read
         self.rotation = rotation
         if rotation is not None:
             rotation.bind(self)
@@ -154,7 +155,11 @@ class Simulation:
     def restore_stability(self, substeps: int, key, pending: bool) -> None:
         """Take back the stability state a snapshot recorded: the substeps in use, the rates they
         were chosen for and whether a re-check was due, so a resumed run re-checks (and picks
-        substeps) exactly when the uninterrupted one would."""
+        substeps) exactly when the uninterrupted one would. A fixed substep count is this
+        simulation's configuration, not state: it stays (benchmarks restore one start state and
+        run it at many counts)."""
+        if not self.auto_substeps:
+            substeps = self.substeps
         self.substeps = substeps
         if key is not None:
             with warnings.catch_warnings():
@@ -280,37 +285,36 @@ class Simulation:
         p = self.particles
         if ti.static(self._advected):
             v_new = self.advection.velocity(x_new, t + h)
-        # The NaN/Inf test runs on the frame's last substep only (check): it doubles the cost of a
-        # simple step (measured: 2.1 -> 3.9 ms on 1e6 particles), and NaN persists once it appears.
-        # One test per vector: NaN and Inf propagate into the sum.
-        bad_x, bad_v = False, False
+        # The NaN/Inf test runs on the frame's last substep only (check): it costs as much as the
+        # arithmetic of a simple step, and NaN persists once it appears. One test of one sum on the
+        # fast path (NaN and Inf propagate into it); which vector went bad is worked out only then.
+        ok = True
         if ti.static(check):
-            bad_x = not is_finite(x_new.sum())
-            bad_v = not is_finite(v_new.sum())
-        bad = bad_x or bad_v
-        if bad:
-            x_new, v_new = x_old, v_old
-        p.pos[i] = x_new
-        p.vel[i] = v_new
+            ok = is_finite(x_new.sum() + v_new.sum())
+        if ok:
+            p.pos[i] = x_new
+            p.vel[i] = v_new
         p.age[i] += h
         if p.age[i] + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
-        elif bad:
-            p.alive[i] |= self.non_finite_flags((1 if bad_x else 0) + (2 if bad_v else 0))
+        elif not ok:
+            self.flag_non_finite(i, (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2))
 
     # ------------------------------------------------------------------ the sentinel
     # A particle that goes non-finite keeps its old values and gets a flag in the high bits of its
-    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite). Once per step (frame) one
-    # pass over the alive bytes counts the flags, finds the smallest flagged id (integer atomics:
-    # the same answer on every thread count) and clears them.
+    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps a counter. Once
+    # per step (frame) the host reads the counter: one number, not a pass over every particle.
+    # Only when it is not zero does one pass over the alive bytes count the flagged particles, find
+    # the smallest flagged id (integer atomics: the same answer on every thread count) and clear them.
     @ti.func
     def is_finite(self, value):
         return is_finite(value)
 
     @ti.func
-    def non_finite_flags(self, field_bits):
-        """The alive-byte flags for field bits (1 pos, 2 vel, 4 rotation)."""
-        return ti.cast(field_bits << 1, ti.u8)
+    def flag_non_finite(self, i, field_bits):
+        """Mark slot i as gone non-finite in field bits (1 pos, 2 vel, 4 rotation) for the sentinel."""
+        self.particles.alive[i] |= ti.cast(field_bits << 1, ti.u8)
+        ti.atomic_add(self._flagged[None], 1)
 
     @ti.kernel
     def _take_sentinel(self, out: ti.types.ndarray()):
@@ -318,6 +322,7 @@ class Simulation:
         p = self.particles
         out[0] = 0
         out[1] = ti.i64(9223372036854775807)  # int64 max: nothing flagged
+        self._flagged[None] = 0
         ti.loop_config(serialize=p.serial)
         for i in range(p.capacity):
             flags = ti.cast(p.alive[i], ti.i64) >> 1
@@ -327,6 +332,8 @@ class Simulation:
                 p.alive[i] = ti.u8(1)
 
     def _check_finite(self) -> None:
+        if self._flagged[None] == 0:
+            return
         self._take_sentinel(self._sentinel_out)
         count, key = (int(v) for v in self._sentinel_out)
         if count == 0:

@@ -133,3 +133,22 @@ def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
     lines = [line for line in done.stderr.splitlines() if line.startswith("fx: error")]
     assert len(lines) == 1 and "no CUDA, Vulkan or Metal" in lines[0], done.stderr
     assert not out.exists()
+
+
+def test_the_throughput_variants_do_the_same_work():
+    # engine, hand kernel and NumPy must compute the same step for their speeds to compare
+    from fx import bench
+
+    n, steps = 1000, 5
+    engine = bench._engine(n)
+    hand, numpy_step = bench._HandKernel(n), bench._NumpyStep(n)
+    for _ in range(steps):
+        engine()
+        hand.step()
+        numpy_step.step()
+    state = engine.__self__.state()
+    for pos, vel in ((hand.x.to_numpy(), hand.v.to_numpy()), (numpy_step.x, numpy_step.v)):
+        np.testing.assert_allclose(state["pos"], pos, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(state["vel"], vel, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(state["age"], steps * bench.H, rtol=1e-6)
+    assert hand.flagged[None] == 0

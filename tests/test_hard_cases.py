@@ -508,6 +508,23 @@ def test_t11_injected_nan_is_caught_by_the_sentinel():
     assert np.all(np.isfinite(state["pos"][:2])) and np.all(np.isfinite(state["vel"][:2]))
 
 
+
+def test_t11_sentinel_is_clear_again_once_the_state_is_finite():
+    # the error does not stick: restore a finite state and the next steps run; only the step
+    # that saw a NaN raises (the per-frame counter is reset when it is read)
+    p = pool([[0, 0, 0], [1, 0, 0]])
+    sim = fx.Simulation(p, forces=[fx.Gravity()], dt=1 / 30)
+    sim.run(1)
+    good = sim.snapshot()
+    bad = sim.snapshot()
+    bad.pools["particles"].columns["pos"][0, 0] = np.inf
+    sim.restore(bad)
+    with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite pos \(1 particles"):
+        sim.step()
+    sim.restore(good)
+    sim.run(3)
+    assert np.all(np.isfinite(sim.state()["pos"]))
+
 # ------------------------------------------------------------------ T12: float32 limits
 
 

@@ -74,3 +74,15 @@ def test_rotation_needs_the_columns():
         fx.Simulation(p, rotation=fx.Rotation((1, 1, 1)))
     with pytest.raises(fx.ParameterError, match=r"inertia=.* use three positive moments"):
         fx.Rotation((1, 0, 1))
+
+
+def test_a_non_finite_spin_is_caught_and_the_old_orientation_kept():
+    p, sim = spinning([0, 0, 0.5], (1.0, 1.0, 2.0), dt=0.01)
+    sim.run(2)
+    snap = sim.snapshot()
+    snap.pools["particles"].columns["angvel"][0, 0] = np.nan
+    sim.restore(snap)
+    before = sim.state()["orientation"][0].copy()
+    with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite orientation/angvel"):
+        sim.step()
+    np.testing.assert_array_equal(sim.state()["orientation"][0], before)

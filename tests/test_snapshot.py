@@ -155,3 +155,27 @@ def test_compare_tolerance_follows_isclose_and_nan_equals_only_nan():
     assert pos.max_abs == pytest.approx(0.5) and pos.max_rel == pytest.approx(0.005) and pos.first_ids == (0, 2)
     number = snap_with([1.0, 2.0, 100.0, 5.0])
     assert not fx.compare(number, ref, atol=1e9).equal  # NaN against a number never matches
+
+
+def test_restore_keeps_a_fixed_substep_count_and_takes_back_an_automatic_one():
+    # a fixed count is configuration: one start state runs at many counts (the bench does this);
+    # an automatic count is state: chosen from the rates the snapshot recorded
+    def simulation(substeps):
+        p = fx.Particles(capacity=2)
+        p.add(pos=[[0, 0, 0], [1, 0, 0]], mass=0.1)
+        return fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=1.0, ks=400.0)], dt=1 / 30, substeps=substeps)
+
+    fixed = simulation(4)
+    start = fixed.snapshot()
+    fixed.substeps = 16
+    fixed.restore(start)
+    assert fixed.substeps == 16
+    fixed.step()
+    assert fixed.substeps == 16
+
+    auto = simulation("auto")
+    chosen = auto.substeps
+    snap = auto.snapshot()
+    auto.substeps = chosen + 5
+    auto.restore(snap)
+    assert auto.substeps == chosen > 1
