@@ -37,7 +37,6 @@ from pathlib import Path
 import numpy as np
 import taichi as ti
 
-import fx
 from fx import stability
 from fx.bench_problems import work_per_substep
 from fx.errors import FxError

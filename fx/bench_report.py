@@ -13,7 +13,6 @@ import json
 import math
 import os
 import platform
-import shutil
 import statistics
 import subprocess
 import sys
@@ -162,7 +161,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     _log("fx bench: step throughput and the memory-bandwidth bound (float32)")
     sizes = (1_000, 10_000, 100_000, 1_000_000) if quick else (1_000, 10_000, 100_000, 1_000_000, 10_000_000)
     t0 = time.perf_counter()
-    rows = bench_speed.throughput(sizes, repeats if quick else 7, _log)
+    rows = bench_speed.throughput(sizes, repeats if quick else 11, _log)  # the steps are noisy here: more runs
     bench_accuracy.write_csv(folder / "throughput.csv", rows)
     speed_meta = speed_summary(rows)
     (folder / "speed_meta.json").write_text(json.dumps(speed_meta, indent=1))
