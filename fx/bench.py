@@ -167,7 +167,7 @@ def bench_step(n: int, steps: int, repeats: int) -> dict:
     }, repeats)
     lines = [
         f"fx step benchmark: {n:,} particles, gravity + wind + drag, symplectic Euler, h = 1/60 s",
-        f"backend {runtime.backend}, {runtime.precision}, threads {runtime.threads or 'default'}, "
+        f"backend {runtime.backend}, {runtime.precision}, threads {runtime.cpu_threads}, "
         f"taichi {'.'.join(map(str, ti.__version__))}, numpy {np.__version__}, python {platform.python_version()}",
         f"median of {repeats} runs of {steps} steps (numpy: {numpy_steps}), variants interleaved; spread is min..max",
         "",

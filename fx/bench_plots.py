@@ -188,6 +188,8 @@ def throughput(out: Path, rows):
     ax.loglog(ns, [r["bound_rate"] for r in engine], "k--", lw=0.8, label="bandwidth bound (best copy)")
     ax.loglog(ns, [r["copy_taichi"] / r["bytes_per_particle_step"] for r in engine], ":", color="grey", lw=0.8,
               label="bound from the Taichi copy")
+    ax.loglog(ns, [0.7 * r["bound_rate"] for r in engine], "-.", color="black", lw=0.6, alpha=0.6,
+              label="0.7 x bound (the target)")
     ax.set_xlabel("particles N")
     ax.set_ylabel("particle-steps per second")
     ax.set_title("Step throughput: gravity + wind + drag, symplectic Euler")

@@ -54,7 +54,7 @@ def machine(runtime) -> dict:
     except ImportError:
         mpl = None
     return dict(machine=f"{_cpu_model()}, {os.cpu_count()} logical cores", platform=platform.platform(),
-                arch=runtime.arch, backend=runtime.backend, threads=runtime.threads or "default",
+                arch=runtime.arch, backend=runtime.backend, threads=runtime.cpu_threads,
                 python=platform.python_version(), taichi=".".join(map(str, ti.__version__)), numpy=np.__version__,
                 matplotlib=mpl, fx=fx.__version__)
 

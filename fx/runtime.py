@@ -27,7 +27,8 @@ class RuntimeConfig:
 
     arch: what the user asked for, "cpu" or "gpu".
     backend: what Taichi gave, e.g. "x64", "arm64", "cuda", "vulkan".
-    threads: CPU worker threads (None: Taichi's default, one per core).
+    threads: CPU worker threads the user asked for (None: default_threads()).
+    cpu_threads: the worker threads in use on the CPU.
     precision: "f32" or "f64", the float type of every field and kernel.
     seed: the default seed of the counter-based RNG (fx.rng); Taichi's own RNG is never used.
     """
@@ -37,6 +38,7 @@ class RuntimeConfig:
     threads: int | None
     precision: str
     seed: int
+    cpu_threads: int = 1
 
     @property
     def real(self):
@@ -45,6 +47,25 @@ class RuntimeConfig:
 
 
 _current: RuntimeConfig | None = None
+
+# Taichi's CPU backend cuts every parallel loop into exactly one block per worker thread (a static
+# schedule; loop_config's block_dim does not change it on the CPU). One thread per core leaves a
+# loop waiting for its slowest block whenever a core is busy with anything else, or its block holds
+# the denser part of the work (a splat of a crowded corner). Four threads per core give the OS four
+# blocks per core to balance. Measured on a shared 2-core VM (tests are not timed; see the README):
+# the 1e6-particle step 2.0-3.5 ms with 2 threads and 2.0-2.2 ms with 8, render 20-40 % faster, the
+# same at 1e7 and at 1e4 particles; 3 threads (1.5 blocks per core) was the worst.
+THREADS_PER_CORE = 4
+MAX_DEFAULT_THREADS = 64
+
+
+def default_threads() -> int:
+    """CPU worker threads when the user names none: THREADS_PER_CORE per usable core, at most 64."""
+    try:
+        cores = len(os.sched_getaffinity(0))  # the cores this process may run on (containers, taskset)
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(MAX_DEFAULT_THREADS, THREADS_PER_CORE * cores))
 
 
 def _validate(arch, threads, precision, seed):
@@ -88,15 +109,16 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
         log_level=ti.WARN,  # no "[Taichi] Starting on arch=..." chatter on every run
         offline_cache=True,
     )
-    if threads is not None:
-        options["cpu_max_num_threads"] = threads
+    cpu_threads = default_threads() if threads is None else threads
+    options["cpu_max_num_threads"] = cpu_threads
     # ti.init prints "[Taichi] Starting on arch=..." to stdout unconditionally; stdout belongs to
     # the user's output (tables, piped data), so swallow it and report the backend ourselves.
     target = ti.cpu if arch == "cpu" else _pick_gpu()
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
     backend = ti.lang.impl.current_cfg().arch.name
-    _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed)
+    _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed,
+                             cpu_threads=cpu_threads)
     if arch == "gpu":
         note = "" if target is not None else " (no CUDA, Vulkan or Metal device found)"
         print(f"fx: running on {backend}{note}", file=sys.stderr)

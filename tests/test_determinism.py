@@ -27,16 +27,16 @@ def digests(*processes) -> list:
 
 
 def test_state_is_bit_identical_across_runs_and_thread_counts():
-    (one,), (two,), (two_again,) = digests(start(1), start(2), start(2))
+    (one,), (two,), (eight,), (eight_again,) = digests(start(1), start(2), start(8), start(8))  # 8: the default here
     assert len(one) == 64
-    assert one == two == two_again
+    assert one == two == eight == eight_again
 
 
 def test_presets_are_bit_identical_across_thread_counts_and_differ_by_seed():
-    one, both = digests(start(1, SEED), start(2, SEED, SEED + 1))
-    two, other = both[: len(CASES)], both[len(CASES):]
+    one, both = digests(start(1, SEED), start(8, SEED, SEED + 1))
+    eight, other = both[: len(CASES)], both[len(CASES):]
     assert len(one) == len(CASES)
-    assert one == two
+    assert one == eight
     for line, other_line in zip(one, other):
         assert line.split()[2] != other_line.split()[2], line.split()[0]
 

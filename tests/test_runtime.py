@@ -1,9 +1,12 @@
 """fx.init: the one ti.init, idempotent, refusing conflicting settings; nothing happens at import."""
 
+import os
 import subprocess
 import sys
 
 import pytest
+
+import taichi as ti
 
 import fx
 
@@ -58,3 +61,11 @@ def test_init_prints_nothing_on_cpu_and_says_which_backend_a_gpu_request_got():
     assert gpu.returncode == 0, gpu.stderr
     backend = gpu.stdout.strip()
     assert f"fx: running on {backend}" in gpu.stderr
+
+
+def test_default_threads_are_four_per_usable_core_at_most_64():
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert fx.runtime.default_threads() == min(64, 4 * cores)
+    runtime = fx.runtime.ensure_init()
+    assert runtime.cpu_threads == (runtime.threads or fx.runtime.default_threads())
+    assert ti.lang.impl.current_cfg().cpu_max_num_threads == runtime.cpu_threads
