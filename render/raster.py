@@ -55,6 +55,7 @@ class Raster:
         self.vis = ti.field(ti.i64, (width, height))
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
+        self.weight = None  # one channel for layers of one colour, allocated on first use (see points)
 
     # ------------------------------------------------------------------ frame setup
     @ti.kernel
@@ -76,8 +77,9 @@ class Raster:
 
     # ------------------------------------------------------------------ splats
     @ti.func
-    def splat(self, px, py, radius, e):
-        """Add energy e (vec3) at pixel position (px, py) with footprint radius (px)."""
+    def splat(self, target: ti.template(), px, py, radius, e):
+        """Add energy e at pixel position (px, py) with footprint radius (px) into target: the HDR
+        buffer (e a vec3) or the one-channel weight buffer (e a scalar, see points)."""
         r = ti.max(radius, MIN_FOOTPRINT)
         if r < 1.0:
             # bilinear: the 4 pixel centres around (px, py); weights sum to 1
@@ -88,7 +90,7 @@ class Raster:
                 i, j = i0 + di, j0 + dj
                 if 0 <= i < self.width and 0 <= j < self.height:
                     w = (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy)
-                    self.hdr[i, j] += w * e
+                    target[i, j] += w * e
         else:
             sigma = ti.min(r, MAX_RADIUS) / 2.0
             reach = ti.cast(ti.ceil(2.0 * sigma), ti.i32)
@@ -104,12 +106,17 @@ class Raster:
                 i, j = ci + di, cj + dj
                 if 0 <= i < self.width and 0 <= j < self.height:
                     dx, dy = i + 0.5 - px, j + 0.5 - py
-                    self.hdr[i, j] += (ti.exp(-(dx * dx + dy * dy) * inv) / total) * e
+                    target[i, j] += (ti.exp(-(dx * dx + dy * dy) * inv) / total) * e
 
-    @ti.kernel
-    def points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
-               size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
-               streak: ti.template(), nearest: ti.template(), falloff: float):
+    # A layer of one colour splats one channel, a weight, and multiplies it by the colour once per
+    # pixel afterwards: a third of the float atomic adds (a compare-and-swap loop each on x86), which
+    # are most of a splat's cost (1e6 nearest-pixel points, 512 x 512: 16.7 ms with three channels,
+    # 9.6 with one; 3.4 ms for the projection and a plain store). The pass over the pixels costs more
+    # than it saves for a few thousand particles, so it is taken from MONO_PARTICLES_PER_PIXEL up.
+    MONO_PARTICLES_PER_PIXEL = 1 / 8
+
+    def points(self, p, cam, color, energy: float, size: float, shutter: float, use_color: bool, use_size: bool,
+               streak: bool, nearest: bool, falloff: float) -> None:
         """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
 
         energy: per particle, times its colour (the `color` column if use_color, else `color`);
@@ -118,13 +125,40 @@ class Raster:
         falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a lit (not
         glowing) object sends to the camera (0: no falloff).
         """
+        mono = not use_color and p.count >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
+        if not mono:
+            self._points(p, cam, color, energy, size, shutter, use_color, use_size, streak, nearest, falloff,
+                         self.hdr, False)
+            return
+        if self.weight is None:
+            self.weight = ti.field(ti.f32, (self.width, self.height))  # zero; _add_weighted leaves it zero
+        self._points(p, cam, color, energy, size, shutter, False, use_size, streak, nearest, falloff,
+                     self.weight, True)
+        self._add_weighted(color)
+
+    @ti.kernel
+    def _add_weighted(self, color: ti.types.ndarray()):
+        """hdr += weight x color, and weight back to zero."""
+        c = ti.Vector([color[0], color[1], color[2]])
+        for i, j in self.weight:
+            w = self.weight[i, j]
+            if w != 0.0:
+                self.hdr[i, j] += w * c
+                self.weight[i, j] = 0.0
+
+    @ti.kernel
+    def _points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
+               size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
+               streak: ti.template(), nearest: ti.template(), falloff: float, target: ti.template(),
+                mono: ti.template()):
+        """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies."""
         for k in p.alive:
             if p.alive[k]:
                 x = p.pos[k]
                 px, py, z, ppu = camera_project(cam, x)
                 if z >= cam[16]:
                     c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
-                    e = energy * c
+                    e = _energy(energy, c, mono)
                     if falloff > 0.0 and z > falloff:
                         e *= (falloff / z) ** 2
                     if ti.static(streak):
@@ -135,13 +169,13 @@ class Raster:
                         count = ti.min(ti.cast(ti.ceil(length / 0.5), ti.i32), 512) + 1
                         for s in range(count):
                             u = (s + 0.5) / count
-                            self.splat(qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
+                            self.splat(target, qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
                     elif ti.static(nearest):
                         i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
                         if 0 <= i < self.width and 0 <= j < self.height:
-                            self.hdr[i, j] += e
+                            target[i, j] += e
                     else:
-                        self.splat(px, py, radius * ppu, e)
+                        self.splat(target, px, py, radius * ppu, e)
 
     @ti.kernel
     def strands(self, p: ti.template(), cam: ti.types.ndarray(), root: ti.types.ndarray(), tip: ti.types.ndarray(),
@@ -253,6 +287,15 @@ class Raster:
                 t = ti.exp(self.log_t[i, j])
                 average = ti.Vector([acc[0], acc[1], acc[2]]) / acc[3]
                 self.hdr[i, j] = self.hdr[i, j] * t + average * (1.0 - t)
+
+
+@ti.func
+def _energy(energy, c, mono: ti.template()):
+    """A particle's energy: a scalar weight for a one-colour layer (mono), else times its colour."""
+    if ti.static(mono):
+        return energy
+    else:
+        return energy * c
 
 
 @ti.func

@@ -67,6 +67,39 @@ def test_falloff_dims_points_beyond_its_distance_by_the_inverse_square():
     assert energies[1] == pytest.approx(unlit * (4.0 / 8.0) ** 2, rel=1e-5)
 
 
+
+@pytest.mark.parametrize("kind, nearest, size", [("points", True, 0.01), ("points", False, 0.01),
+                                                 ("points", False, 0.06), ("streaks", False, 0.01)],
+                         ids=["nearest", "bilinear", "gaussian", "streaks"])
+def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, size):
+    # many particles of one colour splat a weight and multiply it by the colour once per pixel;
+    # the image is the three-channel one up to float rounding, and the weight buffer is left zero
+    rng = np.random.default_rng(1)
+    p = pool(rng.uniform(-3, 3, (3000, 3)) * [1, 1, 0.5], vel=rng.normal(0, 8, (3000, 3)))
+    raster = render.Renderer(W, H).raster
+    cam = CAMERA.packed(W, H)
+    color = np.array([1.0, 0.5, 0.2], np.float32)
+    images = {}
+    for threshold in (float("inf"), 0.0):  # never, always
+        raster.MONO_PARTICLES_PER_PIXEL = threshold
+        raster.clear(np.zeros(3, np.float32), np.zeros(3, np.float32), False, False)
+        raster.points(p, cam, color, 2.0, size, 0.5 / 30, False, False, kind == "streaks", nearest, 4.0)
+        images[threshold] = raster.hdr.to_numpy()
+    three, one = images[float("inf")], images[0.0]
+    assert three.sum() > 1000
+    np.testing.assert_allclose(one, three, rtol=1e-5, atol=1e-6 * three.max())
+    assert not raster.weight.to_numpy().any()
+
+
+def test_the_one_channel_path_is_taken_from_an_eighth_of_a_particle_per_pixel():
+    raster = render.Renderer(W, H).raster
+    cam, white = CAMERA.packed(W, H), np.ones(3, np.float32)
+    few, many = (pool(np.zeros((n, 3))) for n in (W * H // 8 - 1, W * H // 8))
+    raster.points(few, cam, white, 1.0, 0.01, 0.0, False, False, False, True, 0.0)
+    assert raster.weight is None
+    raster.points(many, cam, white, 1.0, 0.01, 0.0, False, False, False, True, 0.0)
+    assert raster.weight is not None
+
 def test_strands_add_radiance_times_length_times_width():
     nodes = 6
     pos = np.stack([np.linspace(-1.5, 1.2, nodes), 0.4 * np.sin(np.linspace(0, 3, nodes)), np.zeros(nodes)], axis=1)
