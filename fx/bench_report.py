@@ -161,7 +161,8 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     _log("fx bench: step throughput and the memory-bandwidth bound (float32)")
     sizes = (1_000, 10_000, 100_000, 1_000_000) if quick else (1_000, 10_000, 100_000, 1_000_000, 10_000_000)
     t0 = time.perf_counter()
-    rows = bench_speed.throughput(sizes, repeats if quick else 11, _log)  # the steps are noisy here: more runs
+    # the steps are noisy on a shared machine: more and longer runs in the full report
+    rows = bench_speed.throughput(sizes, repeats if quick else 11, _log, particle_steps=5e6 if quick else 2e7)
     bench_accuracy.write_csv(folder / "throughput.csv", rows)
     speed_meta = speed_summary(rows)
     (folder / "speed_meta.json").write_text(json.dumps(speed_meta, indent=1))
@@ -292,7 +293,8 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
         ["nearest-pixel splatting >= the NumPy baseline (projection + splat on both sides)",
          f"{splat_ratio:.2f}x NumPy's speed", verdict(splat_ratio >= 1.0)],
         [f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
-         f"{orders_ok} of {len(smooth)}", verdict(orders_ok == len(smooth))],
+         f"{orders_ok} of {len(smooth)}", verdict(orders_ok == len(smooth))
+         + (" (--quick: two or three step sizes; the full report judges this)" if meta["quick"] else "")],
     ])
     lines += ["", "## 1. Problems", ""]
     lines += _table(["problem", "parameters", "reference", "error measure"],
@@ -357,7 +359,9 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
               "measured at every N in the same interleaved repeats as the steps: NumPy's copy (libc memcpy, one "
               "core) and a Taichi kernel copying 16-byte vectors on every core, read + write counted. At "
               f"{speed['n']:,}: NumPy {bw['numpy']['median'] / 1e9:.1f} GB/s, Taichi {bw['taichi']['median'] / 1e9:.1f} "
-              f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s.", ""]
+              f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s. The step touches 37 bytes of each particle "
+              f"(1e6: 37 MB): where they fit in the last-level cache and the copies' 2 x {bench_speed.COPY_MEGABYTES} "
+              "MB do not, the step can beat the bound (a fraction above 1).", ""]
 
     def row(n, variant):
         return next(x for x in through if x["n"] == n and x["variant"] == variant)

@@ -31,13 +31,16 @@ def _copy(dst: ti.template(), src: ti.template()):
         dst[i] = src[i]
 
 
+COPY_MEGABYTES = 256  # large enough to leave the cache on most machines
+
+
 class CopyBandwidth:
     """Two copies of a `megabytes` buffer, for the bound: NumPy's (libc memcpy, one core, streaming
     stores) and a Taichi kernel on every core, moving 16-byte vectors (a copy of single floats is
     limited by the loop's per-element cost, not by memory: it measured 6-14 GB/s against 17-24).
     Each copy moves 2 x megabytes (read + write counted)."""
 
-    def __init__(self, megabytes: int = 256):
+    def __init__(self, megabytes: int = COPY_MEGABYTES):
         n = megabytes * 2**20 // 16
         self.moved = 2 * 16 * n
         self.src, self.dst = ti.Vector.field(4, ti.f32, n), ti.Vector.field(4, ti.f32, n)
@@ -51,13 +54,14 @@ class CopyBandwidth:
                 "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False)}
 
 
-def steps_per_run(n: int) -> int:
-    """About 2e7 particle-steps per timed run (tens of ms: a run of a few ms is at the mercy of one
-    late thread wake-up), between 2 and 500 launches."""
-    return max(2, min(500, int(2e7 // n)))
+def steps_per_run(n: int, particle_steps: float = 2e7) -> int:
+    """About `particle_steps` per timed run (2e7: tens of ms, where a run of a few ms is at the mercy
+    of one late thread wake-up), between 2 and 500 launches."""
+    return max(2, min(500, int(particle_steps // n)))
 
 
-def throughput(sizes, repeats: int, log=print, megabytes: int = 256) -> list[dict]:
+def throughput(sizes, repeats: int, log=print, megabytes: int = COPY_MEGABYTES,
+               particle_steps: float = 2e7) -> list[dict]:
     """Particle-steps/s of the engine step, the hand kernel and NumPy against N, each row with the
     bandwidth bound measured in the same repeats: the copies take their turns with the steps, so a
     burst of load from other processes on this shared machine hits the bound and the step alike.
@@ -67,7 +71,7 @@ def throughput(sizes, repeats: int, log=print, megabytes: int = 256) -> list[dic
     bytes_per = bytes_per_particle_step(4 if fx.runtime.real() == ti.f32 else 8)
     rows = []
     for n in sizes:
-        steps = steps_per_run(n)
+        steps = steps_per_run(n, particle_steps)
         hand = bench._HandKernel(n)
         variants = {"engine": (bench._engine(n), steps, True), "hand kernel": (hand.step, steps, True),
                     "numpy": (bench._NumpyStep(n).step, max(1, steps // 8), False), **copies.variants()}
