@@ -75,15 +75,16 @@ class _HandKernel:
                 a = g + WIND_RATE * (w - v) + self.inv_m[i] * (-DRAG * v)
                 v_new = v + H * a
                 x_new = x + H * v_new
-                ok = is_finite(x_new.sum() + v_new.sum())
-                if ok:
+                bad = 0
+                if not is_finite(x_new.sum() + v_new.sum()):
+                    bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
+                if bad == 0:
                     self.x[i], self.v[i] = x_new, v_new
                 self.age[i] += H
                 if self.age[i] + 1e-3 * H >= self.life[i]:
                     self.alive[i] = ti.u8(0)
-                elif not ok:
-                    bits = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
-                    self.alive[i] |= ti.cast(bits << 1, ti.u8)
+                elif bad != 0:
+                    self.alive[i] |= ti.cast(bad << 1, ti.u8)
                     ti.atomic_add(self.flagged[None], 1)
 
     @ti.kernel

@@ -258,8 +258,10 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     def fig(name, alt):
         return [f"![{alt}]({rel}/{name})", ""] if name in figures else [f"({name}: not drawn, matplotlib missing)", ""]
 
-    n6 = max(r["n"] for r in through if r["n"] <= 1_000_000)
+    n6 = speed["n"]
     at = {r["variant"]: r for r in through if r["n"] == n6}
+    largest = max(r["n"] for r in through)
+    last = next(r for r in through if r["n"] == largest and r["variant"] == "engine")
     numpy_ratio = at["numpy"]["ms_per_step"] / at["engine"]["ms_per_step"]
     bound_fraction = at["engine"]["rate"] / speed["bound_rate"]
     taichi_bound = speed["bandwidth"]["taichi"]["median"] / speed["bytes_per_particle_step"]
@@ -289,7 +291,9 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
          verdict(numpy_ratio >= TARGET_NUMPY_RATIO)],
         [f"engine step >= {TARGET_BOUND_FRACTION} of the memory-bandwidth bound at {n6:,}",
          f"{bound_fraction:.2f} of the best copy's bandwidth ({at['engine']['rate'] / taichi_bound:.2f} of a Taichi "
-         f"copy kernel's; the hand-written kernel: {hand_fraction:.2f})", verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
+         f"copy kernel's; the hand-written kernel: {hand_fraction:.2f}); at {largest:,} ({37 * largest / 1e6:.0f} MB of "
+         f"particles): "
+         f"{last['rate'] / last['bound_rate']:.2f}", verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
         ["nearest-pixel splatting >= the NumPy baseline (projection + splat on both sides)",
          f"{splat_ratio:.2f}x NumPy's speed", verdict(splat_ratio >= 1.0)],
         [f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
@@ -360,8 +364,10 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
               "core) and a Taichi kernel copying 16-byte vectors on every core, read + write counted. At "
               f"{speed['n']:,}: NumPy {bw['numpy']['median'] / 1e9:.1f} GB/s, Taichi {bw['taichi']['median'] / 1e9:.1f} "
               f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s. The step touches 37 bytes of each particle "
-              f"(1e6: 37 MB): where they fit in the last-level cache and the copies' 2 x {bench_speed.COPY_MEGABYTES} "
-              "MB do not, the step can beat the bound (a fraction above 1).", ""]
+              f"(1e6: 37 MB), which stay in cache from one step to the next where they fit, while the copies move "
+              f"2 x {bench_speed.COPY_MEGABYTES} MB: a fraction above 1 means the step ran from cache. The copies "
+              "count read + write; the Taichi copy's write-allocate reads are not counted, so its figure is low, "
+              "and memcpy's streaming stores have none.", ""]
 
     def row(n, variant):
         return next(x for x in through if x["n"] == n and x["variant"] == variant)

@@ -163,10 +163,13 @@ class Simulation:
         self.substeps = substeps
         if key is not None:
             with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # the original run already warned
+                # the original run warned once for these rates; a fixed count is checked here against
+                # them (StabilityError if unstable; with allow_unstable its warning is not repeated)
+                warnings.simplefilter("ignore", RuntimeWarning)
                 self._adopt_rates(key)
         self.substeps = substeps
         self._stability_version = None if pending else self.particles.version
+        self._flagged[None] = 1  # the restored alive bytes may hold flags: the next frame's sentinel looks
 
     def _adopt_rates(self, key) -> None:
         """Stability bound, substeps (if auto) and report for the rates `key` = (total, per force)."""
@@ -287,21 +290,28 @@ class Simulation:
             v_new = self.advection.velocity(x_new, t + h)
         # The NaN/Inf test runs on the frame's last substep only (check): it costs as much as the
         # arithmetic of a simple step, and NaN persists once it appears. One test of one sum on the
-        # fast path (NaN and Inf propagate into it); which vector went bad is worked out only then.
-        ok = True
+        # fast path (NaN and Inf propagate into it); only when it fails is each vector tested (the
+        # sum of two finite vectors can overflow alone: then the update stands). A bad particle gets
+        # its old state written back: some integrators (XPBD) have already updated it in place.
+        bad = 0
         if ti.static(check):
-            ok = is_finite(x_new.sum() + v_new.sum())
-        if ok:
+            if not is_finite(x_new.sum() + v_new.sum()):
+                bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
+        if bad == 0:
             p.pos[i] = x_new
             p.vel[i] = v_new
+        else:
+            p.pos[i] = x_old
+            p.vel[i] = v_old
         p.age[i] += h
         if p.age[i] + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
-        elif not ok:
-            self.flag_non_finite(i, (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2))
+        elif bad != 0:
+            self.flag_non_finite(i, bad)
 
     # ------------------------------------------------------------------ the sentinel
-    # A particle that goes non-finite keeps its old values and gets a flag in the high bits of its
+    # A particle that goes non-finite keeps its values from before the frame's last substep (where
+    # the test runs: its last finite ones if it went bad there) and gets a flag in the high bits of its
     # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps a counter. Once
     # per step (frame) the host reads the counter: one number, not a pass over every particle.
     # Only when it is not zero does one pass over the alive bytes count the flagged particles, find
@@ -342,7 +352,7 @@ class Simulation:
         raise NumericalError(
             f"frame {self.steps_done}: particle id {key // 8} of pool {self.particles.name!r} got a non-finite {fields} "
             f"({count} particles in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
-            f"substeps={self.substeps}; those particles keep their last finite values. "
+            f"substeps={self.substeps}; those particles keep their values from before the frame's last substep. "
             f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
         )
 
@@ -380,8 +390,9 @@ class Simulation:
         return snapshots.take([self], {self.particles.name: self.particles}, meta=meta)
 
     def restore(self, snap: snapshots.Snapshot) -> None:
-        """Put the state back to a snapshot of this pool; continuing is bit-identical. A snapshot
-        of another pool (capacity, columns) raises ParameterError saying what differs."""
+        """Put the state back to a snapshot of this pool; continuing is bit-identical (a fixed
+        substep count stays this simulation's own, so with the same count). A snapshot of another
+        pool (capacity, columns) raises ParameterError saying what differs."""
         snapshots.restore(snap, [self], {self.particles.name: self.particles})
 
     def __repr__(self) -> str:

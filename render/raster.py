@@ -110,8 +110,9 @@ class Raster:
 
     # A layer of one colour splats one channel, a weight, and multiplies it by the colour once per
     # pixel afterwards: a third of the float atomic adds (a compare-and-swap loop each on x86), which
-    # are most of a splat's cost (1e6 nearest-pixel points, 512 x 512: 16.7 ms with three channels,
-    # 9.6 with one; 3.4 ms for the projection and a plain store). The pass over the pixels costs more
+    # are most of a splat's cost (1e6 nearest-pixel points, 512 x 512, the splat kernel alone: 16.7 ms
+    # with three channels, 9.6 with one, 3.4 for the projection and a plain store; with the clear and
+    # the pass over the pixels, `python -m fx.bench render`: 19.9 -> 12.1 ms). That pass costs more
     # than it saves for a few thousand particles, so it is taken from MONO_PARTICLES_PER_PIXEL up.
     MONO_PARTICLES_PER_PIXEL = 1 / 8
 
@@ -125,16 +126,14 @@ class Raster:
         falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a lit (not
         glowing) object sends to the camera (0: no falloff).
         """
-        mono = not use_color and p.count >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
-        if not mono:
-            self._points(p, cam, color, energy, size, shutter, use_color, use_size, streak, nearest, falloff,
-                         self.hdr, False)
-            return
-        if self.weight is None:
+        # by capacity, which the kernel loops over: counting the live particles would copy the pool
+        mono = not use_color and p.capacity >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
+        if mono and self.weight is None:
             self.weight = ti.field(ti.f32, (self.width, self.height))  # zero; _add_weighted leaves it zero
-        self._points(p, cam, color, energy, size, shutter, False, use_size, streak, nearest, falloff,
-                     self.weight, True)
-        self._add_weighted(color)
+        self._points(p, cam, color, energy, size, shutter, use_color, use_size, streak, nearest, falloff,
+                     self.weight if mono else self.hdr, mono)
+        if mono:
+            self._add_weighted(color)
 
     @ti.kernel
     def _add_weighted(self, color: ti.types.ndarray()):

@@ -521,9 +521,57 @@ def test_t11_sentinel_is_clear_again_once_the_state_is_finite():
     sim.restore(bad)
     with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite pos \(1 particles"):
         sim.step()
+    assert sim._flagged[None] == 0  # the counter the kernels bump on a non-finite value was reset
     sim.restore(good)
     sim.run(3)
     assert np.all(np.isfinite(sim.state()["pos"]))
+    assert sim._flagged[None] == 0
+
+
+BIG = float(np.finfo(np.float32 if PRECISION == "f32" else np.float64).max)
+
+
+def test_t11_an_xpbd_particle_that_goes_non_finite_keeps_its_state_from_before_the_step():
+    # XPBD moves positions in place before it commits: the sentinel must write the old state back
+    p = pool([[0, 0, 0], [1, 0, 0], [2, 0, 0]], mass=0.1)
+    sim = fx.Simulation(p, forces=[fx.Springs([(0, 1), (1, 2)], rest=1.0, ks=10.0)], integrator=fx.XPBD(),
+                        dt=1.0, substeps=1, allow_unstable=True)
+    snap = sim.snapshot()
+    snap.pools["particles"].columns["pos"][2] = [0.9 * BIG, 0, 0]
+    snap.pools["particles"].columns["vel"][2] = [0.9 * BIG, 0, 0]
+    sim.restore(snap)
+    with pytest.raises(fx.NumericalError, match=r"particle id 1 of pool 'particles' got a non-finite pos and vel "
+                                                r"\(2 particles in all\)"):
+        sim.step()
+    state = sim.state()  # both ends of the overflowing spring are as they were
+    np.testing.assert_array_equal(state["pos"][1:], snap.pools["particles"].columns["pos"][1:])
+    np.testing.assert_array_equal(state["vel"][1:], snap.pools["particles"].columns["vel"][1:])
+
+
+def test_t11_finite_vectors_whose_sums_overflow_together_still_move():
+    # the fast test sums position and velocity: 0.6 max + 0.6 max overflows though both are finite
+    p = pool([[0, 0, 0], [0, 0, 0]])
+    sim = fx.Simulation(p, forces=[], dt=1 / 30)
+    snap = sim.snapshot()  # add() refuses magnitudes above 1e18; a stored state can hold them
+    snap.pools["particles"].columns["pos"][1] = [0.6 * BIG, 0, 0]
+    snap.pools["particles"].columns["vel"][1] = [0.6 * BIG, 0, 0]
+    sim.restore(snap)
+    sim.run(2)
+    assert sim.state()["pos"][1, 0] == pytest.approx(0.6 * BIG * (1 + 2 / 30), rel=1e-5)
+    assert sim._flagged[None] == 0
+
+
+def test_t11_a_flag_restored_from_a_snapshot_is_reported():
+    # an interrupted step can leave a particle flagged; the frame after a restore looks at every flag
+    p = pool([[0, 0, 0], [1, 0, 0], [2, 0, 0]], mass=0.1)
+    sim = fx.Simulation(p, forces=[fx.Gravity()], dt=1 / 30)
+    sim.run(1)
+    snap = sim.snapshot()
+    snap.pools["particles"].columns["alive"][1] = 1 | 2  # alive, with a pending position flag
+    sim.restore(snap)
+    with pytest.raises(fx.NumericalError, match=r"particle id 1 of pool 'particles' got a non-finite pos"):
+        sim.step()
+    sim.step()  # the flag was cleared with the report
 
 # ------------------------------------------------------------------ T12: float32 limits
 

@@ -40,7 +40,7 @@ class Job:
 
     key: the cache key. sets: the variant's `--set` strings, applied over `toml` (a TOML tree or None).
     animated: render every one of `frames` frames; else only the state after `frames` frames.
-    threads: Taichi CPU threads for the worker's runtime (None: one per core), used on its first job.
+    threads: Taichi CPU threads for the worker's runtime (None: fx.runtime.default_threads()), used on its first job.
     """
 
     key: str
