@@ -76,10 +76,12 @@ class _HandKernel:
                 v_new = v + H * a
                 x_new = x + H * v_new
                 bad = 0
-                if not is_finite(x_new.sum() + v_new.sum()):
-                    bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
-                if bad == 0:
+                if is_finite(x_new.sum() + v_new.sum()):
                     self.x[i], self.v[i] = x_new, v_new
+                else:
+                    bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
+                    if bad == 0:
+                        self.x[i], self.v[i] = x_new, v_new
                 self.age[i] += H
                 if self.age[i] + 1e-3 * H >= self.life[i]:
                     self.alive[i] = ti.u8(0)

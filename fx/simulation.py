@@ -293,16 +293,21 @@ class Simulation:
         # fast path (NaN and Inf propagate into it); only when it fails is each vector tested (the
         # sum of two finite vectors can overflow alone: then the update stands). A bad particle gets
         # its old state written back: some integrators (XPBD) have already updated it in place.
-        bad = 0
+        ok = True
         if ti.static(check):
-            if not is_finite(x_new.sum() + v_new.sum()):
-                bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
-        if bad == 0:
+            ok = is_finite(x_new.sum() + v_new.sum())
+        bad = 0
+        if ok:
             p.pos[i] = x_new
             p.vel[i] = v_new
         else:
-            p.pos[i] = x_old
-            p.vel[i] = v_old
+            bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
+            if bad == 0:
+                p.pos[i] = x_new
+                p.vel[i] = v_new
+            else:
+                p.pos[i] = x_old
+                p.vel[i] = v_old
         p.age[i] += h
         if p.age[i] + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
