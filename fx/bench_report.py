@@ -239,8 +239,7 @@ def speed_summary(rows: list[dict], n: int = 1_000_000) -> dict:
     """The bound at the target's N (or the largest N below it): the copies measured there."""
     n = max(r["n"] for r in rows if r["n"] <= n)
     row = next(r for r in rows if r["n"] == n and r["variant"] == "engine")
-    return dict(n=n, bound_rate=row["bound_rate"], bytes_per_particle_step=row["bytes_per_particle_step"],
-                bandwidth=dict(taichi=dict(median=row["copy_taichi"]), numpy=dict(median=row["copy_numpy"])))
+    return {key: row[key] for key in ("n", "bound_rate", "bytes_per_particle_step", "copy_taichi", "copy_numpy")}
 
 
 def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> str:
@@ -258,13 +257,16 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
     def fig(name, alt):
         return [f"![{alt}]({rel}/{name})", ""] if name in figures else [f"({name}: not drawn, matplotlib missing)", ""]
 
+    def row(n, variant):
+        return next(x for x in through if x["n"] == n and x["variant"] == variant)
+
     n6 = speed["n"]
     at = {r["variant"]: r for r in through if r["n"] == n6}
     largest = max(r["n"] for r in through)
-    last = next(r for r in through if r["n"] == largest and r["variant"] == "engine")
+    last = row(largest, "engine")
     numpy_ratio = at["numpy"]["ms_per_step"] / at["engine"]["ms_per_step"]
     bound_fraction = at["engine"]["rate"] / speed["bound_rate"]
-    taichi_bound = speed["bandwidth"]["taichi"]["median"] / speed["bytes_per_particle_step"]
+    taichi_bound = speed["copy_taichi"] / speed["bytes_per_particle_step"]
     hand_fraction = at["hand kernel"]["rate"] / speed["bound_rate"]
     near = {r["variant"]: r for r in render_rows if r["case"].startswith("points, nearest")}
     splat_ratio = near["numpy"]["ms"] / near["engine"]["ms"]
@@ -291,9 +293,10 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
          verdict(numpy_ratio >= TARGET_NUMPY_RATIO)],
         [f"engine step >= {TARGET_BOUND_FRACTION} of the memory-bandwidth bound at {n6:,}",
          f"{bound_fraction:.2f} of the best copy's bandwidth ({at['engine']['rate'] / taichi_bound:.2f} of a Taichi "
-         f"copy kernel's; the hand-written kernel: {hand_fraction:.2f}); at {largest:,} ({37 * largest / 1e6:.0f} MB of "
-         f"particles): "
-         f"{last['rate'] / last['bound_rate']:.2f}", verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
+         f"copy kernel's; the hand-written kernel: {hand_fraction:.2f})"
+         + (f"; at {largest:,} ({bench_speed.particle_bytes() * largest / 1e6:.0f} MB of particles): "
+            f"{last['rate'] / last['bound_rate']:.2f}" if largest != n6 else ""),
+         verdict(bound_fraction >= TARGET_BOUND_FRACTION)],
         ["nearest-pixel splatting >= the NumPy baseline (projection + splat on both sides)",
          f"{splat_ratio:.2f}x NumPy's speed", verdict(splat_ratio >= 1.0)],
         [f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
@@ -357,21 +360,16 @@ def write_report(folder: Path, report: Path, meta: dict, speed: dict, choices: d
               + " (the rest sit on the boundary, where growth of a fraction of a percent per step does not show in "
               "300 steps).", ""]
     lines += ["## 5. Throughput", ""] + fig("throughput.png", "throughput")
-    bw = speed["bandwidth"]
     lines += [f"Memory-bandwidth bound: {speed['bytes_per_particle_step']} bytes per particle-step (read alive, "
               "pos, vel, 1/m, age, life; write pos, vel, age) over the better of two copies of a large buffer, "
               "measured at every N in the same interleaved repeats as the steps: NumPy's copy (libc memcpy, one "
               "core) and a Taichi kernel copying 16-byte vectors on every core, read + write counted. At "
-              f"{speed['n']:,}: NumPy {bw['numpy']['median'] / 1e9:.1f} GB/s, Taichi {bw['taichi']['median'] / 1e9:.1f} "
-              f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s. The step touches 37 bytes of each particle "
-              f"(1e6: 37 MB), which stay in cache from one step to the next where they fit, while the copies move "
+              f"{speed['n']:,}: NumPy {speed['copy_numpy'] / 1e9:.1f} GB/s, Taichi {speed['copy_taichi'] / 1e9:.1f} "
+              f"GB/s, so {speed['bound_rate']:.3g} particle-steps/s. The step touches {bench_speed.particle_bytes()} bytes of each "
+              f"particle (1e6: {bench_speed.particle_bytes()} MB), which stay in cache from one step to the next where they fit, while the copies move "
               f"2 x {bench_speed.COPY_MEGABYTES} MB: a fraction above 1 means the step ran from cache. The copies "
               "count read + write; the Taichi copy's write-allocate reads are not counted, so its figure is low, "
               "and memcpy's streaming stores have none.", ""]
-
-    def row(n, variant):
-        return next(x for x in through if x["n"] == n and x["variant"] == variant)
-
     lines += _table(["N", "steps per run", "engine ms/step", "hand kernel", "numpy", "engine / numpy", "best copy GB/s",
                      "engine / bound", "hand / bound"],
                     [[f"{n:,}", f"{row(n, 'engine')['steps_per_run']}"]

@@ -18,11 +18,15 @@ from fx import bench
 # The engine's free-particle step (symplectic Euler, fx.bench's scene) reads alive (u8), pos, vel,
 # inv_mass, age, life and writes pos, vel, age (the per-frame sentinel reads one counter, not the
 # particles). Every line it writes was read first, so there is no extra write-allocate traffic.
+def particle_bytes(real_bytes: int = 4) -> int:
+    """Bytes of each particle the step reads: alive, pos, vel, inv_mass, age, life (f32: 37)."""
+    return 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes
+
+
 def bytes_per_particle_step(real_bytes: int = 4) -> int:
     """Bytes each particle's step must move between memory and the cores (f32: 65)."""
-    read = 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes
     write = 3 * real_bytes + 3 * real_bytes + real_bytes
-    return read + write
+    return particle_bytes(real_bytes) + write
 
 
 @ti.kernel
