@@ -116,11 +116,11 @@ class _Bank:
         within 2x of that over the first half (a stable orbit revisits the same ellipse, however
         elongated; |R| = 1 + 0.5 % doubles it) and within 100x of its start, and finite."""
         sim, p = self.sim, self.sim.particles
-        sim.substeps = substeps
         calls = max(2, steps // substeps)
         first, second = None, None
         with warnings.catch_warnings(), np.errstate(over="ignore", invalid="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
+            sim.configure(substeps=substeps)
             sim.restore(self.start)
             start = self._amplitude(p)
             for call in range(calls):

@@ -149,8 +149,7 @@ class PresetAccuracy:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 for sim in scene.simulations:
-                    sim.auto_substeps, sim.substeps = False, substeps
-                    sim.stability()  # StabilityError if S is beyond the bound
+                    sim.configure(substeps=substeps)  # StabilityError if S is beyond the bound
                 for _ in range(self.horizon):
                     scene.advance()
                     frame = []

@@ -386,10 +386,10 @@ def problems(quick: bool = False) -> list:
 
 def run(sim, observe, snap, substeps: int, frames: int):
     """Copy 0's (positions, velocities) at each frame, or None if the run went non-finite."""
-    sim.substeps, sim.auto_substeps, sim.allow_unstable = substeps, False, True
     pos, vel = [], []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
+        sim.configure(substeps=substeps, allow_unstable=True)
         sim.restore(snap)
         try:
             for _ in range(frames):
@@ -409,10 +409,10 @@ def time_run(sim, snap, substeps: int, frames: int, repeats: int) -> list:
     """Seconds per frame (S substeps and the frame's NaN check), one value per repeat of `frames`
     frames from the start; compilation excluded (the accuracy run before compiled every kernel),
     ti.sync() before each clock read. The cost of a frame does not change along a run."""
-    sim.substeps, sim.auto_substeps, sim.allow_unstable = substeps, False, True
     times = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
+        sim.configure(substeps=substeps, allow_unstable=True)
         for _ in range(repeats):
             sim.restore(snap)
             ti.sync()

@@ -211,6 +211,18 @@ class Simulation:
                 self._warned = message
                 warnings.warn(message, RuntimeWarning, stacklevel=3)
 
+    def configure(self, substeps=None, allow_unstable=None) -> None:
+        """Change how the simulation steps after construction: substeps ("auto" or a count) and
+        allow_unstable. Stability is checked again at once, as at construction (StabilityError for
+        a fixed count beyond the bound unless allow_unstable)."""
+        if allow_unstable is not None:
+            self.allow_unstable = validate.flag("allow_unstable", allow_unstable)
+        if substeps is not None:
+            self.auto_substeps = substeps == "auto"
+            self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
+        total, each = self._rates()
+        self._adopt_rates((total, tuple(rates for _, rates in each)))
+
     def stability(self) -> stability.StabilityReport:
         """The stability bound, the substeps in use and the force that set the bound."""
         if self._stability_version != self.particles.version:

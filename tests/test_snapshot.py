@@ -167,7 +167,7 @@ def test_restore_keeps_a_fixed_substep_count_and_takes_back_an_automatic_one():
 
     fixed = simulation(4)
     start = fixed.snapshot()
-    fixed.substeps = 16
+    fixed.configure(substeps=16)
     fixed.restore(start)
     assert fixed.substeps == 16
     fixed.step()
@@ -176,6 +176,6 @@ def test_restore_keeps_a_fixed_substep_count_and_takes_back_an_automatic_one():
     auto = simulation("auto")
     chosen = auto.substeps
     snap = auto.snapshot()
-    auto.substeps = chosen + 5
+    auto.substeps = chosen + 5  # as if its rates had changed since: a restore takes the snapshot's count back
     auto.restore(snap)
     assert auto.substeps == chosen > 1
