@@ -1,71 +1,98 @@
-"""Effect presets: one module per preset, each a parameter model and a pure build function.
+"""fx's own effect presets, and your own effect files: each a module that defines PRESET = fx.Preset(...).
 
     import effects
-    effects.names()                                    # the presets
-    scene = effects.build("fireworks", {"burst.count": 400}, seed=3)
+    effects.names()                                          # fx's own presets
+    effect = effects.build("fireworks", {"burst.count": 400}, seed=3)
+    effect = effects.build("path/to/my_effect.py")           # your own, anywhere on disk
+    effect.scene.advance(); effect.view                      # what simulates; how it is drawn
 """
 
+import dataclasses
+import difflib
+import hashlib
 import importlib
+import importlib.util
+import sys
+from pathlib import Path
 
 import fx  # noqa: F401  (keeps Taichi's import banner off, as everywhere in fx)
-from fx import params as parameter_trees
 from fx.errors import ParameterError
+from fx.preset import Preset
 
-# name -> (module, one-line description)
-_PRESETS = {
-    "fireworks": ("effects.fireworks", "rockets with spark trails bursting into peony, ring, willow and crossette"),
-    "confetti": ("effects.confetti", "cannon bursts of tumbling, fluttering flakes that settle on the floor"),
-    "dust": ("effects.dust", "motes drifting in slow curl-noise air through a shaft of light"),
-    "hair": ("effects.hair", "strands on a swaying, turning head: stretch and bend springs, head collision"),
-    "rain": ("effects.rain", "streaking drops at terminal velocity in gusting wind, splashing on the ground"),
-}
+BUILTIN = ("confetti", "dust", "fireworks", "hair", "rain")
+HOW_TO_LOAD = "or give the path of your own effect file, a .py that defines PRESET = fx.Preset(...)"
 
 
 def names() -> list[str]:
-    """Registered preset names, sorted."""
-    return sorted(_PRESETS)
+    """fx's own preset names, sorted."""
+    return sorted(BUILTIN)
 
 
-def describe(name: str) -> str:
-    return _PRESETS[_known(name)][1]
+def is_file(spec: str) -> bool:
+    """Whether a preset spec names a file (it ends in .py or has a folder in it) rather than a preset."""
+    return str(spec).endswith(".py") or "/" in str(spec) or "\\" in str(spec)
 
 
-def _known(name: str) -> str:
-    if name not in _PRESETS:
-        import difflib
-
-        close = difflib.get_close_matches(name, names(), n=1)
+def get(spec) -> Preset:
+    """The Preset a spec names: one of fx's own by name, or the PRESET of an effect file by path."""
+    spec = str(spec)
+    if is_file(spec):
+        return load_file(spec)
+    if spec not in BUILTIN:
+        close = difflib.get_close_matches(spec, names(), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        raise ParameterError(f"unknown preset {name!r}{hint} (presets: {', '.join(names())})")
-    return name
+        raise ParameterError(f"unknown preset {spec!r}{hint} (presets: {', '.join(names())}; {HOW_TO_LOAD})")
+    return importlib.import_module(f"effects.{spec}").PRESET
 
 
-def module(name: str):
-    return importlib.import_module(_PRESETS[_known(name)][0])
+def load_file(path) -> Preset:
+    """The PRESET defined by the effect file at `path`, run as a module of its own (again whenever
+    the file has changed since it was last loaded)."""
+    path = Path(path)
+    if path.suffix != ".py":
+        raise ParameterError(f"effect file {str(path)!r} must be a Python file (.py)")
+    if not path.is_file():
+        raise ParameterError(f"effect file {str(path)!r} does not exist")
+    source = path.read_bytes()
+    digest = hashlib.sha256(source).hexdigest()[:12]
+    name = f"fx_effect_{path.stem if path.stem.isidentifier() else 'file'}_{digest}"
+    module = sys.modules.get(name) or _run(path, name)
+    preset = getattr(module, "PRESET", None)
+    if not isinstance(preset, Preset):
+        raise ParameterError(f"effect file {str(path)!r} defines no PRESET = fx.Preset(...) (found {preset!r})")
+    if preset.source is None:  # the file it came from: the sweep cache keys on its source
+        preset = module.PRESET = dataclasses.replace(preset, source=str(path.resolve()))
+    return preset
 
 
-def model(name: str):
-    """The preset's parameter model class."""
-    return next(v for k, v in vars(module(name)).items() if k.endswith("Params") and k[:-6].lower() == name)
+def _run(path: Path, name: str):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as error:  # the user's code: any error becomes one line naming the file
+        del sys.modules[name]
+        where = f" (line {error.lineno})" if isinstance(error, SyntaxError) else _line_in(error, path)
+        raise ParameterError(f"effect file {str(path)!r} failed to load: {type(error).__name__}: {error}{where}") from None
+    return module
 
 
-def parameters(name: str, overrides=None, toml=None, sets=()):
-    """The preset's validated parameters: defaults <- TOML tree <- overrides <- --set strings."""
-    return parameter_trees.build(model(name), overrides, toml, sets)
+def _line_in(error: Exception, path: Path) -> str:
+    """" (line N)" of the deepest frame of the traceback in the effect file, if any."""
+    line, frame = None, error.__traceback__
+    while frame is not None:
+        if Path(frame.tb_frame.f_code.co_filename).resolve() == path.resolve():
+            line = frame.tb_lineno
+        frame = frame.tb_next
+    return f" (line {line})" if line else ""
 
 
-def build(name: str, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=(), integrator=None):
-    """The preset's scene, ready for render.animate (integrator: replace the preset's choice)."""
-    return build_from(name, parameters(name, overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
+def parameters(spec, overrides=None, toml=None, sets=()):
+    """A preset's validated parameters: defaults <- TOML tree <- overrides <- --set strings."""
+    return get(spec).parameters(overrides, toml, sets)
 
 
-def build_from(name: str, params, seed: int = 0, fps: float = 30.0, integrator=None):
-    """The preset's scene from validated parameters, with its meta (preset, parameters, seed)
-    recorded for snapshots."""
-    scene = module(name).build(params, seed=seed, fps=fps, integrator=integrator)
-    scene.meta = {"preset": name, "parameters": params.model_dump(mode="json"), "seed": seed}
-    return scene
-
-
-def default_frames(name: str) -> int:
-    return getattr(module(name), "DEFAULT_FRAMES", 90)
+def build(spec, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=(), integrator=None) -> fx.Effect:
+    """A new Effect of a preset or an effect file (integrator: replace the preset's choice)."""
+    return get(spec).build(overrides, seed=seed, fps=fps, toml=toml, sets=sets, integrator=integrator)

@@ -2,19 +2,20 @@
 
 Each mote is dragged toward a divergence-free curl-noise air velocity, a = k (u(x, t) - v), so
 motes swirl without bunching up; symplectic Euler at two substeps a frame is the cheapest
-integrator that keeps them within TOLERANCE_M of the exact paths (`fx bench`). Motes fade in and
-out over their lives and are lit by where they are in the beam: brightness exp(-d^2 / (2 w^2)) of their distance d to the beam's axis. They are drawn as soft translucent
+integrator that keeps them within the preset's tolerance of the exact paths (`fx bench`). Motes
+fade in and out over their lives and are lit by where they are in the beam: brightness
+exp(-d^2 / (2 w^2)) of their distance d to the beam's axis. They are drawn as soft translucent
 sprites, composited order-independently.
 """
 
-import numpy as np
-import taichi as ti
-
 import fx
-import render
-from fx.emitters import Burst, Emitter, LifeLook
+from fx.emitters import Birth, Burst, Emitter, Shape, Velocity
+from fx.looks import BeamLight, LifeLook
 from fx.params import Params, field
-from effects._common import simulation as _simulation
+
+VOLUME = (6.0, 4.0, 4.0)  # m: the room's air the motes live in, centred at (0, 2, 0)
+BEAM_FROM, BEAM_TO = (-2.2, 4.4, -1.0), (1.4, 0.0, 0.6)  # a shaft from a high window to the floor
+WARM_WHITES = ((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7))
 
 
 class MoteParams(Params):
@@ -45,61 +46,46 @@ class DustParams(Params):
     beam: BeamParams = BeamParams()
 
 
-DEFAULT_FRAMES = 120
-VOLUME = (6.0, 4.0, 4.0)  # m: the room's air the motes live in, centred at (0, 2, 0)
-BEAM_FROM, BEAM_TO = (-2.2, 4.4, -1.0), (1.4, 0.0, 0.6)  # a shaft from a high window to the floor
-# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
-# mote at a frame time (0.12 px at the default camera, 1.6 cm a pixel); INTEGRATOR and SUBSTEPS
-# are the cheapest choice that meets it, and the test suite checks they still are.
-TOLERANCE_M = 0.002
-INTEGRATOR, SUBSTEPS = "symplectic_euler", 2
+# the largest position error accepted for any mote at a frame time: 0.12 px at the default camera
+ACCURACY = fx.Accuracy(tolerance_m=0.002, integrator="symplectic_euler", substeps=2)
 
 
-@ti.data_oriented
-class BeamLight:
-    """color = tint * life brightness * (ambient + brightness * exp(-d^2 / (2 w^2)))."""
-
-    def __init__(self, pool, start, end, width, brightness, ambient):
-        self.pool = pool
-        self.start = tuple(float(c) for c in start)
-        axis = np.subtract(end, start)
-        self.axis = tuple((axis / np.linalg.norm(axis)).tolist())
-        self.width, self.brightness, self.ambient = float(width), float(brightness), float(ambient)
-
-    @ti.kernel
-    def apply(self):
-        p = self.pool
-        for i in range(p.capacity):
-            if p.alive[i]:
-                r = p.pos[i] - ti.Vector(self.start)
-                along = r.dot(ti.Vector(self.axis))
-                d2 = r.dot(r) - along * along
-                light = self.ambient + self.brightness * ti.exp(-d2 / (2.0 * self.width * self.width))
-                p.color[i] *= light
-
-
-def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
-    dt = 1.0 / fps
+def build_scene(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
     m, f, b = params.motes, params.flow, params.beam
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"], name="motes")
     noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
-    sim = _simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], dt, integrator, INTEGRATOR, SUBSTEPS)
-    emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,
-                      bursts=[Burst(time=0.0, count=int(0.8 * m.count))], spread=180.0, speed=(0.0, 0.05),
-                      life=(0.6 * m.life, 1.4 * m.life), tints=((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7)),
-                      mass=1e-6)
+    sim = ACCURACY.simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], 1.0 / fps, integrator)
+    emitter = Emitter(motes, "motes", key=1, seed=seed, rate=m.count / m.life, shape=Shape.box((0.0, 2.0, 0.0), VOLUME),
+                      bursts=[Burst(time=0.0, count=int(0.8 * m.count))],  # the room starts full of dust
+                      velocity=Velocity(spread=180.0, speed=(0.0, 0.05)),
+                      birth=Birth(life=(0.6 * m.life, 1.4 * m.life), mass=1e-6, tints=WARM_WHITES))
     fade = LifeLook(motes, ((0.0, 0.0), (0.15, 1.0), (0.8, 1.0), (1.0, 0.0)))
     beam = BeamLight(motes, BEAM_FROM, BEAM_TO, b.width, b.brightness, b.ambient)
+    return fx.Scene([sim], [emitter], after_frame=[fade, beam], fps=fps)
 
-    def after_frame(scene):
-        emitter.emit(scene.time - dt, dt)
-        fade.apply(scene.frame)
-        beam.apply()
 
-    layers = [render.Layer(motes, "translucent", color="column", alpha=m.alpha, size=m.size)]
+def build_view(params: DustParams, scene: fx.Scene):
+    import render  # here, not at the top: simulating a preset never loads the renderer
+
+    m = params.motes
+    layers = [render.Sprites(scene.pools()["motes"], color=render.PER_PARTICLE, alpha=m.alpha, radius=m.size)]
     camera = render.Camera(eye=(0.0, 1.9, 6.5), target=(0.0, 1.9, 0.0), fov=52.0)
-    look = render.Look(background=((0.012, 0.01, 0.008), (0.03, 0.025, 0.02)), bloom=0.3, bloom_threshold=0.8)
-    scene = render.Scene([sim], layers, camera, look, fps=fps, after_frame=[after_frame])
-    scene.emitters = [emitter]
-    scene.motes = motes
-    return scene
+    look = render.Look(background_top=(0.03, 0.025, 0.02), background_bottom=(0.012, 0.01, 0.008), bloom=0.3,
+                       bloom_threshold=0.8)
+    return render.View(layers, camera, look)
+
+
+PRESET = fx.Preset(
+    name="dust",
+    summary="motes drifting in slow curl-noise air through a shaft of light",
+    params=DustParams,
+    scene=build_scene,
+    view=build_view,
+    frames=120,
+    accuracy=ACCURACY,
+    bench=fx.BenchSample({"motes.count": 300}),
+    regression=fx.Regression({"motes.count": 150}, frames=(20, 45), pos_atol=1e-4, vel_atol=1e-4, resume_at=20,
+                             fps_pos_atol=1e-2),
+    pools=("motes",),
+    emitters=("motes",),
+)

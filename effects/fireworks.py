@@ -2,9 +2,9 @@
 
 Patterns: peony (a sphere of sparks), ring (a circle in a random plane), willow (slow, long-lived
 gold sparks under heavy drag that droop), crossette (a few stars that each split in four). Sparks
-take their rocket's colour from a palette, fade and flicker over their life, and are drawn as
-motion-blur streaks with bloom on a night-sky gradient. Each pool has its own simulation because
-each has its own drag; all use the Exponential integrator (gravity + linear drag, exact).
+take their rocket's colour from a palette, fade, redden and flicker over their life, and are
+drawn as motion-blur streaks with bloom on a night-sky gradient. Each pool has its own simulation
+because each has its own drag; all use the Exponential integrator (gravity + linear drag, exact).
 """
 
 import math
@@ -13,10 +13,10 @@ from typing import Literal
 import numpy as np
 
 import fx
-import render
-from fx.emitters import Burst, DeathWatch, Emitter, Flight, LifeLook, cone_directions
+from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity, cone_directions
+from fx.looks import LifeLook
 from fx.params import Params, field
-from effects._common import choice as _choice
+from fx.triggers import OnDeath, Trail
 
 PALETTES = {
     "classic": ((3.0, 0.55, 0.15), (0.4, 1.1, 3.0), (2.6, 2.2, 0.6), (2.6, 0.35, 1.8), (0.5, 2.6, 0.9)),
@@ -24,6 +24,9 @@ PALETTES = {
     "ice": ((0.5, 1.4, 3.0), (1.6, 2.2, 3.0), (0.9, 0.9, 3.0)),
 }
 PATTERNS = ("peony", "ring", "willow", "crossette")
+GRAVITY = (0.0, -9.81, 0.0)
+WILLOW_TINT = (2.9, 1.7, 0.45)
+EMBERS = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3)))  # sparks redden as they cool
 
 
 class LaunchParams(Params):
@@ -49,7 +52,8 @@ class SparkParams(Params):
     drag: float = field(1.3, "spark drag rate (velocity decays as e^(-drag t))", "1/s", ge=0.0, le=20.0)
     flicker: float = field(0.45, "flicker depth", "", ge=0.0, le=1.0)
     size: float = field(0.05, "spark radius", "m", ge=0.001, le=1.0)
-    energy: float = field(2.0, "light per spark", "", ge=0.0, le=100.0)
+    energy: float = field(2.0, "light per spark (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0,
+                          le=100.0)
 
 
 class LookParams(Params):
@@ -66,151 +70,144 @@ class FireworksParams(Params):
     look: LookParams = LookParams()
 
 
-DEFAULT_FRAMES = 120
-# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
-# spark at a frame time (0.15 px at the default camera, 0.14 m a pixel); INTEGRATOR and SUBSTEPS
-# are the cheapest choice that meets it, and the test suite checks they still are.
-TOLERANCE_M = 0.02
-INTEGRATOR, SUBSTEPS = "exponential", "auto"
+# the largest position error accepted for any spark at a frame time: 0.15 px at the default camera
+ACCURACY = fx.Accuracy(tolerance_m=0.02, integrator="exponential", substeps="auto")
 
 
-def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
-    dt = 1.0 / fps
-    launch, burst, spark = params.launch, params.burst, params.spark
-    max_rockets = launch.count * launch.salvos
-    rockets = fx.Particles(max(4, max_rockets), columns=["tint", "color"], name="rockets")
-    stars = fx.Particles(max(4, max_rockets * 16), columns=["tint", "color"], name="stars")
-    sparks = fx.Particles(max_rockets * burst.count + 64, columns=["tint", "color"], name="sparks")
-    willows = fx.Particles(max(64, max_rockets * burst.count), columns=["tint", "color"], name="willows")
-    trails = fx.Particles(4000, columns=["tint", "color"], name="trails")
+def _pools(params: FireworksParams) -> dict:
+    rockets = params.launch.count * params.launch.salvos
+    sizes = {"rockets": max(4, rockets), "stars": max(4, rockets * 16), "sparks": rockets * params.burst.count + 64,
+             "willows": max(64, rockets * params.burst.count), "trails": 4000}
+    return {name: fx.Particles(size, columns=["tint", "color"], name=name) for name, size in sizes.items()}
 
-    gravity = (0.0, -9.81, 0.0)
-    drag_rates = {rockets: 0.25, stars: spark.drag, sparks: spark.drag, willows: 2.0 * spark.drag + 0.4, trails: 2.5}
-    flights = {pool: Flight(gravity, rate) for pool, rate in drag_rates.items()}  # exact sub-frame births
 
-    def drag(rate):
-        return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
+def _drag_rates(params: FireworksParams) -> dict:
+    """1/s, each pool's linear drag towards still air."""
+    drag = params.spark.drag
+    return {"rockets": 0.25, "stars": drag, "sparks": drag, "willows": 2.0 * drag + 0.4, "trails": 2.5}
 
-    sims = [fx.Simulation(pool, forces=[fx.Gravity(gravity), drag(rate)], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))
-            for pool, rate in drag_rates.items()]
-    palette = PALETTES[burst.palette]
-    rocket_emitter = Emitter(
-        rockets, key=1, seed=seed, shape="line", center=(0.0, 0.0, 0.0), size=(launch.width, 0.0, 4.0),
-        bursts=[Burst(time=0.05, count=launch.count, cycles=launch.salvos, interval=launch.interval)],
-        direction=(0, 1, 0), spread=launch.spread, speed=(0.92 * launch.speed, 1.05 * launch.speed),
-        life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=palette, flight=flights[rockets])
-    spark_emitters = {name: Emitter(pool, key=key, seed=seed, life=life, spread=180.0, flight=flights[pool])
-                      for name, pool, key, life in (("sparks", sparks, 2, (0.75 * spark.life, 1.1 * spark.life)),
-                                                    ("willow", willows, 3, (1.6 * spark.life, 2.2 * spark.life)),
-                                                    ("stars", stars, 4, (0.55, 0.7)))}
-    trail_emitter = Emitter(trails, key=5, seed=seed, spread=180.0, speed=(0.0, 1.5), life=(0.35, 0.7),
-                            tints=((2.4, 1.2, 0.4),), flight=flights[trails])
-    trail_per_frame = max(1, int(round(110 * dt)))  # ~110 trail sparks per rocket per second
-    rocket_deaths, star_deaths = DeathWatch(rockets), DeathWatch(stars)
-    embers = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3)))  # sparks redden as they cool
-    looks = [LifeLook(sparks, ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), spark.flicker, seed, embers),
-             LifeLook(willows, ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), spark.flicker * 0.6, seed + 1),
-             LifeLook(stars, ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
-             LifeLook(trails, ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
-             LifeLook(rockets, ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4)]
-    def burst_at(row_pos, row_vel, tint, pattern, rocket_index, since):
-        """Burst `since` s ago at row_pos (where the rocket died) with its velocity row_vel."""
-        n = burst.count
-        if pattern == "ring":
-            emitter = spark_emitters["sparks"]
-            normal = cone_directions((0, 1, 0), 60.0, emitter.seed, [rocket_index], stream=60)[0]
-            a = np.cross(normal, [1.0, 0.0, 0.0])
-            a /= np.linalg.norm(a)
-            b = np.cross(normal, a)
-            phi = 2 * math.pi * (np.arange(n) + 0.5) / n
-            dirs = np.cos(phi)[:, None] * a + np.sin(phi)[:, None] * b
-            _spawn_moving(emitter, n, row_pos, row_vel * 0.3 + dirs * burst.speed, tint, since)
-        elif pattern == "willow":
-            emitter = spark_emitters["willow"]
-            emitter.speed = (0.55 * burst.speed, 0.75 * burst.speed)
-            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=(2.9, 1.7, 0.45), since=since)
-        elif pattern == "crossette":
-            emitter = spark_emitters["stars"]
-            emitter.speed = (0.7 * burst.speed, 0.8 * burst.speed)
-            emitter.spawn(max(4, n // 24), origin=row_pos, velocity=row_vel * 0.3, tint=tint, since=since)
-        else:  # peony
-            emitter = spark_emitters["sparks"]
-            emitter.speed = (0.85 * burst.speed, 1.0 * burst.speed)
-            emitter.spawn(n, origin=row_pos, velocity=row_vel * 0.3, tint=tint, since=since)
 
-    trail_since = (np.arange(trail_per_frame) + 0.5) / trail_per_frame * dt  # spread over the frame: no beads
+def _simulation(pool, rate: float, dt: float, integrator):
+    forces = [fx.Gravity(GRAVITY)] + ([fx.Wind((0.0, 0.0, 0.0), rate=rate)] if rate > 0 else [])
+    return ACCURACY.simulation(pool, forces, dt, integrator)
 
-    def before_frame(scene):
-        rocket_deaths.before()
-        star_deaths.before()
 
-    def split_star(pos, vel, tint, since):
-        """A crossette star ends in four sparks, sideways and up/down from its path."""
-        speed = 0.45 * burst.speed
+def ring(speed: float):
+    """A ring burst's pattern: `count` sparks evenly round a circle at `speed` m/s, in a plane whose
+    normal is drawn within 60 degrees of up for each rocket, plus 0.3 of the rocket's velocity."""
+
+    def velocities(emitter, parent, count):
+        normal = cone_directions((0, 1, 0), 60.0, emitter.seed, [parent["id"]], stream=60)[0]
+        a = np.cross(normal, [1.0, 0.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(normal, a)
+        phi = 2 * math.pi * (np.arange(count) + 0.5) / count
+        dirs = np.cos(phi)[:, None] * a + np.sin(phi)[:, None] * b
+        return parent["vel"] * 0.3 + dirs * speed
+
+    return velocities
+
+
+def split(speed: float):
+    """A crossette star's end: four sparks at `speed` m/s sideways and up/down from its path, plus
+    half the star's velocity."""
+
+    def velocities(emitter, parent, count):
+        vel = parent["vel"]
         sideways = np.cross(vel, [0.0, 0.0, 1.0])
         sideways = sideways / max(np.linalg.norm(sideways), 1e-9)
         up = np.cross([0.0, 0.0, 1.0], sideways)
         dirs = np.array([sideways, -sideways, up, -up])
-        _spawn_moving(spark_emitters["sparks"], 4, pos, vel * 0.5 + dirs * speed, tint, since)
+        return vel * 0.5 + dirs * speed
 
-    def after_frame(scene):
-        dead_stars = star_deaths.deaths()  # first: a rocket's crossette below may reuse their slots
-        dead_rockets = rocket_deaths.deaths()
-        # every death of the frame in the order it happened: sparks get the same ids at any frame rate
-        events = sorted([(-since, 0, k) for k, since in enumerate(dead_rockets["since"])] +
-                        [(-since, 1, k) for k, since in enumerate(dead_stars["since"])])
-        for _, kind, k in events:
-            dead, pool = (dead_rockets, rockets) if kind == 0 else (dead_stars, stars)
-            since = dead["since"][k]
-            where, speed = _flown_back(flights[pool], dead["pos"][k], dead["vel"][k], since)
-            if kind == 0:
-                rocket_id = int(dead["id"][k])
-                burst_at(where, speed, dead["tint"][k], burst.patterns[rocket_id % len(burst.patterns)], rocket_id, since)
-            else:
-                split_star(where, speed, dead["tint"][k], since)
-        rocket_emitter.emit(scene.time - dt, dt)
-        # trails: every rocket of the frame (those that died in it too, up to their death), sparks born
-        # along its path in birth order, then by rocket: the same ids at any frame rate
-        flying = {name: np.concatenate([rockets.state()[name], dead_rockets[name]]) for name in ("id", "pos", "vel", "age")}
-        died = np.concatenate([np.zeros(len(flying["id"]) - len(dead_rockets["id"])), dead_rockets["since"]])
-        order = np.argsort(flying["id"], kind="stable")
-        flying, died = {name: values[order] for name, values in flying.items()}, died[order]
-        if len(flying["id"]):
-            since = np.repeat(trail_since[::-1], len(flying["id"]))
-            rows = np.tile(np.arange(len(flying["id"])), trail_per_frame)
-            born = (since <= flying["age"][rows]) & (since >= died[rows])  # while the rocket flew
-            origins, rocket_vel = flights[rockets].fly(flying["pos"][rows][born], flying["vel"][rows][born], -since[born])
-            trail_emitter.spawn(len(origins), origin=origins, velocity=rocket_vel * 0.15, since=since[born])
-        for look in looks:
-            look.apply(scene.frame)
+    return velocities
 
+
+def _emitters(pools: dict, params: FireworksParams, seed: int, flights: dict) -> list:
+    launch, burst, life = params.launch, params.burst, params.spark.life
+    n, speed = burst.count, burst.speed
+
+    def pattern_is(name):
+        return lambda rocket: burst.patterns[int(rocket["id"]) % len(burst.patterns)] == name
+
+    def sphere(lo, hi):
+        return Velocity(spread=180.0, speed=(lo * speed, hi * speed))
+
+    rockets = dict(parents=pools["rockets"], flight=flights["rockets"])
+    return [
+        Emitter(pools["rockets"], "rockets", key=1, seed=seed, shape=Shape.line((0.0, 0.0, 0.0), (launch.width, 0.0, 4.0)),
+                bursts=[Burst(time=0.05, count=launch.count, cycles=launch.salvos, interval=launch.interval)],
+                velocity=Velocity((0, 1, 0), launch.spread, (0.92 * launch.speed, 1.05 * launch.speed)),
+                birth=Birth(life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=PALETTES[burst.palette]),
+                flight=flights["rockets"]),
+        Emitter(pools["trails"], "trails", key=5, seed=seed, velocity=Velocity(spread=180.0, speed=(0.0, 1.5)),
+                birth=Birth(life=(0.35, 0.7), tints=((2.4, 1.2, 0.4),)), flight=flights["trails"],
+                triggers=[Trail(rate=110.0, inherit=0.15, **rockets)]),  # ~110 trail sparks per rocket per second
+        Emitter(pools["sparks"], "sparks", key=2, seed=seed, velocity=Velocity(spread=180.0),
+                birth=Birth(life=(0.75 * life, 1.1 * life)), flight=flights["sparks"], triggers=[
+                    OnDeath(count=n, when=pattern_is("peony"), velocity=sphere(0.85, 1.0), inherit=0.3,
+                            inherit_tint=True, **rockets),
+                    OnDeath(count=n, when=pattern_is("ring"), pattern=ring(speed), inherit_tint=True, **rockets),
+                    OnDeath(pools["stars"], 4, pattern=split(0.45 * speed), inherit_tint=True, flight=flights["stars"])]),
+        Emitter(pools["willows"], "willows", key=3, seed=seed, velocity=Velocity(spread=180.0),
+                birth=Birth(life=(1.6 * life, 2.2 * life)), flight=flights["willows"], triggers=[
+                    OnDeath(count=n, when=pattern_is("willow"), velocity=sphere(0.55, 0.75), inherit=0.3,
+                            tint=WILLOW_TINT, **rockets)]),
+        Emitter(pools["stars"], "stars", key=4, seed=seed, velocity=Velocity(spread=180.0),
+                birth=Birth(life=(0.55, 0.7)), flight=flights["stars"], triggers=[
+                    OnDeath(count=max(4, n // 24), when=pattern_is("crossette"), velocity=sphere(0.7, 0.8),
+                            inherit=0.3, inherit_tint=True, **rockets)]),
+    ]
+
+
+def _looks(pools: dict, flicker: float, seed: int) -> list:
+    """Colour over life: sparks flash, fade and redden; willows glow long; stars and rockets burn."""
+    return [LifeLook(pools["sparks"], ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), flicker, seed, EMBERS),
+            LifeLook(pools["willows"], ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), flicker * 0.6, seed + 1),
+            LifeLook(pools["stars"], ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
+            LifeLook(pools["trails"], ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
+            LifeLook(pools["rockets"], ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4)]
+
+
+def build_scene(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
+    dt = 1.0 / fps
+    pools = _pools(params)
+    rates = _drag_rates(params)
+    flights = {name: Flight(GRAVITY, rate) for name, rate in rates.items()}  # exact sub-frame births
+    sims = [_simulation(pools[name], rate, dt, integrator) for name, rate in rates.items()]
+    return fx.Scene(sims, _emitters(pools, params, seed, flights), after_frame=_looks(pools, params.spark.flicker, seed),
+                    fps=fps)
+
+
+def build_view(params: FireworksParams, scene: fx.Scene):
+    import render  # here, not at the top: simulating a preset never loads the renderer
+
+    spark, pools = params.spark, scene.pools()
+    own = render.PER_PARTICLE
     layers = [
-        render.Layer(trails, "points", color="column", energy=0.35 * spark.energy, size=0.03),
-        render.Layer(sparks, "streaks", color="column", energy=spark.energy, size=spark.size, shutter=0.6),
-        render.Layer(willows, "streaks", color="column", energy=0.7 * spark.energy, size=spark.size, shutter=0.9),
-        render.Layer(stars, "streaks", color="column", energy=3.0 * spark.energy, size=1.5 * spark.size),
-        render.Layer(rockets, "streaks", color="column", energy=2.0 * spark.energy, size=1.5 * spark.size, shutter=0.8),
+        render.Points(pools["trails"], color=own, energy=0.35 * spark.energy, radius=0.03),
+        render.Streaks(pools["sparks"], color=own, energy=spark.energy, radius=spark.size, shutter=0.6),
+        render.Streaks(pools["willows"], color=own, energy=0.7 * spark.energy, radius=spark.size, shutter=0.9),
+        render.Streaks(pools["stars"], color=own, energy=3.0 * spark.energy, radius=1.5 * spark.size),
+        render.Streaks(pools["rockets"], color=own, energy=2.0 * spark.energy, radius=1.5 * spark.size, shutter=0.8),
     ]
     camera = render.Camera(eye=(0.0, 15.0, 46.0), target=(0.0, 26.0, 0.0), fov=58.0)
-    look = render.Look(background=((0.006, 0.006, 0.02), (0.0, 0.0, 0.003)), bloom=params.look.bloom,
-                       bloom_threshold=0.35, exposure=params.look.exposure)
-    scene = render.Scene(sims, layers, camera, look, fps=fps, before_frame=[before_frame],
-                         after_frame=[after_frame])
-    scene.emitters = [rocket_emitter, trail_emitter, *spark_emitters.values()]
-    return scene
+    look = render.Look(background_top=(0.0, 0.0, 0.003), background_bottom=(0.006, 0.006, 0.02),
+                       bloom=params.look.bloom, bloom_threshold=0.35, exposure=params.look.exposure)
+    return render.View(layers, camera, look)
 
 
-def _flown_back(flight, pos, vel, since):
-    """Where and how fast a particle that died `since` s ago was then: its flight run backwards."""
-    where, speed = flight.fly(np.asarray([pos], dtype=float), np.asarray([vel], dtype=float), [-since])
-    return where[0], speed[0]
-
-
-def _spawn_moving(emitter, n, origin, velocities, tint, since):
-    """Spawn n sparks born `since` s ago at origin with exact velocities (patterns with a designed
-    shape): the emitter places them, then each gets its own velocity and flies from the origin."""
-    ids = emitter.spawn(n, origin=origin, tint=tint)
-    if len(ids):
-        velocities = np.asarray(velocities, dtype=float)[: len(ids)]
-        pos, vel = emitter.flight.fly(np.broadcast_to(origin, velocities.shape), velocities, np.full(len(ids), since))
-        emitter.pool.update(emitter.pool.slots_of(ids), vel=vel, pos=pos, age=np.full(len(ids), since))
+PRESET = fx.Preset(
+    name="fireworks",
+    summary="rockets with spark trails bursting into peony, ring, willow and crossette",
+    params=FireworksParams,
+    scene=build_scene,
+    view=build_view,
+    frames=120,
+    accuracy=ACCURACY,
+    bench=fx.BenchSample({"burst.count": 40, "launch.salvos": 3}, warm_frames=50),
+    regression=fx.Regression({"burst.count": 60, "launch.salvos": 2}, frames=(30, 60), pos_atol=1e-4, vel_atol=1e-4,
+                             resume_at=44, fps_pos_atol=2e-4),
+    pools=("rockets", "stars", "sparks", "willows", "trails"),
+    emitters=("rockets", "trails", "sparks", "willows", "stars"),
+)

@@ -14,8 +14,9 @@ def main() -> None:
     fx.init()
     FOLDER.mkdir(exist_ok=True)
     for name in effects.names():
-        render.still(effects.build(name, seed=0), FOLDER / f"{name}.png", frame=60, size=(384, 288))
-        render.animate(effects.build(name, seed=0), 75, FOLDER / f"{name}.gif", size=(240, 180))
+        still, loop = effects.build(name, seed=0), effects.build(name, seed=0)
+        render.still(still.scene, still.view, FOLDER / f"{name}.png", frame=60, size=(384, 288))
+        render.animate(loop.scene, loop.view, 75, FOLDER / f"{name}.gif", size=(240, 180))
         print(f"{name}: {FOLDER / (name + '.png')}, {FOLDER / (name + '.gif')}")
 
 

@@ -4,9 +4,8 @@ with the head, and anti-aliased strands shaded from root to tip.
 Each strand is a chain of particles: stretch springs join neighbours, softer bend springs join
 every second node. Roots are pinned (inverse mass 0) and moved kinematically with the head:
 each frame they get the velocity that carries them to the head's new pose, so the integrator
-moves them there exactly. The head is a penalty sphere whose centre follows the sway. The scene
-uses symplectic Euler at 96 substeps a frame (more if the parameters need them for stability):
-the cheapest choice that meets TOLERANCE_M in `fx bench`.
+moves them there exactly. The head is a penalty sphere whose centre follows the sway. A pre-roll
+of 1.5 s with the head still lets the strands drape before frame 0.
 """
 
 import math
@@ -15,11 +14,16 @@ import numpy as np
 import taichi as ti
 
 import fx
-import render
 from fx.emitters import cone_directions
 from fx.forces.base import Force, Rates, max_inv_mass
 from fx.params import Params, field
-from effects._common import simulation as _simulation
+
+CENTER = np.array([0.0, 1.6, 0.0])
+SKIN = (0.55, 0.36, 0.27)
+PREROLL = 1.5  # s of simulation before the first frame: frame 0 shows draped hair
+# The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
+# drags draped strands along as the head sways and stretches them; a softer one lets them slide.
+COLLIDER_STIFFNESS = 0.4
 
 
 class StrandParams(Params):
@@ -47,32 +51,21 @@ class HairParams(Params):
     head: HeadParams = HeadParams()
 
 
-DEFAULT_FRAMES = 120
-CENTRE = np.array([0.0, 1.6, 0.0])
-PREROLL = 1.5  # s of simulation before the first frame
-# The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
-# drags draped strands along as the head sways and stretches them (29 % at 4x); at 0.4x they slide.
-COLLIDER_STIFFNESS = 0.4
-# Accuracy at frame rate (fx bench): TOLERANCE_M is the largest position error accepted for any
-# strand node at a frame time (2.5 px at the default camera, 2 mm a pixel: strands sliding over the
-# penalty head converge unevenly, and float32 rounding in the stiff springs alone leaves ~1 mm over
-# 0.5 s); INTEGRATOR and SUBSTEPS are the cheapest choice that meets it, and the test suite checks
-# they still are.
-TOLERANCE_M = 5e-3
-INTEGRATOR, SUBSTEPS = "symplectic_euler", 96
+# the largest position error accepted for any node at a frame time: 2.5 px at the default camera
+# (strands sliding over the penalty head converge unevenly; float32 rounding in the stiff springs
+# alone leaves about 1 mm over 0.5 s)
+ACCURACY = fx.Accuracy(tolerance_m=5e-3, integrator="symplectic_euler", substeps=96)
 
 
 @ti.data_oriented
 class HeadCollider(Force):
     """A penalty sphere that moves: f = (-k d - c v_rel . n) n while d = |x - c(t)| - R < 0 [N],
     c(t) = c0 + (t - t0) u: the centre at the frame's start and its velocity are set every frame
-    (fields, so the kernel is not rebuilt), and the sphere moves smoothly through the substeps.
-    A centre held for a whole frame jumped 5 mm into draped strands at each frame and stretched
-    them by 4 %."""
+    (fields, so the kernel is not rebuilt), and the sphere moves smoothly through the substeps."""
 
     def __init__(self, radius, stiffness, damping):
         self.radius, self.k, self.c = float(radius), float(stiffness), float(damping)
-        self.centre = ti.Vector.field(3, fx.runtime.real(), ())
+        self.center = ti.Vector.field(3, fx.runtime.real(), ())
         self.velocity = ti.Vector.field(3, fx.runtime.real(), ())
         self.start = ti.field(fx.runtime.real(), ())
 
@@ -81,7 +74,7 @@ class HeadCollider(Force):
 
     @ti.func
     def force(self, i, x, v, t):
-        r = x - (self.centre[None] + (t - self.start[None]) * self.velocity[None])
+        r = x - (self.center[None] + (t - self.start[None]) * self.velocity[None])
         dist = r.norm()
         f = ti.Vector([0.0, 0.0, 0.0])
         if dist < self.radius and dist > 1e-9:
@@ -96,72 +89,107 @@ class HeadCollider(Force):
 
 
 def head_pose(head: HeadParams, t: float):
-    """(centre, yaw) of the head at time t."""
-    centre = CENTRE + [head.sway * math.sin(2 * math.pi * head.sway_frequency * t), 0.0, 0.0]
+    """(center in m, yaw in rad) of the head at time t s; at rest before t = 0 (the pre-roll)."""
+    t = max(t, 0.0)
+    center = CENTER + [head.sway * math.sin(2 * math.pi * head.sway_frequency * t), 0.0, 0.0]
     yaw = math.radians(head.turn) * math.sin(2 * math.pi * head.turn_frequency * t)
-    return centre, yaw
+    return center, yaw
 
 
-def _yaw(directions, angle):
+def yawed(directions, angle: float):
+    """Directions (n, 3) turned by `angle` rad about the vertical."""
     c, s = math.cos(angle), math.sin(angle)
     rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     return directions @ rot.T
 
 
-def build(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None) -> render.Scene:
+def scalp_directions(params: HairParams, seed: int) -> np.ndarray:
+    """(count, 3) unit directions from the head's centre to each strand's root, uniform on a cap
+    over the top and back of the scalp (in the head's rest pose)."""
+    return cone_directions((0.0, 0.55, -0.83), 62.0, seed, np.arange(params.strands.count), stream=1)
+
+
+def roots(params: HairParams, scalp: np.ndarray, t: float) -> np.ndarray:
+    """(count, 3) m, where the roots are at time t."""
+    center, yaw = head_pose(params.head, t)
+    return center + params.head.radius * yawed(scalp, yaw)
+
+
+def _springs(count: int, nodes: int, rest: float, st: StrandParams) -> list:
+    base = (np.arange(count) * nodes)[:, None]
+    k = np.arange(nodes)
+    springs = [fx.Springs(np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=rest, ks=st.stiffness,
+                          kd=st.damping)]
+    if st.bend > 0:
+        springs.append(fx.Springs(np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2), rest=2 * rest,
+                                  ks=st.bend, kd=0.5 * st.damping))
+    return springs
+
+
+def _strands(params: HairParams, scalp: np.ndarray):
+    """The strand pool, straight out from the scalp (clear of the head), roots pinned."""
+    st = params.strands
+    rest = st.length / (st.nodes - 1)
+    k = np.arange(st.nodes)
+    start = roots(params, scalp, 0.0)
+    pos = start[:, None, :] + k[None, :, None] * rest * yawed(scalp, head_pose(params.head, 0.0)[1])[:, None, :]
+    hair = fx.Particles(st.count * st.nodes, name="hair")
+    hair.add(pos=pos.reshape(-1, 3), mass=st.node_mass, pinned=np.tile(k == 0, st.count))
+    return hair, rest
+
+
+def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
     dt = 1.0 / fps
     st, head = params.strands, params.head
-    n, nodes = st.count, st.nodes
-    rest = st.length / (nodes - 1)
-    # roots on the top and back of the scalp, uniform on a cap
-    scalp = cone_directions((0.0, 0.55, -0.83), 62.0, seed, np.arange(n), stream=1)
-    centre0, yaw0 = head_pose(head, 0.0)
-    roots = centre0 + head.radius * _yaw(scalp, yaw0)
-    k = np.arange(nodes)
-    # strands start straight out from the scalp (clear of the head), then a pre-roll lets them drape
-    pos = roots[:, None, :] + k[None, :, None] * rest * _yaw(scalp, yaw0)[:, None, :]
-    hair = fx.Particles(n * nodes, name="hair")
-    pinned = np.tile(k == 0, n)
-    hair.add(pos=pos.reshape(-1, 3), mass=st.node_mass, pinned=pinned)
-    base = (np.arange(n) * nodes)[:, None]
-    stretch = fx.Springs(np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=rest, ks=st.stiffness,
-                         kd=st.damping)
-    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass)]  # air drag: strands settle in ~0.3 s
-    if st.bend > 0:
-        forces.append(fx.Springs(np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2), rest=2 * rest,
-                                 ks=st.bend, kd=0.5 * st.damping))
+    scalp = scalp_directions(params, seed)
+    hair, rest = _strands(params, scalp)
+    stretch, *bend = _springs(st.count, st.nodes, rest, st)
     collider = HeadCollider(head.radius + 0.006, stiffness=COLLIDER_STIFFNESS * st.stiffness, damping=0.5 * st.damping)
-    collider.centre[None] = centre0.tolist()
-    forces.append(collider)
-    sim = _simulation(hair, forces, dt, integrator, INTEGRATOR, SUBSTEPS)
-    root_slots = np.arange(n) * nodes
-    sim.run(int(round(PREROLL * fps)))  # settle under gravity with the head still: frame 0 shows draped hair
-
-    def before_frame(scene):
-        t0, t1 = scene.time, scene.time + dt
-        (c0, yaw0), (c1, yaw1) = head_pose(head, t0), head_pose(head, t1)
-        start, end = c0 + head.radius * _yaw(scalp, yaw0), c1 + head.radius * _yaw(scalp, yaw1)
-        hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
-        collider.centre[None] = c0.tolist()
-        collider.velocity[None] = ((c1 - c0) / dt).tolist()
-        collider.start[None] = sim.time  # the simulation's clock (it ran the pre-roll first)
-        scene.head_centre = c1
-
+    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), *bend, collider]  # air drag: strands settle in ~0.3 s
+    sim = ACCURACY.simulation(hair, forces, dt, integrator)
     head_pool = fx.Particles(1, columns=["color"], name="head")
-    head_pool.add(pos=[centre0], pinned=True, color=(0.55, 0.36, 0.27))
+    head_pool.add(pos=[head_pose(head, 0.0)[0]], pinned=True, color=SKIN)
+    root_slots = np.arange(st.count) * st.nodes
 
-    def move_head(scene):
-        head_pool.update([0], pos=np.asarray([scene.head_centre]))
+    def drive_head(scene):
+        """Move the roots and the collider through the coming frame, and the drawn head to its end."""
+        t0 = scene.time
+        (c0, _), (c1, _) = head_pose(head, t0), head_pose(head, t0 + dt)
+        start, end = roots(params, scalp, t0), roots(params, scalp, t0 + dt)
+        hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
+        collider.center[None] = c0.tolist()
+        collider.velocity[None] = ((c1 - c0) / dt).tolist()
+        collider.start[None] = sim.time  # the simulation's clock (it counts the pre-roll too)
+        head_pool.update([0], pos=np.asarray([c1]))
 
+    return fx.Scene([sim], before_frame=[drive_head], pools=[head_pool], prewarm=PREROLL, fps=fps)
+
+
+def build_view(params: HairParams, scene: fx.Scene):
+    import render  # here, not at the top: simulating a preset never loads the renderer
+
+    pools = scene.pools()
     layers = [
-        render.Layer(head_pool, "translucent", color="column", alpha=0.97, size=head.radius * 1.05),
-        render.Layer(hair, "strands", energy=0.55, width=0.0012, nodes=nodes, root=(0.35, 0.2, 0.08),
-                     tip=(1.0, 0.75, 0.4)),
+        render.Sprites(pools["head"], color=render.PER_PARTICLE, alpha=0.97, radius=params.head.radius * 1.05),
+        render.Strands(pools["hair"], nodes=params.strands.nodes, width=0.0012, root_color=(0.35, 0.2, 0.08),
+                       tip_color=(1.0, 0.75, 0.4), energy=0.55),
     ]
     camera = render.Camera(eye=(0.0, 1.55, 0.95), target=(0.0, 1.5, 0.0), fov=45.0)
-    look = render.Look(background=((0.01, 0.012, 0.016), (0.035, 0.04, 0.05)), tonemap="aces", exposure=1.0)
-    scene = render.Scene([sim], layers, camera, look, fps=fps, before_frame=[before_frame], after_frame=[move_head])
-    scene.hair, scene.nodes, scene.rest, scene.head_params = hair, nodes, rest, head
-    scene.head_centre = centre0
-    scene.root_directions = scalp
-    return scene
+    look = render.Look(background_top=(0.035, 0.04, 0.05), background_bottom=(0.01, 0.012, 0.016), tonemap="aces")
+    return render.View(layers, camera, look)
+
+
+PRESET = fx.Preset(
+    name="hair",
+    summary="strands on a swaying, turning head: stretch and bend springs, head collision",
+    params=HairParams,
+    scene=build_scene,
+    view=build_view,
+    frames=120,
+    accuracy=ACCURACY,
+    bench=fx.BenchSample({"strands.count": 16}, warm_frames=0, horizon=15, reference_factor=4),
+    regression=fx.Regression({"strands.count": 8}, frames=(10, 25), pos_atol=5e-3, vel_atol=0.5, resume_at=12,
+                             fps_pos_atol=4e-3),
+    pools=("hair", "head"),
+    emitters=(),
+)

@@ -15,13 +15,18 @@ from fx.errors import (  # noqa: E402
 from fx.forces import (  # noqa: E402
     Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, PlateDrag, Rates, SpherePenalty, Springs, Vortex, Wind,
 )
+from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity  # noqa: E402
 from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
+from fx.looks import BeamLight, LifeLook  # noqa: E402
+from fx.preset import Accuracy, BenchSample, Effect, Preset, Regression  # noqa: E402
 from fx.rigid import AngularDrag, ConstantTorque, Rotation, thin_plate  # noqa: E402
 from fx.runtime import init  # noqa: E402
+from fx.scene import Scene  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
 from fx.snapshot import Snapshot, load, save  # noqa: E402
 from fx.compare import Comparison, compare  # noqa: E402
 from fx.state import Particles  # noqa: E402
+from fx.triggers import OnCollision, OnDeath, Trail  # noqa: E402
 
 __version__ = "0.1.0"
 
@@ -31,4 +36,6 @@ __all__ = [
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "PlateDrag", "Rates",
     "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
     "Vortex", "Wind", "init", "Snapshot", "Comparison", "save", "load", "compare",
+    "Accuracy", "BeamLight", "BenchSample", "Birth", "Burst", "Effect", "Emitter", "Flight", "LifeLook", "OnCollision",
+    "OnDeath", "Preset", "Regression", "Scene", "Shape", "Trail", "Velocity",
 ]

@@ -1,5 +1,5 @@
 """The `fx` command line. Bad input gets one line on stderr and exit code 2, never a traceback,
-and no output file is created."""
+and nothing is written: no file, not even the default out/ folder, until every check has passed."""
 
 import argparse
 import sys
@@ -9,10 +9,19 @@ from pathlib import Path
 import fx
 from fx import interrupts, validate
 from fx.errors import FxError, ParameterError
+from fx.scene import MAX_FPS, MAX_FRAMES
+
+DEFAULT_SIZE = (512, 384)
+OUT = Path("out")
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but its errors are one line and exit code 2 like every other fx error."""
+    """argparse, but its errors are one line and exit code 2 like every other fx error, and no
+    option is guessed from an abbreviation (--frame must not be read as --frames)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         if message.endswith("expected one argument"):  # e.g. --size -64x48: argparse took the value for an option
@@ -21,7 +30,8 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _size(text: str):
+def size_type(text: str):
+    """WIDTHxHEIGHT, each side 16 to 4096 pixels."""
     try:
         width, height = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -33,7 +43,7 @@ def _size(text: str):
 
 def _preset_arguments(parser) -> None:
     """What picks a scene: the preset, its parameters, seed, frame rate, backend and integrator."""
-    parser.add_argument("preset")
+    parser.add_argument("preset", help="a preset (fx list) or the path of your own effect file (.py)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                         help="override a parameter (repeatable), e.g. --set burst.count=400")
     parser.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (before --set)")
@@ -51,13 +61,16 @@ def _parser() -> argparse.ArgumentParser:
     commands.required = True
     commands.add_parser("list", help="list the effect presets, one per line")
     show = commands.add_parser("show", help="a preset's parameters: name, default, unit, range, help")
-    show.add_argument("preset")
+    show.add_argument("preset", help="a preset (fx list) or the path of your own effect file (.py)")
     rend = commands.add_parser("render", help="simulate and render a preset to a file")
     _preset_arguments(rend)
-    rend.add_argument("--frames", type=int, help="frames to render (default: the preset's)")
-    rend.add_argument("--size", type=_size, default=(512, 384), help="WIDTHxHEIGHT (default 512x384)")
-    rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif)")
-    rend.add_argument("--verbose", action="store_true", help="print the time split: simulate, render, encode")
+    frames = rend.add_mutually_exclusive_group()
+    frames.add_argument("--frames", type=int, help="frames to render (default: the preset's)")
+    frames.add_argument("--frame", type=int, help="write one PNG still of the state after this many frames")
+    rend.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT (default 512x384)")
+    rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif, or "
+                                          "out/PRESET-frameK.png with --frame)")
+    rend.add_argument("--verbose", action="store_true", help="print the time split: build, simulate, render, encode")
     snap = commands.add_parser("snapshot", help="simulate a preset to a frame and save its state (.npz)")
     _preset_arguments(snap)
     snap.add_argument("--frame", type=int, required=True, help="frames to simulate before the snapshot (0 = as built)")
@@ -70,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     from fx import sweep
 
     sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
-                                                          "contact sheet"), _size)
+                                                          "contact sheet"), size_type)
     bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
     bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
     bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
@@ -78,103 +91,118 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _check_preset_arguments(args) -> None:
-    """Everything but the parameters, checked before any work (one line each)."""
+def _preset(args):
+    """The Preset the arguments name, with everything but its parameters checked (one line each)."""
     import effects
 
-    effects.module(args.preset)  # unknown preset: one line before anything else
-    if not 1.0 <= args.fps <= 240.0:
-        raise ParameterError(f"--fps {args.fps:g} is out of range; use 1 to 240")
+    preset = effects.get(args.preset)  # unknown preset or a broken effect file: one line before anything else
+    validate.scalar("--fps", args.fps, low=1.0, high=MAX_FPS)
     validate.seed("--seed", args.seed)
     if args.integrator is not None:
         from fx.integrators import INTEGRATORS
 
         validate.choice("--integrator", args.integrator, tuple(INTEGRATORS))
+    return preset
 
 
 def _output(args, default: Path) -> Path:
+    """Where to write: -o, or the default under out/ (made only when the file is written)."""
     if args.out is not None and not args.out.strip():
         raise ParameterError(f"-o '' is not allowed; give a file name such as {default}")
-    out = Path(args.out) if args.out else default
-    if args.out is None:
-        out.parent.mkdir(exist_ok=True)
-    return out
+    return Path(args.out) if args.out else default
 
 
-def _parameters(args):
+def _parameters(args, preset):
     """The preset's validated parameters: defaults <- --params TOML <- --set."""
-    import effects
     from fx import params
 
     toml = params.load_toml(args.params) if args.params else None
-    return effects.parameters(args.preset, toml=toml, sets=args.sets)
+    return preset.parameters(toml=toml, sets=args.sets)
 
 
-def _scene(args, parameters):
-    """The preset's scene (fx.init first: the backend and seed the user chose)."""
-    import effects
-
+def _effect(args, preset, parameters):
+    """The effect, built (fx.init first: the backend and seed the user chose)."""
     fx.init(arch=args.arch, seed=args.seed)
     integrator = None
     if args.integrator is not None:
         from fx.integrators import INTEGRATORS
 
         integrator = INTEGRATORS[args.integrator]()
-    return effects.build_from(args.preset, parameters, seed=args.seed, fps=args.fps, integrator=integrator)
+    return preset.build_from(parameters, seed=args.seed, fps=args.fps, integrator=integrator)
 
 
 def _render(args) -> int:
-    import effects
-    import render
-    from render.animate import check_memory
+    from render import animate, writers
 
-    _check_preset_arguments(args)
-    frames = effects.default_frames(args.preset) if args.frames is None else args.frames
-    if frames < 1 or frames > 100_000:
-        raise ParameterError(f"--frames {frames} is out of range; use 1 to 100000")
-    parameters = _parameters(args)
-    out = _output(args, Path("out") / f"{args.preset}.gif")
-    render.writers.check_output(out)
-    check_memory(frames, args.size)
+    preset = _preset(args)
+    still = args.frame is not None
+    count = args.frame if still else (preset.frames if args.frames is None else args.frames)
+    flag = "--frame" if still else "--frames"
+    if not (0 if still else 1) <= count <= MAX_FRAMES:
+        raise ParameterError(f"{flag} {count} is out of range; use {0 if still else 1} to {MAX_FRAMES}")
+    parameters = _parameters(args, preset)
+    out = _output(args, OUT / (f"{preset.name}-frame{count}.png" if still else f"{preset.name}.gif"))
+    if writers.check_output(out, create_folder=args.out is None) != "png" and still:
+        raise ParameterError(f"--frame writes one PNG still; -o {str(out)!r} is not a .png path")
+    animate.check_memory(max(count, 1), args.size)
     start = time.perf_counter()
-    scene = _scene(args, parameters)
+    effect = _effect(args, preset, parameters)
+    view = effect.view
     built = time.perf_counter() - start
-    timings = render.animate(scene, frames, out, size=args.size, fps=args.fps)
-    files = timings["files"]
-    where = str(files[0]) if len(files) == 1 else f"{files[0]} ... {files[-1].name} ({len(files)} files)"
-    played = ""
-    if out.suffix.lower() == ".gif":
-        delay = render.writers.gif_delay_ms(args.fps)
-        if abs(delay - 1000.0 / args.fps) > 0.5:
-            played = f" (GIF stores {delay} ms a frame, so it plays at {1000.0 / delay:.3g} fps)"
-    print(f"wrote {where}: {frames} frames, {args.size[0]}x{args.size[1]}, {args.fps:g} fps{played}")
-    if scene.dropped:
-        print(f"fx: note: {scene.dropped} particles were not spawned because a pool was full", file=sys.stderr)
-    if args.verbose:
-        total = time.perf_counter() - start
-        other = total - built - timings["simulate"] - timings["render"] - timings["encode"]
-        print(f"build {built:.2f} s, simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
-              f"encode {timings['encode']:.2f} s, compiling and other {other:.2f} s, total {total:.2f} s "
-              f"(after start-up)")
+    if still:
+        images, timings = _still(effect.scene, view, count, args.size)
+    else:
+        images, timings = animate.render_frames(effect.scene, view, count, args.size, f"rendering {out.name}")
+    encoding = time.perf_counter()
+    out.parent.mkdir(exist_ok=True)
+    files = writers.write(out, images, args.fps)
+    timings.update(build=built, encode=time.perf_counter() - encoding, total=time.perf_counter() - start)
+    _report_render(args, files, count, still, effect.scene, timings)
     return 0
 
 
+def _still(scene, view, frame: int, size):
+    """The state after `frame` frames as one image: ((1, H, W, 3) u8, timings)."""
+    from render.renderer import Renderer
+
+    start = time.perf_counter()
+    for _ in range(frame):
+        scene.advance()
+    middle = time.perf_counter()
+    image = Renderer(*size).render(scene, view)
+    return image[None], {"simulate": middle - start, "render": time.perf_counter() - middle}
+
+
+def _report_render(args, files, count: int, still: bool, scene, timings: dict) -> None:
+    where = str(files[0]) if len(files) == 1 else f"{files[0]} ... {files[-1].name} ({len(files)} files)"
+    what = f"frame {count}" if still else f"{count} frames"
+    print(f"wrote {where}: {what}, {args.size[0]}x{args.size[1]}, {args.fps:g} fps")
+    if scene.dropped:
+        print(f"fx: note: {scene.dropped} particles were not spawned because a pool was full", file=sys.stderr)
+    if args.verbose:
+        other = timings["total"] - sum(timings[k] for k in ("build", "simulate", "render", "encode"))
+        print(f"build {timings['build']:.2f} s, simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
+              f"encode {timings['encode']:.2f} s, other {other:.2f} s, total {timings['total']:.2f} s "
+              f"(after start-up)")
+
+
 def _snapshot(args) -> int:
-    _check_preset_arguments(args)
-    if not 0 <= args.frame <= 100_000:
-        raise ParameterError(f"--frame {args.frame} is out of range; use 0 to 100000")
-    parameters = _parameters(args)
-    out = _output(args, Path("out") / f"{args.preset}-frame{args.frame}.npz")
     from fx import snapshot
 
-    snapshot.check_output(out)
-    scene = _scene(args, parameters)
+    preset = _preset(args)
+    if not 0 <= args.frame <= MAX_FRAMES:
+        raise ParameterError(f"--frame {args.frame} is out of range; use 0 to {MAX_FRAMES}")
+    parameters = _parameters(args, preset)
+    out = _output(args, OUT / f"{preset.name}-frame{args.frame}.npz")
+    snapshot.check_output(out, create_folder=args.out is None)
+    scene = _effect(args, preset, parameters).scene
     for _ in range(args.frame):
         scene.advance()
     snap = scene.snapshot()
+    out.parent.mkdir(exist_ok=True)
     fx.save(snap, out)
     counts = ", ".join(f"{name} {int(pool.columns['alive'].astype(bool).sum())}" for name, pool in snap.pools.items())
-    print(f"wrote {out}: {args.preset} at frame {args.frame} (t = {scene.time:.4g} s), particles: {counts}")
+    print(f"wrote {out}: {preset.name} at frame {args.frame} (t = {scene.time:.4g} s), particles: {counts}")
     return 0
 
 
@@ -189,21 +217,46 @@ def _show(args) -> int:
     import effects
     from fx import params
 
-    model = effects.model(args.preset)
-    print(f"{args.preset}: {effects.describe(args.preset)}")
+    preset = effects.get(args.preset)
+    lines = [f"{preset.name}: {preset.summary}"]
     table = [("name", "default", "unit", "range", "help")] + [
-        (name, str(default), unit, span, help) for name, default, unit, span, help in params.rows(model)]
+        (name, str(default), unit, span, help) for name, default, unit, span, help in params.rows(preset.params)]
     widths = [max(len(row[k]) for row in table) for k in range(4)]
-    for row in table:
-        print("  ".join(cell.ljust(widths[k]) for k, cell in enumerate(row[:4])) + "  " + row[4])
+    lines += ["  ".join(cell.ljust(widths[k]) for k, cell in enumerate(row[:4])) + "  " + row[4] for row in table]
+    print("\n".join(line.rstrip() for line in lines))
     return 0
+
+
+def _list(args) -> int:
+    import effects
+
+    for name in effects.names():
+        print(f"{name:<12} {effects.get(name).summary}")
+    return 0
+
+
+def _sweep(args) -> int:
+    from fx import sweep
+
+    return sweep.main(args)
+
+
+def _bench(args) -> int:
+    from fx import bench_report
+
+    bench_report.run(args.out, quick=args.quick, arch=args.arch)
+    return 0
+
+
+COMMANDS = {"list": _list, "show": _show, "render": _render, "snapshot": _snapshot, "diff": _diff, "sweep": _sweep,
+            "bench": _bench}
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         with interrupts.sigterm_raises():
-            return _run(args)
+            return COMMANDS[args.command](args)
     except FxError as error:
         print(f"fx: error: {error}", file=sys.stderr)
         return 2
@@ -213,30 +266,3 @@ def main(argv=None) -> int:
     except interrupts.Terminated:
         print("fx: terminated; nothing was written", file=sys.stderr)
         return interrupts.EXIT_TERMINATED
-
-
-def _run(args) -> int:
-    if args.command == "list":
-        import effects
-
-        for name in effects.names():
-            print(f"{name:<12} {effects.describe(name)}")
-        return 0
-    if args.command == "show":
-        return _show(args)
-    if args.command == "render":
-        return _render(args)
-    if args.command == "snapshot":
-        return _snapshot(args)
-    if args.command == "diff":
-        return _diff(args)
-    if args.command == "sweep":
-        from fx import sweep
-
-        return sweep.main(args)
-    if args.command == "bench":
-        from fx import bench_report
-
-        bench_report.run(args.out, quick=args.quick, arch=args.arch)
-        return 0
-    return 0

@@ -1,42 +1,50 @@
-"""Emitters: where, when and how particles are born, and how they look over their lives.
+"""Emitters: where, when and how particles are born (parameters, plus each emitter's counters).
 
-Parameters only, plus each emitter's counters (spawned, carried fraction, dropped). Emission is
-decided on the host and is deterministic: the number per frame comes from the rate with its
-fractional remainder carried over (so it does not depend on the frame rate) plus bursts, and
-every random draw is fx.rng of (the emitter's own seed, its spawn index, a stream), so adding an
-emitter to a scene never reshuffles another's particles.
+An Emitter spawns into one pool. What it draws from is grouped:
 
-Sub-frame birth: each particle has its own birth time within the frame (the rate stream's are
+    where     Shape:    point, ball, sphere, disk, box, line or cone, in m
+    how fast  Velocity: a cone of directions (spread in degrees about a direction), a speed range
+                        in m/s and a base velocity added to every particle
+    what      Birth:    life range in s, mass in kg, tints, radius range in m, tumble in rad/s
+    when      rate (particles per second, the fraction carried from frame to frame, so the count
+              does not depend on the frame rate) and Bursts; or triggers: particles born where
+              others die, collide or fly (fx.triggers), declared on the emitter.
+
+Emission is decided on the host and is deterministic: every random draw is fx.rng of (the
+emitter's own seed, its spawn index, a stream), so adding an emitter to a scene never reshuffles
+another's particles.
+
+Sub-frame birth: each particle has its own birth time within the frame (a rate stream's are
 evenly spaced, a burst's are its time). Emitters run after the frame is stepped and place each
-particle where its initial velocity has carried it since birth, age = time since birth, so a
-frame never shows a sheet of particles born together, and a scene moves the same at any frame rate.
+particle where its Flight has carried it since birth, with age = the time since, so a frame never
+shows a sheet of particles born together, and a scene moves the same at any frame rate.
 
 Capacity policy: when a pool is full, new particles are dropped (live ones are never
 overwritten); the emitter counts them in `dropped`, and the scene reports the total once.
 
-Shapes (positions, m): point, ball (uniform in volume: r = R u^(1/3)), sphere (shell), disk
-(uniform in area: r = R sqrt(u)), box, line, cone (uniform in the volume of a cone with its apex
-at the centre, opening along `axis` with half-angle size[0] degrees, `radius` long: depth
-R u^(1/3), then uniform over that depth's disk). Directions: uniform in a cone of half-angle `spread`
-about `direction` (uniform on the spherical cap: cos theta uniform in [cos spread, 1]); a spread
-of 180 degrees is the whole sphere.
+Distributions: ball uniform in volume (r = R u^(1/3)), sphere on the shell, disk uniform in area
+(r = R sqrt(u)), box uniform, line uniform from center - extent/2 to center + extent/2, cone
+uniform in the volume of a cone with its apex at the centre, opening along `axis` with half-angle
+`angle` degrees, `radius` long (depth R u^(1/3), then uniform over that depth's disk). Directions
+are uniform on the spherical cap of half-angle `spread` about `direction` (cos theta uniform in
+[cos spread, 1]); a spread of 180 degrees is the whole sphere.
 """
 
 import dataclasses
 import math
 
 import numpy as np
-import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from fx.rng import hash_u32_np, uniform, uniform_np
+from fx.rng import hash_u32_np, uniform_np
 
 SHAPES = ("point", "ball", "sphere", "disk", "box", "line", "cone")
+_BURST_STREAM = 1000  # burst k draws whether a cycle fires from stream 1000 + k, indexed by cycle
 
 
 def _basis(axis):
-    """Two unit vectors perpendicular to axis (and to each other)."""
+    """Two unit vectors perpendicular to a unit axis (and to each other)."""
     axis = np.asarray(axis, dtype=float)
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(axis, helper)
@@ -44,32 +52,106 @@ def _basis(axis):
     return u, np.cross(axis, u)
 
 
-def sample_shape(shape, center, radius, size, axis, seed, index, stream=0):
-    """(n, 3) positions for spawn indices `index` (see the module docstring)."""
+def _pair(name: str, value, low: float = 0.0, low_open: bool = False, allow_inf: bool = False) -> tuple[float, float]:
+    """A (lo, hi) range with low <= lo <= hi."""
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={value!r} is not allowed; use (lo, hi)") from None
+    lo = validate.scalar(f"{name}[0]", lo, low=low, low_open=low_open, allow_inf=allow_inf)
+    hi = validate.scalar(f"{name}[1]", hi, low=low, low_open=low_open, allow_inf=allow_inf)
+    if hi < lo:
+        raise ParameterError(f"{name}={(lo, hi)} is not allowed; use (lo, hi) with lo <= hi")
+    return lo, hi
+
+
+@dataclasses.dataclass(frozen=True)
+class Shape:
+    """Where particles are born (parameters; see the module docstring for the distributions).
+
+    kind: one of SHAPES. center: (3,) m. radius: m (ball, sphere, disk; the cone's length).
+    extent: (3,) m, the box's edge lengths or the line's span. axis: the disk's normal or the
+    cone's opening direction (normalised). angle: degrees, the cone's half-angle.
+    Shape.ball(center, radius), Shape.box(center, extent), ... build one of each kind.
+    """
+
+    kind: str = "point"
+    center: tuple = (0.0, 0.0, 0.0)
+    radius: float = 0.0
+    extent: tuple = (0.0, 0.0, 0.0)
+    axis: tuple = (0.0, 1.0, 0.0)
+    angle: float = 0.0
+
+    def __post_init__(self):
+        validate.choice("shape kind", self.kind, SHAPES)
+        object.__setattr__(self, "center", validate.vector3("center", self.center))
+        object.__setattr__(self, "radius", validate.scalar("radius", self.radius, low=0.0))
+        extent = validate.vector3("extent", self.extent)
+        if min(extent) < 0:
+            raise ParameterError(f"extent={extent} is not allowed; use three lengths >= 0 (m)")
+        object.__setattr__(self, "extent", extent)
+        object.__setattr__(self, "axis", validate.unit_vector3("axis", self.axis))
+        object.__setattr__(self, "angle", validate.scalar("angle", self.angle, low=0.0, high=89.0))
+
+    @classmethod
+    def point(cls, center=(0.0, 0.0, 0.0)):
+        return cls("point", center)
+
+    @classmethod
+    def ball(cls, center, radius):
+        return cls("ball", center, radius)
+
+    @classmethod
+    def sphere(cls, center, radius):
+        return cls("sphere", center, radius)
+
+    @classmethod
+    def disk(cls, center, radius, axis=(0.0, 1.0, 0.0)):
+        return cls("disk", center, radius, axis=axis)
+
+    @classmethod
+    def box(cls, center, extent):
+        return cls("box", center, extent=extent)
+
+    @classmethod
+    def line(cls, center, extent):
+        return cls("line", center, extent=extent)
+
+    @classmethod
+    def cone(cls, center, axis, angle, length):
+        return cls("cone", center, length, axis=axis, angle=angle)
+
+    def sample(self, seed, index, stream=0, center=None) -> np.ndarray:
+        """(n, 3) positions for spawn indices `index` (center: (3,) or (n, 3) instead of the shape's)."""
+        return sample_shape(self, seed, index, stream, self.center if center is None else center)
+
+
+def sample_shape(shape: Shape, seed, index, stream, center) -> np.ndarray:
+    """(n, 3) positions of `shape` about `center` for spawn indices `index`."""
     index = np.asarray(index, dtype=np.int64)
     u = [uniform_np(seed, index, stream + k) for k in range(3)]
     center = np.asarray(center, dtype=float)
-    if shape == "point":
+    kind, radius = shape.kind, shape.radius
+    if kind == "point":
         offset = np.zeros((index.size, 3))
-    elif shape in ("ball", "sphere"):
+    elif kind in ("ball", "sphere"):
         direction = cone_directions((0, 0, 1), 180.0, seed, index, stream + 3)
-        r = radius * (np.cbrt(u[0]) if shape == "ball" else 1.0)
+        r = radius * (np.cbrt(u[0]) if kind == "ball" else 1.0)
         offset = direction * np.reshape(r, (-1, 1))
-    elif shape == "disk":
-        a, b = _basis(axis)
+    elif kind == "disk":
+        a, b = _basis(shape.axis)
         r, phi = radius * np.sqrt(u[0]), 2 * math.pi * u[1]
         offset = (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
-    elif shape == "cone":
-        a, b = _basis(axis)
+    elif kind == "cone":
+        a, b = _basis(shape.axis)
         depth = radius * np.cbrt(u[0])
-        r = depth * math.tan(math.radians(size[0])) * np.sqrt(u[1])
+        r = depth * math.tan(math.radians(shape.angle)) * np.sqrt(u[1])
         phi = 2 * math.pi * u[2]
-        axis_unit = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-        offset = depth[:, None] * axis_unit + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
-    elif shape == "box":
-        offset = (np.stack(u, axis=1) - 0.5) * np.asarray(size, dtype=float)
-    else:  # line from center - size/2 to center + size/2
-        offset = (u[0] - 0.5)[:, None] * np.asarray(size, dtype=float)
+        offset = depth[:, None] * np.asarray(shape.axis) + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+    elif kind == "box":
+        offset = (np.stack(u, axis=1) - 0.5) * np.asarray(shape.extent, dtype=float)
+    else:  # line from center - extent/2 to center + extent/2
+        offset = (u[0] - 0.5)[:, None] * np.asarray(shape.extent, dtype=float)
     return center + offset
 
 
@@ -85,9 +167,67 @@ def cone_directions(axis, spread_deg, seed, index, stream=0):
 
 
 @dataclasses.dataclass(frozen=True)
+class Velocity:
+    """How fast particles are born (parameters): speed in m/s uniform in `speed` = (lo, hi) along a
+    direction uniform on the cap of half-angle `spread` degrees about `direction` (normalised),
+    plus `base` (3,) m/s added to every particle (e.g. the air they are born in)."""
+
+    direction: tuple = (0.0, 1.0, 0.0)
+    spread: float = 0.0
+    speed: tuple = (0.0, 0.0)
+    base: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        object.__setattr__(self, "direction", validate.unit_vector3("direction", self.direction))
+        object.__setattr__(self, "spread", validate.scalar("spread", self.spread, low=0.0, high=180.0))
+        object.__setattr__(self, "speed", _pair("speed", self.speed))
+        object.__setattr__(self, "base", validate.vector3("base", self.base))
+
+    def sample(self, seed, index, stream=20) -> np.ndarray:
+        """(n, 3) velocities in m/s for spawn indices `index` (the base velocity not added)."""
+        lo, hi = self.speed
+        speed = lo + (hi - lo) * uniform_np(seed, index, stream)
+        return cone_directions(self.direction, self.spread, seed, index, stream=stream + 1) * speed[:, None]
+
+
+@dataclasses.dataclass(frozen=True)
+class Birth:
+    """What particles are born with (parameters).
+
+    life: (lo, hi) s, 0 < lo <= hi (inf: immortal). mass: kg > 0. tints: linear RGB colours picked
+    from at random (the pool's tint column, and its color column at birth); None: white.
+    radius: (lo, hi) m, uniform (the pool's size column, and birth_size); None: the column's
+    default 0.01 m. tumble: rad/s, for pools with orientation and angvel columns: a uniformly
+    random orientation and an angular velocity of tumble x (0.5 to 1.5) about a random axis
+    (body frame), turned on by that spin for the particle's age at spawning.
+    """
+
+    life: tuple = (1.0, 1.0)
+    mass: float = 1.0
+    tints: tuple | None = None
+    radius: tuple | None = None
+    tumble: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "life", _pair("life", self.life, low=0.0, low_open=True, allow_inf=True))
+        object.__setattr__(self, "mass", validate.scalar("mass", self.mass, low=1.0 / validate.LIMIT))
+        if self.tints is not None:
+            try:
+                rows = np.asarray(self.tints, dtype=float).reshape(-1, 3)
+            except (TypeError, ValueError):
+                raise ParameterError(f"tints={self.tints!r} is not allowed; use linear RGB colours ((r, g, b), ...)") from None
+            tints = validate.per_item("tints", rows, len(rows), width=3, low=0.0)
+            object.__setattr__(self, "tints", tuple(tuple(float(c) for c in row) for row in tints))
+        if self.radius is not None:
+            object.__setattr__(self, "radius", _pair("radius", self.radius))
+        object.__setattr__(self, "tumble", validate.scalar("tumble", self.tumble, low=0.0))
+
+
+@dataclasses.dataclass(frozen=True)
 class Flight:
     """How a particle moves between its birth and the moment it is spawned (parameters): under
-    constant gravity g (m/s^2) and linear drag towards the air velocity w (m/s) at `rate` k (1/s),
+    constant gravity g (m/s^2) and linear drag towards the air velocity w (m/s) with coupling
+    k (1/s),
 
         a = g + k (w - v),   v_inf = w + g / k,
         v(t) = v_inf + (v0 - v_inf) e^(-k t),   x(t) = x0 + v_inf t + (v0 - v_inf)(1 - e^(-k t)) / k
@@ -97,16 +237,21 @@ class Flight:
     for at most one frame."""
 
     gravity: tuple = (0.0, 0.0, 0.0)
-    rate: float = 0.0
+    coupling: float = 0.0
     air: tuple = (0.0, 0.0, 0.0)
 
+    def __post_init__(self):
+        object.__setattr__(self, "gravity", validate.vector3("gravity", self.gravity))
+        object.__setattr__(self, "coupling", validate.scalar("coupling", self.coupling, low=0.0))
+        object.__setattr__(self, "air", validate.vector3("air", self.air))
+
     def fly(self, pos: np.ndarray, vel: np.ndarray, t: np.ndarray):
-        """(positions, velocities) after flying t s (t: (n,), pos and vel: (n, 3))."""
+        """(positions, velocities) after flying t s (t: (n,), pos and vel: (n, 3); t < 0 flies back)."""
         g = np.asarray(self.gravity, dtype=float)
         t = np.asarray(t, dtype=float)[:, None]
-        if self.rate == 0.0:
+        if self.coupling == 0.0:
             return pos + vel * t + 0.5 * g * t * t, vel + g * t
-        k = float(self.rate)
+        k = float(self.coupling)
         v_inf = np.asarray(self.air, dtype=float) + g / k
         decay = -np.expm1(-k * t)  # 1 - e^(-k t), accurate for small k t
         return pos + v_inf * t + (vel - v_inf) * decay / k, vel - (vel - v_inf) * decay
@@ -123,71 +268,49 @@ class Burst:
     interval: float = 1.0
     probability: float = 1.0
 
-
-class DeathWatch:
-    """Finds the particles of a pool that died during a frame (for sub-emitters on death).
-
-    before() records which slots hold live particles; deaths() returns, for those that retired
-    since, in the order they died, their rows as they died (every column; a retired slot keeps its last values until it
-    is reused: call deaths() before anything is added to the pool) and "since": how long ago each died,
-    age - life in s, so a sub-emitter can place its burst where and when the death happened.
-    Meant for small pools (rockets, stars): it copies the pool to the host.
-    """
-
-    def __init__(self, pool):
-        self.pool = pool
-        self._slots = self._ids = None
-
-    def before(self) -> None:
-        alive, ids = self.pool.index_arrays()
-        self._slots = np.flatnonzero(alive & 1)
-        self._ids = ids[self._slots]
-
-    def deaths(self) -> dict:
-        columns = self.pool.core_arrays()
-        dead = self._slots[(columns["alive"][self._slots] & 1 == 0) & (columns["id"][self._slots] == self._ids)]
-        since = np.maximum(columns["age"][dead] - columns["life"][dead], 0.0).astype(float)
-        # in the order they died (then by id): the same at any frame rate, so their sub-emitters' ids are too
-        order = np.lexsort((columns["id"][dead], -since))
-        dead = dead[order]
-        rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
-        rows.update({name: self.pool.extra[name].to_numpy()[dead] for name in self.pool.columns})
-        rows["since"] = since[order]
-        return rows
+    def __post_init__(self):
+        validate.scalar("burst time", self.time)
+        validate.integer("burst count", self.count, low=0)
+        validate.integer("burst cycles", self.cycles, low=1)
+        validate.scalar("burst interval", self.interval, low=0.0, low_open=True)
+        validate.scalar("burst probability", self.probability, low=0.0, high=1.0)
 
 
 class Emitter:
-    """One source of particles into one pool (parameters + counters).
+    """One source of particles into one pool (parameters + counters: spawned, dropped, carry).
 
-    rate: particles/s; bursts: Burst list; shape/center/radius/size/axis: where; direction and
-    spread (degrees), speed (lo, hi) m/s: initial velocity; life (lo, hi) s; tints: colours to pick
-    from (tint column); sizes (lo, hi) m (size column); mass kg; key: an integer naming the emitter
-    within its scene, which makes its random streams its own; flight: how particles move from
-    their birth to their spawning (a Flight; straight lines by default).
+    pool: the fx.Particles it spawns into. name: how the scene, snapshots and tests call it (an
+    identifier, unique in its scene). key: an integer that makes its random streams its own (keep
+    it when editing a scene, and existing particles keep their draws). seed: the scene's seed.
+    rate: particles/s. bursts: Burst list. shape, velocity, birth: see Shape, Velocity, Birth.
+    flight: how particles move from their birth to their spawning (straight lines by default).
+    triggers: fx.triggers.OnDeath / OnCollision / Trail: particles born from other particles'
+    events, which a Scene fires every frame.
     """
 
-    def __init__(self, pool, key: int, seed: int = 0, rate: float = 0.0, bursts=(), shape="point",
-                 center=(0.0, 0.0, 0.0), radius=0.0, size=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0),
-                 direction=(0.0, 1.0, 0.0), spread=0.0, speed=(0.0, 0.0), life=(1.0, 1.0), tints=((1.0, 1.0, 1.0),),
-                 sizes=(0.01, 0.01), mass=1.0, flight=Flight()):
-        self.pool = pool
+    def __init__(self, pool, name: str, *, key: int, seed: int = 0, rate: float = 0.0, bursts=(),
+                 shape: Shape = Shape(), velocity: Velocity = Velocity(), birth: Birth = Birth(),
+                 flight: Flight = Flight(), triggers=()):
+        columns = getattr(pool, "columns", None)
+        if columns is None:
+            raise ParameterError(f"pool={pool!r} is not allowed; pass an fx.Particles pool")
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ParameterError(f"name={name!r} is not allowed; use a short identifier such as 'sparks'")
+        self.pool, self.name = pool, name
         self.seed = int(hash_u32_np(validate.seed("seed", seed), validate.integer("key", key, low=0), 7))
         self.rate = validate.scalar("rate", rate, low=0.0)
-        self.bursts = tuple(bursts)
-        self.shape = validate.choice("shape", shape, SHAPES)
-        self.center, self.radius, self.size, self.axis = center, radius, size, axis
-        self.direction, self.spread = validate.unit_vector3("direction", direction), validate.scalar("spread", spread, low=0.0, high=180.0)
-        self.speed, self.life, self.sizes = tuple(speed), tuple(life), tuple(sizes)
-        if self.life[0] <= 0 or self.life[1] < self.life[0]:
-            raise ParameterError(f"life={self.life} is not allowed; use (lo, hi) with 0 < lo <= hi")
-        self.tints = np.asarray(tints, dtype=float).reshape(-1, 3)
-        self.mass = mass
-        if not isinstance(flight, Flight):
-            raise ParameterError(f"flight={flight!r} is not allowed; use fx.emitters.Flight(gravity, rate, air)")
-        self.flight = flight
+        self.bursts = tuple(_typed("bursts entry", b, Burst) for b in bursts)
+        self.shape = _typed("shape", shape, Shape)
+        self.velocity = _typed("velocity", velocity, Velocity)
+        self.birth = _check_birth(_typed("birth", birth, Birth), columns)
+        self.flight = _typed("flight", flight, Flight)
+        self.triggers = tuple(triggers)
         self.spawned = 0
         self.dropped = 0
         self._carry = 0.0
+
+    def __repr__(self) -> str:
+        return f"Emitter({self.name!r}, pool={self.pool.name!r}, rate={self.rate:g}, spawned={self.spawned})"
 
     def counters(self) -> dict:
         """The emitter's state, for snapshots: particles spawned and dropped, the carried fraction."""
@@ -196,10 +319,6 @@ class Emitter:
     def set_counters(self, counters: dict) -> None:
         self.spawned, self.dropped = int(counters["spawned"]), int(counters["dropped"])
         self._carry = float(counters["carry"])
-
-    def count_in(self, t0: float, dt: float) -> int:
-        """How many to spawn for the frame [t0, t0 + dt): rate with carry-over, plus bursts."""
-        return len(self.birth_times(t0, dt))
 
     def birth_times(self, t0: float, dt: float) -> np.ndarray:
         """The birth time of each particle due in [t0, t0 + dt), in s, in spawn order: the rate
@@ -213,32 +332,36 @@ class Emitter:
         for k, burst in enumerate(self.bursts):
             for cycle in range(burst.cycles):
                 t = burst.time + cycle * burst.interval
-                if t0 - 1e-9 <= t < t0 + dt - 1e-9:
-                    fire = burst.probability >= 1.0 or uniform_np(self.seed, k * 1000 + cycle, 99) < burst.probability
-                    if fire:
-                        times.append(np.full(burst.count, max(t, t0)))
+                if t0 - 1e-9 <= t < t0 + dt - 1e-9 and self._fires(burst, k, cycle):
+                    times.append(np.full(burst.count, max(t, t0)))
         return np.concatenate(times) if times else np.zeros(0)
 
-    def emit(self, t0: float, dt: float, origin=None, velocity=None, tint=None) -> np.ndarray:
+    def _fires(self, burst: Burst, k: int, cycle: int) -> bool:
+        return burst.probability >= 1.0 or uniform_np(self.seed, cycle, _BURST_STREAM + k) < burst.probability
+
+    def emit(self, t0: float, dt: float) -> np.ndarray:
         """Spawn the particles born during the frame [t0, t0 + dt) as they are at its end: call it
-        after stepping that frame. Each has flown from its own birth time (see spawn's `since`),
-        so emission looks and moves the same at any frame rate, with no bands or beads of
-        particles born together; returns their ids."""
+        after stepping that frame (a Scene does). Each has flown from its own birth time, so
+        emission looks and moves the same at any frame rate; returns their ids."""
         births = self.birth_times(t0, dt)
-        return self.spawn(len(births), origin, velocity, tint, since=t0 + dt - births)
+        return self.spawn(len(births), since=t0 + dt - births)
 
-    def spawn(self, n: int, origin=None, velocity=None, tint=None, since=0.0) -> np.ndarray:
-        """Add n particles (at `origin` instead of the shape's centre, plus `velocity` inherited, with
-        `tint` instead of a random pick); returns their ids. Beyond capacity they are dropped and counted.
+    def spawn(self, n: int, *, origin=None, inherit=None, tint=None, since=0.0, velocity=None,
+              velocities=None) -> np.ndarray:
+        """Add n particles now; returns their ids. Beyond capacity they are dropped and counted.
 
-        since: s >= 0, scalar or (n,), how long ago each particle was born: it starts where the
-        emitter's Flight has carried it since, with age = since. The flight knows gravity and
-        linear drag only, not colliders or other forces (keep since within a frame)."""
+        origin: (3,) or (n, 3) m, instead of the shape's centre. inherit: (3,) or (n, 3) m/s added
+        to each velocity (a parent's). velocity: a Velocity drawn from instead of the emitter's;
+        velocities: (n, 3) m/s, exact velocities instead of any draw (a designed pattern).
+        tint: (3,) or (n, 3) instead of a random pick. since: s >= 0, scalar or (n,), how long ago
+        each was born: it starts where the emitter's Flight has carried it since, with age = since
+        (the flight knows gravity and linear drag only: keep since within a frame).
+        """
         since = np.broadcast_to(np.asarray(since, dtype=float), (max(n, 0),))
         room = self.pool.free_slots()
-        if n > room:  # the last ones are dropped, with their per-particle origins, velocities, tints
+        if n > room:  # the last ones are dropped, with their per-particle values
             self.dropped += n - room
-            origin, velocity, tint = (_first_rows(value, n, room) for value in (origin, velocity, tint))
+            origin, inherit, tint, velocities = (_first_rows(v, n, room) for v in (origin, inherit, tint, velocities))
             n = room
             since = since[:n]
         if n <= 0:
@@ -246,25 +369,89 @@ class Emitter:
         index = self.spawned + np.arange(n)
         self.spawned += n
         s = self.seed
-        pos = sample_shape(self.shape, self.center if origin is None else origin, self.radius, self.size,
-                           self.axis, s, index, stream=10)
-        speed = self.speed[0] + (self.speed[1] - self.speed[0]) * uniform_np(s, index, 20)
-        vel = cone_directions(self.direction, self.spread, s, index, stream=21) * speed[:, None]
-        if velocity is not None:
-            vel = vel + np.asarray(velocity, dtype=float)
+        pos = self.shape.sample(s, index, stream=10, center=origin)
+        if velocities is None:
+            drawn_from = self.velocity if velocity is None else velocity
+            vel = drawn_from.sample(s, index, stream=20)
+            if inherit is not None:
+                vel = vel + np.asarray(inherit, dtype=float)
+            if any(drawn_from.base):
+                vel = vel + np.asarray(drawn_from.base)
+        else:
+            vel = np.asarray(velocities, dtype=float)
         pos, vel = self.flight.fly(pos, vel, since)
-        life = self.life[0] + (self.life[1] - self.life[0]) * uniform_np(s, index, 30)
-        columns = {}
-        if "tint" in self.pool.columns:
-            pick = (uniform_np(s, index, 40) * len(self.tints)).astype(int) % len(self.tints)
-            columns["tint"] = self.tints[pick] if tint is None else np.broadcast_to(tint, (n, 3))
-            if "color" in self.pool.columns:
+        lo, hi = self.birth.life
+        life = lo + (hi - lo) * uniform_np(s, index, 30)
+        ids = self.pool.add(pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since,
+                            **self._columns(index, n, tint))
+        if self.birth.tumble > 0:
+            self._tumble(ids, since)
+        return ids
+
+    def _columns(self, index, n: int, tint) -> dict:
+        """The optional columns of n particles born with spawn indices `index`."""
+        columns, have = {}, self.pool.columns
+        if "tint" in have:
+            tints = np.asarray(self.birth.tints or ((1.0, 1.0, 1.0),), dtype=float)
+            pick = (uniform_np(self.seed, index, 40) * len(tints)).astype(int) % len(tints)
+            columns["tint"] = tints[pick] if tint is None else np.broadcast_to(tint, (n, 3))
+            if "color" in have:
                 columns["color"] = columns["tint"]
-        if "size" in self.pool.columns:
-            columns["size"] = self.sizes[0] + (self.sizes[1] - self.sizes[0]) * uniform_np(s, index, 50)
-            if "birth_size" in self.pool.columns:
+        if "size" in have:
+            lo, hi = self.birth.radius or (0.01, 0.01)
+            columns["size"] = lo + (hi - lo) * uniform_np(self.seed, index, 50)
+            if "birth_size" in have:
                 columns["birth_size"] = columns["size"]
-        return self.pool.add(pos=pos, vel=vel, mass=self.mass, life=life, age=since, **columns)
+        return columns
+
+    def _tumble(self, ids, since) -> None:
+        """Uniform random orientations (Shoemake) and spins for freshly spawned particles, each
+        turned on by its free spin since birth (q exp(w t / 2), body frame)."""
+        s = self.seed
+        u = [uniform_np(s, ids, 70 + k) for k in range(3)]
+        a, b = np.sqrt(1 - u[0]), np.sqrt(u[0])
+        quats = np.stack([a * np.sin(2 * np.pi * u[1]), a * np.cos(2 * np.pi * u[1]),
+                          b * np.sin(2 * np.pi * u[2]), b * np.cos(2 * np.pi * u[2])], axis=1)
+        axis = np.stack([uniform_np(s, ids, 80 + k) - 0.5 for k in range(3)], axis=1)
+        axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-9)
+        spins = axis * self.birth.tumble * (0.5 + uniform_np(s, ids, 90))[:, None]
+        age = np.asarray(since[: len(ids)], dtype=self.pool.numpy_real).astype(float)  # the age as stored
+        quats = _quat_multiply(quats, _quat_exp(spins * age[:, None]))
+        self.pool.set_columns(self.pool.slots_of(ids), orientation=quats, angvel=spins)
+
+
+def _quat_multiply(a, b):
+    """Hamilton products of rows of quaternions (w, x, y, z)."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=1)
+
+
+def _quat_exp(r):
+    """Rows of rotations by |r| radians about r / |r|, as unit quaternions."""
+    angle = np.linalg.norm(r, axis=1, keepdims=True)
+    scale = np.where(angle > 1e-9, np.sin(0.5 * angle) / np.maximum(angle, 1e-300), 0.5)
+    return np.concatenate([np.cos(0.5 * angle), scale * r], axis=1)
+
+
+def _typed(name: str, value, kind):
+    if not isinstance(value, kind):
+        raise ParameterError(f"{name}={value!r} is not allowed; use fx.emitters.{kind.__name__}(...)")
+    return value
+
+
+def _check_birth(birth: Birth, columns) -> Birth:
+    """ParameterError for what the pool cannot hold: tints without a tint column, radii without a
+    size column, a tumble without orientation and angvel columns."""
+    needs = [("tints", birth.tints is not None, ("tint",)), ("radius", birth.radius is not None, ("size",)),
+             ("tumble", birth.tumble > 0, ("orientation", "angvel"))]
+    for name, given, wanted in needs:
+        missing = [c for c in wanted if c not in columns]
+        if given and missing:
+            raise ParameterError(f"Birth({name}=...) needs the pool's {' and '.join(missing)} column"
+                                 f"{'s' if len(missing) > 1 else ''}; it has: {', '.join(columns) or 'none'}")
+    return birth
 
 
 def _first_rows(value, n: int, keep: int):
@@ -273,72 +460,3 @@ def _first_rows(value, n: int, keep: int):
         return None
     array = np.asarray(value, dtype=float)
     return array[:keep] if array.ndim == 2 and len(array) == n else value
-
-
-@ti.data_oriented
-class LifeLook:
-    """Colour over life: color = tint * colour(u) * brightness(u) * (1 - flicker * noise), per
-    frame, with u = age / life in [0, 1].
-
-    brightness: piecewise-linear keys ((u, value), ...); colour: piecewise-linear RGB keys
-    ((u, (r, g, b)), ...), white if not given; flicker: the depth of a per-particle, per-frame hash
-    noise in [0, 1) (sparks twinkle; the same on every run); size: piecewise-linear keys
-    ((u, factor), ...) for size = birth_size * factor (needs the size and birth_size columns).
-    """
-
-    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, colour=None, size=None):
-        self.pool = pool
-        if size is not None and not {"size", "birth_size"} <= set(pool.columns):
-            raise ParameterError("size over life needs the pool's size and birth_size columns")
-        self.size_keys = tuple((float(u), float(v)) for u, v in sorted(size or ()))
-        self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
-        self.colour_keys = tuple((float(u), tuple(float(c) for c in rgb)) for u, rgb in sorted(colour or ()))
-        self.flicker = float(flicker)
-        self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel literal must fit an i32
-
-    @ti.func
-    def ramp(self, keys: ti.template(), u):
-        """A piecewise-linear ramp of scalar keys ((u, value), ...) at u, held beyond its ends."""
-        value = keys[0][1]
-        for k in ti.static(range(len(keys) - 1)):
-            u0, v0 = keys[k]
-            u1, v1 = keys[k + 1]
-            if u >= u0:
-                value = v0 + (v1 - v0) * ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
-        return value
-
-    @ti.func
-    def colour(self, u):
-        value = ti.Vector([1.0, 1.0, 1.0])
-        if ti.static(len(self.colour_keys) > 0):
-            value = ti.Vector(self.colour_keys[0][1])
-            for k in ti.static(range(len(self.colour_keys) - 1)):
-                u0, c0 = self.colour_keys[k]
-                u1, c1 = self.colour_keys[k + 1]
-                if u >= u0:
-                    w = ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
-                    value = ti.Vector(c0) * (1.0 - w) + ti.Vector(c1) * w
-        return value
-
-    @ti.kernel
-    def _apply(self, frame: ti.i32):
-        p = self.pool
-        ti.loop_config(serialize=p.serial)
-        for i in range(p.capacity):
-            if p.alive[i]:
-                u = ti.min(p.age[i] / p.life[i], 1.0)
-                b = self.ramp(self.keys, u)
-                if ti.static(self.flicker > 0.0):
-                    from_hash = _frame_noise(self.seed, p.id[i], frame)
-                    b *= 1.0 - self.flicker * from_hash
-                p.color[i] = p.tint[i] * self.colour(u) * b
-                if ti.static(len(self.size_keys) > 0):
-                    p.size[i] = p.birth_size[i] * self.ramp(self.size_keys, u)
-
-    def apply(self, frame: int) -> None:
-        self._apply(frame)
-
-
-@ti.func
-def _frame_noise(seed, particle_id, frame):
-    return uniform(ti.cast(seed, ti.u32) ^ (ti.cast(frame, ti.u32) * ti.u32(2654435761)), particle_id, 3)

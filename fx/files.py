@@ -12,11 +12,14 @@ from pathlib import Path
 from fx.errors import OutputError
 
 
-def check_folder(path, example: str) -> None:
+def check_folder(path, example: str, create: bool = False) -> None:
     """OutputError, before any work, when `path` cannot be written: a missing or read-only folder,
-    or a folder in its place. `example` is a file name to suggest."""
+    or a folder in its place. `example` is a file name to suggest. create: a missing folder is
+    fine if its parent exists and is writable (the caller makes it when it writes, not before)."""
     path = Path(path)
     folder = path.parent
+    if create and not folder.exists() and folder.parent.is_dir() and os.access(folder.parent, os.W_OK):
+        return
     if not folder.is_dir():
         raise OutputError(f"output folder {str(folder)!r} does not exist; create it or choose another -o path")
     if not os.access(folder, os.W_OK):

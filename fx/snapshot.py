@@ -183,11 +183,12 @@ def _version() -> str:
 
 
 # ---------------------------------------------------------------------- files
-def check_output(path) -> None:
-    """OutputError, before any work, when a snapshot cannot be written to `path`."""
+def check_output(path, create_folder: bool = False) -> None:
+    """OutputError, before any work, when a snapshot cannot be written to `path` (create_folder: a
+    missing folder that could be made is fine)."""
     if Path(path).suffix.lower() != ".npz":
         raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
-    check_folder(path, "snap.npz")
+    check_folder(path, "snap.npz", create=create_folder)
 
 
 def save(snap: Snapshot, path) -> Path:

@@ -210,6 +210,21 @@ class Particles:
         return ids
 
     @property
+    def numpy_real(self):
+        """The NumPy float type of the pool's float columns (np.float32 or np.float64)."""
+        return np.float64 if self.real == ti.f64 else np.float32
+
+    def set_columns(self, slots, **columns) -> None:
+        """Write optional columns of these slots as given, e.g. set_columns(s, orientation=q)."""
+        unknown = sorted(set(columns) - set(self.columns))
+        if unknown:
+            raise ParameterError(f"column {unknown[0]!r} was not allocated; this pool has: {', '.join(self.columns) or 'none'}")
+        slots = np.ascontiguousarray(slots, dtype=np.int32)
+        for name, values in columns.items():
+            value = np.ascontiguousarray(values, dtype=self.numpy_real)
+            (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
+
+    @property
     def all_columns(self) -> tuple:
         """Names of every allocated column, core first."""
         return CORE_COLUMNS + self.columns

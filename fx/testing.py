@@ -4,10 +4,10 @@ Installing fx registers this module with pytest (entry point `pytest11`), so any
 the `fx_regression` fixture (it needs pytest-regressions, in the `test` extra):
 
     def test_my_effect_keeps_its_look(fx_regression):
-        scene = effects.build("fireworks", {"burst.count": 60}, seed=1)
+        effect = effects.build("fireworks", {"burst.count": 60}, seed=1)
         for _ in range(50):
-            scene.advance()
-        fx_regression.check(scene, atol=1e-4)
+            effect.scene.advance()
+        fx_regression.check(effect, atol=1e-4)
 
 The first run writes the reference (tests/<test module>/<test name>.npz) and fails, as
 pytest-regressions does; later runs compare with it. `pytest --force-regen` rewrites every
@@ -45,9 +45,10 @@ class SnapshotRegression:
 
     def check(self, subject, atol: float = 0.0, rtol: float = 0.0, columns=DEFAULT_COLUMNS, basename=None,
               tolerances=None) -> None:
-        """subject: a render.Scene, an fx.Simulation or an fx.Snapshot. atol (in the columns' units),
+        """subject: an fx.Effect, an fx.Scene, an fx.Simulation or an fx.Snapshot. atol (in the columns' units),
         rtol: the default tolerance of every float column; tolerances: {"pool.column": {"atol": ...}}
         to set one column's own; ids are always compared exactly."""
+        subject = getattr(subject, "scene", subject)  # an Effect's state is its scene's
         snap = subject.snapshot() if hasattr(subject, "snapshot") else subject
         arrays = snapshot_arrays(snap, columns)
         exact = {key: {"atol": 0, "rtol": 0} for key in arrays if key.endswith(".id")}

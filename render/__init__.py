@@ -1,14 +1,18 @@
-"""The software rasterizer: camera, primitives, HDR post and frame writers, off-screen.
+"""The software rasterizer: layers, camera, look and frame writers, off-screen.
 
-    import render
-    scene = render.Scene([sim], [render.Layer(pool, "streaks", color=(1, 0.6, 0.2))], render.Camera())
-    render.animate(scene, frames=120, out="out/sparks.gif")
+    import fx, render
+    view = render.View([render.Streaks(pool, color=(1, 0.6, 0.2))], render.Camera())
+    render.animate(scene, view, frames=120, out="out/sparks.gif")   # scene: an fx.Scene
 """
 
 import fx  # noqa: F401  (keeps Taichi's import banner off, as everywhere in fx)
-from render.animate import Renderer, animate, still  # noqa: E402
+from render.animate import animate, still  # noqa: E402
 from render.camera import Camera, CameraPath  # noqa: E402
+from render.layers import Points, Quads, Sprites, Strands, Streaks  # noqa: E402
 from render.post import Look  # noqa: E402
-from render.scene import Layer, Scene  # noqa: E402
+from render.raster import PER_PARTICLE  # noqa: E402
+from render.renderer import Renderer  # noqa: E402
+from render.view import View  # noqa: E402
 
-__all__ = ["Camera", "CameraPath", "Layer", "Look", "Renderer", "Scene", "animate", "still"]
+__all__ = ["Camera", "CameraPath", "Look", "PER_PARTICLE", "Points", "Quads", "Renderer", "Sprites", "Strands",
+           "Streaks", "View", "animate", "still"]

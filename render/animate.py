@@ -1,4 +1,4 @@
-"""Turning a scene into frames and files: Renderer, render_frame, animate, still.
+"""Turning a scene and its view into frames and files: animate, still.
 
 The output is checked before any simulation runs (extension, folder, MP4 extra), frames are kept
 in memory (120 frames of 512x512 are 94 MB) and written atomically at the end. A progress bar
@@ -12,59 +12,11 @@ import time
 import numpy as np
 
 from fx import memory, validate
+from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.errors import ParameterError
 from render import writers
-from render.raster import Raster
-from render.post import Post
-
-REFERENCE_HEIGHT = 512  # layer energies are given for a frame this many pixels high
-
-
-class Renderer:
-    """Buffers and kernels for one frame size (state: the buffers)."""
-
-    def __init__(self, width: int, height: int):
-        self.width = validate.integer("width", width, low=1, high=8192)
-        self.height = validate.integer("height", height, low=1, high=8192)
-        self.raster = Raster(width, height)
-        self.post = Post(width, height)
-
-    def render(self, scene) -> np.ndarray:
-        """Draw the scene's current state: an (H, W, 3) u8 frame."""
-        raster, look = self.raster, scene.look
-        camera = scene.camera.at(scene.time)
-        cam = camera.packed(self.width, self.height)
-        bottom, top = (np.asarray(c, dtype=np.float32) for c in look.background)
-        kinds = {layer.kind for layer in scene.layers}
-        raster.clear(bottom, top, "quads" in kinds, "translucent" in kinds)
-        scale = (self.height / REFERENCE_HEIGHT) ** 2
-        # opaque first, translucent composited over it, additive light on top
-        for group in (("quads",), ("translucent",), ("points", "streaks", "strands")):
-            for layer in scene.layers:
-                if layer.kind in group:
-                    self._draw(layer, cam, scale, scene.fps)
-            if group == ("translucent",) and "translucent" in kinds:
-                raster.composite_translucent()
-        return self.post.finish(raster.hdr, look)
-
-    def _draw(self, layer, cam, scale, fps):
-        p, raster = layer.particles, self.raster
-        color = np.asarray((1.0, 1.0, 1.0) if layer.color == "column" else layer.color, dtype=np.float32)
-        size = 0.0 if layer.size == "column" else layer.size
-        use_color, use_size = layer.color == "column", layer.size == "column"
-        if layer.kind in ("points", "streaks"):
-            raster.points(p, cam, color, layer.energy * scale, size, layer.shutter / fps, use_color, use_size,
-                          layer.kind == "streaks", layer.filter == "nearest", layer.falloff)
-        elif layer.kind == "strands":
-            raster.strands(p, cam, np.asarray(layer.root, np.float32), np.asarray(layer.tip, np.float32),
-                           layer.energy, layer.width, layer.nodes, p.capacity // layer.nodes)
-        elif layer.kind == "quads":
-            light = np.asarray(layer.light, dtype=np.float64)
-            raster.quads_visibility(p, cam, layer.half_size[0], layer.half_size[1])
-            raster.quads_resolve(p, cam, (light / np.linalg.norm(light)).astype(np.float32), layer.energy,
-                                 layer.ambient)
-        else:
-            raster.translucent(p, cam, color, layer.alpha, size, use_color, use_size)
+from render.renderer import Renderer
+from render.view import View
 
 
 def _progress(total: int, label: str):
@@ -89,29 +41,30 @@ def check_memory(frames: int, size) -> None:
     memory.check(frame_bytes + buffers, f"{frames} frames of {width}x{height}", "render fewer frames or a smaller size")
 
 
-def animate(scene, frames: int, out, size=(512, 512), fps=None) -> dict:
-    """Simulate and render `frames` frames of scene into `out` (.gif, .mp4, .webp, or .png frames).
+DEFAULT_SIZE = (512, 384)
 
-    Returns timings in seconds: {"simulate", "render", "encode", "files"}. fps defaults to the
-    scene's (the simulation's step is fixed at build time, so a different fps is refused).
-    """
-    frames = validate.integer("frames", frames, low=1, high=100_000)
-    fps = scene.fps if fps is None else validate.scalar("fps", fps, low=1.0, high=240.0)
-    if abs(fps - scene.fps) > 1e-9:
-        raise ParameterError(f"fps={fps:g} differs from the scene's {scene.fps:g}; build the scene at that fps")
-    writers.check_output(out)
+
+def _check_view(view) -> None:
+    if not isinstance(view, View):
+        raise ParameterError(f"view={view!r} is not allowed; use a render.View (an effect's is effect.view)")
+
+
+def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "rendering") -> tuple:
+    """Simulate and render `frames` frames of the scene as the view shows it: ((frames, H, W, 3)
+    u8 images, {"simulate", "render"} seconds). A progress bar shows on a terminal."""
+    _check_view(view)
+    frames = validate.integer("frames", frames, low=1, high=MAX_FRAMES)
     check_memory(frames, size)
-    width, height = size
-    renderer = Renderer(width, height)
-    timings = {"simulate": 0.0, "render": 0.0, "encode": 0.0}
+    renderer = Renderer(*size)
+    timings = {"simulate": 0.0, "render": 0.0}
     images = np.empty((frames, renderer.height, renderer.width, 3), dtype=np.uint8)
-    progress = _progress(frames, f"rendering {os.path.basename(str(out))}")
+    progress = _progress(frames, label)
     try:
         for k in range(frames):
             start = time.perf_counter()
             scene.advance()
             middle = time.perf_counter()
-            images[k] = renderer.render(scene)
+            images[k] = renderer.render(scene, view)
             timings["simulate"] += middle - start
             timings["render"] += time.perf_counter() - middle
             if progress is not None:
@@ -119,19 +72,35 @@ def animate(scene, frames: int, out, size=(512, 512), fps=None) -> dict:
     finally:
         if progress is not None:
             progress.stop()
+    return images, timings
+
+
+def animate(scene, view, frames: int, out, size=DEFAULT_SIZE, fps=None) -> dict:
+    """Simulate and render `frames` frames of the scene, as the view shows it, into `out` (.gif,
+    .mp4, .webp, or .png frames).
+
+    Returns timings in seconds: {"simulate", "render", "encode", "files"}. fps defaults to the
+    scene's (the simulation's step is fixed at build time, so a different fps is refused).
+    """
+    fps = scene.fps if fps is None else validate.scalar("fps", fps, low=1.0, high=MAX_FPS)
+    if abs(fps - scene.fps) > 1e-9:
+        raise ParameterError(f"fps={fps:g} differs from the scene's {scene.fps:g}; build the scene at that fps")
+    writers.check_output(out)
+    images, timings = render_frames(scene, view, frames, size, f"rendering {os.path.basename(str(out))}")
     start = time.perf_counter()
     timings["files"] = writers.write(out, images, fps)
     timings["encode"] = time.perf_counter() - start
     return timings
 
 
-def still(scene, out, frame: int = 0, size=(512, 512)) -> np.ndarray:
-    """Advance the scene `frame` frames, render one PNG to out and return it."""
+def still(scene, view, out, frame: int = 0, size=DEFAULT_SIZE) -> np.ndarray:
+    """Advance the scene `frame` frames, render one PNG of it, as the view shows it, to out and return it."""
+    _check_view(view)
     if writers.output_format(out) != "png":
         raise ParameterError(f"still() writes PNG; {str(out)!r} is not a .png path")
     writers.check_output(out)
-    for _ in range(validate.integer("frame", frame, low=0)):
+    for _ in range(validate.integer("frame", frame, low=0, high=MAX_FRAMES)):
         scene.advance()
-    image = Renderer(*size).render(scene)
+    image = Renderer(*size).render(scene, view)
     writers.write(out, image[None], scene.fps)
     return image

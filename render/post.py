@@ -28,12 +28,14 @@ _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
 class Look:
     """How a frame is finished (parameters). Colours are linear RGB.
 
-    background: (bottom, top) colours of a vertical gradient; exposure: multiplier before the tone
-    map; tonemap: one of TONEMAPS; bloom: strength (0 = off); bloom_threshold: luminance above
-    which light blooms; dither: ordered dither before quantising.
+    background_top, background_bottom: the colours at the top and bottom edges of the frame's
+    vertical gradient. exposure: a multiplier before the tone map, > 0. tonemap: one of TONEMAPS.
+    bloom: the glow's strength (0 = off). bloom_threshold: the luminance above which light blooms.
+    dither: an ordered dither of +-0.5 of a level before quantising to 8 bits (against banding).
     """
 
-    background: tuple = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    background_top: tuple = (0.0, 0.0, 0.0)
+    background_bottom: tuple = (0.0, 0.0, 0.0)
     exposure: float = 1.0
     tonemap: str = "aces"
     bloom: float = 0.0
@@ -41,9 +43,8 @@ class Look:
     dither: bool = True
 
     def __post_init__(self):
-        bottom, top = self.background
-        object.__setattr__(self, "background", (validate.vector3("background bottom", bottom),
-                                                validate.vector3("background top", top)))
+        for name in ("background_top", "background_bottom"):
+            object.__setattr__(self, name, validate.vector3(name, getattr(self, name)))
         validate.scalar("exposure", self.exposure, low=0.0, low_open=True)
         validate.choice("tonemap", self.tonemap, TONEMAPS)
         validate.scalar("bloom", self.bloom, low=0.0)

@@ -26,6 +26,7 @@ import taichi as ti
 from fx.rigid import rotate
 
 MIN_FOOTPRINT = 0.7  # px
+PER_PARTICLE = "per-particle"  # a layer's colour or radius taken from each particle's own column
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
 NO_QUAD = 0x7FFFFFFFFFFFFFFF
 
@@ -109,23 +110,22 @@ class Raster:
                     target[i, j] += (ti.exp(-(dx * dx + dy * dy) * inv) / total) * e
 
     # A layer of one colour splats one channel, a weight, and multiplies it by the colour once per
-    # pixel afterwards: a third of the float atomic adds (a compare-and-swap loop each on x86), which
-    # are most of a splat's cost (1e6 nearest-pixel points, 512 x 512, the splat kernel alone: 16.7 ms
-    # with three channels, 9.6 with one, 3.4 for the projection and a plain store; with the clear and
-    # the pass over the pixels, `python -m fx.bench render`: 19.9 -> 12.1 ms). That pass costs more
-    # than it saves for a few thousand particles, so it is taken from MONO_PARTICLES_PER_PIXEL up.
+    # pixel afterwards: a third of the float atomic adds, which are most of a splat's cost; the extra
+    # pass over the pixels pays off from MONO_PARTICLES_PER_PIXEL up (fx bench render measures it).
     MONO_PARTICLES_PER_PIXEL = 1 / 8
 
-    def points(self, p, cam, color, energy: float, size: float, shutter: float, use_color: bool, use_size: bool,
-               streak: bool, nearest: bool, falloff: float) -> None:
+    def points(self, p, cam, *, color, energy: float, radius, shutter: float, streak: bool, nearest: bool,
+               falloff: float) -> None:
         """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
 
-        energy: per particle, times its colour (the `color` column if use_color, else `color`);
-        size: world radius in m (the `size` column if use_size); nearest: all energy into the one
-        pixel under the point (the cheapest splat; it shimmers as points cross pixel edges);
-        falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a lit (not
-        glowing) object sends to the camera (0: no falloff).
+        color: linear RGB, or PER_PARTICLE (the color column); energy: per particle, times its
+        colour; radius: world radius in m, or PER_PARTICLE (the size column); nearest: all energy
+        into the one pixel under the point (the cheapest splat; it shimmers as points cross pixel
+        edges); falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a
+        lit (not glowing) object sends to the camera (0: no falloff).
         """
+        color, use_color = _uniform_color(color)
+        size, use_size = _uniform_radius(radius)
         # by capacity, which the kernel loops over: counting the live particles would copy the pool
         mono = not use_color and p.capacity >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
         if mono and self.weight is None:
@@ -134,6 +134,12 @@ class Raster:
                      self.weight if mono else self.hdr, mono)
         if mono:
             self._add_weighted(color)
+
+    def sprites(self, p, cam, *, color, alpha: float, radius) -> None:
+        """Soft translucent sprites into the order-independent accumulators (color, radius: as for points)."""
+        color, use_color = _uniform_color(color)
+        size, use_size = _uniform_radius(radius)
+        self.translucent(p, cam, color, alpha, size, use_color, use_size)
 
     @ti.kernel
     def _add_weighted(self, color: ti.types.ndarray()):
@@ -156,7 +162,7 @@ class Raster:
                 x = p.pos[k]
                 px, py, z, ppu = camera_project(cam, x)
                 if z >= cam[16]:
-                    c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
+                    c, radius = _color_and_radius(p, k, color, size, use_color, use_size)
                     e = _energy(energy, c, mono)
                     if falloff > 0.0 and z > falloff:
                         e *= (falloff / z) ** 2
@@ -263,7 +269,7 @@ class Raster:
             if p.alive[k]:
                 px, py, z, ppu = camera_project(cam, p.pos[k])
                 if z >= cam[16]:
-                    c, radius = _colour_and_size(p, k, color, size, use_color, use_size)
+                    c, radius = _color_and_radius(p, k, color, size, use_color, use_size)
                     r = ti.min(ti.max(radius * ppu, MIN_FOOTPRINT), MAX_RADIUS)
                     a0 = alpha * ti.min(1.0, (radius * ppu / r) ** 2)  # sub-footprint motes fade, not vanish
                     sigma = r / 2.0
@@ -288,6 +294,18 @@ class Raster:
                 self.hdr[i, j] = self.hdr[i, j] * t + average * (1.0 - t)
 
 
+def _uniform_color(color):
+    """(the kernel's colour array, whether each particle brings its own)."""
+    own = isinstance(color, str) and color == PER_PARTICLE
+    return np.asarray((1.0, 1.0, 1.0) if own else color, dtype=np.float32), own
+
+
+def _uniform_radius(radius):
+    """(the kernel's radius in m, whether each particle brings its own)."""
+    own = isinstance(radius, str) and radius == PER_PARTICLE
+    return (0.0 if own else float(radius)), own
+
+
 @ti.func
 def _energy(energy, c, mono: ti.template()):
     """A particle's energy: a scalar weight for a one-colour layer (mono), else times its colour."""
@@ -298,7 +316,7 @@ def _energy(energy, c, mono: ti.template()):
 
 
 @ti.func
-def _colour_and_size(p: ti.template(), k, color: ti.template(), size, use_color: ti.template(),
+def _color_and_radius(p: ti.template(), k, color: ti.template(), size, use_color: ti.template(),
                      use_size: ti.template()):
     """A particle's colour (its color column, or the layer's) and world radius (size column, or the layer's)."""
     c = ti.Vector([color[0], color[1], color[2]])

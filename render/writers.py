@@ -2,12 +2,14 @@
 
 Every file is written to a temporary name in the destination folder and renamed into place, so an
 interrupted render never leaves a broken file where a good one was; the temporary is removed on
-any error. GIF frame delays are stored in 1/100 s (Pillow truncates), so the delay is rounded to
-a multiple of 10 ms, at least 20 ms (browsers play shorter delays as ~100 ms); GIFs loop forever.
+any error. GIF frame delays are whole 1/100 s and WebP's whole ms, so the delays alternate to keep
+time (see frame_delays); a GIF frame shows for at least 20 ms (browsers play shorter delays as
+~100 ms), so above 50 fps some frames are left out. GIFs and WebPs loop forever.
 MP4 needs the `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
 """
 
 import contextlib
+import math
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +29,12 @@ def output_format(path) -> str:
     return FORMATS[suffix]
 
 
-def check_output(path) -> str:
+def check_output(path, create_folder: bool = False) -> str:
     """Refuse, before any work, an output that cannot be written: unknown extension, a missing or
-    read-only folder, MP4 without its extra. Returns the format."""
+    read-only folder (create_folder: one that could be made is fine), MP4 without its extra.
+    Returns the format."""
     kind = output_format(path)
-    check_folder(path, "out.gif")
+    check_folder(path, "out.gif", create=create_folder)
     if kind == "mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
@@ -40,9 +43,25 @@ def check_output(path) -> str:
     return kind
 
 
-def gif_delay_ms(fps: float) -> int:
-    """The GIF frame delay for fps: a multiple of 10 ms, at least 20 ms."""
-    return max(20, int(round(1000.0 / fps / 10.0)) * 10)
+MIN_GIF_DELAY_MS = 20  # browsers play a shorter GIF delay as 100 ms
+
+
+def frame_delays(count: int, fps: float, step_ms: int, shortest_ms: int = 0) -> tuple[list, list]:
+    """Which of `count` frames to show and for how long, so that the animation keeps time when
+    delays are whole multiples of step_ms: frame k starts at k/fps rounded to step_ms (within
+    step_ms / 2), and delays alternate (30, 40, 30 ms at 30 fps in a GIF). A frame that would show
+    for less than shortest_ms is left out (its time goes to the frame before). Returns (the frames
+    kept, their delays in ms); the delays sum to count/fps rounded to step_ms."""
+    starts = [step_ms * math.floor(1000.0 * k / fps / step_ms + 0.5) for k in range(count + 1)]
+    kept = [0]
+    for k in range(1, count):
+        if starts[k] - starts[kept[-1]] >= shortest_ms:
+            kept.append(k)
+    if len(kept) > 1 and starts[count] - starts[kept[-1]] < shortest_ms:
+        kept.pop()  # the last one would flash: the one before shows until the end
+    ends = [starts[k] for k in kept[1:]] + [starts[count]]
+    delays = [max(end - starts[k], shortest_ms, step_ms) for k, end in zip(kept, ends)]
+    return kept, delays
 
 
 def sequence_paths(path, count: int) -> list[Path]:
@@ -74,9 +93,11 @@ def write(path, frames, fps: float) -> list[Path]:
         return written
     with atomic(path) as tmp:
         if kind == "gif":
-            iio.imwrite(tmp, frames, duration=gif_delay_ms(fps), loop=0)
+            kept, delays = frame_delays(len(frames), fps, 10, MIN_GIF_DELAY_MS)  # GIF delays are in 1/100 s
+            iio.imwrite(tmp, frames[kept], duration=delays, loop=0)  # identical neighbours merge, times summed
         elif kind == "webp":
-            iio.imwrite(tmp, frames, duration=int(round(1000.0 / fps)), loop=0, quality=85)
+            kept, delays = frame_delays(len(frames), fps, 1)
+            iio.imwrite(tmp, frames[kept], duration=delays, loop=0, quality=85)
         else:
             import imageio.v2 as iio2
 

@@ -29,12 +29,10 @@ def spring_scene_state() -> dict:
 
 
 def preset_states(name: str, seed: int) -> list:
-    import effects
-    from regression_cases import CASES
+    import regression_cases
 
-    params, frames = CASES[name]
-    scene = effects.build(name, params, seed=seed)
-    for _ in range(max(frames)):
+    scene = regression_cases.build(name, seed=seed).scene
+    for _ in range(max(regression_cases.case(name).frames)):
         scene.advance()
     return [pool.live() for pool in scene.snapshot().pools.values()]
 
@@ -56,10 +54,10 @@ def main(argv) -> None:
     if len(argv) == 1:
         print(digest([spring_scene_state()]))
         return
-    from regression_cases import CASES
+    import effects
 
     for seed in argv[1:]:
-        for name in sorted(CASES):
+        for name in effects.names():
             print(f"{name} {seed} {digest(preset_states(name, int(seed)))}")
 
 

@@ -52,7 +52,7 @@ def invalid(leaf):
 
 
 def every_valid_tree(name):
-    return st.fixed_dictionaries({leaf.name: valid(leaf) for leaf in leaves(effects.model(name))})
+    return st.fixed_dictionaries({leaf.name: valid(leaf) for leaf in leaves(effects.get(name).params)})
 
 
 @pytest.mark.parametrize("name", effects.names())
@@ -63,13 +63,13 @@ def test_any_valid_parameters_simulate_and_render_without_nan(name):
               phases=(Phase.explicit, Phase.generate), suppress_health_check=[HealthCheck.too_slow])
     @given(every_valid_tree(name))
     def simulate(overrides):
-        scene = effects.build(name, overrides, seed=1)
+        effect = effects.build(name, overrides, seed=1)
         for _ in range(FRAMES):
-            scene.advance()  # raises NumericalError on NaN, StabilityError on an unstable step
-        for sim in scene.simulations:
+            effect.scene.advance()  # raises NumericalError on NaN, StabilityError on an unstable step
+        for sim in effect.scene.simulations:
             state = sim.state()
             assert np.all(np.isfinite(state["pos"])) and np.all(np.isfinite(state["vel"]))
-        image = render.Renderer(32, 24).render(scene)
+        image = render.Renderer(32, 24).render(effect.scene, effect.view)
         assert image.shape == (24, 32, 3)
 
     simulate()
@@ -78,7 +78,7 @@ def test_any_valid_parameters_simulate_and_render_without_nan(name):
 def top_of_every_range(name):
     """Every leaf at the top of its range (the longest list of choices, the last choice)."""
     tree = {}
-    for leaf in leaves(effects.model(name)):
+    for leaf in leaves(effects.get(name).params):
         if leaf.choices:
             tree[leaf.name] = list(leaf.choices) if leaf.is_list else leaf.choices[-1]
         else:
@@ -90,7 +90,7 @@ def top_of_every_range(name):
 # its pre-roll takes about 2 minutes here (measured 123 s), too long for the suite
 @pytest.mark.parametrize("name", [n for n in effects.names() if n != "hair"])
 def test_the_top_of_every_range_at_once_simulates(name):
-    scene = effects.build(name, top_of_every_range(name), seed=2)
+    scene = effects.build(name, top_of_every_range(name), seed=2).scene
     for _ in range(FRAMES):
         scene.advance()
     assert sum(sim.particles.count for sim in scene.simulations) > 0
@@ -98,7 +98,7 @@ def test_the_top_of_every_range_at_once_simulates(name):
 
 @pytest.mark.parametrize("name", effects.names())
 def test_any_invalid_value_raises_the_parameter_error(name):
-    model_leaves = leaves(effects.model(name))
+    model_leaves = leaves(effects.get(name).params)
 
     @settings(max_examples=60, deadline=None, derandomize=True, database=None)
     @given(st.sampled_from(model_leaves).flatmap(lambda leaf: st.tuples(st.just(leaf.name), invalid(leaf))))

@@ -1,11 +1,11 @@
-"""How far one float32 ulp moves each regression case: the basis of the tolerances in
-regression_cases.py. Usage: python tests/snapshot_sensitivity.py"""
+"""How far one float32 ulp moves each regression case: the basis of the tolerances every preset
+declares (PRESET.regression). Usage: python tests/snapshot_sensitivity.py"""
 
 import numpy as np
 
 import effects
 import fx
-from regression_cases import CASES, SEED
+import regression_cases
 
 
 def nudge_positions(scene) -> None:
@@ -18,8 +18,9 @@ def nudge_positions(scene) -> None:
 
 
 def main() -> None:
-    for name, (params, frames) in CASES.items():
-        a, b = effects.build(name, params, seed=SEED), effects.build(name, params, seed=SEED)
+    for name in effects.names():
+        frames = regression_cases.case(name).frames
+        a, b = regression_cases.build(name).scene, regression_cases.build(name).scene
         start = frames[0] // 2
         for _ in range(start):
             a.advance()

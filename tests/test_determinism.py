@@ -5,8 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import effects
 import numpy as np
-from regression_cases import CASES, SEED
+
+SEED = 1
 
 SCRIPT = Path(__file__).with_name("determinism_run.py")
 
@@ -33,9 +35,10 @@ def test_state_is_bit_identical_across_runs_and_thread_counts():
 
 
 def test_presets_are_bit_identical_across_thread_counts_and_differ_by_seed():
+    presets = len(effects.names())
     one, both = digests(start(1, SEED), start(8, SEED, SEED + 1))
-    eight, other = both[: len(CASES)], both[len(CASES):]
-    assert len(one) == len(CASES)
+    eight, other = both[:presets], both[presets:]
+    assert len(one) == presets
     assert one == eight
     for line, other_line in zip(one, other):
         assert line.split()[2] != other_line.split()[2], line.split()[0]
@@ -43,15 +46,16 @@ def test_presets_are_bit_identical_across_thread_counts_and_differ_by_seed():
 
 def test_adding_an_emitter_does_not_reshuffle_another():
     import fx
-    from fx.emitters import Emitter
+    from fx.emitters import Birth, Emitter, Shape, Velocity
 
     def fire(with_second: bool):
         pool = fx.Particles(400, columns=["tint"])
-        first = Emitter(pool, key=1, seed=9, rate=120.0, shape="ball", radius=1.0, spread=40.0, speed=(1, 3),
-                        life=(0.5, 2.0), tints=((1, 0, 0), (0, 1, 0)))
+        first = Emitter(pool, "first", key=1, seed=9, rate=120.0, shape=Shape.ball((0, 0, 0), 1.0),
+                        velocity=Velocity(spread=40.0, speed=(1, 3)), birth=Birth(life=(0.5, 2.0), tints=((1, 0, 0), (0, 1, 0))))
         emitters = [first]
         if with_second:  # another emitter into the same pool, spawning first
-            emitters.insert(0, Emitter(pool, key=2, seed=9, rate=90.0, shape="box", size=(1, 1, 1), speed=(0, 1)))
+            emitters.insert(0, Emitter(pool, "second", key=2, seed=9, rate=90.0, shape=Shape.box((0, 0, 0), (1, 1, 1)),
+                                       velocity=Velocity(speed=(0, 1))))
         ids = []
         for frame in range(10):
             for emitter in emitters:

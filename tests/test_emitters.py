@@ -1,4 +1,4 @@
-"""Emitters: exact counts at any frame rate, bursts, the capacity policy, shape statistics."""
+"""Emitters: exact counts at any frame rate, bursts, the capacity policy, shape statistics, checks."""
 
 import math
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import fx
-from fx.emitters import Burst, Emitter, Flight, cone_directions, sample_shape
+from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity, cone_directions
+from fx.looks import LifeLook
 
 N = 40_000
 CHI2_19_DOF_AT_1E3 = 43.82  # chi-square critical value, 19 degrees of freedom, p = 0.001
@@ -25,7 +26,7 @@ def assert_uniform(values, lo, hi, bins=20):
 
 def run_emitter(fps, seconds=3.0, **kwargs):
     p = fx.Particles(capacity=kwargs.pop("capacity", 5000))
-    emitter = Emitter(p, key=1, life=(100.0, 100.0), **kwargs)
+    emitter = Emitter(p, "test", key=1, birth=Birth(life=(100.0, 100.0)), **kwargs)
     frames = int(round(seconds * fps))
     for frame in range(frames):
         emitter.emit(frame / fps, 1.0 / fps)
@@ -55,7 +56,8 @@ def test_a_rate_stream_is_born_evenly_spaced_in_time_within_frames():
     # one particle every 1/90 s at a point, flying at 9 m/s: spawned three a frame at 30 fps,
     # they lie 0.1 m apart along their path, not in clumps born together
     p = fx.Particles(64)
-    emitter = Emitter(p, key=1, rate=90.0, direction=(1, 0, 0), speed=(9.0, 9.0), life=(10.0, 10.0))
+    emitter = Emitter(p, "stream", key=1, rate=90.0, velocity=Velocity((1, 0, 0), speed=(9.0, 9.0)),
+                      birth=Birth(life=(10.0, 10.0)))
     sim = fx.Simulation(p, forces=[], dt=1 / 30)
     for frame in range(4):
         sim.step()
@@ -67,7 +69,7 @@ def test_a_rate_stream_is_born_evenly_spaced_in_time_within_frames():
 
 
 def test_a_flight_is_the_exact_motion_under_gravity_and_linear_drag():
-    flight = Flight(gravity=(0.0, -9.81, 0.0), rate=2.0, air=(3.0, 0.0, 0.0))
+    flight = Flight(gravity=(0.0, -9.81, 0.0), coupling=2.0, air=(3.0, 0.0, 0.0))
     x0, v0 = np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 4.0, -2.0]])
     t = np.array([0.4])
     x, v = flight.fly(x0, v0, t)
@@ -99,15 +101,15 @@ def test_a_full_pool_drops_new_particles_and_counts_them():
 
 def test_a_nearly_full_pool_keeps_the_first_of_per_particle_origins():
     p = fx.Particles(capacity=5)
-    emitter = Emitter(p, key=1, life=(10.0, 10.0))
+    emitter = Emitter(p, "test", key=1, birth=Birth(life=(10.0, 10.0)))
     origins = np.arange(24.0).reshape(8, 3)
-    ids = emitter.spawn(8, origin=origins, velocity=origins * 0, since=np.zeros(8))
+    ids = emitter.spawn(8, origin=origins, inherit=origins * 0, since=np.zeros(8))
     assert len(ids) == 5 and emitter.dropped == 3
     np.testing.assert_array_equal(p.state()["pos"], origins[:5])
 
 
 def test_ball_positions_are_uniform_in_volume():
-    pos = sample_shape("ball", (0, 0, 0), 2.0, None, None, seed=3, index=np.arange(N))
+    pos = Shape.ball((0, 0, 0), 2.0).sample(3, np.arange(N))
     r = np.linalg.norm(pos, axis=1)
     assert r.max() <= 2.0
     # the fraction inside radius R/2 of a uniform ball is 1/8
@@ -118,7 +120,7 @@ def test_ball_positions_are_uniform_in_volume():
 
 
 def test_sphere_positions_are_uniform_on_the_shell():
-    pos = sample_shape("sphere", (1, 2, 3), 0.5, None, None, seed=4, index=np.arange(N)) - [1, 2, 3]
+    pos = Shape.sphere((1, 2, 3), 0.5).sample(4, np.arange(N)) - [1, 2, 3]
     np.testing.assert_allclose(np.linalg.norm(pos, axis=1), 0.5, rtol=1e-12)
     assert_uniform(pos[:, 1] / 0.5, -1, 1)  # a uniform sphere has uniform height (Archimedes)
     assert_uniform(np.arctan2(pos[:, 2], pos[:, 0]), -math.pi, math.pi)
@@ -126,7 +128,7 @@ def test_sphere_positions_are_uniform_on_the_shell():
 
 def test_disk_positions_are_uniform_in_area_in_the_plane_of_the_axis():
     axis = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
-    pos = sample_shape("disk", (0, 0, 0), 3.0, None, axis, seed=5, index=np.arange(N))
+    pos = Shape.disk((0, 0, 0), 3.0, axis).sample(5, np.arange(N))
     np.testing.assert_allclose(pos @ axis, 0, atol=1e-12)
     r = np.linalg.norm(pos, axis=1)
     assert_uniform((r / 3.0) ** 2, 0, 1)  # the area inside r grows as r^2
@@ -135,11 +137,11 @@ def test_disk_positions_are_uniform_in_area_in_the_plane_of_the_axis():
 
 
 def test_box_and_line_positions_are_uniform_and_independent():
-    pos = sample_shape("box", (0, 1, 0), None, (2.0, 4.0, 1.0), None, seed=6, index=np.arange(N))
+    pos = Shape.box((0, 1, 0), (2.0, 4.0, 1.0)).sample(6, np.arange(N))
     for k, side in enumerate((2.0, 4.0, 1.0)):
         assert_uniform(pos[:, k] - (1.0 if k == 1 else 0.0), -side / 2, side / 2)
     assert np.abs(np.corrcoef(pos.T)[np.triu_indices(3, 1)]).max() < 0.02
-    line = sample_shape("line", (0, 0, 0), None, (3.0, 0.0, 4.0), None, seed=7, index=np.arange(N))
+    line = Shape.line((0, 0, 0), (3.0, 0.0, 4.0)).sample(7, np.arange(N))
     np.testing.assert_allclose(np.cross(line, [3.0, 0.0, 4.0]), 0, atol=1e-12)  # on the segment
     assert_uniform(line @ np.array([0.6, 0.0, 0.8]), -2.5, 2.5)
 
@@ -147,7 +149,8 @@ def test_box_and_line_positions_are_uniform_and_independent():
 def test_speeds_lives_and_tints_are_uniform_over_their_ranges():
     p = fx.Particles(N, columns=["tint"])
     tints = ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0))
-    Emitter(p, key=3, seed=8, speed=(2.0, 5.0), life=(0.5, 1.5), tints=tints).spawn(N)
+    Emitter(p, "test", key=3, seed=8, velocity=Velocity(speed=(2.0, 5.0)),
+            birth=Birth(life=(0.5, 1.5), tints=tints)).spawn(N)
     state = p.state()
     assert_uniform(np.linalg.norm(state["vel"], axis=1), 2.0, 5.0)
     assert_uniform(state["life"], 0.5, 1.5)
@@ -168,7 +171,7 @@ def test_cone_directions_are_uniform_on_the_cap():
 
 
 def test_cone_positions_fill_the_cone_uniformly():
-    pos = sample_shape("cone", (0, 0, 0), 2.0, (20.0, 0, 0), (0, 1, 0), seed=6, index=np.arange(40_000))
+    pos = Shape.cone((0, 0, 0), (0, 1, 0), 20.0, 2.0).sample(6, np.arange(40_000))
     depth = pos[:, 1]
     radial = np.hypot(pos[:, 0], pos[:, 2])
     assert depth.min() >= 0 and depth.max() <= 2.0
@@ -182,18 +185,63 @@ def test_life_look_applies_brightness_and_colour_ramps():
     p.add(pos=np.zeros((3, 3)), life=1.0, tint=[[2.0, 2.0, 2.0]] * 3)
     sim = fx.Simulation(p, forces=[], dt=0.25)
     sim.run(2)  # age 0.5: brightness 0.5 between (0, 1) and (1, 0); colour halfway white -> red
-    look = fx.emitters.LifeLook(p, ((0.0, 1.0), (1.0, 0.0)), colour=((0.0, (1, 1, 1)), (1.0, (1, 0, 0))))
+    look = LifeLook(p, ((0.0, 1.0), (1.0, 0.0)), color=((0.0, (1, 1, 1)), (1.0, (1, 0, 0))))
     look.apply(0)
     np.testing.assert_allclose(p.state()["color"], [[1.0, 0.5, 0.5]] * 3, rtol=1e-6)
 
 
 def test_life_look_scales_size_over_life():
     p = fx.Particles(capacity=2, columns=["tint", "color", "size", "birth_size"])
-    emitter = Emitter(p, key=3, sizes=(0.02, 0.02), life=(2.0, 2.0))
+    emitter = Emitter(p, "test", key=3, birth=Birth(life=(2.0, 2.0), radius=(0.02, 0.02)))
     emitter.spawn(2)
     sim = fx.Simulation(p, forces=[], dt=0.5)
     sim.run(3)  # u = 0.75 between (0.5, 2) and (1, 0): factor 1
-    fx.emitters.LifeLook(p, size=((0.0, 1.0), (0.5, 2.0), (1.0, 0.0))).apply(0)
+    LifeLook(p, size=((0.0, 1.0), (0.5, 2.0), (1.0, 0.0))).apply(0)
     np.testing.assert_allclose(p.state()["size"], [0.02, 0.02], rtol=1e-6)
     with pytest.raises(fx.ParameterError, match="size and birth_size columns"):
-        fx.emitters.LifeLook(fx.Particles(capacity=1, columns=["tint", "color"]), size=((0, 1), (1, 2)))
+        LifeLook(fx.Particles(capacity=1, columns=["tint", "color"]), size=((0, 1), (1, 2)))
+
+
+def test_a_burst_with_more_than_a_thousand_cycles_draws_each_cycle_anew():
+    # each cycle fires with its own draw: with 1,000 or more cycles no two bursts share one
+    bursts = [Burst(time=0.0, count=1, cycles=3000, interval=0.001, probability=0.5),
+              Burst(time=0.0, count=1, cycles=3000, interval=0.001, probability=0.5)]
+    emitter = Emitter(fx.Particles(8), "test", key=1, bursts=bursts)
+    fired = np.array([[emitter._fires(burst, k, cycle) for cycle in range(3000)] for k, burst in enumerate(bursts)])
+    assert 0.45 < fired.mean() < 0.55
+    assert np.mean(fired[0] == fired[1]) < 0.56  # independent: they agree about half the time
+    assert np.mean(fired[0, 1:] == fired[1, :-1]) < 0.56  # not the same draws shifted by one
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: Shape.disk((0, 0, 0), 1.0, axis=(0, 0, 0)), r"axis=\(0, 0, 0\) has zero length"),
+    (lambda: Shape.ball((0, 0, float("nan")), 1.0), r"center=.* is not allowed; use three finite numbers"),
+    (lambda: Shape.ball((0, 0, 0), -1.0), r"radius=-1.0 is out of range"),
+    (lambda: Shape.box((0, 0, 0), (1, -1, 1)), r"extent=.* use three lengths >= 0"),
+    (lambda: Velocity(speed=(5, 1)), r"speed=\(5.0, 1.0\) is not allowed; use \(lo, hi\) with lo <= hi"),
+    (lambda: Velocity(speed=(-1, 1)), r"speed\[0\]=-1.0 is out of range"),
+    (lambda: Velocity(direction=(0, 0, 0)), r"direction=\(0, 0, 0\) has zero length"),
+    (lambda: Birth(life=(2, 1)), r"life=\(2.0, 1.0\) is not allowed"),
+    (lambda: Birth(life=(0, 1)), r"life\[0\]=0.0 is out of range"),
+    (lambda: Birth(mass=0.0), r"mass=0.0 is out of range"),
+    (lambda: Birth(tints=((1, 0),)), r"tints=.* is not allowed"),
+    (lambda: Birth(tints=((1, 0, -1),)), r"tints\[0\]=-1.0 is out of range"),
+    (lambda: Birth(radius=(0.02, 0.01)), r"radius=\(0.02, 0.01\) is not allowed"),
+    (lambda: Emitter(fx.Particles(4), "two words", key=1), r"name='two words' is not allowed"),
+    (lambda: Emitter(fx.Particles(4), "e", key=1, shape="ball"), r"shape='ball' is not allowed; use fx.emitters.Shape"),
+    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(radius=(0.01, 0.02))), r"needs the pool's size column"),
+    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tints=((1, 0, 0),))), r"needs the pool's tint column"),
+    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tumble=3.0)), r"orientation and angvel columns"),
+    (lambda: LifeLook(fx.Particles(4, columns=["color"])), r"LifeLook needs the pool's tint column"),
+])
+def test_bad_emitter_settings_are_refused_naming_the_value(make, message):
+    with pytest.raises(fx.ParameterError, match=message):
+        make()
+
+
+def test_a_disk_is_round_whatever_the_length_of_its_axis():
+    # the axis is a direction: a disk about (0, 3, 0) is the same disk as about (0, 1, 0)
+    one = Shape.disk((0, 0, 0), 1.0, (0, 1, 0)).sample(2, np.arange(2000))
+    three = Shape.disk((0, 0, 0), 1.0, (0, 3, 0)).sample(2, np.arange(2000))
+    np.testing.assert_allclose(one, three, atol=1e-12)
+    assert np.linalg.norm(three, axis=1).max() <= 1.0

@@ -1,4 +1,4 @@
-"""Presets render, and show their character on state."""
+"""Presets: each declares itself in one descriptor, renders, and shows its character on state."""
 
 import numpy as np
 import pytest
@@ -8,26 +8,40 @@ import fx
 import render
 
 
-def test_every_preset_renders_a_few_small_frames():
-    for name in effects.names():
-        scene = effects.build(name, seed=1)
-        renderer = render.Renderer(96, 64)
-        for _ in range(40):
-            scene.advance()
-        frame = renderer.render(scene)
-        for sim in scene.simulations:
-            assert np.all(np.isfinite(sim.state()["pos"]))
-        assert frame.max() > 60, name  # something bright is on screen
+@pytest.mark.parametrize("name", effects.names())
+def test_every_preset_declares_everything_the_suite_and_the_bench_read(name):
+    preset = effects.get(name)
+    assert preset.name == name and preset.summary and preset.frames >= 1
+    assert isinstance(preset.accuracy, fx.Accuracy), f"{name} declares no accuracy contract"
+    assert isinstance(preset.bench, fx.BenchSample), f"{name} declares no bench sample"
+    assert isinstance(preset.regression, fx.Regression), f"{name} declares no regression data"
+    assert max(preset.regression.frames) > preset.regression.resume_at > 0
+    effect = preset.build(preset.regression.overrides, seed=1)
+    assert tuple(effect.scene.pools()) == preset.pools  # the handles it declares are the ones it has
+    assert tuple(e.name for e in effect.scene.emitters) == preset.emitters
+    assert effect.scene.meta == {"preset": name, "parameters": effect.params.model_dump(mode="json"), "seed": 1}
+
+
+@pytest.mark.parametrize("name", effects.names())
+def test_every_preset_renders_a_few_small_frames(name):
+    effect = effects.build(name, seed=1)
+    renderer = render.Renderer(96, 64)
+    for _ in range(40):
+        effect.scene.advance()
+    frame = renderer.render(effect.scene, effect.view)
+    for sim in effect.scene.simulations:
+        assert np.all(np.isfinite(sim.state()["pos"]))
+    assert frame.max() > 60, name  # something bright is on screen
 
 
 @pytest.mark.parametrize("pattern", ["peony", "ring", "willow", "crossette"])
 def test_fireworks_bursts_spawn_the_pattern_count_per_rocket(pattern):
-    scene = effects.build("fireworks", {"burst.count": 120, "burst.patterns": [pattern], "launch.salvos": 2}, seed=2)
+    effect = effects.build("fireworks", {"burst.count": 120, "burst.patterns": [pattern], "launch.salvos": 2}, seed=2)
     for _ in range(110):
-        scene.advance()
-    rockets = scene.emitters[0].spawned
-    sparks, willows, stars = (e.spawned for e in scene.emitters[2:5])
-    assert rockets == 4 and scene.dropped == 0
+        effect.scene.advance()
+    rockets = effect.emitter("rockets").spawned
+    sparks, willows, stars = (effect.emitter(name).spawned for name in ("sparks", "willows", "stars"))
+    assert rockets == 4 and effect.scene.dropped == 0
     if pattern == "crossette":  # count // 24 = 5 stars per rocket, each splitting into 4 sparks
         assert (stars, sparks, willows) == (rockets * 5, rockets * 5 * 4, 0)
     else:
@@ -35,10 +49,10 @@ def test_fireworks_bursts_spawn_the_pattern_count_per_rocket(pattern):
 
 
 def test_fireworks_sparks_fade_over_their_life():
-    scene = effects.build("fireworks", {"burst.patterns": ["peony"], "spark.flicker": 0.0}, seed=3)
-    sparks = scene.emitters[2].pool
+    effect = effects.build("fireworks", {"burst.patterns": ["peony"], "spark.flicker": 0.0}, seed=3)
+    sparks = effect.pool("sparks")
     for _ in range(75):
-        scene.advance()
+        effect.scene.advance()
     state = sparks.state()
     young = state["age"] / state["life"] < 0.3
     old = state["age"] / state["life"] > 0.7
@@ -49,10 +63,10 @@ def test_fireworks_sparks_fade_over_their_life():
 
 def test_fireworks_are_deterministic_and_seeded():
     def final(seed):
-        scene = effects.build("fireworks", seed=seed)
+        effect = effects.build("fireworks", seed=seed)
         for _ in range(50):
-            scene.advance()
-        return scene.emitters[2].pool.state()["pos"]
+            effect.scene.advance()
+        return effect.pool("sparks").state()["pos"]
 
     first, again, other = final(4), final(4), final(5)
     assert len(first) > 100
@@ -79,24 +93,24 @@ def test_parameters_are_validated_with_clear_messages(tmp_path):
 
 @pytest.mark.parametrize("wind", [4.0, -3.0])
 def test_rain_leans_with_the_wind_and_splashes_on_the_ground(wind):
-    scene = effects.build("rain", {"wind.speed": wind, "wind.gust": 0.0, "drops.rate": 600.0}, seed=1)
+    effect = effects.build("rain", {"wind.speed": wind, "wind.gust": 0.0, "drops.rate": 600.0}, seed=1)
     for _ in range(48):  # drops fall 12 m at 9 m/s: the first land after 40 frames
-        scene.advance()
-    drops = scene.drops.state()
+        effect.scene.advance()
+    drops = effect.pool("drops").state()
     # at terminal velocity a drop moves with the wind sideways and at fall_speed down
     np.testing.assert_allclose(np.median(drops["vel"][:, 0]), wind, atol=0.05)
     np.testing.assert_allclose(np.median(drops["vel"][:, 1]), -9.0, atol=0.05)
     assert drops["pos"][:, 1].min() > -0.5  # landed drops were retired
-    splashes = scene.splashes.state()
+    splashes = effect.pool("splashes").state()
     assert len(splashes["id"]) > 50 and np.all(splashes["pos"][:, 1] < 1.0)
-    assert scene.dropped == 0
+    assert effect.scene.dropped == 0
 
 
 def test_dust_drifts_slowly_and_stays_in_its_volume():
-    scene = effects.build("dust", {"motes.count": 300}, seed=2)
+    effect = effects.build("dust", {"motes.count": 300}, seed=2)
     for _ in range(90):
-        scene.advance()
-    state = scene.motes.state()
+        effect.scene.advance()
+    state = effect.pool("motes").state()
     speed = np.linalg.norm(state["vel"], axis=1)
     assert np.median(speed) < 0.3 and speed.max() < 1.0  # slow air: RMS 0.12 m/s
     half = np.array([3.0, 2.0, 2.0]) + 0.6  # the 6 x 4 x 4 m volume, with a margin for 3 s of drift
@@ -106,33 +120,34 @@ def test_dust_drifts_slowly_and_stays_in_its_volume():
 
 
 def test_confetti_flakes_spin_in_flight_and_come_to_rest_on_the_ground():
-    scene = effects.build("confetti", {"cannon.count": 120, "cannon.shots": 1}, seed=3)
+    effect = effects.build("confetti", {"cannon.count": 120, "cannon.shots": 1}, seed=3)
     for _ in range(20):
-        scene.advance()
-    flying = scene.flakes.state()
+        effect.scene.advance()
+    flying = effect.pool("flakes").state()
     assert np.median(np.linalg.norm(flying["angvel"], axis=1)) > 3.0  # tumbling
     assert np.median(flying["pos"][:, 1]) > 0.5
     assert np.all(np.abs(np.linalg.norm(flying["orientation"], axis=1) - 1) < 1e-5)
     for _ in range(130):
-        scene.advance()
-    rest = scene.flakes.state()
+        effect.scene.advance()
+    rest = effect.pool("flakes").state()
     assert np.mean(rest["pos"][:, 1] < 0.02) > 0.95  # on the floor (within the penalty's give)
     assert np.median(np.linalg.norm(rest["vel"], axis=1)) < 0.01
     assert np.median(np.linalg.norm(rest["angvel"], axis=1)) < 0.1
 
 
 def test_hair_roots_follow_the_head_and_strain_stays_under_two_percent():
-    from effects.hair import _yaw, head_pose
+    from effects.hair import roots, scalp_directions
 
-    scene = effects.build("hair", {"strands.count": 40}, seed=1)
+    effect = effects.build("hair", {"strands.count": 40}, seed=1)
+    strands = effect.params.strands
+    rest = strands.length / (strands.nodes - 1)
     worst = 0.0
     for _ in range(45):
-        scene.advance()
-        pos = scene.hair.state()["pos"].reshape(40, scene.nodes, 3).astype(float)
-        strain = np.abs(np.linalg.norm(np.diff(pos, axis=1), axis=2) / scene.rest - 1)
+        effect.scene.advance()
+        pos = effect.pool("hair").state()["pos"].reshape(40, strands.nodes, 3).astype(float)
+        strain = np.abs(np.linalg.norm(np.diff(pos, axis=1), axis=2) / rest - 1)
         worst = max(worst, strain.max())
     assert worst < 0.02, worst
-    centre, yaw = head_pose(scene.head_params, scene.time)
-    expected_roots = centre + scene.head_params.radius * _yaw(scene.root_directions, yaw)
+    expected_roots = roots(effect.params, scalp_directions(effect.params, seed=1), effect.scene.time)
     np.testing.assert_allclose(pos[:, 0], expected_roots, atol=1e-4)
     assert np.ptp(pos[:, -1, 0]) > 0.05  # the tips hang and swing, not a rigid block

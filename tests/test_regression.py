@@ -2,7 +2,8 @@
 
 References live in tests/test_regression/; after an intended change of the physics or the look,
 `pytest tests/test_regression.py --force-regen` rewrites them all in one run (look at what changed
-first). The cases and their tolerances (and why they are what they are) are in regression_cases.py.
+first). The cases and their tolerances are each preset's own (PRESET.regression; regression_cases.py
+says why they are what they are).
 """
 
 import io
@@ -13,15 +14,16 @@ from PIL import Image
 
 import effects
 import render
-from regression_cases import CASES, SEED, tolerances
+import regression_cases
 
 GOLDEN_SIZE = (128, 96)
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("name", effects.names())
 def test_preset_snapshots_match_their_references(name, fx_regression, image_regression, ndarrays_regression):
-    params, frames = CASES[name]
-    scene = effects.build(name, params, seed=SEED)
+    frames = regression_cases.case(name).frames
+    effect = regression_cases.build(name)
+    scene = effect.scene
     pools = list(scene.pools())
     failures = []  # every reference is checked (and with --force-regen rewritten) before failing
 
@@ -34,8 +36,9 @@ def test_preset_snapshots_match_their_references(name, fx_regression, image_regr
     for frame in range(1, max(frames) + 1):
         scene.advance()
         if frame in frames:
-            check(fx_regression.check, scene, basename=f"{name}_frame{frame}", tolerances=tolerances(name, pools))
-    image = render.Renderer(*GOLDEN_SIZE).render(scene)
+            check(fx_regression.check, scene, basename=f"{name}_frame{frame}",
+                  tolerances=regression_cases.tolerances(name, pools))
+    image = render.Renderer(*GOLDEN_SIZE).render(scene, effect.view)
     buffer = io.BytesIO()
     Image.fromarray(image).save(buffer, format="PNG")
     # The PNG is for eyes: image_regression judges only the mean difference, weak on sparse frames (a

@@ -13,18 +13,19 @@ from render import writers
 from render.post import srgb_to_linear
 
 W = H = 128
-BLACK = render.Look(background=((0, 0, 0), (0, 0, 0)), tonemap="clamp", dither=False)
+BLACK = render.Look(tonemap="clamp", dither=False)
 CAMERA = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=90)  # f = H / 2 px, z = 5 at the origin
 
 
 def scene_of(pool, layers, camera=CAMERA, look=BLACK):
+    """(a scene that steps the pool, a view of the layers): what Renderer.render takes."""
     sim = fx.Simulation(pool, forces=[], dt=1 / 30)
-    return render.Scene([sim], layers, camera, look, fps=30)
+    return fx.Scene([sim], fps=30), render.View(layers, camera, look)
 
 
-def drawn_energy(scene, size=(W, H)):
+def drawn_energy(scene_and_view, size=(W, H)):
     renderer = render.Renderer(*size)
-    renderer.render(scene)
+    renderer.render(*scene_and_view)
     return renderer.raster.energy(), renderer
 
 
@@ -43,15 +44,15 @@ def test_interior_points_add_exactly_their_energy(size):
     rng = np.random.default_rng(0)
     p = pool(rng.uniform(-2, 2, (500, 3)) * [1, 1, 0.2])
     color = (0.5, 1.0, 0.25)
-    energy, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", color=color, energy=2.0, size=size)]),)
+    energy, _ = drawn_energy(scene_of(p, [render.Points(p, color=color, energy=2.0, radius=size)]),)
     expected = 500 * 2.0 * sum(color) * (H / 512) ** 2
     assert energy == pytest.approx(expected, rel=1e-5)
 
 
 def test_a_streak_and_a_point_of_the_same_energy_have_the_same_total():
     p = pool([[0.3, -0.2, 0]], vel=[[30.0, 12.0, 0]])  # a 2 m streak over half a frame at 30 fps
-    streak, renderer = drawn_energy(scene_of(p, [render.Layer(p, "streaks", energy=5.0, size=0.02)]))
-    point, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", energy=5.0, size=0.02)]))
+    streak, renderer = drawn_energy(scene_of(p, [render.Streaks(p, energy=5.0, radius=0.02)]))
+    point, _ = drawn_energy(scene_of(p, [render.Points(p, energy=5.0, radius=0.02)]))
     assert streak == pytest.approx(point, rel=1e-5)
     lit = renderer.raster.hdr.to_numpy().sum(axis=2) > 0
     assert lit.sum() > 10  # a 7 px streak, where the dot lights 4 pixels
@@ -60,9 +61,9 @@ def test_a_streak_and_a_point_of_the_same_energy_have_the_same_total():
 def test_falloff_dims_points_beyond_its_distance_by_the_inverse_square():
     # the camera is at z = 5 looking down -z: depths 3 (inside the falloff of 4 m) and 8 (beyond it)
     near, far = pool([[0.0, 0.0, 2.0]]), pool([[0.0, 0.0, -3.0]])
-    energies = [drawn_energy(scene_of(p, [render.Layer(p, "points", energy=1.0, size=0.01, falloff=4.0)]))[0]
+    energies = [drawn_energy(scene_of(p, [render.Points(p, energy=1.0, radius=0.01, falloff=4.0)]))[0]
                 for p in (near, far)]
-    unlit = drawn_energy(scene_of(far, [render.Layer(far, "points", energy=1.0, size=0.01)]))[0]
+    unlit = drawn_energy(scene_of(far, [render.Points(far, energy=1.0, radius=0.01)]))[0]
     assert energies[0] == pytest.approx(unlit, rel=1e-6)
     assert energies[1] == pytest.approx(unlit * (4.0 / 8.0) ** 2, rel=1e-5)
 
@@ -83,7 +84,8 @@ def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, 
     for threshold in (float("inf"), 0.0):  # never, always
         raster.MONO_PARTICLES_PER_PIXEL = threshold
         raster.clear(np.zeros(3, np.float32), np.zeros(3, np.float32), False, False)
-        raster.points(p, cam, color, 2.0, size, 0.5 / 30, False, False, kind == "streaks", nearest, 4.0)
+        raster.points(p, cam, color=color, energy=2.0, radius=size, shutter=0.5 / 30, streak=kind == "streaks",
+                      nearest=nearest, falloff=4.0)
         images[threshold] = raster.hdr.to_numpy()
     three, one = images[float("inf")], images[0.0]
     assert three.sum() > 1000
@@ -95,16 +97,16 @@ def test_the_one_channel_path_is_taken_from_an_eighth_of_a_particle_per_pixel():
     raster = render.Renderer(W, H).raster
     cam, white = CAMERA.packed(W, H), np.ones(3, np.float32)
     few, many = (pool(np.zeros((n, 3))) for n in (W * H // 8 - 1, W * H // 8))
-    raster.points(few, cam, white, 1.0, 0.01, 0.0, False, False, False, True, 0.0)
+    raster.points(few, cam, color=white, energy=1.0, radius=0.01, shutter=0.0, streak=False, nearest=True, falloff=0.0)
     assert raster.weight is None
-    raster.points(many, cam, white, 1.0, 0.01, 0.0, False, False, False, True, 0.0)
+    raster.points(many, cam, color=white, energy=1.0, radius=0.01, shutter=0.0, streak=False, nearest=True, falloff=0.0)
     assert raster.weight is not None
 
 def test_strands_add_radiance_times_length_times_width():
     nodes = 6
     pos = np.stack([np.linspace(-1.5, 1.2, nodes), 0.4 * np.sin(np.linspace(0, 3, nodes)), np.zeros(nodes)], axis=1)
     p = pool(np.concatenate([pos, pos + [0, -1.0, 0]]))
-    layer = render.Layer(p, "strands", energy=0.5, width=0.03, nodes=nodes, root=(1, 0.5, 0.2), tip=(0.2, 0.4, 1))
+    layer = render.Strands(p, nodes=nodes, width=0.03, root_color=(1, 0.5, 0.2), tip_color=(0.2, 0.4, 1), energy=0.5)
     energy, _ = drawn_energy(scene_of(p, [layer]))
     px, py, _, ppu, _ = CAMERA.project(p.state()["pos"], W, H)
     expected = 0.0
@@ -112,15 +114,15 @@ def test_strands_add_radiance_times_length_times_width():
         for k in range(nodes - 1):
             a, b = s * nodes + k, s * nodes + k + 1
             u = (k + 0.5) / (nodes - 1)
-            colour = (1 - u) * np.array(layer.root) + u * np.array(layer.tip)
+            color = (1 - u) * np.array(layer.root_color) + u * np.array(layer.tip_color)
             width = 0.03 * 0.5 * (ppu[a] + ppu[b])  # 0.384 px: drawn 1 px wide, dimmed by the ratio
-            expected += 0.5 * colour.sum() * width * math.hypot(px[b] - px[a], py[b] - py[a])
+            expected += 0.5 * color.sum() * width * math.hypot(px[b] - px[a], py[b] - py[a])
     assert energy == pytest.approx(expected, rel=1e-5)
 
 
 def test_points_behind_the_camera_are_culled():
     p = pool([[0, 0, 6.0], [0, 0, 4.96]])  # behind the eye, and in front of it but nearer than `near`
-    energy, _ = drawn_energy(scene_of(p, [render.Layer(p, "points", size=0.01)]))
+    energy, _ = drawn_energy(scene_of(p, [render.Points(p, radius=0.01)]))
     assert energy == 0.0
 
 
@@ -147,7 +149,7 @@ def test_orthographic_projection_of_known_points():
 
 def test_the_kernels_put_a_point_where_the_camera_projects_it():
     p = pool([[1.0, 0.5, 0.0]])
-    _, renderer = drawn_energy(scene_of(p, [render.Layer(p, "points", energy=10.0, size=0.001)]))
+    _, renderer = drawn_energy(scene_of(p, [render.Points(p, energy=10.0, radius=0.001)]))
     hdr = renderer.raster.hdr.to_numpy().sum(axis=2)  # indexed [i, j], j up
     i, j = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5, indexing="ij")
     centroid = (hdr * i).sum() / hdr.sum(), (hdr * j).sum() / hdr.sum()
@@ -172,12 +174,12 @@ def quad_scene(order):
     items = [items[k] for k in order]
     p = fx.Particles(capacity=2, columns=["orientation", "color"])
     p.add(pos=[pos for pos, _ in items], color=[c for _, c in items])
-    layer = render.Layer(p, "quads", half_size=(0.6, 0.4), light=(0, 0, 1), ambient=0.2)
+    layer = render.Quads(p, extent=(1.2, 0.8), light=(0, 0, 1), ambient=0.2)
     return scene_of(p, [layer])
 
 
 def test_the_nearer_quad_wins_whatever_the_order_and_runs_are_bit_identical():
-    frames = [render.Renderer(W, H).render(quad_scene(order)) for order in ((0, 1), (1, 0), (0, 1))]
+    frames = [render.Renderer(W, H).render(*quad_scene(order)) for order in ((0, 1), (1, 0), (0, 1))]
     np.testing.assert_array_equal(frames[0], frames[1])
     np.testing.assert_array_equal(frames[0], frames[2])
     centre = frames[0][H // 2, W // 2]
@@ -191,8 +193,8 @@ def test_quads_shade_by_their_normal_two_sided():
     tilt = math.radians(60)
     p.add(pos=[[-1, 0, 0], [1, 0, 0]], color=(1, 1, 1),
           orientation=[[1, 0, 0, 0], [math.cos(tilt / 2), math.sin(tilt / 2), 0, 0]])
-    frame = render.Renderer(W, H).render(scene_of(p, [render.Layer(p, "quads", half_size=(0.4, 0.4),
-                                                                   light=(0, 0, 1), ambient=0.0)]))
+    frame = render.Renderer(W, H).render(*scene_of(p, [render.Quads(p, extent=(0.8, 0.8), light=(0, 0, 1),
+                                                                    ambient=0.0)]))
     face_on, tilted = frame[H // 2, W // 2 - 13, 0], frame[H // 2, W // 2 + 13, 0]
     # |n . l| = 1 and cos 60 = 0.5, encoded as sRGB
     assert face_on == 255 and tilted == round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))
@@ -240,18 +242,50 @@ def frames_of(count, w=16, h=8):
     return np.stack([np.full((h, w, 3), 20 * k, np.uint8) for k in range(count)])
 
 
-@pytest.mark.parametrize("fps, delay", [(25, 40), (30, 30), (50, 20), (60, 20), (10, 100)])
-def test_gif_round_trip(tmp_path, fps, delay):
-    path = tmp_path / "a.gif"
-    writers.write(path, frames_of(5), fps)
+def gif_delays(path):
     with Image.open(path) as gif:
-        assert gif.n_frames == 5 and gif.size == (16, 8) and gif.info["loop"] == 0
         delays = []
         for k in range(gif.n_frames):
             gif.seek(k)
             delays.append(gif.info["duration"])
-    assert delays == [delay] * 5
-    np.testing.assert_array_equal(iio.imread(path, index=None)[3, ..., :3], frames_of(5)[3])
+        return gif, delays
+
+
+@pytest.mark.parametrize("fps", [24, 25, 30, 50, 10, 12.5])
+def test_a_gif_keeps_time_at_any_frame_rate(tmp_path, fps):
+    # GIF delays are whole 1/100 s: they alternate (30, 40, 30 ms at 30 fps) so that every frame
+    # starts within 5 ms of k / fps and the whole lasts count / fps
+    count = 60
+    frames = np.stack([np.full((8, 16, 3), 4 * k, np.uint8) for k in range(count)])
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, fps)
+    gif, delays = gif_delays(path)
+    assert gif.size == (16, 8) and gif.info["loop"] == 0 and len(delays) == count
+    starts = np.concatenate([[0], np.cumsum(delays)])
+    assert np.max(np.abs(starts - 1000 * np.arange(count + 1) / fps)) <= 5.0
+    assert min(delays) >= 20
+    np.testing.assert_array_equal(iio.imread(path, index=None)[3, ..., :3], frames[3])
+
+
+def test_a_thirty_fps_gif_of_120_frames_lasts_four_seconds(tmp_path):
+    path = tmp_path / "a.gif"
+    writers.write(path, np.stack([np.full((8, 16, 3), k, np.uint8) for k in range(120)]), 30)
+    assert sum(gif_delays(path)[1]) == 4000  # it was 120 x 30 ms = 3.6 s, 10 % fast
+
+
+def test_above_fifty_fps_a_gif_leaves_frames_out_but_keeps_time(tmp_path):
+    path = tmp_path / "a.gif"
+    writers.write(path, np.stack([np.full((8, 16, 3), 2 * k, np.uint8) for k in range(120)]), 60)
+    _, delays = gif_delays(path)
+    assert sum(delays) == 2000 and min(delays) >= 20 and len(delays) < 120  # browsers slow delays under 20 ms
+
+
+def test_identical_neighbouring_gif_frames_merge_and_keep_their_summed_time(tmp_path):
+    frames = np.stack([np.full((8, 16, 3), 100 * (k // 3), np.uint8) for k in range(9)])  # 3 runs of 3
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    _, delays = gif_delays(path)
+    assert len(delays) == 3 and sum(delays) == 300
 
 
 def test_png_sequence_and_single_png(tmp_path):
@@ -316,19 +350,25 @@ def golden_scene():
                color=rng.uniform(0.2, 1, (6, 3)))
     dust = pool(rng.uniform(-1, 1, (60, 3)) * [1.5, 0.5, 0.5] + [0, -1.2, 0])
     layers = [
-        render.Layer(sparks, "streaks", color=(1.0, 0.6, 0.25), energy=0.6, size=0.01),
-        render.Layer(hair, "strands", energy=0.8, width=0.02, nodes=hair_nodes, root=(0.4, 0.25, 0.1), tip=(1, 0.8, 0.5)),
-        render.Layer(flakes, "quads", half_size=(0.15, 0.1), energy=0.9),
-        render.Layer(dust, "translucent", color=(0.6, 0.7, 0.9), alpha=0.4, size=0.06),
+        render.Streaks(sparks, color=(1.0, 0.6, 0.25), energy=0.6, radius=0.01),
+        render.Strands(hair, nodes=hair_nodes, width=0.02, root_color=(0.4, 0.25, 0.1), tip_color=(1, 0.8, 0.5),
+                       energy=0.8),
+        render.Quads(flakes, extent=(0.3, 0.2), brightness=0.9),
+        render.Sprites(dust, color=(0.6, 0.7, 0.9), alpha=0.4, radius=0.06),
     ]
-    look = render.Look(background=((0.02, 0.02, 0.05), (0.0, 0.0, 0.01)), bloom=0.5, bloom_threshold=0.5)
+    look = render.Look(background_top=(0.0, 0.0, 0.01), background_bottom=(0.02, 0.02, 0.05), bloom=0.5,
+                       bloom_threshold=0.5)
     return scene_of(sparks, layers, look=look)
 
 
-def test_golden_frame(image_regression):
-    frame = render.Renderer(W, H).render(golden_scene())
-    # float atomics sum in thread order: allow a little difference (pytest --force-regen rewrites it)
+def test_golden_frame(image_regression, ndarrays_regression):
+    frame = render.Renderer(W, H).render(*golden_scene())
+    # the PNG is for eyes (image_regression judges only the mean difference); every pixel must match
+    # within 3 of 255 levels: float atomics sum in thread order, so the last bits may differ, never
+    # more (pytest --force-regen rewrites both)
     image_regression.check(_png_bytes(frame), diff_threshold=0.5)
+    ndarrays_regression.check({"rgb": frame.astype(np.int16)}, basename="test_golden_frame_rgb",
+                              default_tolerance={"atol": 3, "rtol": 0})
 
 
 def _png_bytes(frame):

@@ -9,24 +9,22 @@ import pytest
 import effects
 import fx
 from fx.errors import OutputError, ParameterError
-from regression_cases import CASES, SEED
-
-RESUME_AT = {"fireworks": 44, "confetti": 15, "rain": 38, "dust": 20, "hair": 12}  # before bursts, landings, ...
+import regression_cases
 
 
-@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("name", effects.names())
 def test_resuming_a_saved_snapshot_continues_bit_identical(name, tmp_path):
-    params, frames = CASES[name]
-    straight = effects.build(name, params, seed=SEED)
-    for _ in range(RESUME_AT[name]):
+    case = regression_cases.case(name)  # resume_at: before bursts, landings, ...
+    straight = regression_cases.build(name).scene
+    for _ in range(case.resume_at):
         straight.advance()
     path = fx.save(straight.snapshot(), tmp_path / "mid.npz")
-    for _ in range(RESUME_AT[name], max(frames)):
+    for _ in range(case.resume_at, max(case.frames)):
         straight.advance()
 
-    resumed = effects.build(name, params, seed=SEED)
+    resumed = regression_cases.build(name).scene
     resumed.restore(fx.load(path))
-    for _ in range(RESUME_AT[name], max(frames)):
+    for _ in range(case.resume_at, max(case.frames)):
         resumed.advance()
     report = fx.compare(resumed.snapshot(), straight.snapshot())
     report.assert_equal()
@@ -35,7 +33,7 @@ def test_resuming_a_saved_snapshot_continues_bit_identical(name, tmp_path):
 
 
 def test_a_snapshot_records_what_made_it(tmp_path):
-    scene = effects.build("rain", {"drops.rate": 200.0}, seed=4)
+    scene = effects.build("rain", {"drops.rate": 200.0}, seed=4).scene
     for _ in range(3):
         scene.advance()
     meta = fx.load(fx.save(scene.snapshot(), tmp_path / "r.npz")).meta
@@ -65,16 +63,16 @@ def test_a_simulation_snapshot_round_trips_through_a_file_exactly(tmp_path):
 
 
 def test_restoring_into_a_scene_it_does_not_fit_says_what_differs():
-    rain = effects.build("rain", {"drops.rate": 200.0}, seed=1).snapshot()
-    fireworks = effects.build("fireworks", {"burst.count": 60}, seed=1)
+    rain = effects.build("rain", {"drops.rate": 200.0}, seed=1).scene.snapshot()
+    fireworks = effects.build("fireworks", {"burst.count": 60}, seed=1).scene
     with pytest.raises(ParameterError, match=r"it is of preset 'rain', this scene is 'fireworks'"):
         fireworks.restore(rain)
-    small = effects.build("fireworks", {"burst.count": 60}, seed=1).snapshot()
-    bigger = effects.build("fireworks", {"burst.count": 80}, seed=1)
+    small = effects.build("fireworks", {"burst.count": 60}, seed=1).scene.snapshot()
+    bigger = effects.build("fireworks", {"burst.count": 80}, seed=1).scene
     with pytest.raises(ParameterError, match=r"pool 'sparks' has capacity 784 there, 1024 here.*burst\.count=60 there, 80 here"):
         bigger.restore(small)
     with pytest.raises(ParameterError, match=r"it steps dt=0.0333333 s \(fps 30\), this one dt=0.0166667 s \(fps 60\)"):
-        effects.build("rain", {"drops.rate": 200.0}, seed=1, fps=60).restore(rain)
+        effects.build("rain", {"drops.rate": 200.0}, seed=1, fps=60).scene.restore(rain)
     plain = fx.Simulation(fx.Particles(8), dt=0.1).snapshot()
     coloured = fx.Simulation(fx.Particles(8, columns=["color"]), dt=0.1)
     with pytest.raises(ParameterError, match=r"columns \[\] there, \['color'\] here"):

@@ -10,7 +10,7 @@ cell), validate each variant against the preset's parameter model, look each up 
 (cache.py), run the rest as independent jobs on Dask distributed or in this process (engine.py,
 jobs.py), store what came back, and write the sheet PNG (and, with animate, the sheet GIF) through
 render/writers.py, atomically. Each cell is the variant's frame `frame` (default: the last of
-`frames`), exactly as `render.still(scene, frame=frame)` gives it.
+`frames`), exactly as `render.still(scene, view, frame=frame)` gives it.
 """
 
 import dataclasses
@@ -21,6 +21,7 @@ from pathlib import Path
 
 from fx import validate
 from fx.errors import ParameterError
+from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.sweep import cache as caching
 from fx.sweep import engine, grid
 from fx.sweep.jobs import Job
@@ -70,23 +71,25 @@ def _title(preset: str, axes, frame: int, frames: int, size, animate: bool) -> s
     return "  ".join([preset, *fixed, f"{shown}, {size[0]}x{size[1]}"])
 
 
-def _jobs(preset, variants, toml, mode, length, size, fps, animate):
+def _jobs(plan: "_Plan", variants, mode: str, length: int):
     """Validate each variant against the preset's model: its cache key (None where the model rejects
     it), the failures so far by variant index, and one job per distinct key with the key's inputs."""
-    import effects
     from fx import params
 
     keys, failures, jobs = [], {}, {}
+    preset = plan.preset
     for variant in variants:
         try:
-            parameters = effects.parameters(preset, toml=toml, sets=variant.sets)
+            parameters = preset.parameters(toml=plan.toml, sets=variant.sets)
         except ParameterError as error:  # a value the model rejects fails only its cell
             keys.append(None)
             failures[variant.index] = str(error)
             continue
-        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, size, fps)
+        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, plan.size,
+                                  plan.fps)
         keys.append(key)
-        jobs.setdefault(key, (Job(key, preset, variant.sets, variant.seed, fps, size, length, animate, toml), inputs))
+        job = Job(key, plan.spec, variant.sets, variant.seed, plan.fps, plan.size, length, plan.animate, plan.toml)
+        jobs.setdefault(key, (job, inputs))
     if len(failures) == len(variants):
         first = failures[0]
         raise ParameterError(first if len(variants) == 1 else f"every variant was rejected; the first: {first}")
@@ -120,68 +123,107 @@ def _cache_folder(folder):
     return folder
 
 
-def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
-        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
-    """Run a sweep and write its sheet; see the module docstring. seeds: "0-3"-style text or ints.
-    cache_dir: a folder, None for no cache, or "auto" for .sweep-cache beside the sheet.
-    note(str): where notes go (default: a line on stderr)."""
-    import effects
-    from render import sheet, writers
+@dataclasses.dataclass(frozen=True)
+class _Plan:
+    """A sweep's inputs, checked (parameters): the preset and how to find it again on a worker
+    (spec: its name, or its effect file's absolute path), frames, the frame shown, fps, cell size,
+    seeds, base TOML tree, whether to animate, the sheet's path and the animation's."""
 
-    started = time.perf_counter()
-    say = note or (lambda line: print(f"fx: note: {line}", file=sys.stderr))
-    model = effects.model(preset)  # unknown preset: one line before anything else
-    frames = effects.default_frames(preset) if frames is None else frames
-    frames = validate.integer("--frames", frames, low=1, high=100_000)
+    preset: object
+    spec: str
+    frames: int
+    frame: int
+    fps: float
+    size: tuple
+    seeds: tuple
+    toml: dict | None
+    animate: bool
+    out: Path
+    animation: Path | None
+
+
+def _plan(preset, frames, frame, animate, size, fps, seeds, toml, out) -> _Plan:
+    """Every input checked before any work (ParameterError or OutputError, one line each)."""
+    import effects
+    from render import writers
+
+    found = effects.get(preset)  # unknown preset or a broken effect file: one line before anything else
+    spec = str(Path(preset).resolve()) if effects.is_file(preset) else preset
+    frames = validate.integer("--frames", found.frames if frames is None else frames, low=1, high=MAX_FRAMES)
     frame = frames if frame is None else frame
     if isinstance(frame, bool) or not isinstance(frame, int) or not 1 <= frame <= frames:
         raise ParameterError(f"--frame {frame!r} is out of range; use 1 to --frames ({frames})")
-    fps = validate.scalar("--fps", fps, low=1.0, high=240.0)
+    fps = validate.scalar("--fps", fps, low=1.0, high=MAX_FPS)
     size = tuple(validate.integer("--size", side, low=16, high=4096) for side in size)
-    if isinstance(seeds, int):
-        seeds = (seeds,)
+    seeds = (seeds,) if isinstance(seeds, int) else seeds
     seeds = grid.parse_seeds(seeds) if isinstance(seeds, str) else tuple(validate.seed("--seeds", s) for s in seeds)
     if not seeds:
         raise ParameterError("--seeds is empty; give at least one seed, e.g. 0 or 0-3")
     defaulted = out is None
-    out = Path("out") / f"{preset}-sweep.png" if defaulted else Path(out)
+    out = Path("out") / f"{found.name}-sweep.png" if defaulted else Path(out)
     if out.suffix.lower() != ".png":
         raise ParameterError(f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is "
                              f"written beside it)")
-    if defaulted:
-        out.parent.mkdir(exist_ok=True)
-    writers.check_output(out)
-    engine.check(workers, cluster)
-    animation = out.with_suffix(".gif") if animate else None
-    axes, variants = grid.product(model, sets, seeds)
-    names = grid.short_names([axis.key for axis in axes if axis.varied])
-    labels = [grid.label(variant, names, len(seeds) > 1) for variant in variants]
-    title = _title(preset, axes, frame, frames, size, animate)
-    lengths = [len(seeds)] + [len(axis.values) for axis in reversed(axes)]
-    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), lengths), size, labels, title)
-    if animate:
-        _check_memory(layout, len(variants), frames)
-    mode, length = ("animation", frames) if animate else ("still", frame)
-    keys, failures, jobs = _jobs(preset, variants, toml, mode, length, size, fps, animate)
-    store = caching.Cache(_cache_folder(out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir))
+    writers.check_output(out, create_folder=defaulted)
+    return _Plan(found, spec, frames, frame, fps, size, seeds, toml, animate, out,
+                 out.with_suffix(".gif") if animate else None)
 
+
+def run(preset: str, sets=(), *, seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
+        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
+    """Run a sweep and write its sheet; see the module docstring. preset: a name or an effect
+    file's path. seeds: "0-3"-style text or ints. cache_dir: a folder, None for no cache, or
+    "auto" for .sweep-cache beside the sheet. note(str): where notes go (default: a line on stderr)."""
+    from render import sheet
+
+    started = time.perf_counter()
+    say = note or (lambda line: print(f"fx: note: {line}", file=sys.stderr))
+    plan = _plan(preset, frames, frame, animate, size, fps, seeds, toml, out)
+    engine.check(workers, cluster)
+    axes, variants = grid.product(plan.preset.params, sets, plan.seeds)
+    names = grid.short_names([axis.key for axis in axes if axis.varied])
+    labels = [grid.label(variant, names, len(plan.seeds) > 1) for variant in variants]
+    title = _title(plan.preset.name, axes, plan.frame, plan.frames, plan.size, animate)
+    lengths = [len(plan.seeds)] + [len(axis.values) for axis in reversed(axes)]
+    layout = sheet.Layout.fit(len(variants), sheet.columns_for(len(variants), lengths), plan.size, labels, title)
+    if animate:
+        _check_memory(layout, len(variants), plan.frames)
+    mode, length = ("animation", plan.frames) if animate else ("still", plan.frame)
+    keys, failures, jobs = _jobs(plan, variants, mode, length)
+    store = caching.Cache(_cache_folder(plan.out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir))
+    frames_by_key, cached = _cached(store, jobs, animate)
+    todo = [job for key, (job, _) in jobs.items() if key not in frames_by_key]
+    how = engine.plan(len(todo), workers, cluster)
+    if how.note:
+        say(how.note)
+    shown = (plan.frame - 1) if animate else 0
+    rendered, errors, where, job_seconds = _render(how, todo, jobs, store, frames_by_key, shown, animate)
+    failures.update({variant.index: errors[key] for variant, key in zip(variants, keys) if key in errors})
+    good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k in frames_by_key}
+    _write_sheets(plan, layout, sheet.base(layout, labels, title, failures), good, shown)
+    return Report(plan.out, plan.animation, variants, labels, keys, rendered, cached, dict(sorted(failures.items())),
+                  how.describe(), where, layout, time.perf_counter() - started, job_seconds)
+
+
+def _cached(store, jobs: dict, animate: bool):
+    """The cells the cache already holds: {key: frames}, and their keys in order."""
     frames_by_key, cached = {}, []
     for key in jobs:
         hit = store.get(key, animate)
         if hit is not None:
             frames_by_key[key] = hit
             cached.append(key)
-    todo = [job for key, (job, _) in jobs.items() if key not in frames_by_key]
-    how = engine.plan(len(todo), workers, cluster)
-    if how.note:
-        say(how.note)
+    return frames_by_key, cached
 
-    errors, rendered, where, job_seconds = {}, [], {}, [0.0]
+
+def _render(how, todo, jobs: dict, store, frames_by_key: dict, shown: int, animate: bool):
+    """Run the jobs, keeping and caching each result as it comes: (rendered keys, {key: error},
+    {key: where it ran}, the jobs' summed seconds)."""
+    errors, rendered, where, seconds = {}, [], {}, [0.0]
     bar = _progress(len(todo)) if todo else None
-    shown = (frame - 1) if animate else 0
 
-    def on_result(result):  # as each job finishes: keep it, cache it
-        job_seconds[0] += result.seconds
+    def on_result(result):
+        seconds[0] += result.seconds
         where[result.key] = result.where
         if result.error is None:
             frames_by_key[result.key] = result.frames
@@ -199,26 +241,26 @@ def run(preset: str, sets=(), seeds="0", frames=None, frame=None, animate=False,
     finally:
         if bar is not None:
             bar.stop()
-    for variant, key in zip(variants, keys):
-        if key in errors:
-            failures[variant.index] = errors[key]
+    return rendered, errors, where, seconds[0]
 
-    background = sheet.base(layout, labels, title, failures)
-    good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k in frames_by_key}
-    writers.write(out, sheet.compose(background, layout, {i: f[shown] for i, f in good.items()})[None], fps)
-    if animation is not None:
-        import numpy as np
 
+def _write_sheets(plan: _Plan, layout, background, good: dict, shown: int) -> None:
+    """The sheet PNG (the folder made now if it was the default), and the animated sheet with --gif."""
+    import numpy as np
+
+    from render import sheet, writers
+
+    plan.out.parent.mkdir(exist_ok=True)
+    writers.write(plan.out, sheet.compose(background, layout, {i: f[shown] for i, f in good.items()})[None], plan.fps)
+    if plan.animation is not None:
         movie = np.stack([sheet.compose(background, layout, {i: f[k] for i, f in good.items()})
-                          for k in range(frames)])
-        writers.write(animation, movie, fps)
-    return Report(out, animation, variants, labels, keys, rendered, cached, dict(sorted(failures.items())),
-                  how.describe(), where, layout, time.perf_counter() - started, job_seconds[0])
+                          for k in range(plan.frames)])
+        writers.write(plan.animation, movie, plan.fps)
 
 
 def add_arguments(parser, size_type) -> None:
     """The `fx sweep` options (size_type: the CLI's WIDTHxHEIGHT parser)."""
-    parser.add_argument("preset")
+    parser.add_argument("preset", help="a preset (fx list) or the path of your own effect file (.py)")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUES",
                         help="values to sweep (repeatable): a list a,b,c, a range lo:hi:n (n values, ends "
                              "included) or one value, e.g. --set burst.count=100,200,400 --set spark.drag=0.5:2:4")
@@ -250,8 +292,9 @@ def main(args) -> int:
     if args.no_cache and args.cache:
         raise ParameterError("--cache and --no-cache are both given; choose one")
     toml = params.load_toml(args.params) if args.params else None
-    report = run(args.preset, args.sets, args.seeds, args.frames, args.frame, args.gif, args.size, args.fps, toml,
-                 args.out, None if args.no_cache else (args.cache or AUTO), args.workers, args.cluster)
+    report = run(args.preset, args.sets, seeds=args.seeds, frames=args.frames, frame=args.frame, animate=args.gif,
+                 size=args.size, fps=args.fps, toml=toml, out=args.out,
+                 cache_dir=None if args.no_cache else (args.cache or AUTO), workers=args.workers, cluster=args.cluster)
     width, height = args.size
     layout = f"{len(report.variants)} variant{'s' if len(report.variants) != 1 else ''}, cells of {width}x{height}"
     extra = f" and {report.animation}" if report.animation else ""

@@ -2,8 +2,9 @@
 
 key = sha256 of canonical JSON {preset, every validated parameter (flat, dotted names), seed, what
 was rendered ("still" at frame K, or "animation" of N frames), size, fps, fx version + a digest of
-the fx/effects/render sources}. The source digest means an edited checkout never serves images made
-by older code, even when the version number has not moved.
+the fx/effects/render sources, and for your own effect its file's path and a digest of its source}.
+The digests mean an edited checkout or effect file never serves images made by older code, even
+when the version number has not moved.
 
 An entry is `<key>.png` (the cell shown on the PNG sheet), `<key>.npz` (every frame, lossless, for
 animations; a GIF would quantise the colours before the sheet is assembled) and `<key>.json`
@@ -38,11 +39,20 @@ def code_version() -> str:
     return f"{fx.__version__}+{digest.hexdigest()[:12]}"
 
 
-def key(preset: str, parameters: dict, seed: int, mode: str, frames: int, size, fps: float) -> tuple[str, dict]:
-    """The cache key of a variant and the inputs it hashes (mode "still": frames is the frame shown;
-    mode "animation": frames is the animation's length)."""
-    inputs = {"preset": preset, "parameters": parameters, "seed": seed, "mode": mode, "frames": frames,
-              "size": list(size), "fps": fps, "version": code_version()}
+def effect_version(preset) -> str:
+    """What decides a preset's code: fx's own sources, plus its effect file's for one of your own."""
+    if preset.source is None:
+        return code_version()
+    return f"{code_version()}+{hashlib.sha256(Path(preset.source).read_bytes()).hexdigest()[:12]}"
+
+
+def key(preset, parameters: dict, seed: int, mode: str, frames: int, size, fps: float) -> tuple[str, dict]:
+    """The cache key of a variant of a Preset and the inputs it hashes (mode "still": frames is the
+    frame shown; mode "animation": frames is the animation's length)."""
+    inputs = {"preset": preset.name, "parameters": parameters, "seed": seed, "mode": mode, "frames": frames,
+              "size": list(size), "fps": fps, "version": effect_version(preset)}
+    if preset.source is not None:
+        inputs["source"] = preset.source
     text = json.dumps(inputs, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:32], inputs
 

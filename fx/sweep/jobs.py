@@ -38,7 +38,7 @@ _RENDERERS: dict = {}  # (width, height) -> render.Renderer, kept for the proces
 class Job:
     """What to render (parameters of one job).
 
-    key: the cache key. sets: the variant's `--set` strings, applied over `toml` (a TOML tree or None).
+    key: the cache key. preset: a preset name, or an effect file's absolute path. sets: the variant's `--set` strings, applied over `toml` (a TOML tree or None).
     animated: render every one of `frames` frames; else only the state after `frames` frames.
     threads: Taichi CPU threads for the worker's runtime (None: fx.runtime.default_threads()), used on its first job.
     """
@@ -83,8 +83,9 @@ def frames_of(job: Job) -> np.ndarray:
     import render
 
     _runtime(job.threads)
-    parameters = effects.parameters(job.preset, toml=job.toml, sets=job.sets)
-    scene = effects.module(job.preset).build(parameters, seed=job.seed, fps=job.fps)
+    preset = effects.get(job.preset)
+    effect = preset.build_from(preset.parameters(toml=job.toml, sets=job.sets), seed=job.seed, fps=job.fps)
+    scene, view = effect.scene, effect.view
     renderer = _RENDERERS.get(job.size)
     if renderer is None:
         renderer = _RENDERERS[job.size] = render.Renderer(*job.size)
@@ -92,9 +93,9 @@ def frames_of(job: Job) -> np.ndarray:
     for k in range(job.frames):
         scene.advance()
         if job.animated:
-            out[k] = renderer.render(scene)
+            out[k] = renderer.render(scene, view)
     if not job.animated:
-        out[0] = renderer.render(scene)
+        out[0] = renderer.render(scene, view)
     return out
 
 

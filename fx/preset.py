@@ -1,0 +1,170 @@
+"""Preset: everything an effect declares about itself, in one object; Effect: one built instance.
+
+A preset module (fx's own in effects/, or your own file) defines
+
+    PRESET = fx.Preset(name=..., summary=..., params=MyParams, scene=build_scene, view=build_view, ...)
+
+and every command, test and benchmark reads it: the CLI builds and renders it, `fx show` prints
+its parameter model, the test suite checks it against its regression data, `fx bench` checks its
+accuracy contract. build_scene(params, seed, fps, integrator) -> fx.Scene simulates; build_view(
+params, scene) -> render.View draws it, and is called only when something draws (simulating a
+preset never loads the renderer).
+"""
+
+import dataclasses
+from typing import Callable
+
+from fx import params as parameter_trees
+from fx import validate
+from fx.errors import ParameterError
+from fx.integrators import INTEGRATORS, Integrator
+from fx.simulation import Simulation
+
+
+@dataclasses.dataclass(frozen=True)
+class Accuracy:
+    """A preset's accuracy contract (parameters): tolerance_m, the largest position error in m it
+    accepts for any particle at a frame time (about a quarter of a pixel at its camera); integrator
+    and substeps (a count, or "auto"), the cheapest choice that meets it at 30 fps, which `fx bench`
+    searches for and the test suite checks. A count is a floor: automatic substeps still rise to
+    the stability bound when the parameters make the scene stiffer."""
+
+    tolerance_m: float
+    integrator: str = "symplectic_euler"
+    substeps: int | str = "auto"
+
+    def __post_init__(self):
+        validate.scalar("tolerance_m", self.tolerance_m, low=0.0, low_open=True)
+        validate.choice("integrator", self.integrator, tuple(INTEGRATORS))
+        if self.substeps != "auto":
+            validate.integer("substeps", self.substeps, low=1)
+
+    def simulation(self, particles, forces, dt: float, integrator: Integrator | None = None, **options) -> Simulation:
+        """A Simulation of the preset's choice, or with a fresh copy of the caller's integrator (then
+        with automatic substeps and no floor)."""
+        if integrator is None:
+            floor = 1 if self.substeps == "auto" else self.substeps
+            chosen = INTEGRATORS[self.integrator]()
+        else:
+            floor, chosen = 1, _fresh(integrator)
+        return Simulation(particles, forces=forces, dt=dt, integrator=chosen, substeps="auto", min_substeps=floor,
+                          **options)
+
+
+def _fresh(integrator):
+    """A new integrator of the same kind and settings (multi-stage ones hold per-simulation buffers)."""
+    if not isinstance(integrator, Integrator):
+        raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.RK4(), ...")
+    return type(integrator)(**({"iterations": integrator.iterations} if hasattr(integrator, "iterations") else {}))
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchSample:
+    """What `fx bench`'s accuracy search runs of a preset (parameters): overrides, small counts
+    (per-particle accuracy does not depend on how many particles there are); warm_frames, frames
+    run before the compared stretch; horizon, frames compared; reference_factor, the reference's
+    substeps as a multiple of RK4's automatic count."""
+
+    overrides: dict = dataclasses.field(default_factory=dict)
+    warm_frames: int = 30
+    horizon: int = 30
+    reference_factor: int = 8
+
+
+@dataclasses.dataclass(frozen=True)
+class Regression:
+    """A preset's regression data (parameters): overrides and seed of a small variant, the frames
+    its snapshots are checked at, the tolerances in m and m/s (about 10x the spread one float32
+    ulp causes by then), resume_at, a frame to resume a saved snapshot from; fps_pos_atol, m, how
+    closely 30 and 60 fps agree at 2 s, or None with fps_exempt saying why it cannot."""
+
+    overrides: dict
+    frames: tuple
+    pos_atol: float
+    vel_atol: float
+    resume_at: int
+    fps_pos_atol: float | None
+    fps_exempt: str = ""
+    seed: int = 1
+
+    def __post_init__(self):
+        if self.fps_pos_atol is None and not self.fps_exempt:
+            raise ParameterError("Regression(fps_pos_atol=None) needs fps_exempt: why the frame rates part")
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """An effect, declared in one place (parameters; see the module docstring).
+
+    name: identifier. summary: one line. params: its fx.params.Params model. scene: the simulation
+    builder. view: the drawing builder. frames: default frame count. accuracy, bench, regression:
+    see Accuracy, BenchSample, Regression (fx's own presets declare all three). pools, emitters:
+    the names of the pools and emitters its scene has, the handles tests and users reach for.
+    """
+
+    name: str
+    summary: str
+    params: type
+    scene: Callable
+    view: Callable
+    frames: int = 90
+    accuracy: Accuracy | None = None
+    bench: BenchSample | None = None
+    regression: Regression | None = None
+    pools: tuple = ()
+    emitters: tuple = ()
+    source: str | None = None  # the file it was loaded from, when it is not one of fx's own
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise ParameterError(f"name={self.name!r} is not allowed; use an identifier such as 'smoke'")
+        if not (isinstance(self.params, type) and issubclass(self.params, parameter_trees.Params)):
+            raise ParameterError(f"params={self.params!r} is not allowed; use a subclass of fx.params.Params")
+        for name in ("scene", "view"):
+            if not callable(getattr(self, name)):
+                raise ParameterError(f"{name}={getattr(self, name)!r} is not allowed; give a function")
+        validate.integer("frames", self.frames, low=1, high=100_000)
+
+    def parameters(self, overrides=None, toml=None, sets=()):
+        """The validated parameters: defaults <- TOML tree <- overrides <- --set strings."""
+        return parameter_trees.build(self.params, overrides, toml, sets)
+
+    def build(self, overrides=None, seed: int = 0, fps: float = 30.0, toml=None, sets=(), integrator=None) -> "Effect":
+        """A new Effect of this preset (integrator: replace the preset's choice)."""
+        return self.build_from(self.parameters(overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
+
+    def build_from(self, params, seed: int = 0, fps: float = 30.0, integrator=None) -> "Effect":
+        """A new Effect from validated parameters; its scene records what built it (for snapshots)."""
+        seed = validate.seed("seed", seed)
+        scene = self.scene(params, seed=seed, fps=fps, integrator=integrator)
+        scene.meta.update(preset=self.name, parameters=params.model_dump(mode="json"), seed=seed)
+        return Effect(self, params, seed, scene)
+
+
+class Effect:
+    """A built preset (state): its scene, which simulates, and its view, which draws it (built the
+    first time it is asked for)."""
+
+    def __init__(self, preset: Preset, params, seed: int, scene):
+        self.preset, self.params, self.seed, self.scene = preset, params, seed, scene
+        self._view = None
+
+    @property
+    def view(self):
+        if self._view is None:
+            self._view = self.preset.view(self.params, self.scene)
+        return self._view
+
+    def pool(self, name: str):
+        """The scene's pool called `name`."""
+        pools = self.scene.pools()
+        if name not in pools:
+            raise ParameterError(f"{self.preset.name} has no pool {name!r}; it has: {', '.join(pools)}")
+        return pools[name]
+
+    def emitter(self, name: str):
+        """The scene's emitter called `name`."""
+        return self.scene.emitter(name)
+
+    def __repr__(self) -> str:
+        return f"Effect({self.preset.name!r}, seed={self.seed}, frame={self.scene.frame})"

@@ -1,0 +1,37 @@
+"""Renderer: one frame of a scene as its view shows it (state: the frame buffers of one size)."""
+
+import numpy as np
+
+from fx import validate
+from render.post import Post
+from render.raster import Raster
+
+REFERENCE_HEIGHT = 512  # layer energies are given for a frame this many pixels high
+MAX_SIDE = 8192
+
+
+class Renderer:
+    """Buffers and kernels for one frame size (state: the buffers). Every frame clears and refills
+    all of them, so one renderer draws any number of scenes and views exactly as a fresh one."""
+
+    def __init__(self, width: int, height: int):
+        self.width = validate.integer("width", width, low=1, high=MAX_SIDE)
+        self.height = validate.integer("height", height, low=1, high=MAX_SIDE)
+        self.raster = Raster(width, height)
+        self.post = Post(width, height)
+
+    def render(self, scene, view) -> np.ndarray:
+        """Draw the scene's current state as the view shows it: an (H, W, 3) u8 frame."""
+        raster, look = self.raster, view.look
+        cam = view.camera.at(scene.time).packed(self.width, self.height)
+        bottom = np.asarray(look.background_bottom, dtype=np.float32)
+        top = np.asarray(look.background_top, dtype=np.float32)
+        groups = dict(view.groups())
+        raster.clear(bottom, top, bool(groups["opaque"]), bool(groups["translucent"]))
+        scale = (self.height / REFERENCE_HEIGHT) ** 2
+        for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
+            for layer in layers:
+                layer.draw(raster, cam, scale, scene.fps)
+            if group == "translucent" and layers:
+                raster.composite_translucent()
+        return self.post.finish(raster.hdr, look)

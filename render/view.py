@@ -1,0 +1,38 @@
+"""View: how a scene looks (parameters): its layers, camera and look. A scene simulates; a view of
+it draws; `render.animate(scene, view, ...)` turns both into frames."""
+
+import dataclasses
+
+from fx.errors import ParameterError
+from render.camera import Camera, CameraPath
+from render.layers import LAYERS
+from render.post import Look
+
+
+@dataclasses.dataclass(frozen=True)
+class View:
+    """layers: render.Points, Streaks, Strands, Quads or Sprites, drawn opaque first, translucent
+    composited over them, additive light on top (in the given order within each group).
+    camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
+    ACES tone map)."""
+
+    layers: tuple
+    camera: object = Camera()
+    look: Look = Look()
+
+    def __post_init__(self):
+        layers = tuple(self.layers)
+        for k, layer in enumerate(layers):
+            if not isinstance(layer, LAYERS):
+                raise ParameterError(f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, "
+                                     f"Quads or Sprites")
+        object.__setattr__(self, "layers", layers)
+        if not isinstance(self.camera, (Camera, CameraPath)):
+            raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
+        if not isinstance(self.look, Look):
+            raise ParameterError(f"look={self.look!r} is not allowed; use render.Look")
+
+    def groups(self):
+        """The layers in drawing order: (group name, its layers) for opaque, translucent, additive."""
+        return [(group, [layer for layer in self.layers if layer.group == group])
+                for group in ("opaque", "translucent", "additive")]
