@@ -132,7 +132,8 @@ def _effect(args, preset, parameters):
 
 
 def _render(args) -> int:
-    from render import animate, writers
+    from render import writers
+    from render.animate import check_memory, render_frames
 
     preset = _preset(args)
     still = args.frame is not None
@@ -144,7 +145,7 @@ def _render(args) -> int:
     out = _output(args, OUT / (f"{preset.name}-frame{count}.png" if still else f"{preset.name}.gif"))
     if writers.check_output(out, create_folder=args.out is None) != "png" and still:
         raise ParameterError(f"--frame writes one PNG still; -o {str(out)!r} is not a .png path")
-    animate.check_memory(max(count, 1), args.size)
+    check_memory(max(count, 1), args.size)
     start = time.perf_counter()
     effect = _effect(args, preset, parameters)
     view = effect.view
@@ -152,7 +153,7 @@ def _render(args) -> int:
     if still:
         images, timings = _still(effect.scene, view, count, args.size)
     else:
-        images, timings = animate.render_frames(effect.scene, view, count, args.size, f"rendering {out.name}")
+        images, timings = render_frames(effect.scene, view, count, args.size, f"rendering {out.name}")
     encoding = time.perf_counter()
     out.parent.mkdir(exist_ok=True)
     files = writers.write(out, images, args.fps)

@@ -135,6 +135,14 @@ def flatten(tree: dict, prefix: str = "") -> dict:
     return out
 
 
+class TomlTree(dict):
+    """A parameter tree read from a TOML file, which remembers the file (errors name it)."""
+
+    def __init__(self, tree: dict, path: Path):
+        super().__init__(tree)
+        self.path = path
+
+
 def load_toml(path) -> dict:
     """A TOML parameter file as a nested dict; ParameterError naming the file and line on failure."""
     path = Path(path)
@@ -145,7 +153,7 @@ def load_toml(path) -> dict:
     except (OSError, UnicodeDecodeError) as error:
         raise ParameterError(f"parameter file {str(path)!r} cannot be read: {error}") from None
     try:
-        return tomllib.loads(text)
+        return TomlTree(tomllib.loads(text), path)
     except tomllib.TOMLDecodeError as error:
         raise ParameterError(f"parameter file {str(path)!r} is not valid TOML: {error}") from None
 
@@ -153,21 +161,24 @@ def load_toml(path) -> dict:
 def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     """The model from defaults <- a TOML tree <- overrides (dict of dotted keys) <- --set strings."""
     flat = dict(flatten(toml or {}))
+    where = {key: f" in parameter file {str(toml.path)!r}" for key in flat} if isinstance(toml, TomlTree) else {}
     for key, value in (overrides or {}).items():
         flat[key] = value
+        where.pop(key, None)
     for item in sets:
         if "=" not in item:
             raise ParameterError(f"--set {item!r} is not allowed; use name=value, e.g. burst.count=400")
         key, text = item.split("=", 1)
         flat[key.strip()] = _parse_value(text.strip())
+        where.pop(key.strip(), None)
     names = _leaf_names(model_cls)
     for key, value in flat.items():
         if key not in names:
             close = difflib.get_close_matches(key, names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else "; see the list with fx show"
-            raise ParameterError(f"unknown parameter {key!r}{hint}")
+            raise ParameterError(f"unknown parameter {key!r}{where.get(key, '')}{hint}")
         if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f"{key}={value!r} is not allowed; use a finite number")
+            raise ParameterError(f"{key}={value!r}{where.get(key, '')} is not allowed; use a finite number")
     try:
         return model_cls.model_validate(_nested(flat))
     except pydantic.ValidationError as error:
@@ -175,7 +186,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         key = ".".join(str(part) for part in problem["loc"])
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
-        raise ParameterError(f"{key}={problem.get('input')!r}: {problem['msg'].lower()}{span}") from None
+        raise ParameterError(f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}") from None
 
 
 def as_flat_dict(params) -> dict:

@@ -20,9 +20,25 @@ def test_list_and_show():
     assert listed.returncode == 0
     assert [line.split()[0] for line in listed.stdout.splitlines()] == ["confetti", "dust", "fireworks", "hair", "rain"]
     shown = fx_cmd("show", "fireworks")
-    assert shown.returncode == 0
+    assert shown.returncode == 0 and shown.stdout.endswith("\n") and not shown.stdout.endswith("\n\n")
     assert "burst.count" in shown.stdout and "sparks per burst" in shown.stdout and "[1, 5000]" in shown.stdout
     assert "one of classic, gold, ice" in shown.stdout
+    assert all(line == line.rstrip() for line in shown.stdout.splitlines())
+
+
+def test_the_default_output_folder_is_made_only_when_the_file_is_written(tmp_path):
+    result = fx_cmd("render", "fireworks", "--frames", "2", "--size", "32x24", "--set", "burst.count=10", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert [p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")] == ["out", "out/fireworks.gif"]
+
+
+def test_render_frame_k_writes_one_still(tmp_path):
+    result = fx_cmd("render", "fireworks", "--frame", "30", "--size", "64x48", "--set", "burst.count=10",
+                    "-o", "x.png", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["x.png"] and "frame 30" in result.stdout
+    default = fx_cmd("render", "rain", "--frame", "5", "--size", "32x24", cwd=tmp_path)
+    assert default.returncode == 0 and (tmp_path / "out" / "rain-frame5.png").is_file()
 
 
 def test_render_writes_a_gif(tmp_path):
@@ -38,12 +54,18 @@ def test_render_writes_a_gif(tmp_path):
     "args, message",
     [
         (["render", "firework"], "unknown preset 'firework'; did you mean 'fireworks'?"),
+        (["render", "firework"], "or give the path of your own effect file"),
+        (["render", "missing.py"], "effect file 'missing.py' does not exist"),
+        (["render", "fireworks", "--frame", "3", "-o", "x.gif"], "--frame writes one PNG still; -o 'x.gif' is not"),
+        (["render", "fireworks", "--frame", "3", "--frames", "4"], "not allowed with argument"),
+        (["render", "fireworks", "--fram", "3"], "unrecognized arguments: --fram"),
+        (["render", "fireworks", "--verb"], "unrecognized arguments: --verb"),
         (["render", "fireworks", "--set", "burst.cout=3"], "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
         (["render", "fireworks", "--set", "burst.count=abc"], "burst.count='abc'"),
         (["render", "fireworks", "--set", "burst.count=-1"], "greater than or equal to 1"),
         (["render", "fireworks", "--set", "launch.speed=nan"], "launch.speed=nan is not allowed; use a finite number"),
         (["render", "fireworks", "--frames", "0"], "--frames 0 is out of range"),
-        (["render", "fireworks", "--fps", "-5"], "--fps -5 is out of range"),
+        (["render", "fireworks", "--fps", "-5"], "--fps=-5.0 is out of range"),
         (["render", "fireworks", "--size", "0x10"], "--size '0x10' is out of range"),
         (["render", "fireworks", "--size", "big"], "--size 'big' is not allowed"),
         (["render", "fireworks", "--params", "missing.toml"], "parameter file 'missing.toml' does not exist"),
@@ -56,7 +78,7 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "hair", "--integrator", "euler", "--frames", "1"], "euler has no stable step for this scene"),
         (["render", "dust", "--integrator", "exponential", "--frames", "1"], "Exponential is exact only for"),
         (["render", "fireworks", "--set", "launch.speed=inf"], "launch.speed=inf is not allowed; use a finite number"),
-        (["render", "fireworks", "--fps", "nan"], "--fps nan is out of range"),
+        (["render", "fireworks", "--fps", "nan"], "--fps=nan is out of range"),
         (["render", "fireworks", "--size", "-64x48"], "write a value that starts with '-' as --option=value"),
         (["render", "fireworks", "--size=-64x48"], "--size '-64x48' is out of range"),
         (["render", "fireworks", "--frames", "abc"], "argument --frames: invalid int value: 'abc'"),
@@ -75,7 +97,7 @@ def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fx: error:") and message in lines[0], result.stderr
     assert "Traceback" not in result.stderr
-    assert list(Path(tmp_path).rglob("*.*")) == []  # nothing written, not even a temporary
+    assert list(Path(tmp_path).rglob("*")) == []  # nothing written: no file, no temporary, not even out/
 
 
 def test_snapshot_then_diff(tmp_path):

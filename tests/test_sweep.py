@@ -3,6 +3,7 @@ a bad value failing only its cell, and the sequential fallback without the clust
 
 import os
 import sys
+from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
@@ -24,14 +25,6 @@ SIZE = (96, 64)
 PRESET = "rain"  # the cheapest preset to build: two pools, so the fewest kernels to compile per variant
 
 
-def _still(scene, frame):
-    """A single render of the scene's frame `frame`, through render.still."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as folder:
-        return render.still(scene, os.path.join(folder, "ref.png"), frame=frame, size=SIZE)
-
-
 def cell(image, layout, index):
     x, y = layout.box(index)
     return image[y:y + SIZE[1], x:x + SIZE[0]]
@@ -39,7 +32,7 @@ def cell(image, layout, index):
 
 # ---- the grid: parsed up front, no Taichi --------------------------------------------------------
 
-MODEL = effects.model("fireworks")
+MODEL = effects.get("fireworks").params
 
 
 def test_lists_ranges_and_seeds():
@@ -122,7 +115,7 @@ def cluster_address():
 
 def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address):
     out, cache = tmp_path / "sheet.png", tmp_path / "cache"
-    report = sweep.run(PRESET, ["wind.speed=-4,4", "look.exposure=2"], "0,1", frames=10, animate=True, size=SIZE,
+    report = sweep.run(PRESET, ["wind.speed=-4,4", "look.exposure=2"], seeds="0,1", frames=10, animate=True, size=SIZE,
                        out=out, cluster=cluster_address, cache_dir=cache)
     assert report.failures == {} and len(report.rendered) == 4 and report.cached == []
     assert all(not where.endswith(f":{os.getpid()}") for where in report.where.values())  # ran on the workers
@@ -131,8 +124,8 @@ def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address)
     assert image.shape[:2] == report.layout.size[::-1] == movie.shape[1:3]
     assert len(movie) > 5  # (Pillow folds identical consecutive frames into one longer frame)
     for variant, key in zip(report.variants, report.keys):
-        scene = effects.build(PRESET, sets=variant.sets, seed=variant.seed)
-        render.animate(scene, 10, tmp_path / f"ref{variant.index}.png", size=SIZE)  # 10 lossless PNG frames
+        effect = effects.build(PRESET, sets=variant.sets, seed=variant.seed)
+        render.animate(effect.scene, effect.view, 10, tmp_path / f"ref{variant.index}.png", size=SIZE)  # lossless
         reference = np.stack([iio.imread(p) for p in sorted(tmp_path.glob(f"ref{variant.index}_*.png"))])
         assert reference[-1].std() > 1.0  # there is something in the cell to compare
         # Measured bit-identical. Allowed: 1 LSB on under 1 % of pixels, because the splats add into the
@@ -205,10 +198,11 @@ def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
     assert changed.cached == [first.keys[0]] and changed.rendered == [changed.keys[1]] != [first.keys[1]]
     assert all(p.stat().st_mtime_ns == stamps[p.name] for p in cache.iterdir() if p.name in stamps)
     flat = params.as_flat_dict(effects.parameters(PRESET, sets=["wind.speed=-4"]))
-    assert caching.key(PRESET, flat, 0, "still", 6, SIZE, 30.0)[0] == first.keys[0]
+    preset = effects.get(PRESET)
+    assert caching.key(preset, flat, 0, "still", 6, SIZE, 30.0)[0] == first.keys[0]
     for changed_input in [(1, "still", 6, SIZE, 30.0), (0, "still", 7, SIZE, 30.0), (0, "animation", 6, SIZE, 30.0),
                           (0, "still", 6, (96, 48), 30.0), (0, "still", 6, SIZE, 24.0)]:
-        assert caching.key(PRESET, flat, *changed_input)[0] != first.keys[0]
+        assert caching.key(preset, flat, *changed_input)[0] != first.keys[0]
 
 
 def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monkeypatch, capsys):
@@ -234,3 +228,19 @@ def test_an_unreachable_cluster_is_one_line_and_no_file(tmp_path, monkeypatch, c
     err = capsys.readouterr().err
     assert "--cluster 'tcp://127.0.0.1:9' cannot be reached" in err and len(err.strip().splitlines()) == 1, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_sweep_of_your_own_effect_file_is_cached_on_its_source(tmp_path, monkeypatch):
+    calls = []
+    real = engine.render_job
+    monkeypatch.setattr(engine, "render_job", lambda job: calls.append(job.preset) or real(job))
+    effect = tmp_path / "my_rain.py"
+    source = Path(effects.__file__).with_name("rain.py").read_text().replace('name="rain"', 'name="my_rain"')
+    effect.write_text(source)
+    common = dict(seeds="0", frames=3, size=SIZE, out=tmp_path / "s.png", cache_dir=tmp_path / "cache", workers=0)
+    first = sweep.run(str(effect), ["wind.speed=-4,4"], **common)
+    assert first.failures == {} and len(first.rendered) == 2 and calls == [str(effect.resolve())] * 2
+    assert sweep.run(str(effect), ["wind.speed=-4,4"], **common).rendered == []  # the same file: from the cache
+    effect.write_text(source.replace("COOL = ((0.55", "COOL = ((0.95"))  # an edit that changes the look
+    edited = sweep.run(str(effect), ["wind.speed=-4,4"], **common)
+    assert len(edited.rendered) == 2 and edited.cached == []  # not served stale
