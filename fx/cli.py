@@ -235,8 +235,8 @@ def _run(args) -> int:
 
         return sweep.main(args)
     if args.command == "bench":
-        from fx import bench_report
+        from fx.bench import report
 
-        bench_report.run(args.out, quick=args.quick, arch=args.arch)
+        report.run(args.out, quick=args.quick, arch=args.arch)
         return 0
     return 0

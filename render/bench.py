@@ -19,7 +19,7 @@ CAMERA = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=60)
 
 
 def _timed(fn, repeats: int, sync: bool = True) -> float:
-    from fx.bench_speed import timed
+    from fx.bench.speed import timed
 
     return statistics.median(timed(fn, repeats, sync))
 

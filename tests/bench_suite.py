@@ -11,8 +11,12 @@ import pytest
 
 import effects
 import fx
-from fx import bench_accuracy, bench_presets, bench_problems, bench_report, cli
-from fx.bench_presets import Candidate
+from fx import cli
+from fx.bench import accuracy as bench_accuracy
+from fx.bench import presets as bench_presets
+from fx.bench import problems as bench_problems
+from fx.bench import report as bench_report
+from fx.bench.presets import Candidate
 
 
 def test_orders_of_exact_power_laws_and_the_rounding_floor():
@@ -137,7 +141,7 @@ def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
 
 def test_the_throughput_variants_do_the_same_work():
     # engine, hand kernel and NumPy must compute the same step for their speeds to compare
-    from fx import bench
+    from fx.bench import baselines as bench
 
     n, steps = 1000, 5
     engine = bench._engine(n)

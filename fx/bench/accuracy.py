@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 import fx
-from fx import bench_problems as bp
+from fx.bench import problems as bp
 from fx import stability
 from fx.errors import NumericalError
 from fx.integrators import INTEGRATORS

@@ -22,7 +22,11 @@ from pathlib import Path
 import numpy as np
 
 import fx
-from fx import bench_accuracy, bench_plots, bench_presets, bench_problems, bench_speed
+from fx.bench import accuracy as bench_accuracy
+from fx.bench import plots as bench_plots
+from fx.bench import presets as bench_presets
+from fx.bench import problems as bench_problems
+from fx.bench import speed as bench_speed
 from fx.errors import OutputError, ParameterError
 
 FLOOR_RELATIVE = 1e-10  # errors below this x the problem's scale are float64 rounding, not truncation
@@ -146,13 +150,13 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     meta["quick"] = quick
 
     _log(f"fx bench: accuracy (float64 subprocess) -> {folder}")
-    command = [sys.executable, "-m", "fx.bench_accuracy", str(folder), "--arch", arch]
+    command = [sys.executable, "-m", "fx.bench.accuracy", str(folder.resolve()), "--arch", arch]
     if quick:
         command.append("--quick")
     if threads:
         command += ["--threads", str(threads)]
     t0 = time.perf_counter()
-    done = subprocess.run(command, cwd=Path(__file__).resolve().parent.parent)
+    done = subprocess.run(command, cwd=Path(__file__).resolve().parents[2])
     if done.returncode != 0:
         raise fx.FxError(f"the accuracy subprocess failed with exit code {done.returncode} (command: {' '.join(command)})")
     meta["accuracy_seconds"] = time.perf_counter() - t0

@@ -13,7 +13,7 @@ import numpy as np
 import taichi as ti
 
 import fx
-from fx import bench
+from fx.bench import baselines as bench
 
 # The engine's free-particle step (symplectic Euler, fx.bench's scene) reads alive (u8), pos, vel,
 # inv_mass, age, life and writes pos, vel, age (the per-frame sentinel reads one counter, not the

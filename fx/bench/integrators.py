@@ -18,7 +18,7 @@ import numpy as np
 import taichi as ti
 
 import fx
-from fx import bench
+from fx.bench import baselines as bench
 
 STRANDS, NODES = 2000, 32
 LENGTH, STRAND_MASS, STIFFNESS, DASHPOT = 0.3, 5e-4, 60.0, 2e-4  # m, kg, N/m, kg/s

@@ -38,7 +38,7 @@ import numpy as np
 import taichi as ti
 
 from fx import stability
-from fx.bench_problems import work_per_substep
+from fx.bench.problems import work_per_substep
 from fx.errors import FxError
 from fx.integrators import INTEGRATORS
 

@@ -1,0 +1,3 @@
+from fx.bench import main
+
+raise SystemExit(main())
