@@ -71,10 +71,10 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
                                                           "contact sheet"), _size)
-    bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
-    bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
-    bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
-    bench.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
+    from fx import bench
+
+    bench.add_arguments(commands.add_parser("bench", help="the speed-vs-error report (report.md, PNG plots, CSV), "
+                                                          "or one benchmark: " + ", ".join(bench.BENCHMARKS)), _size)
     return parser
 
 
@@ -235,8 +235,7 @@ def _run(args) -> int:
 
         return sweep.main(args)
     if args.command == "bench":
-        from fx.bench import report
+        from fx import bench
 
-        report.run(args.out, quick=args.quick, arch=args.arch)
-        return 0
+        return bench.main(args)
     return 0

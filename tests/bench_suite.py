@@ -12,29 +12,26 @@ import pytest
 import effects
 import fx
 from fx import cli
-from fx.bench import accuracy as bench_accuracy
-from fx.bench import presets as bench_presets
-from fx.bench import problems as bench_problems
-from fx.bench import report as bench_report
+from fx.bench import accuracy, baselines, presets, problems, summaries
 from fx.bench.presets import Candidate
 
 
 def test_orders_of_exact_power_laws_and_the_rounding_floor():
     substeps = [1, 2, 4, 8, 16]
     errors = [3.0 * (1.0 / s) ** 4 for s in substeps]
-    assert bench_problems.local_orders(substeps, errors) == pytest.approx([4.0] * 4)
+    assert problems.local_orders(substeps, errors) == pytest.approx([4.0] * 4)
     # below the floor the halvings are rounding, not truncation: the estimate stops before them
     errors[-1] = errors[-2] * 0.9
-    assert bench_problems.measured_order(substeps, errors, floor=errors[-1] * 1.01) == pytest.approx(4.0)
-    assert math.isnan(bench_problems.local_orders([1, 2], [math.inf, 1.0])[0])
+    assert problems.measured_order(substeps, errors, floor=errors[-1] * 1.01) == pytest.approx(4.0)
+    assert math.isnan(problems.local_orders([1, 2], [math.inf, 1.0])[0])
 
 
 def test_contact_reference_matches_a_fine_integration_and_the_restitution_formula():
-    contact = bench_problems.Contact()
-    m, k, c, g = contact.m, contact.k, contact.damping, bench_problems.G
+    contact = problems.Contact()
+    m, k, c, g = contact.m, contact.k, contact.damping, problems.G
     h = 2e-5
     y, v, t, samples = contact.y0, 0.0, 0.0, []
-    frames = np.arange(1, contact.frames + 1) / bench_problems.FPS
+    frames = np.arange(1, contact.frames + 1) / problems.FPS
     for target in frames:  # symplectic Euler at h = 2e-5 s (contact time 31 ms): first order, error ~ v h
         while t < target - 1e-12:
             a = -g + ((-k * y - c * v) / m if y < 0 else 0.0)
@@ -51,16 +48,16 @@ def test_contact_reference_matches_a_fine_integration_and_the_restitution_formul
 def test_theory_boundary_is_the_closed_form_for_symplectic_euler():
     h, gammas = 1 / 30, np.array([0.1, 10.0, 50.0])
     expected = np.sqrt(4 - 2 * h * gammas) / h  # h^2 w^2 + 2 h g = 4
-    np.testing.assert_allclose(bench_accuracy.theory_boundary("symplectic_euler", h, gammas), expected, rtol=1e-6)
+    np.testing.assert_allclose(accuracy.theory_boundary("symplectic_euler", h, gammas), expected, rtol=1e-6)
     # RK4 undamped: h w = 2 sqrt 2
-    assert bench_accuracy.theory_boundary("rk4", h, [1e-9])[0] == pytest.approx(2 * math.sqrt(2) / h, rel=1e-6)
+    assert accuracy.theory_boundary("rk4", h, [1e-9])[0] == pytest.approx(2 * math.sqrt(2) / h, rel=1e-6)
 
 
 def test_a_bank_of_springs_measures_the_symplectic_euler_threshold():
     h = 1 / 30
     omega = np.geomspace(1.5, 2.5, 60) / h  # h omega from 1.5 to 2.5, 0.9 % apart
-    bank = bench_accuracy._Bank("spring", "symplectic_euler", omega, 0.0, h)
-    measured = bench_accuracy._threshold(omega, h, bank.bounded(1, bench_accuracy.STEPS))
+    bank = accuracy.StabilityBank("spring", "symplectic_euler", omega, 0.0, h)
+    measured = accuracy.stable_threshold(omega, h, bank.bounded(1, accuracy.STEPS))
     assert 2.0 / 1.01 <= measured <= 2.0  # the last stable grid point below h omega = 2
 
 
@@ -85,18 +82,18 @@ def test_chooser_takes_the_cheapest_that_meets_the_tolerance_and_breaks_ties_by_
         "symplectic_euler": [(1, True, 1, 3.0), (2, False, 2, 0.5), (4, False, 4, 0.1)],
         "rk4": [(1, True, 4, 1e-3)],
     })
-    best, rows = bench_presets.choose(search)
+    best, rows = presets.choose(search)
     assert (best.integrator, best.substeps) == ("symplectic_euler", 2)  # cost 2; ties with euler x 2 (0.9)
     assert max(r["cost"] for r in rows) == 2  # nothing dearer was run
-    assert bench_presets.choose(_FakeSearch({"euler": [(1, True, 1, 2.0)]}))[0] is None
+    assert presets.choose(_FakeSearch({"euler": [(1, True, 1, 2.0)]}))[0] is None
 
 
 def test_equal_error_interpolates_cost_on_log_log_axes():
     rows = [dict(problem="p", integrator="a", error=e, frame_ms=t, evaluations=w)
             for e, t, w in ((1e-2, 1.0, 10), (1e-4, 100.0, 1000))]
-    at = bench_report.equal_error(rows, "p", 1e-3)
+    at = summaries.equal_error(rows, "p", 1e-3)
     assert at["a"]["frame_ms"] == pytest.approx(10.0) and at["a"]["evaluations"] == pytest.approx(100.0)
-    assert bench_report.equal_error(rows, "p", 1e-6) == {}
+    assert summaries.equal_error(rows, "p", 1e-6) == {}
 
 
 @pytest.mark.parametrize("name", effects.names())
@@ -104,11 +101,11 @@ def test_preset_default_is_the_cheapest_integrator_meeting_its_tolerance(name):
     # the full search is in `fx bench`; here: the default meets TOLERANCE_M, and for every
     # integrator the dearest candidate that is cheaper (or as cheap, for another integrator) does
     # not do better. With errors falling as substeps rise, nothing cheaper meets the tolerance.
-    search = bench_presets.PresetAccuracy(name)
-    default = bench_presets.default_choice(search)
+    search = presets.PresetAccuracy(name)
+    default = presets.default_choice(search)
     error = search.error(default.integrator, default.substeps)
     assert error <= search.tolerance, (default, error)
-    for other in bench_presets.next_cheaper(search, default):
+    for other in presets.next_cheaper(search, default):
         other_error = search.error(other.integrator, other.substeps)
         if other.cost < default.cost:
             assert other_error > search.tolerance, (other, other_error)
@@ -126,9 +123,9 @@ def test_fx_bench_refuses_an_output_folder_whose_parent_is_missing(tmp_path, cap
 def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
     import os
 
-    from fx.runtime import _pick_gpu
-
-    if fx.runtime.current().backend not in ("x64", "arm64") or _pick_gpu() is not None:
+    probe = subprocess.run([sys.executable, "-c", "import fx; print(fx.init(arch='gpu').backend)"],
+                           capture_output=True, text=True, timeout=120)
+    if probe.stdout.strip() not in ("x64", "arm64"):
         pytest.skip("this machine has a GPU backend")
     out = tmp_path / "bench"
     done = subprocess.run([sys.executable, "-m", "fx", "bench", "--arch", "gpu", "-o", str(out)],
@@ -141,18 +138,51 @@ def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
 
 def test_the_throughput_variants_do_the_same_work():
     # engine, hand kernel and NumPy must compute the same step for their speeds to compare
-    from fx.bench import baselines as bench
-
     n, steps = 1000, 5
-    engine = bench._engine(n)
-    hand, numpy_step = bench._HandKernel(n), bench._NumpyStep(n)
+    engine = baselines.engine_simulation(n)
+    hand, numpy_step = baselines.HandKernel(n), baselines.NumpyStep(n)
     for _ in range(steps):
-        engine()
+        engine.step()
         hand.step()
         numpy_step.step()
-    state = engine.__self__.state()
+    state = engine.state()
     for pos, vel in ((hand.x.to_numpy(), hand.v.to_numpy()), (numpy_step.x, numpy_step.v)):
         np.testing.assert_allclose(state["pos"], pos, rtol=1e-5, atol=1e-5)
         np.testing.assert_allclose(state["vel"], vel, rtol=1e-5, atol=1e-5)
-    np.testing.assert_allclose(state["age"], steps * bench.H, rtol=1e-6)
+    np.testing.assert_allclose(state["age"], steps * baselines.H, rtol=1e-6)
     assert hand.flagged[None] == 0
+
+
+def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
+    out = tmp_path / "bench"
+    for command in (["-m", "fx.bench", "step", "--particles", "0"], ["-m", "fx", "bench", "step", "--particles", "0"],
+                    ["-m", "fx.bench", "-o", str(out), "step"], ["-m", "fx.bench", "nonsense"],
+                    ["-m", "fx.bench", "plots", str(tmp_path / "missing")], ["-m", "fx.bench", "sweep", "--size", "8x8"]):
+        done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert done.returncode == 2, (command, done.stderr)
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("fx: error:"), (command, done.stderr)
+        assert list(tmp_path.iterdir()) == [], command
+
+
+def test_fx_bench_step_prints_its_table(capsys):
+    assert cli.main(["bench", "step", "--particles", "1000", "--steps", "2", "--repeats", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "hand, no NaN test" in out and "engine / numpy speed" in out
+
+
+def test_render_throughput_extras_add_rows_and_the_numpy_splats_agree():
+    from fx.bench import speed
+
+    rows = speed.render_throughput(1, n=2000, extras=True)
+    cases = [(r["case"], r["variant"]) for r in rows]
+    report_cases = [(r["case"], r["variant"]) for r in speed.render_throughput(1, n=2000)]
+    assert [c for c in cases if c in report_cases] == report_cases  # the report's rows, in its order
+    assert ("points, nearest pixel", "numpy, index precomputed") in cases and cases[-1][0].startswith("full frame")
+    assert "nearest splat / numpy" in "\n".join(speed.render_table(rows))
+    fx.init()
+    pool = fx.Particles(capacity=500)
+    pool.add(pos=np.random.default_rng(0).uniform(-3, 3, (500, 3)))
+    splat = baselines.NumpySplat(pool.state()["pos"], speed.CAMERA, speed.RENDER_SIZE)
+    np.testing.assert_array_equal(splat.nearest(), splat.accumulate(splat.nearest_index()))
+    assert 0 < splat.nearest()[:, 0].sum() <= 500

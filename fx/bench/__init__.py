@@ -1,63 +1,131 @@
-"""Benchmarks: `python -m fx.bench step|integrators|render|report`."""
+"""The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
+speed-vs-error report; `fx bench step|integrators|render|sweep|plots` runs one single-purpose part.
+
+The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
+problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
+integrators, sweep and plots, and at the top summaries, report_text and report. The options are
+declared here and parsed by fx.cli, so both spellings share its one-line errors; a part is
+imported only when it runs.
+"""
 
 import argparse
-import sys
 
-import taichi as ti
+from fx.errors import ParameterError
 
-import fx
-from fx.bench import baselines
+BENCHMARKS = ("step", "integrators", "render", "sweep", "plots")
+REPORT_OPTIONS = (("report_out", "-o"), ("report_quick", "--quick"), ("report_arch", "--arch"),
+                  ("report_threads", "--threads"))
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fx.bench", description=__doc__.split("\n\n")[0])
-    commands = parser.add_subparsers(dest="command", required=True)
-    step = commands.add_parser("step", help="engine step vs hand kernel vs NumPy")
-    step.add_argument("--particles", type=int, default=1_000_000)
-    step.add_argument("--steps", type=int, default=20)
-    step.add_argument("--repeats", type=int, default=15)
-    step.add_argument("--threads", type=int, default=None)
-    integrators = commands.add_parser("integrators", help="particle-steps/s per integrator; strand speed vs error")
-    integrators.add_argument("--particles", type=int, default=1_000_000)
-    integrators.add_argument("--steps", type=int, default=10)
-    integrators.add_argument("--repeats", type=int, default=7)
-    integrators.add_argument("--threads", type=int, default=None)
-    rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame vs NumPy")
-    rendering.add_argument("--repeats", type=int, default=7)
-    rendering.add_argument("--threads", type=int, default=None)
-    report = commands.add_parser("report", help="the whole speed-vs-error report (what `fx bench` runs)")
-    report.add_argument("-o", "--out", default="out/bench")
-    report.add_argument("--quick", action="store_true")
-    report.add_argument("--arch", choices=("cpu", "gpu"), default="cpu")
-    report.add_argument("--threads", type=int, default=None)
-    args = parser.parse_args(argv)
-    for name in ("particles", "steps", "repeats"):
-        if getattr(args, name, 1) < 1:
-            print(f"fx bench: error: --{name}={getattr(args, name)} is not allowed; use an integer >= 1", file=sys.stderr)
-            return 2
+def count(text: str) -> int:
+    """An argparse type: an integer >= 1."""
     try:
-        if args.command == "report":
-            from fx.bench import report
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; use an integer >= 1") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed; use an integer >= 1")
+    return value
 
-            report.run(args.out, quick=args.quick, arch=args.arch, threads=args.threads)
-            return 0
-        fx.init(threads=args.threads)
-        if args.command == "step":
-            baselines.bench_step(args.particles, args.steps, args.repeats)
-        elif args.command == "render":
-            from render import bench as render_bench
 
-            print("\n".join(render_bench.run(args.repeats)))
-        else:
-            from fx.bench import integrators as bench_integrators
+def _threads(parser) -> None:
+    parser.add_argument("--threads", type=count, default=None, metavar="N", help="CPU worker threads (default: fx's)")
 
-            runtime = fx.runtime.current()
-            print(f"backend {runtime.backend}, {runtime.precision}, taichi {'.'.join(map(str, ti.__version__))}")
-            print("\n".join(bench_integrators.free_particles(args.particles, args.repeats)))
-            print()
-            print("\n".join(bench_integrators.strands()))
-    except fx.FxError as error:
-        print(f"fx bench: error: {error}", file=sys.stderr)
-        return 2
+
+def add_arguments(parser, size_type) -> None:
+    """The options of `fx bench`: the report's, then one subcommand per single-purpose benchmark
+    (size_type: the CLI's WIDTHxHEIGHT parser)."""
+    parser.usage = ("%(prog)s [-o FOLDER] [--quick] [--arch {cpu,gpu}] [--threads N]\n"
+                    "       %(prog)s {" + ",".join(BENCHMARKS) + "} [options]")
+    parser.add_argument("-o", "--out", dest="report_out", metavar="FOLDER",
+                        help="report: output folder (default out/bench)")
+    parser.add_argument("--quick", dest="report_quick", action="store_true",
+                        help="report: a smaller, faster run (about a minute)")
+    parser.add_argument("--arch", dest="report_arch", choices=("cpu", "gpu"), help="report: Taichi backend (default cpu)")
+    parser.add_argument("--threads", dest="report_threads", type=count, metavar="N", help="report: CPU worker threads")
+    commands = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=type(parser),
+                                     help="run one part instead of the whole report")
+    step = commands.add_parser("step", help="the engine's step against a hand-written kernel and NumPy")
+    step.add_argument("--particles", type=count, default=1_000_000)
+    step.add_argument("--steps", type=count, default=20)
+    step.add_argument("--repeats", type=count, default=15)
+    _threads(step)
+    integrators = commands.add_parser("integrators", help="particle-steps/s per integrator; strand speed against error")
+    integrators.add_argument("--particles", type=count, default=1_000_000)
+    integrators.add_argument("--steps", type=count, default=10)
+    integrators.add_argument("--repeats", type=count, default=7)
+    _threads(integrators)
+    rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
+    rendering.add_argument("--repeats", type=count, default=7)
+    _threads(rendering)
+    from fx.bench import sweep
+
+    sweep.add_arguments(commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one "
+                                                          "after another"), size_type, count)
+    plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
+    plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
+
+
+def main(args) -> int:
+    """`fx bench` from parsed arguments; bad input raises FxError (fx.cli: one line, exit code 2)."""
+    if args.benchmark is None:
+        return _report(args)
+    given = [option for dest, option in REPORT_OPTIONS if getattr(args, dest) not in (None, False)]
+    if given:
+        raise ParameterError(f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
+                             f"write the options of `fx bench {args.benchmark}` after its name")
+    return {"step": _step, "integrators": _integrators, "render": _render, "sweep": _sweep,
+            "plots": _plots}[args.benchmark](args)
+
+
+def _report(args) -> int:
+    from fx.bench import report
+
+    report.run(args.report_out, quick=args.report_quick, arch=args.report_arch or "cpu", threads=args.report_threads)
     return 0
 
+
+def _step(args) -> int:
+    import fx
+    from fx.bench import speed
+
+    fx.init(threads=args.threads)
+    print("\n".join(speed.step_table(args.particles, args.steps, args.repeats)))
+    return 0
+
+
+def _integrators(args) -> int:
+    import fx
+    from fx.bench import integrators, speed
+
+    fx.init(threads=args.threads)
+    print(speed.versions())
+    print("\n".join(integrators.free_particles(args.particles, args.steps, args.repeats)))
+    print()
+    print("\n".join(integrators.strands()))
+    return 0
+
+
+def _render(args) -> int:
+    import fx
+    from fx.bench import speed
+
+    fx.init(threads=args.threads)
+    print("\n".join(speed.render_table(speed.render_throughput(args.repeats, extras=True))))
+    return 0
+
+
+def _sweep(args) -> int:
+    from fx.bench import sweep
+
+    return sweep.run(args)
+
+
+def _plots(args) -> int:
+    from pathlib import Path
+
+    from fx.bench import plots
+
+    for path in plots.redraw(Path(args.folder)):
+        print(path)
+    return 0

@@ -1,3 +1,7 @@
-from fx.bench import main
+"""`python -m fx.bench ARGS` is `fx bench ARGS`."""
 
-raise SystemExit(main())
+import sys
+
+from fx import cli
+
+raise SystemExit(cli.main(["bench", *sys.argv[1:]]))

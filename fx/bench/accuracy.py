@@ -12,7 +12,6 @@ float32's resolution; one process holds one precision, hence the subprocess.
 """
 
 import argparse
-import csv
 import json
 import math
 import statistics
@@ -24,8 +23,9 @@ from pathlib import Path
 import numpy as np
 
 import fx
-from fx.bench import problems as bp
 from fx import stability
+from fx.bench import problems as bp
+from fx.bench.tables import write_csv
 from fx.errors import NumericalError
 from fx.integrators import INTEGRATORS
 
@@ -80,7 +80,7 @@ def _theory_step(name: str, omega: float, gamma: float) -> float:
     return stability.largest_stable_step(INTEGRATORS[name]().amplification, omega, gamma)
 
 
-class _Bank:
+class StabilityBank:
     """A bank of independent linear test systems in one simulation, stepped at several steps h
     (h = dt / substeps, so the kernels compile once), each run from the same start.
 
@@ -145,7 +145,7 @@ class _Bank:
         return np.abs(v[:, 0])
 
 
-def _threshold(rates, h, bounded):
+def stable_threshold(rates, h, bounded):
     """h x the largest rate below the first unbounded one (inf if all are bounded, 0 if none)."""
     if bounded.all():
         return math.inf
@@ -169,10 +169,10 @@ def stability_axes(quick: bool) -> list[dict]:
     for family, names in families.items():
         for name in names:
             theory = _theory_step(name, 1.0, 0.0) if family == "spring" else _theory_step(name, 0.0, 1.0)
-            bank = _Bank(family, name, rates, 0.0 if family == "spring" else rates, dt)
+            bank = StabilityBank(family, name, rates, 0.0 if family == "spring" else rates, dt)
             for s in substeps:
                 h = dt / s
-                measured = _threshold(rates, h, bank.bounded(s, STEPS))
+                measured = stable_threshold(rates, h, bank.bounded(s, STEPS))
                 rows.append(dict(family=family, integrator=name, h=h, measured=measured, theory=theory,
                                  steps=STEPS, grid_top=float(h * rates[-1])))
     return rows
@@ -217,7 +217,7 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
     om, ga = (a.ravel() for a in np.meshgrid(omegas, gammas, indexing="ij"))
     fine = np.geomspace(0.1, 400.0, 200)
     for name in MAP_INTEGRATORS:
-        bank = _Bank("spring", name, om, ga, 1 / 30)
+        bank = StabilityBank("spring", name, om, ga, 1 / 30)
         for fps, s in ((30, 1), (60, 2)):
             h = 1.0 / fps
             bounded = bank.bounded(s, STEPS)
@@ -228,17 +228,6 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
             for g, w in zip(fine, theory_boundary(name, h, fine)):
                 boundary.append(dict(integrator=name, fps=fps, h=h, gamma=float(g), omega=float(w)))
     return rows, boundary
-
-
-def write_csv(path: Path, rows: list[dict], fields=None) -> None:
-    fields = fields or list(dict.fromkeys(k for row in rows for k in row))
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: row.get(k, "") for k in fields})
-    tmp.replace(path)
 
 
 def main(argv=None) -> int:

@@ -1,18 +1,8 @@
-"""Benchmarks. `python -m fx.bench step` times the engine's step against a hand-written Taichi
-kernel and a NumPy version of the same arithmetic, in one process.
-
-The scene: N free particles under gravity + wind + linear drag, symplectic Euler, one substep of
-1/60 s, with ageing and retirement (life = inf) and the engine's NaN/Inf test, so the engine and
-the hand kernel do the same work: read alive, x, v, 1/m, age, life; write x, v, age. A second
-hand kernel without the NaN test shows what that test costs; NumPy does the bare arithmetic. Timings exclude JIT compilation (a warm-up
-step first), call ti.sync() before reading the clock, and report the median of `repeats` runs
-of `steps` steps each, with the spread (min..max).
+"""What the engine is measured against: its free-particle step (N particles under gravity + wind +
+linear drag, symplectic Euler, one substep of 1/60 s, ageing and retirement, the NaN/Inf test), the
+same step as one hand-written Taichi kernel and in NumPy, the NumPy version of a point splat, and
+copies of a large buffer, whose bandwidth bounds how fast a step that streams the particles can be.
 """
-
-import platform
-import statistics
-import sys
-import time
 
 import numpy as np
 import taichi as ti
@@ -28,27 +18,37 @@ MASS = 0.1  # kg
 H = 1.0 / 60.0
 
 
-def _initial_state(n: int, seed: int = 0):
+def initial_state(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, velocities) of the n particles every variant of the step starts from."""
     rng = np.random.default_rng(seed)
     return rng.uniform(-1, 1, (n, 3)), rng.normal(0, 5, (n, 3))
 
 
-def _engine(n: int):
-    pos, vel = _initial_state(n)
+def engine_forces() -> list:
+    return [fx.Gravity(GRAVITY), fx.Wind(WIND, rate=WIND_RATE), fx.Drag(DRAG)]
+
+
+def engine_simulation(n: int, integrator=None, substeps="auto") -> fx.Simulation:
+    """The engine's simulation of the scene (symplectic Euler unless another integrator is given)."""
+    pos, vel = initial_state(n)
     p = fx.Particles(capacity=n)
     p.add(pos=pos, vel=vel, mass=MASS)
-    forces = [fx.Gravity(GRAVITY), fx.Wind(WIND, rate=WIND_RATE), fx.Drag(DRAG)]
-    sim = fx.Simulation(p, forces=forces, integrator=fx.SymplecticEuler(), dt=H)
-    return sim.step
+    return fx.Simulation(p, forces=engine_forces(), integrator=integrator or fx.SymplecticEuler(), dt=H,
+                         substeps=substeps)
+
+
+def engine_step(n: int):
+    """The engine's step of the scene, as a function of no arguments."""
+    return engine_simulation(n).step
 
 
 @ti.data_oriented
-class _HandKernel:
+class HandKernel:
     """The same step written as one flat kernel, by hand."""
 
     def __init__(self, n: int):
         real = fx.runtime.real()
-        pos, vel = _initial_state(n)
+        pos, vel = initial_state(n)
         self.x = ti.Vector.field(3, real, n)
         self.v = ti.Vector.field(3, real, n)
         self.inv_m = ti.field(real, n)
@@ -105,11 +105,11 @@ class _HandKernel:
                     self.alive[i] = ti.u8(0)
 
 
-class _NumpyStep:
+class NumpyStep:
     """The same step in NumPy (float32 like the default fields, updated in place)."""
 
     def __init__(self, n: int):
-        pos, vel = _initial_state(n)
+        pos, vel = initial_state(n)
         self.x, self.v = pos.astype(np.float32), vel.astype(np.float32)
         self.inv_m = np.full(n, 1.0 / MASS, np.float32)
         self.age = np.zeros(n, np.float32)
@@ -128,65 +128,91 @@ class _NumpyStep:
         self.alive &= self.age + np.float32(1e-3 * H) < self.life
 
 
-def _time_interleaved(variants: dict, repeats: int) -> dict:
-    """Seconds per step for each variant, one value per repeat.
+class NumpySplat:
+    """NumPy doing a point splat's work from a float32 positions array: the perspective projection,
+    the in-frame test and the accumulation (np.bincount, one per tap, times the layer colour)."""
 
-    variants: name -> (step function, steps per run, needs ti.sync). The variants take turns
-    within each repeat, in an order rotated every repeat (whichever runs right after the NumPy
-    variant was measured 10-40 % slower: its memory traffic and page faults linger), so a burst
-    of load from other processes hits them alike; and each run
-    starts with one untimed step, so no variant pays for the caches another one emptied (and the
-    first of all pays the JIT compilation there).
-    """
-    samples = {name: [] for name in variants}
-    names = list(variants)
-    for repeat in range(repeats):
-        shift = repeat % len(names)
-        for name in names[shift:] + names[:shift]:
-            step, steps, sync = variants[name]
-            step()
-            if sync:
-                ti.sync()
-            start = time.perf_counter()
-            for _ in range(steps):
-                step()
-            if sync:
-                ti.sync()
-            samples[name].append((time.perf_counter() - start) / steps)
-    return samples
+    def __init__(self, pos: np.ndarray, camera, size: int):
+        self.pos, self.size = pos.astype(np.float32), size
+        self.basis = np.stack([np.asarray(v, np.float32) for v in camera.basis()], axis=1)  # right, up, forward
+        self.eye, self.focal = np.asarray(camera.eye, np.float32), np.float32(camera.focal(size))
+        self.white = np.ones(3, np.float32)
+
+    def project(self):
+        """(x, y) in pixels and whether each point is in front of the camera."""
+        d = (self.pos - self.eye) @ self.basis
+        scale = self.focal / d[:, 2]
+        half = np.float32(self.size / 2)
+        return half + scale * d[:, 0], half + scale * d[:, 1], d[:, 2] > 0
+
+    def nearest_index(self) -> np.ndarray:
+        """The flat pixel index of every point that lands in the frame (nearest pixel)."""
+        x, y, front = self.project()
+        i, j = x.astype(np.int32), y.astype(np.int32)
+        keep = front & (i >= 0) & (i < self.size) & (j >= 0) & (j < self.size)
+        return (i * self.size + j)[keep]
+
+    def accumulate(self, index: np.ndarray) -> np.ndarray:
+        """One unit of light per point at its pixel, times the colour."""
+        return np.bincount(index, minlength=self.size * self.size)[:, None] * self.white
+
+    def nearest(self) -> np.ndarray:
+        return self.accumulate(self.nearest_index())
+
+    def bilinear(self) -> np.ndarray:
+        size = self.size
+        x, y, front = self.project()
+        x, y = x - 0.5, y - 0.5
+        i0, j0 = np.floor(x).astype(np.int32), np.floor(y).astype(np.int32)
+        fx_, fy_ = x - i0, y - j0
+        total = np.zeros(size * size)
+        for di in (0, 1):
+            for dj in (0, 1):
+                i, j = i0 + di, j0 + dj
+                w = (fx_ if di else 1 - fx_) * (fy_ if dj else 1 - fy_)
+                keep = front & (i >= 0) & (i < size) & (j >= 0) & (j < size)
+                total += np.bincount((i * size + j)[keep], w[keep], minlength=size * size)
+        return total[:, None] * self.white
 
 
-def bench_step(n: int, steps: int, repeats: int) -> dict:
-    """Print the step benchmark's table and return the median seconds per step of each variant."""
-    runtime = fx.runtime.ensure_init()
-    numpy_steps = max(1, steps // 4)
-    hand = _HandKernel(n)
-    results = _time_interleaved({
-        "engine": (_engine(n), steps, True),
-        "hand kernel": (hand.step, steps, True),
-        "hand, no NaN test": (hand.step_unchecked, steps, True),
-        "numpy": (_NumpyStep(n).step, numpy_steps, False),
-    }, repeats)
-    lines = [
-        f"fx step benchmark: {n:,} particles, gravity + wind + drag, symplectic Euler, h = 1/60 s",
-        f"backend {runtime.backend}, {runtime.precision}, threads {runtime.cpu_threads}, "
-        f"taichi {'.'.join(map(str, ti.__version__))}, numpy {np.__version__}, python {platform.python_version()}",
-        f"median of {repeats} runs of {steps} steps (numpy: {numpy_steps}), variants interleaved; spread is min..max",
-        "",
-        f"{'variant':<18} {'ms/step':>9} {'spread':>17} {'particle-steps/s':>17}",
-    ]
-    medians = {}
-    for name, samples in results.items():
-        med = statistics.median(samples)
-        medians[name] = med
-        spread = f"{min(samples) * 1e3:.2f}..{max(samples) * 1e3:.2f}"
-        lines.append(f"{name:<18} {med * 1e3:9.3f} {spread:>17} {n / med:17.3e}")
-    lines += [
-        "",
-        f"engine / hand kernel speed:              {medians['hand kernel'] / medians['engine']:.2f}x",
-        f"engine / hand kernel without NaN test:   {medians['hand, no NaN test'] / medians['engine']:.2f}x",
-        f"engine / numpy speed:                    {medians['numpy'] / medians['engine']:.1f}x",
-        "(the engine tests for NaN/Inf on the last substep of every step; with one substep, on all)",
-    ]
-    print("\n".join(lines))
-    return medians
+# The engine's step reads alive (u8), pos, vel, inv_mass, age, life and writes pos, vel, age (the
+# per-frame sentinel reads one counter, not the particles). Every line it writes was read first, so
+# there is no extra write-allocate traffic.
+def particle_bytes(real_bytes: int = 4) -> int:
+    """Bytes of each particle the step reads: alive, pos, vel, inv_mass, age, life (f32: 37)."""
+    return 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes
+
+
+def bytes_per_particle_step(real_bytes: int = 4) -> int:
+    """Bytes each particle's step must move between memory and the cores (f32: 65)."""
+    write = 3 * real_bytes + 3 * real_bytes + real_bytes
+    return particle_bytes(real_bytes) + write
+
+
+@ti.kernel
+def _copy(dst: ti.template(), src: ti.template()):
+    for i in src:
+        dst[i] = src[i]
+
+
+COPY_MEGABYTES = 256  # large enough to leave the cache on most machines
+
+
+class CopyBandwidth:
+    """Two copies of a `megabytes` buffer, for the bound: NumPy's (libc memcpy, one core, streaming
+    stores) and a Taichi kernel on every core, moving 16-byte vectors (a copy of single floats is
+    limited by the loop's per-element cost, not by memory). Each copy moves 2 x megabytes (read +
+    write counted)."""
+
+    def __init__(self, megabytes: int = COPY_MEGABYTES):
+        n = megabytes * 2**20 // 16
+        self.moved = 2 * 16 * n
+        self.src, self.dst = ti.Vector.field(4, ti.f32, n), ti.Vector.field(4, ti.f32, n)
+        self.src.fill(1.0)
+        self.a = np.ones(4 * n, np.float32)
+        self.b = np.empty_like(self.a)
+
+    def variants(self) -> dict:
+        """name -> (copy function, copies per run, needs ti.sync), for timing.interleaved."""
+        return {"copy (taichi)": (lambda: _copy(self.dst, self.src), 3, True),
+                "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False)}

@@ -1,4 +1,4 @@
-"""Integrator benchmarks: `python -m fx.bench integrators`.
+"""Integrator benchmarks: `fx bench integrators`.
 
 1. Free particles: particle-steps/s of every integrator on N = 1e6 particles under gravity +
    wind + linear drag, one substep of 1/60 s.
@@ -12,30 +12,24 @@ Timings exclude compilation (one untimed frame first) and synchronise before rea
 """
 
 import statistics
-import time
 
 import numpy as np
-import taichi as ti
 
 import fx
-from fx.bench import baselines as bench
+from fx.bench import baselines, timing
 
 STRANDS, NODES = 2000, 32
 LENGTH, STRAND_MASS, STIFFNESS, DASHPOT = 0.3, 5e-4, 60.0, 2e-4  # m, kg, N/m, kg/s
 FPS, FRAMES = 30, 15  # 0.5 s
 
 
-def free_particles(n: int, repeats: int) -> list[str]:
-    """Particle-steps/s of each integrator on n free particles (median of `repeats` runs)."""
-    forces = [fx.Gravity(bench.GRAVITY), fx.Wind(bench.WIND, rate=bench.WIND_RATE), fx.Drag(bench.DRAG)]
-    pos, vel = bench._initial_state(n)
+def free_particles(n: int, steps: int, repeats: int) -> list[str]:
+    """Particle-steps/s of each integrator on n free particles (median of `repeats` runs of `steps`)."""
     variants = {}
     for integrator in (fx.Euler(), fx.SymplecticEuler(), fx.Exponential(), fx.Midpoint(), fx.RK4()):
-        p = fx.Particles(capacity=n)
-        p.add(pos=pos, vel=vel, mass=bench.MASS)
-        sim = fx.Simulation(p, forces=forces, integrator=integrator, dt=bench.H, substeps=1)
-        variants[integrator.name] = (sim.step, 10, True)
-    samples = bench._time_interleaved(variants, repeats)
+        sim = baselines.engine_simulation(n, integrator, substeps=1)
+        variants[integrator.name] = (sim.step, steps, True)
+    samples = timing.interleaved(variants, repeats)
     lines = [f"free particles: {n:,}, gravity + wind + drag, one substep of 1/60 s, median of {repeats}",
              "", f"{'integrator':<18} {'evals':>5} {'ms/step':>9} {'particle-steps/s':>17}"]
     for name, times in samples.items():
@@ -65,10 +59,7 @@ def _centre_track(sim):
     """Per frame, the centre of mass of strand 0 (the strands are identical and independent)."""
     track, frame_times = [], []
     for _ in range(FRAMES):
-        start = time.perf_counter()
-        sim.step()
-        ti.sync()
-        frame_times.append(time.perf_counter() - start)
+        frame_times.append(timing.clock(sim.step))
         pos = sim.particles.pos.to_numpy()[:NODES]
         track.append(pos[1:].mean(axis=0))
     return np.array(track), frame_times

@@ -1,33 +1,20 @@
 """The report's figures, drawn from its CSV files only (matplotlib, the `bench` extra):
 
-    python -m fx.bench_plots OUT/ARCH      # redraw every PNG from the CSVs there
+    fx bench plots OUT/ARCH      # redraw every PNG from the CSVs there
 
 convergence.png, work_precision.png, stability.png, stability_map.png, throughput.png,
 render.png, presets.png.
 """
 
-import csv
 import math
-import sys
 from pathlib import Path
+
+from fx.bench.tables import read_csv
+from fx.errors import ParameterError
 
 COLOURS = {"euler": "#d62728", "symplectic_euler": "#1f77b4", "midpoint": "#ff7f0e", "rk4": "#2ca02c",
            "exponential": "#9467bd", "xpbd": "#8c564b", "engine": "#1f77b4", "hand kernel": "#2ca02c",
            "numpy": "#d62728"}
-
-
-def read_csv(path: Path) -> list[dict]:
-    """Rows with numbers parsed (ints, floats, inf), other values as strings."""
-    def parse(value):
-        for kind in (int, float):
-            try:
-                return kind(value)
-            except ValueError:
-                pass
-        return {"True": True, "False": False}.get(value, value)
-
-    with open(path, newline="") as f:
-        return [{k: parse(v) for k, v in row.items()} for row in csv.DictReader(f)]
 
 
 def _pyplot():
@@ -250,6 +237,21 @@ def make_all(out: Path) -> list[Path]:
     return made
 
 
-if __name__ == "__main__":
-    for path in make_all(Path(sys.argv[1])):
-        print(path)
+CSVS = ("convergence.csv", "stability_axes.csv", "stability_map.csv", "throughput.csv", "render.csv",
+        "presets_frames.csv")
+
+
+def redraw(folder: Path) -> list[Path]:
+    """`fx bench plots FOLDER`: make_all, after checking that FOLDER holds the report's CSVs and
+    that matplotlib is installed (ParameterError otherwise, before anything is drawn)."""
+    if not folder.is_dir():
+        raise ParameterError(f"the folder {str(folder)!r} does not exist; give the report's data folder, "
+                             "e.g. out/bench/cpu")
+    if not any((folder / name).exists() for name in CSVS):
+        raise ParameterError(f"the folder {str(folder)!r} holds none of the report's CSV files "
+                             f"({', '.join(CSVS)}); run `fx bench` first")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise ParameterError("matplotlib is missing: pip install -e '.[bench]'") from None
+    return make_all(folder)

@@ -35,9 +35,9 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import taichi as ti
 
 from fx import stability
+from fx.bench import timing
 from fx.bench.problems import work_per_substep
 from fx.errors import FxError
 from fx.integrators import INTEGRATORS
@@ -256,20 +256,15 @@ def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40, rendere
             renderer.render(scene)
     simulate, draw, images = [], [], []
     for _ in range(frames):
-        ti.sync()
+        simulate.append(timing.clock(scene.advance))
         start = time.perf_counter()
-        scene.advance()
-        ti.sync()
-        middle = time.perf_counter()
-        images.append(renderer.render(scene))
-        simulate.append(middle - start)
-        draw.append(time.perf_counter() - middle)
+        images.append(renderer.render(scene))  # returns the u8 frame: nothing left to sync
+        draw.append(time.perf_counter() - start)
     encode = []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(5):
-            start = time.perf_counter()
-            writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps)
-            encode.append((time.perf_counter() - start) / frames)
+            write = timing.clock(lambda: writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps), sync=False)
+            encode.append(write / frames)
     particles = sum(sim.particles.count for sim in scene.simulations)
     row = dict(preset=name, frames=frames, particles=particles, width=size[0], height=size[1],
                integrator=scene.simulations[0].integrator.name,

@@ -17,13 +17,12 @@ restoring the initial snapshot) recompiles nothing.
 """
 
 import math
-import time
 import warnings
 
 import numpy as np
-import taichi as ti
 
 import fx
+from fx.bench import timing
 from fx.errors import NumericalError
 
 FPS = 30.0
@@ -415,12 +414,7 @@ def time_run(sim, snap, substeps: int, frames: int, repeats: int) -> list:
         sim.configure(substeps=substeps, allow_unstable=True)
         for _ in range(repeats):
             sim.restore(snap)
-            ti.sync()
-            start = time.perf_counter()
-            for _ in range(frames):
-                sim.step()
-            ti.sync()
-            times.append((time.perf_counter() - start) / frames)
+            times.append(timing.clock(sim.step, frames))
     return times
 
 

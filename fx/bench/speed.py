@@ -1,61 +1,62 @@
-"""The speed half of the report: step throughput against N with a memory-bandwidth bound, and
-render throughput against NumPy (numerics.md section 3.7).
-
-Timing protocol (every number here): one untimed call first (it pays the JIT compilation),
-ti.sync() before each clock read, the median of `repeats` >= 5 runs with min..max as the spread;
-the engine, hand-kernel and NumPy variants take turns within each repeat (fx.bench._time_interleaved).
+"""The speed half of the report, and `fx bench step` / `fx bench render`: the engine's step
+against a hand-written kernel and NumPy (throughput against N, with the memory-bandwidth bound
+measured beside it), and render throughput against NumPy doing the same work. Timings follow
+fx.bench.timing: medians of the repeats, min..max as the spread, compilation excluded.
 """
 
+import platform
 import statistics
-import time
 
 import numpy as np
 import taichi as ti
 
 import fx
-from fx.bench import baselines as bench
+import render
+from fx.bench import baselines, timing
 
-# The engine's free-particle step (symplectic Euler, fx.bench's scene) reads alive (u8), pos, vel,
-# inv_mass, age, life and writes pos, vel, age (the per-frame sentinel reads one counter, not the
-# particles). Every line it writes was read first, so there is no extra write-allocate traffic.
-def particle_bytes(real_bytes: int = 4) -> int:
-    """Bytes of each particle the step reads: alive, pos, vel, inv_mass, age, life (f32: 37)."""
-    return 1 + 3 * real_bytes + 3 * real_bytes + 3 * real_bytes
+RENDER_SIZE = 512
+CAMERA = render.Camera(eye=(0, 0, 5), target=(0, 0, 0), fov=60)
 
 
-def bytes_per_particle_step(real_bytes: int = 4) -> int:
-    """Bytes each particle's step must move between memory and the cores (f32: 65)."""
-    write = 3 * real_bytes + 3 * real_bytes + real_bytes
-    return particle_bytes(real_bytes) + write
+def versions() -> str:
+    runtime = fx.runtime.current()
+    return (f"backend {runtime.backend}, {runtime.precision}, threads {runtime.cpu_threads}, "
+            f"taichi {'.'.join(map(str, ti.__version__))}, numpy {np.__version__}, python {platform.python_version()}")
 
 
-@ti.kernel
-def _copy(dst: ti.template(), src: ti.template()):
-    for i in src:
-        dst[i] = src[i]
+# ------------------------------------------------------------------ the step
 
 
-COPY_MEGABYTES = 256  # large enough to leave the cache on most machines
-
-
-class CopyBandwidth:
-    """Two copies of a `megabytes` buffer, for the bound: NumPy's (libc memcpy, one core, streaming
-    stores) and a Taichi kernel on every core, moving 16-byte vectors (a copy of single floats is
-    limited by the loop's per-element cost, not by memory: it measured 6-14 GB/s against 17-24).
-    Each copy moves 2 x megabytes (read + write counted)."""
-
-    def __init__(self, megabytes: int = COPY_MEGABYTES):
-        n = megabytes * 2**20 // 16
-        self.moved = 2 * 16 * n
-        self.src, self.dst = ti.Vector.field(4, ti.f32, n), ti.Vector.field(4, ti.f32, n)
-        self.src.fill(1.0)
-        self.a = np.ones(4 * n, np.float32)
-        self.b = np.empty_like(self.a)
-
-    def variants(self) -> dict:
-        """name -> (copy function, copies per run, needs ti.sync), for fx.bench._time_interleaved."""
-        return {"copy (taichi)": (lambda: _copy(self.dst, self.src), 3, True),
-                "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False)}
+def step_table(n: int, steps: int, repeats: int) -> list[str]:
+    """`fx bench step`: the engine, the hand kernel with and without the NaN test and NumPy on n
+    particles, interleaved, as a printed table with the speed ratios."""
+    numpy_steps = max(1, steps // 4)
+    hand = baselines.HandKernel(n)
+    results = timing.interleaved({
+        "engine": (baselines.engine_step(n), steps, True),
+        "hand kernel": (hand.step, steps, True),
+        "hand, no NaN test": (hand.step_unchecked, steps, True),
+        "numpy": (baselines.NumpyStep(n).step, numpy_steps, False),
+    }, repeats)
+    lines = [
+        f"fx step benchmark: {n:,} particles, gravity + wind + drag, symplectic Euler, h = 1/60 s",
+        versions(),
+        f"median of {repeats} runs of {steps} steps (numpy: {numpy_steps}), variants interleaved; spread is min..max",
+        "",
+        f"{'variant':<18} {'ms/step':>9} {'spread':>17} {'particle-steps/s':>17}",
+    ]
+    medians = {}
+    for name, samples in results.items():
+        medians[name] = med = statistics.median(samples)
+        spread = f"{min(samples) * 1e3:.2f}..{max(samples) * 1e3:.2f}"
+        lines.append(f"{name:<18} {med * 1e3:9.3f} {spread:>17} {n / med:17.3e}")
+    return lines + [
+        "",
+        f"engine / hand kernel speed:              {medians['hand kernel'] / medians['engine']:.2f}x",
+        f"engine / hand kernel without NaN test:   {medians['hand, no NaN test'] / medians['engine']:.2f}x",
+        f"engine / numpy speed:                    {medians['numpy'] / medians['engine']:.1f}x",
+        "(the engine tests for NaN/Inf on the last substep of every step; with one substep, on all)",
+    ]
 
 
 def steps_per_run(n: int, particle_steps: float = 2e7) -> int:
@@ -64,22 +65,22 @@ def steps_per_run(n: int, particle_steps: float = 2e7) -> int:
     return max(2, min(500, int(particle_steps // n)))
 
 
-def throughput(sizes, repeats: int, log=print, megabytes: int = COPY_MEGABYTES,
+def throughput(sizes, repeats: int, log=print, megabytes: int = baselines.COPY_MEGABYTES,
                particle_steps: float = 2e7) -> list[dict]:
     """Particle-steps/s of the engine step, the hand kernel and NumPy against N, each row with the
     bandwidth bound measured in the same repeats: the copies take their turns with the steps, so a
     burst of load from other processes on this shared machine hits the bound and the step alike.
 
     bound_rate = the better copy's median bandwidth / bytes_per_particle_step()."""
-    copies = CopyBandwidth(megabytes)
-    bytes_per = bytes_per_particle_step(4 if fx.runtime.real() == ti.f32 else 8)
+    copies = baselines.CopyBandwidth(megabytes)
+    bytes_per = baselines.bytes_per_particle_step(4 if fx.runtime.real() == ti.f32 else 8)
     rows = []
     for n in sizes:
         steps = steps_per_run(n, particle_steps)
-        hand = bench._HandKernel(n)
-        variants = {"engine": (bench._engine(n), steps, True), "hand kernel": (hand.step, steps, True),
-                    "numpy": (bench._NumpyStep(n).step, max(1, steps // 8), False), **copies.variants()}
-        samples = bench._time_interleaved(variants, repeats)
+        variants = {"engine": (baselines.engine_step(n), steps, True),
+                    "hand kernel": (baselines.HandKernel(n).step, steps, True),
+                    "numpy": (baselines.NumpyStep(n).step, max(1, steps // 8), False), **copies.variants()}
+        samples = timing.interleaved(variants, repeats)
         bandwidth = {name: copies.moved / statistics.median(samples.pop(name)) for name in copies.variants()}
         bound = max(bandwidth.values()) / bytes_per
         for name, times in samples.items():
@@ -91,95 +92,98 @@ def throughput(sizes, repeats: int, log=print, megabytes: int = COPY_MEGABYTES,
         engine = n / statistics.median(samples["engine"])
         log(f"  throughput N={n:>9,}: engine {engine:.3g}/s ({engine / bound:.2f} of the bound), "
             f"numpy {n / statistics.median(samples['numpy']):.3g}/s")
-        del hand, variants
+        del variants  # free this N's fields before the next, larger one
     return rows
 
 
-def timed(fn, repeats: int, sync: bool = True) -> list:
-    """Seconds of `repeats` calls of fn after one untimed call (JIT compilation), each ending with
-    ti.sync() when `sync` (kernels run asynchronously)."""
-    fn()
-    if sync:
-        ti.sync()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        if sync:
-            ti.sync()
-        times.append(time.perf_counter() - start)
-    return times
+# ------------------------------------------------------------------ rendering
 
 
-def render_throughput(repeats: int, n: int = 1_000_000) -> list[dict]:
-    """Splats/s (1e6 points into 512x512: nearest, bilinear, gaussian), streaks/s, strand
-    segments/s, and NumPy doing the same work for nearest and bilinear splats: the perspective
-    projection, the in-frame test and the accumulation (np.bincount, one per tap, times the
-    layer colour), in float32 from a positions array."""
-    import render
-    from render import bench as rbench
+def _pool(n: int, seed: int = 0, speed: float = 0.0) -> fx.Particles:
+    """n particles in a thin slab that fills the camera's view, at rest or moving at ~`speed` m/s."""
+    rng = np.random.default_rng(seed)
+    p = fx.Particles(capacity=n)
+    p.add(pos=rng.uniform(-2.8, 2.8, (n, 3)) * [1, 1, 0.05], vel=rng.normal(0, speed, (n, 3)) if speed else (0, 0, 0))
+    return p
 
-    size = rbench.SIZE
-    camera = rbench.CAMERA
-    raster = render.Renderer(size, size).raster
-    cam = camera.packed(size, size)
-    p = rbench._pool(n)
-    white = np.ones(3, np.float32)
-    focal = camera.focal(size) / 5.0  # px per m at the particles' depth
 
-    def splat(radius_px, nearest=False):
-        return lambda: raster.points(p, cam, white, 1.0, radius_px / focal, 0.0, False, False, False, nearest, 0.0)
-
-    pos = p.state()["pos"].astype(np.float32)
-    basis = np.stack([np.asarray(v, np.float32) for v in camera.basis()], axis=1)  # right, up, forward
-    eye, f_px = np.asarray(camera.eye, np.float32), np.float32(camera.focal(size))
-
-    def project():
-        d = (pos - eye) @ basis
-        scale = f_px / d[:, 2]
-        return np.float32(size / 2) + scale * d[:, 0], np.float32(size / 2) + scale * d[:, 1], d[:, 2] > 0
-
-    def numpy_nearest():
-        x, y, front = project()
-        i, j = x.astype(np.int32), y.astype(np.int32)
-        keep = front & (i >= 0) & (i < size) & (j >= 0) & (j < size)
-        return np.bincount((i * size + j)[keep], minlength=size * size)[:, None] * white
-
-    def numpy_bilinear():
-        x, y, front = project()
-        x, y = x - 0.5, y - 0.5
-        i0, j0 = np.floor(x).astype(np.int32), np.floor(y).astype(np.int32)
-        fx_, fy_ = x - i0, y - j0
-        total = np.zeros(size * size)
-        for di in (0, 1):
-            for dj in (0, 1):
-                i, j = i0 + di, j0 + dj
-                w = (fx_ if di else 1 - fx_) * (fy_ if dj else 1 - fy_)
-                keep = front & (i >= 0) & (i < size) & (j >= 0) & (j < size)
-                total += np.bincount((i * size + j)[keep], w[keep], minlength=size * size)
-        return total[:, None] * white
-
-    streaks = rbench._pool(100_000, seed=1, speed=6.0)  # ~15 px over half a 30 fps frame
-    strands, nodes = 2000, 32
+def _strands(strands: int = 2000, nodes: int = 32) -> fx.Particles:
     rng = np.random.default_rng(2)
     roots = rng.uniform(-2.5, 2.5, (strands, 3)) * [1, 1, 0.05]
     hair = fx.Particles(capacity=strands * nodes)
     hair.add(pos=(roots[:, None, :] + np.arange(nodes)[None, :, None] * [0.004, -0.02, 0]).reshape(-1, 3))
-    cases = [
+    return hair
+
+
+FRAME_PARTICLES = 100_000
+
+
+def _frame_case(renderer) -> tuple:
+    """A whole frame: 100,000 points with bloom and tone mapping, read back as 8-bit pixels."""
+    pool = _pool(FRAME_PARTICLES, seed=3)
+    sim = fx.Simulation(pool, forces=[], dt=1 / 30)
+    look = render.Look(background=((0.01, 0.01, 0.02), (0, 0, 0)), bloom=0.5, bloom_threshold=0.5)
+    scene = render.Scene([sim], [render.Layer(pool, "points", energy=0.5, size=0.004)], CAMERA, look)
+    return ("full frame (bloom, tone map, to numpy)", "engine", FRAME_PARTICLES, lambda: renderer.render(scene), True)
+
+
+def _cases(renderer, n: int, extras: bool) -> list[tuple]:
+    """(case, variant, count, function, needs ti.sync): the engine's splats, each NumPy splat after
+    the engine's of its case, streaks and strands (and `extras`: see render_throughput)."""
+    raster = renderer.raster
+    cam = CAMERA.packed(RENDER_SIZE, RENDER_SIZE)
+    p = _pool(n)
+    numpy = baselines.NumpySplat(p.state()["pos"], CAMERA, RENDER_SIZE)
+    white = np.ones(3, np.float32)
+    focal = CAMERA.focal(RENDER_SIZE) / 5.0  # px per m at the particles' depth
+
+    def splat(radius_px, nearest=False):
+        return lambda: raster.points(p, cam, white, 1.0, radius_px / focal, 0.0, False, False, False, nearest, 0.0)
+
+    streaks = _pool(100_000, seed=1, speed=6.0)  # ~15 px over half a 30 fps frame
+    strands, nodes = 2000, 32
+    hair = _strands(strands, nodes)
+    index = numpy.nearest_index() if extras else None  # projected once, outside the timing
+    return [
         ("points, nearest pixel", "engine", n, splat(0.5, nearest=True), True),
-        ("points, nearest pixel", "numpy", n, numpy_nearest, False),
+        ("points, nearest pixel", "numpy", n, numpy.nearest, False),
+        *([("points, nearest pixel", "numpy, index precomputed", n, lambda: numpy.accumulate(index), False)]
+          if extras else []),
         ("points, bilinear (r < 1 px)", "engine", n, splat(0.5), True),
-        ("points, bilinear (r < 1 px)", "numpy", n, numpy_bilinear, False),
+        ("points, bilinear (r < 1 px)", "numpy", n, numpy.bilinear, False),
         ("points, gaussian (r = 1.5 px)", "engine", n, splat(1.5), True),
         ("streaks (~15 px long)", "engine", 100_000,
          lambda: raster.points(streaks, cam, white, 1.0, 0.5 / focal, 0.5 / 30, False, False, True, False, 0.0), True),
         ("strand segments (8 px x 1 px)", "engine", strands * (nodes - 1),
          lambda: raster.strands(hair, cam, white, white, 1.0, 0.002, nodes, strands), True),
+        *([_frame_case(renderer)] if extras else []),
     ]
+
+
+def render_throughput(repeats: int, n: int = 1_000_000, extras: bool = False) -> list[dict]:
+    """Splats/s (n points into 512x512: nearest, bilinear, gaussian), streaks/s, strand segments/s,
+    and NumPy doing the same work for nearest and bilinear splats (baselines.NumpySplat). `extras`
+    (for `fx bench render`, not the report) adds NumPy's splat from precomputed pixel indices and a
+    full frame."""
     rows = []
-    for case, variant, count, fn, sync in cases:
-        times = timed(fn, repeats, sync)
+    for case, variant, count, fn, sync in _cases(render.Renderer(RENDER_SIZE, RENDER_SIZE), n, extras):
+        times = timing.timed(fn, repeats, sync)
         med = statistics.median(times)
         rows.append(dict(case=case, variant=variant, count=count, ms=1e3 * med, ms_min=1e3 * min(times),
                          ms_max=1e3 * max(times), rate=count / med, repeats=repeats))
     return rows
+
+
+def render_table(rows: list[dict]) -> list[str]:
+    """`fx bench render`'s printed summary of render_throughput's rows."""
+    lines = [f"render benchmark: {RENDER_SIZE}x{RENDER_SIZE}, {versions()}, median of {rows[0]['repeats']}", "",
+             f"{'case':<40} {'variant':<26} {'count':>9} {'ms':>8} {'spread':>15} {'per second':>12}"]
+    for r in rows:
+        spread = f"{r['ms_min']:.2f}..{r['ms_max']:.2f}"
+        lines.append(f"{r['case']:<40} {r['variant']:<26} {r['count']:>9,} {r['ms']:8.2f} {spread:>15} {r['rate']:12.3e}")
+    nearest = {r["variant"]: r["ms"] for r in rows if r["case"] == "points, nearest pixel"}
+    lines += ["", f"nearest splat / numpy (projection included): {nearest['numpy'] / nearest['engine']:.2f}x"]
+    frame = [r for r in rows if r["case"].startswith("full frame")]
+    if frame:
+        lines.append(f"full frame, {frame[0]['count']:,} particles, bloom + tone map + to numpy: {frame[0]['ms']:.1f} ms")
+    return lines
