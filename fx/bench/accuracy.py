@@ -1,14 +1,13 @@
-"""The accuracy half of the speed-vs-error report, run in float64 in its own process:
+"""The accuracy half of the report, in float64 in a process of its own (one process holds one
+precision, and RK4's orders are measured down to errors of 1e-10, far below float32's resolution);
+fx.bench.report runs it as
 
-    python -m fx.bench_accuracy OUT_DIR [--quick] [--arch cpu|gpu] [--threads N]
+    python -m fx.bench.accuracy OUT_DIR [--quick] [--arch cpu|gpu] [--threads N]
 
-writes OUT_DIR/convergence.csv (every problem x integrator x substep count: error, extra
-measures, force evaluations, wall time median and spread of 5 runs), OUT_DIR/stability_axes.csv
-and OUT_DIR/stability_map.csv (the measured largest stable step against stiffness and drag, and
-the theory from fx.stability), and OUT_DIR/accuracy_meta.json.
-
-Float64 because the convergence orders of RK4 are measured down to errors of 1e-10, far below
-float32's resolution; one process holds one precision, hence the subprocess.
+and it writes OUT_DIR/convergence.csv (every problem x integrator x substep count: errors, force
+evaluations, wall time), OUT_DIR/stability_axes.csv, stability_map.csv and stability_theory.csv
+(the measured largest stable step against stiffness and drag, beside fx.stability's theory) and
+OUT_DIR/accuracy_meta.json.
 """
 
 import argparse
@@ -230,13 +229,31 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
     return rows, boundary
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fx.bench_accuracy")
+def _arguments(argv):
+    parser = argparse.ArgumentParser(prog="python -m fx.bench.accuracy")
     parser.add_argument("out")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu")
     parser.add_argument("--threads", type=int, default=None)
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def _meta(runtime, problems, copies: int, repeats: int) -> dict:
+    """accuracy_meta.json: the run's settings, each problem's description and the references' checks."""
+    strand = next(p for p in problems if p.name == "strand")
+    contact = next(p for p in problems if p.name == "contact")
+    return dict(
+        backend=runtime.backend, precision=runtime.precision, threads=runtime.threads, copies=copies, repeats=repeats,
+        problems=[dict(name=p.name, title=p.title, parameters=p.parameters, reference=p.reference, measure=p.measure,
+                       frames=p.frames, scale=p.scale, orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()})
+                  for p in problems],
+        strand_reference_check=strand.reference_check(), strand_reference_substeps=strand.reference_substeps(),
+        contact_restitution=contact.trajectory(np.array([1.0]))[2],
+    )
+
+
+def main(argv=None) -> int:
+    args = _arguments(argv)
     out = Path(args.out)
     runtime = fx.init(arch=args.arch, precision="f64", threads=args.threads)
     started = time.perf_counter()
@@ -254,22 +271,12 @@ def main(argv=None) -> int:
     write_csv(out / "stability_map.csv", cells)
     write_csv(out / "stability_theory.csv", boundary)
     log(f"  stability maps {time.perf_counter() - started - t_conv:5.1f} s")
-    strand = next(p for p in problems if p.name == "strand")
-    contact = next(p for p in problems if p.name == "contact")
-    meta = dict(
-        backend=runtime.backend, precision=runtime.precision, threads=runtime.threads, copies=copies, repeats=repeats,
-        problems=[dict(name=p.name, title=p.title, parameters=p.parameters, reference=p.reference, measure=p.measure,
-                       frames=p.frames, scale=p.scale, orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()})
-                  for p in problems],
-        strand_reference_check=strand.reference_check(), strand_reference_substeps=strand.reference_substeps(),
-        contact_restitution=contact.trajectory(np.array([1.0]))[2],
-        seconds=time.perf_counter() - started,
-    )
+    meta = _meta(runtime, problems, copies, repeats)
+    meta["seconds"] = time.perf_counter() - started
     tmp = out / "accuracy_meta.json.tmp"
     tmp.write_text(json.dumps(meta, indent=1))
     tmp.replace(out / "accuracy_meta.json")
     return 0
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,14 +1,9 @@
-"""Integrator benchmarks: `fx bench integrators`.
-
-1. Free particles: particle-steps/s of every integrator on N = 1e6 particles under gravity +
-   wind + linear drag, one substep of 1/60 s.
-2. Strands: 2,000 strands x 32 particles (stretch springs, pinned roots) released from the
-   horizontal at 30 fps. For each integrator and a sweep of substep counts (the automatic,
-   stability-bound count times 1, 2, 4), the wall time per frame and the strand error: the
-   largest distance over the first 0.5 s between a strand's centre of mass and that of a
-   reference strand (RK4 at 8x its automatic substeps, float64 not needed: it converges to
-   1e-7 m). The table then names the integrator that reaches each error target fastest.
-Timings exclude compilation (one untimed frame first) and synchronise before reading the clock.
+"""`fx bench integrators`: particle-steps/s of every integrator on free particles (the scene of
+fx.bench.baselines, one substep), and the strands' speed against error: 2,000 strands x 32
+particles released from the horizontal at 30 fps, at 1, 2 and 4 times each integrator's automatic
+substeps, their wall time per frame against the largest distance over 0.5 s between a strand's
+centre of mass and that of a reference (RK4 at 8x its automatic substeps); the table then names the
+integrator that reaches each error target fastest.
 """
 
 import statistics

@@ -1,29 +1,6 @@
-"""Per preset: the cheapest integrator and substep count that meets the preset's stated accuracy
-at its frame rate ("model only what a scene needs"), and its ms per frame split into simulate,
-render and encode.
-
-Each preset module states TOLERANCE_M (m: the largest position error it accepts for any particle
-at a frame time, about a quarter of a pixel at its default camera and size), and its default
-choice INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability). The search:
-
-1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not depend
-   on how many particles there are) runs WARM frames, emitters and all, so the effect is in full
-   swing, with RK4 at its automatic substeps (not the preset's own choice, which would make the
-   start depend on what is being checked); every simulation's state is saved.
-2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene with
-   that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the chaotic
-   ones), hooks and all.
-3. Its error is the largest distance, over those frames and over the particles alive at the warm
-   state (and still alive in both runs), to the same particles in the reference run: RK4 at
-   REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is reported).
-   Particles spawned after the warm state are left out: when they appear can depend on the step
-   (a lifetime ends at a substep), which is not integration error.
-4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a test
-   can check the choice; the report also gives ms per frame).
-5. Candidates per integrator: its automatic count (the fewest substeps within 90 % of the
-   stability bound: the engine's safety margin is kept) and larger counts from LADDER; methods a
-   scene refuses (Exponential with springs, Euler on undamped oscillators) are skipped. The
-   choice is the cheapest candidate meeting the tolerance, ties to the smaller error.
+"""Per preset: the cheapest integrator and substep count that meets the accuracy the preset states
+at its frame rate ("model only what a scene needs"), which should be its default, and its ms per
+frame split into simulate, render and encode. PresetAccuracy describes the search.
 """
 
 import dataclasses
@@ -51,7 +28,7 @@ SAMPLE = {
 }
 WARM = {"confetti": 20, "dust": 30, "fireworks": 50, "hair": 0, "rain": 30}  # frames (hair: its pre-roll drapes it)
 # Frames compared: 1 s, or 0.5 s where the motion is chaotic (tumbling flakes, strands sliding over
-# the head: numerics.md T7 judges a whip over 0.5 s for that reason).
+# the head): over longer, runs that start a hair apart part for reasons other than the step.
 HORIZON = {"confetti": 15, "hair": 15}
 DEFAULT_HORIZON = 30
 # The reference runs RK4 at this many times its automatic substeps (hair: 4, as its float32 floor
@@ -75,7 +52,29 @@ class Candidate:
 
 
 class PresetAccuracy:
-    """The accuracy search of one preset (see the module docstring); state: its scenes and runs."""
+    """The accuracy search of one preset; state: its scenes and runs.
+
+    Each preset module states TOLERANCE_M (m: the largest position error it accepts for any
+    particle at a frame time, about a quarter of a pixel at its default camera and size) and its
+    default INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability).
+
+    1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not
+       depend on how many particles there are) runs WARM frames, emitters and all, with RK4 at its
+       automatic substeps (not the preset's own choice, which would make the start depend on what
+       is being checked); every simulation's state is saved.
+    2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene
+       with that integrator, restores the saved state and runs HORIZON frames, hooks and all.
+    3. Its error is the largest distance, over those frames and the particles alive at the warm
+       state (and still alive in both runs), to the same particles in the reference run: RK4 at
+       REFERENCE_FACTOR x its own automatic substeps. Particles spawned later are left out: when
+       they appear can depend on the step (a lifetime ends at a substep), which is not
+       integration error.
+    4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a
+       test can check the choice).
+    5. Candidates per integrator: its automatic count (the engine's stability margin kept) and the
+       larger counts of LADDER; methods a scene refuses are skipped. choose() takes the cheapest
+       candidate meeting the tolerance, ties to the smaller error.
+    """
 
     def __init__(self, name: str, fps: float = FPS):
         import effects

@@ -1,19 +1,9 @@
-"""The speed-vs-error report's reference problems (numerics.md section 3.1): each has parameters,
-a reference solution (analytic where one exists, else float64 RK4 at a tiny step with its own
-convergence shown) and an error measure in scene units, sampled at frame times.
-
-| problem | set-up                                                   | reference                     |
-|---------|----------------------------------------------------------|-------------------------------|
-| spark   | gravity + wind + linear drag, tau = 0.1 s, 2 s            | closed form (numerics.md T4)  |
-| spring  | damped 1 Hz spring, zeta = 0.04, 2 s                      | closed form (T5)              |
-| vortex  | tracer in a rigid vortex, W = 2 pi rad/s, 2 turns         | the circle (T10)              |
-| strand  | 10-link chain released from the horizontal, 0.5 s         | numpy float64 RK4, h_min / 16 |
-| contact | ball dropped on a damped penalty floor, 4 bounces, 1.5 s  | piecewise closed form (T9)    |
-
-A problem builds one Simulation of `copies` identical systems (so wall time measures particle
-work, not only kernel launches) and observes copy 0. run() steps it at any substep count on the
-same compiled kernels: the substep count h = dt / S is a kernel argument, so changing it (and
-restoring the initial snapshot) recompiles nothing.
+"""The reference problems of the report's accuracy half: each has parameters, a reference
+solution (analytic where one exists, else float64 RK4 at a tiny step with its own convergence
+shown) and an error measure in scene units, sampled at frame times. A problem builds one
+Simulation of `copies` identical systems (so wall time measures particle work, not only kernel
+launches) and observes copy 0; run() steps it at any substep count on the same compiled kernels
+(h = dt / S is a kernel argument, so changing S and restoring the start recompiles nothing).
 """
 
 import math
@@ -203,7 +193,7 @@ class VortexTracer(Problem):
 
 class Strand(Problem):
     """A 10-link chain pinned at its root, released from the horizontal: it falls, swings
-    through the vertical and whips its tip (numerics.md T7, shortened)."""
+    through the vertical and whips its tip (test_t7_hair_whip in tests/test_hard_cases.py, shortened)."""
 
     name, title = "strand", "strand released from the horizontal (hanging, then whipping)"
     links, length, mass, k = 10, 0.5, 1e-3, 98.1

@@ -92,7 +92,6 @@ def throughput(sizes, repeats: int, log=print, megabytes: int = baselines.COPY_M
         engine = n / statistics.median(samples["engine"])
         log(f"  throughput N={n:>9,}: engine {engine:.3g}/s ({engine / bound:.2f} of the bound), "
             f"numpy {n / statistics.median(samples['numpy']):.3g}/s")
-        del variants  # free this N's fields before the next, larger one
     return rows
 
 
