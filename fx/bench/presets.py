@@ -28,7 +28,8 @@ SAMPLE = {
 }
 WARM = {"confetti": 20, "dust": 30, "fireworks": 50, "hair": 0, "rain": 30}  # frames (hair: its pre-roll drapes it)
 # Frames compared: 1 s, or 0.5 s where the motion is chaotic (tumbling flakes, strands sliding over
-# the head): over longer, runs that start a hair apart part for reasons other than the step.
+# the head): over longer, two runs that start almost alike drift apart by chaos, not by the
+# step's error.
 HORIZON = {"confetti": 15, "hair": 15}
 DEFAULT_HORIZON = 30
 # The reference runs RK4 at this many times its automatic substeps (hair: 4, as its float32 floor
@@ -63,17 +64,20 @@ class PresetAccuracy:
        automatic substeps (not the preset's own choice, which would make the start depend on what
        is being checked); every simulation's state is saved.
     2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene
-       with that integrator, restores the saved state and runs HORIZON frames, hooks and all.
+       with that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the
+       chaotic ones), hooks and all.
     3. Its error is the largest distance, over those frames and the particles alive at the warm
        state (and still alive in both runs), to the same particles in the reference run: RK4 at
-       REFERENCE_FACTOR x its own automatic substeps. Particles spawned later are left out: when
-       they appear can depend on the step (a lifetime ends at a substep), which is not
-       integration error.
+       REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is
+       reported). Particles spawned later are left out: when they appear can depend on the step
+       (a lifetime ends at a substep), which is not integration error.
     4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a
        test can check the choice).
-    5. Candidates per integrator: its automatic count (the engine's stability margin kept) and the
-       larger counts of LADDER; methods a scene refuses are skipped. choose() takes the cheapest
-       candidate meeting the tolerance, ties to the smaller error.
+    5. Candidates per integrator: its automatic count (the fewest substeps within 90 % of the
+       stability bound: the engine's safety margin is kept) and the larger counts of LADDER;
+       methods a scene refuses (Exponential with springs, Euler on undamped oscillators) are
+       skipped. choose() takes the cheapest candidate meeting the tolerance, ties to the smaller
+       error.
     """
 
     def __init__(self, name: str, fps: float = FPS):
