@@ -3,9 +3,9 @@ speed-vs-error report; `fx bench step|integrators|render|sweep|plots` runs one s
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
-integrators, sweep and plots, and at the top summaries, report_text and report. The options are
-declared here and parsed by fx.cli, so both spellings share its one-line errors; a part is
-imported only when it runs.
+integrators, sweep and plots, then summaries, report_text and report. The options are declared
+here and parsed by fx.cli, so both spellings share its one-line errors; a part is imported only
+when it runs (but for the sweep's option list).
 """
 
 import argparse
