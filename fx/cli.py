@@ -84,10 +84,10 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
                                                           "contact sheet"), size_type)
-    bench = commands.add_parser("bench", help="the speed-vs-error report: report.md, PNG plots, CSV")
-    bench.add_argument("-o", "--out", default="out/bench", help="output folder (default out/bench)")
-    bench.add_argument("--quick", action="store_true", help="a smaller, faster run (under a minute)")
-    bench.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
+    from fx import bench
+
+    bench.add_arguments(commands.add_parser("bench", help="the speed-vs-error report (report.md, PNG plots, CSV), "
+                                                          "or one benchmark: " + ", ".join(bench.BENCHMARKS)), size_type)
     return parser
 
 
@@ -243,10 +243,9 @@ def _sweep(args) -> int:
 
 
 def _bench(args) -> int:
-    from fx import bench_report
+    from fx import bench
 
-    bench_report.run(args.out, quick=args.quick, arch=args.arch)
-    return 0
+    return bench.main(args)
 
 
 COMMANDS = {"list": _list, "show": _show, "render": _render, "snapshot": _snapshot, "diff": _diff, "sweep": _sweep,

@@ -1,18 +1,16 @@
-"""The accuracy half of the speed-vs-error report, run in float64 in its own process:
+"""The accuracy half of the report, in float64 in a process of its own (one process holds one
+precision, and RK4's orders are measured down to errors of 1e-10, far below float32's resolution);
+fx.bench.report runs it as
 
-    python -m fx.bench_accuracy OUT_DIR [--quick] [--arch cpu|gpu] [--threads N]
+    python -m fx.bench.accuracy OUT_DIR [--quick] [--arch cpu|gpu] [--threads N]
 
-writes OUT_DIR/convergence.csv (every problem x integrator x substep count: error, extra
-measures, force evaluations, wall time median and spread of 5 runs), OUT_DIR/stability_axes.csv
-and OUT_DIR/stability_map.csv (the measured largest stable step against stiffness and drag, and
-the theory from fx.stability), and OUT_DIR/accuracy_meta.json.
-
-Float64 because the convergence orders of RK4 are measured down to errors of 1e-10, far below
-float32's resolution; one process holds one precision, hence the subprocess.
+and it writes OUT_DIR/convergence.csv (every problem x integrator x substep count: errors, force
+evaluations, wall time), OUT_DIR/stability_axes.csv, stability_map.csv and stability_theory.csv
+(the measured largest stable step against stiffness and drag, beside fx.stability's theory) and
+OUT_DIR/accuracy_meta.json.
 """
 
 import argparse
-import csv
 import json
 import math
 import statistics
@@ -24,8 +22,9 @@ from pathlib import Path
 import numpy as np
 
 import fx
-from fx import bench_problems as bp
 from fx import stability
+from fx.bench import problems as bp
+from fx.bench.tables import write_csv
 from fx.errors import NumericalError
 from fx.integrators import INTEGRATORS
 
@@ -80,7 +79,7 @@ def _theory_step(name: str, omega: float, gamma: float) -> float:
     return stability.largest_stable_step(INTEGRATORS[name]().amplification, omega, gamma)
 
 
-class _Bank:
+class StabilityBank:
     """A bank of independent linear test systems in one simulation, stepped at several steps h
     (h = dt / substeps, so the kernels compile once), each run from the same start.
 
@@ -145,7 +144,7 @@ class _Bank:
         return np.abs(v[:, 0])
 
 
-def _threshold(rates, h, bounded):
+def stable_threshold(rates, h, bounded):
     """h x the largest rate below the first unbounded one (inf if all are bounded, 0 if none)."""
     if bounded.all():
         return math.inf
@@ -169,10 +168,10 @@ def stability_axes(quick: bool) -> list[dict]:
     for family, names in families.items():
         for name in names:
             theory = _theory_step(name, 1.0, 0.0) if family == "spring" else _theory_step(name, 0.0, 1.0)
-            bank = _Bank(family, name, rates, 0.0 if family == "spring" else rates, dt)
+            bank = StabilityBank(family, name, rates, 0.0 if family == "spring" else rates, dt)
             for s in substeps:
                 h = dt / s
-                measured = _threshold(rates, h, bank.bounded(s, STEPS))
+                measured = stable_threshold(rates, h, bank.bounded(s, STEPS))
                 rows.append(dict(family=family, integrator=name, h=h, measured=measured, theory=theory,
                                  steps=STEPS, grid_top=float(h * rates[-1])))
     return rows
@@ -217,7 +216,7 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
     om, ga = (a.ravel() for a in np.meshgrid(omegas, gammas, indexing="ij"))
     fine = np.geomspace(0.1, 400.0, 200)
     for name in MAP_INTEGRATORS:
-        bank = _Bank("spring", name, om, ga, 1 / 30)
+        bank = StabilityBank("spring", name, om, ga, 1 / 30)
         for fps, s in ((30, 1), (60, 2)):
             h = 1.0 / fps
             bounded = bank.bounded(s, STEPS)
@@ -230,24 +229,31 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
     return rows, boundary
 
 
-def write_csv(path: Path, rows: list[dict], fields=None) -> None:
-    fields = fields or list(dict.fromkeys(k for row in rows for k in row))
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: row.get(k, "") for k in fields})
-    tmp.replace(path)
-
-
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fx.bench_accuracy")
+def _arguments(argv):
+    parser = argparse.ArgumentParser(prog="python -m fx.bench.accuracy")
     parser.add_argument("out")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu")
     parser.add_argument("--threads", type=int, default=None)
-    args = parser.parse_args(argv)
+    return parser.parse_args(argv)
+
+
+def _meta(runtime, problems, copies: int, repeats: int) -> dict:
+    """accuracy_meta.json: the run's settings, each problem's description and the references' checks."""
+    strand = next(p for p in problems if p.name == "strand")
+    contact = next(p for p in problems if p.name == "contact")
+    return dict(
+        backend=runtime.backend, precision=runtime.precision, threads=runtime.threads, copies=copies, repeats=repeats,
+        problems=[dict(name=p.name, title=p.title, parameters=p.parameters, reference=p.reference, measure=p.measure,
+                       frames=p.frames, scale=p.scale, orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()})
+                  for p in problems],
+        strand_reference_check=strand.reference_check(), strand_reference_substeps=strand.reference_substeps(),
+        contact_restitution=contact.trajectory(np.array([1.0]))[2],
+    )
+
+
+def main(argv=None) -> int:
+    args = _arguments(argv)
     out = Path(args.out)
     runtime = fx.init(arch=args.arch, precision="f64", threads=args.threads)
     started = time.perf_counter()
@@ -265,22 +271,12 @@ def main(argv=None) -> int:
     write_csv(out / "stability_map.csv", cells)
     write_csv(out / "stability_theory.csv", boundary)
     log(f"  stability maps {time.perf_counter() - started - t_conv:5.1f} s")
-    strand = next(p for p in problems if p.name == "strand")
-    contact = next(p for p in problems if p.name == "contact")
-    meta = dict(
-        backend=runtime.backend, precision=runtime.precision, threads=runtime.threads, copies=copies, repeats=repeats,
-        problems=[dict(name=p.name, title=p.title, parameters=p.parameters, reference=p.reference, measure=p.measure,
-                       frames=p.frames, scale=p.scale, orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()})
-                  for p in problems],
-        strand_reference_check=strand.reference_check(), strand_reference_substeps=strand.reference_substeps(),
-        contact_restitution=contact.trajectory(np.array([1.0]))[2],
-        seconds=time.perf_counter() - started,
-    )
+    meta = _meta(runtime, problems, copies, repeats)
+    meta["seconds"] = time.perf_counter() - started
     tmp = out / "accuracy_meta.json.tmp"
     tmp.write_text(json.dumps(meta, indent=1))
     tmp.replace(out / "accuracy_meta.json")
     return 0
-
 
 if __name__ == "__main__":
     raise SystemExit(main())

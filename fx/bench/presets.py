@@ -1,29 +1,6 @@
-"""Per preset: the cheapest integrator and substep count that meets the preset's stated accuracy
-at its frame rate ("model only what a scene needs"), and its ms per frame split into simulate,
-render and encode.
-
-Each preset module states TOLERANCE_M (m: the largest position error it accepts for any particle
-at a frame time, about a quarter of a pixel at its default camera and size), and its default
-choice INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability). The search:
-
-1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not depend
-   on how many particles there are) runs WARM frames, emitters and all, so the effect is in full
-   swing, with RK4 at its automatic substeps (not the preset's own choice, which would make the
-   start depend on what is being checked); every simulation's state is saved.
-2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene with
-   that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the chaotic
-   ones), hooks and all.
-3. Its error is the largest distance, over those frames and over the particles alive at the warm
-   state (and still alive in both runs), to the same particles in the reference run: RK4 at
-   REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is reported).
-   Particles spawned after the warm state are left out: when they appear can depend on the step
-   (a lifetime ends at a substep), which is not integration error.
-4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a test
-   can check the choice; the report also gives ms per frame).
-5. Candidates per integrator: its automatic count (the fewest substeps within 90 % of the
-   stability bound: the engine's safety margin is kept) and larger counts from LADDER; methods a
-   scene refuses (Exponential with springs, Euler on undamped oscillators) are skipped. The
-   choice is the cheapest candidate meeting the tolerance, ties to the smaller error.
+"""Per preset: the cheapest integrator and substep count that meets the accuracy the preset states
+at its frame rate ("model only what a scene needs"), which should be its default, and its ms per
+frame split into simulate, render and encode. PresetAccuracy describes the search.
 """
 
 import dataclasses
@@ -35,10 +12,10 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import taichi as ti
 
 from fx import stability
-from fx.bench_problems import work_per_substep
+from fx.bench import timing
+from fx.bench.problems import work_per_substep
 from fx.errors import FxError
 from fx.integrators import INTEGRATORS
 
@@ -51,7 +28,8 @@ SAMPLE = {
 }
 WARM = {"confetti": 20, "dust": 30, "fireworks": 50, "hair": 0, "rain": 30}  # frames (hair: its pre-roll drapes it)
 # Frames compared: 1 s, or 0.5 s where the motion is chaotic (tumbling flakes, strands sliding over
-# the head: numerics.md T7 judges a whip over 0.5 s for that reason).
+# the head): over longer, two runs that start almost alike drift apart by chaos, not by the
+# step's error.
 HORIZON = {"confetti": 15, "hair": 15}
 DEFAULT_HORIZON = 30
 # The reference runs RK4 at this many times its automatic substeps (hair: 4, as its float32 floor
@@ -75,7 +53,32 @@ class Candidate:
 
 
 class PresetAccuracy:
-    """The accuracy search of one preset (see the module docstring); state: its scenes and runs."""
+    """The accuracy search of one preset; state: its scenes and runs.
+
+    Each preset module states TOLERANCE_M (m: the largest position error it accepts for any
+    particle at a frame time, about a quarter of a pixel at its default camera and size) and its
+    default INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability).
+
+    1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not
+       depend on how many particles there are) runs WARM frames, emitters and all, with RK4 at its
+       automatic substeps (not the preset's own choice, which would make the start depend on what
+       is being checked); every simulation's state is saved.
+    2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene
+       with that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the
+       chaotic ones), hooks and all.
+    3. Its error is the largest distance, over those frames and the particles alive at the warm
+       state (and still alive in both runs), to the same particles in the reference run: RK4 at
+       REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is
+       reported). Particles spawned later are left out: when they appear can depend on the step
+       (a lifetime ends at a substep), which is not integration error.
+    4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a
+       test can check the choice).
+    5. Candidates per integrator: its automatic count (the fewest substeps within 90 % of the
+       stability bound: the engine's safety margin is kept) and the larger counts of LADDER;
+       methods a scene refuses (Exponential with springs, Euler on undamped oscillators) are
+       skipped. choose() takes the cheapest candidate meeting the tolerance, ties to the smaller
+       error.
+    """
 
     def __init__(self, name: str, fps: float = FPS):
         import effects
@@ -256,20 +259,15 @@ def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40, rendere
             renderer.render(scene)
     simulate, draw, images = [], [], []
     for _ in range(frames):
-        ti.sync()
+        simulate.append(timing.clock(scene.advance))
         start = time.perf_counter()
-        scene.advance()
-        ti.sync()
-        middle = time.perf_counter()
-        images.append(renderer.render(scene))
-        simulate.append(middle - start)
-        draw.append(time.perf_counter() - middle)
+        images.append(renderer.render(scene))  # returns the u8 frame: nothing left to sync
+        draw.append(time.perf_counter() - start)
     encode = []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(5):
-            start = time.perf_counter()
-            writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps)
-            encode.append((time.perf_counter() - start) / frames)
+            write = timing.clock(lambda: writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps), sync=False)
+            encode.append(write / frames)
     particles = sum(sim.particles.count for sim in scene.simulations)
     row = dict(preset=name, frames=frames, particles=particles, width=size[0], height=size[1],
                integrator=scene.simulations[0].integrator.name,

@@ -1,0 +1,131 @@
+"""The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
+speed-vs-error report; `fx bench step|integrators|render|sweep|plots` runs one single-purpose part.
+
+The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
+problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
+integrators, sweep and plots, then summaries, report_text and report. The options are declared
+here and parsed by fx.cli, so both spellings share its one-line errors; a part is imported only
+when it runs (but for the sweep's option list).
+"""
+
+import argparse
+
+from fx.errors import ParameterError
+
+BENCHMARKS = ("step", "integrators", "render", "sweep", "plots")
+REPORT_OPTIONS = (("report_out", "-o"), ("report_quick", "--quick"), ("report_arch", "--arch"),
+                  ("report_threads", "--threads"))
+
+
+def count(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer; use an integer >= 1") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not allowed; use an integer >= 1")
+    return value
+
+
+def _threads(parser) -> None:
+    parser.add_argument("--threads", type=count, default=None, metavar="N", help="CPU worker threads (default: fx's)")
+
+
+def add_arguments(parser, size_type) -> None:
+    """The options of `fx bench`: the report's, then one subcommand per single-purpose benchmark
+    (size_type: the CLI's WIDTHxHEIGHT parser)."""
+    parser.usage = ("%(prog)s [-o FOLDER] [--quick] [--arch {cpu,gpu}] [--threads N]\n"
+                    "       %(prog)s {" + ",".join(BENCHMARKS) + "} [options]")
+    parser.add_argument("-o", "--out", dest="report_out", metavar="FOLDER",
+                        help="report: output folder (default out/bench)")
+    parser.add_argument("--quick", dest="report_quick", action="store_true",
+                        help="report: a smaller, faster run (about a minute)")
+    parser.add_argument("--arch", dest="report_arch", choices=("cpu", "gpu"), help="report: Taichi backend (default cpu)")
+    parser.add_argument("--threads", dest="report_threads", type=count, metavar="N", help="report: CPU worker threads")
+    commands = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=type(parser),
+                                     help="run one part instead of the whole report")
+    step = commands.add_parser("step", help="the engine's step against a hand-written kernel and NumPy")
+    step.add_argument("--particles", type=count, default=1_000_000)
+    step.add_argument("--steps", type=count, default=20)
+    step.add_argument("--repeats", type=count, default=15)
+    _threads(step)
+    integrators = commands.add_parser("integrators", help="particle-steps/s per integrator; strand speed against error")
+    integrators.add_argument("--particles", type=count, default=1_000_000)
+    integrators.add_argument("--steps", type=count, default=10)
+    integrators.add_argument("--repeats", type=count, default=7)
+    _threads(integrators)
+    rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
+    rendering.add_argument("--repeats", type=count, default=7)
+    _threads(rendering)
+    from fx.bench import sweep
+
+    sweep.add_arguments(commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one "
+                                                          "after another"), size_type, count)
+    plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
+    plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
+
+
+def main(args) -> int:
+    """`fx bench` from parsed arguments; bad input raises FxError (fx.cli: one line, exit code 2)."""
+    if args.benchmark is None:
+        return _report(args)
+    given = [option for dest, option in REPORT_OPTIONS if getattr(args, dest) not in (None, False)]
+    if given:
+        raise ParameterError(f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
+                             f"write the options of `fx bench {args.benchmark}` after its name")
+    return {"step": _step, "integrators": _integrators, "render": _render, "sweep": _sweep,
+            "plots": _plots}[args.benchmark](args)
+
+
+def _report(args) -> int:
+    from fx.bench import report
+
+    report.run(args.report_out, quick=args.report_quick, arch=args.report_arch or "cpu", threads=args.report_threads)
+    return 0
+
+
+def _step(args) -> int:
+    import fx
+    from fx.bench import speed
+
+    fx.init(threads=args.threads)
+    print("\n".join(speed.step_table(args.particles, args.steps, args.repeats)))
+    return 0
+
+
+def _integrators(args) -> int:
+    import fx
+    from fx.bench import integrators, speed
+
+    fx.init(threads=args.threads)
+    print(speed.versions())
+    print("\n".join(integrators.free_particles(args.particles, args.steps, args.repeats)))
+    print()
+    print("\n".join(integrators.strands()))
+    return 0
+
+
+def _render(args) -> int:
+    import fx
+    from fx.bench import speed
+
+    fx.init(threads=args.threads)
+    print("\n".join(speed.render_table(speed.render_throughput(args.repeats, extras=True))))
+    return 0
+
+
+def _sweep(args) -> int:
+    from fx.bench import sweep
+
+    return sweep.run(args)
+
+
+def _plots(args) -> int:
+    from pathlib import Path
+
+    from fx.bench import plots
+
+    for path in plots.redraw(Path(args.folder)):
+        print(path)
+    return 0
