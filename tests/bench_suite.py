@@ -98,7 +98,7 @@ def test_equal_error_interpolates_cost_on_log_log_axes():
 
 @pytest.mark.parametrize("name", effects.names())
 def test_preset_default_is_the_cheapest_integrator_meeting_its_tolerance(name):
-    # the full search is in `fx bench`; here: the default meets TOLERANCE_M, and for every
+    # the full search is in `fx bench`; here: the default meets its tolerance, and for every
     # integrator the dearest candidate that is cheaper (or as cheap, for another integrator) does
     # not do better. With errors falling as substeps rise, nothing cheaper meets the tolerance.
     search = presets.PresetAccuracy(name)

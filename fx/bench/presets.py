@@ -19,23 +19,6 @@ from fx.bench.problems import work_per_substep
 from fx.errors import FxError
 from fx.integrators import INTEGRATORS
 
-SAMPLE = {
-    "confetti": {"cannon.count": 60, "cannon.shots": 1},
-    "dust": {"motes.count": 300},
-    "fireworks": {"burst.count": 40, "launch.salvos": 3},
-    "hair": {"strands.count": 16},
-    "rain": {"drops.rate": 300.0},
-}
-WARM = {"confetti": 20, "dust": 30, "fireworks": 50, "hair": 0, "rain": 30}  # frames (hair: its pre-roll drapes it)
-# Frames compared: 1 s, or 0.5 s where the motion is chaotic (tumbling flakes, strands sliding over
-# the head): over longer, two runs that start almost alike drift apart by chaos, not by the
-# step's error.
-HORIZON = {"confetti": 15, "hair": 15}
-DEFAULT_HORIZON = 30
-# The reference runs RK4 at this many times its automatic substeps (hair: 4, as its float32 floor
-# of ~0.7 mm, set by rounding in its stiff springs, is reached there already).
-REFERENCE_FACTOR = {"hair": 4}
-DEFAULT_REFERENCE_FACTOR = 8
 LADDER = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256)
 FPS = 30.0
 
@@ -55,21 +38,23 @@ class Candidate:
 class PresetAccuracy:
     """The accuracy search of one preset; state: its scenes and runs.
 
-    Each preset module states TOLERANCE_M (m: the largest position error it accepts for any
-    particle at a frame time, about a quarter of a pixel at its default camera and size) and its
-    default INTEGRATOR and SUBSTEPS ("auto": the fewest stable substeps, fx.stability).
+    Each preset's accuracy contract (PRESET.accuracy) states tolerance_m (m: the largest position
+    error it accepts for any particle at a frame time, about a quarter of a pixel at its default
+    camera and size) and its default integrator and substeps ("auto": the fewest stable substeps,
+    fx.stability); its bench sample (PRESET.bench) says what to run.
 
-    1. Warm state: the preset (with the small counts of SAMPLE: per-particle accuracy does not
-       depend on how many particles there are) runs WARM frames, emitters and all, with RK4 at its
-       automatic substeps (not the preset's own choice, which would make the start depend on what
-       is being checked); every simulation's state is saved.
+    1. Warm state: the preset (with the sample's small counts: per-particle accuracy does not
+       depend on how many particles there are) runs the sample's warm frames, emitters and all,
+       with RK4 at its automatic substeps (not the preset's own choice, which would make the start
+       depend on what is being checked); the scene's state is saved.
     2. A configuration (integrator, S substeps per frame for every simulation) rebuilds the scene
-       with that integrator, restores the saved state and runs HORIZON frames (1 s; 0.5 s for the
-       chaotic ones), hooks and all.
+       with that integrator, restores the saved state and runs the sample's horizon of frames (1 s;
+       0.5 s for the chaotic ones: over longer, two runs that start almost alike drift apart by
+       chaos, not by the step's error), hooks and all.
     3. Its error is the largest distance, over those frames and the particles alive at the warm
        state (and still alive in both runs), to the same particles in the reference run: RK4 at
-       REFERENCE_FACTOR x its own automatic substeps (its own error, against half that, is
-       reported). Particles spawned later are left out: when they appear can depend on the step
+       the sample's reference_factor x its own automatic substeps (its own error, against half
+       that, is reported). Particles spawned later are left out: when they appear can depend on the step
        (a lifetime ends at a substep), which is not integration error.
     4. Cost: force evaluations per particle per frame, work_per_substep x S (deterministic, so a
        test can check the choice).
@@ -84,19 +69,19 @@ class PresetAccuracy:
         import effects
 
         self.name, self.fps = name, fps
-        self.module = effects.module(name)
-        self.overrides = SAMPLE.get(name, {})
-        self.tolerance = float(self.module.TOLERANCE_M)
-        self.horizon = HORIZON.get(name, DEFAULT_HORIZON)
-        self.reference_factor = REFERENCE_FACTOR.get(name, DEFAULT_REFERENCE_FACTOR)
+        self.preset = effects.get(name)
+        sample = self.preset.bench
+        self.overrides = sample.overrides
+        self.tolerance = float(self.preset.accuracy.tolerance_m)
+        self.horizon = sample.horizon
+        self.reference_factor = sample.reference_factor
         self._scenes = {}
         # warm up with RK4 at its automatic substeps, whatever the preset's own choice, so the
         # state every candidate starts from does not depend on the choice being checked
         scene = self._scene("rk4")
-        for _ in range(WARM.get(name, 30)):
+        for _ in range(sample.warm_frames):
             scene.advance()
-        self.warm_frame = scene.frame
-        self.warm = [sim.snapshot() for sim in scene.simulations]
+        self.warm = scene.snapshot()
         # the particles followed: those alive at the warm state, per simulation
         self.tracked = [set(sim.state()["id"].tolist()) for sim in scene.simulations]
         self._tracks = {}
@@ -109,13 +94,11 @@ class PresetAccuracy:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 self._scenes[integrator] = effects.build(self.name, self.overrides, seed=0, fps=self.fps,
-                                                         integrator=instance)
+                                                         integrator=instance).scene
         return self._scenes[integrator]
 
     def _restore(self, scene):
-        for sim, snap in zip(scene.simulations, self.warm):
-            sim.restore(snap)
-        scene.frame = self.warm_frame
+        scene.restore(self.warm)
 
     def auto_substeps(self, integrator: str) -> int | None:
         """The scene's automatic substep count with this integrator at the warm state (the largest
@@ -220,10 +203,11 @@ def choose(search: PresetAccuracy, log=None) -> tuple[Candidate | None, list[dic
 
 
 def default_choice(search: PresetAccuracy) -> Candidate:
-    """The preset's own default (INTEGRATOR, SUBSTEPS) as a candidate at the warm state."""
-    name, substeps = search.module.INTEGRATOR, search.module.SUBSTEPS
+    """The preset's own default (its accuracy contract's integrator and substeps) as a candidate at
+    the warm state."""
+    name, substeps = search.preset.accuracy.integrator, search.preset.accuracy.substeps
     auto = search.auto_substeps(name)
-    count = auto if substeps == "auto" else max(int(substeps), auto)  # as effects._common.simulation
+    count = auto if substeps == "auto" else max(int(substeps), auto)  # a count is a floor (fx.Accuracy)
     return Candidate(name, count, count == auto, work_per_substep(INTEGRATORS[name]()) * count)
 
 
@@ -251,17 +235,18 @@ def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40, rendere
     import render
     from render import writers
 
-    scene = effects.build(name, seed=0)
+    effect = effects.build(name, seed=0)
+    scene, view = effect.scene, effect.view
     renderer = renderer or render.Renderer(*size)
     for k in range(warm):
         scene.advance()
         if k < 2:
-            renderer.render(scene)
+            renderer.render(scene, view)
     simulate, draw, images = [], [], []
     for _ in range(frames):
         simulate.append(timing.clock(scene.advance))
         start = time.perf_counter()
-        images.append(renderer.render(scene))  # returns the u8 frame: nothing left to sync
+        images.append(renderer.render(scene, view))  # returns the u8 frame: nothing left to sync
         draw.append(time.perf_counter() - start)
     encode = []
     with tempfile.TemporaryDirectory() as tmp:

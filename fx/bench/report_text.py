@@ -244,8 +244,8 @@ def preset_choices(d: Inputs) -> list[str]:
         return "yes" if c["best"] and (c["best"].integrator, c["best"].substeps) == \
             (c["default"].integrator, c["default"].substeps) else "NO"
 
-    lines += ["Each preset states TOLERANCE_M (the largest position error at a frame time it accepts) and its "
-              "default INTEGRATOR and SUBSTEPS; the search (fx/bench/presets.py) tries every integrator from its "
+    lines += ["Each preset states its accuracy contract (PRESET.accuracy: the largest position error at a frame time "
+              "it accepts, and its default integrator and substeps); the search (fx/bench/presets.py) tries every integrator from its "
               "automatic (stability) substep count up, cheapest first (cost: force evaluations per particle per "
               "frame), against RK4 at many substeps, from a warm state over 1 s (0.5 s for the chaotic "
               "confetti and hair). tests/bench_suite.py checks that each default still meets its tolerance "

@@ -121,9 +121,11 @@ def _frame_case(renderer) -> tuple:
     """A whole frame: 100,000 points with bloom and tone mapping, read back as 8-bit pixels."""
     pool = _pool(FRAME_PARTICLES, seed=3)
     sim = fx.Simulation(pool, forces=[], dt=1 / 30)
-    look = render.Look(background=((0.01, 0.01, 0.02), (0, 0, 0)), bloom=0.5, bloom_threshold=0.5)
-    scene = render.Scene([sim], [render.Layer(pool, "points", energy=0.5, size=0.004)], CAMERA, look)
-    return ("full frame (bloom, tone map, to numpy)", "engine", FRAME_PARTICLES, lambda: renderer.render(scene), True)
+    look = render.Look(background_bottom=(0.01, 0.01, 0.02), bloom=0.5, bloom_threshold=0.5)
+    view = render.View([render.Points(pool, energy=0.5, radius=0.004)], CAMERA, look)
+    scene = fx.Scene([sim])
+    return ("full frame (bloom, tone map, to numpy)", "engine", FRAME_PARTICLES, lambda: renderer.render(scene, view),
+            True)
 
 
 def _cases(renderer, n: int, extras: bool) -> list[tuple]:
@@ -137,7 +139,8 @@ def _cases(renderer, n: int, extras: bool) -> list[tuple]:
     focal = CAMERA.focal(RENDER_SIZE) / 5.0  # px per m at the particles' depth
 
     def splat(radius_px, nearest=False):
-        return lambda: raster.points(p, cam, white, 1.0, radius_px / focal, 0.0, False, False, False, nearest, 0.0)
+        return lambda: raster.points(p, cam, color=white, energy=1.0, radius=radius_px / focal, shutter=0.0,
+                                     streak=False, nearest=nearest, falloff=0.0)
 
     streaks = _pool(100_000, seed=1, speed=6.0)  # ~15 px over half a 30 fps frame
     strands, nodes = 2000, 32
@@ -152,7 +155,8 @@ def _cases(renderer, n: int, extras: bool) -> list[tuple]:
         ("points, bilinear (r < 1 px)", "numpy", n, numpy.bilinear, False),
         ("points, gaussian (r = 1.5 px)", "engine", n, splat(1.5), True),
         ("streaks (~15 px long)", "engine", 100_000,
-         lambda: raster.points(streaks, cam, white, 1.0, 0.5 / focal, 0.5 / 30, False, False, True, False, 0.0), True),
+         lambda: raster.points(streaks, cam, color=white, energy=1.0, radius=0.5 / focal, shutter=0.5 / 30, streak=True,
+                               nearest=False, falloff=0.0), True),
         ("strand segments (8 px x 1 px)", "engine", strands * (nodes - 1),
          lambda: raster.strands(hair, cam, white, white, 1.0, 0.002, nodes, strands), True),
         *([_frame_case(renderer)] if extras else []),
