@@ -22,8 +22,7 @@ from fx.simulation import Simulation  # noqa: E402
 from fx.snapshot import Snapshot, load, save  # noqa: E402
 from fx.compare import Comparison, compare  # noqa: E402
 from fx.state import Particles  # noqa: E402
-
-__version__ = "0.1.0"
+from fx.version import __version__  # noqa: E402
 
 __all__ = [
     "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "RK4", "Rotation", "XPBD",

@@ -27,6 +27,8 @@ import numpy as np
 from fx.errors import OutputError, ParameterError
 from fx.files import atomic, check_folder
 from fx.forces.base import Rates
+from fx.runtime import ensure_init
+from fx.version import __version__
 
 FORMAT = 1  # bumped when the file layout changes; load() refuses newer files
 _META_KEY = "fx_snapshot"
@@ -93,11 +95,9 @@ def simulation_state(sim) -> SimulationState:
 
 def take(simulations, pools, counters=None, meta=None) -> Snapshot:
     """A snapshot of `simulations` (a list) and the named `pools` ({name: Particles})."""
-    from fx.runtime import ensure_init
-
     runtime = ensure_init()
     sims = tuple(simulation_state(sim) for sim in simulations)
-    info = {"fx_version": _version(), "precision": runtime.precision, "arch": runtime.backend}
+    info = {"fx_version": __version__, "precision": runtime.precision, "arch": runtime.backend}
     if simulations:
         info.update(dt=simulations[0].dt, time=simulations[0].time, frame=simulations[0].steps_done,
                     substeps=[s.substeps for s in simulations], integrator=[s.integrator.name for s in simulations])
@@ -174,12 +174,6 @@ def _parameter_hint(theirs, ours) -> str:
     a, b = flatten(theirs), flatten(ours)
     differ = [f"{key}={a.get(key)!r} there, {b.get(key)!r} here" for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
     return f" (parameters that differ: {'; '.join(differ[:4])}{' ...' if len(differ) > 4 else ''})" if differ else ""
-
-
-def _version() -> str:
-    import fx
-
-    return fx.__version__
 
 
 # ---------------------------------------------------------------------- files
