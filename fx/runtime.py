@@ -113,10 +113,10 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     options["cpu_max_num_threads"] = cpu_threads
     # ti.init prints "[Taichi] Starting on arch=..." to stdout unconditionally; stdout belongs to
     # the user's output (tables, piped data), so swallow it and report the backend ourselves.
-    target = ti.cpu if arch == "cpu" else _pick_gpu()
+    target = ti.cpu if arch == "cpu" else pick_gpu()
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
-    backend = ti.lang.impl.current_cfg().arch.name
+    backend = taichi_config().arch.name
     _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed,
                              cpu_threads=cpu_threads)
     if arch == "gpu":
@@ -125,12 +125,13 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     return _current
 
 
-def _pick_gpu():
+def pick_gpu():
     """The first GPU arch this machine supports (CUDA, then Vulkan, then Metal), or None.
 
     Probed one by one rather than with ti.gpu, whose probing crashed (SIGSEGV) on a machine
     without a GPU. The C++ probes log to stderr ("libcuda.so lib not found"), which is noise
-    here: the outcome is reported in one line by init().
+    here: the outcome is reported in one line by init(). Taichi 1.7.4 has no public probe:
+    taichi.lang.misc.is_arch_supported, imported here, is the one private Taichi name fx uses.
     """
     from taichi.lang.misc import is_arch_supported
 
@@ -139,6 +140,12 @@ def _pick_gpu():
             if is_arch_supported(arch):
                 return arch
     return None
+
+
+def taichi_config():
+    """Taichi's compile configuration once ti.init has run (arch, cpu_max_num_threads, default_fp, ...),
+    else None: Taichi's public ti.cfg, read only here."""
+    return ti.cfg
 
 
 @contextlib.contextmanager

@@ -22,7 +22,7 @@ import numpy as np
 import taichi as ti
 
 from fx import snapshot as snapshots
-from fx import stability, validate
+from fx import runtime, stability, validate
 from fx.errors import NumericalError, ParameterError, StabilityError
 from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
@@ -36,7 +36,7 @@ def is_finite(value):
     """False for NaN and +-Inf: the exponent bits are all ones exactly then (IEEE 754). One integer
     test instead of isnan + isinf, and immune to fast-math assuming NaNs away."""
     result = True
-    if ti.static(ti.lang.impl.get_runtime().default_fp == ti.f64):
+    if ti.static(runtime.real() == ti.f64):
         result = (ti.bit_cast(value, ti.u64) & ti.u64(0x7FF0000000000000)) != ti.u64(0x7FF0000000000000)
     else:
         result = (ti.bit_cast(value, ti.u32) & ti.u32(0x7F800000)) != ti.u32(0x7F800000)

@@ -122,9 +122,7 @@ def test_fx_bench_refuses_an_output_folder_whose_parent_is_missing(tmp_path, cap
 def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
     import os
 
-    from fx.runtime import _pick_gpu
-
-    if fx.runtime.current().backend not in ("x64", "arm64") or _pick_gpu() is not None:
+    if fx.runtime.current().backend not in ("x64", "arm64") or fx.runtime.pick_gpu() is not None:
         pytest.skip("this machine has a GPU backend")
     out = tmp_path / "bench"
     done = subprocess.run([sys.executable, "-m", "fx", "bench", "--arch", "gpu", "-o", str(out)],

@@ -6,8 +6,6 @@ import sys
 
 import pytest
 
-import taichi as ti
-
 import fx
 
 
@@ -44,9 +42,8 @@ def test_init_rejects_unknown_settings(kwargs, message):
 def test_import_does_nothing_observable():
     result = run_python(
         "import fx, effects, render, fx.cli\n"
-        "import taichi as ti\n"
         "assert fx.runtime.current() is None, 'fx.init ran at import'\n"
-        "assert ti.lang.impl.get_runtime().prog is None, 'ti.init ran at import'\n"
+        "assert fx.runtime.taichi_config() is None, 'ti.init ran at import'\n"
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout == "" and result.stderr == ""
@@ -68,4 +65,4 @@ def test_default_threads_are_four_per_usable_core_at_most_64():
     assert fx.runtime.default_threads() == min(64, 4 * cores)
     runtime = fx.runtime.ensure_init()
     assert runtime.cpu_threads == (runtime.threads or fx.runtime.default_threads())
-    assert ti.lang.impl.current_cfg().cpu_max_num_threads == runtime.cpu_threads
+    assert fx.runtime.taichi_config().cpu_max_num_threads == runtime.cpu_threads
