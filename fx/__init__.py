@@ -16,7 +16,7 @@ from fx.forces import (  # noqa: E402
     Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, PlateDrag, Rates, SpherePenalty, Springs, Vortex, Wind,
 )
 from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
-from fx.rigid import AngularDrag, ConstantTorque, Rotation, thin_plate  # noqa: E402
+from fx.rigid import AngularDrag, ConstantTorque, Rotation, SpinDampingBelow, thin_plate  # noqa: E402
 from fx.runtime import init  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
 from fx.snapshot import Snapshot, load, save  # noqa: E402
@@ -28,6 +28,6 @@ __all__ = [
     "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "RK4", "Rotation", "XPBD",
     "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "PlateDrag", "Rates",
-    "RuntimeConfigError", "Simulation", "SpherePenalty", "Springs", "StabilityError", "SymplecticEuler",
+    "RuntimeConfigError", "Simulation", "SpherePenalty", "SpinDampingBelow", "Springs", "StabilityError", "SymplecticEuler",
     "Vortex", "Wind", "init", "Snapshot", "Comparison", "save", "load", "compare",
 ]

@@ -19,7 +19,7 @@ Torques are small classes like forces, with @ti.func torque(self, i, q, w, x, v,
 
 import taichi as ti
 
-from fx import validate
+from fx import quat, validate
 from fx.errors import ParameterError
 
 
@@ -29,37 +29,6 @@ def thin_plate(width: float, height: float) -> tuple:
     a = validate.scalar("width", width, low=0.0, low_open=True)
     b = validate.scalar("height", height, low=0.0, low_open=True)
     return (b * b / 12.0, a * a / 12.0, (a * a + b * b) / 12.0)
-
-
-@ti.func
-def quat_mul(a, b):
-    """Hamilton product of quaternions (w, x, y, z)."""
-    return ti.Vector([
-        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
-    ])
-
-
-@ti.func
-def quat_exp(r):
-    """exp of the pure quaternion (0, r / 2): the rotation by |r| radians about r / |r|."""
-    angle = r.norm()
-    half = 0.5 * angle
-    # sin(half) / angle, with its series near 0 (no division by a vanishing angle)
-    s = 0.5 - angle * angle / 48.0
-    if angle > 1e-4:
-        s = ti.sin(half) / angle
-    return ti.Vector([ti.cos(half), s * r[0], s * r[1], s * r[2]])
-
-
-@ti.func
-def rotate(q, v):
-    """v rotated by the unit quaternion q (body to world)."""
-    u = ti.Vector([q[1], q[2], q[3]])
-    t = 2.0 * u.cross(v)
-    return v + q[0] * t + u.cross(t)
 
 
 @ti.data_oriented
@@ -93,11 +62,32 @@ class AngularDrag:
 
 
 @ti.data_oriented
+class SpinDampingBelow:
+    """Spin damping near the ground: tau = -c omega (N m, body frame) while the particle's height
+    x_y (m) is below `height`, else 0. c: N m s, >= 0; a body that has landed stops turning at
+    rate c / I (1/s). Lets flakes that lie on the floor come to rest."""
+
+    def __init__(self, c, height):
+        self.c = validate.scalar("c", c, low=0.0)
+        self.height = validate.scalar("height", height)
+
+    @ti.func
+    def torque(self, i, q, w, x, v, t):
+        tau = ti.Vector([0.0, 0.0, 0.0])
+        if x[1] < self.height:
+            tau = -self.c * w
+        return tau
+
+    def __repr__(self):
+        return f"SpinDampingBelow(c={self.c}, height={self.height})"
+
+
+@ti.data_oriented
 class Rotation:
     """Stepping for tumbling particles (see the module docstring).
 
     inertia: (3,) m^2, principal moments per unit mass (e.g. thin_plate(0.01, 0.02));
-    torques: torque terms (ConstantTorque, AngularDrag, or any class with the torque hook).
+    torques: torque terms (ConstantTorque, AngularDrag, SpinDampingBelow, or any class with the torque hook).
     """
 
     def __init__(self, inertia, torques=()):
@@ -109,7 +99,8 @@ class Rotation:
             raise ParameterError(f"torques={torques!r} is not allowed; pass a list of torques")
         for k, term in enumerate(torques):
             if not hasattr(type(term), "torque"):
-                raise ParameterError(f"torques[{k}]={term!r} is not a torque; use fx.rigid.ConstantTorque, AngularDrag, ...")
+                raise ParameterError(f"torques[{k}]={term!r} is not a torque; "
+                                     f"use fx.ConstantTorque, fx.AngularDrag, fx.SpinDampingBelow, ...")
         self.torques = tuple(torques)
 
     def __repr__(self):
@@ -148,7 +139,7 @@ class Rotation:
                 w4 = w + h * k3
                 k4 = torque_rate - w4.cross(inertia * w4) / inertia
                 w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                q_new = quat_mul(q, quat_exp(h * 0.5 * (w + w_new)))
+                q_new = quat.multiply(q, quat.exp(h * 0.5 * (w + w_new)))
                 q_new /= q_new.norm()
                 bad = False
                 if ti.static(check):

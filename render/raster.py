@@ -23,7 +23,7 @@ All footprints are energy-normalised: a point, streak or strand segment adds exa
 import numpy as np
 import taichi as ti
 
-from fx.rigid import rotate
+from fx.quat import rotate
 
 MIN_FOOTPRINT = 0.7  # px
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)

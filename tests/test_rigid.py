@@ -86,3 +86,56 @@ def test_a_non_finite_spin_is_caught_and_the_old_orientation_kept():
     with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite orientation/angvel"):
         sim.step()
     np.testing.assert_array_equal(sim.state()["orientation"][0], before)
+
+
+def test_spin_damping_below_a_height_stops_landed_bodies_and_spares_flying_ones():
+    # about a principal axis there is no gyroscopic term, and the torque is held over each substep h:
+    # below the height w_z = w0 (1 - h c / (m I_z))^n after n substeps (exp(-c t / (m I_z)) as h -> 0)
+    inertia, c, mass = (1.0, 1.0, 2.0), 0.3, 0.5
+    p = fx.Particles(capacity=2, columns=["orientation", "angvel"])
+    p.add(pos=[[0, 0.01, 0], [0, 1.0, 0]], mass=mass, angvel=[0, 0, 4.0])
+    damping = fx.SpinDampingBelow(c, height=0.02)
+    sim = fx.Simulation(p, forces=[], dt=0.01, rotation=fx.Rotation(inertia, [damping]))
+    sim.run(100)
+    w = sim.state()["angvel"]
+    h, n = sim.dt / sim.substeps, 100 * sim.substeps
+    assert w[0, 2] == pytest.approx(4.0 * (1 - h * c / (mass * inertia[2])) ** n, rel=by_precision(1e-5, 1e-12))
+    assert w[1, 2] == 4.0  # above the height: no torque at all
+    assert repr(damping) == "SpinDampingBelow(c=0.3, height=0.02)"
+    with pytest.raises(fx.ParameterError, match=r"c=-1.0 is out of range"):
+        fx.SpinDampingBelow(-1.0, 0.0)
+
+
+def test_quaternion_numpy_twins_match_the_kernel_versions():
+    import taichi as ti
+
+    from fx import quat
+
+    n = 64
+    rng = np.random.default_rng(5)
+    a, b = (rng.standard_normal((n, 4)) for _ in range(2))
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    r = rng.standard_normal((n, 3)) * np.geomspace(1e-7, 3.0, n)[:, None]  # small angles: both use their limits
+    v = rng.standard_normal((n, 3))
+    real = fx.runtime.real()
+    fields = {name: ti.Vector.field(width, real, n) for name, width in
+              (("a", 4), ("b", 4), ("r", 3), ("v", 3), ("product", 4), ("exp", 4), ("rotated", 3))}
+    for name, values in (("a", a), ("b", b), ("r", r), ("v", v)):
+        fields[name].from_numpy(values.astype(np.float64 if real == ti.f64 else np.float32))
+
+    @ti.kernel
+    def evaluate():
+        for k in range(n):
+            fields["product"][k] = quat.multiply(fields["a"][k], fields["b"][k])
+            fields["exp"][k] = quat.exp(fields["r"][k])
+            fields["rotated"][k] = quat.rotate(fields["a"][k], fields["v"][k])
+
+    evaluate()
+    a, b, r, v = (fields[name].to_numpy().astype(float) for name in ("a", "b", "r", "v"))  # the inputs as stored
+    tol = by_precision(2e-6, 1e-14)
+    np.testing.assert_allclose(fields["product"].to_numpy(), quat.multiply_np(a, b), atol=tol)
+    np.testing.assert_allclose(fields["exp"].to_numpy(), quat.exp_np(r), atol=tol)
+    conjugate = a * [1, -1, -1, -1]
+    pure = np.concatenate([np.zeros((n, 1)), v], axis=1)
+    rotated = quat.multiply_np(quat.multiply_np(a, pure), conjugate)[:, 1:]  # q (0, v) q*
+    np.testing.assert_allclose(fields["rotated"].to_numpy(), rotated, atol=4 * tol * np.abs(v).max())

@@ -9,7 +9,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.forces.base import Force, Rates, max_inv_mass, max_speed
-from fx.rigid import rotate
+from fx.quat import rotate
 
 
 @ti.data_oriented
