@@ -82,7 +82,7 @@ def build(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None)
     dt = 1.0 / fps
     m, f, b = params.motes, params.flow, params.beam
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"], name="motes")
-    noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
+    noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, coupling=f.coupling, evolution=f.evolution, seed=seed)
     sim = _simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], dt, integrator, INTEGRATOR, SUBSTEPS)
     emitter = Emitter(motes, key=1, seed=seed, rate=m.count / m.life, shape="box", center=(0.0, 2.0, 0.0), size=VOLUME,
                       bursts=[Burst(time=0.0, count=int(0.8 * m.count))], spread=180.0, speed=(0.0, 0.05),

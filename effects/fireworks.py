@@ -89,7 +89,7 @@ def build(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=
     flights = {pool: Flight(gravity, rate) for pool, rate in drag_rates.items()}  # exact sub-frame births
 
     def drag(rate):
-        return fx.Wind((0.0, 0.0, 0.0), rate=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
+        return fx.Wind((0.0, 0.0, 0.0), coupling=rate) if rate > 0 else fx.Gravity((0.0, 0.0, 0.0))
 
     sims = [fx.Simulation(pool, forces=[fx.Gravity(gravity), drag(rate)], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))
             for pool, rate in drag_rates.items()]

@@ -90,7 +90,7 @@ class HeadCollider(Force):
             f = (-self.k * (dist - self.radius) - self.c * rel.dot(n)) * n
         return f
 
-    def stiffness(self, particles) -> Rates:
+    def rates(self, particles) -> Rates:
         inv_m = max_inv_mass(particles)
         return Rates(omega=math.sqrt(self.k * inv_m), gamma=self.c * inv_m)
 

@@ -66,7 +66,7 @@ def build(params: RainParams, seed: int = 0, fps: float = 30.0, integrator=None)
     capacity = int(d.rate * (fall_time + 0.5)) + 256
     drops = fx.Particles(capacity, columns=["tint", "color"], name="drops")
     splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"], name="splashes")
-    wind = fx.Wind((w.speed, 0.0, 0.0), rate=rate, gust=w.gust, gust_frequency=w.gust_frequency)
+    wind = fx.Wind((w.speed, 0.0, 0.0), coupling=rate, gust=w.gust, gust_frequency=w.gust_frequency)
     sims = [fx.Simulation(drops, forces=[fx.Gravity((0, -G, 0)), wind], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS)),
             fx.Simulation(splashes, forces=[fx.Gravity((0, -G, 0))], dt=dt, **_choice(integrator, INTEGRATOR, SUBSTEPS))]
     cool = ((0.55, 0.65, 0.85), (0.45, 0.55, 0.8), (0.7, 0.78, 0.95))

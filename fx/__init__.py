@@ -13,7 +13,8 @@ from fx.errors import (  # noqa: E402
     CapacityError, FxError, NumericalError, OutputError, ParameterError, RuntimeConfigError, StabilityError,
 )
 from fx.forces import (  # noqa: E402
-    Advect, Attractor, Constant, CurlNoise, Drag, Gravity, PlaneWall, PlateDrag, Rates, SpherePenalty, Springs, Vortex, Wind,
+    Advect, Attractor, Constant, CurlNoise, Drag, Gravity, MovingSphere, PlaneWall, PlateDrag, Rates, SpherePenalty,
+    Springs, Vortex, Wind,
 )
 from fx.integrators import RK4, XPBD, Euler, Exponential, Midpoint, SymplecticEuler  # noqa: E402
 from fx.rigid import AngularDrag, ConstantTorque, Rotation, SpinDampingBelow, thin_plate  # noqa: E402
@@ -25,9 +26,9 @@ from fx.state import Particles  # noqa: E402
 from fx.version import __version__  # noqa: E402
 
 __all__ = [
-    "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "RK4", "Rotation", "XPBD",
-    "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
+    "Advect", "AngularDrag", "Attractor", "ConstantTorque", "Exponential", "Midpoint", "MovingSphere", "RK4",
+    "Rotation", "XPBD", "thin_plate", "CapacityError", "Constant", "CurlNoise", "Drag", "Euler", "FxError", "Gravity",
     "NumericalError", "OutputError", "ParameterError", "Particles", "PlaneWall", "PlateDrag", "Rates",
-    "RuntimeConfigError", "Simulation", "SpherePenalty", "SpinDampingBelow", "Springs", "StabilityError", "SymplecticEuler",
-    "Vortex", "Wind", "init", "Snapshot", "Comparison", "save", "load", "compare",
+    "RuntimeConfigError", "Simulation", "SpherePenalty", "SpinDampingBelow", "Springs", "StabilityError",
+    "SymplecticEuler", "Vortex", "Wind", "init", "Snapshot", "Comparison", "save", "load", "compare",
 ]

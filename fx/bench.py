@@ -38,7 +38,7 @@ def _engine(n: int):
     pos, vel = _initial_state(n)
     p = fx.Particles(capacity=n)
     p.add(pos=pos, vel=vel, mass=MASS)
-    forces = [fx.Gravity(GRAVITY), fx.Wind(WIND, rate=WIND_RATE), fx.Drag(DRAG)]
+    forces = [fx.Gravity(GRAVITY), fx.Wind(WIND, coupling=WIND_RATE), fx.Drag(DRAG)]
     sim = fx.Simulation(p, forces=forces, integrator=fx.SymplecticEuler(), dt=H)
     return sim.step
 

@@ -27,7 +27,7 @@ FPS, FRAMES = 30, 15  # 0.5 s
 
 def free_particles(n: int, repeats: int) -> list[str]:
     """Particle-steps/s of each integrator on n free particles (median of `repeats` runs)."""
-    forces = [fx.Gravity(bench.GRAVITY), fx.Wind(bench.WIND, rate=bench.WIND_RATE), fx.Drag(bench.DRAG)]
+    forces = [fx.Gravity(bench.GRAVITY), fx.Wind(bench.WIND, coupling=bench.WIND_RATE), fx.Drag(bench.DRAG)]
     pos, vel = bench._initial_state(n)
     variants = {}
     for integrator in (fx.Euler(), fx.SymplecticEuler(), fx.Exponential(), fx.Midpoint(), fx.RK4()):

@@ -121,7 +121,7 @@ class Spark(Problem):
     def build(self, integrator, copies):
         mass = 1.0 / (1.0 / self.tau - self.wind_rate)
         p = _pool([[0.0, 0.0, 0.0]], [self.v0], mass, copies=copies)
-        forces = [fx.Gravity((0, -G, 0)), fx.Wind(tuple(self.wind), rate=self.wind_rate), fx.Drag(1.0)]
+        forces = [fx.Gravity((0, -G, 0)), fx.Wind(tuple(self.wind), coupling=self.wind_rate), fx.Drag(1.0)]
         return _simulation(p, forces, integrator), _observer(p, 1)
 
     def exact(self):

@@ -348,7 +348,7 @@ class XPBD(Integrator):
         self.prev_v = ti.Vector.field(3, p.real, p.capacity)
         self.colours = []  # per Springs: (lambda field, order field, [(start, end) per colour])
         for force in springs:
-            order, spans = _colour_springs(force._slots)
+            order, spans = _colour_springs(force.slot_pairs)
             lam = ti.field(p.real, force.count)
             order_field = ti.field(ti.i32, force.count)
             order_field.from_numpy(order)
@@ -388,9 +388,9 @@ class XPBD(Integrator):
             length = dx.norm()
             if force.active(s) and wi + wj > 0.0 and length > MIN_LENGTH:
                 n = dx / length
-                ks = force.stiffness_ks[s]
+                ks = force.stiffness[s]
                 alpha = 1.0 / (ks * h * h)
-                gamma = force.damping_kd[s] / (ks * h)
+                gamma = force.damping[s] / (ks * h)
                 moved = (p.pos[i] - self.prev_x[i]) - (p.pos[j] - self.prev_x[j])
                 c = length - force.rest_length[s]
                 dlam = (-c - alpha * lam[s] - gamma * n.dot(moved)) / ((1.0 + gamma) * (wi + wj) + alpha)

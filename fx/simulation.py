@@ -137,7 +137,7 @@ class Simulation:
 
     def _rates(self):
         """(combined Rates, [(force, Rates)]) of the forces the integrator treats explicitly."""
-        each = [(f, f.stiffness(self.particles)) for f in self._explicit_forces()]
+        each = [(f, f.rates(self.particles)) for f in self._explicit_forces()]
         total = Rates()
         for _, rates in each:
             total = total + rates

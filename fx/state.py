@@ -134,6 +134,24 @@ class Particles:
         for i in range(self.capacity):
             alive[i], ids[i] = self.alive[i], self.id[i]
 
+    @ti.kernel
+    def _live_maxima(self, out: ti.types.ndarray()):
+        out[0] = 0.0
+        out[1] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.capacity):
+            if self.alive[i] != 0:
+                ti.atomic_max(out[0], ti.cast(self.inv_mass[i], ti.f64))
+                ti.atomic_max(out[1], ti.cast(self.vel[i].norm(), ti.f64))
+
+    def rate_maxima(self) -> tuple:
+        """(largest 1/m in 1/kg, largest |v| in m/s) over the live particles, 0 where none is live:
+        the reductions force rates need, on the device (a max does not depend on the order, so it
+        is the same at any thread count)."""
+        out = np.zeros(2, np.float64)
+        self._live_maxima(out)
+        return float(out[0]), float(out[1])
+
     def index_arrays(self):
         """(alive, id) over all slots: the cheap part of core_arrays() that bookkeeping needs."""
         alive, ids = np.empty(self.capacity, np.uint8), np.empty(self.capacity, np.int64)

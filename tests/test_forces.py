@@ -41,13 +41,13 @@ def test_quadratic_drag():
 
 def test_wind_pulls_toward_air_velocity():
     # a = k (w - v) = 2 * ((5, 0, 0) - (1, 1, 0)) = (8, -2, 0); m = 0.5 -> f = (4, -1, 0)
-    f = net_forces([fx.Wind((5, 0, 0), rate=2.0)], pos=[[0, 0, 0]], vel=[[1, 1, 0]], mass=0.5)
+    f = net_forces([fx.Wind((5, 0, 0), coupling=2.0)], pos=[[0, 0, 0]], vel=[[1, 1, 0]], mass=0.5)
     np.testing.assert_allclose(f, [[4, -1, 0]], **F32)
 
 
 def test_wind_gusts_follow_their_signal_over_time():
     # w(t) = w0 (1 + gust n(t)), n(t) = (sin(2 pi f t) + 0.5 sin(2.37 * 2 pi f t + 1.3)) / 1.5
-    wind = fx.Wind((2, 0, 0), rate=1.0, gust=0.5, gust_frequency=0.25)
+    wind = fx.Wind((2, 0, 0), coupling=1.0, gust=0.5, gust_frequency=0.25)
     p = pool([[0, 0, 0]], pinned=True)  # pinned at rest: the state stays put while time passes
     sim = fx.Simulation(p, forces=[wind], dt=0.3)
     seen = []
@@ -64,13 +64,13 @@ def test_wind_gusts_follow_their_signal_over_time():
 
 def test_vortex_velocity_is_rigid_rotation():
     # u = W a x (x - c), a = +y, W = 2, c = (1, 0, 0); at x = (2, 0, 0): u = 2 * (0,1,0) x (1,0,0) = (0, 0, -2)
-    vortex = fx.Vortex(center=(1, 0, 0), axis=(0, 3, 0), angular_velocity=2.0, rate=4.0)
+    vortex = fx.Vortex(center=(1, 0, 0), axis=(0, 3, 0), angular_velocity=2.0, coupling=4.0)
     f = net_forces([vortex], pos=[[2, 0, 0]], vel=[[0, 0, 1]])
     np.testing.assert_allclose(f, [[0, 0, 4 * (-2 - 1)]], **F32)
 
 
 def test_curl_noise_is_divergence_free_with_the_stated_rms_speed():
-    noise = fx.CurlNoise(amplitude=1.5, scale=2.0, rate=1.0, modes=16, seed=3)
+    noise = fx.CurlNoise(amplitude=1.5, scale=2.0, coupling=1.0, modes=16, seed=3)
     rng = np.random.default_rng(0)
     centres = rng.uniform(-5, 5, size=(400, 3))
     u = net_forces([noise], pos=centres)  # rate 1, m 1, v 0: f = u(x)
@@ -172,12 +172,12 @@ def test_forces_add_up():
 
 def test_reported_rates_follow_each_formula():
     p = pool([[0, 0, 0], [1, 0, 0]], vel=[[3, 4, 0], [0, 0, 0]], mass=[0.5, 2.0])
-    assert fx.Drag(1.0, quadratic=0.1).stiffness(p).gamma == pytest.approx((1.0 + 2 * 0.1 * 5.0) / 0.5)
-    assert fx.Wind((1, 0, 0), rate=3.0).stiffness(p) == fx.Rates(0.0, 3.0)
-    wall = fx.PlaneWall(stiffness=200.0, damping=1.0).stiffness(p)
+    assert fx.Drag(1.0, quadratic=0.1).rates(p).gamma == pytest.approx((1.0 + 2 * 0.1 * 5.0) / 0.5)
+    assert fx.Wind((1, 0, 0), coupling=3.0).rates(p) == fx.Rates(0.0, 3.0)
+    wall = fx.PlaneWall(stiffness=200.0, damping=1.0).rates(p)
     assert (wall.omega, wall.gamma) == pytest.approx((math.sqrt(200.0 / 0.5), 1.0 / 0.5))
-    assert fx.Vortex(angular_velocity=4.0, rate=2.0).stiffness(p).omega == pytest.approx(math.sqrt(8.0))
-    assert fx.Gravity().stiffness(p) == fx.Rates()
+    assert fx.Vortex(angular_velocity=4.0, coupling=2.0).rates(p).omega == pytest.approx(math.sqrt(8.0))
+    assert fx.Gravity().rates(p) == fx.Rates()
     combined = fx.Rates(3.0, 1.0) + fx.Rates(4.0, 2.0)
     assert (combined.omega, combined.gamma) == (5.0, 3.0)  # stiffnesses (omega^2) and damping rates add
 
@@ -196,7 +196,7 @@ def test_spring_gershgorin_bound_covers_the_true_largest_frequency():
     p.add(pos=pos, mass=mass, pinned=pinned)
     rest = [np.linalg.norm(pos[i] - pos[j]) for i, j in pairs]
     springs = fx.Springs(pairs, rest=rest, ks=ks, kd=0.0)
-    bound = springs.stiffness(p).omega
+    bound = springs.rates(p).omega
     stiffness = np.zeros((3 * n, 3 * n))
     for (i, j), k in zip(pairs, ks):
         d = (pos[i] - pos[j]) / np.linalg.norm(pos[i] - pos[j])
@@ -208,3 +208,163 @@ def test_spring_gershgorin_bound_covers_the_true_largest_frequency():
     reduced = stiffness[np.ix_(free, free)] * inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
     exact = math.sqrt(np.linalg.eigvalsh(reduced).max())
     assert exact <= bound <= 3 * exact  # safe, and not uselessly loose
+
+
+# ------------------------------------------------------------------ the rates contract
+
+
+def test_a_force_without_rates_fails_when_its_class_is_defined():
+    import taichi as ti
+
+    with pytest.raises(TypeError, match=r"^Buoyancy does not implement rates\(self, particles\) -> Rates; add it"):
+        class Buoyancy(fx.forces.Force):
+            @ti.func
+            def accel(self, i, x, v, t):
+                return ti.Vector([0.0, 1.0, 0.0])
+
+
+def test_a_force_with_both_hooks_or_none_fails_when_its_class_is_defined():
+    import taichi as ti
+
+    with pytest.raises(TypeError, match=r"^Both defines both accel\(\) and force\(\); keep one hook"):
+        class Both(fx.forces.Force):
+            @ti.func
+            def accel(self, i, x, v, t):
+                return ti.Vector([0.0, 1.0, 0.0])
+
+            @ti.func
+            def force(self, i, x, v, t):
+                return ti.Vector([0.0, 1.0, 0.0])
+
+            def rates(self, particles):
+                return fx.Rates()
+
+    with pytest.raises(TypeError, match=r"^Neither has no hook; add accel"):
+        class Neither(fx.forces.Force):
+            def rates(self, particles):
+                return fx.Rates()
+
+
+def test_an_abstract_base_opts_out_and_its_concrete_subclasses_are_checked():
+    import taichi as ti
+
+    class Pull(fx.forces.Force):  # an intermediate base: no rates of its own
+        abstract = True
+
+        @ti.func
+        def accel(self, i, x, v, t):
+            return ti.Vector([1.0, 0.0, 0.0])
+
+    with pytest.raises(TypeError, match=r"^Sideways does not implement rates"):
+        class Sideways(Pull):
+            pass
+
+    class Steady(Pull):
+        def rates(self, particles):
+            return fx.Rates()
+
+    np.testing.assert_allclose(net_forces([Steady()], pos=[[0, 0, 0]], mass=2.0), [[2, 0, 0]], **F32)
+
+
+def test_every_exported_force_reports_its_rates_explicitly():
+    p = pool([[0, 0, 0]])
+    for force in (fx.Gravity(), fx.Constant(force=(1, 0, 0)), fx.Constant(accel=(1, 0, 0))):
+        assert type(force).rates is not fx.forces.Force.rates
+        assert force.rates(p) == fx.Rates()
+
+
+# ------------------------------------------------------------------ rates computed on the device
+
+
+def random_pool(seed=3, capacity=200):
+    """A pool with unequal masses and speeds, pinned particles and retired slots among the live ones."""
+    rng = np.random.default_rng(seed)
+    p = fx.Particles(capacity=capacity)
+    n = capacity - 10
+    ids = p.add(pos=rng.normal(size=(n, 3)), vel=rng.normal(size=(n, 3)) * rng.uniform(0.1, 30, (n, 1)),
+                mass=rng.uniform(0.01, 3.0, n), pinned=rng.uniform(size=n) < 0.1)
+    p.retire(ids[rng.uniform(size=n) < 0.2])
+    return p
+
+
+def host_maxima(p):
+    """The rates' reductions as they were computed before, on a host copy of the pool."""
+    core = p.core_arrays()
+    live = core["alive"] != 0
+    return float(core["inv_mass"][live].max()), float(np.linalg.norm(core["vel"][live], axis=1).max())
+
+
+def test_device_maxima_equal_the_host_reductions_bit_for_bit():
+    p = random_pool()
+    inv_m, speed = p.rate_maxima()
+    assert (inv_m, speed) == host_maxima(p)
+    assert fx.forces.base.max_inv_mass(p) == inv_m and fx.forces.base.max_speed(p) == speed
+    empty = fx.Particles(capacity=4)
+    assert empty.rate_maxima() == (0.0, 0.0)
+
+
+def host_spring_rates(springs, p):
+    """Springs' Gershgorin rates as they were computed before, on a host copy of the pool."""
+    core = p.core_arrays()
+    inv_m, alive, ids = core["inv_mass"], core["alive"].astype(bool), core["id"]
+    a, b = springs.slot_pairs[:, 0], springs.slot_pairs[:, 1]
+    active = alive[a] & alive[b] & (ids[a] == springs.pairs[:, 0]) & (ids[b] == springs.pairs[:, 1])
+    a, b = a[active], b[active]
+    ks, kd = springs.ks[active], springs.kd[active]
+    row_ks, row_kd = np.zeros(p.capacity), np.zeros(p.capacity)
+    for end, other in ((a, b), (b, a)):
+        weight = 1.0 + (inv_m[other] > 0)
+        np.add.at(row_ks, end, weight * ks)
+        np.add.at(row_kd, end, weight * kd)
+    return fx.Rates(omega=math.sqrt(float(np.max(inv_m * row_ks))), gamma=float(np.max(inv_m * row_kd)))
+
+
+def test_device_spring_rates_equal_the_host_sums_bit_for_bit():
+    rng = np.random.default_rng(4)
+    p = fx.Particles(capacity=120)
+    ids = p.add(pos=rng.normal(size=(120, 3)), mass=rng.uniform(0.01, 2.0, 120), pinned=rng.uniform(size=120) < 0.15)
+    pairs = rng.choice(ids, (400, 2))
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]  # repeated pairs and hubs: long rows, both ends in any order
+    springs = fx.Springs(pairs, rest=0.1, ks=rng.uniform(0.1, 1e4, len(pairs)), kd=rng.uniform(0, 3, len(pairs)))
+    springs.bind(p)
+    assert springs.rates(p) == host_spring_rates(springs, p)
+    p.retire(ids[::7])  # springs to retired particles go slack and leave the sums
+    assert springs.rates(p) == host_spring_rates(springs, p)
+
+
+# ------------------------------------------------------------------ the moving sphere
+
+
+def test_moving_sphere_pushes_out_along_the_normal_of_its_current_centre():
+    # c0 = (0, 0, 0) at t0 = -0.5 s, u = (2, 0, 0) m/s: at t = 0 the centre is (1, 0, 0).
+    # x = (1, 0.5, 0): |x - c| = 0.5, R = 1 -> d = -0.5, n = +y; v - u = (-2, -1, 0), (v - u) . n = -1
+    # f = (-k d - c (v - u) . n) n = (10 * 0.5 + 3 * 1) n = (0, 8, 0). x = (3, 0, 0) is outside.
+    sphere = fx.MovingSphere(1.0, stiffness=10.0, damping=3.0, velocity=(2, 0, 0), start_time=-0.5)
+    f = net_forces([sphere], pos=[[1, 0.5, 0], [3, 0, 0], [1, 0, 0]], vel=[[0, -1, 0], [0, -1, 0], [0, 0, 0]])
+    np.testing.assert_allclose(f, [[0, 8, 0], [0, 0, 0], [0, 0, 0]], **F32)  # at the centre itself: none
+    sphere.move(center=(3, 0, 0), velocity=(0, 0, 0), start_time=0.0)  # no rebuild: the same kernel sees it
+    sim = fx.Simulation(pool([[3, 0.5, 0]]), forces=[sphere])
+    np.testing.assert_allclose(sim.forces(), [[0, 5, 0]], **F32)
+    p = pool([[0, 0, 0]], mass=0.5)
+    assert sphere.rates(p) == fx.Rates(omega=math.sqrt(10.0 / 0.5), gamma=3.0 / 0.5)
+    with pytest.raises(fx.ParameterError, match=r"radius=0.0 is out of range"):
+        fx.MovingSphere(0.0)
+
+
+def test_moving_sphere_gives_the_hair_head_colliders_bits():
+    import effects.hair as hair
+
+    if not hasattr(hair, "HeadCollider"):
+        pytest.skip("the hair preset no longer has its own collider")
+    rng = np.random.default_rng(6)
+    pos = rng.normal(size=(500, 3)) * 0.1
+    vel = rng.normal(size=(500, 3))
+    head = hair.HeadCollider(0.116, stiffness=10.0, damping=3e-4)
+    sphere = fx.MovingSphere(0.116, stiffness=10.0, damping=3e-4)
+    for collider in (head, sphere):
+        collider.velocity[None] = (0.3, -0.1, 0.05)
+    head.centre[None], head.start[None] = (0.01, 0.02, -0.03), -0.04
+    sphere.center[None], sphere.start_time[None] = (0.01, 0.02, -0.03), -0.04
+    forces = [fx.Simulation(pool(pos, vel, mass=1e-5), forces=[c]).forces() for c in (head, sphere)]
+    assert np.count_nonzero(forces[0]) > 100
+    np.testing.assert_array_equal(forces[1], forces[0])

@@ -254,7 +254,7 @@ def _spark_scene(integrator, substeps="auto"):
     mass = 1.0 / (1.0 / TAUS - wind_rate)
     v0 = np.tile([10.0, 30.0, 0.0], (len(TAUS), 1))
     p = pool(np.zeros((len(TAUS), 3)), vel=v0, mass=mass)
-    sim = fx.Simulation(p, forces=[fx.Gravity(G), fx.Wind(wind, rate=wind_rate), fx.Drag(1.0)],
+    sim = fx.Simulation(p, forces=[fx.Gravity(G), fx.Wind(wind, coupling=wind_rate), fx.Drag(1.0)],
                         integrator=integrator, dt=1 / 30, substeps=substeps)
     terminal = (G + wind_rate * wind)[None, :] * TAUS[:, None]
     return sim, v0, terminal

@@ -11,6 +11,12 @@ necessarily the stored one) and t (s) the time. Forces that are affine in v with
 coefficients also give @ti.func affine(self, i, t) -> (A, k) with accel = A - k v (or force
 = F - c v) and set affine_exact, which the Exponential integrator needs.
 
+Every force reports rates(particles) -> Rates for the stability bound. Both are checked when a
+subclass is defined: a concrete force without rates(), or with both accel and force, is a
+TypeError; an intermediate base sets abstract = True in its own class body to be left out. A force
+whose rates follow the particles' velocities (not only the live set and the masses) sets
+rates_depend_on_state, and the simulation re-checks its rates every step.
+
 The simulation fuses every local force of a scene into one kernel with a ti.static loop, so a
 scene compiles exactly the terms it uses.
 
@@ -23,8 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-
-import numpy as np
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,32 +49,44 @@ class Rates:
 
 def max_inv_mass(particles) -> float:
     """Largest 1/m (1/kg) over live particles; 0 when all are pinned or none is live."""
-    core = particles.core_arrays()
-    live = core["alive"] != 0
-    return float(core["inv_mass"][live].max()) if live.any() else 0.0
+    return particles.rate_maxima()[0]
 
 
 def max_speed(particles) -> float:
-    """Largest |v| (m/s) over live particles."""
-    core = particles.core_arrays()
-    live = core["alive"] != 0
-    return float(np.linalg.norm(core["vel"][live], axis=1).max()) if live.any() else 0.0
+    """Largest |v| (m/s) over live particles; 0 when none is live."""
+    return particles.rate_maxima()[1]
 
 
 class Force:
-    """Base of all forces (parameters only)."""
+    """Base of all forces (parameters only; see the module docstring for the hooks)."""
 
+    abstract = True  # read from each class's own body: subclasses are concrete unless they say so
     local = True
     advects = False  # True for Advect: it replaces x' = v by x' = u(x, t)
     affine_exact = False  # True when affine(i, t) describes the force exactly
+    rates_depend_on_state = False  # True when rates() follows the velocities, not just masses and live set
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.__dict__.get("abstract", False):
+            return
+        if cls.rates is Force.rates:
+            raise TypeError(f"{cls.__name__} does not implement rates(self, particles) -> Rates; add it "
+                            f"(return fx.Rates() when the force adds no stiffness or damping)")
+        if hasattr(cls, "accel") and hasattr(cls, "force"):
+            raise TypeError(f"{cls.__name__} defines both accel() and force(); keep one hook "
+                            f"(accel in m/s^2 or force in N)")
+        if cls.local and not cls.advects and not (hasattr(cls, "accel") or hasattr(cls, "force")):
+            raise TypeError(f"{cls.__name__} has no hook; add accel(self, i, x, v, t) -> m/s^2 "
+                            f"or force(self, i, x, v, t) -> N")
 
     @property
     def returns_acceleration(self) -> bool:
         return hasattr(type(self), "accel")
 
-    def stiffness(self, particles) -> Rates:
-        """The rates this force adds for these particles (see Rates)."""
-        return Rates()
+    def rates(self, particles) -> Rates:
+        """The rates this force adds for these particles (see Rates); every concrete force implements it."""
+        raise NotImplementedError(f"{type(self).__name__}.rates")
 
     def __repr__(self) -> str:
         shown = (bool, int, float, str, tuple)
@@ -81,6 +97,7 @@ class Force:
 class PairForce(Force):
     """Base of N-ary forces: bound to a pool, they add into a per-slot force buffer (N)."""
 
+    abstract = True
     local = False
 
     def bind(self, particles) -> None:

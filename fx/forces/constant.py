@@ -4,12 +4,12 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from fx.forces.base import Force
+from fx.forces.base import Force, Rates
 
 
 @ti.data_oriented
 class ConstantAcceleration(Force):
-    """A constant acceleration: a = A  [m/s^2] whatever the mass. Adds no stiffness."""
+    """A constant acceleration: a = A  [m/s^2] whatever the mass. Rates: none (0, 0)."""
 
     affine_exact = True
 
@@ -23,6 +23,9 @@ class ConstantAcceleration(Force):
     @ti.func
     def affine(self, i, t):
         return ti.Vector(self.value), 0.0
+
+    def rates(self, particles) -> Rates:
+        return Rates()  # no stiffness, no damping
 
 
 @ti.data_oriented
@@ -45,7 +48,7 @@ class Gravity(ConstantAcceleration):
 
 @ti.data_oriented
 class ConstantForce(Force):
-    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less)."""
+    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less). Rates: none (0, 0)."""
 
     affine_exact = True
 
@@ -59,6 +62,9 @@ class ConstantForce(Force):
     @ti.func
     def affine(self, i, t):
         return ti.Vector(self.value), 0.0
+
+    def rates(self, particles) -> Rates:
+        return Rates()  # no stiffness, no damping
 
 
 def Constant(force=None, accel=None):

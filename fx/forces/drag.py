@@ -8,7 +8,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from fx.forces.base import Force, Rates, max_inv_mass, max_speed
+from fx.forces.base import Force, Rates, max_inv_mass
 from fx.quat import rotate
 
 
@@ -41,9 +41,13 @@ class Drag(Force):
     def affine(self, i, t):
         return ti.Vector([0.0, 0.0, 0.0]), self.c
 
-    def stiffness(self, particles) -> Rates:
-        rate = self.c + 2.0 * self.quadratic * max_speed(particles)
-        return Rates(gamma=rate * max_inv_mass(particles))
+    @property
+    def rates_depend_on_state(self) -> bool:
+        return self.quadratic > 0.0  # the quadratic term's rate grows with the speed
+
+    def rates(self, particles) -> Rates:
+        inv_m, speed = particles.rate_maxima()
+        return Rates(gamma=(self.c + 2.0 * self.quadratic * speed) * inv_m)
 
 
 @ti.data_oriented
@@ -51,7 +55,7 @@ class Wind(Force):
     """Pull toward the air's velocity: a = k (w(t) - v)  [m/s^2], whatever the mass.
 
     velocity: (3,) m/s, the mean air velocity w0.
-    rate: 1/s, the coupling k (1/k is the time a particle takes to pick up the wind), > 0.
+    coupling: 1/s, k (1/k is the time a particle takes to pick up the wind), > 0.
     gust: unitless, >= 0; w(t) = w0 (1 + gust * n(t)) with the smooth, deterministic gust signal
         n(t) = (sin(2 pi f t) + 0.5 sin(2 pi 2.37 f t + 1.3)) / 1.5 in [-1, 1]
         (two incommensurate tones, so gusts do not repeat visibly).
@@ -59,9 +63,9 @@ class Wind(Force):
     Rates: gamma = k.
     """
 
-    def __init__(self, velocity, rate=1.0, gust=0.0, gust_frequency=0.5):
+    def __init__(self, velocity, coupling=1.0, gust=0.0, gust_frequency=0.5):
         self.velocity = validate.vector3("velocity", velocity)
-        self.rate = validate.scalar("rate", rate, low=0.0, low_open=True)
+        self.coupling = validate.scalar("coupling", coupling, low=0.0, low_open=True)
         self.gust = validate.scalar("gust", gust, low=0.0)
         self.gust_frequency = validate.scalar("gust_frequency", gust_frequency, low=0.0, low_open=True)
 
@@ -78,14 +82,14 @@ class Wind(Force):
 
     @ti.func
     def accel(self, i, x, v, t):
-        return self.rate * (self.air_velocity(t) - v)
+        return self.coupling * (self.air_velocity(t) - v)
 
     @ti.func
     def affine(self, i, t):
-        return self.rate * self.air_velocity(t), self.rate
+        return self.coupling * self.air_velocity(t), self.coupling
 
-    def stiffness(self, particles) -> Rates:
-        return Rates(gamma=self.rate)
+    def rates(self, particles) -> Rates:
+        return Rates(gamma=self.coupling)
 
 
 @ti.data_oriented
@@ -116,5 +120,5 @@ class PlateDrag(Force):
         vn = v.dot(n) * n
         return -self.normal_c * vn - self.tangential_c * (v - vn)
 
-    def stiffness(self, particles) -> Rates:
+    def rates(self, particles) -> Rates:
         return Rates(gamma=max(self.normal_c, self.tangential_c) * max_inv_mass(particles))

@@ -6,7 +6,7 @@ import math
 
 import taichi as ti
 
-from fx import validate
+from fx import runtime, validate
 from fx.forces.base import Force, Rates, max_inv_mass
 
 # Below this distance from a sphere's centre the outward normal is undefined; push along +y.
@@ -24,20 +24,30 @@ class Penalty(Force):
     stiffness: N/m, k > 0; damping: kg/s, c >= 0. Rates: omega^2 = k/m, gamma = c/m.
     """
 
+    abstract = True
+
     def __init__(self, stiffness, damping):
-        self.k = validate.scalar("stiffness", stiffness, low=0.0, low_open=True)
-        self.c = validate.scalar("damping", damping, low=0.0)
+        self.stiffness = validate.scalar("stiffness", stiffness, low=0.0, low_open=True)
+        self.damping = validate.scalar("damping", damping, low=0.0)
 
     @ti.func
     def contact(self, d, n, v):
+        """The contact force (N) at signed distance d (m), outward unit normal n and velocity v (m/s)
+        relative to the obstacle: contact_force while d < 0, else 0."""
         f = ti.Vector([0.0, 0.0, 0.0])
         if d < 0.0:
-            f = (-self.k * d - self.c * v.dot(n)) * n
+            f = self.contact_force(d, n, v)
         return f
 
-    def stiffness(self, particles) -> Rates:
+    @ti.func
+    def contact_force(self, d, n, v):
+        """(-k d - c v . n) n  [N], for a caller that has tested d < 0 itself (its own test decides
+        how the compiler arranges the arithmetic, and with it the rounding)."""
+        return (-self.stiffness * d - self.damping * v.dot(n)) * n
+
+    def rates(self, particles) -> Rates:
         inv_m = max_inv_mass(particles)
-        return Rates(omega=math.sqrt(self.k * inv_m), gamma=self.c * inv_m)
+        return Rates(omega=math.sqrt(self.stiffness * inv_m), gamma=self.damping * inv_m)
 
 
 @ti.data_oriented
@@ -65,8 +75,8 @@ class PlaneWall(Penalty):
                 f -= self.friction * (v - v.dot(n) * n)
         return f
 
-    def stiffness(self, particles) -> Rates:
-        rates = super().stiffness(particles)
+    def rates(self, particles) -> Rates:
+        rates = super().rates(particles)
         return Rates(rates.omega, rates.gamma + self.friction * max_inv_mass(particles))
 
 
@@ -98,6 +108,54 @@ class SpherePenalty(Penalty):
 
 
 @ti.data_oriented
+class MovingSphere(Penalty):
+    """A penalty sphere that moves: it keeps particles outside a ball whose centre moves at a
+    constant velocity through each frame,
+
+        c(t) = c0 + (t - t0) u,   f = (-k d - c (v - u) . n) n  [N]   while d = |x - c(t)| - R < 0
+
+    with n = (x - c(t)) / |x - c(t)|, and no force within 1e-9 m of the centre (n is undefined there).
+    radius: m, R > 0; stiffness: N/m, k > 0; damping: kg/s, c >= 0 (on the velocity relative to the
+    sphere); center: (3,) m, c0; velocity: (3,) m/s, u; start_time: s, t0.
+    move(center, velocity, start_time) sets c0, u and t0 (0-D fields: the kernel is not rebuilt).
+    Call it each frame with the centre at the frame's start and the velocity that reaches the next
+    one, and the sphere moves smoothly through the substeps instead of jumping once a frame.
+    Rates: omega^2 = k/m, gamma = c/m.
+    """
+
+    def __init__(self, radius, stiffness=1e4, damping=0.0, center=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0),
+                 start_time=0.0):
+        super().__init__(stiffness, damping)
+        self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
+        real = runtime.real()
+        self.center = ti.Vector.field(3, real, ())
+        self.velocity = ti.Vector.field(3, real, ())
+        self.start_time = ti.field(real, ())
+        self.move(center, velocity, start_time)
+
+    def move(self, center, velocity=(0.0, 0.0, 0.0), start_time=0.0) -> None:
+        """Centre c0 (m) at start_time t0 (s), moving at velocity u (m/s) from then on."""
+        center = validate.vector3("center", center)
+        velocity = validate.vector3("velocity", velocity)
+        start_time = validate.scalar("start_time", start_time)
+        self.center[None], self.velocity[None], self.start_time[None] = center, velocity, start_time
+
+    @ti.func
+    def center_at(self, t):
+        """c(t) = c0 + (t - t0) u, m."""
+        return self.center[None] + (t - self.start_time[None]) * self.velocity[None]
+
+    @ti.func
+    def force(self, i, x, v, t):
+        r = x - self.center_at(t)
+        dist = r.norm()
+        f = ti.Vector([0.0, 0.0, 0.0])
+        if dist < self.radius and dist > _MIN_RADIUS:  # d < 0, as its own test (the hair preset's bits)
+            f = self.contact_force(dist - self.radius, r / dist, v - self.velocity[None])
+        return f
+
+
+@ti.data_oriented
 class Attractor(Force):
     """A softened point attractor: a = G (c - x) / (|c - x|^2 + eps^2)^(3/2)  [m/s^2].
 
@@ -117,5 +175,5 @@ class Attractor(Force):
         s = r.dot(r) + self.softening**2
         return self.strength * r / (s * ti.sqrt(s))
 
-    def stiffness(self, particles) -> Rates:
+    def rates(self, particles) -> Rates:
         return Rates(omega=math.sqrt(2.0 * abs(self.strength) / self.softening**3))

@@ -2,7 +2,7 @@
 
     a = k (u(x, t) - v)  [m/s^2]
 
-k (1/s) is the coupling rate: large k makes a tracer that follows the flow, small k a heavy mote
+k (1/s) is the coupling: large k makes a tracer that follows the flow, small k a heavy mote
 that lags it. Each field implements @ti.func velocity(self, x, t) -> vec3 in m/s.
 """
 
@@ -20,19 +20,24 @@ from fx.rng import uniform_np
 
 
 class FlowField(Force):
-    """Base of flow fields: a = rate (u(x, t) - v). Rates: gamma = rate, omega^2 = rate |grad u|."""
+    """Base of flow fields: a = k (u(x, t) - v), k the coupling in 1/s (> 0).
+    Rates: gamma = k, omega^2 = k |grad u|.
 
-    _gradient_bound = 0.0  # 1/s, an upper bound on |grad u|, set by subclasses
+    gradient_bound: 1/s, an upper bound on |grad u| over space and time, set by each field.
+    """
 
-    def __init__(self, rate):
-        self.rate = validate.scalar("rate", rate, low=0.0, low_open=True)
+    abstract = True
+    gradient_bound = 0.0
+
+    def __init__(self, coupling):
+        self.coupling = validate.scalar("coupling", coupling, low=0.0, low_open=True)
 
     @ti.func
     def accel(self, i, x, v, t):
-        return self.rate * (self.velocity(x, t) - v)
+        return self.coupling * (self.velocity(x, t) - v)
 
-    def stiffness(self, particles) -> Rates:
-        return Rates(omega=math.sqrt(self.rate * self._gradient_bound), gamma=self.rate)
+    def rates(self, particles) -> Rates:
+        return Rates(omega=math.sqrt(self.coupling * self.gradient_bound), gamma=self.coupling)
 
 
 @ti.data_oriented
@@ -40,15 +45,15 @@ class Vortex(FlowField):
     """A rigid vortex: u(x) = W a x (x - c)  [m/s], rotation at W rad/s about the axis a through c.
 
     center: (3,) m; axis: (3,) unit direction (normalised here); angular_velocity: rad/s, W
-    (positive is counter-clockwise looking down the axis); rate: 1/s, the coupling k.
+    (positive is counter-clockwise looking down the axis); coupling: 1/s, k.
     """
 
-    def __init__(self, center=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0), angular_velocity=2 * math.pi, rate=1.0):
-        super().__init__(rate)
+    def __init__(self, center=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0), angular_velocity=2 * math.pi, coupling=1.0):
+        super().__init__(coupling)
         self.center = validate.vector3("center", center)
         self.axis = validate.unit_vector3("axis", axis)
         self.angular_velocity = validate.scalar("angular_velocity", angular_velocity)
-        self._gradient_bound = abs(self.angular_velocity)
+        self.gradient_bound = abs(self.angular_velocity)
 
     @ti.func
     def velocity(self, x, t):
@@ -66,11 +71,12 @@ class CurlNoise(FlowField):
     (b_m / |k_m|) sin(...), so div u = 0 exactly and motes swirl without bunching up; the RMS
     speed is A (each term has mean square 1/3 of A^2 sqrt(3/M)^2 M).
     amplitude: m/s, A >= 0; scale: m, the eddy size (> 0); evolution: rad/s, how fast each mode's
-    phase drifts (w_m is drawn in [0.5, 1.5] x evolution; 0 = a frozen field); modes: M >= 1.
+    phase drifts (w_m is drawn in [0.5, 1.5] x evolution; 0 = a frozen field); modes: M >= 1;
+    coupling: 1/s, k.
     """
 
-    def __init__(self, amplitude=1.0, scale=1.0, rate=1.0, evolution=0.0, modes=16, seed=0):
-        super().__init__(rate)
+    def __init__(self, amplitude=1.0, scale=1.0, coupling=1.0, evolution=0.0, modes=16, seed=0):
+        super().__init__(coupling)
         self.amplitude = validate.scalar("amplitude", amplitude, low=0.0)
         self.scale = validate.scalar("scale", scale, low=0.0, low_open=True)
         self.evolution = validate.scalar("evolution", evolution)
@@ -86,7 +92,7 @@ class CurlNoise(FlowField):
         self._phases = tuple((2.0 * math.pi * uniform_np(self.seed, index, 4)).tolist())
         self._speeds = tuple((self.evolution * (0.5 + uniform_np(self.seed, index, 5))).tolist())
         # |grad u| <= sum over modes of |k| |khat x b| gain
-        self._gradient_bound = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
+        self.gradient_bound = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
 
     @ti.func
     def velocity(self, x, t):
@@ -127,5 +133,5 @@ class Advect(Force):
     def velocity(self, x, t):
         return self.field.velocity(x, t)
 
-    def stiffness(self, particles) -> Rates:
-        return Rates(omega=self.field._gradient_bound)
+    def rates(self, particles) -> Rates:
+        return Rates(omega=self.field.gradient_bound)

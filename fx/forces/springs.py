@@ -38,6 +38,9 @@ class Springs(PairForce):
 
     pairs: (S, 2) particle ids; rest: m, scalar or (S,); ks: N/m, scalar or (S,); kd: kg/s,
     scalar or (S,).
+    Once bound to a pool: slot_pairs, (S, 2) int32, the slots of each spring's ends (fixed: a
+    spring follows the particles it was made for), and per-spring Taichi fields end_a, end_b
+    (slots), id_a, id_b (particle ids), rest_length (m), stiffness (ks, N/m), damping (kd, kg/s).
     """
 
     def __init__(self, pairs, rest=1.0, ks=1.0, kd=0.0):
@@ -79,16 +82,19 @@ class Springs(PairForce):
         a = particles.slots_of(self.pairs[:, 0], name="pairs")
         b = particles.slots_of(self.pairs[:, 1], name="pairs")
         self.particles = particles
-        self._slots = np.stack([a, b], axis=1)
+        self.slot_pairs = np.stack([a, b], axis=1)
         count, real = self.count, particles.real
         self.end_a = ti.field(ti.i32, count)
         self.end_b = ti.field(ti.i32, count)
         self.id_a = ti.field(ti.i64, count)
         self.id_b = ti.field(ti.i64, count)
         self.rest_length = ti.field(real, count)
-        self.stiffness_ks = ti.field(real, count)
-        self.damping_kd = ti.field(real, count)
+        self.stiffness = ti.field(real, count)
+        self.damping = ti.field(real, count)
         self.spring_force = ti.Vector.field(3, real, count)
+        # ks and kd as given (float64) for rates(), which bounds the stability in float64 at any precision
+        self._ks_f64 = ti.field(ti.f64, count)
+        self._kd_f64 = ti.field(ti.f64, count)
 
         # CSR neighbour table: entries of slot i are 2*s (i is end a of spring s) or 2*s + 1 (end b)
         slots = np.concatenate([a, b])
@@ -101,16 +107,19 @@ class Springs(PairForce):
         np_real = np.float64 if real == ti.f64 else np.float32
         self._load(a.astype(np.int32), b.astype(np.int32), self.pairs[:, 0].copy(), self.pairs[:, 1].copy(),
                    self.rest.astype(np_real), self.ks.astype(np_real), self.kd.astype(np_real),
+                   self.ks.astype(np.float64), self.kd.astype(np.float64),
                    np.cumsum(offsets).astype(np.int32), codes[order])
 
     @ti.kernel
     def _load(self, a: ti.types.ndarray(), b: ti.types.ndarray(), id_a: ti.types.ndarray(), id_b: ti.types.ndarray(),
               rest: ti.types.ndarray(), ks: ti.types.ndarray(), kd: ti.types.ndarray(),
+              ks_f64: ti.types.ndarray(), kd_f64: ti.types.ndarray(),
               offsets: ti.types.ndarray(), entries: ti.types.ndarray()):
-        """All of bind()'s tables in one kernel (one compilation instead of nine)."""
+        """All of bind()'s tables in one kernel (one compilation instead of eleven)."""
         for s in range(self.count):
             self.end_a[s], self.end_b[s], self.id_a[s], self.id_b[s] = a[s], b[s], id_a[s], id_b[s]
-            self.rest_length[s], self.stiffness_ks[s], self.damping_kd[s] = rest[s], ks[s], kd[s]
+            self.rest_length[s], self.stiffness[s], self.damping[s] = rest[s], ks[s], kd[s]
+            self._ks_f64[s], self._kd_f64[s] = ks_f64[s], kd_f64[s]
         for i in range(offsets.shape[0]):
             self.offsets[i] = offsets[i]
         for e in range(entries.shape[0]):
@@ -131,15 +140,14 @@ class Springs(PairForce):
             dx = x[i] - x[j]
             length = dx.norm()
             f = ti.Vector([0.0, 0.0, 0.0])
-            if not self.active(s):
-                pass
-            elif self.rest_length[s] == 0.0:
-                f = -self.stiffness_ks[s] * dx
-            if self.active(s) and length > MIN_LENGTH:
-                d = dx / length
-                if self.rest_length[s] > 0.0:
-                    f = -self.stiffness_ks[s] * (length - self.rest_length[s]) * d
-                f -= self.damping_kd[s] * (v[i] - v[j]).dot(d) * d
+            if self.active(s):
+                if self.rest_length[s] == 0.0:
+                    f = -self.stiffness[s] * dx
+                if length > MIN_LENGTH:
+                    d = dx / length
+                    if self.rest_length[s] > 0.0:
+                        f = -self.stiffness[s] * (length - self.rest_length[s]) * d
+                    f -= self.damping[s] * (v[i] - v[j]).dot(d) * d
             self.spring_force[s] = f
 
     @ti.kernel
@@ -160,19 +168,32 @@ class Springs(PairForce):
         self._compute(x, v)
         self._gather(out, overwrite)
 
-    def stiffness(self, particles) -> Rates:
+    def rates(self, particles) -> Rates:
         self.bind(particles)
-        core = particles.core_arrays()
-        inv_m, alive, ids = core["inv_mass"], core["alive"].astype(bool), core["id"]
-        a, b = self._slots[:, 0], self._slots[:, 1]
-        active = alive[a] & alive[b] & (ids[a] == self.pairs[:, 0]) & (ids[b] == self.pairs[:, 1])
-        a, b = a[active], b[active]
-        ks, kd = self.ks[active], self.kd[active]
-        row_ks = np.zeros(particles.capacity)
-        row_kd = np.zeros(particles.capacity)
-        for end, other in ((a, b), (b, a)):
-            # diagonal term of row `end`, plus the off-diagonal term when the other end is free
-            weight = 1.0 + (inv_m[other] > 0)
-            np.add.at(row_ks, end, weight * ks)
-            np.add.at(row_kd, end, weight * kd)
-        return Rates(omega=math.sqrt(float(np.max(inv_m * row_ks))), gamma=float(np.max(inv_m * row_kd)))
+        maxima = np.zeros(2, np.float64)
+        self._gershgorin(maxima)
+        return Rates(omega=math.sqrt(float(maxima[0])), gamma=float(maxima[1]))
+
+    @ti.kernel
+    def _gershgorin(self, out: ti.types.ndarray()):
+        """out = (max_i (1/m_i) sum_s w_s ks_s, the same with kd) over the active springs s of slot i,
+        w_s = 2 when the other end is free, else 1 (the module docstring's bound), in float64. Each
+        row adds its springs where it is end a, then where it is end b, each in spring order."""
+        p = self.particles
+        out[0] = 0.0
+        out[1] = 0.0
+        ti.loop_config(serialize=p.serial)
+        for i in range(self.offsets.shape[0] - 1):
+            row_ks, row_kd = ti.f64(0.0), ti.f64(0.0)
+            for end in ti.static(range(2)):
+                for e in range(self.offsets[i], self.offsets[i + 1]):
+                    code = self.entries[e]
+                    spring = code >> 1
+                    if (code & 1) == end and self.active(spring):
+                        other = self.end_b[spring] if ti.static(end == 0) else self.end_a[spring]
+                        weight = ti.f64(2.0) if p.inv_mass[other] > 0.0 else ti.f64(1.0)
+                        row_ks += weight * self._ks_f64[spring]
+                        row_kd += weight * self._kd_f64[spring]
+            inv_m = ti.cast(p.inv_mass[i], ti.f64)
+            ti.atomic_max(out[0], inv_m * row_ks)
+            ti.atomic_max(out[1], inv_m * row_kd)
