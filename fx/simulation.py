@@ -43,6 +43,14 @@ def is_finite(value):
     return result
 
 
+def _with_total(each: tuple) -> tuple:
+    """(the combined Rates, each) for a tuple of Rates, summed in order."""
+    total = Rates()
+    for rates in each:
+        total = total + rates
+    return total, each
+
+
 @ti.data_oriented
 class Simulation:
     """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping).
@@ -101,6 +109,7 @@ class Simulation:
         self._report = None
         self._rates_seen = None
         self._warned = None
+        self._state_dependent = any(f.rates_depend_on_state for f in self._explicit_forces())
         self._check_stability()
 
     @property
@@ -111,8 +120,7 @@ class Simulation:
     # ------------------------------------------------------------------ the step recipe
     def step(self) -> None:
         """Advance by dt: `substeps` substeps of dt / substeps; then check the state is finite."""
-        if self._stability_version != self.particles.version:
-            self._check_stability()
+        self._recheck_stability()
         h = self.dt / self.substeps
         for k in range(self.substeps):
             t = self.time + k * h
@@ -135,41 +143,62 @@ class Simulation:
             return [self.advection]  # tracers ignore every other force
         return [f for f in self.force_list if not isinstance(f, self.integrator.implicit_forces)]
 
-    def _rates(self):
-        """(combined Rates, [(force, Rates)]) of the forces the integrator treats explicitly."""
-        each = [(f, f.rates(self.particles)) for f in self._explicit_forces()]
-        total = Rates()
-        for _, rates in each:
-            total = total + rates
-        return total, each
+    def _rates_key(self) -> tuple:
+        """(combined Rates, (Rates per force)) of the forces the integrator treats explicitly."""
+        return _with_total(tuple(f.rates(self.particles) for f in self._explicit_forces()))
+
+    def _recheck_stability(self) -> None:
+        """Check the stability again when particles were added, retired, loaded or got new masses
+        (the particles' version moved), and each step for forces whose rates follow the velocities."""
+        if self._stability_version != self.particles.version:
+            self._check_stability()
+        elif self._state_dependent:
+            self._check_state_dependent_rates()
 
     def _check_stability(self) -> None:
-        total, each = self._rates()
-        key = (total, tuple(rates for _, rates in each))
+        key = self._rates_key()
         if key == self._rates_seen and self._report is not None:
             # new particles, same rates (emitters add particles every frame): nothing to redo
             self._stability_version = self.particles.version
             return
         self._adopt_rates(key)
 
-    def restore_stability(self, substeps: int, key, pending: bool) -> None:
-        """Take back the stability state a snapshot recorded: the substeps in use, the rates they
-        were chosen for and whether a re-check was due, so a resumed run re-checks (and picks
-        substeps) exactly when the uninterrupted one would. A fixed substep count is this
-        simulation's configuration, not state: it stays (benchmarks restore one start state and
-        run it at many counts)."""
-        if not self.auto_substeps:
-            substeps = self.substeps
-        self.substeps = substeps
-        if key is not None:
+    def _check_state_dependent_rates(self) -> None:
+        """Recompute the rates of the forces that follow the state; the others' are those last
+        seen (the particles' version has not moved). New rates are adopted as at a full check."""
+        if self._rates_seen is None:
+            self._check_stability()
+            return
+        seen = self._rates_seen[1]
+        each = tuple(force.rates(self.particles) if force.rates_depend_on_state else rates
+                     for force, rates in zip(self._explicit_forces(), seen))
+        key = _with_total(each)
+        if key != self._rates_seen:
+            self._adopt_rates(key)
+
+    # ------------------------------------------------------------------ stepping state (snapshots)
+    def stepping_state(self) -> snapshots.SimulationState:
+        """What a snapshot records of the stepping: the steps done, the substeps in use, the rates
+        they were chosen for ((total, per force) Rates) and whether a stability re-check is due."""
+        return snapshots.SimulationState(steps_done=self.steps_done, substeps=self.substeps, rates=self._rates_seen,
+                                         pending=self._stability_version != self.particles.version)
+
+    def load_stepping_state(self, state: snapshots.SimulationState) -> None:
+        """Take back a stepping_state() (after the pool is loaded), so a resumed run re-checks
+        stability (and picks substeps) exactly when the uninterrupted one would. A fixed substep
+        count is this simulation's configuration, not state: it stays (benchmarks restore one
+        start state and run it at many counts)."""
+        self.steps_done = validate.integer("steps_done", state.steps_done, low=0)
+        substeps = state.substeps if self.auto_substeps else self.substeps
+        if state.rates is not None:
             with warnings.catch_warnings():
                 # the original run warned once for these rates; a fixed count is checked here against
                 # them (StabilityError if unstable; with allow_unstable its warning is not repeated)
                 warnings.simplefilter("ignore", RuntimeWarning)
-                self._adopt_rates(key)
+                self._adopt_rates(state.rates)
         self.substeps = substeps
-        self._stability_version = None if pending else self.particles.version
-        self._flagged[None] = 1  # the restored alive bytes may hold flags: the next frame's sentinel looks
+        self._stability_version = None if state.pending else self.particles.version
+        self._flagged[None] = 1  # the loaded alive bytes may hold flags: the next frame's sentinel looks
 
     def _adopt_rates(self, key) -> None:
         """Stability bound, substeps (if auto) and report for the rates `key` = (total, per force)."""
@@ -220,14 +249,19 @@ class Simulation:
         if substeps is not None:
             self.auto_substeps = substeps == "auto"
             self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
-        total, each = self._rates()
-        self._adopt_rates((total, tuple(rates for _, rates in each)))
+        self._adopt_rates(self._rates_key())
 
     def stability(self) -> stability.StabilityReport:
-        """The stability bound, the substeps in use and the force that set the bound."""
-        if self._stability_version != self.particles.version:
-            self._check_stability()
+        """The stability bound, the substeps in use and the force that set the bound (checked
+        again first, as the next step would)."""
+        self._recheck_stability()
         return self._report
+
+    @property
+    def flagged_count(self) -> int:
+        """The non-finite events the kernels flagged since the sentinel last read them (0 after a
+        step that reported them). A loaded snapshot sets it to 1, so the next step looks at every flag."""
+        return int(self._flagged[None])
 
     # ------------------------------------------------------------------ force evaluation
     def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:

@@ -52,8 +52,9 @@ class PoolState:
 
 @dataclasses.dataclass(frozen=True)
 class SimulationState:
-    """One simulation's stepping state: steps done, substeps, the stability memo, and whether
-    particles were added since its last stability check (then the next step re-checks)."""
+    """One simulation's stepping state (Simulation.stepping_state()): steps done, substeps, the
+    stability memo (rates: the (total, per force) Rates the substeps were chosen for, or None), and
+    whether particles changed since its last stability check (then the next step re-checks)."""
 
     steps_done: int
     substeps: int
@@ -84,19 +85,13 @@ class Snapshot:
 def pool_state(pool) -> PoolState:
     columns = pool.core_arrays()
     columns.update({name: pool.extra[name].to_numpy() for name in pool.columns})
-    return PoolState(columns=columns, next_id=pool._next_id, capacity=pool.capacity, optional=tuple(pool.columns))
-
-
-def simulation_state(sim) -> SimulationState:
-    pending = sim._stability_version != sim.particles.version
-    return SimulationState(steps_done=sim.steps_done, substeps=sim.substeps, rates=_rates_to_plain(sim._rates_seen),
-                           pending=pending)
+    return PoolState(columns=columns, next_id=pool.next_id, capacity=pool.capacity, optional=tuple(pool.columns))
 
 
 def take(simulations, pools, counters=None, meta=None) -> Snapshot:
     """A snapshot of `simulations` (a list) and the named `pools` ({name: Particles})."""
     runtime = ensure_init()
-    sims = tuple(simulation_state(sim) for sim in simulations)
+    sims = tuple(sim.stepping_state() for sim in simulations)
     info = {"fx_version": __version__, "precision": runtime.precision, "arch": runtime.backend}
     if simulations:
         info.update(dt=simulations[0].dt, time=simulations[0].time, frame=simulations[0].steps_done,
@@ -143,12 +138,9 @@ def write_back(snap: Snapshot, simulations, pools) -> None:
     """restore() without the check, for a caller that has made it."""
     for name, pool in pools.items():
         state = snap.pools[name]
-        pool.write(np.arange(pool.capacity), state.columns)
-        pool._next_id = state.next_id
-        pool.version += 1
+        pool.load(state.columns, state.next_id)
     for sim, state in zip(simulations, snap.simulations):
-        sim.steps_done = state.steps_done
-        sim.restore_stability(state.substeps, _rates_from_plain(state.rates), state.pending)
+        sim.load_stepping_state(state)
 
 
 def _rates_to_plain(key):
@@ -193,7 +185,7 @@ def save(snap: Snapshot, path) -> Path:
         "format": FORMAT, "meta": snap.meta, "counters": snap.counters,
         "pools": {name: {"next_id": p.next_id, "capacity": p.capacity, "optional": list(p.optional),
                          "columns": list(p.columns)} for name, p in snap.pools.items()},
-        "simulations": [dataclasses.asdict(s) for s in snap.simulations],
+        "simulations": [dict(dataclasses.asdict(s), rates=_rates_to_plain(s.rates)) for s in snap.simulations],
     }
     arrays[_META_KEY] = np.array(json.dumps(header))
     with atomic(path) as temp, open(temp, "wb") as stream:
@@ -224,5 +216,5 @@ def load(path) -> Snapshot:
         pools[name] = PoolState(columns={c: arrays[f"{name}/{c}"] for c in info["columns"]}, next_id=info["next_id"],
                                 capacity=info["capacity"], optional=tuple(info["optional"]))
     sims = tuple(SimulationState(steps_done=s["steps_done"], substeps=s["substeps"],
-                                 rates=s["rates"], pending=s["pending"]) for s in header["simulations"])
+                                 rates=_rates_from_plain(s["rates"]), pending=s["pending"]) for s in header["simulations"])
     return Snapshot(pools=pools, simulations=sims, counters=header["counters"], meta=header["meta"])

@@ -35,6 +35,8 @@ OPTIONAL_COLUMNS = {
 }
 
 CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
+# the columns the forces' rates read (masses and which particles are live): changing one bumps version
+RATE_COLUMNS = frozenset({"mass", "inv_mass", "alive", "id"})
 MAX_CAPACITY = 2**31 - 1
 # Below this capacity kernels run their particle loop on one thread: starting Taichi's CPU thread
 # pool costs ~100 us a launch here, more than several thousand particle updates (measured: 124 us
@@ -83,7 +85,8 @@ class Particles:
         self.columns = columns
         self.real = runtime.real
         self._next_id = 0
-        self.version = 0  # bumped whenever particles are added or restored (stability is then re-checked)
+        # bumped whenever particles are added, retired, loaded or get new masses (stability is then re-checked)
+        self.version = 0
 
         real = self.real
         self.pos = ti.Vector.field(3, real, capacity)
@@ -172,7 +175,8 @@ class Particles:
         return out
 
     def write(self, slots: np.ndarray, values: dict) -> None:
-        """Write per-slot values into columns: all core columns together, optional ones by name."""
+        """Write per-slot values into columns: all core columns together, optional ones by name.
+        A raw write: it does not bump version (add, update, retire and load do)."""
         np_real = np.float64 if self.real == ti.f64 else np.float32
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         core = {name: values[name] for name in CORE_COLUMNS}
@@ -265,20 +269,35 @@ class Particles:
         return live[where].astype(np.int32)
 
     def update(self, slots, **changes) -> None:
-        """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v))."""
+        """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v)).
+        Changing mass, inv_mass, alive or id bumps version, so simulations re-check their stability."""
         slots = np.asarray(slots, dtype=np.int32)
         if slots.size:
             core = self.core_arrays()
             values = {name: core[name][slots] for name in CORE_COLUMNS}
             values.update(changes)
             self.write(slots, values)
+            if RATE_COLUMNS.intersection(changes):
+                self.version += 1
 
     def retire(self, ids) -> None:
         """Retire the live particles with these ids now (their slots become free)."""
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size:
             self.update(self.slots_of(ids), alive=np.zeros(ids.size, dtype=np.uint8))
-            self.version += 1
+
+    @property
+    def next_id(self) -> int:
+        """The id the next added particle gets (ids are never reused)."""
+        return self._next_id
+
+    def load(self, columns: dict, next_id: int) -> None:
+        """Overwrite every slot with `columns` (name -> (capacity, ...) array: every core column and
+        the optional ones) and set the next id: the pool as a snapshot recorded it. Bumps version."""
+        next_id = validate.integer("next_id", next_id, low=0)
+        self.write(np.arange(self.capacity), columns)
+        self._next_id = next_id
+        self.version += 1
 
     def free_slots(self) -> int:
         """How many more particles fit."""

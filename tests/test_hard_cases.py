@@ -223,6 +223,40 @@ def test_t2_fixed_substeps_beyond_the_bound_are_refused():
         fx.Simulation(p, forces=[springs], dt=1 / 30, substeps=1, allow_unstable=True)
 
 
+def test_t2_new_masses_set_through_update_re_check_the_substeps():
+    # one free particle on a spring to a pinned one: omega^2 = ks / m (the pinned end adds nothing),
+    # symplectic Euler's bound 2 / omega; 100 x lighter is 10 x faster and needs ceil(dt / (0.9 * 2 / omega))
+    p = pool([[0, 0, 0], [0, 1, 0]], mass=1.0, pinned=[True, False])
+    ks, dt = 1000.0, 1 / 30
+    sim = fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=1.0, ks=ks)], dt=dt)
+    assert sim.substeps == 1
+    version = p.version
+    p.update(p.slots_of([1]), vel=[[0.1, 0, 0]])  # no new rates: no re-check
+    assert p.version == version
+    p.update(p.slots_of([1]), mass=[0.01], inv_mass=[100.0])
+    sim.step()
+    omega = math.sqrt(ks / 0.01)
+    assert sim.stability().omega == pytest.approx(omega, rel=1e-6)
+    assert sim.substeps == math.ceil(dt / (0.9 * 2 / omega)) == 6
+    sim.run(30)
+    assert np.all(np.abs(sim.state()["pos"]) < 2.0)  # still stable
+
+
+def test_t2_quadratic_drag_is_re_checked_as_particles_speed_up():
+    # pushed by F through f = -c2 |v| v from 100 m/s toward the terminal sqrt(F / c2) = 141 m/s, the
+    # drag rate gamma = 2 c2 |v| / m rises from 100 to 141 1/s; symplectic Euler keeps h gamma <= 1,
+    # so the automatic substeps go from ceil(100 / 30) = 4 to ceil(141.4 / 30) = 5
+    c2, force, dt = 0.5, 1e4, 1 / 30
+    p = pool([[0, 0, 0]], vel=[[100.0, 0, 0]], mass=1.0)
+    sim = fx.Simulation(p, forces=[fx.Constant(force=(force, 0, 0)), fx.Drag(0.0, quadratic=c2)], dt=dt)
+    assert sim.substeps == 4
+    sim.run(60)
+    speed = float(np.linalg.norm(sim.state()["vel"][0]))
+    assert speed == pytest.approx(math.sqrt(force / c2), rel=1e-4)
+    assert sim.stability().gamma == pytest.approx(2 * c2 * speed, rel=1e-6)
+    assert sim.substeps == 5
+
+
 # ------------------------------------------------------------------ T3/T4: projectile, drag + wind
 
 G = np.array([0.0, -9.81, 0.0])
@@ -521,11 +555,11 @@ def test_t11_sentinel_is_clear_again_once_the_state_is_finite():
     sim.restore(bad)
     with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite pos \(1 particles"):
         sim.step()
-    assert sim._flagged[None] == 0  # the counter the kernels bump on a non-finite value was reset
+    assert sim.flagged_count == 0  # the counter the kernels bump on a non-finite value was reset
     sim.restore(good)
     sim.run(3)
     assert np.all(np.isfinite(sim.state()["pos"]))
-    assert sim._flagged[None] == 0
+    assert sim.flagged_count == 0
 
 
 BIG = float(np.finfo(np.float32 if PRECISION == "f32" else np.float64).max)
@@ -558,7 +592,7 @@ def test_t11_finite_vectors_whose_sums_overflow_together_still_move():
     sim.restore(snap)
     sim.run(2)
     assert sim.state()["pos"][1, 0] == pytest.approx(0.6 * BIG * (1 + 2 / 30), rel=1e-5)
-    assert sim._flagged[None] == 0
+    assert sim.flagged_count == 0
 
 
 def test_t11_a_flag_restored_from_a_snapshot_is_reported():

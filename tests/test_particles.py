@@ -39,3 +39,34 @@ def test_a_full_pool_refuses_and_adds_nothing():
         p.add(pos=np.zeros((2, 3)))
     assert p.count == 2
     assert p.add(pos=np.zeros((1, 3))).tolist() == [2]
+
+
+def test_load_writes_every_slot_and_the_next_id_and_bumps_the_version():
+    a = fx.Particles(capacity=4, columns=["color"])
+    a.add(pos=np.arange(9.0).reshape(3, 3), color=[0.5, 0.25, 1.0])
+    a.retire([1])  # a free slot between live ones
+    assert a.next_id == 3
+    columns = a.core_arrays()
+    columns["color"] = a.extra["color"].to_numpy()
+    b = fx.Particles(capacity=4, columns=["color"])
+    b.add(pos=np.ones((4, 3)))
+    version = b.version
+    b.load(columns, a.next_id)
+    assert b.version != version and b.next_id == 3
+    for name, values in a.state().items():
+        np.testing.assert_array_equal(b.state()[name], values)
+    assert b.add(pos=[[0, 0, 0]]).tolist() == [3]  # into the free slot, with the loaded next id
+    with pytest.raises(fx.ParameterError, match=r"next_id=-1 is not allowed"):
+        b.load(columns, -1)
+
+
+def test_changing_masses_or_the_live_set_through_update_bumps_the_version():
+    p = fx.Particles(capacity=2)
+    p.add(pos=np.zeros((2, 3)))
+    version = p.version
+    p.update([0], pos=[[1, 0, 0]], vel=[[0, 1, 0]], age=[0.5])
+    assert p.version == version
+    for change in (dict(mass=[2.0]), dict(inv_mass=[0.5]), dict(alive=[0]), dict(id=[7])):
+        p.update([1], **change)
+        assert p.version != version, change
+        version = p.version

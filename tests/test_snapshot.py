@@ -179,3 +179,24 @@ def test_restore_keeps_a_fixed_substep_count_and_takes_back_an_automatic_one():
     auto.substeps = chosen + 5  # as if its rates had changed since: a restore takes the snapshot's count back
     auto.restore(snap)
     assert auto.substeps == chosen > 1
+
+
+def test_a_stepping_state_carries_over_to_a_fresh_simulation():
+    def simulation():
+        p = fx.Particles(capacity=2)
+        p.add(pos=[[0, 0, 0], [1, 0, 0]], mass=0.1)
+        return fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=0.5, ks=400.0), fx.Gravity()], dt=1 / 30)
+
+    first = simulation()
+    first.run(7)
+    state = first.stepping_state()
+    assert state.steps_done == 7 and state.substeps == first.substeps > 1 and not state.pending
+    total, each = state.rates  # the rates the substeps were chosen for: the total and one per force
+    assert total.omega == first.stability().omega > 0 and len(each) == 2
+    second = simulation()
+    second.particles.load(first.snapshot().pools["particles"].columns, first.particles.next_id)
+    second.load_stepping_state(state)
+    assert second.stepping_state() == state and second.time == first.time
+    first.run(5)
+    second.run(5)
+    np.testing.assert_array_equal(second.state()["pos"], first.state()["pos"])
