@@ -38,6 +38,15 @@ class Integrator:
     evaluations = 1  # force evaluations per substep
     implicit_forces = ()  # force types the method treats implicitly (left out of the stability bound)
 
+    def settings(self) -> dict:
+        """The constructor arguments that make an integrator like this one (none by default)."""
+        return {}
+
+    def fresh(self) -> "Integrator":
+        """A new, unbound integrator with the same settings: one per simulation, since a bound
+        integrator holds that simulation's stage buffers."""
+        return type(self)(**self.settings())
+
     def bind(self, sim) -> None:
         """Check the scene suits the method and allocate stage buffers (none by default)."""
 
@@ -211,6 +220,12 @@ class ExplicitRK(Integrator):
         self.evaluations = len(self.b)
         self._accumulate = any(w != 0.0 for w in self.b[:-1])
 
+    def settings(self) -> dict:
+        return {"a": self.a, "b": self.b, "c": self.c}
+
+    def __repr__(self) -> str:
+        return f"ExplicitRK(a={self.a}, b={self.b}, c={self.c})"
+
     def bind(self, sim):
         p = sim.particles
         self.stage_x = ti.Vector.field(3, p.real, p.capacity)
@@ -288,6 +303,9 @@ class Midpoint(ExplicitRK):
     def __init__(self):
         super().__init__(a=(0.5,), b=(0.0, 1.0), c=(0.0, 0.5))
 
+    def settings(self) -> dict:
+        return {}  # the tableau is the method's own
+
     def __repr__(self):
         return "Midpoint()"
 
@@ -306,6 +324,9 @@ class RK4(ExplicitRK):
 
     def __init__(self):
         super().__init__(a=(0.5, 0.5, 1.0), b=(1 / 6, 1 / 3, 1 / 3, 1 / 6), c=(0.0, 0.5, 0.5, 1.0))
+
+    def settings(self) -> dict:
+        return {}  # the tableau is the method's own
 
     def __repr__(self):
         return "RK4()"
@@ -337,6 +358,9 @@ class XPBD(Integrator):
     def __init__(self, iterations: int = 1):
         self.iterations = validate.integer("iterations", iterations, low=1)
 
+    def settings(self) -> dict:
+        return {"iterations": self.iterations}
+
     def __repr__(self):
         return f"XPBD(iterations={self.iterations})"
 
@@ -356,7 +380,7 @@ class XPBD(Integrator):
 
     def step(self, sim, h, t, check):
         self._predict(sim, h, t)
-        for force, (lam, order, spans) in zip(self.springs, self.colours):
+        for lam, _, _ in self.colours:
             lam.fill(0.0)
         for _ in range(self.iterations):
             for force, (lam, order, spans) in zip(self.springs, self.colours):

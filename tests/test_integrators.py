@@ -170,3 +170,28 @@ def test_springs_to_a_retired_particle_go_slack_and_never_grab_its_successor():
     p.add(pos=[[0, 3, 0]])  # reuses id 1's slot as id 2
     np.testing.assert_array_equal(sim.forces(), [[0, 0, 0], [0, 0, 0]])
     assert sim.stability().omega == 0.0
+
+
+def test_fresh_makes_a_new_unbound_integrator_with_every_setting():
+    from fx.integrators import INTEGRATORS, ExplicitRK
+
+    # Heun's method as a custom tableau: k2 at y + h k1, y' = y + h (k1 + k2) / 2
+    heun = ExplicitRK(a=(1.0,), b=(0.5, 0.5), c=(0.0, 1.0))
+    originals = [heun, fx.XPBD(iterations=7)] + [cls() for cls in INTEGRATORS.values()]
+    for integrator in originals:
+        fx.Simulation(pool([X0], vel=[V0]), forces=[fx.Gravity(G)], integrator=integrator, dt=0.01, substeps=4)
+    for integrator in originals:
+        copy = integrator.fresh()
+        assert type(copy) is type(integrator) and copy is not integrator
+        assert copy.settings() == integrator.settings() and repr(copy) == repr(integrator)
+        assert not hasattr(copy, "stage_x") and not hasattr(copy, "prev_x")  # no buffers of another simulation
+    assert heun.fresh().settings() == {"a": (1.0,), "b": (0.5, 0.5), "c": (0.0, 1.0)}
+    assert fx.XPBD(iterations=7).fresh().iterations == 7
+    # the copy steps exactly as the original does
+    runs = []
+    for integrator in (heun, heun.fresh()):
+        sim = fx.Simulation(pool([X0], vel=[V0]), forces=[fx.Gravity(G), fx.Drag(0.3)], integrator=integrator,
+                            dt=0.01, substeps=4)
+        sim.run(10)
+        runs.append(sim.state()["pos"])
+    np.testing.assert_array_equal(runs[0], runs[1])
