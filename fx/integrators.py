@@ -95,7 +95,7 @@ class OneStage(Integrator):
             for i in range(p.capacity):
                 self._advance_one(sim, i, h, t, check)
         else:
-            for i in p.alive:  # a struct-for: measured as fast as a hand-written kernel, a range-for is not
+            for i in p.alive:  # a struct-for: as fast as a hand-written kernel, where a range-for is not
                 self._advance_one(sim, i, h, t, check)
 
     @ti.func

@@ -48,13 +48,8 @@ class RuntimeConfig:
 
 _current: RuntimeConfig | None = None
 
-# Taichi's CPU backend cuts every parallel loop into exactly one block per worker thread (a static
-# schedule; loop_config's block_dim does not change it on the CPU). One thread per core leaves a
-# loop waiting for its slowest block whenever a core is busy with anything else, or its block holds
-# the denser part of the work (a splat of a crowded corner). Four threads per core give the OS four
-# blocks per core to balance. Measured on a shared 2-core VM (tests are not timed; see the README):
-# the 1e6-particle step 2.0-3.5 ms with 2 threads and 2.0-2.2 ms with 8, render 20-40 % faster, the
-# same at 1e7 and at 1e4 particles; 3 threads (1.5 blocks per core) was the worst.
+# Taichi gives each CPU worker thread one block of a parallel loop: four per core let the OS balance
+# uneven blocks and busy cores (the measurements are in the README).
 THREADS_PER_CORE = 4
 MAX_DEFAULT_THREADS = 64
 

@@ -334,16 +334,13 @@ class Simulation:
         p = self.particles
         if ti.static(self._advected):
             v_new = self.advection.velocity(x_new, t + h)
-        # The NaN/Inf test runs on the frame's last substep only (check): it costs as much as the
-        # arithmetic of a simple step, and NaN persists once it appears. One test of one sum on the
-        # fast path (NaN and Inf propagate into it); only when it fails is each vector tested (the
-        # sum of two finite vectors can overflow alone: then the update stands). A bad particle gets
-        # its old state written back: some integrators (XPBD) have already updated it in place.
+        # NaN persists, so one sum is tested on the frame's last substep only; each vector only when it fails
+        # (two finite ones can overflow together). A bad particle gets its old state back (XPBD moved it in place).
         ok = True
         if ti.static(check):
             ok = is_finite(x_new.sum() + v_new.sum())
         bad = 0
-        if ok:  # the store is repeated below so that the fast path is one test (measured 10-19 % faster)
+        if ok:  # the store is repeated below so that the fast path is one test
             p.pos[i] = x_new
             p.vel[i] = v_new
         else:

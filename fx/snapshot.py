@@ -216,5 +216,6 @@ def load(path) -> Snapshot:
         pools[name] = PoolState(columns={c: arrays[f"{name}/{c}"] for c in info["columns"]}, next_id=info["next_id"],
                                 capacity=info["capacity"], optional=tuple(info["optional"]))
     sims = tuple(SimulationState(steps_done=s["steps_done"], substeps=s["substeps"],
-                                 rates=_rates_from_plain(s["rates"]), pending=s["pending"]) for s in header["simulations"])
+                                 rates=_rates_from_plain(s["rates"]), pending=s["pending"])
+                 for s in header["simulations"])
     return Snapshot(pools=pools, simulations=sims, counters=header["counters"], meta=header["meta"])

@@ -38,9 +38,7 @@ CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
 # the columns the forces' rates read (masses and which particles are live): changing one bumps version
 RATE_COLUMNS = frozenset({"mass", "inv_mass", "alive", "id"})
 MAX_CAPACITY = 2**31 - 1
-# Below this capacity kernels run their particle loop on one thread: starting Taichi's CPU thread
-# pool costs ~100 us a launch here, more than several thousand particle updates (measured: 124 us
-# parallel vs 20 us serial for 51 particles). Results are identical either way (no float atomics).
+# Below this capacity kernels loop on one thread: starting the thread pool costs more than the loop (same results).
 SERIAL_BELOW = 8192
 
 
@@ -104,8 +102,7 @@ class Particles:
             setattr(self, name, self.extra[name])  # p.color etc., for kernels
 
     # ------------------------------------------------------------------ host <-> fields
-    # The core columns move in one kernel each way: Taichi compiles a kernel per field it
-    # touches, and per-field to_numpy/from_numpy would cost ~45 ms of compilation each per pool.
+    # The core columns move in one kernel each way: Taichi compiles a kernel per field it touches.
     @ti.kernel
     def _core_out(self, pos: ti.types.ndarray(), vel: ti.types.ndarray(), mass: ti.types.ndarray(),
                   inv_mass: ti.types.ndarray(), age: ti.types.ndarray(), life: ti.types.ndarray(),

@@ -9,5 +9,6 @@ from fx.forces.springs import Springs
 
 __all__ = [
     "Advect", "Attractor", "Constant", "ConstantAcceleration", "ConstantForce", "CurlNoise", "Drag", "FlowField",
-    "Force", "Gravity", "MovingSphere", "PairForce", "PlaneWall", "PlateDrag", "Rates", "SpherePenalty", "Springs", "Vortex", "Wind",
+    "Force", "Gravity", "MovingSphere", "PairForce", "PlaneWall", "PlateDrag", "Rates", "SpherePenalty", "Springs",
+    "Vortex", "Wind",
 ]
