@@ -96,11 +96,9 @@ class Simulation:
         self._explicit_pairs = tuple(f for f in self._pair_forces if not isinstance(f, integrator.implicit_forces))
         for force in self._pair_forces:
             force.bind(particles)
-        # the N-ary force buffer (N per slot); a 1-slot stand-in keeps kernels compilable without springs
-        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
-        self._net_force = None
+        # the N-ary force buffer (N per slot), only with N-ary forces: kernels read it under ti.static
+        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity) if self._pair_forces else None
         self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _take_sentinel
-        self._flagged = ti.field(ti.i32, ())  # non-finite events since the last sentinel read
         self.rotation = rotation
         if rotation is not None:
             rotation.bind(self)
@@ -198,7 +196,6 @@ class Simulation:
                 self._adopt_rates(state.rates)
         self.substeps = substeps
         self._stability_version = None if state.pending else self.particles.version
-        self._flagged[None] = 1  # the loaded alive bytes may hold flags: the next frame's sentinel looks
 
     def _adopt_rates(self, key) -> None:
         """Stability bound, substeps (if auto) and report for the rates `key` = (total, per force)."""
@@ -260,8 +257,9 @@ class Simulation:
     @property
     def flagged_count(self) -> int:
         """The non-finite events the kernels flagged since the sentinel last read them (0 after a
-        step that reported them). A loaded snapshot sets it to 1, so the next step looks at every flag."""
-        return int(self._flagged[None])
+        step that reported them): the pool's flag_count. A loaded pool sets it to 1, so the next step
+        looks at every flag."""
+        return int(self.particles.flag_count[None])
 
     # ------------------------------------------------------------------ force evaluation
     def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
@@ -360,7 +358,7 @@ class Simulation:
     # ------------------------------------------------------------------ the sentinel
     # A particle that goes non-finite keeps its values from before the frame's last substep (where
     # the test runs: its last finite ones if it went bad there) and gets a flag in the high bits of its
-    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps a counter. Once
+    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps the pool's counter. Once
     # per step (frame) the host reads the counter: one number, not a pass over every particle.
     # Only when it is not zero does one pass over the alive bytes count the flagged particles, find
     # the smallest flagged id (integer atomics: the same answer on every thread count) and clear them.
@@ -372,7 +370,7 @@ class Simulation:
     def flag_non_finite(self, i, field_bits):
         """Mark slot i as gone non-finite in field bits (1 pos, 2 vel, 4 rotation) for the sentinel."""
         self.particles.alive[i] |= ti.cast(field_bits << 1, ti.u8)
-        ti.atomic_add(self._flagged[None], 1)
+        ti.atomic_add(self.particles.flag_count[None], 1)
 
     @ti.kernel
     def _take_sentinel(self, out: ti.types.ndarray()):
@@ -380,7 +378,7 @@ class Simulation:
         p = self.particles
         out[0] = 0
         out[1] = ti.i64(9223372036854775807)  # int64 max: nothing flagged
-        self._flagged[None] = 0
+        p.flag_count[None] = 0
         ti.loop_config(serialize=p.serial)
         for i in range(p.capacity):
             flags = ti.cast(p.alive[i], ti.i64) >> 1
@@ -390,7 +388,7 @@ class Simulation:
                 p.alive[i] = ti.u8(1)
 
     def _check_finite(self) -> None:
-        if self._flagged[None] == 0:
+        if self.particles.flag_count[None] == 0:
             return
         self._take_sentinel(self._sentinel_out)
         count, key = (int(v) for v in self._sentinel_out)
@@ -416,21 +414,23 @@ class Simulation:
         not move them. Springs count here even when the integrator treats them as constraints.
         """
         p = self.particles
-        if self._net_force is None:
-            self._net_force = ti.Vector.field(3, p.real, p.capacity)
         self.accumulate_pair_forces(p.pos, p.vel, everything=True)
-        self._evaluate_net_force(self.time)
-        return self._net_force.to_numpy()[p.live_slots()]
+        # into a host array, not a field: nothing kept between calls, and no field (Taichi caps a process's fields)
+        out = np.empty((p.capacity, 3), np.float64 if p.real == ti.f64 else np.float32)
+        self._evaluate_net_force(self.time, out)
+        return out[p.live_slots()]
 
     @ti.kernel
-    def _evaluate_net_force(self, t: float):
+    def _evaluate_net_force(self, t: float, out: ti.types.ndarray()):
         p = self.particles
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
             if ti.static(self._pair_forces):
                 force += self.pair_force[i]
-            self._net_force[i] = p.mass[i] * accel + force
+            net = p.mass[i] * accel + force
+            for c in ti.static(range(3)):
+                out[i, c] = net[c]
 
     def snapshot(self, **meta) -> snapshots.Snapshot:
         """The complete state now (every slot, ids, step count, stability state), to restore() bit

@@ -10,10 +10,11 @@ or is free. Columns, one Taichi field each, shape (capacity,) or (capacity, k):
               so it moves at its own velocity, and stays put when that is zero
     age:      (capacity,) s since the particle was added
     life:     (capacity,) s; the particle is retired once age >= life (inf = never)
-    alive:    (capacity,) u8, 1 while the slot holds a live particle
+    alive:    (capacity,) u8, 1 while the slot holds a live particle (higher bits: the sentinel's flags)
     id:       (capacity,) i64, spawn index, unique over the pool's history
 
-and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
+with flag_count, a 0-D i32 field: the non-finite events flagged since a simulation's sentinel last
+read them, and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
 """
 
 
@@ -95,6 +96,8 @@ class Particles:
         self.life = ti.field(real, capacity)
         self.alive = ti.field(ti.u8, capacity)
         self.id = ti.field(ti.i64, capacity)
+        # non-finite events flagged in the alive bytes since a simulation's sentinel last read them
+        self.flag_count = ti.field(ti.i32, ())
         self.extra = {}
         for name in self.columns:
             width = OPTIONAL_COLUMNS[name][0]
@@ -290,11 +293,13 @@ class Particles:
 
     def load(self, columns: dict, next_id: int) -> None:
         """Overwrite every slot with `columns` (name -> (capacity, ...) array: every core column and
-        the optional ones) and set the next id: the pool as a snapshot recorded it. Bumps version."""
+        the optional ones) and set the next id: the pool as a snapshot recorded it. Bumps version,
+        and sets flag_count so the next step's sentinel looks at the loaded alive bytes' flags."""
         next_id = validate.integer("next_id", next_id, low=0)
         self.write(np.arange(self.capacity), columns)
         self._next_id = next_id
         self.version += 1
+        self.flag_count[None] = 1
 
     def free_slots(self) -> int:
         """How many more particles fit."""

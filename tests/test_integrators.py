@@ -178,7 +178,7 @@ def test_fresh_makes_a_new_unbound_integrator_with_every_setting():
     # Heun's method as a custom tableau: k2 at y + h k1, y' = y + h (k1 + k2) / 2
     heun = ExplicitRK(a=(1.0,), b=(0.5, 0.5), c=(0.0, 1.0))
     originals = [heun, fx.XPBD(iterations=7)] + [cls() for cls in INTEGRATORS.values()]
-    for integrator in originals:
+    for integrator in originals[:2]:  # bound: they hold stage buffers
         fx.Simulation(pool([X0], vel=[V0]), forces=[fx.Gravity(G)], integrator=integrator, dt=0.01, substeps=4)
     for integrator in originals:
         copy = integrator.fresh()
