@@ -53,7 +53,7 @@ ACCURACY = fx.Accuracy(tolerance_m=0.002, integrator="symplectic_euler", substep
 def build_scene(params: DustParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
     m, f, b = params.motes, params.flow, params.beam
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"], name="motes")
-    noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, rate=f.coupling, evolution=f.evolution, seed=seed)
+    noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, coupling=f.coupling, evolution=f.evolution, seed=seed)
     sim = ACCURACY.simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], 1.0 / fps, integrator)
     emitter = Emitter(motes, "motes", key=1, seed=seed, rate=m.count / m.life, shape=Shape.box((0.0, 2.0, 0.0), VOLUME),
                       bursts=[Burst(time=0.0, count=int(0.8 * m.count))],  # the room starts full of dust

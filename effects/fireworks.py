@@ -88,7 +88,7 @@ def _drag_rates(params: FireworksParams) -> dict:
 
 
 def _simulation(pool, rate: float, dt: float, integrator):
-    forces = [fx.Gravity(GRAVITY)] + ([fx.Wind((0.0, 0.0, 0.0), rate=rate)] if rate > 0 else [])
+    forces = [fx.Gravity(GRAVITY)] + ([fx.Wind((0.0, 0.0, 0.0), coupling=rate)] if rate > 0 else [])
     return ACCURACY.simulation(pool, forces, dt, integrator)
 
 

@@ -60,7 +60,7 @@ def build_scene(params: RainParams, seed: int = 0, fps: float = 30.0, integrator
     fall_time = HEIGHT / d.fall_speed
     drops = fx.Particles(int(d.rate * (fall_time + 0.5)) + 256, columns=["tint", "color"], name="drops")
     splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"], name="splashes")
-    wind = fx.Wind((w.speed, 0.0, 0.0), rate=coupling, gust=w.gust, gust_frequency=w.gust_frequency)
+    wind = fx.Wind((w.speed, 0.0, 0.0), coupling=coupling, gust=w.gust, gust_frequency=w.gust_frequency)
     sims = [ACCURACY.simulation(drops, [fx.Gravity((0, -G, 0)), wind], dt, integrator),
             ACCURACY.simulation(splashes, [fx.Gravity((0, -G, 0))], dt, integrator)]
     splash = Emitter(splashes, "splashes", key=2, seed=seed, velocity=Velocity((0, 1, 0), 60.0, (0.5 * sp.speed, sp.speed)),

@@ -38,6 +38,15 @@ class Integrator:
     evaluations = 1  # force evaluations per substep
     implicit_forces = ()  # force types the method treats implicitly (left out of the stability bound)
 
+    def settings(self) -> dict:
+        """The constructor arguments that make an integrator like this one (none by default)."""
+        return {}
+
+    def fresh(self) -> "Integrator":
+        """A new, unbound integrator with the same settings: one per simulation, since a bound
+        integrator holds that simulation's stage buffers."""
+        return type(self)(**self.settings())
+
     def bind(self, sim) -> None:
         """Check the scene suits the method and allocate stage buffers (none by default)."""
 
@@ -86,7 +95,7 @@ class OneStage(Integrator):
             for i in range(p.capacity):
                 self._advance_one(sim, i, h, t, check)
         else:
-            for i in p.alive:  # a struct-for: measured as fast as a hand-written kernel, a range-for is not
+            for i in p.alive:  # a struct-for: as fast as a hand-written kernel, where a range-for is not
                 self._advance_one(sim, i, h, t, check)
 
     @ti.func
@@ -211,6 +220,12 @@ class ExplicitRK(Integrator):
         self.evaluations = len(self.b)
         self._accumulate = any(w != 0.0 for w in self.b[:-1])
 
+    def settings(self) -> dict:
+        return {"a": self.a, "b": self.b, "c": self.c}
+
+    def __repr__(self) -> str:
+        return f"ExplicitRK(a={self.a}, b={self.b}, c={self.c})"
+
     def bind(self, sim):
         p = sim.particles
         self.stage_x = ti.Vector.field(3, p.real, p.capacity)
@@ -288,6 +303,9 @@ class Midpoint(ExplicitRK):
     def __init__(self):
         super().__init__(a=(0.5,), b=(0.0, 1.0), c=(0.0, 0.5))
 
+    def settings(self) -> dict:
+        return {}  # the tableau is the method's own
+
     def __repr__(self):
         return "Midpoint()"
 
@@ -306,6 +324,9 @@ class RK4(ExplicitRK):
 
     def __init__(self):
         super().__init__(a=(0.5, 0.5, 1.0), b=(1 / 6, 1 / 3, 1 / 3, 1 / 6), c=(0.0, 0.5, 0.5, 1.0))
+
+    def settings(self) -> dict:
+        return {}  # the tableau is the method's own
 
     def __repr__(self):
         return "RK4()"
@@ -337,6 +358,9 @@ class XPBD(Integrator):
     def __init__(self, iterations: int = 1):
         self.iterations = validate.integer("iterations", iterations, low=1)
 
+    def settings(self) -> dict:
+        return {"iterations": self.iterations}
+
     def __repr__(self):
         return f"XPBD(iterations={self.iterations})"
 
@@ -348,7 +372,7 @@ class XPBD(Integrator):
         self.prev_v = ti.Vector.field(3, p.real, p.capacity)
         self.colours = []  # per Springs: (lambda field, order field, [(start, end) per colour])
         for force in springs:
-            order, spans = _colour_springs(force._slots)
+            order, spans = _colour_springs(force.slot_pairs)
             lam = ti.field(p.real, force.count)
             order_field = ti.field(ti.i32, force.count)
             order_field.from_numpy(order)
@@ -356,7 +380,7 @@ class XPBD(Integrator):
 
     def step(self, sim, h, t, check):
         self._predict(sim, h, t)
-        for force, (lam, order, spans) in zip(self.springs, self.colours):
+        for lam, _, _ in self.colours:
             lam.fill(0.0)
         for _ in range(self.iterations):
             for force, (lam, order, spans) in zip(self.springs, self.colours):
@@ -388,9 +412,9 @@ class XPBD(Integrator):
             length = dx.norm()
             if force.active(s) and wi + wj > 0.0 and length > MIN_LENGTH:
                 n = dx / length
-                ks = force.stiffness_ks[s]
+                ks = force.stiffness[s]
                 alpha = 1.0 / (ks * h * h)
-                gamma = force.damping_kd[s] / (ks * h)
+                gamma = force.damping[s] / (ks * h)
                 moved = (p.pos[i] - self.prev_x[i]) - (p.pos[j] - self.prev_x[j])
                 c = length - force.rest_length[s]
                 dlam = (-c - alpha * lam[s] - gamma * n.dot(moved)) / ((1.0 + gamma) * (wi + wj) + alpha)

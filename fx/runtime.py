@@ -48,13 +48,8 @@ class RuntimeConfig:
 
 _current: RuntimeConfig | None = None
 
-# Taichi's CPU backend cuts every parallel loop into exactly one block per worker thread (a static
-# schedule; loop_config's block_dim does not change it on the CPU). One thread per core leaves a
-# loop waiting for its slowest block whenever a core is busy with anything else, or its block holds
-# the denser part of the work (a splat of a crowded corner). Four threads per core give the OS four
-# blocks per core to balance. Measured on a shared 2-core VM (tests are not timed; see the README):
-# the 1e6-particle step 2.0-3.5 ms with 2 threads and 2.0-2.2 ms with 8, render 20-40 % faster, the
-# same at 1e7 and at 1e4 particles; 3 threads (1.5 blocks per core) was the worst.
+# Taichi gives each CPU worker thread one block of a parallel loop: four per core let the OS balance
+# uneven blocks and busy cores (the measurements are in the README).
 THREADS_PER_CORE = 4
 MAX_DEFAULT_THREADS = 64
 
@@ -113,10 +108,10 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     options["cpu_max_num_threads"] = cpu_threads
     # ti.init prints "[Taichi] Starting on arch=..." to stdout unconditionally; stdout belongs to
     # the user's output (tables, piped data), so swallow it and report the backend ourselves.
-    target = ti.cpu if arch == "cpu" else _pick_gpu()
+    target = ti.cpu if arch == "cpu" else pick_gpu()
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
-    backend = ti.lang.impl.current_cfg().arch.name
+    backend = taichi_config().arch.name
     _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed,
                              cpu_threads=cpu_threads)
     if arch == "gpu":
@@ -125,12 +120,13 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     return _current
 
 
-def _pick_gpu():
+def pick_gpu():
     """The first GPU arch this machine supports (CUDA, then Vulkan, then Metal), or None.
 
     Probed one by one rather than with ti.gpu, whose probing crashed (SIGSEGV) on a machine
     without a GPU. The C++ probes log to stderr ("libcuda.so lib not found"), which is noise
-    here: the outcome is reported in one line by init().
+    here: the outcome is reported in one line by init(). Taichi 1.7.4 has no public probe:
+    taichi.lang.misc.is_arch_supported, imported here, is the one private Taichi name fx uses.
     """
     from taichi.lang.misc import is_arch_supported
 
@@ -139,6 +135,12 @@ def _pick_gpu():
             if is_arch_supported(arch):
                 return arch
     return None
+
+
+def taichi_config():
+    """Taichi's compile configuration once ti.init has run (arch, cpu_max_num_threads, default_fp, ...),
+    else None: Taichi's public ti.cfg, read only here."""
+    return ti.cfg
 
 
 @contextlib.contextmanager

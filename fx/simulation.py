@@ -22,7 +22,7 @@ import numpy as np
 import taichi as ti
 
 from fx import snapshot as snapshots
-from fx import stability, validate
+from fx import runtime, stability, validate
 from fx.errors import NumericalError, ParameterError, StabilityError
 from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
@@ -36,11 +36,19 @@ def is_finite(value):
     """False for NaN and +-Inf: the exponent bits are all ones exactly then (IEEE 754). One integer
     test instead of isnan + isinf, and immune to fast-math assuming NaNs away."""
     result = True
-    if ti.static(ti.lang.impl.get_runtime().default_fp == ti.f64):
+    if ti.static(runtime.real() == ti.f64):
         result = (ti.bit_cast(value, ti.u64) & ti.u64(0x7FF0000000000000)) != ti.u64(0x7FF0000000000000)
     else:
         result = (ti.bit_cast(value, ti.u32) & ti.u32(0x7F800000)) != ti.u32(0x7F800000)
     return result
+
+
+def _with_total(each: tuple) -> tuple:
+    """(the combined Rates, each) for a tuple of Rates, summed in order."""
+    total = Rates()
+    for rates in each:
+        total = total + rates
+    return total, each
 
 
 @ti.data_oriented
@@ -88,11 +96,9 @@ class Simulation:
         self._explicit_pairs = tuple(f for f in self._pair_forces if not isinstance(f, integrator.implicit_forces))
         for force in self._pair_forces:
             force.bind(particles)
-        # the N-ary force buffer (N per slot); a 1-slot stand-in keeps kernels compilable without springs
-        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity if self._pair_forces else 1)
-        self._net_force = None
+        # the N-ary force buffer (N per slot), only with N-ary forces: kernels read it under ti.static
+        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity) if self._pair_forces else None
         self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _take_sentinel
-        self._flagged = ti.field(ti.i32, ())  # non-finite events since the last sentinel read
         self.rotation = rotation
         if rotation is not None:
             rotation.bind(self)
@@ -101,6 +107,7 @@ class Simulation:
         self._report = None
         self._rates_seen = None
         self._warned = None
+        self._state_dependent = any(f.rates_depend_on_state for f in self._explicit_forces())
         self._check_stability()
 
     @property
@@ -111,8 +118,7 @@ class Simulation:
     # ------------------------------------------------------------------ the step recipe
     def step(self) -> None:
         """Advance by dt: `substeps` substeps of dt / substeps; then check the state is finite."""
-        if self._stability_version != self.particles.version:
-            self._check_stability()
+        self._recheck_stability()
         h = self.dt / self.substeps
         for k in range(self.substeps):
             t = self.time + k * h
@@ -135,41 +141,61 @@ class Simulation:
             return [self.advection]  # tracers ignore every other force
         return [f for f in self.force_list if not isinstance(f, self.integrator.implicit_forces)]
 
-    def _rates(self):
-        """(combined Rates, [(force, Rates)]) of the forces the integrator treats explicitly."""
-        each = [(f, f.stiffness(self.particles)) for f in self._explicit_forces()]
-        total = Rates()
-        for _, rates in each:
-            total = total + rates
-        return total, each
+    def _rates_key(self) -> tuple:
+        """(combined Rates, (Rates per force)) of the forces the integrator treats explicitly."""
+        return _with_total(tuple(f.rates(self.particles) for f in self._explicit_forces()))
+
+    def _recheck_stability(self) -> None:
+        """Check the stability again when particles were added, retired, loaded or got new masses
+        (the particles' version moved), and each step for forces whose rates follow the velocities."""
+        if self._stability_version != self.particles.version:
+            self._check_stability()
+        elif self._state_dependent:
+            self._check_state_dependent_rates()
 
     def _check_stability(self) -> None:
-        total, each = self._rates()
-        key = (total, tuple(rates for _, rates in each))
+        key = self._rates_key()
         if key == self._rates_seen and self._report is not None:
             # new particles, same rates (emitters add particles every frame): nothing to redo
             self._stability_version = self.particles.version
             return
         self._adopt_rates(key)
 
-    def restore_stability(self, substeps: int, key, pending: bool) -> None:
-        """Take back the stability state a snapshot recorded: the substeps in use, the rates they
-        were chosen for and whether a re-check was due, so a resumed run re-checks (and picks
-        substeps) exactly when the uninterrupted one would. A fixed substep count is this
-        simulation's configuration, not state: it stays (benchmarks restore one start state and
-        run it at many counts)."""
-        if not self.auto_substeps:
-            substeps = self.substeps
-        self.substeps = substeps
-        if key is not None:
+    def _check_state_dependent_rates(self) -> None:
+        """Recompute the rates of the forces that follow the state; the others' are those last
+        seen (the particles' version has not moved). New rates are adopted as at a full check."""
+        if self._rates_seen is None:
+            self._check_stability()
+            return
+        seen = self._rates_seen[1]
+        each = tuple(force.rates(self.particles) if force.rates_depend_on_state else rates
+                     for force, rates in zip(self._explicit_forces(), seen))
+        key = _with_total(each)
+        if key != self._rates_seen:
+            self._adopt_rates(key)
+
+    # ------------------------------------------------------------------ stepping state (snapshots)
+    def stepping_state(self) -> snapshots.SimulationState:
+        """What a snapshot records of the stepping: the steps done, the substeps in use, the rates
+        they were chosen for ((total, per force) Rates) and whether a stability re-check is due."""
+        return snapshots.SimulationState(steps_done=self.steps_done, substeps=self.substeps, rates=self._rates_seen,
+                                         pending=self._stability_version != self.particles.version)
+
+    def load_stepping_state(self, state: snapshots.SimulationState) -> None:
+        """Take back a stepping_state() (after the pool is loaded), so a resumed run re-checks
+        stability (and picks substeps) exactly when the uninterrupted one would. A fixed substep
+        count is this simulation's configuration, not state: it stays (benchmarks restore one
+        start state and run it at many counts)."""
+        self.steps_done = validate.integer("steps_done", state.steps_done, low=0)
+        substeps = state.substeps if self.auto_substeps else self.substeps
+        if state.rates is not None:
             with warnings.catch_warnings():
                 # the original run warned once for these rates; a fixed count is checked here against
                 # them (StabilityError if unstable; with allow_unstable its warning is not repeated)
                 warnings.simplefilter("ignore", RuntimeWarning)
-                self._adopt_rates(key)
+                self._adopt_rates(state.rates)
         self.substeps = substeps
-        self._stability_version = None if pending else self.particles.version
-        self._flagged[None] = 1  # the restored alive bytes may hold flags: the next frame's sentinel looks
+        self._stability_version = None if state.pending else self.particles.version
 
     def _adopt_rates(self, key) -> None:
         """Stability bound, substeps (if auto) and report for the rates `key` = (total, per force)."""
@@ -220,14 +246,20 @@ class Simulation:
         if substeps is not None:
             self.auto_substeps = substeps == "auto"
             self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
-        total, each = self._rates()
-        self._adopt_rates((total, tuple(rates for _, rates in each)))
+        self._adopt_rates(self._rates_key())
 
     def stability(self) -> stability.StabilityReport:
-        """The stability bound, the substeps in use and the force that set the bound."""
-        if self._stability_version != self.particles.version:
-            self._check_stability()
+        """The stability bound, the substeps in use and the force that set the bound (checked
+        again first, as the next step would)."""
+        self._recheck_stability()
         return self._report
+
+    @property
+    def flagged_count(self) -> int:
+        """The non-finite events the kernels flagged since the sentinel last read them (0 after a
+        step that reported them): the pool's flag_count. A loaded pool sets it to 1, so the next step
+        looks at every flag."""
+        return int(self.particles.flag_count[None])
 
     # ------------------------------------------------------------------ force evaluation
     def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
@@ -300,16 +332,13 @@ class Simulation:
         p = self.particles
         if ti.static(self._advected):
             v_new = self.advection.velocity(x_new, t + h)
-        # The NaN/Inf test runs on the frame's last substep only (check): it costs as much as the
-        # arithmetic of a simple step, and NaN persists once it appears. One test of one sum on the
-        # fast path (NaN and Inf propagate into it); only when it fails is each vector tested (the
-        # sum of two finite vectors can overflow alone: then the update stands). A bad particle gets
-        # its old state written back: some integrators (XPBD) have already updated it in place.
+        # NaN persists, so one sum is tested on the frame's last substep only; each vector only when it fails
+        # (two finite ones can overflow together). A bad particle gets its old state back (XPBD moved it in place).
         ok = True
         if ti.static(check):
             ok = is_finite(x_new.sum() + v_new.sum())
         bad = 0
-        if ok:  # the store is repeated below so that the fast path is one test (measured 10-19 % faster)
+        if ok:  # the store is repeated below so that the fast path is one test
             p.pos[i] = x_new
             p.vel[i] = v_new
         else:
@@ -329,7 +358,7 @@ class Simulation:
     # ------------------------------------------------------------------ the sentinel
     # A particle that goes non-finite keeps its values from before the frame's last substep (where
     # the test runs: its last finite ones if it went bad there) and gets a flag in the high bits of its
-    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps a counter. Once
+    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps the pool's counter. Once
     # per step (frame) the host reads the counter: one number, not a pass over every particle.
     # Only when it is not zero does one pass over the alive bytes count the flagged particles, find
     # the smallest flagged id (integer atomics: the same answer on every thread count) and clear them.
@@ -341,7 +370,7 @@ class Simulation:
     def flag_non_finite(self, i, field_bits):
         """Mark slot i as gone non-finite in field bits (1 pos, 2 vel, 4 rotation) for the sentinel."""
         self.particles.alive[i] |= ti.cast(field_bits << 1, ti.u8)
-        ti.atomic_add(self._flagged[None], 1)
+        ti.atomic_add(self.particles.flag_count[None], 1)
 
     @ti.kernel
     def _take_sentinel(self, out: ti.types.ndarray()):
@@ -349,7 +378,7 @@ class Simulation:
         p = self.particles
         out[0] = 0
         out[1] = ti.i64(9223372036854775807)  # int64 max: nothing flagged
-        self._flagged[None] = 0
+        p.flag_count[None] = 0
         ti.loop_config(serialize=p.serial)
         for i in range(p.capacity):
             flags = ti.cast(p.alive[i], ti.i64) >> 1
@@ -359,7 +388,7 @@ class Simulation:
                 p.alive[i] = ti.u8(1)
 
     def _check_finite(self) -> None:
-        if self._flagged[None] == 0:
+        if self.particles.flag_count[None] == 0:
             return
         self._take_sentinel(self._sentinel_out)
         count, key = (int(v) for v in self._sentinel_out)
@@ -385,21 +414,23 @@ class Simulation:
         not move them. Springs count here even when the integrator treats them as constraints.
         """
         p = self.particles
-        if self._net_force is None:
-            self._net_force = ti.Vector.field(3, p.real, p.capacity)
         self.accumulate_pair_forces(p.pos, p.vel, everything=True)
-        self._evaluate_net_force(self.time)
-        return self._net_force.to_numpy()[p.live_slots()]
+        # into a host array, not a field: nothing kept between calls, and no field (Taichi caps a process's fields)
+        out = np.empty((p.capacity, 3), np.float64 if p.real == ti.f64 else np.float32)
+        self._evaluate_net_force(self.time, out)
+        return out[p.live_slots()]
 
     @ti.kernel
-    def _evaluate_net_force(self, t: float):
+    def _evaluate_net_force(self, t: float, out: ti.types.ndarray()):
         p = self.particles
         ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
         for i in range(p.capacity):
             accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
             if ti.static(self._pair_forces):
                 force += self.pair_force[i]
-            self._net_force[i] = p.mass[i] * accel + force
+            net = p.mass[i] * accel + force
+            for c in ti.static(range(3)):
+                out[i, c] = net[c]
 
     def snapshot(self, **meta) -> snapshots.Snapshot:
         """The complete state now (every slot, ids, step count, stability state), to restore() bit

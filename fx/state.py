@@ -10,10 +10,11 @@ or is free. Columns, one Taichi field each, shape (capacity,) or (capacity, k):
               so it moves at its own velocity, and stays put when that is zero
     age:      (capacity,) s since the particle was added
     life:     (capacity,) s; the particle is retired once age >= life (inf = never)
-    alive:    (capacity,) u8, 1 while the slot holds a live particle
+    alive:    (capacity,) u8, 1 while the slot holds a live particle (higher bits: the sentinel's flags)
     id:       (capacity,) i64, spawn index, unique over the pool's history
 
-and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
+with flag_count, a 0-D i32 field: the non-finite events flagged since a simulation's sentinel last
+read them, and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
 """
 
 
@@ -35,10 +36,10 @@ OPTIONAL_COLUMNS = {
 }
 
 CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
+# the columns the forces' rates read (masses and which particles are live): changing one bumps version
+RATE_COLUMNS = frozenset({"mass", "inv_mass", "alive", "id"})
 MAX_CAPACITY = 2**31 - 1
-# Below this capacity kernels run their particle loop on one thread: starting Taichi's CPU thread
-# pool costs ~100 us a launch here, more than several thousand particle updates (measured: 124 us
-# parallel vs 20 us serial for 51 particles). Results are identical either way (no float atomics).
+# Below this capacity kernels loop on one thread: starting the thread pool costs more than the loop (same results).
 SERIAL_BELOW = 8192
 
 
@@ -83,7 +84,8 @@ class Particles:
         self.columns = columns
         self.real = runtime.real
         self._next_id = 0
-        self.version = 0  # bumped whenever particles are added or restored (stability is then re-checked)
+        # bumped whenever particles are added, retired, loaded or get new masses (stability is then re-checked)
+        self.version = 0
 
         real = self.real
         self.pos = ti.Vector.field(3, real, capacity)
@@ -94,6 +96,8 @@ class Particles:
         self.life = ti.field(real, capacity)
         self.alive = ti.field(ti.u8, capacity)
         self.id = ti.field(ti.i64, capacity)
+        # non-finite events flagged in the alive bytes since a simulation's sentinel last read them
+        self.flag_count = ti.field(ti.i32, ())
         self.extra = {}
         for name in self.columns:
             width = OPTIONAL_COLUMNS[name][0]
@@ -101,8 +105,7 @@ class Particles:
             setattr(self, name, self.extra[name])  # p.color etc., for kernels
 
     # ------------------------------------------------------------------ host <-> fields
-    # The core columns move in one kernel each way: Taichi compiles a kernel per field it
-    # touches, and per-field to_numpy/from_numpy would cost ~45 ms of compilation each per pool.
+    # The core columns move in one kernel each way: Taichi compiles a kernel per field it touches.
     @ti.kernel
     def _core_out(self, pos: ti.types.ndarray(), vel: ti.types.ndarray(), mass: ti.types.ndarray(),
                   inv_mass: ti.types.ndarray(), age: ti.types.ndarray(), life: ti.types.ndarray(),
@@ -134,6 +137,24 @@ class Particles:
         for i in range(self.capacity):
             alive[i], ids[i] = self.alive[i], self.id[i]
 
+    @ti.kernel
+    def _live_maxima(self, out: ti.types.ndarray()):
+        out[0] = 0.0
+        out[1] = 0.0
+        ti.loop_config(serialize=self.serial)
+        for i in range(self.capacity):
+            if self.alive[i] != 0:
+                ti.atomic_max(out[0], ti.cast(self.inv_mass[i], ti.f64))
+                ti.atomic_max(out[1], ti.cast(self.vel[i].norm(), ti.f64))
+
+    def rate_maxima(self) -> tuple:
+        """(largest 1/m in 1/kg, largest |v| in m/s) over the live particles, 0 where none is live:
+        the reductions force rates need, on the device (a max does not depend on the order, so it
+        is the same at any thread count)."""
+        out = np.zeros(2, np.float64)
+        self._live_maxima(out)
+        return float(out[0]), float(out[1])
+
     def index_arrays(self):
         """(alive, id) over all slots: the cheap part of core_arrays() that bookkeeping needs."""
         alive, ids = np.empty(self.capacity, np.uint8), np.empty(self.capacity, np.int64)
@@ -154,7 +175,8 @@ class Particles:
         return out
 
     def write(self, slots: np.ndarray, values: dict) -> None:
-        """Write per-slot values into columns: all core columns together, optional ones by name."""
+        """Write per-slot values into columns: all core columns together, optional ones by name.
+        A raw write: it does not bump version (add, update, retire and load do)."""
         np_real = np.float64 if self.real == ti.f64 else np.float32
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         core = {name: values[name] for name in CORE_COLUMNS}
@@ -262,20 +284,37 @@ class Particles:
         return live[where].astype(np.int32)
 
     def update(self, slots, **changes) -> None:
-        """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v))."""
+        """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v)).
+        Changing mass, inv_mass, alive or id bumps version, so simulations re-check their stability."""
         slots = np.asarray(slots, dtype=np.int32)
         if slots.size:
             core = self.core_arrays()
             values = {name: core[name][slots] for name in CORE_COLUMNS}
             values.update(changes)
             self.write(slots, values)
+            if RATE_COLUMNS.intersection(changes):
+                self.version += 1
 
     def retire(self, ids) -> None:
         """Retire the live particles with these ids now (their slots become free)."""
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size:
             self.update(self.slots_of(ids), alive=np.zeros(ids.size, dtype=np.uint8))
-            self.version += 1
+
+    @property
+    def next_id(self) -> int:
+        """The id the next added particle gets (ids are never reused)."""
+        return self._next_id
+
+    def load(self, columns: dict, next_id: int) -> None:
+        """Overwrite every slot with `columns` (name -> (capacity, ...) array: every core column and
+        the optional ones) and set the next id: the pool as a snapshot recorded it. Bumps version,
+        and sets flag_count so the next step's sentinel looks at the loaded alive bytes' flags."""
+        next_id = validate.integer("next_id", next_id, low=0)
+        self.write(np.arange(self.capacity), columns)
+        self._next_id = next_id
+        self.version += 1
+        self.flag_count[None] = 1
 
     def free_slots(self) -> int:
         """How many more particles fit."""

@@ -25,7 +25,7 @@ def initial_state(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
 
 
 def engine_forces() -> list:
-    return [fx.Gravity(GRAVITY), fx.Wind(WIND, rate=WIND_RATE), fx.Drag(DRAG)]
+    return [fx.Gravity(GRAVITY), fx.Wind(WIND, coupling=WIND_RATE), fx.Drag(DRAG)]
 
 
 def engine_simulation(n: int, integrator=None, substeps="auto") -> fx.Simulation:
