@@ -1,10 +1,10 @@
 """fx's own effect presets, and your own effect files: each a module that defines PRESET = fx.Preset(...).
 
-    import effects
-    effects.names()                                          # fx's own presets
-    effect = effects.build("fireworks", {"burst.count": 400}, seed=3)
-    effect = effects.build("path/to/my_effect.py")           # your own, anywhere on disk
-    effect.scene.advance(); effect.view                      # what simulates; how it is drawn
+import effects
+effects.names()                                          # fx's own presets
+effect = effects.build("fireworks", {"burst.count": 400}, seed=3)
+effect = effects.build("path/to/my_effect.py")           # your own, anywhere on disk
+effect.scene.advance(); effect.view                      # what simulates; how it is drawn
 """
 
 import dataclasses
@@ -74,12 +74,14 @@ def _run(path: Path, name: str):
     except Exception as error:  # the user's code: any error becomes one line naming the file
         del sys.modules[name]
         where = f" (line {error.lineno})" if isinstance(error, SyntaxError) else _line_in(error, path)
-        raise ParameterError(f"effect file {str(path)!r} failed to load: {type(error).__name__}: {error}{where}") from None
+        raise ParameterError(
+            f"effect file {str(path)!r} failed to load: {type(error).__name__}: {error}{where}"
+        ) from None
     return module
 
 
 def _line_in(error: Exception, path: Path) -> str:
-    """" (line N)" of the deepest frame of the traceback in the effect file, if any."""
+    """ " (line N)" of the deepest frame of the traceback in the effect file, if any."""
     line, frame = None, error.__traceback__
     while frame is not None:
         if Path(frame.tb_frame.f_code.co_filename).resolve() == path.resolve():

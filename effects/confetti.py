@@ -7,14 +7,19 @@ spin-damping torque stops them: they come to rest. Drawn as opaque two-sided qua
 as they turn, in a bright palette.
 """
 
-import taichi as ti
-
 import fx
 from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity
 from fx.params import Params, field
 
-PALETTE = ((0.9, 0.08, 0.1), (1.0, 0.75, 0.05), (0.1, 0.35, 0.95), (0.1, 0.75, 0.3), (0.95, 0.3, 0.65),
-           (0.95, 0.95, 0.95), (0.55, 0.15, 0.8))
+PALETTE = (
+    (0.9, 0.08, 0.1),
+    (1.0, 0.75, 0.05),
+    (0.1, 0.35, 0.95),
+    (0.1, 0.75, 0.3),
+    (0.95, 0.3, 0.65),
+    (0.95, 0.95, 0.95),
+    (0.55, 0.15, 0.8),
+)
 FLOOR_HEIGHT = 0.0
 CANNONS = ((-2.6, (0.42, 1.0, -0.1)), (2.6, (-0.42, 1.0, -0.1)))  # (x in m, muzzle direction)
 
@@ -47,29 +52,18 @@ class ConfettiParams(Params):
 ACCURACY = fx.Accuracy(tolerance_m=0.004, integrator="symplectic_euler", substeps=48)
 
 
-@ti.data_oriented
-class GroundSpinDamping:
-    """A torque that stops a flake's spin once it lies on the floor: tau = -c w  [N m] below
-    `height` m, c in N m s."""
-
-    def __init__(self, c, height):
-        self.c, self.height = float(c), float(height)
-
-    @ti.func
-    def torque(self, i, q, w, x, v, t):
-        tau = ti.Vector([0.0, 0.0, 0.0])
-        if x[1] < self.height:
-            tau = -self.c * w
-        return tau
-
-
 def _simulation(flakes, f: FlakeParams, dt: float, integrator):
     inertia = fx.thin_plate(f.width, f.height)
     plate_i = f.mass * min(inertia)
     stiffness = 40.0 * f.mass / 2e-4  # N/m: the floor gives as much under any flake mass
-    floor = fx.PlaneWall(point=(0.0, FLOOR_HEIGHT, 0.0), normal=(0, 1, 0), stiffness=stiffness,
-                         damping=2.0 * (stiffness * f.mass) ** 0.5, friction=20.0 * f.mass)
-    rotation = fx.Rotation(inertia, [fx.AngularDrag(0.05 * plate_i), GroundSpinDamping(60.0 * plate_i, 0.02)])
+    floor = fx.PlaneWall(
+        point=(0.0, FLOOR_HEIGHT, 0.0),
+        normal=(0, 1, 0),
+        stiffness=stiffness,
+        damping=2.0 * (stiffness * f.mass) ** 0.5,
+        friction=20.0 * f.mass,
+    )
+    rotation = fx.Rotation(inertia, [fx.AngularDrag(0.05 * plate_i), fx.SpinDampingBelow(60.0 * plate_i, 0.02)])
     forces = [fx.Gravity(), fx.PlateDrag(flakes, f.drag_face, f.drag_edge), floor]
     return ACCURACY.simulation(flakes, forces, dt, integrator, rotation=rotation)
 
@@ -80,11 +74,20 @@ def build_scene(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integr
     # from birth to the frame's end a flake flies under gravity and the plate drag averaged over
     # orientations, (c_n + 2 c_t) / 3 (the tumble's lift is left out for that fraction of a frame)
     flight = Flight((0.0, -9.81, 0.0), (f.drag_face + 2.0 * f.drag_edge) / 3.0 / f.mass)
-    cannons = [Emitter(flakes, f"cannon{key}", key=key, seed=seed, shape=Shape.disk((x, 0.1, 0.0), 0.08, direction),
-                       bursts=[Burst(time=0.05 + 0.15 * (key - 1), count=c.count, cycles=c.shots, interval=c.interval)],
-                       velocity=Velocity(direction, c.spread, (0.7 * c.speed, c.speed)),
-                       birth=Birth(life=(1e9, 1e9), mass=f.mass, tints=PALETTE, tumble=f.spin), flight=flight)
-               for key, (x, direction) in enumerate(CANNONS, start=1)]
+    cannons = [
+        Emitter(
+            flakes,
+            f"cannon{key}",
+            key=key,
+            seed=seed,
+            shape=Shape.disk((x, 0.1, 0.0), 0.08, direction),
+            bursts=[Burst(time=0.05 + 0.15 * (key - 1), count=c.count, cycles=c.shots, interval=c.interval)],
+            velocity=Velocity(direction, c.spread, (0.7 * c.speed, c.speed)),
+            birth=Birth(life=(1e9, 1e9), mass=f.mass, tints=PALETTE, tumble=f.spin),
+            flight=flight,
+        )
+        for key, (x, direction) in enumerate(CANNONS, start=1)
+    ]
     return fx.Scene([_simulation(flakes, f, 1.0 / fps, integrator)], cannons, fps=fps)
 
 
@@ -94,8 +97,9 @@ def build_view(params: ConfettiParams, scene: fx.Scene):
     f = params.flake
     layers = [render.Quads(scene.pools()["flakes"], extent=(f.width, f.height), light=(0.3, 1.0, 0.6), ambient=0.35)]
     camera = render.Camera(eye=(0.0, 1.5, 5.0), target=(0.0, 1.4, 0.0), fov=62.0)
-    look = render.Look(background_top=(0.045, 0.05, 0.07), background_bottom=(0.22, 0.2, 0.19), tonemap="aces",
-                       exposure=1.1)
+    look = render.Look(
+        background_top=(0.045, 0.05, 0.07), background_bottom=(0.22, 0.2, 0.19), tonemap="aces", exposure=1.1
+    )
     return render.View(layers, camera, look)
 
 
@@ -108,11 +112,17 @@ PRESET = fx.Preset(
     frames=150,
     accuracy=ACCURACY,
     bench=fx.BenchSample({"cannon.count": 60, "cannon.shots": 1}, warm_frames=20, horizon=15),
-    regression=fx.Regression({"cannon.count": 40, "cannon.shots": 1}, frames=(20, 45), pos_atol=1e-4, vel_atol=5e-4,
-                             resume_at=15, fps_pos_atol=None,
-                             fps_exempt="its flakes tumble chaotically (torque-free precession about a plate's middle "
-                                        "axis is unstable) and fly their first fraction of a frame without the tumble, "
-                                        "so 30 and 60 fps part by about 0.3 m after 1 s"),
+    regression=fx.Regression(
+        {"cannon.count": 40, "cannon.shots": 1},
+        frames=(20, 45),
+        pos_atol=1e-4,
+        vel_atol=5e-4,
+        resume_at=15,
+        fps_pos_atol=None,
+        fps_exempt="its flakes tumble chaotically (torque-free precession about a plate's middle "
+        "axis is unstable) and fly their first fraction of a frame without the tumble, "
+        "so 30 and 60 fps part by about 0.3 m after 1 s",
+    ),
     pools=("flakes",),
     emitters=("cannon1", "cannon2"),
 )

@@ -55,10 +55,17 @@ def build_scene(params: DustParams, seed: int = 0, fps: float = 30.0, integrator
     motes = fx.Particles(int(m.count * 1.3) + 32, columns=["tint", "color"], name="motes")
     noise = fx.CurlNoise(amplitude=f.speed, scale=f.scale, coupling=f.coupling, evolution=f.evolution, seed=seed)
     sim = ACCURACY.simulation(motes, [noise, fx.Gravity((0.0, -0.004, 0.0))], 1.0 / fps, integrator)
-    emitter = Emitter(motes, "motes", key=1, seed=seed, rate=m.count / m.life, shape=Shape.box((0.0, 2.0, 0.0), VOLUME),
-                      bursts=[Burst(time=0.0, count=int(0.8 * m.count))],  # the room starts full of dust
-                      velocity=Velocity(spread=180.0, speed=(0.0, 0.05)),
-                      birth=Birth(life=(0.6 * m.life, 1.4 * m.life), mass=1e-6, tints=WARM_WHITES))
+    emitter = Emitter(
+        motes,
+        "motes",
+        key=1,
+        seed=seed,
+        rate=m.count / m.life,
+        shape=Shape.box((0.0, 2.0, 0.0), VOLUME),
+        bursts=[Burst(time=0.0, count=int(0.8 * m.count))],  # the room starts full of dust
+        velocity=Velocity(spread=180.0, speed=(0.0, 0.05)),
+        birth=Birth(life=(0.6 * m.life, 1.4 * m.life), mass=1e-6, tints=WARM_WHITES),
+    )
     fade = LifeLook(motes, ((0.0, 0.0), (0.15, 1.0), (0.8, 1.0), (1.0, 0.0)))
     beam = BeamLight(motes, BEAM_FROM, BEAM_TO, b.width, b.brightness, b.ambient)
     return fx.Scene([sim], [emitter], after_frame=[fade, beam], fps=fps)
@@ -70,8 +77,9 @@ def build_view(params: DustParams, scene: fx.Scene):
     m = params.motes
     layers = [render.Sprites(scene.pools()["motes"], color=render.PER_PARTICLE, alpha=m.alpha, radius=m.size)]
     camera = render.Camera(eye=(0.0, 1.9, 6.5), target=(0.0, 1.9, 0.0), fov=52.0)
-    look = render.Look(background_top=(0.03, 0.025, 0.02), background_bottom=(0.012, 0.01, 0.008), bloom=0.3,
-                       bloom_threshold=0.8)
+    look = render.Look(
+        background_top=(0.03, 0.025, 0.02), background_bottom=(0.012, 0.01, 0.008), bloom=0.3, bloom_threshold=0.8
+    )
     return render.View(layers, camera, look)
 
 
@@ -84,8 +92,9 @@ PRESET = fx.Preset(
     frames=120,
     accuracy=ACCURACY,
     bench=fx.BenchSample({"motes.count": 300}),
-    regression=fx.Regression({"motes.count": 150}, frames=(20, 45), pos_atol=1e-4, vel_atol=1e-4, resume_at=20,
-                             fps_pos_atol=1e-2),
+    regression=fx.Regression(
+        {"motes.count": 150}, frames=(20, 45), pos_atol=1e-4, vel_atol=1e-4, resume_at=20, fps_pos_atol=1e-2
+    ),
     pools=("motes",),
     emitters=("motes",),
 )

@@ -43,7 +43,8 @@ class BurstParams(Params):
     count: int = field(260, "sparks per burst (stars for crossette)", "", ge=1, le=5000)
     speed: float = field(15.0, "spark speed at the burst", "m/s", ge=1.0, le=60.0)
     patterns: list[Literal["peony", "ring", "willow", "crossette"]] = field(
-        ["peony", "ring", "willow", "crossette"], "patterns, cycled through by rocket", "", min_length=1)
+        ["peony", "ring", "willow", "crossette"], "patterns, cycled through by rocket", "", min_length=1
+    )
     palette: Literal["classic", "gold", "ice"] = field("classic", "colour palette", "")
 
 
@@ -52,8 +53,9 @@ class SparkParams(Params):
     drag: float = field(1.3, "spark drag rate (velocity decays as e^(-drag t))", "1/s", ge=0.0, le=20.0)
     flicker: float = field(0.45, "flicker depth", "", ge=0.0, le=1.0)
     size: float = field(0.05, "spark radius", "m", ge=0.001, le=1.0)
-    energy: float = field(2.0, "light per spark (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0,
-                          le=100.0)
+    energy: float = field(
+        2.0, "light per spark (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0, le=100.0
+    )
 
 
 class LookParams(Params):
@@ -76,8 +78,13 @@ ACCURACY = fx.Accuracy(tolerance_m=0.02, integrator="exponential", substeps="aut
 
 def _pools(params: FireworksParams) -> dict:
     rockets = params.launch.count * params.launch.salvos
-    sizes = {"rockets": max(4, rockets), "stars": max(4, rockets * 16), "sparks": rockets * params.burst.count + 64,
-             "willows": max(64, rockets * params.burst.count), "trails": 4000}
+    sizes = {
+        "rockets": max(4, rockets),
+        "stars": max(4, rockets * 16),
+        "sparks": rockets * params.burst.count + 64,
+        "willows": max(64, rockets * params.burst.count),
+        "trails": 4000,
+    }
     return {name: fx.Particles(size, columns=["tint", "color"], name=name) for name, size in sizes.items()}
 
 
@@ -135,38 +142,98 @@ def _emitters(pools: dict, params: FireworksParams, seed: int, flights: dict) ->
 
     rockets = dict(parents=pools["rockets"], flight=flights["rockets"])
     return [
-        Emitter(pools["rockets"], "rockets", key=1, seed=seed, shape=Shape.line((0.0, 0.0, 0.0), (launch.width, 0.0, 4.0)),
-                bursts=[Burst(time=0.05, count=launch.count, cycles=launch.salvos, interval=launch.interval)],
-                velocity=Velocity((0, 1, 0), launch.spread, (0.92 * launch.speed, 1.05 * launch.speed)),
-                birth=Birth(life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=PALETTES[burst.palette]),
-                flight=flights["rockets"]),
-        Emitter(pools["trails"], "trails", key=5, seed=seed, velocity=Velocity(spread=180.0, speed=(0.0, 1.5)),
-                birth=Birth(life=(0.35, 0.7), tints=((2.4, 1.2, 0.4),)), flight=flights["trails"],
-                triggers=[Trail(rate=110.0, inherit=0.15, **rockets)]),  # ~110 trail sparks per rocket per second
-        Emitter(pools["sparks"], "sparks", key=2, seed=seed, velocity=Velocity(spread=180.0),
-                birth=Birth(life=(0.75 * life, 1.1 * life)), flight=flights["sparks"], triggers=[
-                    OnDeath(count=n, when=pattern_is("peony"), velocity=sphere(0.85, 1.0), inherit=0.3,
-                            inherit_tint=True, **rockets),
-                    OnDeath(count=n, when=pattern_is("ring"), pattern=ring(speed), inherit_tint=True, **rockets),
-                    OnDeath(pools["stars"], 4, pattern=split(0.45 * speed), inherit_tint=True, flight=flights["stars"])]),
-        Emitter(pools["willows"], "willows", key=3, seed=seed, velocity=Velocity(spread=180.0),
-                birth=Birth(life=(1.6 * life, 2.2 * life)), flight=flights["willows"], triggers=[
-                    OnDeath(count=n, when=pattern_is("willow"), velocity=sphere(0.55, 0.75), inherit=0.3,
-                            tint=WILLOW_TINT, **rockets)]),
-        Emitter(pools["stars"], "stars", key=4, seed=seed, velocity=Velocity(spread=180.0),
-                birth=Birth(life=(0.55, 0.7)), flight=flights["stars"], triggers=[
-                    OnDeath(count=max(4, n // 24), when=pattern_is("crossette"), velocity=sphere(0.7, 0.8),
-                            inherit=0.3, inherit_tint=True, **rockets)]),
+        Emitter(
+            pools["rockets"],
+            "rockets",
+            key=1,
+            seed=seed,
+            shape=Shape.line((0.0, 0.0, 0.0), (launch.width, 0.0, 4.0)),
+            bursts=[Burst(time=0.05, count=launch.count, cycles=launch.salvos, interval=launch.interval)],
+            velocity=Velocity((0, 1, 0), launch.spread, (0.92 * launch.speed, 1.05 * launch.speed)),
+            birth=Birth(life=(0.85 * launch.fuse, 1.15 * launch.fuse), tints=PALETTES[burst.palette]),
+            flight=flights["rockets"],
+        ),
+        Emitter(
+            pools["trails"],
+            "trails",
+            key=5,
+            seed=seed,
+            velocity=Velocity(spread=180.0, speed=(0.0, 1.5)),
+            birth=Birth(life=(0.35, 0.7), tints=((2.4, 1.2, 0.4),)),
+            flight=flights["trails"],
+            triggers=[Trail(rate=110.0, inherit=0.15, **rockets)],
+        ),  # ~110 trail sparks per rocket per second
+        Emitter(
+            pools["sparks"],
+            "sparks",
+            key=2,
+            seed=seed,
+            velocity=Velocity(spread=180.0),
+            birth=Birth(life=(0.75 * life, 1.1 * life)),
+            flight=flights["sparks"],
+            triggers=[
+                OnDeath(
+                    count=n,
+                    when=pattern_is("peony"),
+                    velocity=sphere(0.85, 1.0),
+                    inherit=0.3,
+                    inherit_tint=True,
+                    **rockets,
+                ),
+                OnDeath(count=n, when=pattern_is("ring"), pattern=ring(speed), inherit_tint=True, **rockets),
+                OnDeath(pools["stars"], 4, pattern=split(0.45 * speed), inherit_tint=True, flight=flights["stars"]),
+            ],
+        ),
+        Emitter(
+            pools["willows"],
+            "willows",
+            key=3,
+            seed=seed,
+            velocity=Velocity(spread=180.0),
+            birth=Birth(life=(1.6 * life, 2.2 * life)),
+            flight=flights["willows"],
+            triggers=[
+                OnDeath(
+                    count=n,
+                    when=pattern_is("willow"),
+                    velocity=sphere(0.55, 0.75),
+                    inherit=0.3,
+                    tint=WILLOW_TINT,
+                    **rockets,
+                )
+            ],
+        ),
+        Emitter(
+            pools["stars"],
+            "stars",
+            key=4,
+            seed=seed,
+            velocity=Velocity(spread=180.0),
+            birth=Birth(life=(0.55, 0.7)),
+            flight=flights["stars"],
+            triggers=[
+                OnDeath(
+                    count=max(4, n // 24),
+                    when=pattern_is("crossette"),
+                    velocity=sphere(0.7, 0.8),
+                    inherit=0.3,
+                    inherit_tint=True,
+                    **rockets,
+                )
+            ],
+        ),
     ]
 
 
 def _looks(pools: dict, flicker: float, seed: int) -> list:
     """Colour over life: sparks flash, fade and redden; willows glow long; stars and rockets burn."""
-    return [LifeLook(pools["sparks"], ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), flicker, seed, EMBERS),
-            LifeLook(pools["willows"], ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), flicker * 0.6, seed + 1),
-            LifeLook(pools["stars"], ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
-            LifeLook(pools["trails"], ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
-            LifeLook(pools["rockets"], ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4)]
+    return [
+        LifeLook(pools["sparks"], ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), flicker, seed, EMBERS),
+        LifeLook(pools["willows"], ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), flicker * 0.6, seed + 1),
+        LifeLook(pools["stars"], ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
+        LifeLook(pools["trails"], ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
+        LifeLook(pools["rockets"], ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4),
+    ]
 
 
 def build_scene(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
@@ -175,8 +242,9 @@ def build_scene(params: FireworksParams, seed: int = 0, fps: float = 30.0, integ
     rates = _drag_rates(params)
     flights = {name: Flight(GRAVITY, rate) for name, rate in rates.items()}  # exact sub-frame births
     sims = [_simulation(pools[name], rate, dt, integrator) for name, rate in rates.items()]
-    return fx.Scene(sims, _emitters(pools, params, seed, flights), after_frame=_looks(pools, params.spark.flicker, seed),
-                    fps=fps)
+    return fx.Scene(
+        sims, _emitters(pools, params, seed, flights), after_frame=_looks(pools, params.spark.flicker, seed), fps=fps
+    )
 
 
 def build_view(params: FireworksParams, scene: fx.Scene):
@@ -192,8 +260,13 @@ def build_view(params: FireworksParams, scene: fx.Scene):
         render.Streaks(pools["rockets"], color=own, energy=2.0 * spark.energy, radius=1.5 * spark.size, shutter=0.8),
     ]
     camera = render.Camera(eye=(0.0, 15.0, 46.0), target=(0.0, 26.0, 0.0), fov=58.0)
-    look = render.Look(background_top=(0.0, 0.0, 0.003), background_bottom=(0.006, 0.006, 0.02),
-                       bloom=params.look.bloom, bloom_threshold=0.35, exposure=params.look.exposure)
+    look = render.Look(
+        background_top=(0.0, 0.0, 0.003),
+        background_bottom=(0.006, 0.006, 0.02),
+        bloom=params.look.bloom,
+        bloom_threshold=0.35,
+        exposure=params.look.exposure,
+    )
     return render.View(layers, camera, look)
 
 
@@ -206,8 +279,14 @@ PRESET = fx.Preset(
     frames=120,
     accuracy=ACCURACY,
     bench=fx.BenchSample({"burst.count": 40, "launch.salvos": 3}, warm_frames=50),
-    regression=fx.Regression({"burst.count": 60, "launch.salvos": 2}, frames=(30, 60), pos_atol=1e-4, vel_atol=1e-4,
-                             resume_at=44, fps_pos_atol=2e-4),
+    regression=fx.Regression(
+        {"burst.count": 60, "launch.salvos": 2},
+        frames=(30, 60),
+        pos_atol=1e-4,
+        vel_atol=1e-4,
+        resume_at=44,
+        fps_pos_atol=2e-4,
+    ),
     pools=("rockets", "stars", "sparks", "willows", "trails"),
     emitters=("rockets", "trails", "sparks", "willows", "stars"),
 )

@@ -11,11 +11,9 @@ of 1.5 s with the head still lets the strands drape before frame 0.
 import math
 
 import numpy as np
-import taichi as ti
 
 import fx
 from fx.emitters import cone_directions
-from fx.forces.base import Force, Rates, max_inv_mass
 from fx.params import Params, field
 
 CENTER = np.array([0.0, 1.6, 0.0])
@@ -57,37 +55,6 @@ class HairParams(Params):
 ACCURACY = fx.Accuracy(tolerance_m=5e-3, integrator="symplectic_euler", substeps=96)
 
 
-@ti.data_oriented
-class HeadCollider(Force):
-    """A penalty sphere that moves: f = (-k d - c v_rel . n) n while d = |x - c(t)| - R < 0 [N],
-    c(t) = c0 + (t - t0) u: the centre at the frame's start and its velocity are set every frame
-    (fields, so the kernel is not rebuilt), and the sphere moves smoothly through the substeps."""
-
-    def __init__(self, radius, stiffness, damping):
-        self.radius, self.k, self.c = float(radius), float(stiffness), float(damping)
-        self.center = ti.Vector.field(3, fx.runtime.real(), ())
-        self.velocity = ti.Vector.field(3, fx.runtime.real(), ())
-        self.start = ti.field(fx.runtime.real(), ())
-
-    def __repr__(self):
-        return f"HeadCollider(radius={self.radius}, stiffness={self.k}, damping={self.c})"
-
-    @ti.func
-    def force(self, i, x, v, t):
-        r = x - (self.center[None] + (t - self.start[None]) * self.velocity[None])
-        dist = r.norm()
-        f = ti.Vector([0.0, 0.0, 0.0])
-        if dist < self.radius and dist > 1e-9:
-            n = r / dist
-            rel = v - self.velocity[None]
-            f = (-self.k * (dist - self.radius) - self.c * rel.dot(n)) * n
-        return f
-
-    def rates(self, particles) -> Rates:
-        inv_m = max_inv_mass(particles)
-        return Rates(omega=math.sqrt(self.k * inv_m), gamma=self.c * inv_m)
-
-
 def head_pose(head: HeadParams, t: float):
     """(center in m, yaw in rad) of the head at time t s; at rest before t = 0 (the pre-roll)."""
     t = max(t, 0.0)
@@ -118,11 +85,20 @@ def roots(params: HairParams, scalp: np.ndarray, t: float) -> np.ndarray:
 def _springs(count: int, nodes: int, rest: float, st: StrandParams) -> list:
     base = (np.arange(count) * nodes)[:, None]
     k = np.arange(nodes)
-    springs = [fx.Springs(np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=rest, ks=st.stiffness,
-                          kd=st.damping)]
+    springs = [
+        fx.Springs(
+            np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=rest, ks=st.stiffness, kd=st.damping
+        )
+    ]
     if st.bend > 0:
-        springs.append(fx.Springs(np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2), rest=2 * rest,
-                                  ks=st.bend, kd=0.5 * st.damping))
+        springs.append(
+            fx.Springs(
+                np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2),
+                rest=2 * rest,
+                ks=st.bend,
+                kd=0.5 * st.damping,
+            )
+        )
     return springs
 
 
@@ -144,7 +120,12 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
     scalp = scalp_directions(params, seed)
     hair, rest = _strands(params, scalp)
     stretch, *bend = _springs(st.count, st.nodes, rest, st)
-    collider = HeadCollider(head.radius + 0.006, stiffness=COLLIDER_STIFFNESS * st.stiffness, damping=0.5 * st.damping)
+    collider = fx.MovingSphere(
+        head.radius + 0.006,
+        stiffness=COLLIDER_STIFFNESS * st.stiffness,
+        damping=0.5 * st.damping,
+        center=head_pose(head, 0.0)[0],
+    )
     forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), *bend, collider]  # air drag: strands settle in ~0.3 s
     sim = ACCURACY.simulation(hair, forces, dt, integrator)
     head_pool = fx.Particles(1, columns=["color"], name="head")
@@ -157,9 +138,7 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
         (c0, _), (c1, _) = head_pose(head, t0), head_pose(head, t0 + dt)
         start, end = roots(params, scalp, t0), roots(params, scalp, t0 + dt)
         hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
-        collider.center[None] = c0.tolist()
-        collider.velocity[None] = ((c1 - c0) / dt).tolist()
-        collider.start[None] = sim.time  # the simulation's clock (it counts the pre-roll too)
+        collider.move(c0, (c1 - c0) / dt, sim.time)  # the simulation's clock: it counts the pre-roll too
         head_pool.update([0], pos=np.asarray([c1]))
 
     return fx.Scene([sim], before_frame=[drive_head], pools=[head_pool], prewarm=PREROLL, fps=fps)
@@ -171,8 +150,14 @@ def build_view(params: HairParams, scene: fx.Scene):
     pools = scene.pools()
     layers = [
         render.Sprites(pools["head"], color=render.PER_PARTICLE, alpha=0.97, radius=params.head.radius * 1.05),
-        render.Strands(pools["hair"], nodes=params.strands.nodes, width=0.0012, root_color=(0.35, 0.2, 0.08),
-                       tip_color=(1.0, 0.75, 0.4), energy=0.55),
+        render.Strands(
+            pools["hair"],
+            nodes=params.strands.nodes,
+            width=0.0012,
+            root_color=(0.35, 0.2, 0.08),
+            tip_color=(1.0, 0.75, 0.4),
+            energy=0.55,
+        ),
     ]
     camera = render.Camera(eye=(0.0, 1.55, 0.95), target=(0.0, 1.5, 0.0), fov=45.0)
     look = render.Look(background_top=(0.035, 0.04, 0.05), background_bottom=(0.01, 0.012, 0.016), tonemap="aces")
@@ -188,8 +173,9 @@ PRESET = fx.Preset(
     frames=120,
     accuracy=ACCURACY,
     bench=fx.BenchSample({"strands.count": 16}, warm_frames=0, horizon=15, reference_factor=4),
-    regression=fx.Regression({"strands.count": 8}, frames=(10, 25), pos_atol=5e-3, vel_atol=0.5, resume_at=12,
-                             fps_pos_atol=4e-3),
+    regression=fx.Regression(
+        {"strands.count": 8}, frames=(10, 25), pos_atol=5e-3, vel_atol=0.5, resume_at=12, fps_pos_atol=4e-3
+    ),
     pools=("hair", "head"),
     emitters=(),
 )

@@ -36,8 +36,7 @@ class SplashParams(Params):
 
 class RainLookParams(Params):
     exposure: float = field(1.0, "exposure multiplier", "", gt=0.0, le=20.0)
-    energy: float = field(1.4, "light per drop (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0,
-                          le=100.0)
+    energy: float = field(1.4, "light per drop (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0, le=100.0)
 
 
 class RainParams(Params):
@@ -61,17 +60,32 @@ def build_scene(params: RainParams, seed: int = 0, fps: float = 30.0, integrator
     drops = fx.Particles(int(d.rate * (fall_time + 0.5)) + 256, columns=["tint", "color"], name="drops")
     splashes = fx.Particles(max(64, int(d.rate * sp.count * 0.5)), columns=["tint", "color"], name="splashes")
     wind = fx.Wind((w.speed, 0.0, 0.0), coupling=coupling, gust=w.gust, gust_frequency=w.gust_frequency)
-    sims = [ACCURACY.simulation(drops, [fx.Gravity((0, -G, 0)), wind], dt, integrator),
-            ACCURACY.simulation(splashes, [fx.Gravity((0, -G, 0))], dt, integrator)]
-    splash = Emitter(splashes, "splashes", key=2, seed=seed, velocity=Velocity((0, 1, 0), 60.0, (0.5 * sp.speed, sp.speed)),
-                     birth=Birth(life=(0.18, 0.35), tints=((0.8, 0.85, 1.0),)), flight=Flight((0.0, -G, 0.0)),
-                     triggers=[OnCollision(drops, sp.count)])  # drops that reach the ground splash there
+    sims = [
+        ACCURACY.simulation(drops, [fx.Gravity((0, -G, 0)), wind], dt, integrator),
+        ACCURACY.simulation(splashes, [fx.Gravity((0, -G, 0))], dt, integrator),
+    ]
+    splash = Emitter(
+        splashes,
+        "splashes",
+        key=2,
+        seed=seed,
+        velocity=Velocity((0, 1, 0), 60.0, (0.5 * sp.speed, sp.speed)),
+        birth=Birth(life=(0.18, 0.35), tints=((0.8, 0.85, 1.0),)),
+        flight=Flight((0.0, -G, 0.0)),
+        triggers=[OnCollision(drops, sp.count)],
+    )  # drops that reach the ground splash there
     # drops are born moving with the mean air, so they fall straight into their lean
-    rain = Emitter(drops, "drops", key=1, seed=seed, rate=d.rate,
-                   shape=Shape.box((0.0, HEIGHT, -d.area / 2 + 6.0), (d.area * 1.3, 0.5, d.area)),
-                   velocity=Velocity((0, -1, 0), 0.0, (d.fall_speed, d.fall_speed), base=(w.speed, 0.0, 0.0)),
-                   birth=Birth(life=(3 * fall_time, 3 * fall_time), tints=COOL),
-                   flight=Flight((0.0, -G, 0.0), coupling, (w.speed, 0.0, 0.0)))
+    rain = Emitter(
+        drops,
+        "drops",
+        key=1,
+        seed=seed,
+        rate=d.rate,
+        shape=Shape.box((0.0, HEIGHT, -d.area / 2 + 6.0), (d.area * 1.3, 0.5, d.area)),
+        velocity=Velocity((0, -1, 0), 0.0, (d.fall_speed, d.fall_speed), base=(w.speed, 0.0, 0.0)),
+        birth=Birth(life=(3 * fall_time, 3 * fall_time), tints=COOL),
+        flight=Flight((0.0, -G, 0.0), coupling, (w.speed, 0.0, 0.0)),
+    )
     return fx.Scene(sims, [splash, rain], fps=fps)
 
 
@@ -81,13 +95,19 @@ def build_view(params: RainParams, scene: fx.Scene):
     pools, energy = scene.pools(), params.look.energy
     layers = [
         # lit, not glowing: the far drops and splashes send less light (no bright band at the horizon)
-        render.Streaks(pools["drops"], color=render.PER_PARTICLE, energy=energy, radius=0.008, shutter=1.0,
-                       falloff=FALLOFF),
+        render.Streaks(
+            pools["drops"], color=render.PER_PARTICLE, energy=energy, radius=0.008, shutter=1.0, falloff=FALLOFF
+        ),
         render.Points(pools["splashes"], color=render.PER_PARTICLE, energy=0.5 * energy, radius=0.01, falloff=FALLOFF),
     ]
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
-    look = render.Look(background_top=(0.008, 0.01, 0.018), background_bottom=(0.035, 0.04, 0.055), bloom=0.25,
-                       bloom_threshold=0.6, exposure=params.look.exposure)
+    look = render.Look(
+        background_top=(0.008, 0.01, 0.018),
+        background_bottom=(0.035, 0.04, 0.055),
+        bloom=0.25,
+        bloom_threshold=0.6,
+        exposure=params.look.exposure,
+    )
     return render.View(layers, camera, look)
 
 
@@ -100,8 +120,9 @@ PRESET = fx.Preset(
     frames=90,
     accuracy=ACCURACY,
     bench=fx.BenchSample({"drops.rate": 300.0}),
-    regression=fx.Regression({"drops.rate": 200.0}, frames=(20, 50), pos_atol=1e-4, vel_atol=1e-4, resume_at=38,
-                             fps_pos_atol=3e-2),
+    regression=fx.Regression(
+        {"drops.rate": 200.0}, frames=(20, 50), pos_atol=1e-4, vel_atol=1e-4, resume_at=38, fps_pos_atol=3e-2
+    ),
     pools=("drops", "splashes"),
     emitters=("splashes", "drops"),
 )

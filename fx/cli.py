@@ -44,14 +44,22 @@ def size_type(text: str):
 def _preset_arguments(parser) -> None:
     """What picks a scene: the preset, its parameters, seed, frame rate, backend and integrator."""
     parser.add_argument("preset", help="a preset (fx list) or the path of your own effect file (.py)")
-    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a parameter (repeatable), e.g. --set burst.count=400")
+    parser.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a parameter (repeatable), e.g. --set burst.count=400",
+    )
     parser.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (before --set)")
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
-    parser.add_argument("--integrator", help="replace the preset's integrator: euler, symplectic_euler, midpoint, "
-                                             "rk4, exponential, xpbd")
+    parser.add_argument(
+        "--integrator",
+        help="replace the preset's integrator: euler, symplectic_euler, midpoint, rk4, exponential, xpbd",
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -68,8 +76,11 @@ def _parser() -> argparse.ArgumentParser:
     frames.add_argument("--frames", type=int, help="frames to render (default: the preset's)")
     frames.add_argument("--frame", type=int, help="write one PNG still of the state after this many frames")
     rend.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT (default 512x384)")
-    rend.add_argument("-o", "--out", help="output .gif, .mp4, .webp or .png (default out/PRESET.gif, or "
-                                          "out/PRESET-frameK.png with --frame)")
+    rend.add_argument(
+        "-o",
+        "--out",
+        help="output .gif, .mp4, .webp or .png (default out/PRESET.gif, or out/PRESET-frameK.png with --frame)",
+    )
     rend.add_argument("--verbose", action="store_true", help="print the time split: build, simulate, render, encode")
     snap = commands.add_parser("snapshot", help="simulate a preset to a frame and save its state (.npz)")
     _preset_arguments(snap)
@@ -82,12 +93,19 @@ def _parser() -> argparse.ArgumentParser:
     diff.add_argument("--rtol", type=float, default=0.0, help="relative tolerance, of |b| (default 0)")
     from fx import sweep
 
-    sweep.add_arguments(commands.add_parser("sweep", help="render a grid of parameter values and seeds as a "
-                                                          "contact sheet"), size_type)
+    sweep.add_arguments(
+        commands.add_parser("sweep", help="render a grid of parameter values and seeds as a contact sheet"), size_type
+    )
     from fx import bench
 
-    bench.add_arguments(commands.add_parser("bench", help="the speed-vs-error report (report.md, PNG plots, CSV), "
-                                                          "or one benchmark: " + ", ".join(bench.BENCHMARKS)), size_type)
+    bench.add_arguments(
+        commands.add_parser(
+            "bench",
+            help="the speed-vs-error report (report.md, PNG plots, CSV), "
+            "or one benchmark: " + ", ".join(bench.BENCHMARKS),
+        ),
+        size_type,
+    )
     return parser
 
 
@@ -182,9 +200,11 @@ def _report_render(args, files, count: int, still: bool, scene, timings: dict) -
         print(f"fx: note: {scene.dropped} particles were not spawned because a pool was full", file=sys.stderr)
     if args.verbose:
         other = timings["total"] - sum(timings[k] for k in ("build", "simulate", "render", "encode"))
-        print(f"build {timings['build']:.2f} s, simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
-              f"encode {timings['encode']:.2f} s, other {other:.2f} s, total {timings['total']:.2f} s "
-              f"(after start-up)")
+        print(
+            f"build {timings['build']:.2f} s, simulate {timings['simulate']:.2f} s, render {timings['render']:.2f} s, "
+            f"encode {timings['encode']:.2f} s, other {other:.2f} s, total {timings['total']:.2f} s "
+            f"(after start-up)"
+        )
 
 
 def _snapshot(args) -> int:
@@ -208,8 +228,12 @@ def _snapshot(args) -> int:
 
 
 def _diff(args) -> int:
-    report = fx.compare(args.a, args.b, atol=validate.scalar("--atol", args.atol, low=0.0),
-                        rtol=validate.scalar("--rtol", args.rtol, low=0.0))
+    report = fx.compare(
+        args.a,
+        args.b,
+        atol=validate.scalar("--atol", args.atol, low=0.0),
+        rtol=validate.scalar("--rtol", args.rtol, low=0.0),
+    )
     print(report)
     return 0 if report.equal else 1
 
@@ -221,7 +245,8 @@ def _show(args) -> int:
     preset = effects.get(args.preset)
     lines = [f"{preset.name}: {preset.summary}"]
     table = [("name", "default", "unit", "range", "help")] + [
-        (name, str(default), unit, span, help) for name, default, unit, span, help in params.rows(preset.params)]
+        (name, str(default), unit, span, help) for name, default, unit, span, help in params.rows(preset.params)
+    ]
     widths = [max(len(row[k]) for row in table) for k in range(4)]
     lines += ["  ".join(cell.ljust(widths[k]) for k, cell in enumerate(row[:4])) + "  " + row[4] for row in table]
     print("\n".join(line.rstrip() for line in lines))
@@ -248,8 +273,15 @@ def _bench(args) -> int:
     return bench.main(args)
 
 
-COMMANDS = {"list": _list, "show": _show, "render": _render, "snapshot": _snapshot, "diff": _diff, "sweep": _sweep,
-            "bench": _bench}
+COMMANDS = {
+    "list": _list,
+    "show": _show,
+    "render": _render,
+    "snapshot": _snapshot,
+    "diff": _diff,
+    "sweep": _sweep,
+    "bench": _bench,
+}
 
 
 def main(argv=None) -> int:

@@ -78,8 +78,16 @@ class Comparison:
             if not changed and not pool.only_in_a and not pool.only_in_b:
                 same.append(f"{pool.name} ({pool.compared})")
             for c in changed:
-                rows.append((pool.name, c.column, f"{c.max_abs:.3g}", f"{c.max_rel:.3g}", str(c.count),
-                             ", ".join(map(str, c.first_ids)) or "-"))
+                rows.append(
+                    (
+                        pool.name,
+                        c.column,
+                        f"{c.max_abs:.3g}",
+                        f"{c.max_rel:.3g}",
+                        str(c.count),
+                        ", ".join(map(str, c.first_ids)) or "-",
+                    )
+                )
             for label, ids in (("only in a", pool.only_in_a), ("only in b", pool.only_in_b)):
                 if ids:
                     shown = ", ".join(map(str, ids[:FIRST_IDS])) + (" ..." if len(ids) > FIRST_IDS else "")
@@ -107,10 +115,14 @@ def compare(a, b, atol: float = 0.0, rtol: float = 0.0) -> Comparison:
     rtol = validate.scalar("rtol", rtol, low=0.0)
     names = [name for name in a.pools if name in b.pools]
     pools = tuple(_compare_pool(name, a.pools[name].live(), b.pools[name].live(), atol, rtol) for name in names)
-    return Comparison(atol=atol, rtol=rtol, pools=pools,
-                      pools_only_in_a=tuple(n for n in a.pools if n not in b.pools),
-                      pools_only_in_b=tuple(n for n in b.pools if n not in a.pools),
-                      notes=_meta_notes(a.meta, b.meta))
+    return Comparison(
+        atol=atol,
+        rtol=rtol,
+        pools=pools,
+        pools_only_in_a=tuple(n for n in a.pools if n not in b.pools),
+        pools_only_in_b=tuple(n for n in b.pools if n not in a.pools),
+        notes=_meta_notes(a.meta, b.meta),
+    )
 
 
 def _snapshot(label, value) -> Snapshot:
@@ -138,12 +150,22 @@ def _compare_pool(name, a: dict, b: dict, atol, rtol) -> PoolDifference:
             diff = np.where(np.isnan(diff), np.inf, diff)  # NaN against a number: infinitely apart
             rel = np.where(diff == 0, 0.0, diff / np.abs(y))
         beyond = np.any(diff > atol + rtol * np.abs(np.nan_to_num(y)), axis=1)
-        columns.append(ColumnDifference(
-            column=column, max_abs=float(diff.max(initial=0.0)), max_rel=float(np.nan_to_num(rel, nan=np.inf).max(initial=0.0)),
-            count=int(beyond.sum()), first_ids=tuple(int(i) for i in common[beyond][:FIRST_IDS])))
-    return PoolDifference(name=name, compared=len(common), columns=tuple(columns),
-                          only_in_a=tuple(int(i) for i in np.setdiff1d(a["id"], b["id"])),
-                          only_in_b=tuple(int(i) for i in np.setdiff1d(b["id"], a["id"])))
+        columns.append(
+            ColumnDifference(
+                column=column,
+                max_abs=float(diff.max(initial=0.0)),
+                max_rel=float(np.nan_to_num(rel, nan=np.inf).max(initial=0.0)),
+                count=int(beyond.sum()),
+                first_ids=tuple(int(i) for i in common[beyond][:FIRST_IDS]),
+            )
+        )
+    return PoolDifference(
+        name=name,
+        compared=len(common),
+        columns=tuple(columns),
+        only_in_a=tuple(int(i) for i in np.setdiff1d(a["id"], b["id"])),
+        only_in_b=tuple(int(i) for i in np.setdiff1d(b["id"], a["id"])),
+    )
 
 
 def _meta_notes(a: dict, b: dict) -> tuple:

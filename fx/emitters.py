@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from fx import validate
+from fx import quat, validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32_np, uniform_np
 
@@ -147,7 +147,9 @@ def sample_shape(shape: Shape, seed, index, stream, center) -> np.ndarray:
         depth = radius * np.cbrt(u[0])
         r = depth * math.tan(math.radians(shape.angle)) * np.sqrt(u[1])
         phi = 2 * math.pi * u[2]
-        offset = depth[:, None] * np.asarray(shape.axis) + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+        offset = (
+            depth[:, None] * np.asarray(shape.axis) + (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b
+        )
     elif kind == "box":
         offset = (np.stack(u, axis=1) - 0.5) * np.asarray(shape.extent, dtype=float)
     else:  # line from center - extent/2 to center + extent/2
@@ -215,7 +217,9 @@ class Birth:
             try:
                 rows = np.asarray(self.tints, dtype=float).reshape(-1, 3)
             except (TypeError, ValueError):
-                raise ParameterError(f"tints={self.tints!r} is not allowed; use linear RGB colours ((r, g, b), ...)") from None
+                raise ParameterError(
+                    f"tints={self.tints!r} is not allowed; use linear RGB colours ((r, g, b), ...)"
+                ) from None
             tints = validate.per_item("tints", rows, len(rows), width=3, low=0.0)
             object.__setattr__(self, "tints", tuple(tuple(float(c) for c in row) for row in tints))
         if self.radius is not None:
@@ -288,9 +292,21 @@ class Emitter:
     events, which a Scene fires every frame.
     """
 
-    def __init__(self, pool, name: str, *, key: int, seed: int = 0, rate: float = 0.0, bursts=(),
-                 shape: Shape = Shape(), velocity: Velocity = Velocity(), birth: Birth = Birth(),
-                 flight: Flight = Flight(), triggers=()):
+    def __init__(
+        self,
+        pool,
+        name: str,
+        *,
+        key: int,
+        seed: int = 0,
+        rate: float = 0.0,
+        bursts=(),
+        shape: Shape = Shape(),
+        velocity: Velocity = Velocity(),
+        birth: Birth = Birth(),
+        flight: Flight = Flight(),
+        triggers=(),
+    ):
         columns = getattr(pool, "columns", None)
         if columns is None:
             raise ParameterError(f"pool={pool!r} is not allowed; pass an fx.Particles pool")
@@ -346,8 +362,9 @@ class Emitter:
         births = self.birth_times(t0, dt)
         return self.spawn(len(births), since=t0 + dt - births)
 
-    def spawn(self, n: int, *, origin=None, inherit=None, tint=None, since=0.0, velocity=None,
-              velocities=None) -> np.ndarray:
+    def spawn(
+        self, n: int, *, origin=None, inherit=None, tint=None, since=0.0, velocity=None, velocities=None
+    ) -> np.ndarray:
         """Add n particles now; returns their ids. Beyond capacity they are dropped and counted.
 
         origin: (3,) or (n, 3) m, instead of the shape's centre. inherit: (3,) or (n, 3) m/s added
@@ -382,8 +399,9 @@ class Emitter:
         pos, vel = self.flight.fly(pos, vel, since)
         lo, hi = self.birth.life
         life = lo + (hi - lo) * uniform_np(s, index, 30)
-        ids = self.pool.add(pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since,
-                            **self._columns(index, n, tint))
+        ids = self.pool.add(
+            pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since, **self._columns(index, n, tint)
+        )
         if self.birth.tumble > 0:
             self._tumble(ids, since)
         return ids
@@ -410,29 +428,21 @@ class Emitter:
         s = self.seed
         u = [uniform_np(s, ids, 70 + k) for k in range(3)]
         a, b = np.sqrt(1 - u[0]), np.sqrt(u[0])
-        quats = np.stack([a * np.sin(2 * np.pi * u[1]), a * np.cos(2 * np.pi * u[1]),
-                          b * np.sin(2 * np.pi * u[2]), b * np.cos(2 * np.pi * u[2])], axis=1)
+        quats = np.stack(
+            [
+                a * np.sin(2 * np.pi * u[1]),
+                a * np.cos(2 * np.pi * u[1]),
+                b * np.sin(2 * np.pi * u[2]),
+                b * np.cos(2 * np.pi * u[2]),
+            ],
+            axis=1,
+        )
         axis = np.stack([uniform_np(s, ids, 80 + k) - 0.5 for k in range(3)], axis=1)
         axis /= np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-9)
         spins = axis * self.birth.tumble * (0.5 + uniform_np(s, ids, 90))[:, None]
         age = np.asarray(since[: len(ids)], dtype=self.pool.numpy_real).astype(float)  # the age as stored
-        quats = _quat_multiply(quats, _quat_exp(spins * age[:, None]))
+        quats = quat.multiply_np(quats, quat.exp_np(spins * age[:, None]))
         self.pool.set_columns(self.pool.slots_of(ids), orientation=quats, angvel=spins)
-
-
-def _quat_multiply(a, b):
-    """Hamilton products of rows of quaternions (w, x, y, z)."""
-    aw, ax, ay, az = a.T
-    bw, bx, by, bz = b.T
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=1)
-
-
-def _quat_exp(r):
-    """Rows of rotations by |r| radians about r / |r|, as unit quaternions."""
-    angle = np.linalg.norm(r, axis=1, keepdims=True)
-    scale = np.where(angle > 1e-9, np.sin(0.5 * angle) / np.maximum(angle, 1e-300), 0.5)
-    return np.concatenate([np.cos(0.5 * angle), scale * r], axis=1)
 
 
 def _typed(name: str, value, kind):
@@ -444,13 +454,18 @@ def _typed(name: str, value, kind):
 def _check_birth(birth: Birth, columns) -> Birth:
     """ParameterError for what the pool cannot hold: tints without a tint column, radii without a
     size column, a tumble without orientation and angvel columns."""
-    needs = [("tints", birth.tints is not None, ("tint",)), ("radius", birth.radius is not None, ("size",)),
-             ("tumble", birth.tumble > 0, ("orientation", "angvel"))]
+    needs = [
+        ("tints", birth.tints is not None, ("tint",)),
+        ("radius", birth.radius is not None, ("size",)),
+        ("tumble", birth.tumble > 0, ("orientation", "angvel")),
+    ]
     for name, given, wanted in needs:
         missing = [c for c in wanted if c not in columns]
         if given and missing:
-            raise ParameterError(f"Birth({name}=...) needs the pool's {' and '.join(missing)} column"
-                                 f"{'s' if len(missing) > 1 else ''}; it has: {', '.join(columns) or 'none'}")
+            raise ParameterError(
+                f"Birth({name}=...) needs the pool's {' and '.join(missing)} column"
+                f"{'s' if len(missing) > 1 else ''}; it has: {', '.join(columns) or 'none'}"
+            )
     return birth
 
 

@@ -401,8 +401,16 @@ class XPBD(Integrator):
                 p.pos[i] = x + h * sim.drift(i, x, v_new, t)
 
     @ti.kernel
-    def _project(self, p: ti.template(), force: ti.template(), lam: ti.template(), order: ti.template(),
-                 start: ti.i32, end: ti.i32, h: float):
+    def _project(
+        self,
+        p: ti.template(),
+        force: ti.template(),
+        lam: ti.template(),
+        order: ti.template(),
+        start: ti.i32,
+        end: ti.i32,
+        h: float,
+    ):
         ti.loop_config(serialize=p.serial)
         for k in range(start, end):
             s = order[k]

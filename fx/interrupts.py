@@ -21,6 +21,7 @@ class Terminated(BaseException):
 @contextlib.contextmanager
 def sigterm_raises():
     """Within the block, SIGTERM raises Terminated in the main thread."""
+
     def handler(signum, frame):
         raise Terminated()
 

@@ -18,9 +18,11 @@ from fx.rng import uniform
 def _needs(pool, columns, what: str) -> None:
     missing = [c for c in columns if c not in pool.columns]
     if missing:
-        raise ParameterError(f"{what} needs the pool's {' and '.join(missing)} column{'s' if len(missing) > 1 else ''}"
-                             f" (Particles(..., columns=[{', '.join(map(repr, columns))}])); it has: "
-                             f"{', '.join(pool.columns) or 'none'}")
+        raise ParameterError(
+            f"{what} needs the pool's {' and '.join(missing)} column{'s' if len(missing) > 1 else ''}"
+            f" (Particles(..., columns=[{', '.join(map(repr, columns))}])); it has: "
+            f"{', '.join(pool.columns) or 'none'}"
+        )
 
 
 @ti.data_oriented

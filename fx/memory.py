@@ -39,13 +39,17 @@ def check(nbytes: float, what: str, hint: str) -> None:
     """CapacityError naming the estimate when `what` (nbytes more) would not fit in memory."""
     free = available()
     if free is not None and nbytes > free:
-        raise CapacityError(f"{what} would need about {describe(nbytes)} of memory, but {describe(free)} is "
-                            f"available; {hint}")
+        raise CapacityError(
+            f"{what} would need about {describe(nbytes)} of memory, but {describe(free)} is available; {hint}"
+        )
 
 
 def reserve(nbytes: float, what: str, hint: str) -> None:
     """check() this allocation together with everything reserved before, then count it."""
     global _reserved
-    check(_reserved + nbytes, what if not _reserved else f"{what}, with the {describe(_reserved)} already allocated,",
-          hint)
+    check(
+        _reserved + nbytes,
+        what if not _reserved else f"{what}, with the {describe(_reserved)} already allocated,",
+        hint,
+    )
     _reserved += nbytes

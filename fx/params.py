@@ -8,11 +8,11 @@ json_schema_extra={"unit": ...})), so `fx show` can print the tree and errors ca
 import dataclasses
 import difflib
 import math
-import tomllib
 import typing
 from pathlib import Path
 
 import pydantic
+import tomllib
 
 from fx.errors import ParameterError
 
@@ -25,8 +25,9 @@ class Params(pydantic.BaseModel):
 
 def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None):
     """A documented leaf parameter."""
-    return pydantic.Field(default, description=help, ge=ge, le=le, gt=gt, min_length=min_length,
-                          json_schema_extra={"unit": unit})
+    return pydantic.Field(
+        default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra={"unit": unit}
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,11 +80,22 @@ def leaves(model_cls, prefix: str = "") -> list:
         literal = args[0] if is_list and args else annotation
         choices = typing.get_args(literal) if typing.get_origin(literal) is typing.Literal else ()
         kind = type(choices[0]) if choices else annotation
-        out.append(Leaf(
-            name=key, kind=kind, default=info.default, unit=(info.json_schema_extra or {}).get("unit", ""),
-            help=info.description or "", low=bounds.get("ge", bounds.get("gt")), high=bounds.get("le", bounds.get("lt")),
-            low_open="gt" in bounds, high_open="lt" in bounds, choices=choices, is_list=is_list,
-            min_length=bounds.get("min_length")))
+        out.append(
+            Leaf(
+                name=key,
+                kind=kind,
+                default=info.default,
+                unit=(info.json_schema_extra or {}).get("unit", ""),
+                help=info.description or "",
+                low=bounds.get("ge", bounds.get("gt")),
+                high=bounds.get("le", bounds.get("lt")),
+                low_open="gt" in bounds,
+                high_open="lt" in bounds,
+                choices=choices,
+                is_list=is_list,
+                min_length=bounds.get("min_length"),
+            )
+        )
     return out
 
 
@@ -186,7 +198,9 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         key = ".".join(str(part) for part in problem["loc"])
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
-        raise ParameterError(f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}") from None
+        raise ParameterError(
+            f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}"
+        ) from None
 
 
 def as_flat_dict(params) -> dict:

@@ -12,7 +12,7 @@ preset never loads the renderer).
 """
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 from fx import params as parameter_trees
 from fx import validate
@@ -46,16 +46,12 @@ class Accuracy:
             floor = 1 if self.substeps == "auto" else self.substeps
             chosen = INTEGRATORS[self.integrator]()
         else:
-            floor, chosen = 1, _fresh(integrator)
-        return Simulation(particles, forces=forces, dt=dt, integrator=chosen, substeps="auto", min_substeps=floor,
-                          **options)
-
-
-def _fresh(integrator):
-    """A new integrator of the same kind and settings (multi-stage ones hold per-simulation buffers)."""
-    if not isinstance(integrator, Integrator):
-        raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.RK4(), ...")
-    return type(integrator)(**({"iterations": integrator.iterations} if hasattr(integrator, "iterations") else {}))
+            if not isinstance(integrator, Integrator):
+                raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.RK4(), ...")
+            floor, chosen = 1, integrator.fresh()  # multi-stage integrators hold per-simulation buffers
+        return Simulation(
+            particles, forces=forces, dt=dt, integrator=chosen, substeps="auto", min_substeps=floor, **options
+        )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -99,8 +99,10 @@ class Rotation:
             raise ParameterError(f"torques={torques!r} is not allowed; pass a list of torques")
         for k, term in enumerate(torques):
             if not hasattr(type(term), "torque"):
-                raise ParameterError(f"torques[{k}]={term!r} is not a torque; "
-                                     f"use fx.ConstantTorque, fx.AngularDrag, fx.SpinDampingBelow, ...")
+                raise ParameterError(
+                    f"torques[{k}]={term!r} is not a torque; "
+                    f"use fx.ConstantTorque, fx.AngularDrag, fx.SpinDampingBelow, ..."
+                )
         self.torques = tuple(torques)
 
     def __repr__(self):

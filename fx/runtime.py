@@ -67,9 +67,7 @@ def _validate(arch, threads, precision, seed):
     if arch not in ARCHES:
         raise ParameterError(f"arch={arch!r} is not supported; use one of {', '.join(ARCHES)}")
     if precision not in PRECISIONS:
-        raise ParameterError(
-            f"precision={precision!r} is not supported; use one of {', '.join(PRECISIONS)}"
-        )
+        raise ParameterError(f"precision={precision!r} is not supported; use one of {', '.join(PRECISIONS)}")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise ParameterError(f"threads={threads!r} is not allowed; use a positive integer or None")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
@@ -112,8 +110,9 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
     backend = taichi_config().arch.name
-    _current = RuntimeConfig(arch=arch, backend=backend, threads=threads, precision=precision, seed=seed,
-                             cpu_threads=cpu_threads)
+    _current = RuntimeConfig(
+        arch=arch, backend=backend, threads=threads, precision=precision, seed=seed, cpu_threads=cpu_threads
+    )
     if arch == "gpu":
         note = "" if target is not None else " (no CUDA, Vulkan or Metal device found)"
         print(f"fx: running on {backend}{note}", file=sys.stderr)
@@ -175,4 +174,3 @@ def real():
 def machine_epsilon() -> float:
     """Unit roundoff of the running precision."""
     return 2.0**-52 if ensure_init().precision == "f64" else 2.0**-23
-

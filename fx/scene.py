@@ -42,8 +42,18 @@ class Scene:
     recorded in snapshots.
     """
 
-    def __init__(self, simulations, emitters=(), *, before_frame=(), after_frame=(), fps: float = 30.0,
-                 pools=(), prewarm: float = 0.0, meta=None):
+    def __init__(
+        self,
+        simulations,
+        emitters=(),
+        *,
+        before_frame=(),
+        after_frame=(),
+        fps: float = 30.0,
+        pools=(),
+        prewarm: float = 0.0,
+        meta=None,
+    ):
         self.simulations = _typed_list("simulations", simulations, Simulation, "fx.Simulation")
         self.emitters = _typed_list("emitters", emitters, Emitter, "fx.emitters.Emitter")
         self.extra_pools = _typed_list("pools", pools, Particles, "fx.Particles")
@@ -93,7 +103,9 @@ class Scene:
         for emitter in self.emitters:
             if emitter.name == name:
                 return emitter
-        raise ParameterError(f"no emitter {name!r} in this scene; it has: {', '.join(e.name for e in self.emitters) or 'none'}")
+        raise ParameterError(
+            f"no emitter {name!r} in this scene; it has: {', '.join(e.name for e in self.emitters) or 'none'}"
+        )
 
     @property
     def dropped(self) -> int:
@@ -143,8 +155,10 @@ class Scene:
         self.frame = int(snap.counters["frame"])
 
     def __repr__(self) -> str:
-        return (f"Scene(frame={self.frame}, fps={self.fps:g}, simulations={len(self.simulations)}, "
-                f"emitters={[e.name for e in self.emitters]})")
+        return (
+            f"Scene(frame={self.frame}, fps={self.fps:g}, simulations={len(self.simulations)}, "
+            f"emitters={[e.name for e in self.emitters]})"
+        )
 
 
 def _typed_list(name: str, values, kind, shown: str) -> list:

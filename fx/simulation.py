@@ -21,8 +21,8 @@ import warnings
 import numpy as np
 import taichi as ti
 
-from fx import snapshot as snapshots
 from fx import runtime, stability, validate
+from fx import snapshot as snapshots
 from fx.errors import NumericalError, ParameterError, StabilityError
 from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
@@ -57,12 +57,21 @@ class Simulation:
 
     substeps: "auto" (the fewest per dt that are stable with a 10 % margin, but at least
     min_substeps, a floor for accuracy) or a fixed count; a fixed count beyond the stability
-    bound raises StabilityError unless allow_unstable=True (then it warns). rotation: an fx.Rotation for pools with orientation and angvel columns.
+    bound raises StabilityError unless allow_unstable=True (then it warns). rotation: an
+    fx.Rotation for pools with orientation and angvel columns.
     """
 
-    def __init__(self, particles: Particles, forces=(), integrator: Integrator | None = None,
-                 dt: float = 1.0 / 30.0, substeps="auto", allow_unstable: bool = False, rotation=None,
-                 min_substeps: int = 1):
+    def __init__(
+        self,
+        particles: Particles,
+        forces=(),
+        integrator: Integrator | None = None,
+        dt: float = 1.0 / 30.0,
+        substeps="auto",
+        allow_unstable: bool = False,
+        rotation=None,
+        min_substeps: int = 1,
+    ):
         if not isinstance(particles, Particles):
             raise ParameterError(f"particles={particles!r} is not allowed; pass an fx.Particles pool")
         if isinstance(forces, Force) or not isinstance(forces, (list, tuple)):
@@ -73,7 +82,9 @@ class Simulation:
                 raise ParameterError(f"forces[{k}]={force!r} is not a force; use fx.Gravity, fx.Drag, fx.Springs, ...")
         integrator = SymplecticEuler() if integrator is None else integrator
         if not isinstance(integrator, Integrator):
-            raise ParameterError(f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.SymplecticEuler(), fx.RK4(), ...")
+            raise ParameterError(
+                f"integrator={integrator!r} is not allowed; use fx.Euler(), fx.SymplecticEuler(), fx.RK4(), ..."
+            )
         self.dt = validate.scalar("dt", dt, low=0.0, low_open=True)
         self.auto_substeps = substeps == "auto"
         self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
@@ -168,8 +179,10 @@ class Simulation:
             self._check_stability()
             return
         seen = self._rates_seen[1]
-        each = tuple(force.rates(self.particles) if force.rates_depend_on_state else rates
-                     for force, rates in zip(self._explicit_forces(), seen))
+        each = tuple(
+            force.rates(self.particles) if force.rates_depend_on_state else rates
+            for force, rates in zip(self._explicit_forces(), seen)
+        )
         key = _with_total(each)
         if key != self._rates_seen:
             self._adopt_rates(key)
@@ -178,8 +191,12 @@ class Simulation:
     def stepping_state(self) -> snapshots.SimulationState:
         """What a snapshot records of the stepping: the steps done, the substeps in use, the rates
         they were chosen for ((total, per force) Rates) and whether a stability re-check is due."""
-        return snapshots.SimulationState(steps_done=self.steps_done, substeps=self.substeps, rates=self._rates_seen,
-                                         pending=self._stability_version != self.particles.version)
+        return snapshots.SimulationState(
+            steps_done=self.steps_done,
+            substeps=self.substeps,
+            rates=self._rates_seen,
+            pending=self._stability_version != self.particles.version,
+        )
 
     def load_stepping_state(self, state: snapshots.SimulationState) -> None:
         """Take back a stepping_state() (after the pool is loaded), so a resumed run re-checks
@@ -219,9 +236,15 @@ class Simulation:
                 )
             self.substeps = max(self.min_substeps, stability.auto_substeps(self.dt, bound, monotone))
         self._report = stability.StabilityReport(
-            integrator=self.integrator.name, omega=total.omega, gamma=total.gamma, bound=bound, monotone=monotone,
+            integrator=self.integrator.name,
+            omega=total.omega,
+            gamma=total.gamma,
+            bound=bound,
+            monotone=monotone,
             limiting_force=None if limiting is None or math.isinf(smallest) else repr(limiting),
-            dt=self.dt, substeps=self.substeps, auto=self.auto_substeps,
+            dt=self.dt,
+            substeps=self.substeps,
+            auto=self.auto_substeps,
         )
         self._stability_version = self.particles.version
         if not self._report.stable:
@@ -396,7 +419,8 @@ class Simulation:
             return
         fields = " and ".join(name for bit, name in _FIELD_BITS.items() if key % 8 & bit)
         raise NumericalError(
-            f"frame {self.steps_done}: particle id {key // 8} of pool {self.particles.name!r} got a non-finite {fields} "
+            f"frame {self.steps_done}: particle id {key // 8} of pool {self.particles.name!r} got a non-finite "
+            f"{fields} "
             f"({count} particles in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
             f"substeps={self.substeps}; those particles keep their values from before the frame's last substep. "
             f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
@@ -444,6 +468,8 @@ class Simulation:
         snapshots.restore(snap, [self], {self.particles.name: self.particles})
 
     def __repr__(self) -> str:
-        return (f"Simulation(particles={self.particles.count}/{self.particles.capacity}, "
-                f"forces={list(self.force_list)!r}, integrator={self.integrator!r}, "
-                f"dt={self.dt!r}, substeps={self.substeps})")
+        return (
+            f"Simulation(particles={self.particles.count}/{self.particles.capacity}, "
+            f"forces={list(self.force_list)!r}, integrator={self.integrator!r}, "
+            f"dt={self.dt!r}, substeps={self.substeps})"
+        )

@@ -76,8 +76,9 @@ class Snapshot:
         return self.meta.get("frame")
 
     def __repr__(self) -> str:
-        pools = ", ".join(f"{name}: {int(np.count_nonzero(p.columns['alive'] & 1))}/{p.capacity}"
-                          for name, p in self.pools.items())
+        pools = ", ".join(
+            f"{name}: {int(np.count_nonzero(p.columns['alive'] & 1))}/{p.capacity}" for name, p in self.pools.items()
+        )
         return f"Snapshot(preset={self.meta.get('preset')!r}, frame={self.frame}, pools={{{pools}}})"
 
 
@@ -94,11 +95,20 @@ def take(simulations, pools, counters=None, meta=None) -> Snapshot:
     sims = tuple(sim.stepping_state() for sim in simulations)
     info = {"fx_version": __version__, "precision": runtime.precision, "arch": runtime.backend}
     if simulations:
-        info.update(dt=simulations[0].dt, time=simulations[0].time, frame=simulations[0].steps_done,
-                    substeps=[s.substeps for s in simulations], integrator=[s.integrator.name for s in simulations])
+        info.update(
+            dt=simulations[0].dt,
+            time=simulations[0].time,
+            frame=simulations[0].steps_done,
+            substeps=[s.substeps for s in simulations],
+            integrator=[s.integrator.name for s in simulations],
+        )
     info.update(meta or {})
-    return Snapshot(pools={name: pool_state(pool) for name, pool in pools.items()}, simulations=sims,
-                    counters=dict(counters or {}), meta=info)
+    return Snapshot(
+        pools={name: pool_state(pool) for name, pool in pools.items()},
+        simulations=sims,
+        counters=dict(counters or {}),
+        meta=info,
+    )
 
 
 def check_fits(snap: Snapshot, simulations, pools, meta=None) -> None:
@@ -121,8 +131,10 @@ def check_fits(snap: Snapshot, simulations, pools, meta=None) -> None:
         problems.append(f"it has {len(snap.simulations)} simulations, this one has {len(simulations)}")
     dt = snap.meta.get("dt")
     if simulations and dt is not None and abs(dt - simulations[0].dt) > 1e-12 * dt:
-        problems.append(f"it steps dt={dt:.6g} s (fps {1 / dt:.4g}), this one dt={simulations[0].dt:.6g} s "
-                        f"(fps {1 / simulations[0].dt:.4g})")
+        problems.append(
+            f"it steps dt={dt:.6g} s (fps {1 / dt:.4g}), this one dt={simulations[0].dt:.6g} s "
+            f"(fps {1 / simulations[0].dt:.4g})"
+        )
     if problems:
         hint = _parameter_hint(snap.meta.get("parameters"), meta.get("parameters"))
         raise ParameterError("the snapshot does not fit: " + "; ".join(problems) + hint)
@@ -158,13 +170,17 @@ def _rates_from_plain(plain):
 
 
 def _parameter_hint(theirs, ours) -> str:
-    """"(parameters that differ: a=1 there, 2 here; ...)" for two nested parameter dicts."""
+    """ "(parameters that differ: a=1 there, 2 here; ...)" for two nested parameter dicts."""
     if not theirs or not ours:
         return ""
     from fx.params import flatten
 
     a, b = flatten(theirs), flatten(ours)
-    differ = [f"{key}={a.get(key)!r} there, {b.get(key)!r} here" for key in sorted(set(a) | set(b)) if a.get(key) != b.get(key)]
+    differ = [
+        f"{key}={a.get(key)!r} there, {b.get(key)!r} here"
+        for key in sorted(set(a) | set(b))
+        if a.get(key) != b.get(key)
+    ]
     return f" (parameters that differ: {'; '.join(differ[:4])}{' ...' if len(differ) > 4 else ''})" if differ else ""
 
 
@@ -181,11 +197,22 @@ def save(snap: Snapshot, path) -> Path:
     """Write `snap` to `path` (.npz), atomically: a complete file or none, never a partial one."""
     path = Path(path)
     check_output(path)
-    arrays = {f"{name}/{column}": values for name, pool in snap.pools.items() for column, values in pool.columns.items()}
+    arrays = {
+        f"{name}/{column}": values for name, pool in snap.pools.items() for column, values in pool.columns.items()
+    }
     header = {
-        "format": FORMAT, "meta": snap.meta, "counters": snap.counters,
-        "pools": {name: {"next_id": p.next_id, "capacity": p.capacity, "optional": list(p.optional),
-                         "columns": list(p.columns)} for name, p in snap.pools.items()},
+        "format": FORMAT,
+        "meta": snap.meta,
+        "counters": snap.counters,
+        "pools": {
+            name: {
+                "next_id": p.next_id,
+                "capacity": p.capacity,
+                "optional": list(p.optional),
+                "columns": list(p.columns),
+            }
+            for name, p in snap.pools.items()
+        },
         "simulations": [dict(dataclasses.asdict(s), rates=_rates_to_plain(s.rates)) for s in snap.simulations],
     }
     arrays[_META_KEY] = np.array(json.dumps(header))
@@ -203,7 +230,9 @@ def load(path) -> Snapshot:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except Exception as error:  # numpy raises several kinds for a file that is not an npz
-        raise ParameterError(f"snapshot file {str(path)!r} is not a readable .npz file ({type(error).__name__})") from None
+        raise ParameterError(
+            f"snapshot file {str(path)!r} is not a readable .npz file ({type(error).__name__})"
+        ) from None
     if _META_KEY not in arrays:
         raise ParameterError(f"{str(path)!r} is an .npz file but not an fx snapshot (no {_META_KEY!r} entry)")
     header = json.loads(str(arrays.pop(_META_KEY)))
@@ -214,9 +243,19 @@ def load(path) -> Snapshot:
         missing = [c for c in info["columns"] if f"{name}/{c}" not in arrays]
         if missing:
             raise ParameterError(f"snapshot file {str(path)!r} is incomplete: pool {name!r} lacks {missing}")
-        pools[name] = PoolState(columns={c: arrays[f"{name}/{c}"] for c in info["columns"]}, next_id=info["next_id"],
-                                capacity=info["capacity"], optional=tuple(info["optional"]))
-    sims = tuple(SimulationState(steps_done=s["steps_done"], substeps=s["substeps"],
-                                 rates=_rates_from_plain(s["rates"]), pending=s["pending"])
-                 for s in header["simulations"])
+        pools[name] = PoolState(
+            columns={c: arrays[f"{name}/{c}"] for c in info["columns"]},
+            next_id=info["next_id"],
+            capacity=info["capacity"],
+            optional=tuple(info["optional"]),
+        )
+    sims = tuple(
+        SimulationState(
+            steps_done=s["steps_done"],
+            substeps=s["substeps"],
+            rates=_rates_from_plain(s["rates"]),
+            pending=s["pending"],
+        )
+        for s in header["simulations"]
+    )
     return Snapshot(pools=pools, simulations=sims, counters=header["counters"], meta=header["meta"])

@@ -122,8 +122,10 @@ class StabilityReport:
         bound = "unlimited" if math.isinf(self.bound) else f"{self.bound:.4g} s"
         limit = f" (set by {self.limiting_force})" if self.limiting_force else ""
         mode = "auto" if self.auto else "fixed"
-        return (f"{self.integrator}: stable substep {bound}{limit}; omega {self.omega:.4g} rad/s, "
-                f"gamma {self.gamma:.4g} 1/s; using {self.substeps} substeps ({mode}) of {self.step:.4g} s")
+        return (
+            f"{self.integrator}: stable substep {bound}{limit}; omega {self.omega:.4g} rad/s, "
+            f"gamma {self.gamma:.4g} 1/s; using {self.substeps} substeps ({mode}) of {self.step:.4g} s"
+        )
 
 
 def auto_substeps(dt: float, bound: float, monotone: float = math.inf) -> int:

@@ -17,7 +17,6 @@ with flag_count, a 0-D i32 field: the non-finite events flagged since a simulati
 read them, and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
 """
 
-
 import numpy as np
 import taichi as ti
 
@@ -77,8 +76,11 @@ class Particles:
         if capacity > MAX_CAPACITY:
             raise ParameterError(f"capacity={capacity} is too large; allowed: 1 to {MAX_CAPACITY}")
         columns = validate.names("columns", columns, tuple(OPTIONAL_COLUMNS))
-        memory.reserve(capacity * bytes_per_particle(columns, runtime.precision),
-                       f"a pool of {capacity:,} particles ({name!r})", "use a smaller capacity (fewer particles)")
+        memory.reserve(
+            capacity * bytes_per_particle(columns, runtime.precision),
+            f"a pool of {capacity:,} particles ({name!r})",
+            "use a smaller capacity (fewer particles)",
+        )
         self.capacity = capacity
         self.serial = capacity < SERIAL_BELOW
         self.columns = columns
@@ -107,9 +109,17 @@ class Particles:
     # ------------------------------------------------------------------ host <-> fields
     # The core columns move in one kernel each way: Taichi compiles a kernel per field it touches.
     @ti.kernel
-    def _core_out(self, pos: ti.types.ndarray(), vel: ti.types.ndarray(), mass: ti.types.ndarray(),
-                  inv_mass: ti.types.ndarray(), age: ti.types.ndarray(), life: ti.types.ndarray(),
-                  alive: ti.types.ndarray(), ids: ti.types.ndarray()):
+    def _core_out(
+        self,
+        pos: ti.types.ndarray(),
+        vel: ti.types.ndarray(),
+        mass: ti.types.ndarray(),
+        inv_mass: ti.types.ndarray(),
+        age: ti.types.ndarray(),
+        life: ti.types.ndarray(),
+        alive: ti.types.ndarray(),
+        ids: ti.types.ndarray(),
+    ):
         ti.loop_config(serialize=self.serial)
         for i in range(self.capacity):
             for c in ti.static(range(3)):
@@ -119,9 +129,18 @@ class Particles:
             alive[i], ids[i] = self.alive[i], self.id[i]
 
     @ti.kernel
-    def _core_in(self, slots: ti.types.ndarray(), pos: ti.types.ndarray(), vel: ti.types.ndarray(),
-                 mass: ti.types.ndarray(), inv_mass: ti.types.ndarray(), age: ti.types.ndarray(),
-                 life: ti.types.ndarray(), alive: ti.types.ndarray(), ids: ti.types.ndarray()):
+    def _core_in(
+        self,
+        slots: ti.types.ndarray(),
+        pos: ti.types.ndarray(),
+        vel: ti.types.ndarray(),
+        mass: ti.types.ndarray(),
+        inv_mass: ti.types.ndarray(),
+        age: ti.types.ndarray(),
+        life: ti.types.ndarray(),
+        alive: ti.types.ndarray(),
+        ids: ti.types.ndarray(),
+    ):
         ti.loop_config(serialize=self.serial)
         for k in range(slots.shape[0]):
             i = slots[k]
@@ -170,8 +189,9 @@ class Particles:
             out[name] = np.empty(n, np_real)
         out["alive"] = np.empty(n, np.uint8)
         out["id"] = np.empty(n, np.int64)
-        self._core_out(out["pos"], out["vel"], out["mass"], out["inv_mass"], out["age"], out["life"],
-                       out["alive"], out["id"])
+        self._core_out(
+            out["pos"], out["vel"], out["mass"], out["inv_mass"], out["age"], out["life"], out["alive"], out["id"]
+        )
         return out
 
     def write(self, slots: np.ndarray, values: dict) -> None:
@@ -180,17 +200,30 @@ class Particles:
         np_real = np.float64 if self.real == ti.f64 else np.float32
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         core = {name: values[name] for name in CORE_COLUMNS}
-        cast = {name: np.ascontiguousarray(v, dtype=np.uint8 if name == "alive" else np.int64 if name == "id" else np_real)
-                for name, v in core.items()}
-        self._core_in(slots, cast["pos"], cast["vel"], cast["mass"], cast["inv_mass"], cast["age"], cast["life"],
-                      cast["alive"], cast["id"])
+        cast = {
+            name: np.ascontiguousarray(v, dtype=np.uint8 if name == "alive" else np.int64 if name == "id" else np_real)
+            for name, v in core.items()
+        }
+        self._core_in(
+            slots,
+            cast["pos"],
+            cast["vel"],
+            cast["mass"],
+            cast["inv_mass"],
+            cast["age"],
+            cast["life"],
+            cast["alive"],
+            cast["id"],
+        )
         for name in self.columns:
             if name in values:
                 value = np.ascontiguousarray(values[name], dtype=np_real)
                 (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
 
     # ------------------------------------------------------------------ host-side API
-    def add(self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, age=0.0, **columns) -> np.ndarray:
+    def add(
+        self, pos, vel=(0.0, 0.0, 0.0), mass=1.0, life=float("inf"), pinned=False, age=0.0, **columns
+    ) -> np.ndarray:
         """Add particles into the lowest free slots and return their ids (int64, ascending).
 
         pos: (n, 3) m; vel: (3,) or (n, 3) m/s; mass: scalar or (n,) kg > 0; life: scalar or (n,)
@@ -213,22 +246,34 @@ class Particles:
         if unknown:
             name = sorted(unknown)[0]
             have = ", ".join(self.columns) or "none"
-            raise ParameterError(f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)")
+            raise ParameterError(
+                f"column {name!r} was not allocated; this pool has: {have} (pass columns=... to Particles)"
+            )
         extra = {name: _column_values(name, columns.get(name, OPTIONAL_COLUMNS[name][1]), n) for name in self.columns}
 
         free = np.flatnonzero(self.index_arrays()[0] == 0)
         if free.size < n:
-            raise CapacityError(
-                f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free"
-            )
+            raise CapacityError(f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free")
         slots = free[:n].astype(np.int32)
         ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
         self._next_id += n
         self.version += 1
 
         inv_mass = np.where(pinned_arr, 0.0, 1.0 / mass_arr)
-        self.write(slots, dict(pos=pos_arr, vel=vel_arr, mass=mass_arr, inv_mass=inv_mass, age=age_arr,
-                               life=life_arr, id=ids, alive=np.ones(n, dtype=np.uint8), **extra))
+        self.write(
+            slots,
+            dict(
+                pos=pos_arr,
+                vel=vel_arr,
+                mass=mass_arr,
+                inv_mass=inv_mass,
+                age=age_arr,
+                life=life_arr,
+                id=ids,
+                alive=np.ones(n, dtype=np.uint8),
+                **extra,
+            ),
+        )
         return ids
 
     @property
@@ -240,7 +285,9 @@ class Particles:
         """Write optional columns of these slots as given, e.g. set_columns(s, orientation=q)."""
         unknown = sorted(set(columns) - set(self.columns))
         if unknown:
-            raise ParameterError(f"column {unknown[0]!r} was not allocated; this pool has: {', '.join(self.columns) or 'none'}")
+            raise ParameterError(
+                f"column {unknown[0]!r} was not allocated; this pool has: {', '.join(self.columns) or 'none'}"
+            )
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         for name, values in columns.items():
             value = np.ascontiguousarray(values, dtype=self.numpy_real)
@@ -278,8 +325,7 @@ class Particles:
         if not np.all(known):
             missing = int(ids[~known].flat[0])
             raise ParameterError(
-                f"{name} contains particle id {missing}, which is not a live particle "
-                f"(live ids: {_id_range(live_ids)})"
+                f"{name} contains particle id {missing}, which is not a live particle (live ids: {_id_range(live_ids)})"
             )
         return live[where].astype(np.int32)
 
@@ -350,7 +396,9 @@ def _column_values(name: str, value, n: int) -> np.ndarray:
         norm = np.linalg.norm(values, axis=1)
         if np.any(norm < 1e-6):
             k = int(np.flatnonzero(norm < 1e-6)[0])
-            raise ParameterError(f"orientation[{k}]={values[k].tolist()} is not a rotation; use a non-zero quaternion (w, x, y, z)")
+            raise ParameterError(
+                f"orientation[{k}]={values[k].tolist()} is not a rotation; use a non-zero quaternion (w, x, y, z)"
+            )
         values = values / norm[:, None]
     return values
 

@@ -43,8 +43,9 @@ class SnapshotRegression:
     def __init__(self, ndarrays_regression):
         self._check = ndarrays_regression.check
 
-    def check(self, subject, atol: float = 0.0, rtol: float = 0.0, columns=DEFAULT_COLUMNS, basename=None,
-              tolerances=None) -> None:
+    def check(
+        self, subject, atol: float = 0.0, rtol: float = 0.0, columns=DEFAULT_COLUMNS, basename=None, tolerances=None
+    ) -> None:
         """subject: an fx.Effect, an fx.Scene, an fx.Simulation or an fx.Snapshot. atol (in the columns' units),
         rtol: the default tolerance of every float column; tolerances: {"pool.column": {"atol": ...}}
         to set one column's own; ids are always compared exactly."""
@@ -52,8 +53,12 @@ class SnapshotRegression:
         snap = subject.snapshot() if hasattr(subject, "snapshot") else subject
         arrays = snapshot_arrays(snap, columns)
         exact = {key: {"atol": 0, "rtol": 0} for key in arrays if key.endswith(".id")}
-        self._check(arrays, basename=basename, default_tolerance={"atol": atol, "rtol": rtol},
-                    tolerances={**exact, **(tolerances or {})})
+        self._check(
+            arrays,
+            basename=basename,
+            default_tolerance={"atol": atol, "rtol": rtol},
+            tolerances={**exact, **(tolerances or {})},
+        )
 
 
 @pytest.fixture

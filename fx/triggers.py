@@ -12,7 +12,7 @@ at the frame's end and those that died during it.
 """
 
 import dataclasses
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -154,8 +154,10 @@ class FrameEvents:
         for emitter in self.emitters:
             for trigger in emitter.triggers:
                 if not isinstance(trigger, (OnDeath, OnCollision, Trail)):
-                    raise ParameterError(f"{emitter.name}: triggers entry {trigger!r} is not allowed; use "
-                                         f"fx.triggers.OnDeath, OnCollision or Trail")
+                    raise ParameterError(
+                        f"{emitter.name}: triggers entry {trigger!r} is not allowed; use "
+                        f"fx.triggers.OnDeath, OnCollision or Trail"
+                    )
                 if isinstance(trigger, (OnDeath, Trail)):
                     watches.setdefault(id(trigger.parents), DeathWatch(trigger.parents))
                 if isinstance(trigger, OnDeath):
@@ -228,8 +230,9 @@ def _queue(run: _Run, parent: dict) -> None:
     trigger, count = run.trigger, run.trigger.count
     pos, vel = parent["pos"], parent["vel"]
     if isinstance(trigger, OnDeath):  # where and how fast the parent was when it died
-        where, speed = trigger.flight.fly(np.asarray([pos], dtype=float), np.asarray([vel], dtype=float),
-                                          [-parent["since"]])
+        where, speed = trigger.flight.fly(
+            np.asarray([pos], dtype=float), np.asarray([vel], dtype=float), [-parent["since"]]
+        )
         pos, vel = where[0], speed[0]
     pattern = getattr(trigger, "pattern", None)
     if pattern is not None:
@@ -250,8 +253,12 @@ def _spawn(run: _Run | None) -> None:
     if run is None or not sum(run.counts):
         return
     stack = np.concatenate
-    options = dict(origin=stack(run.origins), since=stack(run.since),
-                   tint=stack(run.tints) if run.tints else None, velocity=run.trigger.velocity)
+    options = dict(
+        origin=stack(run.origins),
+        since=stack(run.since),
+        tint=stack(run.tints) if run.tints else None,
+        velocity=run.trigger.velocity,
+    )
     if getattr(run.trigger, "pattern", None) is not None:
         options["velocities"] = stack(run.velocities)
     elif run.trigger.inherit != 0.0:
@@ -277,4 +284,3 @@ def _trail(emitter, trigger: Trail, dead: dict, dt: float) -> None:
     born = (since <= flying["age"][rows]) & (since >= died[rows])  # while the parent flew
     origins, velocity = trigger.flight.fly(flying["pos"][rows][born], flying["vel"][rows][born], -since[born])
     emitter.spawn(len(origins), origin=origins, inherit=velocity * trigger.inherit, since=since[born])
-

@@ -46,8 +46,15 @@ def _out_of_range(value: float, low, high, low_open, allow_inf) -> bool:
     return low is not None and (value < low or (low_open and value == low))
 
 
-def scalar(name: str, value, *, low: float | None = None, high: float | None = None,
-           low_open: bool = False, allow_inf: bool = False) -> float:
+def scalar(
+    name: str,
+    value,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    allow_inf: bool = False,
+) -> float:
     """A real number (not a bool or string) in [low, high], or (low, high] with low_open."""
     if not _is_real(value):
         raise ParameterError(f"{name}={_shown(value)} is not a number; {_range(low, high, low_open, allow_inf)}")
@@ -62,7 +69,11 @@ def integer(name: str, value, *, low: int | None = None, high: int | None = None
     ok = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
     ok = ok and (low is None or value >= low) and (high is None or value <= high)
     if not ok:
-        limits = " >= " + str(low) if high is None and low is not None else (f" in [{low}, {high}]" if high is not None else "")
+        limits = (
+            " >= " + str(low)
+            if high is None and low is not None
+            else (f" in [{low}, {high}]" if high is not None else "")
+        )
         raise ParameterError(f"{name}={_shown(value)} is not allowed; use an integer{limits}")
     return int(value)
 
@@ -87,7 +98,9 @@ def vector3(name: str, value) -> tuple[float, float, float]:
     except (TypeError, ValueError):
         arr = None
     if arr is None or arr.shape != (3,) or not np.all(np.abs(arr) <= LIMIT):
-        raise ParameterError(f"{name}={_shown(value)} is not allowed; use three finite numbers (x, y, z) of magnitude <= {LIMIT:g}")
+        raise ParameterError(
+            f"{name}={_shown(value)} is not allowed; use three finite numbers (x, y, z) of magnitude <= {LIMIT:g}"
+        )
     return tuple(float(c) for c in arr)
 
 
@@ -100,8 +113,16 @@ def unit_vector3(name: str, value) -> tuple[float, float, float]:
     return tuple(float(c) for c in vec / norm)
 
 
-def per_item(name: str, value, count: int, *, width: int | None = None, low: float | None = None,
-             low_open: bool = False, allow_inf: bool = False) -> np.ndarray:
+def per_item(
+    name: str,
+    value,
+    count: int,
+    *,
+    width: int | None = None,
+    low: float | None = None,
+    low_open: bool = False,
+    allow_inf: bool = False,
+) -> np.ndarray:
     """One value for all items or one per item: shape () or (count,) without width, (width,) or
     (count, width) with it; returned as float64 of shape (count,) or (count, width)."""
     shape = (count,) if width is None else (count, width)
@@ -109,7 +130,9 @@ def per_item(name: str, value, count: int, *, width: int | None = None, low: flo
     try:
         arr = _real_array(name, value, f"{what}, or an array of shape {shape}")
     except (TypeError, ValueError):
-        raise ParameterError(f"{name}={_shown(value)} is not allowed; use {what}, or an array of shape {shape}") from None
+        raise ParameterError(
+            f"{name}={_shown(value)} is not allowed; use {what}, or an array of shape {shape}"
+        ) from None
     single = () if width is None else (width,)
     if arr.shape not in (single, shape):
         raise ParameterError(f"{name} has shape {arr.shape}; allowed: {what}, or an array of shape {shape}")

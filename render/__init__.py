@@ -1,8 +1,8 @@
 """The software rasterizer: layers, camera, look and frame writers, off-screen.
 
-    import fx, render
-    view = render.View([render.Streaks(pool, color=(1, 0.6, 0.2))], render.Camera())
-    render.animate(scene, view, frames=120, out="out/sparks.gif")   # scene: an fx.Scene
+import fx, render
+view = render.View([render.Streaks(pool, color=(1, 0.6, 0.2))], render.Camera())
+render.animate(scene, view, frames=120, out="out/sparks.gif")   # scene: an fx.Scene
 """
 
 import fx  # noqa: F401  (keeps Taichi's import banner off, as everywhere in fx)
@@ -14,5 +14,18 @@ from render.raster import PER_PARTICLE  # noqa: E402
 from render.renderer import Renderer  # noqa: E402
 from render.view import View  # noqa: E402
 
-__all__ = ["Camera", "CameraPath", "Look", "PER_PARTICLE", "Points", "Quads", "Renderer", "Sprites", "Strands",
-           "Streaks", "View", "animate", "still"]
+__all__ = [
+    "Camera",
+    "CameraPath",
+    "Look",
+    "PER_PARTICLE",
+    "Points",
+    "Quads",
+    "Renderer",
+    "Sprites",
+    "Strands",
+    "Streaks",
+    "View",
+    "animate",
+    "still",
+]

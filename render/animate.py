@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from fx import memory, validate
-from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.errors import ParameterError
+from fx.scene import MAX_FPS, MAX_FRAMES
 from render import writers
 from render.renderer import Renderer
 from render.view import View
@@ -25,8 +25,13 @@ def _progress(total: int, label: str):
         return None
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
-    progress = Progress("[progress.description]{task.description}", BarColumn(), "{task.completed}/{task.total}",
-                        TimeRemainingColumn(), transient=True)
+    progress = Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        "{task.completed}/{task.total}",
+        TimeRemainingColumn(),
+        transient=True,
+    )
     progress.start()
     progress.add_task(label, total=total)
     return progress

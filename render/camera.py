@@ -121,5 +121,11 @@ class CameraPath:
         def mix(x, y):
             return tuple((1 - u) * np.asarray(x) + u * np.asarray(y))
 
-        return dataclasses.replace(a, eye=mix(a.eye, b.eye), target=mix(a.target, b.target), up=mix(a.up, b.up),
-                                   fov=(1 - u) * a.fov + u * b.fov, height=(1 - u) * a.height + u * b.height)
+        return dataclasses.replace(
+            a,
+            eye=mix(a.eye, b.eye),
+            target=mix(a.target, b.target),
+            up=mix(a.up, b.up),
+            fov=(1 - u) * a.fov + u * b.fov,
+            height=(1 - u) * a.height + u * b.height,
+        )

@@ -24,7 +24,6 @@ from fx.errors import ParameterError
 from render.raster import PER_PARTICLE
 
 
-
 def _pool(layer) -> None:
     if getattr(layer.pool, "columns", None) is None:
         raise ParameterError(f"pool={layer.pool!r} is not allowed; pass an fx.Particles pool")
@@ -35,8 +34,10 @@ def _color(layer, name: str = "color"):
     value = getattr(layer, name)
     if isinstance(value, str) and value == PER_PARTICLE:
         if "color" not in layer.pool.columns:
-            raise ParameterError(f"{name}={PER_PARTICLE!r} needs the pool's color column; it has: "
-                                 f"{', '.join(layer.pool.columns) or 'none'}")
+            raise ParameterError(
+                f"{name}={PER_PARTICLE!r} needs the pool's color column; it has: "
+                f"{', '.join(layer.pool.columns) or 'none'}"
+            )
         return
     try:
         object.__setattr__(layer, name, validate.vector3(name, value))
@@ -47,8 +48,10 @@ def _color(layer, name: str = "color"):
 def _radius(layer) -> None:
     if isinstance(layer.radius, str) and layer.radius == PER_PARTICLE:
         if "size" not in layer.pool.columns:
-            raise ParameterError(f"radius={PER_PARTICLE!r} needs the pool's size column; it has: "
-                                 f"{', '.join(layer.pool.columns) or 'none'}")
+            raise ParameterError(
+                f"radius={PER_PARTICLE!r} needs the pool's size column; it has: "
+                f"{', '.join(layer.pool.columns) or 'none'}"
+            )
         return
     if isinstance(layer.radius, str):
         raise ParameterError(f"radius={layer.radius!r} is not allowed; use a radius in m or {PER_PARTICLE!r}")
@@ -83,8 +86,17 @@ class Points:
         validate.scalar("falloff", self.falloff, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.points(self.pool, cam, color=self.color, energy=self.energy * scale, radius=self.radius,
-                      shutter=0.0, streak=False, nearest=self.filter == "nearest", falloff=self.falloff)
+        raster.points(
+            self.pool,
+            cam,
+            color=self.color,
+            energy=self.energy * scale,
+            radius=self.radius,
+            shutter=0.0,
+            streak=False,
+            nearest=self.filter == "nearest",
+            falloff=self.falloff,
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,8 +125,17 @@ class Streaks:
         validate.scalar("falloff", self.falloff, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.points(self.pool, cam, color=self.color, energy=self.energy * scale, radius=self.radius,
-                      shutter=self.shutter / fps, streak=True, nearest=False, falloff=self.falloff)
+        raster.points(
+            self.pool,
+            cam,
+            color=self.color,
+            energy=self.energy * scale,
+            radius=self.radius,
+            shutter=self.shutter / fps,
+            streak=True,
+            nearest=False,
+            falloff=self.falloff,
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,8 +167,16 @@ class Strands:
         validate.scalar("energy", self.energy, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.strands(self.pool, cam, np.asarray(self.root_color, np.float32), np.asarray(self.tip_color, np.float32),
-                       self.energy, self.width, self.nodes, self.pool.capacity // self.nodes)
+        raster.strands(
+            self.pool,
+            cam,
+            np.asarray(self.root_color, np.float32),
+            np.asarray(self.tip_color, np.float32),
+            self.energy,
+            self.width,
+            self.nodes,
+            self.pool.capacity // self.nodes,
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,8 +200,10 @@ class Quads:
         _pool(self)
         missing = [c for c in ("orientation", "color") if c not in self.pool.columns]
         if missing:
-            raise ParameterError(f"quads need the pool's {' and '.join(missing)} column; it has: "
-                                 f"{', '.join(self.pool.columns) or 'none'}")
+            raise ParameterError(
+                f"quads need the pool's {' and '.join(missing)} column; it has: "
+                f"{', '.join(self.pool.columns) or 'none'}"
+            )
         width, height = (validate.scalar("extent", v, low=0.0, low_open=True) for v in self.extent)
         object.__setattr__(self, "extent", (width, height))
         object.__setattr__(self, "light", validate.unit_vector3("light", self.light))

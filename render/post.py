@@ -86,8 +86,10 @@ class Post:
             self.levels.append((ti.Vector.field(3, ti.f32, (w, h)), ti.Vector.field(3, ti.f32, (w, h))))
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
-        self._load_tables((np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
-                          srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32))
+        self._load_tables(
+            (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
+            srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
+        )
 
     @ti.kernel
     def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray()):

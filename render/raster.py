@@ -60,12 +60,15 @@ class Raster:
 
     # ------------------------------------------------------------------ frame setup
     @ti.kernel
-    def clear(self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), quads: ti.template(),
-              translucent: ti.template()):
+    def clear(
+        self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), quads: ti.template(), translucent: ti.template()
+    ):
         """Fill with a vertical gradient (linear RGB); reset the visibility and OIT buffers if used."""
         for i, j in self.hdr:
             u = (j + 0.5) / self.height
-            self.hdr[i, j] = ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
+            self.hdr[i, j] = (
+                ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
+            )
             if ti.static(quads):
                 self.vis[i, j] = ti.i64(NO_QUAD)
             if ti.static(translucent):
@@ -114,8 +117,9 @@ class Raster:
     # pass over the pixels pays off from MONO_PARTICLES_PER_PIXEL up (fx bench render measures it).
     MONO_PARTICLES_PER_PIXEL = 1 / 8
 
-    def points(self, p, cam, *, color, energy: float, radius, shutter: float, streak: bool, nearest: bool,
-               falloff: float) -> None:
+    def points(
+        self, p, cam, *, color, energy: float, radius, shutter: float, streak: bool, nearest: bool, falloff: float
+    ) -> None:
         """Additive points (streak=False) or motion-blur streaks over `shutter` seconds.
 
         color: linear RGB, or PER_PARTICLE (the color column); energy: per particle, times its
@@ -130,8 +134,21 @@ class Raster:
         mono = not use_color and p.capacity >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
         if mono and self.weight is None:
             self.weight = ti.field(ti.f32, (self.width, self.height))  # zero; _add_weighted leaves it zero
-        self._points(p, cam, color, energy, size, shutter, use_color, use_size, streak, nearest, falloff,
-                     self.weight if mono else self.hdr, mono)
+        self._points(
+            p,
+            cam,
+            color,
+            energy,
+            size,
+            shutter,
+            use_color,
+            use_size,
+            streak,
+            nearest,
+            falloff,
+            self.weight if mono else self.hdr,
+            mono,
+        )
         if mono:
             self._add_weighted(color)
 
@@ -152,10 +169,22 @@ class Raster:
                 self.weight[i, j] = 0.0
 
     @ti.kernel
-    def _points(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), energy: float,
-               size: float, shutter: float, use_color: ti.template(), use_size: ti.template(),
-               streak: ti.template(), nearest: ti.template(), falloff: float, target: ti.template(),
-                mono: ti.template()):
+    def _points(
+        self,
+        p: ti.template(),
+        cam: ti.types.ndarray(),
+        color: ti.types.ndarray(),
+        energy: float,
+        size: float,
+        shutter: float,
+        use_color: ti.template(),
+        use_size: ti.template(),
+        streak: ti.template(),
+        nearest: ti.template(),
+        falloff: float,
+        target: ti.template(),
+        mono: ti.template(),
+    ):
         """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies."""
         for k in p.alive:
             if p.alive[k]:
@@ -183,8 +212,17 @@ class Raster:
                         self.splat(target, px, py, radius * ppu, e)
 
     @ti.kernel
-    def strands(self, p: ti.template(), cam: ti.types.ndarray(), root: ti.types.ndarray(), tip: ti.types.ndarray(),
-                radiance: float, width: float, nodes: ti.i32, strand_count: ti.i32):
+    def strands(
+        self,
+        p: ti.template(),
+        cam: ti.types.ndarray(),
+        root: ti.types.ndarray(),
+        tip: ti.types.ndarray(),
+        radiance: float,
+        width: float,
+        nodes: ti.i32,
+        strand_count: ti.i32,
+    ):
         """Strands of `nodes` consecutive slots each (strand s = slots s*nodes ... s*nodes + nodes - 1),
         colour from root to tip, world width `width` m, radiance per px^2."""
         for seg in range(strand_count * (nodes - 1)):
@@ -249,8 +287,9 @@ class Raster:
                             ti.atomic_min(self.vis[i, j], key)
 
     @ti.kernel
-    def quads_resolve(self, p: ti.template(), cam: ti.types.ndarray(), light: ti.types.ndarray(), energy: float,
-                      ambient: float):
+    def quads_resolve(
+        self, p: ti.template(), cam: ti.types.ndarray(), light: ti.types.ndarray(), energy: float, ambient: float
+    ):
         """Shade each pixel's winning quad: colour * (ambient + (1 - ambient) |n . l|), two-sided."""
         l_dir = ti.Vector([light[0], light[1], light[2]])
         for i, j in self.vis:
@@ -262,8 +301,16 @@ class Raster:
                 self.hdr[i, j] = energy * shade * ti.cast(p.color[k], ti.f32)
 
     @ti.kernel
-    def translucent(self, p: ti.template(), cam: ti.types.ndarray(), color: ti.types.ndarray(), alpha: float,
-                    size: float, use_color: ti.template(), use_size: ti.template()):
+    def translucent(
+        self,
+        p: ti.template(),
+        cam: ti.types.ndarray(),
+        color: ti.types.ndarray(),
+        alpha: float,
+        size: float,
+        use_color: ti.template(),
+        use_size: ti.template(),
+    ):
         """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators."""
         for k in p.alive:
             if p.alive[k]:
@@ -316,8 +363,9 @@ def _energy(energy, c, mono: ti.template()):
 
 
 @ti.func
-def _color_and_radius(p: ti.template(), k, color: ti.template(), size, use_color: ti.template(),
-                     use_size: ti.template()):
+def _color_and_radius(
+    p: ti.template(), k, color: ti.template(), size, use_color: ti.template(), use_size: ti.template()
+):
     """A particle's colour (its color column, or the layer's) and world radius (size column, or the layer's)."""
     c = ti.Vector([color[0], color[1], color[2]])
     if ti.static(use_color):

@@ -71,8 +71,9 @@ class Layout:
         columns = max(1, min(columns, count))
         lines = max((len(wrap(text, cell[0] - 2)) for text in labels), default=1)
         title_lines = len(wrap(title, columns * (cell[0] + PAD) - PAD)) if title else 0
-        return cls(count, columns, tuple(cell), lines * line_height() + 4,
-                   title_lines * line_height() + (4 if title else 0))
+        return cls(
+            count, columns, tuple(cell), lines * line_height() + 4, title_lines * line_height() + (4 if title else 0)
+        )
 
     @property
     def rows(self) -> int:
@@ -113,7 +114,7 @@ def base(layout: Layout, labels, title: str = "", failures=None) -> np.ndarray:
         lines = ["failed:"] + wrap(message, w - 6, separator=" ")
         fits = max(1, (h - 6) // step)
         if len(lines) > fits:
-            lines = lines[:fits - 1] + [lines[fits - 1][:-1] + "…"]
+            lines = lines[: fits - 1] + [lines[fits - 1][:-1] + "…"]
         for k, line in enumerate(lines):
             draw.text((x + 3, y + 3 + k * step), line, font=font(), fill=FAILED_TEXT)
     return np.asarray(image, dtype=np.uint8).copy()
@@ -125,7 +126,7 @@ def compose(base_image: np.ndarray, layout: Layout, images: dict) -> np.ndarray:
     w, h = layout.cell
     for index, image in images.items():
         x, y = layout.box(index)
-        out[y:y + h, x:x + w] = image
+        out[y : y + h, x : x + w] = image
     return out
 
 

@@ -24,8 +24,9 @@ class View:
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
             if not isinstance(layer, LAYERS):
-                raise ParameterError(f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, "
-                                     f"Quads or Sprites")
+                raise ParameterError(
+                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads or Sprites"
+                )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
@@ -34,5 +35,7 @@ class View:
 
     def groups(self):
         """The layers in drawing order: (group name, its layers) for opaque, translucent, additive."""
-        return [(group, [layer for layer in self.layers if layer.group == group])
-                for group in ("opaque", "translucent", "additive")]
+        return [
+            (group, [layer for layer in self.layers if layer.group == group])
+            for group in ("opaque", "translucent", "additive")
+        ]

@@ -24,8 +24,9 @@ def output_format(path) -> str:
     """The format of an output path, or OutputError naming the allowed extensions."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
-        raise OutputError(f"output {str(path)!r} has an unknown extension {suffix or '(none)'!r}; "
-                          f"use one of {', '.join(FORMATS)}")
+        raise OutputError(
+            f"output {str(path)!r} has an unknown extension {suffix or '(none)'!r}; use one of {', '.join(FORMATS)}"
+        )
     return FORMATS[suffix]
 
 
@@ -39,7 +40,9 @@ def check_output(path, create_folder: bool = False) -> str:
         try:
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            raise OutputError("MP4 output needs the mp4 extra: pip install 'fx[mp4]' (or use .gif, .webp, .png)") from None
+            raise OutputError(
+                "MP4 output needs the mp4 extra: pip install 'fx[mp4]' (or use .gif, .webp, .png)"
+            ) from None
     return kind
 
 

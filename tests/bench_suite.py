@@ -77,11 +77,13 @@ class _FakeSearch:
 
 
 def test_chooser_takes_the_cheapest_that_meets_the_tolerance_and_breaks_ties_by_error():
-    search = _FakeSearch({
-        "euler": [(1, True, 1, 5.0), (2, False, 2, 0.9)],
-        "symplectic_euler": [(1, True, 1, 3.0), (2, False, 2, 0.5), (4, False, 4, 0.1)],
-        "rk4": [(1, True, 4, 1e-3)],
-    })
+    search = _FakeSearch(
+        {
+            "euler": [(1, True, 1, 5.0), (2, False, 2, 0.9)],
+            "symplectic_euler": [(1, True, 1, 3.0), (2, False, 2, 0.5), (4, False, 4, 0.1)],
+            "rk4": [(1, True, 4, 1e-3)],
+        }
+    )
     best, rows = presets.choose(search)
     assert (best.integrator, best.substeps) == ("symplectic_euler", 2)  # cost 2; ties with euler x 2 (0.9)
     assert max(r["cost"] for r in rows) == 2  # nothing dearer was run
@@ -89,8 +91,10 @@ def test_chooser_takes_the_cheapest_that_meets_the_tolerance_and_breaks_ties_by_
 
 
 def test_equal_error_interpolates_cost_on_log_log_axes():
-    rows = [dict(problem="p", integrator="a", error=e, frame_ms=t, evaluations=w)
-            for e, t, w in ((1e-2, 1.0, 10), (1e-4, 100.0, 1000))]
+    rows = [
+        dict(problem="p", integrator="a", error=e, frame_ms=t, evaluations=w)
+        for e, t, w in ((1e-2, 1.0, 10), (1e-4, 100.0, 1000))
+    ]
     at = summaries.equal_error(rows, "p", 1e-3)
     assert at["a"]["frame_ms"] == pytest.approx(10.0) and at["a"]["evaluations"] == pytest.approx(100.0)
     assert summaries.equal_error(rows, "p", 1e-6) == {}
@@ -123,13 +127,22 @@ def test_fx_bench_refuses_an_output_folder_whose_parent_is_missing(tmp_path, cap
 def test_fx_bench_arch_gpu_without_a_gpu_is_one_clear_line(tmp_path):
     import os
 
-    probe = subprocess.run([sys.executable, "-c", "import fx; print(fx.init(arch='gpu').backend)"],
-                           capture_output=True, text=True, timeout=120)
+    probe = subprocess.run(
+        [sys.executable, "-c", "import fx; print(fx.init(arch='gpu').backend)"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     if probe.stdout.strip() not in ("x64", "arm64"):
         pytest.skip("this machine has a GPU backend")
     out = tmp_path / "bench"
-    done = subprocess.run([sys.executable, "-m", "fx", "bench", "--arch", "gpu", "-o", str(out)],
-                          capture_output=True, text=True, timeout=120, env=dict(os.environ, CI="1"))
+    done = subprocess.run(
+        [sys.executable, "-m", "fx", "bench", "--arch", "gpu", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ, CI="1"),
+    )
     assert done.returncode == 2
     lines = [line for line in done.stderr.splitlines() if line.startswith("fx: error")]
     assert len(lines) == 1 and "no CUDA, Vulkan or Metal" in lines[0], done.stderr
@@ -155,9 +168,14 @@ def test_the_throughput_variants_do_the_same_work():
 
 def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
     out = tmp_path / "bench"
-    for command in (["-m", "fx.bench", "step", "--particles", "0"], ["-m", "fx", "bench", "step", "--particles", "0"],
-                    ["-m", "fx.bench", "-o", str(out), "step"], ["-m", "fx.bench", "nonsense"],
-                    ["-m", "fx.bench", "plots", str(tmp_path / "missing")], ["-m", "fx.bench", "sweep", "--size", "8x8"]):
+    for command in (
+        ["-m", "fx.bench", "step", "--particles", "0"],
+        ["-m", "fx", "bench", "step", "--particles", "0"],
+        ["-m", "fx.bench", "-o", str(out), "step"],
+        ["-m", "fx.bench", "nonsense"],
+        ["-m", "fx.bench", "plots", str(tmp_path / "missing")],
+        ["-m", "fx.bench", "sweep", "--size", "8x8"],
+    ):
         done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
         assert done.returncode == 2, (command, done.stderr)
         lines = done.stderr.strip().splitlines()

@@ -59,8 +59,14 @@ def every_valid_tree(name):
 def test_any_valid_parameters_simulate_and_render_without_nan(name):
     # no shrinking: every try builds a scene, and a scene that fails before its first kernel leaves
     # its fields in Taichi's open field tree, so a long shrink of one failure would overflow it
-    @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-              phases=(Phase.explicit, Phase.generate), suppress_health_check=[HealthCheck.too_slow])
+    @settings(
+        max_examples=EXAMPLES,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        phases=(Phase.explicit, Phase.generate),
+        suppress_health_check=[HealthCheck.too_slow],
+    )
     @given(every_valid_tree(name))
     def simulate(overrides):
         effect = effects.build(name, overrides, seed=1)

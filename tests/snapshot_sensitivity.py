@@ -2,10 +2,10 @@
 declares (PRESET.regression). Usage: python tests/snapshot_sensitivity.py"""
 
 import numpy as np
+import regression_cases
 
 import effects
 import fx
-import regression_cases
 
 
 def nudge_positions(scene) -> None:
@@ -31,8 +31,10 @@ def main() -> None:
             b.advance()
             if frame in frames:
                 report = fx.compare(a.snapshot(), b.snapshot())
-                worst = {column: max((c.max_abs for p in report.pools for c in p.columns if c.column == column), default=0.0)
-                         for column in ("pos", "vel", "age", "life")}
+                worst = {
+                    column: max((c.max_abs for p in report.pools for c in p.columns if c.column == column), default=0.0)
+                    for column in ("pos", "vel", "age", "life")
+                }
                 print(f"{name:10s} frame {frame:3d}  " + "  ".join(f"{k} {v:.2g}" for k, v in worst.items()))
 
 

@@ -20,7 +20,10 @@ def test_capacity_must_be_a_positive_integer(capacity):
         (dict(pos=[0, 0, 0]), r"pos has shape \(3,\); allowed: an array of shape \(n, 3\)"),
         (dict(pos=[[0, 0]]), r"pos has shape \(1, 2\)"),
         (dict(pos="here"), r"pos has shape None"),
-        (dict(pos=[[0, 0, 0]], vel=[[1, 2, 3], [4, 5, 6]]), r"vel has shape \(2, 3\); allowed: 3 numbers, or an array of shape \(1, 3\)"),
+        (
+            dict(pos=[[0, 0, 0]], vel=[[1, 2, 3], [4, 5, 6]]),
+            r"vel has shape \(2, 3\); allowed: 3 numbers, or an array of shape \(1, 3\)",
+        ),
         (dict(pos=[[0, 0, 0], [1, 1, 1]], mass=[1.0, 2.0, 3.0]), r"mass has shape \(3,\)"),
         (dict(pos=[[0, 0, 0]], mass=-1.0), r"mass\[0\]=-1.0 is out of range; allowed: a number in \[1e-18, 1e\+18\]"),
         (dict(pos=[[0, 0, 0]], mass=0.0), r"mass\[0\]=0.0 is out of range"),
@@ -89,7 +92,9 @@ def test_forces_and_integrator_must_be_what_they_say():
 def test_spring_index_out_of_range():
     p = fx.Particles(capacity=4)
     p.add(pos=np.zeros((2, 3)))
-    with pytest.raises(fx.ParameterError, match=r"pairs contains particle id 5, which is not a live particle \(live ids: 0..1\)"):
+    with pytest.raises(
+        fx.ParameterError, match=r"pairs contains particle id 5, which is not a live particle \(live ids: 0..1\)"
+    ):
         fx.Simulation(p, forces=[fx.Springs([(0, 1), (1, 5)])])
 
 
@@ -132,6 +137,12 @@ def test_force_parameters_are_checked(make, message):
 
 
 def test_errors_share_one_base_class():
-    for error in (fx.ParameterError, fx.StabilityError, fx.NumericalError, fx.CapacityError,
-                  fx.OutputError, fx.RuntimeConfigError):
+    for error in (
+        fx.ParameterError,
+        fx.StabilityError,
+        fx.NumericalError,
+        fx.CapacityError,
+        fx.OutputError,
+        fx.RuntimeConfigError,
+    ):
         assert issubclass(error, fx.FxError)

@@ -33,8 +33,19 @@ def test_the_default_output_folder_is_made_only_when_the_file_is_written(tmp_pat
 
 
 def test_render_frame_k_writes_one_still(tmp_path):
-    result = fx_cmd("render", "fireworks", "--frame", "30", "--size", "64x48", "--set", "burst.count=10",
-                    "-o", "x.png", cwd=tmp_path)
+    result = fx_cmd(
+        "render",
+        "fireworks",
+        "--frame",
+        "30",
+        "--size",
+        "64x48",
+        "--set",
+        "burst.count=10",
+        "-o",
+        "x.png",
+        cwd=tmp_path,
+    )
     assert result.returncode == 0, result.stderr
     assert [p.name for p in tmp_path.iterdir()] == ["x.png"] and "frame 30" in result.stdout
     default = fx_cmd("render", "rain", "--frame", "5", "--size", "32x24", cwd=tmp_path)
@@ -43,8 +54,19 @@ def test_render_frame_k_writes_one_still(tmp_path):
 
 def test_render_writes_a_gif(tmp_path):
     out = tmp_path / "fw.gif"
-    result = fx_cmd("render", "fireworks", "--frames", "4", "--size", "64x48", "--set", "burst.count=30", "-o", str(out),
-                    "--verbose")
+    result = fx_cmd(
+        "render",
+        "fireworks",
+        "--frames",
+        "4",
+        "--size",
+        "64x48",
+        "--set",
+        "burst.count=30",
+        "-o",
+        str(out),
+        "--verbose",
+    )
     assert result.returncode == 0, result.stderr
     assert out.stat().st_size > 0 and "wrote" in result.stdout and "simulate" in result.stdout
     assert [p.name for p in tmp_path.iterdir()] == ["fw.gif"]  # no temporaries left
@@ -60,7 +82,10 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "--frame", "3", "--frames", "4"], "not allowed with argument"),
         (["render", "fireworks", "--fram", "3"], "unrecognized arguments: --fram"),
         (["render", "fireworks", "--verb"], "unrecognized arguments: --verb"),
-        (["render", "fireworks", "--set", "burst.cout=3"], "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
+        (
+            ["render", "fireworks", "--set", "burst.cout=3"],
+            "unknown parameter 'burst.cout'; did you mean 'burst.count'?",
+        ),
         (["render", "fireworks", "--set", "burst.count=abc"], "burst.count='abc'"),
         (["render", "fireworks", "--set", "burst.count=-1"], "greater than or equal to 1"),
         (["render", "fireworks", "--set", "launch.speed=nan"], "launch.speed=nan is not allowed; use a finite number"),
@@ -102,7 +127,9 @@ def test_bad_input_gets_one_line_exit_2_and_no_file(tmp_path, args, message):
 
 def test_snapshot_then_diff(tmp_path):
     def snapshot(name, *extra):
-        result = fx_cmd("snapshot", "fireworks", "--frame", "3", "--set", "burst.count=20", *extra, "-o", name, cwd=tmp_path)
+        result = fx_cmd(
+            "snapshot", "fireworks", "--frame", "3", "--set", "burst.count=20", *extra, "-o", name, cwd=tmp_path
+        )
         assert result.returncode == 0, result.stderr
         assert f"wrote {name}: fireworks at frame 3" in result.stdout
 

@@ -5,8 +5,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import effects
 import numpy as np
+
+import effects
 
 SEED = 1
 
@@ -14,8 +15,13 @@ SCRIPT = Path(__file__).with_name("determinism_run.py")
 
 
 def start(threads: int, *seeds) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, str(SCRIPT), str(threads), *map(str, seeds)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=SCRIPT.parent)
+    return subprocess.Popen(
+        [sys.executable, str(SCRIPT), str(threads), *map(str, seeds)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=SCRIPT.parent,
+    )
 
 
 def digests(*processes) -> list:
@@ -50,12 +56,30 @@ def test_adding_an_emitter_does_not_reshuffle_another():
 
     def fire(with_second: bool):
         pool = fx.Particles(400, columns=["tint"])
-        first = Emitter(pool, "first", key=1, seed=9, rate=120.0, shape=Shape.ball((0, 0, 0), 1.0),
-                        velocity=Velocity(spread=40.0, speed=(1, 3)), birth=Birth(life=(0.5, 2.0), tints=((1, 0, 0), (0, 1, 0))))
+        first = Emitter(
+            pool,
+            "first",
+            key=1,
+            seed=9,
+            rate=120.0,
+            shape=Shape.ball((0, 0, 0), 1.0),
+            velocity=Velocity(spread=40.0, speed=(1, 3)),
+            birth=Birth(life=(0.5, 2.0), tints=((1, 0, 0), (0, 1, 0))),
+        )
         emitters = [first]
         if with_second:  # another emitter into the same pool, spawning first
-            emitters.insert(0, Emitter(pool, "second", key=2, seed=9, rate=90.0, shape=Shape.box((0, 0, 0), (1, 1, 1)),
-                                       velocity=Velocity(speed=(0, 1))))
+            emitters.insert(
+                0,
+                Emitter(
+                    pool,
+                    "second",
+                    key=2,
+                    seed=9,
+                    rate=90.0,
+                    shape=Shape.box((0, 0, 0), (1, 1, 1)),
+                    velocity=Velocity(speed=(0, 1)),
+                ),
+            )
         ids = []
         for frame in range(10):
             for emitter in emitters:

@@ -47,8 +47,12 @@ def test_bursts_fire_their_counts_on_time(fps):
 
 
 def test_burst_probability_is_deterministic():
-    counts = [run_emitter(30, bursts=[Burst(time=0.0, count=1, cycles=80, interval=0.03, probability=0.5)],
-                          seed=seed)[0].spawned for seed in (1, 1, 2)]
+    counts = [
+        run_emitter(30, bursts=[Burst(time=0.0, count=1, cycles=80, interval=0.03, probability=0.5)], seed=seed)[
+            0
+        ].spawned
+        for seed in (1, 1, 2)
+    ]
     assert counts[0] == counts[1] and 25 < counts[0] < 55 and counts[2] != counts[0]
 
 
@@ -56,8 +60,9 @@ def test_a_rate_stream_is_born_evenly_spaced_in_time_within_frames():
     # one particle every 1/90 s at a point, flying at 9 m/s: spawned three a frame at 30 fps,
     # they lie 0.1 m apart along their path, not in clumps born together
     p = fx.Particles(64)
-    emitter = Emitter(p, "stream", key=1, rate=90.0, velocity=Velocity((1, 0, 0), speed=(9.0, 9.0)),
-                      birth=Birth(life=(10.0, 10.0)))
+    emitter = Emitter(
+        p, "stream", key=1, rate=90.0, velocity=Velocity((1, 0, 0), speed=(9.0, 9.0)), birth=Birth(life=(10.0, 10.0))
+    )
     sim = fx.Simulation(p, forces=[], dt=1 / 30)
     for frame in range(4):
         sim.step()
@@ -149,8 +154,9 @@ def test_box_and_line_positions_are_uniform_and_independent():
 def test_speeds_lives_and_tints_are_uniform_over_their_ranges():
     p = fx.Particles(N, columns=["tint"])
     tints = ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0))
-    Emitter(p, "test", key=3, seed=8, velocity=Velocity(speed=(2.0, 5.0)),
-            birth=Birth(life=(0.5, 1.5), tints=tints)).spawn(N)
+    Emitter(
+        p, "test", key=3, seed=8, velocity=Velocity(speed=(2.0, 5.0)), birth=Birth(life=(0.5, 1.5), tints=tints)
+    ).spawn(N)
     state = p.state()
     assert_uniform(np.linalg.norm(state["vel"], axis=1), 2.0, 5.0)
     assert_uniform(state["life"], 0.5, 1.5)
@@ -204,36 +210,54 @@ def test_life_look_scales_size_over_life():
 
 def test_a_burst_with_more_than_a_thousand_cycles_draws_each_cycle_anew():
     # each cycle fires with its own draw: with 1,000 or more cycles no two bursts share one
-    bursts = [Burst(time=0.0, count=1, cycles=3000, interval=0.001, probability=0.5),
-              Burst(time=0.0, count=1, cycles=3000, interval=0.001, probability=0.5)]
+    bursts = [
+        Burst(time=0.0, count=1, cycles=3000, interval=0.001, probability=0.5),
+        Burst(time=0.0005, count=1, cycles=3000, interval=0.001, probability=0.5),
+    ]
     emitter = Emitter(fx.Particles(8), "test", key=1, bursts=bursts)
-    fired = np.array([[emitter._fires(burst, k, cycle) for cycle in range(3000)] for k, burst in enumerate(bursts)])
+    fired = np.zeros((2, 3000), bool)
+    for cycle in range(3000):  # one cycle of each burst per 1 ms frame: the first at its start, the second halfway
+        births = emitter.birth_times(cycle * 0.001, 0.001)
+        fired[0, cycle] = np.any(np.isclose(births, cycle * 0.001))
+        fired[1, cycle] = np.any(np.isclose(births, cycle * 0.001 + 0.0005))
     assert 0.45 < fired.mean() < 0.55
     assert np.mean(fired[0] == fired[1]) < 0.56  # independent: they agree about half the time
     assert np.mean(fired[0, 1:] == fired[1, :-1]) < 0.56  # not the same draws shifted by one
 
 
-@pytest.mark.parametrize("make, message", [
-    (lambda: Shape.disk((0, 0, 0), 1.0, axis=(0, 0, 0)), r"axis=\(0, 0, 0\) has zero length"),
-    (lambda: Shape.ball((0, 0, float("nan")), 1.0), r"center=.* is not allowed; use three finite numbers"),
-    (lambda: Shape.ball((0, 0, 0), -1.0), r"radius=-1.0 is out of range"),
-    (lambda: Shape.box((0, 0, 0), (1, -1, 1)), r"extent=.* use three lengths >= 0"),
-    (lambda: Velocity(speed=(5, 1)), r"speed=\(5.0, 1.0\) is not allowed; use \(lo, hi\) with lo <= hi"),
-    (lambda: Velocity(speed=(-1, 1)), r"speed\[0\]=-1.0 is out of range"),
-    (lambda: Velocity(direction=(0, 0, 0)), r"direction=\(0, 0, 0\) has zero length"),
-    (lambda: Birth(life=(2, 1)), r"life=\(2.0, 1.0\) is not allowed"),
-    (lambda: Birth(life=(0, 1)), r"life\[0\]=0.0 is out of range"),
-    (lambda: Birth(mass=0.0), r"mass=0.0 is out of range"),
-    (lambda: Birth(tints=((1, 0),)), r"tints=.* is not allowed"),
-    (lambda: Birth(tints=((1, 0, -1),)), r"tints\[0\]=-1.0 is out of range"),
-    (lambda: Birth(radius=(0.02, 0.01)), r"radius=\(0.02, 0.01\) is not allowed"),
-    (lambda: Emitter(fx.Particles(4), "two words", key=1), r"name='two words' is not allowed"),
-    (lambda: Emitter(fx.Particles(4), "e", key=1, shape="ball"), r"shape='ball' is not allowed; use fx.emitters.Shape"),
-    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(radius=(0.01, 0.02))), r"needs the pool's size column"),
-    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tints=((1, 0, 0),))), r"needs the pool's tint column"),
-    (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tumble=3.0)), r"orientation and angvel columns"),
-    (lambda: LifeLook(fx.Particles(4, columns=["color"])), r"LifeLook needs the pool's tint column"),
-])
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: Shape.disk((0, 0, 0), 1.0, axis=(0, 0, 0)), r"axis=\(0, 0, 0\) has zero length"),
+        (lambda: Shape.ball((0, 0, float("nan")), 1.0), r"center=.* is not allowed; use three finite numbers"),
+        (lambda: Shape.ball((0, 0, 0), -1.0), r"radius=-1.0 is out of range"),
+        (lambda: Shape.box((0, 0, 0), (1, -1, 1)), r"extent=.* use three lengths >= 0"),
+        (lambda: Velocity(speed=(5, 1)), r"speed=\(5.0, 1.0\) is not allowed; use \(lo, hi\) with lo <= hi"),
+        (lambda: Velocity(speed=(-1, 1)), r"speed\[0\]=-1.0 is out of range"),
+        (lambda: Velocity(direction=(0, 0, 0)), r"direction=\(0, 0, 0\) has zero length"),
+        (lambda: Birth(life=(2, 1)), r"life=\(2.0, 1.0\) is not allowed"),
+        (lambda: Birth(life=(0, 1)), r"life\[0\]=0.0 is out of range"),
+        (lambda: Birth(mass=0.0), r"mass=0.0 is out of range"),
+        (lambda: Birth(tints=((1, 0),)), r"tints=.* is not allowed"),
+        (lambda: Birth(tints=((1, 0, -1),)), r"tints\[0\]=-1.0 is out of range"),
+        (lambda: Birth(radius=(0.02, 0.01)), r"radius=\(0.02, 0.01\) is not allowed"),
+        (lambda: Emitter(fx.Particles(4), "two words", key=1), r"name='two words' is not allowed"),
+        (
+            lambda: Emitter(fx.Particles(4), "e", key=1, shape="ball"),
+            r"shape='ball' is not allowed; use fx.emitters.Shape",
+        ),
+        (
+            lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(radius=(0.01, 0.02))),
+            r"needs the pool's size column",
+        ),
+        (
+            lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tints=((1, 0, 0),))),
+            r"needs the pool's tint column",
+        ),
+        (lambda: Emitter(fx.Particles(4), "e", key=1, birth=Birth(tumble=3.0)), r"orientation and angvel columns"),
+        (lambda: LifeLook(fx.Particles(4, columns=["color"])), r"LifeLook needs the pool's tint column"),
+    ],
+)
 def test_bad_emitter_settings_are_refused_naming_the_value(make, message):
     with pytest.raises(fx.ParameterError, match=message):
         make()

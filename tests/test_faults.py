@@ -19,7 +19,9 @@ FX = [sys.executable, "-m", "fx"]
 
 
 def fx_cmd(*args, cwd):
-    return subprocess.run([*FX, *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=dict(os.environ, CI="1"))
+    return subprocess.run(
+        [*FX, *args], capture_output=True, text=True, timeout=600, cwd=cwd, env=dict(os.environ, CI="1")
+    )
 
 
 def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_path):
@@ -29,14 +31,22 @@ def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_pa
         folder.mkdir()
         (folder / "show.gif").write_bytes(b"the user's old render")
         # long enough to be still simulating when the signal comes (about 1 ms a frame at 32x24)
-        runs[signum] = (folder, subprocess.Popen(
-            [*FX, "render", "rain", "--frames", "100000", "--size", "32x24", "-o", "show.gif"], cwd=folder,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, CI="1")))
+        runs[signum] = (
+            folder,
+            subprocess.Popen(
+                [*FX, "render", "rain", "--frames", "100000", "--size", "32x24", "-o", "show.gif"],
+                cwd=folder,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=dict(os.environ, CI="1"),
+            ),
+        )
     time.sleep(10.0)  # start-up (imports, fx.init, build) is over: the frames are being made
-    for signum, (folder, process) in runs.items():
+    for signum, (_, process) in runs.items():
         assert process.poll() is None, process.communicate()
         process.send_signal(signum)
-    for signum, (folder, process) in runs.items():
+    for signum, (_, process) in runs.items():
         _, stderr = process.communicate(timeout=120)
         code, word = (130, "interrupted") if signum == signal.SIGINT else (143, "terminated")
         assert process.returncode == code, stderr
@@ -72,8 +82,11 @@ def test_memory_that_is_not_there_is_refused_up_front_with_the_estimate(tmp_path
     assert list(tmp_path.iterdir()) == []
     monkeypatch.setattr(memory, "available", lambda: 50e6)  # a 50 MB machine, on which nothing was allocated yet
     monkeypatch.setattr(memory, "_reserved", 0)
-    with pytest.raises(CapacityError, match=r"a pool of 1,000,000 particles \('big'\) would need about 98 MB of "
-                                            r"memory, but 50 MB is available; use a smaller capacity"):
+    with pytest.raises(
+        CapacityError,
+        match=r"a pool of 1,000,000 particles \('big'\) would need about 98 MB of "
+        r"memory, but 50 MB is available; use a smaller capacity",
+    ):
         fx.Particles(1_000_000, name="big")
 
 
@@ -114,8 +127,25 @@ def test_mp4_without_its_extra_says_how_to_get_it(monkeypatch):
 
 def test_a_full_pool_is_reported_once_per_run(tmp_path):
     # 8 rockets every 0.06 s that burn 5 s trail ~40,000 sparks: far beyond the trail pool's 4,000
-    result = fx_cmd("render", "fireworks", "--set", "launch.count=8", "--set", "launch.interval=0.06",
-                    "--set", "launch.fuse=5", "--set", "launch.salvos=100", "--frames", "40", "--size", "32x24", "-o", "f.gif", cwd=tmp_path)
+    result = fx_cmd(
+        "render",
+        "fireworks",
+        "--set",
+        "launch.count=8",
+        "--set",
+        "launch.interval=0.06",
+        "--set",
+        "launch.fuse=5",
+        "--set",
+        "launch.salvos=100",
+        "--frames",
+        "40",
+        "--size",
+        "32x24",
+        "-o",
+        "f.gif",
+        cwd=tmp_path,
+    )
     assert result.returncode == 0, result.stderr
     notes = [line for line in result.stderr.splitlines() if "not spawned" in line]
     assert len(notes) == 1 and notes[0].startswith("fx: note: ") and "because a pool was full" in notes[0]

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import net_forces, pool
 
 import fx
-from conftest import net_forces, pool
 
 F32 = dict(rtol=1e-6, atol=1e-6)
 
@@ -202,7 +202,7 @@ def test_spring_gershgorin_bound_covers_the_true_largest_frequency():
         d = (pos[i] - pos[j]) / np.linalg.norm(pos[i] - pos[j])
         block = k * np.outer(d, d)
         for a, b, sign in ((i, i, 1), (j, j, 1), (i, j, -1), (j, i, -1)):
-            stiffness[3 * a:3 * a + 3, 3 * b:3 * b + 3] += sign * block
+            stiffness[3 * a : 3 * a + 3, 3 * b : 3 * b + 3] += sign * block
     free = np.repeat(~pinned, 3)
     inv_sqrt_m = 1 / np.sqrt(np.repeat(mass, 3)[free])
     reduced = stiffness[np.ix_(free, free)] * inv_sqrt_m[:, None] * inv_sqrt_m[None, :]
@@ -217,6 +217,7 @@ def test_a_force_without_rates_fails_when_its_class_is_defined():
     import taichi as ti
 
     with pytest.raises(TypeError, match=r"^Buoyancy does not implement rates\(self, particles\) -> Rates; add it"):
+
         class Buoyancy(fx.forces.Force):
             @ti.func
             def accel(self, i, x, v, t):
@@ -227,6 +228,7 @@ def test_a_force_with_both_hooks_or_none_fails_when_its_class_is_defined():
     import taichi as ti
 
     with pytest.raises(TypeError, match=r"^Both defines both accel\(\) and force\(\); keep one hook"):
+
         class Both(fx.forces.Force):
             @ti.func
             def accel(self, i, x, v, t):
@@ -240,6 +242,7 @@ def test_a_force_with_both_hooks_or_none_fails_when_its_class_is_defined():
                 return fx.Rates()
 
     with pytest.raises(TypeError, match=r"^Neither has no hook; add accel"):
+
         class Neither(fx.forces.Force):
             def rates(self, particles):
                 return fx.Rates()
@@ -256,6 +259,7 @@ def test_an_abstract_base_opts_out_and_its_concrete_subclasses_are_checked():
             return ti.Vector([1.0, 0.0, 0.0])
 
     with pytest.raises(TypeError, match=r"^Sideways does not implement rates"):
+
         class Sideways(Pull):
             pass
 
@@ -281,8 +285,12 @@ def random_pool(seed=3, capacity=200):
     rng = np.random.default_rng(seed)
     p = fx.Particles(capacity=capacity)
     n = capacity - 10
-    ids = p.add(pos=rng.normal(size=(n, 3)), vel=rng.normal(size=(n, 3)) * rng.uniform(0.1, 30, (n, 1)),
-                mass=rng.uniform(0.01, 3.0, n), pinned=rng.uniform(size=n) < 0.1)
+    ids = p.add(
+        pos=rng.normal(size=(n, 3)),
+        vel=rng.normal(size=(n, 3)) * rng.uniform(0.1, 30, (n, 1)),
+        mass=rng.uniform(0.01, 3.0, n),
+        pinned=rng.uniform(size=n) < 0.1,
+    )
     p.retire(ids[rng.uniform(size=n) < 0.2])
     return p
 

@@ -12,10 +12,10 @@ flakes tumble chaotically).
 """
 
 import pytest
+import regression_cases
 
 import effects
 import fx
-import regression_cases
 
 AT_SECONDS = 2.0
 

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import PRECISION, by_precision, pool, unstable_simulation
 
 import fx
-from conftest import PRECISION, by_precision, pool, unstable_simulation
 
 # ---------------------------------------------------------------------------------------- helpers
 
@@ -135,8 +135,11 @@ def test_t2_explicit_euler_damped_threshold_is_gamma_over_omega2():
     assert inside < 1e-3 and outside > 1e3
 
 
-@pytest.mark.parametrize("integrator, limit", [(fx.Euler(), 2.0), (fx.SymplecticEuler(), 2.0), (fx.RK4(), 2.785293)],
-                         ids=["euler", "symplectic_euler", "rk4"])
+@pytest.mark.parametrize(
+    "integrator, limit",
+    [(fx.Euler(), 2.0), (fx.SymplecticEuler(), 2.0), (fx.RK4(), 2.785293)],
+    ids=["euler", "symplectic_euler", "rk4"],
+)
 def test_t2_drag_threshold(integrator, limit):
     # f = -c v on masses m: gamma = c / m; bound h gamma < limit (2 for the Euler methods, 2.785 for RK4)
     gamma = limit * np.array(BOUNDS) / H
@@ -189,8 +192,9 @@ def test_t2_fifty_link_chain_threshold_is_two_over_omega_max(bound):
         assert stretch > 1.0
 
 
-@pytest.mark.parametrize("integrator", [fx.SymplecticEuler(), fx.RK4(), fx.Midpoint(), fx.Euler()],
-                         ids=lambda i: i.name)
+@pytest.mark.parametrize(
+    "integrator", [fx.SymplecticEuler(), fx.RK4(), fx.Midpoint(), fx.Euler()], ids=lambda i: i.name
+)
 def test_t2_auto_substeps_respect_the_true_threshold(integrator):
     # a damped chain at 30 fps: the chosen substep must sit inside the exact bound for its omega_max
     n, k, mass, kd = 50, 98.1, 1e-3, 0.002
@@ -215,7 +219,10 @@ def test_t2_auto_substeps_respect_the_true_threshold(integrator):
 
 def test_t2_fixed_substeps_beyond_the_bound_are_refused():
     p, springs, _ = _chain()
-    with pytest.raises(fx.StabilityError, match=r"substep 0.03333 s .* exceeds the symplectic_euler stability bound 0.000\d+ s set by Springs"):
+    with pytest.raises(
+        fx.StabilityError,
+        match=r"substep 0.03333 s .* exceeds the symplectic_euler stability bound 0.000\d+ s set by Springs",
+    ):
         fx.Simulation(p, forces=[springs], integrator=fx.SymplecticEuler(), dt=1 / 30, substeps=1)
     with pytest.raises(fx.StabilityError, match=r"euler has no stable step for this scene"):
         fx.Simulation(p, forces=[springs], integrator=fx.Euler(), dt=1 / 30)
@@ -288,8 +295,13 @@ def _spark_scene(integrator, substeps="auto"):
     mass = 1.0 / (1.0 / TAUS - wind_rate)
     v0 = np.tile([10.0, 30.0, 0.0], (len(TAUS), 1))
     p = pool(np.zeros((len(TAUS), 3)), vel=v0, mass=mass)
-    sim = fx.Simulation(p, forces=[fx.Gravity(G), fx.Wind(wind, coupling=wind_rate), fx.Drag(1.0)],
-                        integrator=integrator, dt=1 / 30, substeps=substeps)
+    sim = fx.Simulation(
+        p,
+        forces=[fx.Gravity(G), fx.Wind(wind, coupling=wind_rate), fx.Drag(1.0)],
+        integrator=integrator,
+        dt=1 / 30,
+        substeps=substeps,
+    )
     terminal = (G + wind_rate * wind)[None, :] * TAUS[:, None]
     return sim, v0, terminal
 
@@ -337,7 +349,9 @@ def test_t4_explicit_methods_substep_or_refuse_when_h_over_tau_is_large():
 
 def test_t4_exponential_refuses_forces_it_cannot_solve_exactly():
     p = pool([[0, 0, 0], [1, 0, 0]])
-    with pytest.raises(fx.ParameterError, match=r"Exponential is exact only for .*this scene also has Springs\(1 springs"):
+    with pytest.raises(
+        fx.ParameterError, match=r"Exponential is exact only for .*this scene also has Springs\(1 springs"
+    ):
         fx.Simulation(p, forces=[fx.Gravity(), fx.Springs([(0, 1)])], integrator=fx.Exponential())
     with pytest.raises(fx.ParameterError, match=r"also has Drag\(c=0.1, quadratic=0.2\)"):
         fx.Simulation(p, forces=[fx.Drag(0.1, quadratic=0.2)], integrator=fx.Exponential())
@@ -347,8 +361,9 @@ def test_t4_exponential_refuses_forces_it_cannot_solve_exactly():
 
 
 @pytest.mark.f64
-@pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4()],
-                         ids=lambda i: i.name)
+@pytest.mark.parametrize(
+    "integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4()], ids=lambda i: i.name
+)
 def test_t5_convergence_orders(integrator):
     # damped 1 Hz spring, zeta = 0.04, 2 s, errors at frame times (30 fps), h = 1/30 / S
     omega, zeta, x0 = 2 * math.pi, 0.04, 0.1
@@ -400,7 +415,9 @@ def _whip(integrator, substeps="auto", kd=0.0):
     (simulation, max strain, max energy gain over E0 in units of M g L / 2), sampled per frame."""
     n, length, mass, k, g = 50, 0.5, 1e-3, 98.1, 9.81
     p, springs, rest = _chain(n, length, mass, k, along=(1, 0, 0), kd=kd)
-    sim = fx.Simulation(p, forces=[springs, fx.Gravity((0, -g, 0))], integrator=integrator, dt=1 / 30, substeps=substeps)
+    sim = fx.Simulation(
+        p, forces=[springs, fx.Gravity((0, -g, 0))], integrator=integrator, dt=1 / 30, substeps=substeps
+    )
     m = mass / n
 
     def energy():
@@ -486,8 +503,9 @@ def test_t9_contact_step_beyond_two_sqrt_m_over_k_is_flagged():
 # ------------------------------------------------------------------ T10: vortex tracer
 
 
-@pytest.mark.parametrize("integrator, limit", [(fx.Euler(), None), (fx.Midpoint(), 0.10), (fx.RK4(), 1e-3)],
-                         ids=["euler", "midpoint", "rk4"])
+@pytest.mark.parametrize(
+    "integrator, limit", [(fx.Euler(), None), (fx.Midpoint(), 0.10), (fx.RK4(), 1e-3)], ids=["euler", "midpoint", "rk4"]
+)
 def test_t10_vortex_tracer(integrator, limit):
     # rigid vortex W = 2 pi rad/s, 30 fps, 10 s, radius 1; Euler's radius grows (1 + W^2 h^2)^(n / 2) = 626
     w, h, n = 2 * math.pi, 1 / 30, 300
@@ -535,12 +553,13 @@ def test_t11_injected_nan_is_caught_by_the_sentinel():
     snap = sim.snapshot()
     snap.pools["particles"].columns["vel"][2, 1] = np.nan  # add() refuses NaN; a stored state can hold one
     sim.restore(snap)
-    with pytest.raises(fx.NumericalError, match=r"frame 3: particle id 1 of pool 'particles' got a non-finite pos and vel"):
+    with pytest.raises(
+        fx.NumericalError, match=r"frame 3: particle id 1 of pool 'particles' got a non-finite pos and vel"
+    ):
         sim.step()
     state = sim.state()
     # the particle that went bad keeps its last finite values; the injected one never was finite
     assert np.all(np.isfinite(state["pos"][:2])) and np.all(np.isfinite(state["vel"][:2]))
-
 
 
 def test_t11_sentinel_is_clear_again_once_the_state_is_finite():
@@ -553,7 +572,9 @@ def test_t11_sentinel_is_clear_again_once_the_state_is_finite():
     bad = sim.snapshot()
     bad.pools["particles"].columns["pos"][0, 0] = np.inf
     sim.restore(bad)
-    with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite pos \(1 particles"):
+    with pytest.raises(
+        fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite pos \(1 particles"
+    ):
         sim.step()
     assert sim.flagged_count == 0  # the counter the kernels bump on a non-finite value was reset
     sim.restore(good)
@@ -568,14 +589,23 @@ BIG = float(np.finfo(np.float32 if PRECISION == "f32" else np.float64).max)
 def test_t11_an_xpbd_particle_that_goes_non_finite_keeps_its_state_from_before_the_step():
     # XPBD moves positions in place before it commits: the sentinel must write the old state back
     p = pool([[0, 0, 0], [1, 0, 0], [2, 0, 0]], mass=0.1)
-    sim = fx.Simulation(p, forces=[fx.Springs([(0, 1), (1, 2)], rest=1.0, ks=10.0)], integrator=fx.XPBD(),
-                        dt=1.0, substeps=1, allow_unstable=True)
+    sim = fx.Simulation(
+        p,
+        forces=[fx.Springs([(0, 1), (1, 2)], rest=1.0, ks=10.0)],
+        integrator=fx.XPBD(),
+        dt=1.0,
+        substeps=1,
+        allow_unstable=True,
+    )
     snap = sim.snapshot()
     snap.pools["particles"].columns["pos"][2] = [0.9 * BIG, 0, 0]
     snap.pools["particles"].columns["vel"][2] = [0.9 * BIG, 0, 0]
     sim.restore(snap)
-    with pytest.raises(fx.NumericalError, match=r"particle id 1 of pool 'particles' got a non-finite pos and vel "
-                                                r"\(2 particles in all\)"):
+    with pytest.raises(
+        fx.NumericalError,
+        match=r"particle id 1 of pool 'particles' got a non-finite pos and vel "
+        r"\(2 particles in all\)",
+    ):
         sim.step()
     state = sim.state()  # both ends of the overflowing spring are as they were
     np.testing.assert_array_equal(state["pos"][1:], snap.pools["particles"].columns["pos"][1:])
@@ -607,6 +637,7 @@ def test_t11_a_flag_restored_from_a_snapshot_is_reported():
         sim.step()
     sim.step()  # the flag was cleared with the report
 
+
 # ------------------------------------------------------------------ T12: float32 limits
 
 
@@ -623,8 +654,11 @@ def test_t12_float32_stagnates_far_from_the_origin():
         assert moved == pytest.approx(0.01, rel=1e-7)  # 1000 roundings of ulp(1000) / 2 = 5.7e-14 each
 
 
-@pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(),
-                                        fx.Exponential(), fx.XPBD()], ids=lambda i: i.name)
+@pytest.mark.parametrize(
+    "integrator",
+    [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(), fx.Exponential(), fx.XPBD()],
+    ids=lambda i: i.name,
+)
 def test_every_integrator_runs_a_damped_fall(integrator):
     # gravity + linear drag from rest: v -> g tau (1 - e^(-t / tau)), tau = m / c = 0.5 s; 1 s at 30 fps
     p = pool([[0, 0, 0]], mass=0.5)

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import pool, unstable_simulation
 
 import fx
-from conftest import pool, unstable_simulation
 
 G = np.array([0.0, -9.81, 0.0])
 X0 = np.array([1.0, 2.0, -0.5])
@@ -124,8 +124,9 @@ def pendulum_reference():
     return _damped_pendulum(fx.RK4(), 4)  # h = 2.5e-3 s: RK4 error ~1e-7 m
 
 
-@pytest.mark.parametrize("integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(), fx.XPBD()],
-                         ids=lambda i: i.name)
+@pytest.mark.parametrize(
+    "integrator", [fx.Euler(), fx.SymplecticEuler(), fx.Midpoint(), fx.RK4(), fx.XPBD()], ids=lambda i: i.name
+)
 def test_integrators_are_interchangeable_on_one_scene(integrator, pendulum_reference):
     # every method, with its own automatic substeps, lands near the fine RK4 answer
     reference = pendulum_reference
@@ -190,8 +191,9 @@ def test_fresh_makes_a_new_unbound_integrator_with_every_setting():
     # the copy steps exactly as the original does
     runs = []
     for integrator in (heun, heun.fresh()):
-        sim = fx.Simulation(pool([X0], vel=[V0]), forces=[fx.Gravity(G), fx.Drag(0.3)], integrator=integrator,
-                            dt=0.01, substeps=4)
+        sim = fx.Simulation(
+            pool([X0], vel=[V0]), forces=[fx.Gravity(G), fx.Drag(0.3)], integrator=integrator, dt=0.01, substeps=4
+        )
         sim.run(10)
         runs.append(sim.state()["pos"])
     np.testing.assert_array_equal(runs[0], runs[1])

@@ -18,8 +18,13 @@ TESTS = Path(__file__).parent
 
 @pytest.mark.parametrize("suite", ["properties_suite.py", "bench_suite.py"])
 def test_suite_passes_in_its_own_process(suite):
-    result = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(TESTS / suite)],
-                            capture_output=True, text=True, timeout=900, cwd=TESTS.parent)
+    result = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(TESTS / suite)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+        cwd=TESTS.parent,
+    )
     tail = "\n".join(result.stdout.splitlines()[-30:])
     assert result.returncode == 0, tail
     assert " passed" in tail.splitlines()[-1] and "failed" not in tail.splitlines()[-1], tail

@@ -1,13 +1,14 @@
 """The package layout: no import cycles among the modules of PACKAGES, counting the imports inside
 functions as well as those at the top, so that each module can be read and moved with only what it
-depends on. (A package's __init__, which Python runs before any of its submodules, is an edge only
-where a module imports it by name.)"""
+depends on (a package's __init__, which Python runs before any of its submodules, is an edge only
+where a module imports it by name); and no module, test or not, reads another object's underscore
+attributes."""
 
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ["fx/bench"]  # folders under ROOT, each a package; the graph spans all of them
+PACKAGES = ["fx", "render", "effects"]  # folders under ROOT, each a package; the graph spans all of them
 
 
 def module_names(packages=PACKAGES) -> dict[str, Path]:
@@ -88,3 +89,19 @@ def test_the_checker_finds_a_cycle_and_reads_lazy_imports():
 
 def test_no_import_cycles():
     assert cycles(import_graph()) == []
+
+
+def private_reads(folders=(*PACKAGES, "tests")) -> list[str]:
+    """Every `x._name` whose x is not self or cls, as "file:line expression"."""
+    found = []
+    for folder in folders:
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(), str(path))):
+                if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+                    if not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+                        found.append(f"{path.relative_to(ROOT)}:{node.lineno} {ast.unparse(node)}")
+    return found
+
+
+def test_nothing_reads_another_objects_private_attributes():
+    assert private_reads() == []

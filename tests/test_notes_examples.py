@@ -12,9 +12,9 @@ Two particles on a spring, r = 1, ks = 1, P1 - P2 = (-2, 0): |dx| = 2, dx/|dx| =
 """
 
 import numpy as np
+from conftest import net_forces
 
 import fx
-from conftest import net_forces
 
 
 def test_particle_under_gravity_two_euler_steps():

@@ -31,8 +31,14 @@ def sparkler(tmp_path) -> Path:
 
 
 def fx_cmd(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "fx", *args], capture_output=True, text=True, timeout=300, cwd=cwd,
-                          env=dict(os.environ, CI="1"))
+    return subprocess.run(
+        [sys.executable, "-m", "fx", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=cwd,
+        env=dict(os.environ, CI="1"),
+    )
 
 
 def test_the_readme_example_renders_from_python(sparkler):
@@ -56,12 +62,18 @@ def test_the_readme_example_works_with_every_command(sparkler, tmp_path):
     assert fx.load(tmp_path / "s.npz").meta["preset"] == "sparkler"
 
 
-@pytest.mark.parametrize("source, message", [
-    ("import fx\n", r"defines no PRESET = fx.Preset\(...\) \(found None\)"),
-    ("PRESET = 3\n", r"defines no PRESET = fx.Preset\(...\) \(found 3\)"),
-    ("def broken(:\n", r"failed to load: SyntaxError: .* \(line 1\)"),
-    ("import fx\n\nraise RuntimeError('no such thing')\n", r"failed to load: RuntimeError: no such thing \(line 3\)"),
-])
+@pytest.mark.parametrize(
+    "source, message",
+    [
+        ("import fx\n", r"defines no PRESET = fx.Preset\(...\) \(found None\)"),
+        ("PRESET = 3\n", r"defines no PRESET = fx.Preset\(...\) \(found 3\)"),
+        ("def broken(:\n", r"failed to load: SyntaxError: .* \(line 1\)"),
+        (
+            "import fx\n\nraise RuntimeError('no such thing')\n",
+            r"failed to load: RuntimeError: no such thing \(line 3\)",
+        ),
+    ],
+)
 def test_a_broken_effect_file_is_one_line_naming_it(tmp_path, source, message):
     path = tmp_path / "mine.py"
     path.write_text(source)

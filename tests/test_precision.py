@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import PRECISION
 
 TESTS = Path(__file__).parent
@@ -23,7 +22,11 @@ def test_numerics_suites_pass_in_float64():
     files = [str(TESTS / name) for name in ("test_hard_cases.py", "test_rigid.py", "test_forces.py")]
     result = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *files],
-        capture_output=True, text=True, env=env, timeout=900, cwd=TESTS.parent,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+        cwd=TESTS.parent,
     )
     tail = "\n".join(result.stdout.splitlines()[-40:])
     assert result.returncode == 0, tail

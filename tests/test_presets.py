@@ -156,8 +156,11 @@ def test_hair_roots_follow_the_head_and_strain_stays_under_two_percent():
 def test_a_bad_key_or_value_in_a_toml_file_names_the_file(tmp_path):
     show = tmp_path / "show.toml"
     show.write_text("[burst]\ncout = 3\n")
-    with pytest.raises(fx.ParameterError, match=r"unknown parameter 'burst.cout' in parameter file '.*show.toml'; "
-                                                r"did you mean 'burst.count'\?"):
+    with pytest.raises(
+        fx.ParameterError,
+        match=r"unknown parameter 'burst.cout' in parameter file '.*show.toml'; "
+        r"did you mean 'burst.count'\?",
+    ):
         effects.parameters("fireworks", toml=fx.params.load_toml(show))
     show.write_text("[burst]\ncount = -3\n")
     with pytest.raises(fx.ParameterError, match=r"burst.count=-3 in parameter file '.*show.toml': input should be"):

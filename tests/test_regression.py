@@ -10,11 +10,11 @@ import io
 
 import numpy as np
 import pytest
+import regression_cases
 from PIL import Image
 
 import effects
 import render
-import regression_cases
 
 GOLDEN_SIZE = (128, 96)
 
@@ -36,8 +36,12 @@ def test_preset_snapshots_match_their_references(name, fx_regression, image_regr
     for frame in range(1, max(frames) + 1):
         scene.advance()
         if frame in frames:
-            check(fx_regression.check, scene, basename=f"{name}_frame{frame}",
-                  tolerances=regression_cases.tolerances(name, pools))
+            check(
+                fx_regression.check,
+                scene,
+                basename=f"{name}_frame{frame}",
+                tolerances=regression_cases.tolerances(name, pools),
+            )
     image = render.Renderer(*GOLDEN_SIZE).render(scene, effect.view)
     buffer = io.BytesIO()
     Image.fromarray(image).save(buffer, format="PNG")
@@ -46,7 +50,11 @@ def test_preset_snapshots_match_their_references(name, fx_regression, image_regr
     # every pixel within 3 of 255 levels: float atomics in the rasterizer sum in thread order, so the
     # last bits of a pixel may differ, never more.
     check(image_regression.check, buffer.getvalue(), basename=f"{name}_frame{max(frames)}", diff_threshold=0.5)
-    check(ndarrays_regression.check, {"rgb": image.astype(np.int16)}, basename=f"{name}_frame{max(frames)}_rgb",
-          default_tolerance={"atol": 3, "rtol": 0})
+    check(
+        ndarrays_regression.check,
+        {"rgb": image.astype(np.int16)},
+        basename=f"{name}_frame{max(frames)}_rgb",
+        default_tolerance={"atol": 3, "rtol": 0},
+    )
     if failures:
         raise failures[0]

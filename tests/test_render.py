@@ -44,7 +44,9 @@ def test_interior_points_add_exactly_their_energy(size):
     rng = np.random.default_rng(0)
     p = pool(rng.uniform(-2, 2, (500, 3)) * [1, 1, 0.2])
     color = (0.5, 1.0, 0.25)
-    energy, _ = drawn_energy(scene_of(p, [render.Points(p, color=color, energy=2.0, radius=size)]),)
+    energy, _ = drawn_energy(
+        scene_of(p, [render.Points(p, color=color, energy=2.0, radius=size)]),
+    )
     expected = 500 * 2.0 * sum(color) * (H / 512) ** 2
     assert energy == pytest.approx(expected, rel=1e-5)
 
@@ -61,17 +63,19 @@ def test_a_streak_and_a_point_of_the_same_energy_have_the_same_total():
 def test_falloff_dims_points_beyond_its_distance_by_the_inverse_square():
     # the camera is at z = 5 looking down -z: depths 3 (inside the falloff of 4 m) and 8 (beyond it)
     near, far = pool([[0.0, 0.0, 2.0]]), pool([[0.0, 0.0, -3.0]])
-    energies = [drawn_energy(scene_of(p, [render.Points(p, energy=1.0, radius=0.01, falloff=4.0)]))[0]
-                for p in (near, far)]
+    energies = [
+        drawn_energy(scene_of(p, [render.Points(p, energy=1.0, radius=0.01, falloff=4.0)]))[0] for p in (near, far)
+    ]
     unlit = drawn_energy(scene_of(far, [render.Points(far, energy=1.0, radius=0.01)]))[0]
     assert energies[0] == pytest.approx(unlit, rel=1e-6)
     assert energies[1] == pytest.approx(unlit * (4.0 / 8.0) ** 2, rel=1e-5)
 
 
-
-@pytest.mark.parametrize("kind, nearest, size", [("points", True, 0.01), ("points", False, 0.01),
-                                                 ("points", False, 0.06), ("streaks", False, 0.01)],
-                         ids=["nearest", "bilinear", "gaussian", "streaks"])
+@pytest.mark.parametrize(
+    "kind, nearest, size",
+    [("points", True, 0.01), ("points", False, 0.01), ("points", False, 0.06), ("streaks", False, 0.01)],
+    ids=["nearest", "bilinear", "gaussian", "streaks"],
+)
 def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, size):
     # many particles of one colour splat a weight and multiply it by the colour once per pixel;
     # the image is the three-channel one up to float rounding, and the weight buffer is left zero
@@ -84,8 +88,17 @@ def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, 
     for threshold in (float("inf"), 0.0):  # never, always
         raster.MONO_PARTICLES_PER_PIXEL = threshold
         raster.clear(np.zeros(3, np.float32), np.zeros(3, np.float32), False, False)
-        raster.points(p, cam, color=color, energy=2.0, radius=size, shutter=0.5 / 30, streak=kind == "streaks",
-                      nearest=nearest, falloff=4.0)
+        raster.points(
+            p,
+            cam,
+            color=color,
+            energy=2.0,
+            radius=size,
+            shutter=0.5 / 30,
+            streak=kind == "streaks",
+            nearest=nearest,
+            falloff=4.0,
+        )
         images[threshold] = raster.hdr.to_numpy()
     three, one = images[float("inf")], images[0.0]
     assert three.sum() > 1000
@@ -101,6 +114,7 @@ def test_the_one_channel_path_is_taken_from_an_eighth_of_a_particle_per_pixel():
     assert raster.weight is None
     raster.points(many, cam, color=white, energy=1.0, radius=0.01, shutter=0.0, streak=False, nearest=True, falloff=0.0)
     assert raster.weight is not None
+
 
 def test_strands_add_radiance_times_length_times_width():
     nodes = 6
@@ -191,10 +205,14 @@ def test_the_nearer_quad_wins_whatever_the_order_and_runs_are_bit_identical():
 def test_quads_shade_by_their_normal_two_sided():
     p = fx.Particles(capacity=2, columns=["orientation", "color"])
     tilt = math.radians(60)
-    p.add(pos=[[-1, 0, 0], [1, 0, 0]], color=(1, 1, 1),
-          orientation=[[1, 0, 0, 0], [math.cos(tilt / 2), math.sin(tilt / 2), 0, 0]])
-    frame = render.Renderer(W, H).render(*scene_of(p, [render.Quads(p, extent=(0.8, 0.8), light=(0, 0, 1),
-                                                                    ambient=0.0)]))
+    p.add(
+        pos=[[-1, 0, 0], [1, 0, 0]],
+        color=(1, 1, 1),
+        orientation=[[1, 0, 0, 0], [math.cos(tilt / 2), math.sin(tilt / 2), 0, 0]],
+    )
+    frame = render.Renderer(W, H).render(
+        *scene_of(p, [render.Quads(p, extent=(0.8, 0.8), light=(0, 0, 1), ambient=0.0)])
+    )
     face_on, tilted = frame[H // 2, W // 2 - 13, 0], frame[H // 2, W // 2 + 13, 0]
     # |n . l| = 1 and cos 60 = 0.5, encoded as sRGB
     assert face_on == 255 and tilted == round(255 * (1.055 * 0.5 ** (1 / 2.4) - 0.055))
@@ -342,22 +360,33 @@ def golden_scene():
     rng = np.random.default_rng(4)
     sparks = pool(rng.normal(0, 0.8, (300, 3)), vel=rng.normal(0, 3, (300, 3)))
     hair_nodes = 8
-    hair = pool(np.concatenate([np.stack([np.full(hair_nodes, x), -0.2 - 0.2 * np.arange(hair_nodes),
-                                          0.1 * np.arange(hair_nodes)], 1) for x in (-1.6, -1.3, -1.0)]))
+    hair = pool(
+        np.concatenate(
+            [
+                np.stack([np.full(hair_nodes, x), -0.2 - 0.2 * np.arange(hair_nodes), 0.1 * np.arange(hair_nodes)], 1)
+                for x in (-1.6, -1.3, -1.0)
+            ]
+        )
+    )
     flakes = fx.Particles(capacity=6, columns=["orientation", "color"])
     q = rng.normal(size=(6, 4))
-    flakes.add(pos=rng.uniform(-1.5, 1.5, (6, 3)) * [1, 1, 0.3] + [0.8, 0.6, 0], orientation=q,
-               color=rng.uniform(0.2, 1, (6, 3)))
+    flakes.add(
+        pos=rng.uniform(-1.5, 1.5, (6, 3)) * [1, 1, 0.3] + [0.8, 0.6, 0],
+        orientation=q,
+        color=rng.uniform(0.2, 1, (6, 3)),
+    )
     dust = pool(rng.uniform(-1, 1, (60, 3)) * [1.5, 0.5, 0.5] + [0, -1.2, 0])
     layers = [
         render.Streaks(sparks, color=(1.0, 0.6, 0.25), energy=0.6, radius=0.01),
-        render.Strands(hair, nodes=hair_nodes, width=0.02, root_color=(0.4, 0.25, 0.1), tip_color=(1, 0.8, 0.5),
-                       energy=0.8),
+        render.Strands(
+            hair, nodes=hair_nodes, width=0.02, root_color=(0.4, 0.25, 0.1), tip_color=(1, 0.8, 0.5), energy=0.8
+        ),
         render.Quads(flakes, extent=(0.3, 0.2), brightness=0.9),
         render.Sprites(dust, color=(0.6, 0.7, 0.9), alpha=0.4, radius=0.06),
     ]
-    look = render.Look(background_top=(0.0, 0.0, 0.01), background_bottom=(0.02, 0.02, 0.05), bloom=0.5,
-                       bloom_threshold=0.5)
+    look = render.Look(
+        background_top=(0.0, 0.0, 0.01), background_bottom=(0.02, 0.02, 0.05), bloom=0.5, bloom_threshold=0.5
+    )
     return scene_of(sparks, layers, look=look)
 
 
@@ -367,8 +396,9 @@ def test_golden_frame(image_regression, ndarrays_regression):
     # within 3 of 255 levels: float atomics sum in thread order, so the last bits may differ, never
     # more (pytest --force-regen rewrites both)
     image_regression.check(_png_bytes(frame), diff_threshold=0.5)
-    ndarrays_regression.check({"rgb": frame.astype(np.int16)}, basename="test_golden_frame_rgb",
-                              default_tolerance={"atol": 3, "rtol": 0})
+    ndarrays_regression.check(
+        {"rgb": frame.astype(np.int16)}, basename="test_golden_frame_rgb", default_tolerance={"atol": 3, "rtol": 0}
+    )
 
 
 def _png_bytes(frame):

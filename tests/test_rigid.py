@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from conftest import by_precision
 
 import fx
-from conftest import by_precision
 
 
 def spinning(w, inertia, torques=(), dt=1e-3, mass=1.0, orientation=(1, 0, 0, 0)):
@@ -47,11 +47,13 @@ def test_angular_momentum_is_conserved_in_the_world_frame():
     def world_momentum():
         state = sim.state()
         w, (qw, qx, qy, qz) = state["angvel"][0].astype(float), state["orientation"][0].astype(float)
-        rot = np.array([
-            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
-            [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
-            [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
-        ])
+        rot = np.array(
+            [
+                [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+                [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+            ]
+        )
         return rot @ (np.array(inertia) * w)
 
     start = world_momentum()
@@ -70,7 +72,10 @@ def test_quaternions_stay_unit_over_ten_thousand_steps():
 def test_rotation_needs_the_columns():
     p = fx.Particles(capacity=1)
     p.add(pos=[[0, 0, 0]])
-    with pytest.raises(fx.ParameterError, match=r"rotation needs the pool's columns orientation and angvel; missing: orientation, angvel"):
+    with pytest.raises(
+        fx.ParameterError,
+        match=r"rotation needs the pool's columns orientation and angvel; missing: orientation, angvel",
+    ):
         fx.Simulation(p, rotation=fx.Rotation((1, 1, 1)))
     with pytest.raises(fx.ParameterError, match=r"inertia=.* use three positive moments"):
         fx.Rotation((1, 0, 1))
@@ -83,7 +88,9 @@ def test_a_non_finite_spin_is_caught_and_the_old_orientation_kept():
     snap.pools["particles"].columns["angvel"][0, 0] = np.nan
     sim.restore(snap)
     before = sim.state()["orientation"][0].copy()
-    with pytest.raises(fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite orientation/angvel"):
+    with pytest.raises(
+        fx.NumericalError, match=r"particle id 0 of pool 'particles' got a non-finite orientation/angvel"
+    ):
         sim.step()
     np.testing.assert_array_equal(sim.state()["orientation"][0], before)
 
@@ -118,8 +125,10 @@ def test_quaternion_numpy_twins_match_the_kernel_versions():
     r = rng.standard_normal((n, 3)) * np.geomspace(1e-7, 3.0, n)[:, None]  # small angles: both use their limits
     v = rng.standard_normal((n, 3))
     real = fx.runtime.real()
-    fields = {name: ti.Vector.field(width, real, n) for name, width in
-              (("a", 4), ("b", 4), ("r", 3), ("v", 3), ("product", 4), ("exp", 4), ("rotated", 3))}
+    fields = {
+        name: ti.Vector.field(width, real, n)
+        for name, width in (("a", 4), ("b", 4), ("r", 3), ("v", 3), ("product", 4), ("exp", 4), ("rotated", 3))
+    }
     for name, values in (("a", a), ("b", b), ("r", r), ("v", v)):
         fields[name].from_numpy(values.astype(np.float64 if real == ti.f64 else np.float32))
 

@@ -19,7 +19,9 @@ def test_init_is_idempotent_for_the_same_settings(runtime):
 
 
 def test_init_with_other_settings_is_refused(runtime):
-    with pytest.raises(fx.RuntimeConfigError, match=r"already initialised with arch='cpu'.*cannot switch to .*precision='f64'"):
+    with pytest.raises(
+        fx.RuntimeConfigError, match=r"already initialised with arch='cpu'.*cannot switch to .*precision='f64'"
+    ):
         fx.init(precision="f64")
     with pytest.raises(fx.RuntimeConfigError, match=r"threads=2"):
         fx.init(threads=2)

@@ -26,8 +26,12 @@ def test_emitters_handed_to_a_scene_emit_every_frame_by_themselves():
     for _ in range(15):
         scene.advance()
     assert rain.spawned == 30 == pool.count  # 60/s for 0.5 s, no hook written
-    assert scene.counters() == {"frame": 15, "emitter.rain.spawned": 30, "emitter.rain.dropped": 0,
-                                "emitter.rain.carry": rain.counters()["carry"]}
+    assert scene.counters() == {
+        "frame": 15,
+        "emitter.rain.spawned": 30,
+        "emitter.rain.dropped": 0,
+        "emitter.rain.carry": rain.counters()["carry"],
+    }
 
 
 def test_a_snapshot_restores_emitters_by_name_and_refuses_other_emitters():
@@ -52,10 +56,23 @@ def test_children_are_born_where_and_when_their_parent_died():
     # moving at 10 - 10 t = 5.5 m/s; its 8 children start there and fly on for the rest of the frame
     parents, parent_sim = falling(name="parents")
     children, child_sim = falling(name="children")
-    thrower = Emitter(parents, "parents", key=1, bursts=[Burst(time=0.0, count=1)],
-                      velocity=Velocity(speed=(10.0, 10.0)), birth=Birth(life=(0.45, 0.45)), flight=Flight(G))
-    burst = Emitter(children, "children", key=2, birth=Birth(life=(5.0, 5.0)), flight=Flight(G),
-                    triggers=[OnDeath(parents, 8, inherit=1.0, flight=Flight(G))])
+    thrower = Emitter(
+        parents,
+        "parents",
+        key=1,
+        bursts=[Burst(time=0.0, count=1)],
+        velocity=Velocity(speed=(10.0, 10.0)),
+        birth=Birth(life=(0.45, 0.45)),
+        flight=Flight(G),
+    )
+    burst = Emitter(
+        children,
+        "children",
+        key=2,
+        birth=Birth(life=(5.0, 5.0)),
+        flight=Flight(G),
+        triggers=[OnDeath(parents, 8, inherit=1.0, flight=Flight(G))],
+    )
     scene = fx.Scene([parent_sim, child_sim], [thrower, burst])
     for _ in range(14):  # t = 0.4667 s: the parent died 1/60 s ago
         scene.advance()
@@ -71,10 +88,23 @@ def test_children_are_born_where_and_when_their_parent_died():
 def test_a_crossing_retires_the_parent_and_spawns_on_the_plane():
     drops, sim = falling(name="drops")
     splashes = fx.Particles(64, columns=["tint"], name="splashes")
-    dropper = Emitter(drops, "drops", key=1, bursts=[Burst(time=0.0, count=3)], shape=Shape.box((0, 1, 0), (2, 0, 2)),
-                      birth=Birth(life=(10.0, 10.0)), flight=Flight(G))
-    splash = Emitter(splashes, "splashes", key=2, velocity=Velocity(spread=30.0, speed=(1.0, 1.0)),
-                     birth=Birth(life=(0.05, 0.05)), triggers=[OnCollision(drops, 4)])
+    dropper = Emitter(
+        drops,
+        "drops",
+        key=1,
+        bursts=[Burst(time=0.0, count=3)],
+        shape=Shape.box((0, 1, 0), (2, 0, 2)),
+        birth=Birth(life=(10.0, 10.0)),
+        flight=Flight(G),
+    )
+    splash = Emitter(
+        splashes,
+        "splashes",
+        key=2,
+        velocity=Velocity(spread=30.0, speed=(1.0, 1.0)),
+        birth=Birth(life=(0.05, 0.05)),
+        triggers=[OnCollision(drops, 4)],
+    )
     scene = fx.Scene([sim, fx.Simulation(splashes, forces=[], dt=1 / 30)], [splash, dropper])
     for _ in range(14):  # 1 m at g = 10 m/s^2 takes 0.447 s: the 14th frame's end is 0.467 s
         scene.advance()
@@ -87,10 +117,18 @@ def test_a_crossing_retires_the_parent_and_spawns_on_the_plane():
 def test_a_trail_is_born_along_its_parent_path_evenly_in_time():
     rockets, sim = falling(name="rockets")
     trails = fx.Particles(256, name="trails")
-    up = Emitter(rockets, "rockets", key=1, bursts=[Burst(time=0.0, count=1)], velocity=Velocity(speed=(20.0, 20.0)),
-                 birth=Birth(life=(10.0, 10.0)), flight=Flight(G))
-    trail = Emitter(trails, "trails", key=2, birth=Birth(life=(10.0, 10.0)),
-                    triggers=[Trail(rockets, rate=90.0, flight=Flight(G))])
+    up = Emitter(
+        rockets,
+        "rockets",
+        key=1,
+        bursts=[Burst(time=0.0, count=1)],
+        velocity=Velocity(speed=(20.0, 20.0)),
+        birth=Birth(life=(10.0, 10.0)),
+        flight=Flight(G),
+    )
+    trail = Emitter(
+        trails, "trails", key=2, birth=Birth(life=(10.0, 10.0)), triggers=[Trail(rockets, rate=90.0, flight=Flight(G))]
+    )
     scene = fx.Scene([sim, fx.Simulation(trails, forces=[], dt=1 / 30)], [up, trail])
     for _ in range(5):
         scene.advance()

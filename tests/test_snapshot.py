@@ -5,11 +5,11 @@ import json
 
 import numpy as np
 import pytest
+import regression_cases
 
 import effects
 import fx
 from fx.errors import OutputError, ParameterError
-import regression_cases
 
 
 @pytest.mark.parametrize("name", effects.names())
@@ -47,7 +47,12 @@ def test_a_snapshot_records_what_made_it(tmp_path):
 def test_a_simulation_snapshot_round_trips_through_a_file_exactly(tmp_path):
     p = fx.Particles(50, columns=["color"])
     rng = np.random.default_rng(0)
-    p.add(pos=rng.normal(size=(30, 3)), vel=rng.normal(size=(30, 3)), life=rng.uniform(0.2, 2, 30), color=rng.uniform(size=(30, 3)))
+    p.add(
+        pos=rng.normal(size=(30, 3)),
+        vel=rng.normal(size=(30, 3)),
+        life=rng.uniform(0.2, 2, 30),
+        color=rng.uniform(size=(30, 3)),
+    )
     sim = fx.Simulation(p, forces=[fx.Gravity(), fx.Drag(0.1, quadratic=0.05)], dt=1 / 30)
     sim.run(10)  # some particles have retired: free slots in the middle
     snap = sim.snapshot()
@@ -69,7 +74,9 @@ def test_restoring_into_a_scene_it_does_not_fit_says_what_differs():
         fireworks.restore(rain)
     small = effects.build("fireworks", {"burst.count": 60}, seed=1).scene.snapshot()
     bigger = effects.build("fireworks", {"burst.count": 80}, seed=1).scene
-    with pytest.raises(ParameterError, match=r"pool 'sparks' has capacity 784 there, 1024 here.*burst\.count=60 there, 80 here"):
+    with pytest.raises(
+        ParameterError, match=r"pool 'sparks' has capacity 784 there, 1024 here.*burst\.count=60 there, 80 here"
+    ):
         bigger.restore(small)
     with pytest.raises(ParameterError, match=r"it steps dt=0.0333333 s \(fps 30\), this one dt=0.0166667 s \(fps 60\)"):
         effects.build("rain", {"drops.rate": 200.0}, seed=1, fps=60).scene.restore(rain)

@@ -11,12 +11,10 @@ import pytest
 
 import effects
 import render
-from fx import cli
+from fx import cli, params, sweep
 from fx.errors import ParameterError
-from fx import params
 from fx.sweep import cache as caching
 from fx.sweep import engine, grid, jobs
-from fx import sweep
 from render import sheet as sheets
 
 RUN = sweep.run
@@ -27,7 +25,7 @@ PRESET = "rain"  # the cheapest preset to build: two pools, so the fewest kernel
 
 def cell(image, layout, index):
     x, y = layout.box(index)
-    return image[y:y + SIZE[1], x:x + SIZE[0]]
+    return image[y : y + SIZE[1], x : x + SIZE[0]]
 
 
 # ---- the grid: parsed up front, no Taichi --------------------------------------------------------
@@ -40,8 +38,10 @@ def test_lists_ranges_and_seeds():
     assert grid.parse_set(MODEL, "spark.drag=0.5:2:4").values == ("0.5", "1.0", "1.5", "2.0")
     assert grid.parse_set(MODEL, "spark.drag=0:1:4").values == ("0.0", "0.333333", "0.666667", "1.0")
     assert grid.parse_set(MODEL, "burst.count=100:400:4").values == ("100", "200", "300", "400")
-    assert grid.parse_set(MODEL, 'burst.patterns=["ring","willow"],["peony"]').values == ('["ring","willow"]',
-                                                                                         '["peony"]')
+    assert grid.parse_set(MODEL, 'burst.patterns=["ring","willow"],["peony"]').values == (
+        '["ring","willow"]',
+        '["peony"]',
+    )
     assert grid.parse_set(MODEL, "burst.palette=gold").values == ("gold",)
     assert grid.parse_seeds("0-3") == (0, 1, 2, 3)
     assert grid.parse_seeds("0,5,9") == (0, 5, 9)
@@ -54,43 +54,51 @@ def test_lists_ranges_and_seeds():
     assert grid.label(variants[3], names, seeds_varied=True) == "count=1  drag=1.0  seed 1"
 
 
-@pytest.mark.parametrize("item, message", [
-    ("burst.cout=1,2", "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
-    ("drag=0.5:2:4", "unknown parameter 'drag'; did you mean 'spark.drag'?"),
-    ("spark.drag=0.5:2", "a range is lo:hi:n"),
-    ("spark.drag=0.5:x:3", "'x' is not a finite number"),
-    ("spark.drag=0.5:2:0", "the count '0' is not allowed"),
-    ("burst.count=1:2:3", "burst.count is a whole number and these steps are not"),
-    ("burst.palette=a:b:2", "burst.palette is not a number"),
-    ("burst.count=1,,2", "has an empty item"),
-    ("burst.count", "use name=value"),
-])
+@pytest.mark.parametrize(
+    "item, message",
+    [
+        ("burst.cout=1,2", "unknown parameter 'burst.cout'; did you mean 'burst.count'?"),
+        ("drag=0.5:2:4", "unknown parameter 'drag'; did you mean 'spark.drag'?"),
+        ("spark.drag=0.5:2", "a range is lo:hi:n"),
+        ("spark.drag=0.5:x:3", "'x' is not a finite number"),
+        ("spark.drag=0.5:2:0", "the count '0' is not allowed"),
+        ("burst.count=1:2:3", "burst.count is a whole number and these steps are not"),
+        ("burst.palette=a:b:2", "burst.palette is not a number"),
+        ("burst.count=1,,2", "has an empty item"),
+        ("burst.count", "use name=value"),
+    ],
+)
 def test_malformed_sets_fail_up_front(item, message):
     with pytest.raises(ParameterError, match=None) as caught:
         grid.parse_set(MODEL, item)
     assert message in str(caught.value)
 
 
-@pytest.mark.parametrize("text, message", [("3-1", "runs backwards"), ("a", "is not allowed"),
-                                           ("1,1", "names a seed twice"), ("-1", "is not allowed")])
+@pytest.mark.parametrize(
+    "text, message",
+    [("3-1", "runs backwards"), ("a", "is not allowed"), ("1,1", "names a seed twice"), ("-1", "is not allowed")],
+)
 def test_bad_seeds_fail_up_front(text, message):
     with pytest.raises(ParameterError) as caught:
         grid.parse_seeds(text)
     assert message in str(caught.value)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--set", "burst.cout=1,2"], "did you mean 'burst.count'?"),
-    (["--set", "burst.count=1:2"], "a range is lo:hi:n"),
-    (["--set", "burst.count=-1,-2"], "every variant was rejected; the first: burst.count=-1"),
-    (["--seeds", "4-2"], "runs backwards"),
-    (["--frames", "5", "--frame", "6"], "--frame 6 is out of range"),
-    (["--workers", "-1"], "--workers -1 is not allowed"),
-    (["--set", "burst.count=1", "--set", "burst.count=2"], "is given twice"),
-    (["-o", "{tmp}/s.gif"], "the sheet is a .png"),
-    (["--gif", "--frames", "3000", "--size", "1024x1024", "--seeds", "0-7"], "GiB in memory"),
-    (["-o", "{tmp}/missing/s.png"], "does not exist"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--set", "burst.cout=1,2"], "did you mean 'burst.count'?"),
+        (["--set", "burst.count=1:2"], "a range is lo:hi:n"),
+        (["--set", "burst.count=-1,-2"], "every variant was rejected; the first: burst.count=-1"),
+        (["--seeds", "4-2"], "runs backwards"),
+        (["--frames", "5", "--frame", "6"], "--frame 6 is out of range"),
+        (["--workers", "-1"], "--workers -1 is not allowed"),
+        (["--set", "burst.count=1", "--set", "burst.count=2"], "is given twice"),
+        (["-o", "{tmp}/s.gif"], "the sheet is a .png"),
+        (["--gif", "--frames", "3000", "--size", "1024x1024", "--seeds", "0-7"], "GiB in memory"),
+        (["-o", "{tmp}/missing/s.png"], "does not exist"),
+    ],
+)
 def test_cli_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, message):
     args = [a.replace("{tmp}", str(tmp_path)) for a in args]
     out = [] if "-o" in args else ["-o", str(tmp_path / "s.png")]
@@ -101,6 +109,7 @@ def test_cli_bad_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, args, me
 
 
 # ---- on a real local cluster -------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def cluster_address():
@@ -115,8 +124,17 @@ def cluster_address():
 
 def test_2x2_sweep_on_2_workers_equals_single_renders(tmp_path, cluster_address):
     out, cache = tmp_path / "sheet.png", tmp_path / "cache"
-    report = sweep.run(PRESET, ["wind.speed=-4,4", "look.exposure=2"], seeds="0,1", frames=10, animate=True, size=SIZE,
-                       out=out, cluster=cluster_address, cache_dir=cache)
+    report = sweep.run(
+        PRESET,
+        ["wind.speed=-4,4", "look.exposure=2"],
+        seeds="0,1",
+        frames=10,
+        animate=True,
+        size=SIZE,
+        out=out,
+        cluster=cluster_address,
+        cache_dir=cache,
+    )
     assert report.failures == {} and len(report.rendered) == 4 and report.cached == []
     assert all(not where.endswith(f":{os.getpid()}") for where in report.where.values())  # ran on the workers
     image = iio.imread(out)
@@ -143,8 +161,23 @@ def test_a_bad_value_fails_only_its_cell(tmp_path, cluster_address, capsys, monk
     reports = []
     monkeypatch.setattr(sweep, "run", lambda *a, **k: reports.append(RUN(*a, **k)) or reports[-1])  # keep the report
     out = tmp_path / "sheet.png"
-    code = cli.main(["sweep", PRESET, "--set", "drops.rate=2000,-5", "--frames", "6", "--size", f"{SIZE[0]}x{SIZE[1]}",
-                     "--cluster", cluster_address, "--no-cache", "-o", str(out)])
+    code = cli.main(
+        [
+            "sweep",
+            PRESET,
+            "--set",
+            "drops.rate=2000,-5",
+            "--frames",
+            "6",
+            "--size",
+            f"{SIZE[0]}x{SIZE[1]}",
+            "--cluster",
+            cluster_address,
+            "--no-cache",
+            "-o",
+            str(out),
+        ]
+    )
     captured = capsys.readouterr()
     assert code == 1
     assert "variant 2 (rate=-5) failed: drops.rate=-5: input should be greater than or equal to 0" in captured.err
@@ -157,9 +190,11 @@ def test_a_bad_value_fails_only_its_cell(tmp_path, cluster_address, capsys, monk
 
 def test_a_job_failing_on_a_worker_does_not_stop_the_others(cluster_address):
     Job = jobs.Job
-    work = [Job("good", PRESET, ("drops.rate=500",), 0, 30.0, SIZE, 2, False),
-            Job("bad", PRESET, ("drops.rate=-5",), 0, 30.0, SIZE, 2, False),  # the worker's own check refuses it
-            Job("nan", PRESET, ("wind.speed=nan",), 0, 30.0, SIZE, 2, False)]
+    work = [
+        Job("good", PRESET, ("drops.rate=500",), 0, 30.0, SIZE, 2, False),
+        Job("bad", PRESET, ("drops.rate=-5",), 0, 30.0, SIZE, 2, False),  # the worker's own check refuses it
+        Job("nan", PRESET, ("wind.speed=nan",), 0, 30.0, SIZE, 2, False),
+    ]
     results = {}
     engine.run(engine.Plan("remote", address=cluster_address), work, lambda r: results.__setitem__(r.key, r))
     assert results["good"].error is None and results["good"].frames.shape == (1, SIZE[1], SIZE[0], 3)
@@ -178,6 +213,7 @@ def test_the_default_plan_starts_its_own_local_cluster():
 
 
 # ---- the cache and the fallback, in this process -------------------------------------------------
+
 
 def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
     calls = []
@@ -200,31 +236,57 @@ def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
     flat = params.as_flat_dict(effects.parameters(PRESET, sets=["wind.speed=-4"]))
     preset = effects.get(PRESET)
     assert caching.key(preset, flat, 0, "still", 6, SIZE, 30.0)[0] == first.keys[0]
-    for changed_input in [(1, "still", 6, SIZE, 30.0), (0, "still", 7, SIZE, 30.0), (0, "animation", 6, SIZE, 30.0),
-                          (0, "still", 6, (96, 48), 30.0), (0, "still", 6, SIZE, 24.0)]:
+    for changed_input in [
+        (1, "still", 6, SIZE, 30.0),
+        (0, "still", 7, SIZE, 30.0),
+        (0, "animation", 6, SIZE, 30.0),
+        (0, "still", 6, (96, 48), 30.0),
+        (0, "still", 6, SIZE, 24.0),
+    ]:
         assert caching.key(preset, flat, *changed_input)[0] != first.keys[0]
 
 
 def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` now raises ImportError
     out = tmp_path / "s.png"
-    code = cli.main(["sweep", PRESET, "--set", "wind.speed=1,2", "--frames", "2", "--size", f"{SIZE[0]}x{SIZE[1]}",
-                     "-o", str(out)])
+    code = cli.main(
+        ["sweep", PRESET, "--set", "wind.speed=1,2", "--frames", "2", "--size", f"{SIZE[0]}x{SIZE[1]}", "-o", str(out)]
+    )
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    assert captured.err.strip() == ("fx: note: the cluster extra is not installed, so the 2 jobs run one after "
-                                    "another in this process; pip install 'fx[cluster]' to run them in parallel")
+    assert captured.err.strip() == (
+        "fx: note: the cluster extra is not installed, so the 2 jobs run one after "
+        "another in this process; pip install 'fx[cluster]' to run them in parallel"
+    )
     assert "rendered 2 on this process, one after another" in captured.out and out.exists()
-    assert cli.main(["sweep", PRESET, "--frames", "2", "--cluster", "tcp://127.0.0.1:8786",
-                     "-o", str(tmp_path / "t.png")]) == 2
+    assert (
+        cli.main(["sweep", PRESET, "--frames", "2", "--cluster", "tcp://127.0.0.1:8786", "-o", str(tmp_path / "t.png")])
+        == 2
+    )
     assert "--cluster needs the cluster extra (Dask distributed): pip install 'fx[cluster]'" in capsys.readouterr().err
 
 
 def test_an_unreachable_cluster_is_one_line_and_no_file(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 1)
     out = tmp_path / "s.png"
-    assert cli.main(["sweep", PRESET, "--frames", "2", "--size", "32x32", "--no-cache",
-                     "--cluster", "tcp://127.0.0.1:9", "-o", str(out)]) == 2
+    assert (
+        cli.main(
+            [
+                "sweep",
+                PRESET,
+                "--frames",
+                "2",
+                "--size",
+                "32x32",
+                "--no-cache",
+                "--cluster",
+                "tcp://127.0.0.1:9",
+                "-o",
+                str(out),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "--cluster 'tcp://127.0.0.1:9' cannot be reached" in err and len(err.strip().splitlines()) == 1, err
     assert list(tmp_path.iterdir()) == []

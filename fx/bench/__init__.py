@@ -13,8 +13,12 @@ import argparse
 from fx.errors import ParameterError
 
 BENCHMARKS = ("step", "integrators", "render", "sweep", "plots")
-REPORT_OPTIONS = (("report_out", "-o"), ("report_quick", "--quick"), ("report_arch", "--arch"),
-                  ("report_threads", "--threads"))
+REPORT_OPTIONS = (
+    ("report_out", "-o"),
+    ("report_quick", "--quick"),
+    ("report_arch", "--arch"),
+    ("report_threads", "--threads"),
+)
 
 
 def count(text: str) -> int:
@@ -35,16 +39,26 @@ def _threads(parser) -> None:
 def add_arguments(parser, size_type) -> None:
     """The options of `fx bench`: the report's, then one subcommand per single-purpose benchmark
     (size_type: the CLI's WIDTHxHEIGHT parser)."""
-    parser.usage = ("%(prog)s [-o FOLDER] [--quick] [--arch {cpu,gpu}] [--threads N]\n"
-                    "       %(prog)s {" + ",".join(BENCHMARKS) + "} [options]")
-    parser.add_argument("-o", "--out", dest="report_out", metavar="FOLDER",
-                        help="report: output folder (default out/bench)")
-    parser.add_argument("--quick", dest="report_quick", action="store_true",
-                        help="report: a smaller, faster run (about a minute)")
-    parser.add_argument("--arch", dest="report_arch", choices=("cpu", "gpu"), help="report: Taichi backend (default cpu)")
+    parser.usage = (
+        "%(prog)s [-o FOLDER] [--quick] [--arch {cpu,gpu}] [--threads N]\n"
+        "       %(prog)s {" + ",".join(BENCHMARKS) + "} [options]"
+    )
+    parser.add_argument(
+        "-o", "--out", dest="report_out", metavar="FOLDER", help="report: output folder (default out/bench)"
+    )
+    parser.add_argument(
+        "--quick", dest="report_quick", action="store_true", help="report: a smaller, faster run (about a minute)"
+    )
+    parser.add_argument(
+        "--arch", dest="report_arch", choices=("cpu", "gpu"), help="report: Taichi backend (default cpu)"
+    )
     parser.add_argument("--threads", dest="report_threads", type=count, metavar="N", help="report: CPU worker threads")
-    commands = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK", parser_class=type(parser),
-                                     help="run one part instead of the whole report")
+    commands = parser.add_subparsers(
+        dest="benchmark",
+        metavar="BENCHMARK",
+        parser_class=type(parser),
+        help="run one part instead of the whole report",
+    )
     step = commands.add_parser("step", help="the engine's step against a hand-written kernel and NumPy")
     step.add_argument("--particles", type=count, default=1_000_000)
     step.add_argument("--steps", type=count, default=20)
@@ -60,8 +74,11 @@ def add_arguments(parser, size_type) -> None:
     _threads(rendering)
     from fx.bench import sweep
 
-    sweep.add_arguments(commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one "
-                                                          "after another"), size_type, count)
+    sweep.add_arguments(
+        commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one after another"),
+        size_type,
+        count,
+    )
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 
@@ -72,10 +89,13 @@ def main(args) -> int:
         return _report(args)
     given = [option for dest, option in REPORT_OPTIONS if getattr(args, dest) not in (None, False)]
     if given:
-        raise ParameterError(f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
-                             f"write the options of `fx bench {args.benchmark}` after its name")
-    return {"step": _step, "integrators": _integrators, "render": _render, "sweep": _sweep,
-            "plots": _plots}[args.benchmark](args)
+        raise ParameterError(
+            f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
+            f"write the options of `fx bench {args.benchmark}` after its name"
+        )
+    return {"step": _step, "integrators": _integrators, "render": _render, "sweep": _sweep, "plots": _plots}[
+        args.benchmark
+    ](args)
 
 
 def _report(args) -> int:

@@ -28,9 +28,26 @@ from fx.bench.tables import write_csv
 from fx.errors import NumericalError
 from fx.integrators import INTEGRATORS
 
-CONVERGENCE_FIELDS = ("problem", "integrator", "substeps", "h", "order_theory", "stable", "error", "energy_error",
-                      "radius_error", "max_strain", "energy_gain", "evaluations", "frame_ms", "frame_ms_min",
-                      "frame_ms_max", "run_ms", "repeats", "copies")
+CONVERGENCE_FIELDS = (
+    "problem",
+    "integrator",
+    "substeps",
+    "h",
+    "order_theory",
+    "stable",
+    "error",
+    "energy_error",
+    "radius_error",
+    "max_strain",
+    "energy_gain",
+    "evaluations",
+    "frame_ms",
+    "frame_ms_min",
+    "frame_ms_max",
+    "run_ms",
+    "repeats",
+    "copies",
+)
 
 
 def sweep(problems, quick: bool, repeats: int, copies: int, timed_frames: int, log=print) -> list[dict]:
@@ -47,9 +64,17 @@ def sweep(problems, quick: bool, repeats: int, copies: int, timed_frames: int, l
             snap = sim.snapshot()
             for substeps in problem.substeps(name, quick):
                 track = bp.run(sim, observe, snap, substeps, problem.frames)
-                row = dict(problem=problem.name, integrator=name, substeps=substeps, h=1 / bp.FPS / substeps,
-                           order_theory=order, stable=track is not None, copies=copies, repeats=0,
-                           evaluations=bp.work_per_substep(integrator) * substeps * problem.frames)
+                row = dict(
+                    problem=problem.name,
+                    integrator=name,
+                    substeps=substeps,
+                    h=1 / bp.FPS / substeps,
+                    order_theory=order,
+                    stable=track is not None,
+                    copies=copies,
+                    repeats=0,
+                    evaluations=bp.work_per_substep(integrator) * substeps * problem.frames,
+                )
                 if track is None:
                     row["error"] = math.inf
                 else:
@@ -58,14 +83,20 @@ def sweep(problems, quick: bool, repeats: int, copies: int, timed_frames: int, l
                     row.update(problem.extras(pos, vel))
                     times = bp.time_run(sim, snap, substeps, min(timed_frames, problem.frames), repeats)
                     median = statistics.median(times)
-                    row.update(frame_ms=1e3 * median, frame_ms_min=1e3 * min(times), frame_ms_max=1e3 * max(times),
-                               run_ms=1e3 * median * problem.frames, repeats=repeats)
+                    row.update(
+                        frame_ms=1e3 * median,
+                        frame_ms_min=1e3 * min(times),
+                        frame_ms_max=1e3 * max(times),
+                        run_ms=1e3 * median * problem.frames,
+                        repeats=repeats,
+                    )
                 rows.append(row)
             log(f"  {problem.name:<8} {name:<17} {time.perf_counter() - start:5.1f} s")
     return rows
 
 
 # ------------------------------------------------------------------ stability
+
 
 def _theory_step(name: str, omega: float, gamma: float) -> float:
     """The exact largest stable step of the linear test problem (without the engine's caution that
@@ -100,14 +131,18 @@ class StabilityBank:
                 pos[0::2], pos[1::2] = anchors, anchors + [1.01, 0, 0]
                 p = fx.Particles(capacity=2 * n)
                 p.add(pos=pos, mass=1.0, pinned=np.arange(2 * n) % 2 == 0)
-                forces = [fx.Springs([(2 * k, 2 * k + 1) for k in range(n)], rest=1.0, ks=self.omega**2,
-                                     kd=np.broadcast_to(gamma, n))]
+                forces = [
+                    fx.Springs(
+                        [(2 * k, 2 * k + 1) for k in range(n)], rest=1.0, ks=self.omega**2, kd=np.broadcast_to(gamma, n)
+                    )
+                ]
             else:
                 p = fx.Particles(capacity=n)
                 p.add(pos=np.zeros((n, 3)), vel=np.tile([1.0, 0, 0], (n, 1)), mass=1.0 / np.asarray(gamma, float))
                 forces = [fx.Drag(1.0)]
-            self.sim = fx.Simulation(p, forces=forces, integrator=INTEGRATORS[name](), dt=dt, substeps=1,
-                                     allow_unstable=True)
+            self.sim = fx.Simulation(
+                p, forces=forces, integrator=INTEGRATORS[name](), dt=dt, substeps=1, allow_unstable=True
+            )
         self.start = self.sim.snapshot()
 
     def bounded(self, substeps: int, steps: int) -> np.ndarray:
@@ -163,8 +198,10 @@ def stability_axes(quick: bool) -> list[dict]:
     substeps = (2, 4) if quick else (1, 2, 4, 8, 16, 32)
     h_max, h_min = dt / substeps[0], dt / substeps[-1]
     rates = np.exp(np.arange(math.log(1e-3 / h_max), math.log(10.0 / h_min), math.log(1.02 if quick else 1.012)))
-    families = {"spring": ("euler", "symplectic_euler", "midpoint", "rk4", "xpbd"),
-                "drag": ("euler", "symplectic_euler", "midpoint", "rk4", "exponential")}
+    families = {
+        "spring": ("euler", "symplectic_euler", "midpoint", "rk4", "xpbd"),
+        "drag": ("euler", "symplectic_euler", "midpoint", "rk4", "exponential"),
+    }
     for family, names in families.items():
         for name in names:
             theory = _theory_step(name, 1.0, 0.0) if family == "spring" else _theory_step(name, 0.0, 1.0)
@@ -172,8 +209,17 @@ def stability_axes(quick: bool) -> list[dict]:
             for s in substeps:
                 h = dt / s
                 measured = stable_threshold(rates, h, bank.bounded(s, STEPS))
-                rows.append(dict(family=family, integrator=name, h=h, measured=measured, theory=theory,
-                                 steps=STEPS, grid_top=float(h * rates[-1])))
+                rows.append(
+                    dict(
+                        family=family,
+                        integrator=name,
+                        h=h,
+                        measured=measured,
+                        theory=theory,
+                        steps=STEPS,
+                        grid_top=float(h * rates[-1]),
+                    )
+                )
     return rows
 
 
@@ -222,8 +268,17 @@ def stability_map(quick: bool) -> tuple[list[dict], list[dict]]:
             bounded = bank.bounded(s, STEPS)
             theory = _theory_stable(name, h, om, ga)
             for w, g, ok, th in zip(om, ga, bounded, theory):
-                rows.append(dict(integrator=name, fps=fps, h=h, omega=float(w), gamma=float(g),
-                                 measured_stable=int(ok), theory_stable=int(th)))
+                rows.append(
+                    dict(
+                        integrator=name,
+                        fps=fps,
+                        h=h,
+                        omega=float(w),
+                        gamma=float(g),
+                        measured_stable=int(ok),
+                        theory_stable=int(th),
+                    )
+                )
             for g, w in zip(fine, theory_boundary(name, h, fine)):
                 boundary.append(dict(integrator=name, fps=fps, h=h, gamma=float(g), omega=float(w)))
     return rows, boundary
@@ -243,11 +298,26 @@ def _meta(runtime, problems, copies: int, repeats: int) -> dict:
     strand = next(p for p in problems if p.name == "strand")
     contact = next(p for p in problems if p.name == "contact")
     return dict(
-        backend=runtime.backend, precision=runtime.precision, threads=runtime.threads, copies=copies, repeats=repeats,
-        problems=[dict(name=p.name, title=p.title, parameters=p.parameters, reference=p.reference, measure=p.measure,
-                       frames=p.frames, scale=p.scale, orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()})
-                  for p in problems],
-        strand_reference_check=strand.reference_check(), strand_reference_substeps=strand.reference_substeps(),
+        backend=runtime.backend,
+        precision=runtime.precision,
+        threads=runtime.threads,
+        copies=copies,
+        repeats=repeats,
+        problems=[
+            dict(
+                name=p.name,
+                title=p.title,
+                parameters=p.parameters,
+                reference=p.reference,
+                measure=p.measure,
+                frames=p.frames,
+                scale=p.scale,
+                orders={k: (None if math.isinf(v) else v) for k, v in p.orders.items()},
+            )
+            for p in problems
+        ],
+        strand_reference_check=strand.reference_check(),
+        strand_reference_substeps=strand.reference_substeps(),
         contact_restitution=contact.trajectory(np.array([1.0]))[2],
     )
 
@@ -277,6 +347,7 @@ def main(argv=None) -> int:
     tmp.write_text(json.dumps(meta, indent=1))
     tmp.replace(out / "accuracy_meta.json")
     return 0
+
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -33,8 +33,9 @@ def engine_simulation(n: int, integrator=None, substeps="auto") -> fx.Simulation
     pos, vel = initial_state(n)
     p = fx.Particles(capacity=n)
     p.add(pos=pos, vel=vel, mass=MASS)
-    return fx.Simulation(p, forces=engine_forces(), integrator=integrator or fx.SymplecticEuler(), dt=H,
-                         substeps=substeps)
+    return fx.Simulation(
+        p, forces=engine_forces(), integrator=integrator or fx.SymplecticEuler(), dt=H, substeps=substeps
+    )
 
 
 def engine_step(n: int):
@@ -214,5 +215,7 @@ class CopyBandwidth:
 
     def variants(self) -> dict:
         """name -> (copy function, copies per run, needs ti.sync), for timing.interleaved."""
-        return {"copy (taichi)": (lambda: _copy(self.dst, self.src), 3, True),
-                "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False)}
+        return {
+            "copy (taichi)": (lambda: _copy(self.dst, self.src), 3, True),
+            "copy (numpy)": (lambda: np.copyto(self.b, self.a), 3, False),
+        }

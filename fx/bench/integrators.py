@@ -25,8 +25,11 @@ def free_particles(n: int, steps: int, repeats: int) -> list[str]:
         sim = baselines.engine_simulation(n, integrator, substeps=1)
         variants[integrator.name] = (sim.step, steps, True)
     samples = timing.interleaved(variants, repeats)
-    lines = [f"free particles: {n:,}, gravity + wind + drag, one substep of 1/60 s, median of {repeats}",
-             "", f"{'integrator':<18} {'evals':>5} {'ms/step':>9} {'particle-steps/s':>17}"]
+    lines = [
+        f"free particles: {n:,}, gravity + wind + drag, one substep of 1/60 s, median of {repeats}",
+        "",
+        f"{'integrator':<18} {'evals':>5} {'ms/step':>9} {'particle-steps/s':>17}",
+    ]
     for name, times in samples.items():
         med = statistics.median(times)
         evals = fx.integrators.INTEGRATORS[name]().evaluations
@@ -84,9 +87,12 @@ def strands() -> list[str]:
             per_frame = statistics.median(times)
             steps = STRANDS * NODES * base * factor
             rows.append((name, base * factor, integrator.evaluations, per_frame, steps / per_frame, error))
-    lines = [f"strands: {STRANDS:,} x {NODES} particles, stretch springs ks={STIFFNESS} N/m, kd={DASHPOT} kg/s, "
-             f"{FPS} fps, {FRAMES / FPS:.1f} s from the horizontal; error: max centre-of-mass distance to the reference",
-             "", f"{'integrator':<18} {'substeps':>8} {'evals':>5} {'ms/frame':>9} {'particle-steps/s':>17} {'error m':>10}"]
+    lines = [
+        f"strands: {STRANDS:,} x {NODES} particles, stretch springs ks={STIFFNESS} N/m, kd={DASHPOT} kg/s, "
+        f"{FPS} fps, {FRAMES / FPS:.1f} s from the horizontal; error: max centre-of-mass distance to the reference",
+        "",
+        f"{'integrator':<18} {'substeps':>8} {'evals':>5} {'ms/frame':>9} {'particle-steps/s':>17} {'error m':>10}",
+    ]
     for name, substeps, evals, per_frame, rate, error in rows:
         lines.append(f"{name:<18} {substeps:>8} {evals:>5} {per_frame * 1e3:9.1f} {rate:17.3e} {error:10.2e}")
     lines.append("")
@@ -94,8 +100,10 @@ def strands() -> list[str]:
         meeting = [r for r in rows if r[5] <= target]
         if meeting:
             best = min(meeting, key=lambda r: r[3])
-            lines.append(f"fastest to a strand error <= {target:g} m: {best[0]} with {best[1]} substeps, "
-                         f"{best[3] * 1e3:.1f} ms/frame")
+            lines.append(
+                f"fastest to a strand error <= {target:g} m: {best[0]} with {best[1]} substeps, "
+                f"{best[3] * 1e3:.1f} ms/frame"
+            )
         else:
             lines.append(f"fastest to a strand error <= {target:g} m: none of the runs")
     return lines

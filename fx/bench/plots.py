@@ -12,9 +12,17 @@ from pathlib import Path
 from fx.bench.tables import read_csv
 from fx.errors import ParameterError
 
-COLOURS = {"euler": "#d62728", "symplectic_euler": "#1f77b4", "midpoint": "#ff7f0e", "rk4": "#2ca02c",
-           "exponential": "#9467bd", "xpbd": "#8c564b", "engine": "#1f77b4", "hand kernel": "#2ca02c",
-           "numpy": "#d62728"}
+COLOURS = {
+    "euler": "#d62728",
+    "symplectic_euler": "#1f77b4",
+    "midpoint": "#ff7f0e",
+    "rk4": "#2ca02c",
+    "exponential": "#9467bd",
+    "xpbd": "#8c564b",
+    "engine": "#1f77b4",
+    "hand kernel": "#2ca02c",
+    "numpy": "#d62728",
+}
 
 
 def _pyplot():
@@ -83,10 +91,12 @@ def work_precision(out: Path, rows):
             pts = _finite(_finite([r for r in mine if r["integrator"] == name], "error"), "frame_ms")
             if not pts:
                 continue
-            axes[0, col].loglog([r["error"] for r in pts], [r["frame_ms"] for r in pts], "o-", ms=3,
-                                color=COLOURS[name], label=name)
-            axes[1, col].loglog([r["error"] for r in pts], [r["evaluations"] for r in pts], "o-", ms=3,
-                                color=COLOURS[name], label=name)
+            axes[0, col].loglog(
+                [r["error"] for r in pts], [r["frame_ms"] for r in pts], "o-", ms=3, color=COLOURS[name], label=name
+            )
+            axes[1, col].loglog(
+                [r["error"] for r in pts], [r["evaluations"] for r in pts], "o-", ms=3, color=COLOURS[name], label=name
+            )
         axes[0, col].set_title(problem)
         axes[0, col].legend(fontsize=6)
         axes[1, col].set_xlabel("max position error (m)")
@@ -103,8 +113,10 @@ def work_precision(out: Path, rows):
 def stability(out: Path, rows):
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, family, label in ((axes[0], "spring", "stiffness k = m omega^2 (N/m, m = 1 kg)"),
-                              (axes[1], "drag", "drag rate gamma = c/m (1/s)")):
+    for ax, family, label in (
+        (axes[0], "spring", "stiffness k = m omega^2 (N/m, m = 1 kg)"),
+        (axes[1], "drag", "drag rate gamma = c/m (1/s)"),
+    ):
         mine = [r for r in rows if r["family"] == family]
         for name in dict.fromkeys(r["integrator"] for r in mine):
             pts = [r for r in mine if r["integrator"] == name]
@@ -119,9 +131,13 @@ def stability(out: Path, rows):
                 ax.loglog(xs, ys, "-", color=COLOURS[name], lw=0.8, label=f"{name} theory {theory:.3g}/rate")
             unbounded = [r for r in pts if math.isinf(r["measured"])]
             if unbounded:
-                ax.annotate(f"{name}: stable to h*rate = {unbounded[0]['grid_top']:g} (theory: unconditional)",
-                            (0.02, 0.04 + 0.06 * list(COLOURS).index(name) / 6), xycoords="axes fraction",
-                            fontsize=7, color=COLOURS[name])
+                ax.annotate(
+                    f"{name}: stable to h*rate = {unbounded[0]['grid_top']:g} (theory: unconditional)",
+                    (0.02, 0.04 + 0.06 * list(COLOURS).index(name) / 6),
+                    xycoords="axes fraction",
+                    fontsize=7,
+                    color=COLOURS[name],
+                )
         for fps, style in ((30, "--"), (60, ":")):
             ax.axhline(1 / fps, color="black", ls=style, lw=0.8)
             ax.annotate(f"{fps} fps frame", (ax.get_xlim()[0] if ax.get_xlim()[0] > 0 else 1, 1.05 / fps), fontsize=7)
@@ -143,11 +159,24 @@ def stability_map(out: Path, cells, boundary):
     for ax, name in zip(axes, names):
         for fps, marker, colour in ((30, "s", "#1f77b4"), (60, "o", "#ff7f0e")):
             mine = [r for r in cells if r["integrator"] == name and r["fps"] == fps and r["measured_stable"]]
-            ax.scatter([r["omega"] ** 2 for r in mine], [r["gamma"] for r in mine], s=6 if fps == 30 else 2,
-                       marker=marker, color=colour, alpha=0.5, label=f"measured stable at {fps} fps")
+            ax.scatter(
+                [r["omega"] ** 2 for r in mine],
+                [r["gamma"] for r in mine],
+                s=6 if fps == 30 else 2,
+                marker=marker,
+                color=colour,
+                alpha=0.5,
+                label=f"measured stable at {fps} fps",
+            )
             line = [r for r in boundary if r["integrator"] == name and r["fps"] == fps and r["omega"] > 0]
-            ax.loglog([r["omega"] ** 2 for r in line], [r["gamma"] for r in line], "-", color=colour, lw=1.2,
-                      label=f"theory boundary, {fps} fps")
+            ax.loglog(
+                [r["omega"] ** 2 for r in line],
+                [r["gamma"] for r in line],
+                "-",
+                color=colour,
+                lw=1.2,
+                label=f"theory boundary, {fps} fps",
+            )
         ax.set_xlim(1, 400.0**2)
         ax.set_ylim(0.1, 400)
         ax.set_xscale("log")
@@ -168,15 +197,33 @@ def throughput(out: Path, rows):
     for name in dict.fromkeys(r["variant"] for r in rows):
         pts = [r for r in rows if r["variant"] == name]
         ax.loglog([r["n"] for r in pts], [r["rate"] for r in pts], "o-", color=COLOURS.get(name), label=name)
-        ax.fill_between([r["n"] for r in pts], [r["rate_low"] for r in pts], [r["rate_high"] for r in pts],
-                        color=COLOURS.get(name), alpha=0.15)
+        ax.fill_between(
+            [r["n"] for r in pts],
+            [r["rate_low"] for r in pts],
+            [r["rate_high"] for r in pts],
+            color=COLOURS.get(name),
+            alpha=0.15,
+        )
     engine = [r for r in rows if r["variant"] == "engine"]
     ns = [r["n"] for r in engine]
     ax.loglog(ns, [r["bound_rate"] for r in engine], "k--", lw=0.8, label="bandwidth bound (best copy)")
-    ax.loglog(ns, [r["copy_taichi"] / r["bytes_per_particle_step"] for r in engine], ":", color="grey", lw=0.8,
-              label="bound from the Taichi copy")
-    ax.loglog(ns, [0.7 * r["bound_rate"] for r in engine], "-.", color="black", lw=0.6, alpha=0.6,
-              label="0.7 x bound (the target)")
+    ax.loglog(
+        ns,
+        [r["copy_taichi"] / r["bytes_per_particle_step"] for r in engine],
+        ":",
+        color="grey",
+        lw=0.8,
+        label="bound from the Taichi copy",
+    )
+    ax.loglog(
+        ns,
+        [0.7 * r["bound_rate"] for r in engine],
+        "-.",
+        color="black",
+        lw=0.6,
+        alpha=0.6,
+        label="0.7 x bound (the target)",
+    )
     ax.set_xlabel("particles N")
     ax.set_ylabel("particle-steps per second")
     ax.set_title("Step throughput: gravity + wind + drag, symplectic Euler")
@@ -222,8 +269,13 @@ def make_all(out: Path) -> list[Path]:
     """Every figure whose CSV is in `out`; returns the PNGs written."""
     out = Path(out)
     made = []
-    jobs = [("convergence.csv", convergence), ("convergence.csv", work_precision), ("stability_axes.csv", stability),
-            ("render.csv", render_rates), ("presets_frames.csv", presets)]
+    jobs = [
+        ("convergence.csv", convergence),
+        ("convergence.csv", work_precision),
+        ("stability_axes.csv", stability),
+        ("render.csv", render_rates),
+        ("presets_frames.csv", presets),
+    ]
     for name, fn in jobs:
         if (out / name).exists():
             fn(out, read_csv(out / name))
@@ -237,19 +289,27 @@ def make_all(out: Path) -> list[Path]:
     return made
 
 
-CSVS = ("convergence.csv", "stability_axes.csv", "stability_map.csv", "throughput.csv", "render.csv",
-        "presets_frames.csv")
+CSVS = (
+    "convergence.csv",
+    "stability_axes.csv",
+    "stability_map.csv",
+    "throughput.csv",
+    "render.csv",
+    "presets_frames.csv",
+)
 
 
 def redraw(folder: Path) -> list[Path]:
     """`fx bench plots FOLDER`: make_all, after checking that FOLDER holds the report's CSVs and
     that matplotlib is installed (ParameterError otherwise, before anything is drawn)."""
     if not folder.is_dir():
-        raise ParameterError(f"the folder {str(folder)!r} does not exist; give the report's data folder, "
-                             "e.g. out/bench/cpu")
+        raise ParameterError(
+            f"the folder {str(folder)!r} does not exist; give the report's data folder, e.g. out/bench/cpu"
+        )
     if not any((folder / name).exists() for name in CSVS):
-        raise ParameterError(f"the folder {str(folder)!r} holds none of the report's CSV files "
-                             f"({', '.join(CSVS)}); run `fx bench` first")
+        raise ParameterError(
+            f"the folder {str(folder)!r} holds none of the report's CSV files ({', '.join(CSVS)}); run `fx bench` first"
+        )
     try:
         import matplotlib  # noqa: F401
     except ImportError:

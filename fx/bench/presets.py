@@ -93,8 +93,9 @@ class PresetAccuracy:
             instance = INTEGRATORS[integrator]()
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                self._scenes[integrator] = effects.build(self.name, self.overrides, seed=0, fps=self.fps,
-                                                         integrator=instance).scene
+                self._scenes[integrator] = effects.build(
+                    self.name, self.overrides, seed=0, fps=self.fps, integrator=instance
+                ).scene
         return self._scenes[integrator]
 
     def _restore(self, scene):
@@ -193,8 +194,18 @@ def choose(search: PresetAccuracy, log=None) -> tuple[Candidate | None, list[dic
             break
         err = search.error(c.integrator, c.substeps)
         ok = err <= search.tolerance
-        rows.append(dict(preset=search.name, integrator=c.integrator, substeps=c.substeps, auto=int(c.auto),
-                         cost=c.cost, error=err, tolerance=search.tolerance, meets=int(ok)))
+        rows.append(
+            dict(
+                preset=search.name,
+                integrator=c.integrator,
+                substeps=c.substeps,
+                auto=int(c.auto),
+                cost=c.cost,
+                error=err,
+                tolerance=search.tolerance,
+                meets=int(ok),
+            )
+        )
         if log:
             log(f"  {search.name:<9} {c.label:<28} cost {c.cost:>4}  error {err:.3g} m {'ok' if ok else ''}")
         if ok and err < best_error:
@@ -216,8 +227,11 @@ def next_cheaper(search: PresetAccuracy, default: Candidate) -> list[Candidate]:
     for other integrators: a tie must not be better)."""
     out = []
     for name in INTEGRATORS:
-        cands = [c for c in search.candidates(name)
-                 if c.cost < default.cost or (c.cost == default.cost and name != default.integrator)]
+        cands = [
+            c
+            for c in search.candidates(name)
+            if c.cost < default.cost or (c.cost == default.cost and name != default.integrator)
+        ]
         if cands:
             out.append(max(cands, key=lambda c: (c.cost, c.substeps)))
     return out
@@ -251,12 +265,20 @@ def frame_split(name: str, frames: int, size=(512, 384), warm: int = 40, rendere
     encode = []
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(5):
-            write = timing.clock(lambda: writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps), sync=False)
+            write = timing.clock(
+                lambda: writers.write(Path(tmp) / "bench.gif", np.stack(images), scene.fps), sync=False
+            )
             encode.append(write / frames)
     particles = sum(sim.particles.count for sim in scene.simulations)
-    row = dict(preset=name, frames=frames, particles=particles, width=size[0], height=size[1],
-               integrator=scene.simulations[0].integrator.name,
-               substeps=max(sim.substeps for sim in scene.simulations))
+    row = dict(
+        preset=name,
+        frames=frames,
+        particles=particles,
+        width=size[0],
+        height=size[1],
+        integrator=scene.simulations[0].integrator.name,
+        substeps=max(sim.substeps for sim in scene.simulations),
+    )
     for key, samples in (("simulate", simulate), ("render", draw), ("encode", encode)):
         row[f"{key}_ms"] = 1e3 * statistics.median(samples)
         row[f"{key}_min"] = 1e3 * min(samples)

@@ -39,8 +39,9 @@ def _ladders(integrator: str, quick: bool) -> tuple:
     float64 floor (RK4 gets there by 16), three points in quick mode."""
     if quick:
         return {"rk4": (1, 2, 4), "midpoint": (2, 4, 8), "exponential": (1, 2)}.get(integrator, (4, 8, 16))
-    return {"rk4": _ladder(1, 16), "midpoint": _ladder(1, 32), "exponential": (1, 2, 4),
-            "euler": _ladder(2, 64)}.get(integrator, _ladder(1, 64))
+    return {"rk4": _ladder(1, 16), "midpoint": _ladder(1, 32), "exponential": (1, 2, 4), "euler": _ladder(2, 64)}.get(
+        integrator, _ladder(1, 64)
+    )
 
 
 class Problem:
@@ -75,14 +76,19 @@ def _pool(pos, vel, mass, pinned=False, copies=1):
     pos, vel = np.asarray(pos, float), np.asarray(vel, float)
     k = len(pos)
     p = fx.Particles(capacity=k * copies)
-    p.add(pos=np.tile(pos, (copies, 1)), vel=np.tile(vel, (copies, 1)),
-          mass=np.tile(np.broadcast_to(mass, k), copies), pinned=np.tile(np.broadcast_to(pinned, k), copies))
+    p.add(
+        pos=np.tile(pos, (copies, 1)),
+        vel=np.tile(vel, (copies, 1)),
+        mass=np.tile(np.broadcast_to(mass, k), copies),
+        pinned=np.tile(np.broadcast_to(pinned, k), copies),
+    )
     return p
 
 
 def _observer(p, k):
     def observe():
         return p.pos.to_numpy()[:k].astype(np.float64), p.vel.to_numpy()[:k].astype(np.float64)
+
     return observe
 
 
@@ -136,8 +142,13 @@ class Spring(Problem):
         return _ladders(integrator, quick)
 
     def build(self, integrator, copies):
-        p = _pool([[0.0, 0.0, 0.0], [self.rest + self.x0, 0.0, 0.0]], [[0, 0, 0]] * 2, 1.0, pinned=[True, False],
-                  copies=copies)
+        p = _pool(
+            [[0.0, 0.0, 0.0], [self.rest + self.x0, 0.0, 0.0]],
+            [[0, 0, 0]] * 2,
+            1.0,
+            pinned=[True, False],
+            copies=copies,
+        )
         pairs = [(2 * c, 2 * c + 1) for c in range(copies)]
         springs = fx.Springs(pairs, rest=self.rest, ks=self.omega**2, kd=2 * self.zeta * self.omega)
         return _simulation(p, [springs], integrator), _observer(p, 2)
@@ -283,10 +294,15 @@ class Strand(Problem):
         m, r = self.mass / self.links, self.rest
         seg = np.linalg.norm(np.diff(pos, axis=1), axis=2)
         stretch = seg - r
-        energy = (0.5 * m * np.sum(vel[:, 1:] ** 2, axis=(1, 2)) + m * G * np.sum(pos[:, 1:, 1], axis=1)
-                  + 0.5 * self.k * np.sum(stretch**2, axis=1))
-        return {"max_strain": float(np.max(np.abs(seg / r - 1))),
-                "energy_gain": float(np.max(energy) / (self.mass * G * self.length / 2))}  # E0 = 0
+        energy = (
+            0.5 * m * np.sum(vel[:, 1:] ** 2, axis=(1, 2))
+            + m * G * np.sum(pos[:, 1:, 1], axis=1)
+            + 0.5 * self.k * np.sum(stretch**2, axis=1)
+        )
+        return {
+            "max_strain": float(np.max(np.abs(seg / r - 1))),
+            "energy_gain": float(np.max(energy) / (self.mass * G * self.length / 2)),
+        }  # E0 = 0
 
 
 class Contact(Problem):
@@ -295,8 +311,10 @@ class Contact(Problem):
     name, title = "contact", "ground contact (damped penalty floor)"
     m, k, zeta, y0 = 0.01, 100.0, 0.1, 0.5
     frames, scale = 45, 0.5
-    parameters = ("m = 10 g dropped from 0.5 m, floor k = 100 N/m (contact time pi sqrt(m/k) = 31 ms), "
-                  "zeta = 0.1 (e = 0.729), 1.5 s (4 bounces)")
+    parameters = (
+        "m = 10 g dropped from 0.5 m, floor k = 100 N/m (contact time pi sqrt(m/k) = 31 ms), "
+        "zeta = 0.1 (e = 0.729), 1.5 s (4 bounces)"
+    )
     reference = "piecewise closed form: free fall, damped oscillation while y < 0 (exit by bisection), free fall"
     measure = "max position error over frames (m)"
     orders = {"euler": 1, "symplectic_euler": 1, "midpoint": 1, "rk4": 1}  # the dashpot switches on: O(h)
@@ -337,7 +355,7 @@ class Contact(Problem):
             a_ = -y_eq
             b_ = (v_in + z * w * a_) / wd
 
-            def motion(s):
+            def motion(s, a_=a_, b_=b_):  # this bounce's constants, bound now
                 e = math.exp(-z * w * s)
                 c, sn = math.cos(wd * s), math.sin(wd * s)
                 u = e * (a_ * c + b_ * sn)

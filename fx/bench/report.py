@@ -45,10 +45,18 @@ def machine(runtime) -> dict:
         mpl = matplotlib.__version__
     except ImportError:
         mpl = None
-    return dict(machine=f"{_cpu_model()}, {os.cpu_count()} logical cores", platform=platform.platform(),
-                arch=runtime.arch, backend=runtime.backend, threads=runtime.cpu_threads,
-                python=platform.python_version(), taichi=".".join(map(str, ti.__version__)), numpy=np.__version__,
-                matplotlib=mpl, fx=fx.__version__)
+    return dict(
+        machine=f"{_cpu_model()}, {os.cpu_count()} logical cores",
+        platform=platform.platform(),
+        arch=runtime.arch,
+        backend=runtime.backend,
+        threads=runtime.cpu_threads,
+        python=platform.python_version(),
+        taichi=".".join(map(str, ti.__version__)),
+        numpy=np.__version__,
+        matplotlib=mpl,
+        fx=fx.__version__,
+    )
 
 
 def output_dirs(out, arch: str) -> tuple[Path, Path]:
@@ -86,7 +94,9 @@ def accuracy(folder: Path, quick: bool, arch: str, threads) -> None:
         command += ["--threads", str(threads)]
     done = subprocess.run(command, cwd=Path(__file__).resolve().parents[2])
     if done.returncode != 0:
-        raise fx.FxError(f"the accuracy subprocess failed with exit code {done.returncode} (command: {' '.join(command)})")
+        raise fx.FxError(
+            f"the accuracy subprocess failed with exit code {done.returncode} (command: {' '.join(command)})"
+        )
 
 
 def step_throughput(folder: Path, quick: bool) -> dict:
@@ -113,8 +123,10 @@ def preset_frames(folder: Path, quick: bool) -> None:
 
     _log("fx bench: per preset: ms per frame")
     renderer = render.Renderer(512, 384)
-    rows = [presets.frame_split(name, frames=5 if quick else 20, warm=3 if quick else 40, renderer=renderer)
-            for name in effects.names()]
+    rows = [
+        presets.frame_split(name, frames=5 if quick else 20, warm=3 if quick else 40, renderer=renderer)
+        for name in effects.names()
+    ]
     write_csv(folder / "presets_frames.csv", rows)
 
 
@@ -128,9 +140,14 @@ def preset_choices(folder: Path) -> dict:
     for name in effects.names():
         search = presets.PresetAccuracy(name)
         best, evaluated = presets.choose(search, log=_log)
-        choices[name] = dict(best=best, default=presets.default_choice(search), tolerance=search.tolerance,
-                             reference_substeps=search.reference_substeps,
-                             reference_error=search.reference_error(), horizon=search.horizon)
+        choices[name] = dict(
+            best=best,
+            default=presets.default_choice(search),
+            tolerance=search.tolerance,
+            reference_substeps=search.reference_substeps,
+            reference_error=search.reference_error(),
+            horizon=search.horizon,
+        )
         rows += evaluated
     write_csv(folder / "presets_choice.csv", rows)
     return choices

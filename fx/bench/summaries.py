@@ -23,12 +23,20 @@ def order_table(rows: list[dict], scales: dict) -> list[dict]:
         theory = float(mine[0]["order_theory"])
         floor = FLOOR_RELATIVE * scales[key[0]]
         measured = problems.measured_order(substeps, errors, floor)
-        out.append(dict(problem=key[0], integrator=key[1], theory=theory,
-                        local=problems.local_orders(substeps, errors), measured=measured,
-                        smallest_error=min(errors), largest_error=max(e for e in errors if math.isfinite(e))
-                        if any(math.isfinite(e) for e in errors) else math.inf,
-                        within=(math.isfinite(theory) and math.isfinite(measured)
-                                and abs(measured - theory) <= ORDER_SLACK)))
+        out.append(
+            dict(
+                problem=key[0],
+                integrator=key[1],
+                theory=theory,
+                local=problems.local_orders(substeps, errors),
+                measured=measured,
+                smallest_error=min(errors),
+                largest_error=max(e for e in errors if math.isfinite(e))
+                if any(math.isfinite(e) for e in errors)
+                else math.inf,
+                within=(math.isfinite(theory) and math.isfinite(measured) and abs(measured - theory) <= ORDER_SLACK),
+            )
+        )
     return out
 
 
@@ -37,9 +45,18 @@ def equal_error(rows: list[dict], problem: str, target: float) -> dict:
     (log-log interpolation between the sweep's points; absent if it never gets there)."""
     out = {}
     for name in dict.fromkeys(r["integrator"] for r in rows if r["problem"] == problem):
-        pts = sorted((r for r in rows if r["problem"] == problem and r["integrator"] == name
-                      and math.isfinite(float(r["error"])) and float(r["error"]) > 0 and r.get("frame_ms") not in ("", None)),
-                     key=lambda r: -float(r["error"]))
+        pts = sorted(
+            (
+                r
+                for r in rows
+                if r["problem"] == problem
+                and r["integrator"] == name
+                and math.isfinite(float(r["error"]))
+                and float(r["error"]) > 0
+                and r.get("frame_ms") not in ("", None)
+            ),
+            key=lambda r: -float(r["error"]),
+        )
         errors = [float(r["error"]) for r in pts]
         if len(pts) < 2 or not min(errors) <= target <= max(errors):
             continue
@@ -59,14 +76,23 @@ def stability_summary(axes: list[dict], cells: list[dict]) -> tuple[list[dict], 
         finite = [m for m in measured if math.isfinite(m)]
         med = statistics.median(finite) if finite else math.inf
         rel = (med / theory - 1) if math.isfinite(theory) and theory > 0 and math.isfinite(med) else None
-        rows.append(dict(family=key[0], integrator=key[1], theory=theory, measured=med, spread=(min(measured), max(measured)),
-                         relative=rel, grid_top=mine[0]["grid_top"], steps=mine[0]["steps"]))
+        rows.append(
+            dict(
+                family=key[0],
+                integrator=key[1],
+                theory=theory,
+                measured=med,
+                spread=(min(measured), max(measured)),
+                relative=rel,
+                grid_top=mine[0]["grid_top"],
+                steps=mine[0]["steps"],
+            )
+        )
     agree = {}
     for key in dict.fromkeys((r["integrator"], r["fps"]) for r in cells):
         mine = [r for r in cells if (r["integrator"], r["fps"]) == key]
         agree[key] = (sum(int(r["measured_stable"]) == int(r["theory_stable"]) for r in mine), len(mine))
     return rows, agree
-
 
 
 def speed_summary(rows: list[dict], n: int = 1_000_000) -> dict:

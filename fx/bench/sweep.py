@@ -29,10 +29,16 @@ def add_arguments(parser, size_type, count_type) -> None:
     parser.add_argument("--repeats", type=count_type, default=3, help="runs of each side (default 3)")
     parser.add_argument("--workers", type=count_type, default=2, help="local cluster size (default 2)")
     parser.add_argument("--frames", type=count_type, default=120, help="frames per variant (default 120)")
-    parser.add_argument("--size", type=size_type, default=(512, 384), help="WIDTHxHEIGHT of each cell (default 512x384)")
+    parser.add_argument(
+        "--size", type=size_type, default=(512, 384), help="WIDTHxHEIGHT of each cell (default 512x384)"
+    )
     parser.add_argument("--gif", action="store_true", help="render every frame (the animated sheet) too")
-    parser.add_argument("--taichi-cache", choices=("cold", "shared"), default="cold",
-                        help="cold: an empty Taichi offline cache for every timed run (default); shared: the user's")
+    parser.add_argument(
+        "--taichi-cache",
+        choices=("cold", "shared"),
+        default="cold",
+        help="cold: an empty Taichi offline cache for every timed run (default); shared: the user's",
+    )
 
 
 def _cpu() -> float:
@@ -46,8 +52,12 @@ def _time(args, out: Path, taichi_cache) -> tuple[float, float]:
     if taichi_cache is not None:
         env["TI_OFFLINE_CACHE_FILE_PATH"] = tempfile.mkdtemp(dir=taichi_cache)
     start, cpu = time.perf_counter(), _cpu()
-    done = subprocess.run([sys.executable, "-m", "fx", "sweep", *SWEEP, *args, "--no-cache", "-o", str(out)],
-                          capture_output=True, text=True, env=env)
+    done = subprocess.run(
+        [sys.executable, "-m", "fx", "sweep", *SWEEP, *args, "--no-cache", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     seconds = time.perf_counter() - start
     if done.returncode != 0:
         raise FxError(f"fx sweep failed with exit code {done.returncode}: {done.stderr.strip()}")
@@ -62,19 +72,26 @@ def run(args) -> int:
     with tempfile.TemporaryDirectory() as folder:
         caches = folder if args.taichi_cache == "cold" else None
         for k in range(args.repeats):
-            for walls, cpus, workers, name in ((sequential, cpu_seq, 0, "sequential"),
-                                               (parallel, cpu_par, args.workers, "parallel")):
+            for walls, cpus, workers, name in (
+                (sequential, cpu_seq, 0, "sequential"),
+                (parallel, cpu_par, args.workers, "parallel"),
+            ):
                 wall, cpu = _time([*common, "--workers", str(workers)], Path(folder) / f"{name}.png", caches)
                 walls.append(wall)
                 cpus.append(cpu)
-            print(f"run {k + 1}: one after another {sequential[-1]:.1f} s (CPU {cpu_seq[-1]:.1f} s), "
-                  f"{args.workers} workers {parallel[-1]:.1f} s (CPU {cpu_par[-1]:.1f} s); "
-                  f"load average {os.getloadavg()[0]:.1f}", flush=True)
+            print(
+                f"run {k + 1}: one after another {sequential[-1]:.1f} s (CPU {cpu_seq[-1]:.1f} s), "
+                f"{args.workers} workers {parallel[-1]:.1f} s (CPU {cpu_par[-1]:.1f} s); "
+                f"load average {os.getloadavg()[0]:.1f}",
+                flush=True,
+            )
     seq, par = statistics.median(sequential), statistics.median(parallel)
     mode = "animated" if args.gif else "stills"
-    print(f"8 variants (fireworks {' '.join(SWEEP[1:])}, {args.frames} frames, {size}, {mode}, "
-          f"{args.taichi_cache} Taichi cache), median of "
-          f"{args.repeats}: one after another {seq:.1f} s, {args.workers} local workers {par:.1f} s, "
-          f"speed-up {seq / par:.2f}x; CPU time {statistics.median(cpu_seq):.1f} s against "
-          f"{statistics.median(cpu_par):.1f} s")
+    print(
+        f"8 variants (fireworks {' '.join(SWEEP[1:])}, {args.frames} frames, {size}, {mode}, "
+        f"{args.taichi_cache} Taichi cache), median of "
+        f"{args.repeats}: one after another {seq:.1f} s, {args.workers} local workers {par:.1f} s, "
+        f"speed-up {seq / par:.2f}x; CPU time {statistics.median(cpu_seq):.1f} s against "
+        f"{statistics.median(cpu_par):.1f} s"
+    )
     return 0

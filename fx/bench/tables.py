@@ -18,6 +18,7 @@ def write_csv(path: Path, rows: list[dict], fields=None) -> None:
 
 def read_csv(path: Path) -> list[dict]:
     """Rows with numbers parsed (ints, floats, inf), other values as strings."""
+
     def parse(value):
         for kind in (int, float):
             try:

@@ -45,4 +45,3 @@ def interleaved(variants: dict, repeats: int) -> dict[str, list[float]]:
             fn()
             samples[name].append(clock(fn, calls, sync))
     return samples
-

@@ -8,7 +8,23 @@ from fx.forces.flow import Advect, CurlNoise, FlowField, Vortex
 from fx.forces.springs import Springs
 
 __all__ = [
-    "Advect", "Attractor", "Constant", "ConstantAcceleration", "ConstantForce", "CurlNoise", "Drag", "FlowField",
-    "Force", "Gravity", "MovingSphere", "PairForce", "PlaneWall", "PlateDrag", "Rates", "SpherePenalty", "Springs",
-    "Vortex", "Wind",
+    "Advect",
+    "Attractor",
+    "Constant",
+    "ConstantAcceleration",
+    "ConstantForce",
+    "CurlNoise",
+    "Drag",
+    "FlowField",
+    "Force",
+    "Gravity",
+    "MovingSphere",
+    "PairForce",
+    "PlaneWall",
+    "PlateDrag",
+    "Rates",
+    "SpherePenalty",
+    "Springs",
+    "Vortex",
+    "Wind",
 ]

@@ -43,7 +43,7 @@ class Rates:
     omega: float = 0.0
     gamma: float = 0.0
 
-    def __add__(self, other: "Rates") -> "Rates":
+    def __add__(self, other: Rates) -> Rates:
         return Rates(math.hypot(self.omega, other.omega), self.gamma + other.gamma)
 
 
@@ -71,14 +71,18 @@ class Force:
         if cls.__dict__.get("abstract", False):
             return
         if cls.rates is Force.rates:
-            raise TypeError(f"{cls.__name__} does not implement rates(self, particles) -> Rates; add it "
-                            f"(return fx.Rates() when the force adds no stiffness or damping)")
+            raise TypeError(
+                f"{cls.__name__} does not implement rates(self, particles) -> Rates; add it "
+                f"(return fx.Rates() when the force adds no stiffness or damping)"
+            )
         if hasattr(cls, "accel") and hasattr(cls, "force"):
-            raise TypeError(f"{cls.__name__} defines both accel() and force(); keep one hook "
-                            f"(accel in m/s^2 or force in N)")
+            raise TypeError(
+                f"{cls.__name__} defines both accel() and force(); keep one hook (accel in m/s^2 or force in N)"
+            )
         if cls.local and not cls.advects and not (hasattr(cls, "accel") or hasattr(cls, "force")):
-            raise TypeError(f"{cls.__name__} has no hook; add accel(self, i, x, v, t) -> m/s^2 "
-                            f"or force(self, i, x, v, t) -> N")
+            raise TypeError(
+                f"{cls.__name__} has no hook; add accel(self, i, x, v, t) -> m/s^2 or force(self, i, x, v, t) -> N"
+            )
 
     @property
     def returns_acceleration(self) -> bool:
@@ -90,7 +94,9 @@ class Force:
 
     def __repr__(self) -> str:
         shown = (bool, int, float, str, tuple)
-        fields = ", ".join(f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_") and isinstance(v, shown))
+        fields = ", ".join(
+            f"{k}={v!r}" for k, v in vars(self).items() if not k.startswith("_") and isinstance(v, shown)
+        )
         return f"{type(self).__name__}({fields})"
 
 

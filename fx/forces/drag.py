@@ -106,7 +106,9 @@ class PlateDrag(Force):
 
     def __init__(self, particles, normal, tangential):
         if "orientation" not in particles.columns:
-            raise ParameterError("PlateDrag needs the pool's orientation column (Particles(..., columns=['orientation']))")
+            raise ParameterError(
+                "PlateDrag needs the pool's orientation column (Particles(..., columns=['orientation']))"
+            )
         self.particles = particles
         self.normal_c = validate.scalar("normal", normal, low=0.0)
         self.tangential_c = validate.scalar("tangential", tangential, low=0.0)

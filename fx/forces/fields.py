@@ -123,8 +123,9 @@ class MovingSphere(Penalty):
     Rates: omega^2 = k/m, gamma = c/m.
     """
 
-    def __init__(self, radius, stiffness=1e4, damping=0.0, center=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0),
-                 start_time=0.0):
+    def __init__(
+        self, radius, stiffness=1e4, damping=0.0, center=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), start_time=0.0
+    ):
         super().__init__(stiffness, damping)
         self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
         real = runtime.real()

@@ -19,7 +19,6 @@ Rates (Gershgorin): omega_max^2 <= max_i (1/m_i) (sum_s ks_s + sum_{s, other end
 gamma <= max_i (1/m_i) (sum_s kd_s + sum_{s, other end free} kd_s), for free particles i.
 """
 
-
 import math
 
 import numpy as np
@@ -52,10 +51,14 @@ class Springs(PairForce):
             shape = None if pairs is None else pairs.shape
             raise ParameterError(f"pairs has shape {shape}; allowed: integer particle ids of shape (S, 2), S >= 1")
         if pairs.dtype.kind not in "iu" or pairs.min() < 0 or pairs.max() >= 2**63:
-            raise ParameterError(f"pairs has dtype {pairs.dtype} or ids out of range; allowed: particle ids, integers >= 0")
+            raise ParameterError(
+                f"pairs has dtype {pairs.dtype} or ids out of range; allowed: particle ids, integers >= 0"
+            )
         if np.any(pairs[:, 0] == pairs[:, 1]):
             k = int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])
-            raise ParameterError(f"pairs[{k}]={pairs[k].tolist()} joins a particle to itself; allowed: two different ids")
+            raise ParameterError(
+                f"pairs[{k}]={pairs[k].tolist()} joins a particle to itself; allowed: two different ids"
+            )
         self.pairs = pairs.astype(np.int64)
         count = len(self.pairs)
         self.rest = validate.per_item("rest", rest, count, low=0.0)
@@ -105,16 +108,35 @@ class Springs(PairForce):
         self.offsets = ti.field(ti.i32, particles.capacity + 1)
         self.entries = ti.field(ti.i32, 2 * count)
         np_real = np.float64 if real == ti.f64 else np.float32
-        self._load(a.astype(np.int32), b.astype(np.int32), self.pairs[:, 0].copy(), self.pairs[:, 1].copy(),
-                   self.rest.astype(np_real), self.ks.astype(np_real), self.kd.astype(np_real),
-                   self.ks.astype(np.float64), self.kd.astype(np.float64),
-                   np.cumsum(offsets).astype(np.int32), codes[order])
+        self._load(
+            a.astype(np.int32),
+            b.astype(np.int32),
+            self.pairs[:, 0].copy(),
+            self.pairs[:, 1].copy(),
+            self.rest.astype(np_real),
+            self.ks.astype(np_real),
+            self.kd.astype(np_real),
+            self.ks.astype(np.float64),
+            self.kd.astype(np.float64),
+            np.cumsum(offsets).astype(np.int32),
+            codes[order],
+        )
 
     @ti.kernel
-    def _load(self, a: ti.types.ndarray(), b: ti.types.ndarray(), id_a: ti.types.ndarray(), id_b: ti.types.ndarray(),
-              rest: ti.types.ndarray(), ks: ti.types.ndarray(), kd: ti.types.ndarray(),
-              ks_f64: ti.types.ndarray(), kd_f64: ti.types.ndarray(),
-              offsets: ti.types.ndarray(), entries: ti.types.ndarray()):
+    def _load(
+        self,
+        a: ti.types.ndarray(),
+        b: ti.types.ndarray(),
+        id_a: ti.types.ndarray(),
+        id_b: ti.types.ndarray(),
+        rest: ti.types.ndarray(),
+        ks: ti.types.ndarray(),
+        kd: ti.types.ndarray(),
+        ks_f64: ti.types.ndarray(),
+        kd_f64: ti.types.ndarray(),
+        offsets: ti.types.ndarray(),
+        entries: ti.types.ndarray(),
+    ):
         """All of bind()'s tables in one kernel (one compilation instead of eleven)."""
         for s in range(self.count):
             self.end_a[s], self.end_b[s], self.id_a[s], self.id_b[s] = a[s], b[s], id_a[s], id_b[s]

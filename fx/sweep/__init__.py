@@ -58,8 +58,13 @@ def _progress(total: int):
         return None
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
-    bar = Progress("[progress.description]{task.description}", BarColumn(), "{task.completed}/{task.total}",
-                   TimeRemainingColumn(), transient=True)
+    bar = Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        "{task.completed}/{task.total}",
+        TimeRemainingColumn(),
+        transient=True,
+    )
     bar.start()
     bar.add_task("rendering variants", total=total)
     return bar
@@ -85,8 +90,9 @@ def _jobs(plan: "_Plan", variants, mode: str, length: int):
             keys.append(None)
             failures[variant.index] = str(error)
             continue
-        key, inputs = caching.key(preset, params.as_flat_dict(parameters), variant.seed, mode, length, plan.size,
-                                  plan.fps)
+        key, inputs = caching.key(
+            preset, params.as_flat_dict(parameters), variant.seed, mode, length, plan.size, plan.fps
+        )
         keys.append(key)
         job = Job(key, plan.spec, variant.sets, variant.seed, plan.fps, plan.size, length, plan.animate, plan.toml)
         jobs.setdefault(key, (job, inputs))
@@ -101,9 +107,11 @@ def _check_memory(layout, count: int, frames: int) -> None:
     width, height = layout.size
     need = frames * 3 * (width * height + count * layout.cell[0] * layout.cell[1])
     if need > MAX_ANIMATION_BYTES:
-        raise ParameterError(f"--gif of {count} cells x {frames} frames would need {need / 2**30:.1f} GiB in memory "
-                             f"(at most {MAX_ANIMATION_BYTES / 2**30:.0f}); use fewer frames, a smaller --size or "
-                             f"fewer variants")
+        raise ParameterError(
+            f"--gif of {count} cells x {frames} frames would need {need / 2**30:.1f} GiB in memory "
+            f"(at most {MAX_ANIMATION_BYTES / 2**30:.0f}); use fewer frames, a smaller --size or "
+            f"fewer variants"
+        )
 
 
 def _cache_folder(folder):
@@ -116,8 +124,9 @@ def _cache_folder(folder):
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        raise OutputError(f"cache folder {str(folder)!r} cannot be made ({error.strerror}); use --cache DIR "
-                          f"or --no-cache") from None
+        raise OutputError(
+            f"cache folder {str(folder)!r} cannot be made ({error.strerror}); use --cache DIR or --no-cache"
+        ) from None
     if not os.access(folder, os.W_OK):
         raise OutputError(f"cache folder {str(folder)!r} is not writable; use --cache DIR or --no-cache")
     return folder
@@ -162,15 +171,32 @@ def _plan(preset, frames, frame, animate, size, fps, seeds, toml, out) -> _Plan:
     defaulted = out is None
     out = Path("out") / f"{found.name}-sweep.png" if defaulted else Path(out)
     if out.suffix.lower() != ".png":
-        raise ParameterError(f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is "
-                             f"written beside it)")
+        raise ParameterError(
+            f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is written beside it)"
+        )
     writers.check_output(out, create_folder=defaulted)
-    return _Plan(found, spec, frames, frame, fps, size, seeds, toml, animate, out,
-                 out.with_suffix(".gif") if animate else None)
+    return _Plan(
+        found, spec, frames, frame, fps, size, seeds, toml, animate, out, out.with_suffix(".gif") if animate else None
+    )
 
 
-def run(preset: str, sets=(), *, seeds="0", frames=None, frame=None, animate=False, size=DEFAULT_SIZE, fps=30.0,
-        toml=None, out=None, cache_dir=AUTO, workers=None, cluster=None, note=None) -> Report:
+def run(
+    preset: str,
+    sets=(),
+    *,
+    seeds="0",
+    frames=None,
+    frame=None,
+    animate=False,
+    size=DEFAULT_SIZE,
+    fps=30.0,
+    toml=None,
+    out=None,
+    cache_dir=AUTO,
+    workers=None,
+    cluster=None,
+    note=None,
+) -> Report:
     """Run a sweep and write its sheet; see the module docstring. preset: a name or an effect
     file's path. seeds: "0-3"-style text or ints. cache_dir: a folder, None for no cache, or
     "auto" for .sweep-cache beside the sheet. note(str): where notes go (default: a line on stderr)."""
@@ -201,8 +227,21 @@ def run(preset: str, sets=(), *, seeds="0", frames=None, frame=None, animate=Fal
     failures.update({variant.index: errors[key] for variant, key in zip(variants, keys) if key in errors})
     good = {v.index: frames_by_key[k] for v, k in zip(variants, keys) if k in frames_by_key}
     _write_sheets(plan, layout, sheet.base(layout, labels, title, failures), good, shown)
-    return Report(plan.out, plan.animation, variants, labels, keys, rendered, cached, dict(sorted(failures.items())),
-                  how.describe(), where, layout, time.perf_counter() - started, job_seconds)
+    return Report(
+        plan.out,
+        plan.animation,
+        variants,
+        labels,
+        keys,
+        rendered,
+        cached,
+        dict(sorted(failures.items())),
+        how.describe(),
+        where,
+        layout,
+        time.perf_counter() - started,
+        job_seconds,
+    )
 
 
 def _cached(store, jobs: dict, animate: bool):
@@ -228,8 +267,9 @@ def _render(how, todo, jobs: dict, store, frames_by_key: dict, shown: int, anima
         if result.error is None:
             frames_by_key[result.key] = result.frames
             rendered.append(result.key)
-            meta = dict(jobs[result.key][1], seconds=round(result.seconds, 3), cpu=round(result.cpu, 3),
-                        where=result.where)
+            meta = dict(
+                jobs[result.key][1], seconds=round(result.seconds, 3), cpu=round(result.cpu, 3), where=result.where
+            )
             store.put(result.key, result.frames, shown, animate, meta)
         else:
             errors[result.key] = result.error
@@ -253,30 +293,43 @@ def _write_sheets(plan: _Plan, layout, background, good: dict, shown: int) -> No
     plan.out.parent.mkdir(exist_ok=True)
     writers.write(plan.out, sheet.compose(background, layout, {i: f[shown] for i, f in good.items()})[None], plan.fps)
     if plan.animation is not None:
-        movie = np.stack([sheet.compose(background, layout, {i: f[k] for i, f in good.items()})
-                          for k in range(plan.frames)])
+        movie = np.stack(
+            [sheet.compose(background, layout, {i: f[k] for i, f in good.items()}) for k in range(plan.frames)]
+        )
         writers.write(plan.animation, movie, plan.fps)
 
 
 def add_arguments(parser, size_type) -> None:
     """The `fx sweep` options (size_type: the CLI's WIDTHxHEIGHT parser)."""
     parser.add_argument("preset", help="a preset (fx list) or the path of your own effect file (.py)")
-    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUES",
-                        help="values to sweep (repeatable): a list a,b,c, a range lo:hi:n (n values, ends "
-                             "included) or one value, e.g. --set burst.count=100,200,400 --set spark.drag=0.5:2:4")
+    parser.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUES",
+        help="values to sweep (repeatable): a list a,b,c, a range lo:hi:n (n values, ends "
+        "included) or one value, e.g. --set burst.count=100,200,400 --set spark.drag=0.5:2:4",
+    )
     parser.add_argument("--seeds", default="0", help="seeds: 0-3, 0,5,9 or 0-2,7 (default 0)")
     parser.add_argument("--params", metavar="FILE.toml", help="base parameters from a TOML file (before --set)")
     parser.add_argument("--frames", type=int, help="frames to simulate (default: the preset's)")
     parser.add_argument("--frame", type=int, help="the frame each cell shows, 1 to --frames (default: the last)")
-    parser.add_argument("--gif", action="store_true", help="also render every frame and write an animated "
-                                                           "sheet (.gif beside the .png)")
-    parser.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT of each cell "
-                                                                             "(default 192x144)")
+    parser.add_argument(
+        "--gif", action="store_true", help="also render every frame and write an animated sheet (.gif beside the .png)"
+    )
+    parser.add_argument(
+        "--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT of each cell (default 192x144)"
+    )
     parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    parser.add_argument("--workers", type=int, help="local cluster size (default: one per core; 0: run the "
-                                                    "jobs one after another in this process)")
-    parser.add_argument("--cluster", metavar="ADDRESS", help="send the jobs to an existing Dask scheduler, "
-                                                             "e.g. tcp://HOST:8786")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        help="local cluster size (default: one per core; 0: run the jobs one after another in this process)",
+    )
+    parser.add_argument(
+        "--cluster", metavar="ADDRESS", help="send the jobs to an existing Dask scheduler, e.g. tcp://HOST:8786"
+    )
     parser.add_argument("--cache", metavar="DIR", help="cache folder (default: .sweep-cache beside the sheet)")
     parser.add_argument("--no-cache", action="store_true", help="render every variant, store nothing")
     parser.add_argument("-o", "--out", help="the sheet .png (default out/PRESET-sweep.png)")
@@ -292,9 +345,21 @@ def main(args) -> int:
     if args.no_cache and args.cache:
         raise ParameterError("--cache and --no-cache are both given; choose one")
     toml = params.load_toml(args.params) if args.params else None
-    report = run(args.preset, args.sets, seeds=args.seeds, frames=args.frames, frame=args.frame, animate=args.gif,
-                 size=args.size, fps=args.fps, toml=toml, out=args.out,
-                 cache_dir=None if args.no_cache else (args.cache or AUTO), workers=args.workers, cluster=args.cluster)
+    report = run(
+        args.preset,
+        args.sets,
+        seeds=args.seeds,
+        frames=args.frames,
+        frame=args.frame,
+        animate=args.gif,
+        size=args.size,
+        fps=args.fps,
+        toml=toml,
+        out=args.out,
+        cache_dir=None if args.no_cache else (args.cache or AUTO),
+        workers=args.workers,
+        cluster=args.cluster,
+    )
     width, height = args.size
     layout = f"{len(report.variants)} variant{'s' if len(report.variants) != 1 else ''}, cells of {width}x{height}"
     extra = f" and {report.animation}" if report.animation else ""
@@ -308,7 +373,9 @@ def main(args) -> int:
     for index, message in report.failures.items():
         print(f"fx: variant {index + 1} ({report.labels[index]}) failed: {message}", file=sys.stderr)
     if report.failures:
-        print(f"fx: {len(report.failures)} of {len(report.variants)} variants failed; the others are on the sheet",
-              file=sys.stderr)
+        print(
+            f"fx: {len(report.failures)} of {len(report.variants)} variants failed; the others are on the sheet",
+            file=sys.stderr,
+        )
         return 1
     return 0

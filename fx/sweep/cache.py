@@ -49,8 +49,16 @@ def effect_version(preset) -> str:
 def key(preset, parameters: dict, seed: int, mode: str, frames: int, size, fps: float) -> tuple[str, dict]:
     """The cache key of a variant of a Preset and the inputs it hashes (mode "still": frames is the
     frame shown; mode "animation": frames is the animation's length)."""
-    inputs = {"preset": preset.name, "parameters": parameters, "seed": seed, "mode": mode, "frames": frames,
-              "size": list(size), "fps": fps, "version": effect_version(preset)}
+    inputs = {
+        "preset": preset.name,
+        "parameters": parameters,
+        "seed": seed,
+        "mode": mode,
+        "frames": frames,
+        "size": list(size),
+        "fps": fps,
+        "version": effect_version(preset),
+    }
     if preset.source is not None:
         inputs["source"] = preset.source
     text = json.dumps(inputs, sort_keys=True, separators=(",", ":"))

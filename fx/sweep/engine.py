@@ -76,8 +76,11 @@ def plan(jobs: int, workers: int | None = None, address: str | None = None) -> P
         return Plan("inline")
     if not available():
         jobs_text = "the job runs" if jobs == 1 else f"the {jobs} jobs run one after another"
-        return Plan("inline", note=f"the cluster extra is not installed, so {jobs_text} in this process; "
-                                   f"{INSTALL} to run them in parallel")
+        return Plan(
+            "inline",
+            note=f"the cluster extra is not installed, so {jobs_text} in this process; "
+            f"{INSTALL} to run them in parallel",
+        )
     return Plan("local", workers=min(workers or os.cpu_count() or 1, jobs))
 
 
@@ -90,8 +93,14 @@ def local_cluster(workers: int):
     # the scheduler serves its HTTP routes even without a dashboard, by default on port 8787: ':0'
     # puts them on a free port of 127.0.0.1, so a second sweep (or a user's own cluster) never collides
     with dask.config.set(WORKER_CONFIG):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=":0", silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            silence_logs=logging.ERROR,
+        )
     try:
         yield cluster.scheduler_address
     finally:
@@ -105,8 +114,10 @@ def _connect(address: str):
         return Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     except (OSError, ValueError, TypeError) as error:
         reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise ClusterError(f"--cluster {address!r} cannot be reached ({reason}); give the address of a "
-                           f"running Dask scheduler, e.g. tcp://HOST:8786") from None
+        raise ClusterError(
+            f"--cluster {address!r} cannot be reached ({reason}); give the address of a "
+            f"running Dask scheduler, e.g. tcp://HOST:8786"
+        ) from None
 
 
 def _run_on(address: str, jobs: list[Job], on_result, finish: bool = False) -> None:

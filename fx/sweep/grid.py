@@ -106,16 +106,18 @@ def _number(text: str, item: str) -> float:
     except ValueError:
         value = math.nan
     if not math.isfinite(value):
-        raise ParameterError(f"--set {item!r}: {text!r} is not a finite number; ranges are lo:hi:n, "
-                             f"e.g. spark.drag=0.5:2:4")
+        raise ParameterError(
+            f"--set {item!r}: {text!r} is not a finite number; ranges are lo:hi:n, e.g. spark.drag=0.5:2:4"
+        )
     return value
 
 
 def _range_values(model_cls, key: str, text: str, item: str) -> tuple[str, ...]:
     parts = text.split(":")
     if len(parts) != 3:
-        raise ParameterError(f"--set {item!r} is not allowed; a range is lo:hi:n (n values, both ends "
-                             f"included), e.g. {key}=0.5:2:4")
+        raise ParameterError(
+            f"--set {item!r} is not allowed; a range is lo:hi:n (n values, both ends included), e.g. {key}=0.5:2:4"
+        )
     kind = _leaf_annotation(model_cls, key)
     if kind not in (int, float):
         raise ParameterError(f"--set {item!r}: {key} is not a number, so it takes a list (a,b,c), not a range")
@@ -125,15 +127,18 @@ def _range_values(model_cls, key: str, text: str, item: str) -> tuple[str, ...]:
     except ValueError:
         count = 0
     if not 1 <= count <= MAX_VARIANTS:
-        raise ParameterError(f"--set {item!r}: the count {parts[2]!r} is not allowed; use a whole number "
-                             f"from 1 to {MAX_VARIANTS}")
+        raise ParameterError(
+            f"--set {item!r}: the count {parts[2]!r} is not allowed; use a whole number from 1 to {MAX_VARIANTS}"
+        )
     if count == 1 and lo != hi:
         raise ParameterError(f"--set {item!r}: one value cannot span {parts[0]} to {parts[1]}; use n >= 2")
     values = [lo + k * (hi - lo) / (count - 1) for k in range(count)] if count > 1 else [lo]
     if kind is int:
         if any(abs(v - round(v)) > 1e-9 * max(1.0, abs(v)) for v in values):
-            raise ParameterError(f"--set {item!r}: {key} is a whole number and these steps are not; choose n "
-                                 f"so that (hi - lo) / (n - 1) is whole")
+            raise ParameterError(
+                f"--set {item!r}: {key} is a whole number and these steps are not; choose n "
+                f"so that (hi - lo) / (n - 1) is whole"
+            )
         return tuple(str(int(round(v))) for v in values)
     return tuple(repr(float(f"{v:.6g}")) for v in values)
 
@@ -165,7 +170,9 @@ def parse_seeds(text: str) -> tuple[int, ...]:
             first = int(low)
             last = int(high) if dash else first
         except ValueError:
-            raise ParameterError(f"--seeds {text!r} is not allowed; use seeds and ranges such as 0-3 or 0,5,9") from None
+            raise ParameterError(
+                f"--seeds {text!r} is not allowed; use seeds and ranges such as 0-3 or 0,5,9"
+            ) from None
         if last < first:
             raise ParameterError(f"--seeds {text!r}: the range {item!r} runs backwards; write {last}-{first}")
         if last - first >= MAX_VARIANTS:

@@ -38,7 +38,8 @@ _RENDERERS: dict = {}  # (width, height) -> render.Renderer, kept for the proces
 class Job:
     """What to render (parameters of one job).
 
-    key: the cache key. preset: a preset name, or an effect file's absolute path. sets: the variant's `--set` strings, applied over `toml` (a TOML tree or None).
+    key: the cache key. preset: a preset name, or an effect file's absolute path. sets: the
+    variant's `--set` strings, applied over `toml` (a TOML tree or None).
     animated: render every one of `frames` frames; else only the state after `frames` frames.
     threads: Taichi CPU threads for the worker's runtime (None: fx.runtime.default_threads()), used on its first job.
     """
