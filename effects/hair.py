@@ -28,7 +28,7 @@ class StrandParams(Params):
     count: int = field(240, "strands", "", ge=1, le=20000)
     nodes: int = field(14, "particles per strand", "", ge=3, le=128)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
-    stiffness: float = field(25.0, "stretch spring stiffness", "N/m", gt=0.0, le=1e5)
+    stiffness: float = field(25.0, "stretch spring stiffness", "N/m", ge=1e-3, le=1e5)
     bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
     damping: float = field(6e-4, "spring dashpot", "kg/s", ge=0.0, le=10.0)
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)

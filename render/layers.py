@@ -58,6 +58,30 @@ def _radius(layer) -> None:
     object.__setattr__(layer, "radius", validate.scalar("radius", layer.radius, low=0.0))
 
 
+def _check_light(layer) -> None:
+    """What points and streaks share: a pool, a colour, a radius, an energy and a falloff."""
+    _pool(layer)
+    _color(layer)
+    _radius(layer)
+    validate.scalar("energy", layer.energy, low=0.0)
+    validate.scalar("falloff", layer.falloff, low=0.0)
+
+
+def _splat(layer, raster, cam, scale: float, shutter: float, streak: bool, nearest: bool) -> None:
+    """Points, or streaks over `shutter` seconds."""
+    raster.points(
+        layer.pool,
+        cam,
+        color=layer.color,
+        energy=layer.energy * scale,
+        radius=layer.radius,
+        shutter=shutter,
+        streak=shutter > 0,
+        nearest=nearest,
+        falloff=layer.falloff,
+    )
+
+
 @dataclasses.dataclass(frozen=True)
 class Points:
     """Additive glowing points (parameters).
@@ -78,25 +102,11 @@ class Points:
     group = "additive"
 
     def __post_init__(self):
-        _pool(self)
-        _color(self)
-        _radius(self)
-        validate.scalar("energy", self.energy, low=0.0)
+        _check_light(self)
         validate.choice("filter", self.filter, ("smooth", "nearest"))
-        validate.scalar("falloff", self.falloff, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.points(
-            self.pool,
-            cam,
-            color=self.color,
-            energy=self.energy * scale,
-            radius=self.radius,
-            shutter=0.0,
-            streak=False,
-            nearest=self.filter == "nearest",
-            falloff=self.falloff,
-        )
+        _splat(self, raster, cam, scale, shutter=0.0, streak=False, nearest=self.filter == "nearest")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,25 +127,11 @@ class Streaks:
     group = "additive"
 
     def __post_init__(self):
-        _pool(self)
-        _color(self)
-        _radius(self)
-        validate.scalar("energy", self.energy, low=0.0)
+        _check_light(self)
         validate.scalar("shutter", self.shutter, low=0.0, high=1.0)
-        validate.scalar("falloff", self.falloff, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.points(
-            self.pool,
-            cam,
-            color=self.color,
-            energy=self.energy * scale,
-            radius=self.radius,
-            shutter=self.shutter / fps,
-            streak=True,
-            nearest=False,
-            falloff=self.falloff,
-        )
+        _splat(self, raster, cam, scale, shutter=self.shutter / fps, streak=True, nearest=False)
 
 
 @dataclasses.dataclass(frozen=True)

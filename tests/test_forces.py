@@ -357,22 +357,3 @@ def test_moving_sphere_pushes_out_along_the_normal_of_its_current_centre():
     assert sphere.rates(p) == fx.Rates(omega=math.sqrt(10.0 / 0.5), gamma=3.0 / 0.5)
     with pytest.raises(fx.ParameterError, match=r"radius=0.0 is out of range"):
         fx.MovingSphere(0.0)
-
-
-def test_moving_sphere_gives_the_hair_head_colliders_bits():
-    import effects.hair as hair
-
-    if not hasattr(hair, "HeadCollider"):
-        pytest.skip("the hair preset no longer has its own collider")
-    rng = np.random.default_rng(6)
-    pos = rng.normal(size=(500, 3)) * 0.1
-    vel = rng.normal(size=(500, 3))
-    head = hair.HeadCollider(0.116, stiffness=10.0, damping=3e-4)
-    sphere = fx.MovingSphere(0.116, stiffness=10.0, damping=3e-4)
-    for collider in (head, sphere):
-        collider.velocity[None] = (0.3, -0.1, 0.05)
-    head.centre[None], head.start[None] = (0.01, 0.02, -0.03), -0.04
-    sphere.center[None], sphere.start_time[None] = (0.01, 0.02, -0.03), -0.04
-    forces = [fx.Simulation(pool(pos, vel, mass=1e-5), forces=[c]).forces() for c in (head, sphere)]
-    assert np.count_nonzero(forces[0]) > 100
-    np.testing.assert_array_equal(forces[1], forces[0])
