@@ -344,8 +344,8 @@ class XPBD(Integrator):
         dlambda = (-C - alpha~ lambda - gamma n . (dx_i - dx_j)) / ((1 + gamma)(w_i + w_j) + alpha~)
         x_i += w_i dlambda n,   x_j -= w_j dlambda n,   lambda += dlambda
 
-    (w = 1/m, dx_i = x_i - x_i_prev). The sweep visits springs colour by colour (a greedy graph
-    colouring: no two springs of a colour share a particle), so each colour runs in parallel
+    (w = 1/m, dx_i = x_i - x_i_prev). The sweep visits springs color by color (a greedy graph
+    coloring: no two springs of a color share a particle), so each color runs in parallel
     without atomics and the result does not depend on the thread count.
     Order 1. Springs are unconditionally stable (they are implicit); the other forces keep the
     symplectic Euler bound. With many small substeps and one iteration it converges to the
@@ -370,20 +370,20 @@ class XPBD(Integrator):
         self.springs = springs
         self.prev_x = ti.Vector.field(3, p.real, p.capacity)
         self.prev_v = ti.Vector.field(3, p.real, p.capacity)
-        self.colours = []  # per Springs: (lambda field, order field, [(start, end) per colour])
+        self.color_groups = []  # per Springs: (lambda field, order field, [(start, end) per color])
         for force in springs:
-            order, spans = _colour_springs(force.slot_pairs)
+            order, spans = _color_springs(force.slot_pairs)
             lam = ti.field(p.real, force.count)
             order_field = ti.field(ti.i32, force.count)
             order_field.from_numpy(order)
-            self.colours.append((lam, order_field, spans))
+            self.color_groups.append((lam, order_field, spans))
 
     def step(self, sim, h, t, check):
         self._predict(sim, h, t)
-        for lam, _, _ in self.colours:
+        for lam, _, _ in self.color_groups:
             lam.fill(0.0)
         for _ in range(self.iterations):
-            for force, (lam, order, spans) in zip(self.springs, self.colours):
+            for force, (lam, order, spans) in zip(self.springs, self.color_groups):
                 for start, end in spans:
                     self._project(sim.particles, force, lam, order, start, end, h)
         self._finish(sim, h, t, check)
@@ -446,24 +446,24 @@ class XPBD(Integrator):
         return SymplecticEuler().stable_step(omega, gamma, first_order)
 
 
-def _colour_springs(slots: np.ndarray):
-    """Greedy colouring of springs (rows of slot pairs) so no two of a colour share a particle.
+def _color_springs(slots: np.ndarray):
+    """Greedy coloring of springs (rows of slot pairs) so no two of a color share a particle.
 
-    Returns the spring indices sorted by colour (then index) and the (start, end) span of each
-    colour. A chain gets 2 colours; a node of degree d forces at least d.
+    Returns the spring indices sorted by color (then index) and the (start, end) span of each
+    color. A chain gets 2 colors; a node of degree d forces at least d.
     """
-    colour_of = np.empty(len(slots), dtype=np.int64)
+    color_of = np.empty(len(slots), dtype=np.int64)
     used: dict[int, set] = {}
     for s, (i, j) in enumerate(slots.tolist()):
         taken = used.get(i, set()) | used.get(j, set())
-        colour = 0
-        while colour in taken:
-            colour += 1
-        colour_of[s] = colour
-        used.setdefault(i, set()).add(colour)
-        used.setdefault(j, set()).add(colour)
-    order = np.lexsort((np.arange(len(slots)), colour_of)).astype(np.int32)
-    counts = np.bincount(colour_of)
+        color = 0
+        while color in taken:
+            color += 1
+        color_of[s] = color
+        used.setdefault(i, set()).add(color)
+        used.setdefault(j, set()).add(color)
+    order = np.lexsort((np.arange(len(slots)), color_of)).astype(np.int32)
+    counts = np.bincount(color_of)
     ends = np.cumsum(counts)
     spans = [(int(e - c), int(e)) for c, e in zip(counts, ends)]
     return order, spans
