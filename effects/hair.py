@@ -52,7 +52,7 @@ class HairParams(Params):
 # the largest position error accepted for any node at a frame time: 2.5 px at the default camera
 # (strands sliding over the penalty head converge unevenly; float32 rounding in the stiff springs
 # alone leaves about 1 mm over 0.5 s)
-ACCURACY = fx.Accuracy(tolerance_m=5e-3, integrator="symplectic_euler", substeps=96)
+ACCURACY = fx.Accuracy(tolerance_m=5e-3, integrator="symplectic_euler", substeps="auto")
 
 
 def head_pose(head: HeadParams, t: float):

@@ -1,13 +1,15 @@
 """Time integrators: how a substep of h seconds turns forces into new positions and velocities.
 
-Stepping only: an integrator holds its settings and, once bound to a simulation, its own stage
-buffers (allocated only when chosen); never particle data. Every integrator works on any
-Simulation, through three @ti.func hooks the simulation provides:
+Stepping only: an integrator holds its settings and, once bound to a step program (fx.program),
+its stage buffers (the arena's scratch, made only when chosen); never particle data. Every
+integrator works on any simulation, through the @ti.func hooks its program provides:
 
-    sim.acceleration(i, x, v, t)  m/s^2, all forces on slot i evaluated at (x, v, t)
-    sim.drift(i, x, v, t)         m/s, dx/dt: v, or the flow velocity for advected tracers
-    sim.commit(i, x0, v0, x, v, t, h, check)  store the new state; with check (the last substep
-                                       of a frame), keep x0, v0 and flag the particle if it is not finite
+    prog.acceleration(i, x, v, t)  m/s^2, all forces on slot i evaluated at (x, v, t)
+    prog.drift(i, x, v, t)         m/s, dx/dt: v, or the flow velocity for advected tracers
+    prog.commit(i, number, x0, v0, x, v, t, h, check)  store the new state; with check (the last
+                                   substep of a frame), keep x0, v0 and flag the particle if it is not finite
+
+A step runs over one pool's slots (its arena's base .. base + capacity - 1).
 
 | method          | order | force evals | stability (x'' = -w^2 x - g x')                      |
 |-----------------|-------|-------------|------------------------------------------------------|
@@ -43,15 +45,21 @@ class Integrator:
         return {}
 
     def fresh(self) -> "Integrator":
-        """A new, unbound integrator with the same settings: one per simulation, since a bound
-        integrator holds that simulation's stage buffers."""
+        """A new, unbound integrator with the same settings (a bound one belongs to its program)."""
         return type(self)(**self.settings())
 
-    def bind(self, sim) -> None:
-        """Check the scene suits the method and allocate stage buffers (none by default)."""
+    def structure(self) -> tuple:
+        """What its kernels depend on: its kind and settings."""
+        return (type(self), tuple(sorted(self.settings().items())))
 
-    def step(self, sim, h: float, t: float, check: bool) -> None:
-        """Advance every live particle of sim by h seconds from time t (check: test for NaN/Inf)."""
+    def check(self, sim) -> None:
+        """ParameterError if the simulation's forces do not suit the method (nothing by default)."""
+
+    def bind(self, prog) -> None:
+        """Take the stage buffers the method needs from the program's arena (none by default)."""
+
+    def step(self, prog, pool, h: float, t: float, check: bool) -> None:
+        """Advance every live particle of the pool by h seconds from time t (check: test for NaN/Inf)."""
         raise NotImplementedError
 
     def amplification(self, z):
@@ -81,30 +89,29 @@ class Integrator:
 class OneStage(Integrator):
     """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v')."""
 
-    def step(self, sim, h, t, check):
-        p = sim.particles
-        sim.accumulate_pair_forces(p.pos, p.vel)
-        self._step(sim, h, t, check)
+    def step(self, prog, pool, h, t, check):
+        prog.accumulate_pair_forces(prog.arena.pos, prog.arena.vel)
+        self._step(prog, pool.base, pool.capacity, pool.number, h, t, check, pool.serial)
 
     @ti.kernel
-    def _step(self, sim: ti.template(), h: float, t: float, check: ti.template()):
-        p = sim.particles
-        if ti.static(p.serial):
-            # small pools: a thread pool costs more than it saves (loop_config needs a range-for)
-            ti.loop_config(serialize=True)
-            for i in range(p.capacity):
-                self._advance_one(sim, i, h, t, check)
-        else:
-            for i in p.alive:  # a struct-for: as fast as a hand-written kernel, where a range-for is not
-                self._advance_one(sim, i, h, t, check)
-
-    @ti.func
-    def _advance_one(self, sim: ti.template(), i, h, t, check: ti.template()):
-        p = sim.particles
-        if p.alive[i]:
-            x, v = p.pos[i], p.vel[i]
-            x_new, v_new = self.update(sim, i, x, v, t, h)
-            sim.commit(i, x, v, x_new, v_new, t, h, check)
+    def _step(
+        self,
+        prog: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
+        number: ti.i32,
+        h: float,
+        t: float,
+        check: ti.template(),
+        serial: ti.template(),
+    ):
+        p = prog.arena
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for i in range(base, base + n):
+            if p.alive[i]:
+                x, v = p.pos[i], p.vel[i]
+                x_new, v_new = self.update(prog, i, x, v, t, h)
+                prog.commit(i, number, x, v, x_new, v_new, t, h, check)
 
 
 @ti.data_oriented
@@ -119,8 +126,8 @@ class Euler(OneStage):
     needs_damping = True
 
     @ti.func
-    def update(self, sim, i, x, v, t, h):
-        return x + h * sim.drift(i, x, v, t), v + h * sim.acceleration(i, x, v, t)
+    def update(self, prog, i, x, v, t, h):
+        return x + h * prog.drift(i, x, v, t), v + h * prog.acceleration(i, x, v, t)
 
     def amplification(self, z):
         return 1.0 + z
@@ -139,9 +146,9 @@ class SymplecticEuler(OneStage):
     name = "symplectic_euler"
 
     @ti.func
-    def update(self, sim, i, x, v, t, h):
-        v_new = v + h * sim.acceleration(i, x, v, t)
-        return x + h * sim.drift(i, x, v_new, t), v_new
+    def update(self, prog, i, x, v, t, h):
+        v_new = v + h * prog.acceleration(i, x, v, t)
+        return x + h * prog.drift(i, x, v_new, t), v_new
 
     def amplification(self, z):
         return 1.0 + z  # used for advected tracers only
@@ -168,7 +175,7 @@ class Exponential(OneStage):
     name = "exponential"
     order = math.inf
 
-    def bind(self, sim):
+    def check(self, sim):
         unsupported = [repr(f) for f in sim.force_list if not getattr(f, "affine_exact", False)]
         if unsupported or sim.advection is not None:
             names = ", ".join(unsupported + ([repr(sim.advection)] if sim.advection is not None else []))
@@ -178,8 +185,8 @@ class Exponential(OneStage):
             )
 
     @ti.func
-    def update(self, sim, i, x, v, t, h):
-        accel, rate = sim.affine(i, t + 0.5 * h)
+    def update(self, prog, i, x, v, t, h):
+        accel, rate = prog.affine(i, t + 0.5 * h)
         z = rate * h
         e = ti.exp(-z)
         phi1 = 0.0
@@ -226,37 +233,46 @@ class ExplicitRK(Integrator):
     def __repr__(self) -> str:
         return f"ExplicitRK(a={self.a}, b={self.b}, c={self.c})"
 
-    def bind(self, sim):
-        p = sim.particles
-        self.stage_x = ti.Vector.field(3, p.real, p.capacity)
-        self.stage_v = ti.Vector.field(3, p.real, p.capacity)
+    def bind(self, prog):
+        arena = prog.arena
+        self.stage_x, self.stage_v = arena.scratch("stage_x"), arena.scratch("stage_v")
         if self._accumulate:
-            self.sum_x = ti.Vector.field(3, p.real, p.capacity)
-            self.sum_v = ti.Vector.field(3, p.real, p.capacity)
+            self.sum_x, self.sum_v = arena.scratch("sum_x"), arena.scratch("sum_v")
 
-    def step(self, sim, h, t, check):
-        p = sim.particles
+    def step(self, prog, pool, h, t, check):
         for s in range(self.evaluations):
             if s == 0:
-                sim.accumulate_pair_forces(p.pos, p.vel)
+                prog.accumulate_pair_forces(prog.arena.pos, prog.arena.vel)
             else:
-                sim.accumulate_pair_forces(self.stage_x, self.stage_v)
-            self._stage(sim, s, h, t, check and s == self.evaluations - 1)
+                prog.accumulate_pair_forces(self.stage_x, self.stage_v)
+            last = check and s == self.evaluations - 1
+            self._stage(prog, s, pool.base, pool.capacity, pool.number, h, t, last, pool.serial)
 
     @ti.kernel
-    def _stage(self, sim: ti.template(), s: ti.template(), h: float, t: float, check: ti.template()):
-        p = sim.particles
+    def _stage(
+        self,
+        prog: ti.template(),
+        s: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
+        number: ti.i32,
+        h: float,
+        t: float,
+        check: ti.template(),
+        serial: ti.template(),
+    ):
+        p = prog.arena
         last = ti.static(s == len(self.b) - 1)
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for i in range(base, base + n):
             if p.alive[i]:
                 x0, v0 = p.pos[i], p.vel[i]
                 xs, vs = x0, v0
                 if ti.static(s > 0):
                     xs, vs = self.stage_x[i], self.stage_v[i]
                 ts = t + self.c[s] * h
-                kx = sim.drift(i, xs, vs, ts)
-                kv = sim.acceleration(i, xs, vs, ts)
+                kx = prog.drift(i, xs, vs, ts)
+                kv = prog.acceleration(i, xs, vs, ts)
                 if ti.static(self._accumulate):
                     if ti.static(s == 0):
                         self.sum_x[i] = self.b[s] * kx
@@ -270,7 +286,7 @@ class ExplicitRK(Integrator):
                     if ti.static(self._accumulate):
                         dx += self.sum_x[i]
                         dv += self.sum_v[i]
-                    sim.commit(i, x0, v0, x0 + h * dx, v0 + h * dv, t, h, check)
+                    prog.commit(i, number, x0, v0, x0 + h * dx, v0 + h * dv, t, h, check)
                 else:
                     self.stage_x[i] = x0 + (h * self.a[s]) * kx
                     self.stage_v[i] = v0 + (h * self.a[s]) * kv
@@ -364,41 +380,39 @@ class XPBD(Integrator):
     def __repr__(self):
         return f"XPBD(iterations={self.iterations})"
 
-    def bind(self, sim):
-        springs = [f for f in sim.force_list if isinstance(f, Springs)]
-        p = sim.particles
-        self.springs = springs
-        self.prev_x = ti.Vector.field(3, p.real, p.capacity)
-        self.prev_v = ti.Vector.field(3, p.real, p.capacity)
+    def bind(self, prog):
+        arena = prog.arena
+        self.springs = [f for f in prog.pair_forces if isinstance(f, Springs)]
+        self.prev_x, self.prev_v = arena.scratch("prev_x"), arena.scratch("prev_v")
         self.color_groups = []  # per Springs: (lambda field, order field, [(start, end) per color])
-        for force in springs:
+        for force in self.springs:
             order, spans = _color_springs(force.slot_pairs)
-            lam = ti.field(p.real, force.count)
+            lam = ti.field(arena.real, force.count)
             order_field = ti.field(ti.i32, force.count)
             order_field.from_numpy(order)
             self.color_groups.append((lam, order_field, spans))
 
-    def step(self, sim, h, t, check):
-        self._predict(sim, h, t)
+    def step(self, prog, pool, h, t, check):
+        self._predict(prog, pool.base, pool.capacity, h, t, pool.serial)
         for lam, _, _ in self.color_groups:
             lam.fill(0.0)
         for _ in range(self.iterations):
             for force, (lam, order, spans) in zip(self.springs, self.color_groups):
                 for start, end in spans:
-                    self._project(sim.particles, force, lam, order, start, end, h)
-        self._finish(sim, h, t, check)
+                    self._project(prog.arena, force, lam, order, start, end, h, pool.serial)
+        self._finish(prog, pool.base, pool.capacity, pool.number, h, t, check, pool.serial)
 
     @ti.kernel
-    def _predict(self, sim: ti.template(), h: float, t: float):
-        p = sim.particles
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
+    def _predict(self, prog: ti.template(), base: ti.i32, n: ti.i32, h: float, t: float, serial: ti.template()):
+        p = prog.arena
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for i in range(base, base + n):
             if p.alive[i]:
                 x, v = p.pos[i], p.vel[i]
                 self.prev_x[i], self.prev_v[i] = x, v
-                v_new = v + h * sim.acceleration(i, x, v, t)
+                v_new = v + h * prog.acceleration(i, x, v, t)
                 p.vel[i] = v_new
-                p.pos[i] = x + h * sim.drift(i, x, v_new, t)
+                p.pos[i] = x + h * prog.drift(i, x, v_new, t)
 
     @ti.kernel
     def _project(
@@ -410,8 +424,9 @@ class XPBD(Integrator):
         start: ti.i32,
         end: ti.i32,
         h: float,
+        serial: ti.template(),
     ):
-        ti.loop_config(serialize=p.serial)
+        ti.loop_config(serialize=serial)
         for k in range(start, end):
             s = order[k]
             i, j = force.end_a[s], force.end_b[s]
@@ -431,13 +446,23 @@ class XPBD(Integrator):
                 lam[s] += dlam
 
     @ti.kernel
-    def _finish(self, sim: ti.template(), h: float, t: float, check: ti.template()):
-        p = sim.particles
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
+    def _finish(
+        self,
+        prog: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
+        number: ti.i32,
+        h: float,
+        t: float,
+        check: ti.template(),
+        serial: ti.template(),
+    ):
+        p = prog.arena
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for i in range(base, base + n):
             if p.alive[i]:
                 x = p.pos[i]
-                sim.commit(i, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h, check)
+                prog.commit(i, number, self.prev_x[i], self.prev_v[i], x, (x - self.prev_x[i]) / h, t, h, check)
 
     def amplification(self, z):
         return 1.0 + z  # the symplectic Euler predictor's, for the forces it treats explicitly

@@ -11,6 +11,7 @@ import numpy as np
 import taichi as ti
 
 from fx import validate
+from fx.arena import ValueView
 from fx.errors import ParameterError
 from fx.rng import uniform
 
@@ -25,10 +26,10 @@ def _needs(pool, columns, what: str) -> None:
         )
 
 
-@ti.data_oriented
 class LifeLook:
     """Colour over life: color = tint * color(u) * brightness(u) * (1 - flicker * noise), each
-    frame, with u = age / life in [0, 1].
+    frame, with u = age / life in [0, 1] (parameters; the kernel is shared by every look of the
+    same arena and numbers of keys, its numbers are run-time values).
 
     brightness: piecewise-linear keys ((u, value), ...); color: piecewise-linear linear-RGB keys
     ((u, (r, g, b)), ...), white if not given; flicker: the depth of a per-particle, per-frame hash
@@ -45,53 +46,106 @@ class LifeLook:
         self.size_keys = tuple((float(u), float(v)) for u, v in sorted(size or ()))
         self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
         self.color_keys = tuple((float(u), tuple(float(c) for c in rgb)) for u, rgb in sorted(color or ()))
+        if not self.keys:
+            raise ParameterError("brightness=() is not allowed; give at least one key (u, value)")
         self.flicker = validate.scalar("flicker", flicker, low=0.0, high=1.0)
-        self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel literal must fit an i32
+        self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel argument must fit an i32
+        shape = (len(self.keys), len(self.color_keys), len(self.size_keys))
+        self._kernel = _shared(_LifeLookKernel, pool.arena, shape)
+
+    def values(self) -> list:
+        """flicker, then per brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first
+        key's value, the same for the size keys, then per colour key (u, r, g, b, max(u_next - u,
+        1e-9)); the differences are taken here in float64, before they become kernel values."""
+        colors = [(u, *rgb, max(nxt[0] - u, 1e-9)) for (u, rgb), nxt in zip(self.color_keys, self.color_keys[1:])]
+        if self.color_keys:
+            colors.append((self.color_keys[-1][0], *self.color_keys[-1][1], 1.0))
+        return [
+            self.flicker,
+            *_ramp_values(self.keys),
+            *_ramp_values(self.size_keys),
+            *[value for key in colors for value in key],
+        ]
+
+    def apply(self, frame: int) -> None:
+        """Recolour the pool's live particles for this frame number (the flicker's noise)."""
+        pool = self.pool
+        pool.arena.load_values(self.values())
+        self._kernel.apply(pool.base, pool.capacity, frame, self.seed, pool.serial)
+
+    def __call__(self, scene) -> None:
+        self.apply(scene.frame)
+
+
+def _ramp_values(keys) -> list:
+    out = []
+    for (u0, v0), (u1, v1) in zip(keys, keys[1:]):
+        out += [u0, v0, v1 - v0, max(u1 - u0, 1e-9)]
+    return out + ([keys[0][1]] if keys else [])
+
+
+_KERNELS: dict = {}  # (kind, arena, shape) -> the kernel object of that shape
+
+
+def _shared(kind, arena, shape):
+    """One kernel object per kind, arena and shape: its kernels compile once for all of them."""
+    key = (kind, id(arena), shape)
+    if key not in _KERNELS:
+        _KERNELS[key] = kind(arena, *shape)
+    return _KERNELS[key]
+
+
+@ti.data_oriented
+class _LifeLookKernel:
+    """LifeLook's kernel for `keys` brightness, `color_keys` colour and `size_keys` size keys; its
+    numbers come from the arena's value table (see LifeLook.values)."""
+
+    def __init__(self, arena, keys: int, color_keys: int, size_keys: int):
+        self.arena, self.table = arena, arena.values
+        self.keys, self.color_keys, self.size_keys = keys, color_keys, size_keys
+        self.bright_at = 1  # offsets in the table
+        self.size_at = self.bright_at + 4 * (keys - 1) + 1
+        self.color_at_ = self.size_at + (4 * (size_keys - 1) + 1 if size_keys else 0)
 
     @ti.func
-    def ramp(self, keys: ti.template(), u):
-        """A piecewise-linear ramp of scalar keys ((u, value), ...) at u, held beyond its ends."""
-        value = keys[0][1]
-        for k in ti.static(range(len(keys) - 1)):
-            u0, v0 = keys[k]
-            u1, v1 = keys[k + 1]
-            if u >= u0:
-                value = v0 + (v1 - v0) * ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
+    def ramp(self, at: ti.template(), segments: ti.template(), u):
+        """A piecewise-linear ramp at u, held beyond its ends, from the segments at `at` in the table."""
+        value = self.table[at + 4 * segments]  # the first key's value
+        for k in ti.static(range(segments)):
+            o = at + 4 * k
+            if u >= self.table[o]:
+                value = self.table[o + 1] + self.table[o + 2] * ti.min((u - self.table[o]) / self.table[o + 3], 1.0)
         return value
 
     @ti.func
     def color_at(self, u):
         value = ti.Vector([1.0, 1.0, 1.0])
-        if ti.static(len(self.color_keys) > 0):
-            value = ti.Vector(self.color_keys[0][1])
-            for k in ti.static(range(len(self.color_keys) - 1)):
-                u0, c0 = self.color_keys[k]
-                u1, c1 = self.color_keys[k + 1]
-                if u >= u0:
-                    w = ti.min((u - u0) / ti.max(u1 - u0, 1e-9), 1.0)
-                    value = ti.Vector(c0) * (1.0 - w) + ti.Vector(c1) * w
+        if ti.static(self.color_keys > 0):
+            at = self.color_at_
+            value = ti.Vector([self.table[at + 1], self.table[at + 2], self.table[at + 3]])
+            for k in ti.static(range(self.color_keys - 1)):
+                o, n = at + 5 * k, at + 5 * (k + 1)
+                if u >= self.table[o]:
+                    w = ti.min((u - self.table[o]) / self.table[o + 4], 1.0)
+                    c0 = ti.Vector([self.table[o + 1], self.table[o + 2], self.table[o + 3]])
+                    c1 = ti.Vector([self.table[n + 1], self.table[n + 2], self.table[n + 3]])
+                    value = c0 * (1.0 - w) + c1 * w
         return value
 
     @ti.kernel
-    def _apply(self, frame: ti.i32):
-        p = self.pool
-        ti.loop_config(serialize=p.serial)
-        for i in range(p.capacity):
+    def apply(self, base: ti.i32, n: ti.i32, frame: ti.i32, seed: ti.i32, serial: ti.template()):
+        p = self.arena
+        flicker = self.table[0]
+        ti.loop_config(serialize=serial)
+        for i in range(base, base + n):
             if p.alive[i]:
                 u = ti.min(p.age[i] / p.life[i], 1.0)
-                b = self.ramp(self.keys, u)
-                if ti.static(self.flicker > 0.0):
-                    b *= 1.0 - self.flicker * _frame_noise(self.seed, p.id[i], frame)
+                b = self.ramp(self.bright_at, self.keys - 1, u)
+                if flicker > 0.0:
+                    b *= 1.0 - flicker * _frame_noise(seed, p.id[i], frame)
                 p.color[i] = p.tint[i] * self.color_at(u) * b
-                if ti.static(len(self.size_keys) > 0):
-                    p.size[i] = p.birth_size[i] * self.ramp(self.size_keys, u)
-
-    def apply(self, frame: int) -> None:
-        """Recolour the pool's live particles for this frame number (the flicker's noise)."""
-        self._apply(frame)
-
-    def __call__(self, scene) -> None:
-        self._apply(scene.frame)
+                if ti.static(self.size_keys > 0):
+                    p.size[i] = p.birth_size[i] * self.ramp(self.size_at, self.size_keys - 1, u)
 
 
 @ti.func
@@ -99,7 +153,6 @@ def _frame_noise(seed, particle_id, frame):
     return uniform(ti.cast(seed, ti.u32) ^ (ti.cast(frame, ti.u32) * ti.u32(2654435761)), particle_id, 3)
 
 
-@ti.data_oriented
 class BeamLight:
     """Light from a shaft: color *= ambient + brightness * exp(-d^2 / (2 w^2)), with d (m) a
     particle's distance to the axis from `start` towards `end` (m) and w (m) the beam's gaussian
@@ -116,17 +169,35 @@ class BeamLight:
         self.width = validate.scalar("width", width, low=0.0, low_open=True)
         self.brightness = validate.scalar("brightness", brightness, low=0.0)
         self.ambient = validate.scalar("ambient", ambient, low=0.0)
+        self._kernel = _shared(_BeamKernel, pool.arena, ())
 
-    @ti.kernel
-    def apply(self):
-        p = self.pool
-        for i in range(p.capacity):
-            if p.alive[i]:
-                r = p.pos[i] - ti.Vector(self.start)
-                along = r.dot(ti.Vector(self.axis))
-                d2 = r.dot(r) - along * along
-                light = self.ambient + self.brightness * ti.exp(-d2 / (2.0 * self.width * self.width))
-                p.color[i] *= light
+    def values(self) -> tuple:
+        """start (3), axis (3), 2 w^2, brightness, ambient."""
+        return (*self.start, *self.axis, 2.0 * self.width * self.width, self.brightness, self.ambient)
+
+    def apply(self) -> None:
+        pool = self.pool
+        pool.arena.load_values(self.values())
+        self._kernel.apply(pool.base, pool.capacity, pool.serial)
 
     def __call__(self, scene) -> None:
         self.apply()
+
+
+@ti.data_oriented
+class _BeamKernel:
+    def __init__(self, arena):
+        self.arena, self.values = arena, ValueView(arena, 0)
+
+    @ti.kernel
+    def apply(self, base: ti.i32, n: ti.i32, serial: ti.template()):
+        p, v = self.arena, self.values
+        start, axis = v.v3(0), v.v3(3)
+        ti.loop_config(serialize=serial)
+        for i in range(base, base + n):
+            if p.alive[i]:
+                r = p.pos[i] - start
+                along = r.dot(axis)
+                d2 = r.dot(r) - along * along
+                light = v.s(8) + v.s(7) * ti.exp(-d2 / v.s(6))
+                p.color[i] *= light

@@ -13,13 +13,16 @@ One substep of h seconds (stepping, no data of its own):
     q' = q (x) exp(h omega_mid / 2), the exact rotation for the mid-step angular velocity,
     then q' / |q'| so |q| = 1 to rounding however long it runs.
 
-Torques are small classes like forces, with @ti.func torque(self, i, q, w, x, v, t) -> vec3
-(N m, body frame).
+Torques are small classes like forces: values() gives their numbers, and @ti.func
+torque(self, p, i, q, w, x, v, t) -> vec3 (N m, body frame) reads them through the view p.
 """
+
+import copy
 
 import taichi as ti
 
 from fx import quat, validate
+from fx.arena import ValueView
 from fx.errors import ParameterError
 
 
@@ -38,9 +41,12 @@ class ConstantTorque:
     def __init__(self, torque):
         self.value = validate.vector3("torque", torque)
 
+    def values(self) -> tuple:
+        return self.value
+
     @ti.func
-    def torque(self, i, q, w, x, v, t):
-        return ti.Vector(self.value)
+    def torque(self, p, i, q, w, x, v, t):
+        return p.v3(0)
 
     def __repr__(self):
         return f"ConstantTorque({self.value})"
@@ -53,9 +59,12 @@ class AngularDrag:
     def __init__(self, c):
         self.c = validate.scalar("c", c, low=0.0)
 
+    def values(self) -> tuple:
+        return (self.c,)
+
     @ti.func
-    def torque(self, i, q, w, x, v, t):
-        return -self.c * w
+    def torque(self, p, i, q, w, x, v, t):
+        return -p.s(0) * w
 
     def __repr__(self):
         return f"AngularDrag({self.c})"
@@ -71,11 +80,14 @@ class SpinDampingBelow:
         self.c = validate.scalar("c", c, low=0.0)
         self.height = validate.scalar("height", height)
 
+    def values(self) -> tuple:
+        return (self.c, self.height)
+
     @ti.func
-    def torque(self, i, q, w, x, v, t):
+    def torque(self, p, i, q, w, x, v, t):
         tau = ti.Vector([0.0, 0.0, 0.0])
-        if x[1] < self.height:
-            tau = -self.c * w
+        if x[1] < p.s(1):
+            tau = -p.s(0) * w
         return tau
 
     def __repr__(self):
@@ -108,7 +120,7 @@ class Rotation:
     def __repr__(self):
         return f"Rotation(inertia={self.inertia}, torques={list(self.torques)!r})"
 
-    def bind(self, sim) -> None:
+    def check(self, sim) -> None:
         missing = [c for c in ("orientation", "angvel") if c not in sim.particles.columns]
         if missing:
             raise ParameterError(
@@ -116,22 +128,52 @@ class Rotation:
                 f"(create fx.Particles(..., columns=['orientation', 'angvel']))"
             )
 
-    def step(self, sim, h: float, t: float, check: bool) -> None:
-        self._rotate(sim, h, t, check)
+    def values(self) -> tuple:
+        """The inertia (3), then each torque's values."""
+        out = list(self.inertia)
+        for term in self.torques:
+            out.extend(term.values())
+        return out
+
+    def structure(self) -> tuple:
+        return (type(self), tuple((type(term), len(term.values())) for term in self.torques))
+
+    def bound(self, arena, offset: int) -> "Rotation":
+        """A copy of this rotation whose kernels read its values from `offset` of the arena's table."""
+        bound = copy.copy(self)
+        bound.inertia_view = ValueView(arena, offset)
+        bound.torque_views, start = [], offset + 3
+        for term in self.torques:
+            bound.torque_views.append(ValueView(arena, start))
+            start += len(term.values())
+        return bound
+
+    def step(self, prog, pool, h: float, t: float, check: bool) -> None:
+        self._rotate(prog, pool.base, pool.capacity, pool.number, h, t, check, pool.serial)
 
     @ti.kernel
-    def _rotate(self, sim: ti.template(), h: float, t: float, check: ti.template()):
-        p = sim.particles
-        inertia = ti.Vector(self.inertia)
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
+    def _rotate(
+        self,
+        prog: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
+        number: ti.i32,
+        h: float,
+        t: float,
+        check: ti.template(),
+        serial: ti.template(),
+    ):
+        p = prog.arena
+        inertia = self.inertia_view.v3(0)
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for i in range(base, base + n):
             if p.alive[i]:
                 q, w = p.orientation[i], p.angvel[i]
                 x, v = p.pos[i], p.vel[i]
                 mass = p.mass[i]
                 tau = ti.Vector([0.0, 0.0, 0.0])
                 for k in ti.static(range(len(self.torques))):
-                    tau += self.torques[k].torque(i, q, w, x, v, t)
+                    tau += self.torques[k].torque(self.torque_views[k], i, q, w, x, v, t)
                 torque_rate = tau / (mass * inertia)  # tau / I, held over the substep
                 k1 = torque_rate - w.cross(inertia * w) / inertia
                 w2 = w + 0.5 * h * k1
@@ -145,8 +187,8 @@ class Rotation:
                 q_new /= q_new.norm()
                 bad = False
                 if ti.static(check):
-                    bad = not sim.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
+                    bad = not prog.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
                 if bad:
-                    sim.flag_non_finite(i, 4)
+                    prog.flag_non_finite(i, number, 4)
                 else:
                     p.orientation[i], p.angvel[i] = q_new, w_new

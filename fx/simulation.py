@@ -19,28 +19,17 @@ import math
 import warnings
 
 import numpy as np
-import taichi as ti
 
-from fx import runtime, stability, validate
 from fx import snapshot as snapshots
+from fx import stability, validate
 from fx.errors import NumericalError, ParameterError, StabilityError
 from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
+from fx.program import is_finite, program_for, values_of
 from fx.state import Particles
 
 _FIELD_BITS = {1: "pos", 2: "vel", 4: "orientation/angvel"}
-
-
-@ti.func
-def is_finite(value):
-    """False for NaN and +-Inf: the exponent bits are all ones exactly then (IEEE 754). One integer
-    test instead of isnan + isinf, and immune to fast-math assuming NaNs away."""
-    result = True
-    if ti.static(runtime.real() == ti.f64):
-        result = (ti.bit_cast(value, ti.u64) & ti.u64(0x7FF0000000000000)) != ti.u64(0x7FF0000000000000)
-    else:
-        result = (ti.bit_cast(value, ti.u32) & ti.u32(0x7F800000)) != ti.u32(0x7F800000)
-    return result
+__all__ = ["Simulation", "is_finite"]
 
 
 def _with_total(each: tuple) -> tuple:
@@ -51,14 +40,14 @@ def _with_total(each: tuple) -> tuple:
     return total, each
 
 
-@ti.data_oriented
 class Simulation:
     """Advance `particles` under `forces` with `integrator`, dt seconds per step() (stepping).
 
     substeps: "auto" (the fewest per dt that are stable with a 10 % margin, but at least
     min_substeps, a floor for accuracy) or a fixed count; a fixed count beyond the stability
     bound raises StabilityError unless allow_unstable=True (then it warns). rotation: an
-    fx.Rotation for pools with orientation and angvel columns.
+    fx.Rotation for pools with orientation and angvel columns. The kernels are those of its
+    structure's StepProgram (fx.program): compiled once for every simulation of that structure.
     """
 
     def __init__(
@@ -98,22 +87,20 @@ class Simulation:
         if len(advection) > 1:
             raise ParameterError(f"forces has {len(advection)} Advect entries; allowed: at most one per scene")
         self.advection = advection[0] if advection else None
-        self._advected = self.advection is not None  # a plain bool for ti.static
         self.force_list = tuple(f for f in forces if not f.advects)
         local = [f for f in self.force_list if f.local]
-        self._accel_terms = tuple(f for f in local if f.returns_acceleration)
-        self._force_terms = tuple(f for f in local if not f.returns_acceleration)
-        self._pair_forces = tuple(f for f in self.force_list if not f.local)
-        self._explicit_pairs = tuple(f for f in self._pair_forces if not isinstance(f, integrator.implicit_forces))
-        for force in self._pair_forces:
+        self.accel_terms = tuple(f for f in local if f.returns_acceleration)
+        self.force_terms = tuple(f for f in local if not f.returns_acceleration)
+        self.pair_forces = tuple(f for f in self.force_list if not f.local)
+        self.explicit_pairs = tuple(f for f in self.pair_forces if not isinstance(f, integrator.implicit_forces))
+        for force in self.pair_forces:
             force.bind(particles)
-        # the N-ary force buffer (N per slot), only with N-ary forces: kernels read it under ti.static
-        self.pair_force = ti.Vector.field(3, particles.real, particles.capacity) if self._pair_forces else None
-        self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _take_sentinel
+        self._sentinel_out = np.zeros(2, dtype=np.int64)  # see _check_finite
         self.rotation = rotation
         if rotation is not None:
-            rotation.bind(self)
-        integrator.bind(self)
+            rotation.check(self)
+        integrator.check(self)
+        self._program = program_for(self)
         self._stability_version = None
         self._report = None
         self._rates_seen = None
@@ -130,13 +117,15 @@ class Simulation:
     def step(self) -> None:
         """Advance by dt: `substeps` substeps of dt / substeps; then check the state is finite."""
         self._recheck_stability()
+        program, pool = self._program, self.particles
+        pool.arena.load_values(values_of(self))
         h = self.dt / self.substeps
         for k in range(self.substeps):
             t = self.time + k * h
             last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)
-            self.integrator.step(self, h, t, last)
-            if self.rotation is not None:
-                self.rotation.step(self, h, t, last)
+            program.integrator.step(program, pool, h, t, last)
+            if program.rotation is not None:
+                program.rotation.step(program, pool, h, t, last)
         self.steps_done += 1
         self._check_finite()
 
@@ -282,138 +271,17 @@ class Simulation:
         """The non-finite events the kernels flagged since the sentinel last read them (0 after a
         step that reported them): the pool's flag_count. A loaded pool sets it to 1, so the next step
         looks at every flag."""
-        return int(self.particles.flag_count[None])
-
-    # ------------------------------------------------------------------ force evaluation
-    def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
-        """Fill pair_force (N per slot) with the explicit N-ary forces (or all) at (x, v)."""
-        forces = self._pair_forces if everything else self._explicit_pairs
-        for k, force in enumerate(forces):
-            force.accumulate(x, v, self.pair_force, overwrite=k == 0)
-
-    @ti.func
-    def local_terms(self, i, x, v, t):
-        """(sum of local accelerations in m/s^2, sum of local forces in N) on slot i at (x, v, t)."""
-        accel = ti.Vector([0.0, 0.0, 0.0])
-        force = ti.Vector([0.0, 0.0, 0.0])
-        for k in ti.static(range(len(self._accel_terms))):
-            accel += self._accel_terms[k].accel(i, x, v, t)
-        for k in ti.static(range(len(self._force_terms))):
-            force += self._force_terms[k].force(i, x, v, t)
-        return accel, force
-
-    @ti.func
-    def acceleration(self, i, x, v, t):
-        """Net acceleration (m/s^2) of slot i at (x, v, t) under the explicit forces; 0 if pinned."""
-        accel, force = self.local_terms(i, x, v, t)
-        if ti.static(self._explicit_pairs):
-            force += self.pair_force[i]
-        inv_m = self.particles.inv_mass[i]
-        a = ti.Vector([0.0, 0.0, 0.0])
-        if inv_m > 0.0:
-            a = accel + inv_m * force
-        return a
-
-    @ti.func
-    def affine(self, i, t):
-        """(A m/s^2, k 1/s) with acceleration = A - k v on slot i (Exponential's view); 0 if pinned."""
-        accel = ti.Vector([0.0, 0.0, 0.0])
-        rate = 0.0
-        force = ti.Vector([0.0, 0.0, 0.0])
-        damping = 0.0
-        for k in ti.static(range(len(self._accel_terms))):
-            a, r = self._accel_terms[k].affine(i, t)
-            accel += a
-            rate += r
-        for k in ti.static(range(len(self._force_terms))):
-            f, c = self._force_terms[k].affine(i, t)
-            force += f
-            damping += c
-        inv_m = self.particles.inv_mass[i]
-        total_accel = ti.Vector([0.0, 0.0, 0.0])
-        total_rate = 0.0
-        if inv_m > 0.0:
-            total_accel = accel + inv_m * force
-            total_rate = rate + inv_m * damping
-        return total_accel, total_rate
-
-    @ti.func
-    def drift(self, i, x, v, t):
-        """dx/dt of slot i (m/s): its velocity, or the flow velocity for advected tracers."""
-        dxdt = v
-        if ti.static(self._advected):
-            dxdt = self.advection.velocity(x, t)
-        return dxdt
-
-    @ti.func
-    def commit(self, i, x_old, v_old, x_new, v_new, t, h, check: ti.template()):
-        """Store slot i's new state, or keep the old one and tell the sentinel if it is not finite;
-        then age the particle by h and retire it at the end of the first substep that reaches its
-        life: age >= life - h/1000, so a particle is alive at time t exactly when t - birth < life,
-        at any frame rate (the h/1000 absorbs the float shortfall of sums like 60 x (1/60) < 1, so
-        a life of 1 s at 60 fps lasts exactly 60 steps)."""
-        p = self.particles
-        if ti.static(self._advected):
-            v_new = self.advection.velocity(x_new, t + h)
-        # NaN persists, so one sum is tested on the frame's last substep only; each vector only when it fails
-        # (two finite ones can overflow together). A bad particle gets its old state back (XPBD moved it in place).
-        ok = True
-        if ti.static(check):
-            ok = is_finite(x_new.sum() + v_new.sum())
-        bad = 0
-        if ok:  # the store is repeated below so that the fast path is one test
-            p.pos[i] = x_new
-            p.vel[i] = v_new
-        else:
-            bad = (0 if is_finite(x_new.sum()) else 1) + (0 if is_finite(v_new.sum()) else 2)
-            if bad == 0:
-                p.pos[i] = x_new
-                p.vel[i] = v_new
-            else:
-                p.pos[i] = x_old
-                p.vel[i] = v_old
-        p.age[i] += h
-        if p.age[i] + 1e-3 * h >= p.life[i]:
-            p.alive[i] = ti.u8(0)
-        elif bad != 0:
-            self.flag_non_finite(i, bad)
-
-    # ------------------------------------------------------------------ the sentinel
-    # A particle that goes non-finite keeps its values from before the frame's last substep (where
-    # the test runs: its last finite ones if it went bad there) and gets a flag in the high bits of its
-    # alive byte (1 = alive; 2 pos, 4 vel, 8 rotation went non-finite), and bumps the pool's counter. Once
-    # per step (frame) the host reads the counter: one number, not a pass over every particle.
-    # Only when it is not zero does one pass over the alive bytes count the flagged particles, find
-    # the smallest flagged id (integer atomics: the same answer on every thread count) and clear them.
-    @ti.func
-    def is_finite(self, value):
-        return is_finite(value)
-
-    @ti.func
-    def flag_non_finite(self, i, field_bits):
-        """Mark slot i as gone non-finite in field bits (1 pos, 2 vel, 4 rotation) for the sentinel."""
-        self.particles.alive[i] |= ti.cast(field_bits << 1, ti.u8)
-        ti.atomic_add(self.particles.flag_count[None], 1)
-
-    @ti.kernel
-    def _take_sentinel(self, out: ti.types.ndarray()):
-        """out = (flagged particles, smallest id * 8 + its field bits); flags are cleared."""
-        p = self.particles
-        out[0] = 0
-        out[1] = ti.i64(9223372036854775807)  # int64 max: nothing flagged
-        p.flag_count[None] = 0
-        ti.loop_config(serialize=p.serial)
-        for i in range(p.capacity):
-            flags = ti.cast(p.alive[i], ti.i64) >> 1
-            if flags != 0:
-                ti.atomic_add(out[0], 1)
-                ti.atomic_min(out[1], p.id[i] * 8 + flags)
-                p.alive[i] = ti.u8(1)
+        return self.particles.flag_count
 
     def _check_finite(self) -> None:
-        if self.particles.flag_count[None] == 0:
+        """Once a step: one counter read; a pass over the flags only when it is not zero. A particle
+        that went non-finite kept its values from before the frame's last substep and has flags in
+        the high bits of its alive byte (2 pos, 4 vel, 8 rotation); the pass counts them, finds the
+        smallest flagged id (integer atomics: the same on every thread count) and clears them."""
+        pool = self.particles
+        if pool.flag_count == 0:
             return
-        self._take_sentinel(self._sentinel_out)
+        self._program.take_sentinel(pool.base, pool.capacity, pool.number, pool.serial, self._sentinel_out)
         count, key = (int(v) for v in self._sentinel_out)
         if count == 0:
             return
@@ -437,24 +305,12 @@ class Simulation:
         Pinned particles report the force that acts on them (m g included) even though it does
         not move them. Springs count here even when the integrator treats them as constraints.
         """
-        p = self.particles
-        self.accumulate_pair_forces(p.pos, p.vel, everything=True)
-        # into a host array, not a field: nothing kept between calls, and no field (Taichi caps a process's fields)
-        out = np.empty((p.capacity, 3), np.float64 if p.real == ti.f64 else np.float32)
-        self._evaluate_net_force(self.time, out)
+        p, program = self.particles, self._program
+        p.arena.load_values(values_of(self))
+        program.accumulate_pair_forces(p.arena.pos, p.arena.vel, everything=True)
+        out = np.empty((p.capacity, 3), p.numpy_real)  # a host array: nothing kept between calls
+        program.net_force(p.base, self.time, p.serial, out)
         return out[p.live_slots()]
-
-    @ti.kernel
-    def _evaluate_net_force(self, t: float, out: ti.types.ndarray()):
-        p = self.particles
-        ti.loop_config(serialize=p.serial)  # small pools: a thread pool costs more than it saves
-        for i in range(p.capacity):
-            accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
-            if ti.static(self._pair_forces):
-                force += self.pair_force[i]
-            net = p.mass[i] * accel + force
-            for c in ti.static(range(3)):
-                out[i, c] = net[c]
 
     def snapshot(self, **meta) -> snapshots.Snapshot:
         """The complete state now (every slot, ids, step count, stability state), to restore() bit

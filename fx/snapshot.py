@@ -85,7 +85,7 @@ class Snapshot:
 # ---------------------------------------------------------------------- take and restore
 def pool_state(pool) -> PoolState:
     columns = pool.core_arrays()
-    columns.update({name: pool.extra[name].to_numpy() for name in pool.columns})
+    columns.update({name: pool.array(name) for name in pool.columns})
     return PoolState(columns=columns, next_id=pool.next_id, capacity=pool.capacity, optional=tuple(pool.columns))
 
 

@@ -1,7 +1,9 @@
 """Particles: the time-varying state of a particle pool, as SoA Taichi fields.
 
 State only: no parameters, no stepping. A pool has a fixed capacity; each slot holds one particle
-or is free. Columns, one Taichi field each, shape (capacity,) or (capacity, k):
+or is free. Its columns are a range of the fields of a shared fx.arena.Arena: slot k of the pool
+is global slot base + k of the arena's fields (kernels index those; the Python API takes the
+pool's own slots 0..capacity-1). Columns, shape (capacity,) or (capacity, k):
 
     pos:      (capacity, 3) m, world frame
     vel:      (capacity, 3) m/s, world frame
@@ -13,26 +15,19 @@ or is free. Columns, one Taichi field each, shape (capacity,) or (capacity, k):
     alive:    (capacity,) u8, 1 while the slot holds a live particle (higher bits: the sentinel's flags)
     id:       (capacity,) i64, spawn index, unique over the pool's history
 
-with flag_count, a 0-D i32 field: the non-finite events flagged since a simulation's sentinel last
-read them, and the optional columns a scene asks for (allocated only then): see OPTIONAL_COLUMNS.
+with a sentinel counter (the arena's flag_count[number]: the non-finite events flagged since a
+simulation's sentinel last read them), and the optional columns a scene asks for: see
+OPTIONAL_COLUMNS. Pools asking for the same optional columns share an arena.
 """
 
 import numpy as np
 import taichi as ti
 
+from fx import arena as arenas
 from fx import memory, validate
+from fx.arena import OPTIONAL_COLUMNS
 from fx.errors import CapacityError, ParameterError
 from fx.runtime import ensure_init
-
-# name -> (components, default value, meaning and unit)
-OPTIONAL_COLUMNS = {
-    "color": (3, (1.0, 1.0, 1.0), "linear RGB, unitless, may exceed 1 for HDR (what is drawn)"),
-    "tint": (3, (1.0, 1.0, 1.0), "linear RGB the particle was born with (colour-over-life multiplies it)"),
-    "size": (1, 0.01, "radius, m (what is drawn)"),
-    "birth_size": (1, 0.01, "radius at birth, m (size-over-life multiplies it)"),
-    "orientation": (4, (1.0, 0.0, 0.0, 0.0), "unit quaternion (w, x, y, z), body to world"),
-    "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
-}
 
 CORE_COLUMNS = ("pos", "vel", "mass", "inv_mass", "age", "life", "alive", "id")
 # the columns the forces' rates read (masses and which particles are live): changing one bumps version
@@ -51,21 +46,105 @@ def bytes_per_particle(columns=(), precision: str = "f32") -> int:
 
 
 @ti.kernel
-def _scatter_vector(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
+def _scatter_vector(column: ti.template(), base: ti.i32, slots: ti.types.ndarray(), values: ti.types.ndarray()):
     for k in range(slots.shape[0]):
         for c in ti.static(range(column.n)):
-            column[slots[k]][c] = values[k, c]
+            column[base + slots[k]][c] = values[k, c]
 
 
 @ti.kernel
-def _scatter(column: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()):
+def _scatter(column: ti.template(), base: ti.i32, slots: ti.types.ndarray(), values: ti.types.ndarray()):
     for k in range(slots.shape[0]):
-        column[slots[k]] = values[k]
+        column[base + slots[k]] = values[k]
+
+
+@ti.kernel
+def _gather_vector(column: ti.template(), base: ti.i32, out: ti.types.ndarray()):
+    for k in range(out.shape[0]):
+        for c in ti.static(range(column.n)):
+            out[k, c] = column[base + k][c]
+
+
+@ti.kernel
+def _gather(column: ti.template(), base: ti.i32, out: ti.types.ndarray()):
+    for k in range(out.shape[0]):
+        out[k] = column[base + k]
+
+
+@ti.kernel
+def _core_out(
+    a: ti.template(),
+    base: ti.i32,
+    serial: ti.template(),
+    pos: ti.types.ndarray(),
+    vel: ti.types.ndarray(),
+    mass: ti.types.ndarray(),
+    inv_mass: ti.types.ndarray(),
+    age: ti.types.ndarray(),
+    life: ti.types.ndarray(),
+    alive: ti.types.ndarray(),
+    ids: ti.types.ndarray(),
+):
+    ti.loop_config(serialize=serial)
+    for k in range(alive.shape[0]):
+        i = base + k
+        for c in ti.static(range(3)):
+            pos[k, c] = a.pos[i][c]
+            vel[k, c] = a.vel[i][c]
+        mass[k], inv_mass[k], age[k], life[k] = a.mass[i], a.inv_mass[i], a.age[i], a.life[i]
+        alive[k], ids[k] = a.alive[i], a.id[i]
+
+
+@ti.kernel
+def _core_in(
+    a: ti.template(),
+    base: ti.i32,
+    serial: ti.template(),
+    slots: ti.types.ndarray(),
+    pos: ti.types.ndarray(),
+    vel: ti.types.ndarray(),
+    mass: ti.types.ndarray(),
+    inv_mass: ti.types.ndarray(),
+    age: ti.types.ndarray(),
+    life: ti.types.ndarray(),
+    alive: ti.types.ndarray(),
+    ids: ti.types.ndarray(),
+):
+    ti.loop_config(serialize=serial)
+    for k in range(slots.shape[0]):
+        i = base + slots[k]
+        for c in ti.static(range(3)):
+            a.pos[i][c] = pos[k, c]
+            a.vel[i][c] = vel[k, c]
+        a.mass[i], a.inv_mass[i], a.age[i], a.life[i] = mass[k], inv_mass[k], age[k], life[k]
+        a.alive[i], a.id[i] = alive[k], ids[k]
+
+
+@ti.kernel
+def _index_out(
+    a: ti.template(), base: ti.i32, serial: ti.template(), alive: ti.types.ndarray(), ids: ti.types.ndarray()
+):
+    ti.loop_config(serialize=serial)
+    for k in range(alive.shape[0]):
+        alive[k], ids[k] = a.alive[base + k], a.id[base + k]
+
+
+@ti.kernel
+def _live_maxima(a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(), out: ti.types.ndarray()):
+    out[0] = 0.0
+    out[1] = 0.0
+    ti.loop_config(serialize=serial)
+    for i in range(base, base + n):
+        if a.alive[i] != 0:
+            ti.atomic_max(out[0], ti.cast(a.inv_mass[i], ti.f64))
+            ti.atomic_max(out[1], ti.cast(a.vel[i].norm(), ti.f64))
 
 
 @ti.data_oriented
 class Particles:
-    """A fixed-capacity particle pool (state; see the module docstring for the columns)."""
+    """A fixed-capacity particle pool (state; see the module docstring for the columns).
+
+    In kernels: p.arena's fields at global slots p.base .. p.base + p.capacity - 1."""
 
     def __init__(self, capacity: int, columns=(), name: str = "particles"):
         runtime = ensure_init()
@@ -88,123 +167,75 @@ class Particles:
         self._next_id = 0
         # bumped whenever particles are added, retired, loaded or get new masses (stability is then re-checked)
         self.version = 0
-
-        real = self.real
-        self.pos = ti.Vector.field(3, real, capacity)
-        self.vel = ti.Vector.field(3, real, capacity)
-        self.mass = ti.field(real, capacity)
-        self.inv_mass = ti.field(real, capacity)
-        self.age = ti.field(real, capacity)
-        self.life = ti.field(real, capacity)
-        self.alive = ti.field(ti.u8, capacity)
-        self.id = ti.field(ti.i64, capacity)
-        # non-finite events flagged in the alive bytes since a simulation's sentinel last read them
-        self.flag_count = ti.field(ti.i32, ())
-        self.extra = {}
-        for name in self.columns:
-            width = OPTIONAL_COLUMNS[name][0]
-            self.extra[name] = ti.field(real, capacity) if width == 1 else ti.Vector.field(width, real, capacity)
-            setattr(self, name, self.extra[name])  # p.color etc., for kernels
+        self.arena, self.base, self.number = arenas.place(columns, capacity, self.real)
+        arenas.release_when_unused(self, self.arena, self.base, capacity, self.number)
+        a = self.arena
+        self.pos, self.vel, self.mass, self.inv_mass = a.pos, a.vel, a.mass, a.inv_mass
+        self.age, self.life, self.alive, self.id = a.age, a.life, a.alive, a.id
+        self.extra = {name: a.extra[name] for name in columns}
 
     # ------------------------------------------------------------------ host <-> fields
-    # The core columns move in one kernel each way: Taichi compiles a kernel per field it touches.
-    @ti.kernel
-    def _core_out(
-        self,
-        pos: ti.types.ndarray(),
-        vel: ti.types.ndarray(),
-        mass: ti.types.ndarray(),
-        inv_mass: ti.types.ndarray(),
-        age: ti.types.ndarray(),
-        life: ti.types.ndarray(),
-        alive: ti.types.ndarray(),
-        ids: ti.types.ndarray(),
-    ):
-        ti.loop_config(serialize=self.serial)
-        for i in range(self.capacity):
-            for c in ti.static(range(3)):
-                pos[i, c] = self.pos[i][c]
-                vel[i, c] = self.vel[i][c]
-            mass[i], inv_mass[i], age[i], life[i] = self.mass[i], self.inv_mass[i], self.age[i], self.life[i]
-            alive[i], ids[i] = self.alive[i], self.id[i]
-
-    @ti.kernel
-    def _core_in(
-        self,
-        slots: ti.types.ndarray(),
-        pos: ti.types.ndarray(),
-        vel: ti.types.ndarray(),
-        mass: ti.types.ndarray(),
-        inv_mass: ti.types.ndarray(),
-        age: ti.types.ndarray(),
-        life: ti.types.ndarray(),
-        alive: ti.types.ndarray(),
-        ids: ti.types.ndarray(),
-    ):
-        ti.loop_config(serialize=self.serial)
-        for k in range(slots.shape[0]):
-            i = slots[k]
-            for c in ti.static(range(3)):
-                self.pos[i][c] = pos[k, c]
-                self.vel[i][c] = vel[k, c]
-            self.mass[i], self.inv_mass[i], self.age[i], self.life[i] = mass[k], inv_mass[k], age[k], life[k]
-            self.alive[i], self.id[i] = alive[k], ids[k]
-
-    @ti.kernel
-    def _index_out(self, alive: ti.types.ndarray(), ids: ti.types.ndarray()):
-        ti.loop_config(serialize=self.serial)
-        for i in range(self.capacity):
-            alive[i], ids[i] = self.alive[i], self.id[i]
-
-    @ti.kernel
-    def _live_maxima(self, out: ti.types.ndarray()):
-        out[0] = 0.0
-        out[1] = 0.0
-        ti.loop_config(serialize=self.serial)
-        for i in range(self.capacity):
-            if self.alive[i] != 0:
-                ti.atomic_max(out[0], ti.cast(self.inv_mass[i], ti.f64))
-                ti.atomic_max(out[1], ti.cast(self.vel[i].norm(), ti.f64))
-
     def rate_maxima(self) -> tuple:
         """(largest 1/m in 1/kg, largest |v| in m/s) over the live particles, 0 where none is live:
         the reductions force rates need, on the device (a max does not depend on the order, so it
         is the same at any thread count)."""
         out = np.zeros(2, np.float64)
-        self._live_maxima(out)
+        _live_maxima(self.arena, self.base, self.capacity, self.serial, out)
         return float(out[0]), float(out[1])
 
     def index_arrays(self):
         """(alive, id) over all slots: the cheap part of core_arrays() that bookkeeping needs."""
         alive, ids = np.empty(self.capacity, np.uint8), np.empty(self.capacity, np.int64)
-        self._index_out(alive, ids)
+        _index_out(self.arena, self.base, self.serial, alive, ids)
         return alive, ids
 
     def core_arrays(self) -> dict:
         """Every core column over all slots (free ones included), as numpy arrays."""
-        np_real = np.float64 if self.real == ti.f64 else np.float32
+        np_real = self.numpy_real
         n = self.capacity
         out = {"pos": np.empty((n, 3), np_real), "vel": np.empty((n, 3), np_real)}
         for name in ("mass", "inv_mass", "age", "life"):
             out[name] = np.empty(n, np_real)
         out["alive"] = np.empty(n, np.uint8)
         out["id"] = np.empty(n, np.int64)
-        self._core_out(
-            out["pos"], out["vel"], out["mass"], out["inv_mass"], out["age"], out["life"], out["alive"], out["id"]
+        _core_out(
+            self.arena,
+            self.base,
+            self.serial,
+            out["pos"],
+            out["vel"],
+            out["mass"],
+            out["inv_mass"],
+            out["age"],
+            out["life"],
+            out["alive"],
+            out["id"],
         )
+        return out
+
+    def array(self, name: str) -> np.ndarray:
+        """One column over all slots, (capacity,) or (capacity, k), as a numpy array."""
+        field = self.column(name)
+        width = getattr(field, "n", None)
+        dtype = {"alive": np.uint8, "id": np.int64}.get(name, self.numpy_real)
+        out = np.empty((self.capacity,) if width is None else (self.capacity, width), dtype)
+        (_gather if width is None else _gather_vector)(field, self.base, out)
         return out
 
     def write(self, slots: np.ndarray, values: dict) -> None:
         """Write per-slot values into columns: all core columns together, optional ones by name.
         A raw write: it does not bump version (add, update, retire and load do)."""
-        np_real = np.float64 if self.real == ti.f64 else np.float32
+        np_real = self.numpy_real
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         core = {name: values[name] for name in CORE_COLUMNS}
         cast = {
             name: np.ascontiguousarray(v, dtype=np.uint8 if name == "alive" else np.int64 if name == "id" else np_real)
             for name, v in core.items()
         }
-        self._core_in(
+        _core_in(
+            self.arena,
+            self.base,
+            self.serial,
             slots,
             cast["pos"],
             cast["vel"],
@@ -215,10 +246,7 @@ class Particles:
             cast["alive"],
             cast["id"],
         )
-        for name in self.columns:
-            if name in values:
-                value = np.ascontiguousarray(values[name], dtype=np_real)
-                (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
+        self.set_columns(slots, **{name: values[name] for name in self.columns if name in values})
 
     # ------------------------------------------------------------------ host-side API
     def add(
@@ -291,7 +319,7 @@ class Particles:
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         for name, values in columns.items():
             value = np.ascontiguousarray(values, dtype=self.numpy_real)
-            (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], slots, value)
+            (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], self.base, slots, value)
 
     @property
     def all_columns(self) -> tuple:
@@ -360,11 +388,16 @@ class Particles:
         self.write(np.arange(self.capacity), columns)
         self._next_id = next_id
         self.version += 1
-        self.flag_count[None] = 1
+        self.arena.flag_count[self.number] = 1
 
     def free_slots(self) -> int:
         """How many more particles fit."""
         return self.capacity - self.count
+
+    @property
+    def flag_count(self) -> int:
+        """The non-finite events the kernels flagged since a sentinel last read them."""
+        return int(self.arena.flag_count[self.number])
 
     @property
     def count(self) -> int:
@@ -383,7 +416,7 @@ class Particles:
         out["pinned"] = core["inv_mass"][slots] == 0
         out["age"], out["life"] = core["age"][slots], core["life"][slots]
         for name in self.columns:
-            out[name] = self.extra[name].to_numpy()[slots]
+            out[name] = self.array(name)[slots]
         return out
 
 

@@ -127,7 +127,7 @@ class DeathWatch:
         order = np.lexsort((columns["id"][dead], -since))  # in the order they died: the same at any frame rate
         dead = dead[order]
         rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
-        rows.update({name: self.pool.extra[name].to_numpy()[dead] for name in self.pool.columns})
+        rows.update({name: self.pool.array(name)[dead] for name in self.pool.columns})
         rows["since"] = since[order]
         return rows
 

@@ -135,7 +135,9 @@ class Raster:
         if mono and self.weight is None:
             self.weight = ti.field(ti.f32, (self.width, self.height))  # zero; _add_weighted leaves it zero
         self._points(
-            p,
+            p.arena,
+            p.base,
+            p.capacity,
             cam,
             color,
             energy,
@@ -156,7 +158,7 @@ class Raster:
         """Soft translucent sprites into the order-independent accumulators (color, radius: as for points)."""
         color, use_color = _uniform_color(color)
         size, use_size = _uniform_radius(radius)
-        self.translucent(p, cam, color, alpha, size, use_color, use_size)
+        self.translucent(p.arena, p.base, p.capacity, cam, color, alpha, size, use_color, use_size)
 
     @ti.kernel
     def _add_weighted(self, color: ti.types.ndarray()):
@@ -172,6 +174,8 @@ class Raster:
     def _points(
         self,
         p: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
         cam: ti.types.ndarray(),
         color: ti.types.ndarray(),
         energy: float,
@@ -186,7 +190,7 @@ class Raster:
         mono: ti.template(),
     ):
         """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies."""
-        for k in p.alive:
+        for k in range(base, base + n):
             if p.alive[k]:
                 x = p.pos[k]
                 px, py, z, ppu = camera_project(cam, x)
@@ -211,10 +215,16 @@ class Raster:
                     else:
                         self.splat(target, px, py, radius * ppu, e)
 
+    def strands(self, p, cam, root, tip, radiance: float, width: float, nodes: int, strand_count: int) -> None:
+        """Strands of `nodes` consecutive slots each of pool p (strand s = its slots s*nodes ...
+        s*nodes + nodes - 1), colour from root to tip, world width `width` m, radiance per px^2."""
+        self._strands(p.arena, p.base, cam, root, tip, radiance, width, nodes, strand_count)
+
     @ti.kernel
-    def strands(
+    def _strands(
         self,
         p: ti.template(),
+        base: ti.i32,
         cam: ti.types.ndarray(),
         root: ti.types.ndarray(),
         tip: ti.types.ndarray(),
@@ -223,11 +233,9 @@ class Raster:
         nodes: ti.i32,
         strand_count: ti.i32,
     ):
-        """Strands of `nodes` consecutive slots each (strand s = slots s*nodes ... s*nodes + nodes - 1),
-        colour from root to tip, world width `width` m, radiance per px^2."""
         for seg in range(strand_count * (nodes - 1)):
             s, k = seg // (nodes - 1), seg % (nodes - 1)
-            a_slot = s * nodes + k
+            a_slot = base + s * nodes + k
             ax, ay, az, appu = camera_project(cam, p.pos[a_slot])
             bx, by, bz, bppu = camera_project(cam, p.pos[a_slot + 1])
             if az >= cam[16] and bz >= cam[16] and p.alive[a_slot] and p.alive[a_slot + 1]:
@@ -259,10 +267,19 @@ class Raster:
                             elif cover > 0.0:
                                 self.hdr[i, j] += (cover / total) * e
 
+    def quads_visibility(self, p, cam, half_w: float, half_h: float) -> None:
+        """Depth test of pool p's oriented rectangles (body x-y plane, normal +z, from `orientation`)."""
+        self._quads_visibility(p.arena, p.base, p.capacity, cam, half_w, half_h)
+
+    def quads_resolve(self, p, cam, light, energy: float, ambient: float) -> None:
+        """Shade each pixel's winning quad of pool p: colour * (ambient + (1 - ambient) |n . l|), two-sided."""
+        self._quads_resolve(p.arena, cam, light, energy, ambient)
+
     @ti.kernel
-    def quads_visibility(self, p: ti.template(), cam: ti.types.ndarray(), half_w: float, half_h: float):
-        """Depth test of oriented rectangles (body x-y plane, normal +z, from `orientation`)."""
-        for k in p.alive:
+    def _quads_visibility(
+        self, p: ti.template(), base: ti.i32, n: ti.i32, cam: ti.types.ndarray(), half_w: float, half_h: float
+    ):
+        for k in range(base, base + n):
             if p.alive[k]:
                 q = ti.cast(p.orientation[k], ti.f32)
                 centre = ti.cast(p.pos[k], ti.f32)
@@ -287,10 +304,9 @@ class Raster:
                             ti.atomic_min(self.vis[i, j], key)
 
     @ti.kernel
-    def quads_resolve(
+    def _quads_resolve(
         self, p: ti.template(), cam: ti.types.ndarray(), light: ti.types.ndarray(), energy: float, ambient: float
     ):
-        """Shade each pixel's winning quad: colour * (ambient + (1 - ambient) |n . l|), two-sided."""
         l_dir = ti.Vector([light[0], light[1], light[2]])
         for i, j in self.vis:
             key = self.vis[i, j]
@@ -304,6 +320,8 @@ class Raster:
     def translucent(
         self,
         p: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
         cam: ti.types.ndarray(),
         color: ti.types.ndarray(),
         alpha: float,
@@ -312,7 +330,7 @@ class Raster:
         use_size: ti.template(),
     ):
         """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators."""
-        for k in p.alive:
+        for k in range(base, base + n):
             if p.alive[k]:
                 px, py, z, ppu = camera_project(cam, p.pos[k])
                 if z >= cam[16]:

@@ -220,7 +220,7 @@ def test_a_force_without_rates_fails_when_its_class_is_defined():
 
         class Buoyancy(fx.forces.Force):
             @ti.func
-            def accel(self, i, x, v, t):
+            def accel(self, p, i, x, v, t):
                 return ti.Vector([0.0, 1.0, 0.0])
 
 
@@ -231,11 +231,11 @@ def test_a_force_with_both_hooks_or_none_fails_when_its_class_is_defined():
 
         class Both(fx.forces.Force):
             @ti.func
-            def accel(self, i, x, v, t):
+            def accel(self, p, i, x, v, t):
                 return ti.Vector([0.0, 1.0, 0.0])
 
             @ti.func
-            def force(self, i, x, v, t):
+            def force(self, p, i, x, v, t):
                 return ti.Vector([0.0, 1.0, 0.0])
 
             def rates(self, particles):
@@ -255,7 +255,7 @@ def test_an_abstract_base_opts_out_and_its_concrete_subclasses_are_checked():
         abstract = True
 
         @ti.func
-        def accel(self, i, x, v, t):
+        def accel(self, p, i, x, v, t):
             return ti.Vector([1.0, 0.0, 0.0])
 
     with pytest.raises(TypeError, match=r"^Sideways does not implement rates"):
@@ -357,3 +357,17 @@ def test_moving_sphere_pushes_out_along_the_normal_of_its_current_centre():
     assert sphere.rates(p) == fx.Rates(omega=math.sqrt(10.0 / 0.5), gamma=3.0 / 0.5)
     with pytest.raises(fx.ParameterError, match=r"radius=0.0 is out of range"):
         fx.MovingSphere(0.0)
+
+
+def test_a_hook_that_does_not_read_its_values_through_p_fails_when_its_class_is_defined():
+    import taichi as ti
+
+    with pytest.raises(TypeError, match=r"^Lift.accel takes \['self', 'i', 'x', 'v', 't'\]; write accel\(self, p,"):
+
+        class Lift(fx.forces.Force):
+            @ti.func
+            def accel(self, i, x, v, t):
+                return ti.Vector([0.0, 1.0, 0.0])
+
+            def rates(self, particles):
+                return fx.Rates()

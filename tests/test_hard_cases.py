@@ -36,7 +36,7 @@ def oscillators(ks, kd=0.0, mass=1.0, x0=0.1):
 
 def bob_offsets(p):
     """(displacement from anchor, velocity) of every bob, from the fields directly (fast)."""
-    pos, vel = p.pos.to_numpy().astype(np.float64), p.vel.to_numpy().astype(np.float64)
+    pos, vel = p.array("pos").astype(np.float64), p.array("vel").astype(np.float64)
     return pos[1::2] - pos[0::2], vel[1::2]
 
 
@@ -183,7 +183,7 @@ def test_t2_fifty_link_chain_threshold_is_two_over_omega_max(bound):
     p.update(p.slots_of(state["id"]), pos=state["pos"] + kick)
     try:
         sim.run(300)
-        stretch = np.abs(np.diff(p.pos.to_numpy()[:, 0]) - rest).max()
+        stretch = np.abs(np.diff(p.array("pos")[:, 0]) - rest).max()
     except fx.NumericalError:
         stretch = np.inf
     if bound < 1:
@@ -399,7 +399,7 @@ def test_t6_hanging_chain_statics():
     p, springs, rest = _chain(n, length, mass, k, kd=1e-3)
     sim = fx.Simulation(p, forces=[springs, fx.Gravity((0, -g, 0)), fx.Drag(2.8e-3)], dt=1 / 30)
     sim.run(60)
-    y = p.pos.to_numpy()[:, 1].astype(np.float64)
+    y = p.array("pos")[:, 1].astype(np.float64)
     tip = -y[-1]
     assert tip == pytest.approx(length + m * g * n * (n + 1) / (2 * k), rel=1e-4)
     strain = (-np.diff(y) - rest) / rest
@@ -421,14 +421,14 @@ def _whip(integrator, substeps="auto", kd=0.0):
     m = mass / n
 
     def energy():
-        pos, vel = p.pos.to_numpy().astype(np.float64), p.vel.to_numpy().astype(np.float64)
+        pos, vel = p.array("pos").astype(np.float64), p.array("vel").astype(np.float64)
         stretch = np.linalg.norm(np.diff(pos, axis=0), axis=1) - rest
         return 0.5 * m * np.sum(vel[1:] ** 2) + m * g * np.sum(pos[1:, 1]) + 0.5 * k * np.sum(stretch**2)
 
     e0, worst_strain, worst_gain = energy(), 0.0, -np.inf
     for _ in range(45):
         sim.step()
-        pos = p.pos.to_numpy().astype(np.float64)
+        pos = p.array("pos").astype(np.float64)
         worst_strain = max(worst_strain, np.max(np.abs(np.linalg.norm(np.diff(pos, axis=0), axis=1) / rest - 1)))
         worst_gain = max(worst_gain, energy() - e0)
     return sim, worst_strain, worst_gain / (mass * g * length / 2)
@@ -475,7 +475,7 @@ def _drop(zeta):
     lowest, touched = y0, False
     while True:
         sim.step()
-        y, vy = float(p.pos.to_numpy()[0, 1]), float(p.vel.to_numpy()[0, 1])
+        y, vy = float(p.array("pos")[0, 1]), float(p.array("vel")[0, 1])
         lowest = min(lowest, y)
         touched = touched or y < 0
         if touched and y > 0:

@@ -47,7 +47,7 @@ def test_load_writes_every_slot_and_the_next_id_and_bumps_the_version():
     a.retire([1])  # a free slot between live ones
     assert a.next_id == 3
     columns = a.core_arrays()
-    columns["color"] = a.extra["color"].to_numpy()
+    columns["color"] = a.array("color")
     b = fx.Particles(capacity=4, columns=["color"])
     b.add(pos=np.ones((4, 3)))
     version = b.version

@@ -171,8 +171,8 @@ class StabilityBank:
             return np.isfinite(second) & (second <= 2.0 * first) & (second <= 100.0 * start)
 
     def _amplitude(self, p):
-        x = p.pos.to_numpy().astype(np.float64)
-        v = p.vel.to_numpy().astype(np.float64)
+        x = p.array("pos").astype(np.float64)
+        v = p.array("vel").astype(np.float64)
         if self.family == "spring":
             dx = x[1::2, 0] - x[0::2, 0] - 1.0
             return np.sqrt(dx**2 + (v[1::2, 0] / self.omega) ** 2)

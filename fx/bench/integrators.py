@@ -58,7 +58,7 @@ def _centre_track(sim):
     track, frame_times = [], []
     for _ in range(FRAMES):
         frame_times.append(timing.clock(sim.step))
-        pos = sim.particles.pos.to_numpy()[:NODES]
+        pos = sim.particles.array("pos")[:NODES]
         track.append(pos[1:].mean(axis=0))
     return np.array(track), frame_times
 

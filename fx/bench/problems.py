@@ -87,7 +87,7 @@ def _pool(pos, vel, mass, pinned=False, copies=1):
 
 def _observer(p, k):
     def observe():
-        return p.pos.to_numpy()[:k].astype(np.float64), p.vel.to_numpy()[:k].astype(np.float64)
+        return p.array("pos")[:k].astype(np.float64), p.array("vel")[:k].astype(np.float64)
 
     return observe
 

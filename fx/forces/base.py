@@ -1,15 +1,20 @@
 """What every force shares: the hook it implements and the rates it reports for the stability bound.
 
-A force is a parameter object: it holds constants (baked into the compiled kernel), never
-particle data. Local forces depend only on the particle's own state and implement one hook,
+A force is a parameter object, never particle data. Its numbers reach the kernels as run-time
+data: values() gives them, in the order its hooks read them, and the hooks read them through a
+view p of the simulation's value table (p.s(k) a number, p.v3(k) three, from the k-th value on),
+so a force with other values runs the same compiled kernel. What the kernel itself depends on
+(the class and any static setting) is structure(): forces of one structure share kernels.
+Local forces depend only on the particle's own state and implement one hook,
 
-    @ti.func accel(self, i, x, v, t) -> vec3   # m/s^2, independent of mass (gravity, wind, flow)
-    @ti.func force(self, i, x, v, t) -> vec3   # N, divided by the particle's mass (drag, walls)
+    @ti.func accel(self, p, i, x, v, t) -> vec3   # m/s^2, independent of mass (gravity, wind, flow)
+    @ti.func force(self, p, i, x, v, t) -> vec3   # N, divided by the particle's mass (drag, walls)
 
-with i the slot, x (m) and v (m/s) the state to evaluate at (an integrator's stage state, not
-necessarily the stored one) and t (s) the time. Forces that are affine in v with constant
-coefficients also give @ti.func affine(self, i, t) -> (A, k) with accel = A - k v (or force
-= F - c v) and set affine_exact, which the Exponential integrator needs.
+with i the particle's slot in its arena (p.arena: the fields), x (m) and v (m/s) the state to
+evaluate at (an integrator's stage state, not necessarily the stored one) and t (s) the time.
+Forces that are affine in v with constant coefficients also give @ti.func affine(self, p, i, t)
+-> (A, k) with accel = A - k v (or force = F - c v) and set affine_exact, which the Exponential
+integrator needs.
 
 Every force reports rates(particles) -> Rates for the stability bound. Both are checked when a
 subclass is defined: a concrete force without rates(), or with both accel and force, is a
@@ -18,7 +23,7 @@ whose rates follow the particles' velocities (not only the live set and the mass
 rates_depend_on_state, and the simulation re-checks its rates every step.
 
 The simulation fuses every local force of a scene into one kernel with a ti.static loop, so a
-scene compiles exactly the terms it uses.
+scene compiles exactly the terms it uses, once per structure.
 
 N-ary forces (springs) couple particles; they subclass PairForce and fill a per-slot force
 buffer by gathering over a neighbour table (no float atomics, so results do not depend on
@@ -28,6 +33,7 @@ thread count).
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 
 
@@ -57,6 +63,12 @@ def max_speed(particles) -> float:
     return particles.rate_maxima()[1]
 
 
+def _parameters(hook) -> list:
+    """The parameter names of a hook (a @ti.func keeps the function it wraps)."""
+    function = getattr(hook, "__wrapped__", None) or getattr(hook, "func", None) or hook
+    return list(inspect.signature(function).parameters)
+
+
 class Force:
     """Base of all forces (parameters only; see the module docstring for the hooks)."""
 
@@ -81,12 +93,28 @@ class Force:
             )
         if cls.local and not cls.advects and not (hasattr(cls, "accel") or hasattr(cls, "force")):
             raise TypeError(
-                f"{cls.__name__} has no hook; add accel(self, i, x, v, t) -> m/s^2 or force(self, i, x, v, t) -> N"
+                f"{cls.__name__} has no hook; add accel(self, p, i, x, v, t) -> m/s^2 or "
+                f"force(self, p, i, x, v, t) -> N"
             )
+        for hook in ("accel", "force"):
+            names = _parameters(cls.__dict__[hook]) if hook in cls.__dict__ else ["self", "p"]
+            if names[:2] != ["self", "p"]:
+                raise TypeError(
+                    f"{cls.__name__}.{hook} takes {names}; write {hook}(self, p, i, x, v, t), "
+                    f"reading its numbers through p (p.s(k), p.v3(k): values() in order)"
+                )
 
     @property
     def returns_acceleration(self) -> bool:
         return hasattr(type(self), "accel")
+
+    def values(self) -> tuple:
+        """The force's numbers, in the order its hooks read them (none by default)."""
+        return ()
+
+    def structure(self) -> tuple:
+        """What its compiled hooks depend on beyond values(): the class, and static settings."""
+        return (type(self), len(self.values()))
 
     def rates(self, particles) -> Rates:
         """The rates this force adds for these particles (see Rates); every concrete force implements it."""

@@ -9,20 +9,24 @@ from fx.forces.base import Force, Rates
 
 @ti.data_oriented
 class ConstantAcceleration(Force):
-    """A constant acceleration: a = A  [m/s^2] whatever the mass. Rates: none (0, 0)."""
+    """A constant acceleration: a = A  [m/s^2] whatever the mass. Rates: none (0, 0).
+    Values: A (3)."""
 
     affine_exact = True
 
     def __init__(self, accel):
         self.value = validate.vector3("accel", accel)
 
-    @ti.func
-    def accel(self, i, x, v, t):
-        return ti.Vector(self.value)
+    def values(self) -> tuple:
+        return self.value
 
     @ti.func
-    def affine(self, i, t):
-        return ti.Vector(self.value), 0.0
+    def accel(self, p, i, x, v, t):
+        return p.v3(0)
+
+    @ti.func
+    def affine(self, p, i, t):
+        return p.v3(0), 0.0
 
     def rates(self, particles) -> Rates:
         return Rates()  # no stiffness, no damping
@@ -48,20 +52,24 @@ class Gravity(ConstantAcceleration):
 
 @ti.data_oriented
 class ConstantForce(Force):
-    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less). Rates: none (0, 0)."""
+    """A constant force: f = F  [N], so a = F / m (heavier particles accelerate less). Rates: none (0, 0).
+    Values: F (3)."""
 
     affine_exact = True
 
     def __init__(self, force):
         self.value = validate.vector3("force", force)
 
-    @ti.func
-    def force(self, i, x, v, t):
-        return ti.Vector(self.value)
+    def values(self) -> tuple:
+        return self.value
 
     @ti.func
-    def affine(self, i, t):
-        return ti.Vector(self.value), 0.0
+    def force(self, p, i, x, v, t):
+        return p.v3(0)
+
+    @ti.func
+    def affine(self, p, i, t):
+        return p.v3(0), 0.0
 
     def rates(self, particles) -> Rates:
         return Rates()  # no stiffness, no damping

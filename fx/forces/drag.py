@@ -20,17 +20,22 @@ class Drag(Force):
     quadratic: kg/m, the c2 of the quadratic (Newton) term, >= 0; for a sphere in air
         c2 = rho C_d A / 2 (rho = 1.2 kg/m^3, C_d ~ 0.47).
     Rates: gamma = (c + 2 c2 |v|max) / m, the largest eigenvalue of the drag Jacobian.
+    Values: c, c2.
     """
 
     def __init__(self, c, quadratic=0.0):
         self.c = validate.scalar("c", c, low=0.0)
         self.quadratic = validate.scalar("quadratic", quadratic, low=0.0)
 
+    def values(self) -> tuple:
+        return (self.c, self.quadratic)
+
     @ti.func
-    def force(self, i, x, v, t):
-        f = -self.c * v
-        if ti.static(self.quadratic > 0.0):
-            f -= self.quadratic * v.norm() * v
+    def force(self, p, i, x, v, t):
+        f = -p.s(0) * v
+        c2 = p.s(1)
+        if c2 > 0.0:
+            f -= c2 * v.norm() * v
         return f
 
     @property
@@ -38,8 +43,8 @@ class Drag(Force):
         return self.quadratic == 0.0
 
     @ti.func
-    def affine(self, i, t):
-        return ti.Vector([0.0, 0.0, 0.0]), self.c
+    def affine(self, p, i, t):
+        return ti.Vector([0.0, 0.0, 0.0]), p.s(0)
 
     @property
     def rates_depend_on_state(self) -> bool:
@@ -60,7 +65,7 @@ class Wind(Force):
         n(t) = (sin(2 pi f t) + 0.5 sin(2 pi 2.37 f t + 1.3)) / 1.5 in [-1, 1]
         (two incommensurate tones, so gusts do not repeat visibly).
     gust_frequency: Hz, f, > 0.
-    Rates: gamma = k.
+    Rates: gamma = k. Values: w0 (3), k, gust, 2 pi f.
     """
 
     def __init__(self, velocity, coupling=1.0, gust=0.0, gust_frequency=0.5):
@@ -69,24 +74,29 @@ class Wind(Force):
         self.gust = validate.scalar("gust", gust, low=0.0)
         self.gust_frequency = validate.scalar("gust_frequency", gust_frequency, low=0.0, low_open=True)
 
+    def values(self) -> tuple:
+        return (*self.velocity, self.coupling, self.gust, 2.0 * math.pi * self.gust_frequency)
+
     @ti.func
-    def air_velocity(self, t):
-        w = ti.Vector(self.velocity)
-        if ti.static(self.gust > 0.0):
-            phase = 2.0 * math.pi * self.gust_frequency * t
+    def air_velocity(self, p, t):
+        w = p.v3(0)
+        gust = p.s(4)
+        if gust > 0.0:
+            phase = p.s(5) * t
             n = (ti.sin(phase) + 0.5 * ti.sin(2.37 * phase + 1.3)) / 1.5
-            w *= 1.0 + self.gust * n
+            w *= 1.0 + gust * n
         return w
 
     affine_exact = True
 
     @ti.func
-    def accel(self, i, x, v, t):
-        return self.coupling * (self.air_velocity(t) - v)
+    def accel(self, p, i, x, v, t):
+        return p.s(3) * (self.air_velocity(p, t) - v)
 
     @ti.func
-    def affine(self, i, t):
-        return self.coupling * self.air_velocity(t), self.coupling
+    def affine(self, p, i, t):
+        k = p.s(3)
+        return k * self.air_velocity(p, t), k
 
     def rates(self, particles) -> Rates:
         return Rates(gamma=self.coupling)
@@ -101,7 +111,7 @@ class PlateDrag(Force):
     with q the particle's orientation (the pool's orientation column, body normal +z): a flake
     falling flat meets strong drag, one falling edge-on slips through, so tumbling flakes flutter
     and drift sideways. normal: kg/s, c_n >= 0; tangential: kg/s, c_t >= 0.
-    Rates: gamma = max(c_n, c_t) / m.
+    Rates: gamma = max(c_n, c_t) / m. Values: c_n, c_t.
     """
 
     def __init__(self, particles, normal, tangential):
@@ -116,11 +126,14 @@ class PlateDrag(Force):
     def __repr__(self) -> str:
         return f"PlateDrag(normal={self.normal_c}, tangential={self.tangential_c})"
 
+    def values(self) -> tuple:
+        return (self.normal_c, self.tangential_c)
+
     @ti.func
-    def force(self, i, x, v, t):
-        n = rotate(self.particles.orientation[i], ti.Vector([0.0, 0.0, 1.0]))
+    def force(self, p, i, x, v, t):
+        n = rotate(p.arena.orientation[i], ti.Vector([0.0, 0.0, 1.0]))
         vn = v.dot(n) * n
-        return -self.normal_c * vn - self.tangential_c * (v - vn)
+        return -p.s(0) * vn - p.s(1) * (v - vn)
 
     def rates(self, particles) -> Rates:
         return Rates(gamma=max(self.normal_c, self.tangential_c) * max_inv_mass(particles))

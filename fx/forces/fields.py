@@ -6,7 +6,7 @@ import math
 
 import taichi as ti
 
-from fx import runtime, validate
+from fx import validate
 from fx.forces.base import Force, Rates, max_inv_mass
 
 # Below this distance from a sphere's centre the outward normal is undefined; push along +y.
@@ -22,6 +22,7 @@ class Penalty(Force):
     both ways while in contact, so a linear contact has the analytic restitution
     e = exp(-zeta pi / sqrt(1 - zeta^2)), zeta = c / (2 sqrt(k m)); contact time pi sqrt(m / k).
     stiffness: N/m, k > 0; damping: kg/s, c >= 0. Rates: omega^2 = k/m, gamma = c/m.
+    Values: k, c, then the obstacle's own.
     """
 
     abstract = True
@@ -30,20 +31,23 @@ class Penalty(Force):
         self.stiffness = validate.scalar("stiffness", stiffness, low=0.0, low_open=True)
         self.damping = validate.scalar("damping", damping, low=0.0)
 
+    def values(self) -> tuple:
+        return (self.stiffness, self.damping)
+
     @ti.func
-    def contact(self, d, n, v):
+    def contact(self, p, d, n, v):
         """The contact force (N) at signed distance d (m), outward unit normal n and velocity v (m/s)
         relative to the obstacle: contact_force while d < 0, else 0."""
         f = ti.Vector([0.0, 0.0, 0.0])
         if d < 0.0:
-            f = self.contact_force(d, n, v)
+            f = self.contact_force(p, d, n, v)
         return f
 
     @ti.func
-    def contact_force(self, d, n, v):
+    def contact_force(self, p, d, n, v):
         """(-k d - c v . n) n  [N], for a caller that has tested d < 0 itself (its own test decides
         how the compiler arranges the arithmetic, and with it the rounding)."""
-        return (-self.stiffness * d - self.damping * v.dot(n)) * n
+        return (-p.s(0) * d - p.s(1) * v.dot(n)) * n
 
     def rates(self, particles) -> Rates:
         inv_m = max_inv_mass(particles)
@@ -57,6 +61,7 @@ class PlaneWall(Penalty):
     point: (3,) m; normal: (3,) the side particles stay on (normalised here). d = (x - p) . n.
     friction: kg/s, viscous friction on the tangential velocity while in contact,
     f_t = -friction (v - (v . n) n), so things that land slide to rest. Rates add friction/m.
+    Values: k, c, point (3), normal (3), friction.
     """
 
     def __init__(self, point=(0.0, 0.0, 0.0), normal=(0.0, 1.0, 0.0), stiffness=1e4, damping=0.0, friction=0.0):
@@ -65,14 +70,18 @@ class PlaneWall(Penalty):
         self.normal = validate.unit_vector3("normal", normal)
         self.friction = validate.scalar("friction", friction, low=0.0)
 
+    def values(self) -> tuple:
+        return (*super().values(), *self.point, *self.normal, self.friction)
+
     @ti.func
-    def force(self, i, x, v, t):
-        n = ti.Vector(self.normal)
-        d = (x - ti.Vector(self.point)).dot(n)
-        f = self.contact(d, n, v)
-        if ti.static(self.friction > 0.0):
+    def force(self, p, i, x, v, t):
+        n = p.v3(5)
+        d = (x - p.v3(2)).dot(n)
+        f = self.contact(p, d, n, v)
+        friction = p.s(8)
+        if friction > 0.0:
             if d < 0.0:
-                f -= self.friction * (v - v.dot(n) * n)
+                f -= friction * (v - v.dot(n) * n)
         return f
 
     def rates(self, particles) -> Rates:
@@ -86,6 +95,7 @@ class SpherePenalty(Penalty):
 
     center: (3,) m; radius: m > 0. Outside: d = |x - c| - R, n = (x - c)/|x - c|;
     inside: d = R - |x - c|, n = -(x - c)/|x - c|. At the centre itself n falls back to +y.
+    Values: k, c, center (3), R.
     """
 
     def __init__(self, center=(0.0, 0.0, 0.0), radius=1.0, stiffness=1e4, damping=0.0, inside=False):
@@ -94,17 +104,23 @@ class SpherePenalty(Penalty):
         self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
         self.inside = validate.flag("inside", inside)
 
+    def values(self) -> tuple:
+        return (*super().values(), *self.center, self.radius)
+
+    def structure(self) -> tuple:
+        return (*super().structure(), self.inside)
+
     @ti.func
-    def force(self, i, x, v, t):
-        r = x - ti.Vector(self.center)
+    def force(self, p, i, x, v, t):
+        r = x - p.v3(2)
         dist = r.norm()
         n = ti.Vector([0.0, 1.0, 0.0])
         if dist > _MIN_RADIUS:
             n = r / dist
-        d = dist - self.radius
+        d = dist - p.s(5)
         if ti.static(self.inside):
             d, n = -d, -n
-        return self.contact(d, n, v)
+        return self.contact(p, d, n, v)
 
 
 @ti.data_oriented
@@ -117,10 +133,10 @@ class MovingSphere(Penalty):
     with n = (x - c(t)) / |x - c(t)|, and no force within 1e-9 m of the centre (n is undefined there).
     radius: m, R > 0; stiffness: N/m, k > 0; damping: kg/s, c >= 0 (on the velocity relative to the
     sphere); center: (3,) m, c0; velocity: (3,) m/s, u; start_time: s, t0.
-    move(center, velocity, start_time) sets c0, u and t0 (0-D fields: the kernel is not rebuilt).
+    move(center, velocity, start_time) sets c0, u and t0 (values: the kernel is not rebuilt).
     Call it each frame with the centre at the frame's start and the velocity that reaches the next
     one, and the sphere moves smoothly through the substeps instead of jumping once a frame.
-    Rates: omega^2 = k/m, gamma = c/m.
+    Rates: omega^2 = k/m, gamma = c/m. Values: k, c, R, c0 (3), u (3), t0.
     """
 
     def __init__(
@@ -128,31 +144,30 @@ class MovingSphere(Penalty):
     ):
         super().__init__(stiffness, damping)
         self.radius = validate.scalar("radius", radius, low=0.0, low_open=True)
-        real = runtime.real()
-        self.center = ti.Vector.field(3, real, ())
-        self.velocity = ti.Vector.field(3, real, ())
-        self.start_time = ti.field(real, ())
         self.move(center, velocity, start_time)
 
     def move(self, center, velocity=(0.0, 0.0, 0.0), start_time=0.0) -> None:
         """Centre c0 (m) at start_time t0 (s), moving at velocity u (m/s) from then on."""
-        center = validate.vector3("center", center)
-        velocity = validate.vector3("velocity", velocity)
-        start_time = validate.scalar("start_time", start_time)
-        self.center[None], self.velocity[None], self.start_time[None] = center, velocity, start_time
+        self.center = validate.vector3("center", center)
+        self.velocity = validate.vector3("velocity", velocity)
+        self.start_time = validate.scalar("start_time", start_time)
+
+    def values(self) -> tuple:
+        return (*super().values(), self.radius, *self.center, *self.velocity, self.start_time)
 
     @ti.func
-    def center_at(self, t):
+    def center_at(self, p, t):
         """c(t) = c0 + (t - t0) u, m."""
-        return self.center[None] + (t - self.start_time[None]) * self.velocity[None]
+        return p.v3(3) + (t - p.s(9)) * p.v3(6)
 
     @ti.func
-    def force(self, i, x, v, t):
-        r = x - self.center_at(t)
+    def force(self, p, i, x, v, t):
+        r = x - self.center_at(p, t)
         dist = r.norm()
         f = ti.Vector([0.0, 0.0, 0.0])
-        if dist < self.radius and dist > _MIN_RADIUS:  # d < 0, as its own test (the hair preset's bits)
-            f = self.contact_force(dist - self.radius, r / dist, v - self.velocity[None])
+        radius = p.s(2)
+        if dist < radius and dist > _MIN_RADIUS:  # d < 0, as its own test (the hair preset's bits)
+            f = self.contact_force(p, dist - radius, r / dist, v - p.v3(6))
         return f
 
 
@@ -162,7 +177,7 @@ class Attractor(Force):
 
     center: (3,) m; strength: G in m^3/s^2 (negative repels); softening: eps in m, >= 1e-6, which keeps
     the pull finite at the centre. Rates: omega^2 = 2 |G| / eps^3 (the largest gradient, at r = 0,
-    is |G| / eps^3; doubled for margin).
+    is |G| / eps^3; doubled for margin). Values: center (3), G, eps^2.
     """
 
     def __init__(self, center=(0.0, 0.0, 0.0), strength=1.0, softening=0.1):
@@ -170,11 +185,14 @@ class Attractor(Force):
         self.strength = validate.scalar("strength", strength)
         self.softening = validate.scalar("softening", softening, low=1e-6)
 
+    def values(self) -> tuple:
+        return (*self.center, self.strength, self.softening**2)
+
     @ti.func
-    def accel(self, i, x, v, t):
-        r = ti.Vector(self.center) - x
-        s = r.dot(r) + self.softening**2
-        return self.strength * r / (s * ti.sqrt(s))
+    def accel(self, p, i, x, v, t):
+        r = p.v3(0) - x
+        s = r.dot(r) + p.s(4)
+        return p.s(3) * r / (s * ti.sqrt(s))
 
     def rates(self, particles) -> Rates:
         return Rates(omega=math.sqrt(2.0 * abs(self.strength) / self.softening**3))

@@ -24,6 +24,7 @@ class FlowField(Force):
     Rates: gamma = k, omega^2 = k |grad u|.
 
     gradient_bound: 1/s, an upper bound on |grad u| over space and time, set by each field.
+    Values: k, then the field's own (its velocity(p, x, t) reads them from index 1).
     """
 
     abstract = True
@@ -32,9 +33,12 @@ class FlowField(Force):
     def __init__(self, coupling):
         self.coupling = validate.scalar("coupling", coupling, low=0.0, low_open=True)
 
+    def values(self) -> tuple:
+        return (self.coupling,)
+
     @ti.func
-    def accel(self, i, x, v, t):
-        return self.coupling * (self.velocity(x, t) - v)
+    def accel(self, p, i, x, v, t):
+        return p.s(0) * (self.velocity(p, x, t) - v)
 
     def rates(self, particles) -> Rates:
         return Rates(omega=math.sqrt(self.coupling * self.gradient_bound), gamma=self.coupling)
@@ -46,6 +50,7 @@ class Vortex(FlowField):
 
     center: (3,) m; axis: (3,) unit direction (normalised here); angular_velocity: rad/s, W
     (positive is counter-clockwise looking down the axis); coupling: 1/s, k.
+    Values: k, center (3), axis (3), W.
     """
 
     def __init__(self, center=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0), angular_velocity=2 * math.pi, coupling=1.0):
@@ -55,9 +60,12 @@ class Vortex(FlowField):
         self.angular_velocity = validate.scalar("angular_velocity", angular_velocity)
         self.gradient_bound = abs(self.angular_velocity)
 
+    def values(self) -> tuple:
+        return (*super().values(), *self.center, *self.axis, self.angular_velocity)
+
     @ti.func
-    def velocity(self, x, t):
-        return self.angular_velocity * ti.Vector(self.axis).cross(x - ti.Vector(self.center))
+    def velocity(self, p, x, t):
+        return p.s(7) * p.v3(4).cross(x - p.v3(1))
 
 
 @ti.data_oriented
@@ -72,7 +80,7 @@ class CurlNoise(FlowField):
     speed is A (each term has mean square 1/3 of A^2 sqrt(3/M)^2 M).
     amplitude: m/s, A >= 0; scale: m, the eddy size (> 0); evolution: rad/s, how fast each mode's
     phase drifts (w_m is drawn in [0.5, 1.5] x evolution; 0 = a frozen field); modes: M >= 1;
-    coupling: 1/s, k.
+    coupling: 1/s, k. Values: k, then per mode k_m (3), A sqrt(3/M) khat_m x b_m (3), phi_m, w_m.
     """
 
     def __init__(self, amplitude=1.0, scale=1.0, coupling=1.0, evolution=0.0, modes=16, seed=0):
@@ -87,19 +95,27 @@ class CurlNoise(FlowField):
         khat = _unit_vectors(self.seed, index, stream=0)
         b = _unit_vectors(self.seed, index, stream=2)
         gain = self.amplitude * math.sqrt(3.0 / self.modes)
-        self._wavevectors = tuple(map(tuple, (wavenumber * khat).tolist()))
-        self._directions = tuple(map(tuple, (gain * np.cross(khat, b)).tolist()))
-        self._phases = tuple((2.0 * math.pi * uniform_np(self.seed, index, 4)).tolist())
-        self._speeds = tuple((self.evolution * (0.5 + uniform_np(self.seed, index, 5))).tolist())
+        wavevectors = wavenumber * khat
+        directions = gain * np.cross(khat, b)
+        phases = 2.0 * math.pi * uniform_np(self.seed, index, 4)
+        speeds = self.evolution * (0.5 + uniform_np(self.seed, index, 5))
+        self._modes = np.concatenate([wavevectors, directions, phases[:, None], speeds[:, None]], axis=1)
         # |grad u| <= sum over modes of |k| |khat x b| gain
-        self.gradient_bound = wavenumber * float(np.linalg.norm(self._directions, axis=1).sum())
+        self.gradient_bound = wavenumber * float(np.linalg.norm(directions, axis=1).sum())
+
+    def values(self) -> tuple:
+        return (*super().values(), *self._modes.ravel().tolist())
+
+    def structure(self) -> tuple:
+        return (*super().structure(), self.modes)
 
     @ti.func
-    def velocity(self, x, t):
+    def velocity(self, p, x, t):
         u = ti.Vector([0.0, 0.0, 0.0])
-        for m in ti.static(range(self.modes)):
-            arg = ti.Vector(self._wavevectors[m]).dot(x) + self._phases[m] + self._speeds[m] * t
-            u += ti.Vector(self._directions[m]) * ti.cos(arg)
+        for m in range(self.modes):  # a loop at run time, not unrolled: one short compile for any M
+            base = 1 + 8 * m
+            arg = p.v3(base).dot(x) + p.s(base + 6) + p.s(base + 7) * t
+            u += p.v3(base + 3) * ti.cos(arg)
         return u
 
 
@@ -129,9 +145,15 @@ class Advect(Force):
             raise ParameterError(f"field={field!r} is not allowed; use a flow field such as fx.Vortex or fx.CurlNoise")
         self.field = field
 
+    def values(self) -> tuple:
+        return self.field.values()
+
+    def structure(self) -> tuple:
+        return (type(self), self.field.structure())
+
     @ti.func
-    def velocity(self, x, t):
-        return self.field.velocity(x, t)
+    def velocity(self, p, x, t):
+        return self.field.velocity(p, x, t)
 
     def rates(self, particles) -> Rates:
         return Rates(omega=self.field.gradient_bound)

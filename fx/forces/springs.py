@@ -85,6 +85,7 @@ class Springs(PairForce):
         a = particles.slots_of(self.pairs[:, 0], name="pairs")
         b = particles.slots_of(self.pairs[:, 1], name="pairs")
         self.particles = particles
+        self.base = particles.base  # tables hold the pool's own slots; kernels add this for the arena's
         self.slot_pairs = np.stack([a, b], axis=1)
         count, real = self.count, particles.real
         self.end_a = ti.field(ti.i32, count)
@@ -109,8 +110,8 @@ class Springs(PairForce):
         self.entries = ti.field(ti.i32, 2 * count)
         np_real = np.float64 if real == ti.f64 else np.float32
         self._load(
-            a.astype(np.int32),
-            b.astype(np.int32),
+            (a + self.base).astype(np.int32),
+            (b + self.base).astype(np.int32),
             self.pairs[:, 0].copy(),
             self.pairs[:, 1].copy(),
             self.rest.astype(np_real),
@@ -182,9 +183,9 @@ class Springs(PairForce):
                 f = self.spring_force[code >> 1]
                 total += f if (code & 1) == 0 else -f
             if ti.static(overwrite):
-                out[i] = total
+                out[self.base + i] = total
             else:
-                out[i] += total
+                out[self.base + i] += total
 
     def accumulate(self, x, v, out, overwrite: bool = False) -> None:
         self._compute(x, v)
@@ -216,6 +217,6 @@ class Springs(PairForce):
                         weight = ti.f64(2.0) if p.inv_mass[other] > 0.0 else ti.f64(1.0)
                         row_ks += weight * self._ks_f64[spring]
                         row_kd += weight * self._kd_f64[spring]
-            inv_m = ti.cast(p.inv_mass[i], ti.f64)
+            inv_m = ti.cast(p.inv_mass[self.base + i], ti.f64)
             ti.atomic_max(out[0], inv_m * row_ks)
             ti.atomic_max(out[1], inv_m * row_kd)
