@@ -35,6 +35,40 @@ MAX_POOLS = 4096  # pools one arena holds at once (its sentinel counters)
 VALUES = 8192  # reals in an arena's value table: the run-time values of whatever steps or draws next
 
 
+class Ranges:
+    """A first-fit allocator of ranges in [0, size) (state): free ranges kept sorted and merged."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self._free = [(0, size)]  # (start, length), sorted and never touching
+
+    def room(self) -> int:
+        """The longest free range."""
+        return max((length for _, length in self._free), default=0)
+
+    def used(self) -> int:
+        return self.size - sum(length for _, length in self._free)
+
+    def take(self, length: int):
+        """The start of a new range of `length`, or None when none is free."""
+        for k, (start, free) in enumerate(self._free):
+            if free >= length:
+                self._free[k : k + 1] = [(start + length, free - length)] if free > length else []
+                return start
+        return None
+
+    def give_back(self, start: int, length: int) -> None:
+        self._free.append((start, length))
+        self._free.sort()
+        merged = []
+        for begin, free in self._free:
+            if merged and merged[-1][0] + merged[-1][1] == begin:
+                merged[-1] = (merged[-1][0], merged[-1][1] + free)
+            else:
+                merged.append((begin, free))
+        self._free = merged
+
+
 @ti.data_oriented
 class Arena:
     """Fields for `size` slots of one kind of pool (state), and a first-fit allocator of ranges."""
@@ -61,7 +95,7 @@ class Arena:
         self.values = ti.field(real, VALUES)
         self._loaded = None
         self._scratch = {}
-        self._free = [(0, size)]  # (start, length), sorted and never touching
+        self._ranges = Ranges(size)
         self._pool_numbers = list(range(MAX_POOLS - 1, -1, -1))
 
     def load_values(self, values) -> None:
@@ -90,36 +124,27 @@ class Arena:
 
     def room(self) -> int:
         """The longest free range, in slots."""
-        return max((length for _, length in self._free), default=0)
+        return self._ranges.room() if self._pool_numbers else 0
 
     def used(self) -> int:
         """Slots held by pools."""
-        return self.size - sum(length for _, length in self._free)
+        return self._ranges.used()
 
     def take(self, capacity: int):
         """(base, pool number) of a new range of `capacity` slots, or None when none is free;
         the range is cleared (free, id 0) so it holds no particle of an earlier pool."""
         if not self._pool_numbers:
             return None
-        for k, (start, length) in enumerate(self._free):
-            if length >= capacity:
-                self._free[k : k + 1] = [(start + capacity, length - capacity)] if length > capacity else []
-                number = self._pool_numbers.pop()
-                self._clear(start, capacity, number)
-                return start, number
-        return None
+        start = self._ranges.take(capacity)
+        if start is None:
+            return None
+        number = self._pool_numbers.pop()
+        self._clear(start, capacity, number)
+        return start, number
 
     def give_back(self, base: int, capacity: int, number: int) -> None:
         """Free the range [base, base + capacity) and the pool number."""
-        self._free.append((base, capacity))
-        self._free.sort()
-        merged = []
-        for start, length in self._free:
-            if merged and merged[-1][0] + merged[-1][1] == start:
-                merged[-1] = (merged[-1][0], merged[-1][1] + length)
-            else:
-                merged.append((start, length))
-        self._free = merged
+        self._ranges.give_back(base, capacity)
         self._pool_numbers.append(number)
 
     @ti.kernel

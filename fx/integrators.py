@@ -28,7 +28,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from fx.forces.springs import MIN_LENGTH, Springs
+from fx.forces.springs import Springs
 from fx.stability import largest_monotone_step, largest_stable_step, symplectic_euler_step
 
 
@@ -58,8 +58,9 @@ class Integrator:
     def bind(self, prog) -> None:
         """Take the stage buffers the method needs from the program's arena (none by default)."""
 
-    def step(self, prog, pool, h: float, t: float, check: bool) -> None:
-        """Advance every live particle of the pool by h seconds from time t (check: test for NaN/Inf)."""
+    def step(self, prog, sim, h: float, t: float, check: bool) -> None:
+        """Advance every live particle of the simulation's pool by h seconds from time t, with the
+        program's kernels (check: test for NaN/Inf)."""
         raise NotImplementedError
 
     def amplification(self, z):
@@ -89,8 +90,9 @@ class Integrator:
 class OneStage(Integrator):
     """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v')."""
 
-    def step(self, prog, pool, h, t, check):
-        prog.accumulate_pair_forces(prog.arena.pos, prog.arena.vel)
+    def step(self, prog, sim, h, t, check):
+        pool = sim.particles
+        prog.accumulate_pair_forces(sim, prog.arena.pos, prog.arena.vel)
         self._step(prog, pool.base, pool.capacity, pool.number, h, t, check, pool.serial)
 
     @ti.kernel
@@ -239,12 +241,13 @@ class ExplicitRK(Integrator):
         if self._accumulate:
             self.sum_x, self.sum_v = arena.scratch("sum_x"), arena.scratch("sum_v")
 
-    def step(self, prog, pool, h, t, check):
+    def step(self, prog, sim, h, t, check):
+        pool = sim.particles
         for s in range(self.evaluations):
             if s == 0:
-                prog.accumulate_pair_forces(prog.arena.pos, prog.arena.vel)
+                prog.accumulate_pair_forces(sim, prog.arena.pos, prog.arena.vel)
             else:
-                prog.accumulate_pair_forces(self.stage_x, self.stage_v)
+                prog.accumulate_pair_forces(sim, self.stage_x, self.stage_v)
             last = check and s == self.evaluations - 1
             self._stage(prog, s, pool.base, pool.capacity, pool.number, h, t, last, pool.serial)
 
@@ -381,25 +384,18 @@ class XPBD(Integrator):
         return f"XPBD(iterations={self.iterations})"
 
     def bind(self, prog):
-        arena = prog.arena
-        self.springs = [f for f in prog.pair_forces if isinstance(f, Springs)]
-        self.prev_x, self.prev_v = arena.scratch("prev_x"), arena.scratch("prev_v")
-        self.color_groups = []  # per Springs: (lambda field, order field, [(start, end) per color])
-        for force in self.springs:
-            order, spans = _color_springs(force.slot_pairs)
-            lam = ti.field(arena.real, force.count)
-            order_field = ti.field(ti.i32, force.count)
-            order_field.from_numpy(order)
-            self.color_groups.append((lam, order_field, spans))
+        self.prev_x, self.prev_v = prog.arena.scratch("prev_x"), prog.arena.scratch("prev_v")
 
-    def step(self, prog, pool, h, t, check):
+    def step(self, prog, sim, h, t, check):
+        pool = sim.particles
+        springs = [f for f in sim.pair_forces if isinstance(f, Springs)]
         self._predict(prog, pool.base, pool.capacity, h, t, pool.serial)
-        for lam, _, _ in self.color_groups:
-            lam.fill(0.0)
+        for force in springs:
+            force.arena.kernels.clear_multipliers(force.start, force.count)
         for _ in range(self.iterations):
-            for force, (lam, order, spans) in zip(self.springs, self.color_groups):
-                for start, end in spans:
-                    self._project(prog.arena, force, lam, order, start, end, h, pool.serial)
+            for force in springs:
+                for start, end in force.colors:
+                    force.arena.kernels.project(prog.arena, self.prev_x, force.start, start, end, h, pool.serial)
         self._finish(prog, pool.base, pool.capacity, pool.number, h, t, check, pool.serial)
 
     @ti.kernel
@@ -413,37 +409,6 @@ class XPBD(Integrator):
                 v_new = v + h * prog.acceleration(i, x, v, t)
                 p.vel[i] = v_new
                 p.pos[i] = x + h * prog.drift(i, x, v_new, t)
-
-    @ti.kernel
-    def _project(
-        self,
-        p: ti.template(),
-        force: ti.template(),
-        lam: ti.template(),
-        order: ti.template(),
-        start: ti.i32,
-        end: ti.i32,
-        h: float,
-        serial: ti.template(),
-    ):
-        ti.loop_config(serialize=serial)
-        for k in range(start, end):
-            s = order[k]
-            i, j = force.end_a[s], force.end_b[s]
-            wi, wj = p.inv_mass[i], p.inv_mass[j]
-            dx = p.pos[i] - p.pos[j]
-            length = dx.norm()
-            if force.active(s) and wi + wj > 0.0 and length > MIN_LENGTH:
-                n = dx / length
-                ks = force.stiffness[s]
-                alpha = 1.0 / (ks * h * h)
-                gamma = force.damping[s] / (ks * h)
-                moved = (p.pos[i] - self.prev_x[i]) - (p.pos[j] - self.prev_x[j])
-                c = length - force.rest_length[s]
-                dlam = (-c - alpha * lam[s] - gamma * n.dot(moved)) / ((1.0 + gamma) * (wi + wj) + alpha)
-                p.pos[i] += wi * dlam * n
-                p.pos[j] -= wj * dlam * n
-                lam[s] += dlam
 
     @ti.kernel
     def _finish(
@@ -469,29 +434,6 @@ class XPBD(Integrator):
 
     def stable_step(self, omega, gamma, first_order=False):
         return SymplecticEuler().stable_step(omega, gamma, first_order)
-
-
-def _color_springs(slots: np.ndarray):
-    """Greedy coloring of springs (rows of slot pairs) so no two of a color share a particle.
-
-    Returns the spring indices sorted by color (then index) and the (start, end) span of each
-    color. A chain gets 2 colors; a node of degree d forces at least d.
-    """
-    color_of = np.empty(len(slots), dtype=np.int64)
-    used: dict[int, set] = {}
-    for s, (i, j) in enumerate(slots.tolist()):
-        taken = used.get(i, set()) | used.get(j, set())
-        color = 0
-        while color in taken:
-            color += 1
-        color_of[s] = color
-        used.setdefault(i, set()).add(color)
-        used.setdefault(j, set()).add(color)
-    order = np.lexsort((np.arange(len(slots)), color_of)).astype(np.int32)
-    counts = np.bincount(color_of)
-    ends = np.cumsum(counts)
-    spans = [(int(e - c), int(e)) for c, e in zip(counts, ends)]
-    return order, spans
 
 
 INTEGRATORS = {cls.name: cls for cls in (Euler, SymplecticEuler, Midpoint, RK4, Exponential, XPBD)}

@@ -32,7 +32,7 @@ def is_finite(value):
 def structure(sim) -> tuple:
     """What a simulation's compiled substep depends on (see the module docstring)."""
     terms = tuple(f.structure() for f in sim.accel_terms + sim.force_terms)
-    pairs = tuple((id(f), isinstance(f, sim.integrator.implicit_forces)) for f in sim.pair_forces)
+    pairs = tuple((f.structure(), isinstance(f, sim.integrator.implicit_forces)) for f in sim.pair_forces)
     flow = sim.advection.structure() if sim.advection is not None else None
     turning = sim.rotation.structure() if sim.rotation is not None else None
     return (id(sim.particles.arena), sim.integrator.structure(), terms, pairs, flow, turning)
@@ -88,9 +88,9 @@ class StepProgram:
         self.integrator.bind(self)
 
     # ------------------------------------------------------------------ N-ary forces
-    def accumulate_pair_forces(self, x, v, everything: bool = False) -> None:
-        """Fill pair_force (N per slot) with the explicit N-ary forces (or all) at (x, v)."""
-        forces = self.pair_forces if everything else self.explicit_pairs
+    def accumulate_pair_forces(self, sim, x, v, everything: bool = False) -> None:
+        """Fill pair_force (N per slot) with the simulation's explicit N-ary forces (or all) at (x, v)."""
+        forces = sim.pair_forces if everything else sim.explicit_pairs
         for k, force in enumerate(forces):
             force.accumulate(x, v, self.pair_force, overwrite=k == 0)
 

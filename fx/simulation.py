@@ -123,7 +123,7 @@ class Simulation:
         for k in range(self.substeps):
             t = self.time + k * h
             last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)
-            program.integrator.step(program, pool, h, t, last)
+            program.integrator.step(program, self, h, t, last)
             if program.rotation is not None:
                 program.rotation.step(program, pool, h, t, last)
         self.steps_done += 1
@@ -307,7 +307,7 @@ class Simulation:
         """
         p, program = self.particles, self._program
         p.arena.load_values(values_of(self))
-        program.accumulate_pair_forces(p.arena.pos, p.arena.vel, everything=True)
+        program.accumulate_pair_forces(self, p.arena.pos, p.arena.vel, everything=True)
         out = np.empty((p.capacity, 3), p.numpy_real)  # a host array: nothing kept between calls
         program.net_force(p.base, self.time, p.serial, out)
         return out[p.live_slots()]
