@@ -25,8 +25,8 @@ CANNONS = ((-2.6, (0.42, 1.0, -0.1)), (2.6, (-0.42, 1.0, -0.1)))  # (x in m, muz
 
 
 class CannonParams(Params):
-    count: int = field(450, "flakes per shot", "", ge=1, le=20000)
-    shots: int = field(2, "shots per cannon", "", ge=1, le=20)
+    count: int = field(450, "flakes per shot", "", ge=1, le=20000, layout=True)
+    shots: int = field(2, "shots per cannon", "", ge=1, le=20, layout=True)
     interval: float = field(1.1, "time between shots", "s", gt=0.05, le=10.0)
     speed: float = field(13.0, "muzzle speed", "m/s", ge=0.5, le=40.0)
     spread: float = field(14.0, "muzzle cone half-angle", "deg", ge=0.0, le=90.0)

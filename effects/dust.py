@@ -19,7 +19,7 @@ WARM_WHITES = ((1.0, 0.92, 0.78), (0.95, 0.9, 0.85), (1.0, 0.85, 0.7))
 
 
 class MoteParams(Params):
-    count: int = field(1200, "motes in the air at a time", "", ge=1, le=100000)
+    count: int = field(1200, "motes in the air at a time", "", ge=1, le=100000, layout=True)
     life: float = field(8.0, "mean mote life", "s", ge=0.5, le=60.0)
     size: float = field(0.018, "mote radius", "m", ge=0.001, le=0.2)
     alpha: float = field(0.55, "peak opacity of a mote", "", ge=0.0, le=1.0)

@@ -31,8 +31,8 @@ EMBERS = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3
 
 class LaunchParams(Params):
     interval: float = field(0.55, "time between launches", "s", gt=0.05, le=10.0)
-    count: int = field(2, "rockets per launch", "", ge=1, le=8)
-    salvos: int = field(6, "number of launches", "", ge=1, le=100)
+    count: int = field(2, "rockets per launch", "", ge=1, le=8, layout=True)
+    salvos: int = field(6, "number of launches", "", ge=1, le=100, layout=True)
     speed: float = field(30.0, "rocket launch speed", "m/s", ge=5.0, le=80.0)
     spread: float = field(8.0, "launch cone half-angle", "deg", ge=0.0, le=45.0)
     width: float = field(24.0, "width of the launch line", "m", ge=0.0, le=200.0)
@@ -40,7 +40,7 @@ class LaunchParams(Params):
 
 
 class BurstParams(Params):
-    count: int = field(260, "sparks per burst (stars for crossette)", "", ge=1, le=5000)
+    count: int = field(260, "sparks per burst (stars for crossette)", "", ge=1, le=5000, layout=True)
     speed: float = field(15.0, "spark speed at the burst", "m/s", ge=1.0, le=60.0)
     patterns: list[Literal["peony", "ring", "willow", "crossette"]] = field(
         ["peony", "ring", "willow", "crossette"], "patterns, cycled through by rocket", "", min_length=1
@@ -95,8 +95,8 @@ def _drag_rates(params: FireworksParams) -> dict:
 
 
 def _simulation(pool, rate: float, dt: float, integrator):
-    forces = [fx.Gravity(GRAVITY)] + ([fx.Wind((0.0, 0.0, 0.0), coupling=rate)] if rate > 0 else [])
-    return ACCURACY.simulation(pool, forces, dt, integrator)
+    # the drag is always there (rate 0: none), so every drag rate runs the same compiled kernel
+    return ACCURACY.simulation(pool, [fx.Gravity(GRAVITY), fx.Wind((0.0, 0.0, 0.0), coupling=rate)], dt, integrator)
 
 
 def ring(speed: float):

@@ -25,8 +25,8 @@ COLLIDER_STIFFNESS = 0.4
 
 
 class StrandParams(Params):
-    count: int = field(240, "strands", "", ge=1, le=20000)
-    nodes: int = field(14, "particles per strand", "", ge=3, le=128)
+    count: int = field(240, "strands", "", ge=1, le=20000, layout=True)
+    nodes: int = field(14, "particles per strand", "", ge=3, le=128, layout=True)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
     stiffness: float = field(25.0, "stretch spring stiffness", "N/m", ge=1e-3, le=1e5)
     bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
@@ -83,23 +83,15 @@ def roots(params: HairParams, scalp: np.ndarray, t: float) -> np.ndarray:
 
 
 def _springs(count: int, nodes: int, rest: float, st: StrandParams) -> list:
+    """Stretch springs between neighbours, bend springs between every second node (there at any
+    stiffness, 0 too, so every value runs the same compiled kernels)."""
     base = (np.arange(count) * nodes)[:, None]
     k = np.arange(nodes)
-    springs = [
-        fx.Springs(
-            np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=rest, ks=st.stiffness, kd=st.damping
-        )
+    pairs = [np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), np.stack([base + k[:-2], base + k[2:]], -1)]
+    return [
+        fx.Springs(pairs[0], rest=rest, ks=st.stiffness, kd=st.damping),
+        fx.Springs(pairs[1].reshape(-1, 2), rest=2 * rest, ks=st.bend, kd=0.5 * st.damping),
     ]
-    if st.bend > 0:
-        springs.append(
-            fx.Springs(
-                np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2),
-                rest=2 * rest,
-                ks=st.bend,
-                kd=0.5 * st.damping,
-            )
-        )
-    return springs
 
 
 def _strands(params: HairParams, scalp: np.ndarray):
@@ -119,14 +111,14 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
     st, head = params.strands, params.head
     scalp = scalp_directions(params, seed)
     hair, rest = _strands(params, scalp)
-    stretch, *bend = _springs(st.count, st.nodes, rest, st)
+    stretch, bend = _springs(st.count, st.nodes, rest, st)
     collider = fx.MovingSphere(
         head.radius + 0.006,
         stiffness=COLLIDER_STIFFNESS * st.stiffness,
         damping=0.5 * st.damping,
         center=head_pose(head, 0.0)[0],
     )
-    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), *bend, collider]  # air drag: strands settle in ~0.3 s
+    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), bend, collider]  # air drag: strands settle in ~0.3 s
     sim = ACCURACY.simulation(hair, forces, dt, integrator)
     head_pool = fx.Particles(1, columns=["color"], name="head")
     head_pool.add(pos=[head_pose(head, 0.0)[0]], pinned=True, color=SKIN)

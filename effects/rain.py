@@ -18,8 +18,8 @@ COOL = ((0.55, 0.65, 0.85), (0.45, 0.55, 0.8), (0.7, 0.78, 0.95))
 
 
 class DropParams(Params):
-    rate: float = field(1400.0, "drops per second over the whole area", "1/s", ge=0.0, le=50000.0)
-    fall_speed: float = field(9.0, "terminal fall speed in still air", "m/s", ge=1.0, le=30.0)
+    rate: float = field(1400.0, "drops per second over the whole area", "1/s", ge=0.0, le=50000.0, layout=True)
+    fall_speed: float = field(9.0, "terminal fall speed in still air", "m/s", ge=1.0, le=30.0, layout=True)
     area: float = field(26.0, "depth of the rain area (its width is 1.3 times that)", "m", gt=1.0, le=200.0)
 
 
@@ -30,7 +30,7 @@ class WindParams(Params):
 
 
 class SplashParams(Params):
-    count: int = field(4, "droplets per splash", "", ge=0, le=20)
+    count: int = field(4, "droplets per splash", "", ge=0, le=20, layout=True)
     speed: float = field(1.6, "droplet launch speed", "m/s", ge=0.0, le=10.0)
 
 

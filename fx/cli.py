@@ -182,13 +182,13 @@ def _render(args) -> int:
 
 def _still(scene, view, frame: int, size):
     """The state after `frame` frames as one image: ((1, H, W, 3) u8, timings)."""
-    from render.renderer import Renderer
+    from render.renderer import renderer_for
 
     start = time.perf_counter()
     for _ in range(frame):
         scene.advance()
     middle = time.perf_counter()
-    image = Renderer(*size).render(scene, view)
+    image = renderer_for(*size).render(scene, view)
     return image[None], {"simulate": middle - start, "render": time.perf_counter() - middle}
 
 

@@ -23,10 +23,12 @@ class Params(pydantic.BaseModel):
     model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True)
 
 
-def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None):
-    """A documented leaf parameter."""
+def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None, layout: bool = False):
+    """A documented leaf parameter. layout: it sets how the scene is laid out (pool capacities, node
+    counts), so a re-tune re-allocates the pools; the others are values that re-tune in place."""
+    extra = {"unit": unit, "layout": bool(layout)}
     return pydantic.Field(
-        default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra={"unit": unit}
+        default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra
     )
 
 
@@ -48,6 +50,7 @@ class Leaf:
     choices: tuple = ()
     is_list: bool = False
     min_length: int | None = None
+    layout: bool = False
 
     @property
     def span(self) -> str:
@@ -94,6 +97,7 @@ def leaves(model_cls, prefix: str = "") -> list:
                 choices=choices,
                 is_list=is_list,
                 min_length=bounds.get("min_length"),
+                layout=bool((info.json_schema_extra or {}).get("layout", False)),
             )
         )
     return out

@@ -12,6 +12,7 @@ preset never loads the renderer).
 """
 
 import dataclasses
+import time
 from collections.abc import Callable
 
 from fx import params as parameter_trees
@@ -131,19 +132,74 @@ class Preset:
 
     def build_from(self, params, seed: int = 0, fps: float = 30.0, integrator=None) -> "Effect":
         """A new Effect from validated parameters; its scene records what built it (for snapshots)."""
-        seed = validate.seed("seed", seed)
-        scene = self.scene(params, seed=seed, fps=fps, integrator=integrator)
-        scene.meta.update(preset=self.name, parameters=params.model_dump(mode="json"), seed=seed)
-        return Effect(self, params, seed, scene)
+        effect = Effect(self, params, validate.seed("seed", seed), fps, integrator)
+        effect.scene = effect.build_scene()
+        return effect
+
+
+@dataclasses.dataclass(frozen=True)
+class Retune:
+    """What a re-tune did (a record): the parameters that changed, {name: (old, new)}, and those of
+    them that set the layout (pool capacities, node counts: the pools are made again); whether the
+    seed changed; how many kernels Taichi compiled for it (0 unless the layout outgrew the arenas)
+    and the seconds it took, the pre-roll included."""
+
+    changed: dict
+    layout: tuple
+    seed_changed: bool
+    kernels_compiled: int
+    seconds: float
+
+    def __str__(self) -> str:
+        if not self.changed and not self.seed_changed:
+            return "nothing changed; restarted at frame 0"
+        what = ", ".join(f"{k}={new!r}" for k, (_, new) in self.changed.items()) or "the seed"
+        layout = f"; {', '.join(self.layout)} set the layout: pools made again" if self.layout else ""
+        compiled = f", {self.kernels_compiled} kernels compiled" if self.kernels_compiled else ", nothing compiled"
+        return f"re-tuned {what}{layout} ({self.seconds:.2f} s{compiled})"
 
 
 class Effect:
     """A built preset (state): its scene, which simulates, and its view, which draws it (built the
-    first time it is asked for)."""
+    first time it is asked for). retune() gives it new values and restarts it, in place."""
 
-    def __init__(self, preset: Preset, params, seed: int, scene):
-        self.preset, self.params, self.seed, self.scene = preset, params, seed, scene
+    def __init__(self, preset: Preset, params, seed: int, fps: float = 30.0, integrator=None):
+        self.preset, self.params, self.seed, self.fps, self.integrator = preset, params, seed, fps, integrator
+        self.scene = None
         self._view = None
+
+    def build_scene(self):
+        """A fresh scene of the effect's parameters and seed (the preset's scene builder)."""
+        scene = self.preset.scene(self.params, seed=self.seed, fps=self.fps, integrator=self.integrator)
+        scene.meta.update(preset=self.preset.name, parameters=self.params.model_dump(mode="json"), seed=self.seed)
+        return scene
+
+    def retune(self, changes=None, *, seed: int | None = None, toml=None, sets=()) -> Retune:
+        """New parameter values and a new seed, in place, and back to frame 0: the scene is built
+        again as a fresh one with these values would be, bit for bit, and compiles nothing (its
+        kernels are shared by structure; see fx.program) unless its pools outgrow their arenas.
+
+        changes: a dict of dotted names over the current values (or a whole parameter model);
+        toml, sets: a TOML tree and --set strings over those; seed: a new seed (default: the same).
+        """
+        from fx.runtime import kernels_compiled
+
+        start, compiled = time.perf_counter(), kernels_compiled()
+        if isinstance(changes, parameter_trees.Params):
+            params = changes
+        else:
+            current = parameter_trees.as_flat_dict(self.params)
+            params = self.preset.parameters({**current, **(changes or {})}, toml, sets)
+        new_seed = self.seed if seed is None else validate.seed("seed", seed)
+        before, after = parameter_trees.as_flat_dict(self.params), parameter_trees.as_flat_dict(params)
+        changed = {k: (before[k], after[k]) for k in after if before.get(k) != after[k]}
+        layout = tuple(
+            leaf.name for leaf in parameter_trees.leaves(self.preset.params) if leaf.layout and leaf.name in changed
+        )
+        old_seed, self.params, self.seed = self.seed, params, new_seed
+        self.scene, self._view = None, None  # the old pools go back to their arenas first
+        self.scene = self.build_scene()
+        return Retune(changed, layout, new_seed != old_seed, kernels_compiled() - compiled, time.perf_counter() - start)
 
     @property
     def view(self):

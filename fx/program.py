@@ -72,7 +72,8 @@ class StepProgram:
     def __init__(self, sim):
         self.arena = sim.particles.arena
         self.accel_terms, self.force_terms = sim.accel_terms, sim.force_terms
-        self.pair_forces, self.explicit_pairs = sim.pair_forces, sim.explicit_pairs
+        # whether there are N-ary forces (explicit ones): the forces themselves are each simulation's own
+        self.has_pairs, self.has_explicit_pairs = bool(sim.pair_forces), bool(sim.explicit_pairs)
         self.advection = sim.advection
         self.advected = sim.advection is not None  # a plain bool for ti.static
         offset, self.accel_views, self.force_views = 0, [], []
@@ -83,7 +84,7 @@ class StepProgram:
         self.flow_view = ValueView(self.arena, offset)
         offset += len(sim.advection.values()) if self.advected else 0
         self.rotation = sim.rotation.bound(self.arena, offset) if sim.rotation is not None else None
-        self.pair_force = self.arena.scratch("pair_force") if self.pair_forces else None
+        self.pair_force = self.arena.scratch("pair_force") if self.has_pairs else None
         self.integrator = sim.integrator.fresh()
         self.integrator.bind(self)
 
@@ -110,7 +111,7 @@ class StepProgram:
     def acceleration(self, i, x, v, t):
         """Net acceleration (m/s^2) of slot i at (x, v, t) under the explicit forces; 0 if pinned."""
         accel, force = self.local_terms(i, x, v, t)
-        if ti.static(self.explicit_pairs):
+        if ti.static(self.has_explicit_pairs):
             force += self.pair_force[i]
         inv_m = self.arena.inv_mass[i]
         a = ti.Vector([0.0, 0.0, 0.0])
@@ -216,7 +217,7 @@ class StepProgram:
         for k in range(out.shape[0]):
             i = base + k
             accel, force = self.local_terms(i, p.pos[i], p.vel[i], t)
-            if ti.static(self.pair_forces):
+            if ti.static(self.has_pairs):
                 force += self.pair_force[i]
             net = p.mass[i] * accel + force
             for c in ti.static(range(3)):

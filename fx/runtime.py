@@ -12,6 +12,8 @@ import dataclasses
 import io
 import os
 import sys
+import time
+import types
 
 import taichi as ti
 
@@ -109,6 +111,7 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     target = ti.cpu if arch == "cpu" else pick_gpu()
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
+    _count_compilations()
     backend = taichi_config().arch.name
     _current = RuntimeConfig(
         arch=arch, backend=backend, threads=threads, precision=precision, seed=seed, cpu_threads=cpu_threads
@@ -124,16 +127,60 @@ def pick_gpu():
 
     Probed one by one rather than with ti.gpu, whose probing crashed (SIGSEGV) on a machine
     without a GPU. The C++ probes log to stderr ("libcuda.so lib not found"), which is noise
-    here: the outcome is reported in one line by init(). Taichi 1.7.4 has no public probe:
-    taichi.lang.misc.is_arch_supported, imported here, is the one private Taichi name fx uses.
+    here: the outcome is reported in one line by init().
     """
-    from taichi.lang.misc import is_arch_supported
-
+    is_arch_supported = _taichi_internals().is_arch_supported
     with _quiet_stderr():
         for arch in (ti.cuda, ti.vulkan, ti.metal):
             if is_arch_supported(arch):
                 return arch
     return None
+
+
+_COMPILED = {"kernels": 0, "seconds": 0.0}
+
+
+def kernels_compiled() -> int:
+    """How many kernels Taichi has turned from Python into IR in this process (each first call of a
+    kernel for a new owner, template or argument type: what a rebuilt or re-tuned scene must not add)."""
+    _count_compilations()
+    return _COMPILED["kernels"]
+
+
+def compile_seconds() -> float:
+    """Wall time spent in those compilations (Python AST to Taichi IR), s."""
+    _count_compilations()
+    return _COMPILED["seconds"]
+
+
+def _count_compilations() -> None:
+    """Wrap Taichi's kernel materialisation once, to count it (Taichi has no public counter)."""
+    kernel = _taichi_internals().Kernel
+    if getattr(kernel.materialize, "fx_counted", False):
+        return
+    original = kernel.materialize
+
+    def materialize(self, key=None, args=None, arg_features=None):
+        new = (key if key is not None else (self.func, 0, self.autodiff_mode)) not in self.compiled_kernels
+        start = time.perf_counter()
+        try:
+            return original(self, key, args, arg_features)
+        finally:
+            if new:
+                _COMPILED["kernels"] += 1
+                _COMPILED["seconds"] += time.perf_counter() - start
+
+    materialize.fx_counted = True
+    kernel.materialize = materialize
+
+
+def _taichi_internals():
+    """The two private Taichi names fx uses, and only here: is_arch_supported (Taichi 1.7.4 has no
+    public probe) and the Kernel class (its materialisation is what kernels_compiled counts)."""
+    from taichi.lang.kernel_impl import Kernel
+    from taichi.lang.misc import is_arch_supported
+
+    return types.SimpleNamespace(is_arch_supported=is_arch_supported, Kernel=Kernel)
 
 
 def taichi_config():

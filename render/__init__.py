@@ -11,7 +11,7 @@ from render.camera import Camera, CameraPath  # noqa: E402
 from render.layers import Points, Quads, Sprites, Strands, Streaks  # noqa: E402
 from render.post import Look  # noqa: E402
 from render.raster import PER_PARTICLE  # noqa: E402
-from render.renderer import Renderer  # noqa: E402
+from render.renderer import Renderer, renderer_for  # noqa: E402
 from render.view import View  # noqa: E402
 
 __all__ = [
@@ -27,5 +27,6 @@ __all__ = [
     "Streaks",
     "View",
     "animate",
+    "renderer_for",
     "still",
 ]

@@ -15,7 +15,7 @@ from fx import memory, validate
 from fx.errors import ParameterError
 from fx.scene import MAX_FPS, MAX_FRAMES
 from render import writers
-from render.renderer import Renderer
+from render.renderer import renderer_for
 from render.view import View
 
 
@@ -60,7 +60,7 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
     _check_view(view)
     frames = validate.integer("frames", frames, low=1, high=MAX_FRAMES)
     check_memory(frames, size)
-    renderer = Renderer(*size)
+    renderer = renderer_for(*size)
     timings = {"simulate": 0.0, "render": 0.0}
     images = np.empty((frames, renderer.height, renderer.width, 3), dtype=np.uint8)
     progress = _progress(frames, label)
@@ -106,6 +106,6 @@ def still(scene, view, out, frame: int = 0, size=DEFAULT_SIZE) -> np.ndarray:
     writers.check_output(out)
     for _ in range(validate.integer("frame", frame, low=0, high=MAX_FRAMES)):
         scene.advance()
-    image = Renderer(*size).render(scene, view)
+    image = renderer_for(*size).render(scene, view)
     writers.write(out, image[None], scene.fps)
     return image

@@ -35,3 +35,18 @@ class Renderer:
             if group == "translucent" and layers:
                 raster.composite_translucent()
         return self.post.finish(raster.hdr, look)
+
+
+_RENDERERS: dict = {}  # (width, height) -> Renderer: its kernels compile once per size and process
+
+
+def renderer_for(width: int, height: int) -> Renderer:
+    """The process's renderer of this size, made on first use: a Renderer's kernels compile per
+    instance, and every frame clears and refills its buffers, so one per size serves every scene."""
+    key = (
+        validate.integer("width", width, low=1, high=MAX_SIDE),
+        validate.integer("height", height, low=1, high=MAX_SIDE),
+    )
+    if key not in _RENDERERS:
+        _RENDERERS[key] = Renderer(*key)
+    return _RENDERERS[key]

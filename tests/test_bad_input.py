@@ -114,12 +114,12 @@ def test_spring_pairs_must_be_distinct_integer_ids(pairs, message):
 @pytest.mark.parametrize(
     "make, message",
     [
-        (lambda: fx.Springs([(0, 1)], ks=0.0), r"ks\[0\]=0.0 is out of range; allowed: a number in \(0, 1e\+18\]"),
+        (lambda: fx.Springs([(0, 1)], ks=-1.0), r"ks\[0\]=-1.0 is out of range; allowed: a number in \[0, 1e\+18\]"),
         (lambda: fx.Springs([(0, 1)], rest=-1.0), r"rest\[0\]=-1.0 is out of range"),
         (lambda: fx.Drag(-0.1), r"c=-0.1 is out of range; allowed: a number in \[0, 1e\+18\]"),
         (lambda: fx.Gravity((0, math.nan, 0)), r"g=.* use three finite numbers"),
         (lambda: fx.Gravity(9.81), r"g=9.81 is not allowed; use three finite numbers"),
-        (lambda: fx.Wind((1, 0, 0), coupling=0.0), r"coupling=0.0 is out of range"),
+        (lambda: fx.Wind((1, 0, 0), coupling=-1.0), r"coupling=-1.0 is out of range"),
         (lambda: fx.PlaneWall(normal=(0, 0, 0)), r"normal=.* has zero length"),
         (lambda: fx.SpherePenalty(radius=0.0), r"radius=0.0 is out of range"),
         (lambda: fx.Attractor(softening=0.0), r"softening=0.0 is out of range"),

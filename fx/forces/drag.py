@@ -60,7 +60,7 @@ class Wind(Force):
     """Pull toward the air's velocity: a = k (w(t) - v)  [m/s^2], whatever the mass.
 
     velocity: (3,) m/s, the mean air velocity w0.
-    coupling: 1/s, k (1/k is the time a particle takes to pick up the wind), > 0.
+    coupling: 1/s, k (1/k is the time a particle takes to pick up the wind), >= 0 (0: no pull).
     gust: unitless, >= 0; w(t) = w0 (1 + gust * n(t)) with the smooth, deterministic gust signal
         n(t) = (sin(2 pi f t) + 0.5 sin(2 pi 2.37 f t + 1.3)) / 1.5 in [-1, 1]
         (two incommensurate tones, so gusts do not repeat visibly).
@@ -70,7 +70,7 @@ class Wind(Force):
 
     def __init__(self, velocity, coupling=1.0, gust=0.0, gust_frequency=0.5):
         self.velocity = validate.vector3("velocity", velocity)
-        self.coupling = validate.scalar("coupling", coupling, low=0.0, low_open=True)
+        self.coupling = validate.scalar("coupling", coupling, low=0.0)
         self.gust = validate.scalar("gust", gust, low=0.0)
         self.gust_frequency = validate.scalar("gust_frequency", gust_frequency, low=0.0, low_open=True)
 
@@ -119,7 +119,6 @@ class PlateDrag(Force):
             raise ParameterError(
                 "PlateDrag needs the pool's orientation column (Particles(..., columns=['orientation']))"
             )
-        self.particles = particles
         self.normal_c = validate.scalar("normal", normal, low=0.0)
         self.tangential_c = validate.scalar("tangential", tangential, low=0.0)
 

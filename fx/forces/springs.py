@@ -4,7 +4,8 @@ For a spring between particles i and j with dx = x_i - x_j, L = |dx|, d = dx / L
 
     f_i = -ks (L - r) d - kd (dv . d) d  [N],   f_j = -f_i
 
-ks: N/m, stiffness (> 0); kd: kg/s, dashpot along the spring (>= 0); r: m, rest length (>= 0).
+ks: N/m, stiffness (>= 0; 0 is a dashpot alone); kd: kg/s, dashpot along the spring (>= 0); r: m,
+rest length (>= 0).
 A stretched spring (L > r) pulls its ends together, a compressed one pushes them apart.
 A zero-rest-length spring is written f_i = -ks dx - kd (dv . d) d, which needs no direction.
 Coincident ends (L < 1e-9 m) have no direction: the elastic part of an r > 0 spring and the
@@ -52,16 +53,18 @@ class SpringArena:
         """(spring start, row start, entry start), or None when this arena is full."""
         taken = self.springs.take(count), self.rows.take(rows + 1), self.entries_size.take(2 * count)
         if None in taken:
-            for ranges, start, length in zip((self.springs, self.rows, self.entries_size), taken,
-                                             (count, rows + 1, 2 * count)):
+            for ranges, start, length in zip(
+                (self.springs, self.rows, self.entries_size), taken, (count, rows + 1, 2 * count)
+            ):
                 if start is not None:
                     ranges.give_back(start, length)
             return None
         return taken
 
     def give_back(self, taken, count: int, rows: int) -> None:
-        for ranges, start, length in zip((self.springs, self.rows, self.entries_size), taken,
-                                         (count, rows + 1, 2 * count)):
+        for ranges, start, length in zip(
+            (self.springs, self.rows, self.entries_size), taken, (count, rows + 1, 2 * count)
+        ):
             ranges.give_back(start, length)
 
 
@@ -94,10 +97,24 @@ class _SpringKernels:
         self.entries = ti.field(ti.i32, 2 * springs)
 
     @ti.kernel
-    def load(self, s0: ti.i32, r0: ti.i32, e0: ti.i32, a: ti.types.ndarray(), b: ti.types.ndarray(),
-             id_a: ti.types.ndarray(), id_b: ti.types.ndarray(), rest: ti.types.ndarray(), ks: ti.types.ndarray(),
-             kd: ti.types.ndarray(), ks_f64: ti.types.ndarray(), kd_f64: ti.types.ndarray(),
-             offsets: ti.types.ndarray(), entries: ti.types.ndarray(), order: ti.types.ndarray()):
+    def load(
+        self,
+        s0: ti.i32,
+        r0: ti.i32,
+        e0: ti.i32,
+        a: ti.types.ndarray(),
+        b: ti.types.ndarray(),
+        id_a: ti.types.ndarray(),
+        id_b: ti.types.ndarray(),
+        rest: ti.types.ndarray(),
+        ks: ti.types.ndarray(),
+        kd: ti.types.ndarray(),
+        ks_f64: ti.types.ndarray(),
+        kd_f64: ti.types.ndarray(),
+        offsets: ti.types.ndarray(),
+        entries: ti.types.ndarray(),
+        order: ti.types.ndarray(),
+    ):
         """One Springs' tables in one kernel."""
         for k in range(a.shape[0]):
             s = s0 + k
@@ -117,8 +134,9 @@ class _SpringKernels:
         return p.alive[i] and p.alive[j] and p.id[i] == self.id_a[s] and p.id[j] == self.id_b[s]
 
     @ti.kernel
-    def compute(self, p: ti.template(), x: ti.template(), v: ti.template(), s0: ti.i32, count: ti.i32,
-                serial: ti.template()):
+    def compute(
+        self, p: ti.template(), x: ti.template(), v: ti.template(), s0: ti.i32, count: ti.i32, serial: ti.template()
+    ):
         ti.loop_config(serialize=serial)
         for s in range(s0, s0 + count):
             i, j = self.end_a[s], self.end_b[s]
@@ -136,8 +154,16 @@ class _SpringKernels:
             self.spring_force[s] = f
 
     @ti.kernel
-    def gather(self, out: ti.template(), s0: ti.i32, r0: ti.i32, rows: ti.i32, base: ti.i32, serial: ti.template(),
-               overwrite: ti.template()):
+    def gather(
+        self,
+        out: ti.template(),
+        s0: ti.i32,
+        r0: ti.i32,
+        rows: ti.i32,
+        base: ti.i32,
+        serial: ti.template(),
+        overwrite: ti.template(),
+    ):
         ti.loop_config(serialize=serial)
         for i in range(rows):
             total = ti.Vector([0.0, 0.0, 0.0])
@@ -151,8 +177,16 @@ class _SpringKernels:
                 out[base + i] += total
 
     @ti.kernel
-    def gershgorin(self, p: ti.template(), s0: ti.i32, r0: ti.i32, rows: ti.i32, base: ti.i32, serial: ti.template(),
-                   out: ti.types.ndarray()):
+    def gershgorin(
+        self,
+        p: ti.template(),
+        s0: ti.i32,
+        r0: ti.i32,
+        rows: ti.i32,
+        base: ti.i32,
+        serial: ti.template(),
+        out: ti.types.ndarray(),
+    ):
         """out = (max_i (1/m_i) sum_s w_s ks_s, the same with kd) over the active springs s of slot i,
         w_s = 2 when the other end is free, else 1 (the module docstring's bound), in float64. Each
         row adds its springs where it is end a, then where it is end b, each in spring order."""
@@ -180,8 +214,16 @@ class _SpringKernels:
             self.lam[s] = 0.0
 
     @ti.kernel
-    def project(self, p: ti.template(), prev_x: ti.template(), s0: ti.i32, start: ti.i32, end: ti.i32, h: float,
-                serial: ti.template()):
+    def project(
+        self,
+        p: ti.template(),
+        prev_x: ti.template(),
+        s0: ti.i32,
+        start: ti.i32,
+        end: ti.i32,
+        h: float,
+        serial: ti.template(),
+    ):
         """XPBD's projection of the springs s0 + order[s0 + k], k in [start, end) (one color)."""
         ti.loop_config(serialize=serial)
         for k in range(start, end):
@@ -190,9 +232,9 @@ class _SpringKernels:
             wi, wj = p.inv_mass[i], p.inv_mass[j]
             dx = p.pos[i] - p.pos[j]
             length = dx.norm()
-            if self.active(p, s) and wi + wj > 0.0 and length > MIN_LENGTH:
+            ks = self.stiffness[s]
+            if self.active(p, s) and wi + wj > 0.0 and length > MIN_LENGTH and ks > 0.0:
                 n = dx / length
-                ks = self.stiffness[s]
                 alpha = 1.0 / (ks * h * h)
                 gamma = self.damping[s] / (ks * h)
                 moved = (p.pos[i] - prev_x[i]) - (p.pos[j] - prev_x[j])
@@ -233,7 +275,7 @@ class Springs(PairForce):
         self.pairs = pairs.astype(np.int64)
         count = len(self.pairs)
         self.rest = validate.per_item("rest", rest, count, low=0.0)
-        self.ks = validate.per_item("ks", ks, count, low=0.0, low_open=True)
+        self.ks = validate.per_item("ks", ks, count, low=0.0)
         self.kd = validate.per_item("kd", kd, count, low=0.0)
         self.particles = None
 
@@ -270,10 +312,22 @@ class Springs(PairForce):
         order, self.colors = color_springs(self.slot_pairs)
         np_real = particles.numpy_real
         self.arena.kernels.load(
-            self.start, self.row_start, self.entry_start, (a + self.base).astype(np.int32),
-            (b + self.base).astype(np.int32), self.pairs[:, 0].copy(), self.pairs[:, 1].copy(),
-            self.rest.astype(np_real), self.ks.astype(np_real), self.kd.astype(np_real), self.ks.astype(np.float64),
-            self.kd.astype(np.float64), np.cumsum(offsets).astype(np.int32), codes[np.lexsort((codes, slots))], order)
+            self.start,
+            self.row_start,
+            self.entry_start,
+            (a + self.base).astype(np.int32),
+            (b + self.base).astype(np.int32),
+            self.pairs[:, 0].copy(),
+            self.pairs[:, 1].copy(),
+            self.rest.astype(np_real),
+            self.ks.astype(np_real),
+            self.kd.astype(np_real),
+            self.ks.astype(np.float64),
+            self.kd.astype(np.float64),
+            np.cumsum(offsets).astype(np.int32),
+            codes[np.lexsort((codes, slots))],
+            order,
+        )
 
     def structure(self) -> tuple:
         return (type(self),)

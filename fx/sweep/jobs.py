@@ -10,13 +10,10 @@ otherwise hand jobs to any of them; that thread also runs one job at a time, sin
 runtime launches one kernel at a time. In this process (`render_job`), jobs run in the caller's
 thread, the one that started (or will start) the runtime.
 
-Each worker process starts its own Taichi runtime on its first job (fx.init, once per process), and
-keeps one Renderer per frame size for its later jobs: kernels are compiled for the fields they
-touch, so the post-processing kernels, which touch only the Renderer's buffers, then compile once
-per process rather than once per job; every frame clears and refills all of those buffers, so a
-reused Renderer draws exactly what a fresh one would (tests/test_sweep.py checks the cells against
-fresh single renders). `finish_worker` writes a worker's compiled kernels to Taichi's offline cache
-before a local cluster closes.
+Each worker process starts its own Taichi runtime on its first job (fx.init, once per process);
+its later jobs share the kernels of the first (scenes are shared by structure, renderers by size:
+render.renderer_for), so a variant costs its frames, not a compile. `finish_worker` writes a
+worker's compiled kernels to Taichi's offline cache before a local cluster closes.
 """
 
 import concurrent.futures
@@ -31,7 +28,6 @@ import numpy as np
 _LOCK = threading.Lock()
 _TAICHI_THREAD: list = []  # the worker's one ThreadPoolExecutor(max_workers=1), made on its first job
 _FINISHED: list = []  # set once finish_worker() has ended this process's Taichi runtime
-_RENDERERS: dict = {}  # (width, height) -> render.Renderer, kept for the process's later jobs
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,15 +77,13 @@ def frames_of(job: Job) -> np.ndarray:
     """Render a job in this process: (n, H, W, 3) u8 frames, exactly as render.animate (animated)
     or render.still(frame=frames) would. Raises what building or rendering raises."""
     import effects
-    import render
+    from render.renderer import renderer_for
 
     _runtime(job.threads)
     preset = effects.get(job.preset)
     effect = preset.build_from(preset.parameters(toml=job.toml, sets=job.sets), seed=job.seed, fps=job.fps)
     scene, view = effect.scene, effect.view
-    renderer = _RENDERERS.get(job.size)
-    if renderer is None:
-        renderer = _RENDERERS[job.size] = render.Renderer(*job.size)
+    renderer = renderer_for(*job.size)
     out = np.empty((job.frames if job.animated else 1, job.size[1], job.size[0], 3), dtype=np.uint8)
     for k in range(job.frames):
         scene.advance()
@@ -131,7 +125,6 @@ def _end_runtime() -> None:
 
     if not _FINISHED:
         _FINISHED.append(True)
-        _RENDERERS.clear()
         ti.reset()  # finalises the program, which writes the kernels it compiled to the offline cache
 
 
