@@ -253,6 +253,71 @@ def test_dither_changes_values_by_at_most_one_level_and_keeps_the_mean():
     assert abs(dithered.mean() - plain.mean()) < 0.5
 
 
+# ------------------------------------------------------------------ bloom
+
+
+def reference_bloom(hdr, strength, threshold, levels=5):
+    """hdr plus its bloom as the chain of one field per level computed it, in float32 NumPy: each level
+    the 2 x 2 box filter of the one above (edges clamped; level 0 of the part of hdr above the
+    threshold), then, coarsest first, each level plus the bilinear upsample of the one below."""
+    f32 = np.float32
+
+    def box(src, weigh):
+        sw, sh = src.shape[:2]
+        w, h = max(1, sw // 2), max(1, sh // 2)
+        total = np.zeros((w, h, 3), f32)
+        for di in (0, 1):
+            for dj in (0, 1):
+                rows, cols = np.minimum(2 * np.arange(w) + di, sw - 1), np.minimum(2 * np.arange(h) + dj, sh - 1)
+                total += weigh(src[rows][:, cols])
+        return f32(0.25) * total
+
+    def soft_knee(c):
+        lum = f32(0.2126) * c[..., 0] + f32(0.7152) * c[..., 1] + f32(0.0722) * c[..., 2]
+        return c * (np.maximum(lum - f32(threshold), 0) / np.maximum(lum, f32(1e-6)))[..., None]
+
+    def up_add(coarse, fine, gain):
+        (cw, ch), (w, h) = coarse.shape[:2], fine.shape[:2]
+        x = (np.arange(w, dtype=f32) + f32(0.5)) * f32(cw) / f32(w) - f32(0.5)
+        y = (np.arange(h, dtype=f32) + f32(0.5)) * f32(ch) / f32(h) - f32(0.5)
+        i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
+        fx, fy = (x - i0)[:, None, None], (y - j0)[None, :, None]
+        value = np.zeros_like(fine)
+        for di, wx in ((0, 1 - fx), (1, fx)):
+            for dj, wy in ((0, 1 - fy), (1, fy)):
+                value += wx * wy * coarse[np.clip(i0 + di, 0, cw - 1)][:, np.clip(j0 + dj, 0, ch - 1)]
+        return fine + f32(gain) * value
+
+    chain = [box(hdr, soft_knee)]
+    for _ in range(levels - 1):
+        chain.append(box(chain[-1], lambda c: c))
+    up = chain[-1]
+    for fine in reversed(chain[:-1]):
+        up = up_add(up, fine, 1.0)
+    return up_add(up, hdr, strength)
+
+
+@pytest.mark.parametrize("size", [(128, 96), (75, 50)], ids=["twice-each-level", "odd"])
+def test_bloom_in_one_field_is_the_per_level_chain(size):
+    # (128, 96): every level is half the one above, so the encode pass's 2 x 2 block path runs;
+    # (75, 50): odd sizes, the general bilinear path
+    rng = np.random.default_rng(5)
+    image = (rng.random((*size, 3)) ** 12 * 8).astype(np.float32)  # sparse bright sparks on dark
+    renderer = render.Renderer(*size)
+    renderer.raster.hdr.from_numpy(image)
+    look = render.Look(bloom=0.7, bloom_threshold=0.5, tonemap="clamp", dither=False)
+    bloomed = renderer.post.bloomed(renderer.raster.hdr, look)
+    expected = reference_bloom(image, 0.7, 0.5)
+    assert np.abs(expected - image).max() > 0.05  # a visible glow
+    np.testing.assert_allclose(bloomed, expected, rtol=1e-5, atol=1e-6 * expected.max())
+    np.testing.assert_array_equal(renderer.raster.hdr.to_numpy(), image)  # hdr is read, never written
+    # the frame the encode pass makes is that image, tone mapped
+    frame = renderer.post.finish(renderer.raster.hdr, look).astype(int)
+    renderer.raster.hdr.from_numpy(bloomed)
+    plain = renderer.post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=False)).astype(int)
+    assert np.abs(frame - plain).max() <= 1
+
+
 # ------------------------------------------------------------------ files
 
 
