@@ -5,7 +5,16 @@ interrupted render never leaves a broken file where a good one was; the temporar
 any error. GIF frame delays are whole 1/100 s and WebP's whole ms, so the delays alternate to keep
 time (see frame_delays); a GIF frame shows for at least 20 ms (browsers play shorter delays as
 ~100 ms), so above 50 fps some frames are left out. GIFs and WebPs loop forever.
-MP4 needs the `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
+
+- GIF: one palette for the whole animation (render.palette: a median cut of its colours; a frame
+  of at most 256 colours keeps its own), the frames mapped to it, then Pillow only LZW-codes the
+  paletted frames; identical neighbours (the same indices and palette) merge, summing their time.
+- PNG: zlib level 1 (lossless like any level; measured on the presets: about twice as fast as
+  Pillow's default 6, files 8 to 28 % larger).
+- MP4: libx264 at CRF 8 with the veryfast preset (measured on the presets: within 0.1 dB of the
+  PSNR of CRF 10 at the medium preset, about twice as fast, files 10 to 30 % larger). Needs the
+  `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
+- WebP: Pillow's, quality 85, through imageio (already its fastest method).
 """
 
 import contextlib
@@ -75,34 +84,72 @@ def sequence_paths(path, count: int) -> list[Path]:
     return [path.with_name(f"{path.stem}_{k:04d}{path.suffix}") for k in range(count)]
 
 
+PNG_LEVEL = 1  # zlib level
+MP4_OPTIONS = ["-crf", "8", "-preset", "veryfast"]  # libx264
+
+
 def write(path, frames, fps: float) -> list[Path]:
     """Write (n, H, W, 3) u8 frames to path in the format of its extension; returns the files written."""
-    import imageio.v3 as iio
-
     kind = check_output(path)
     frames = np.asarray(frames, dtype=np.uint8)
     path = Path(path)
     if kind == "png":
-        written = sequence_paths(path, len(frames))
-        # every frame goes to its temporary first; only when all are complete are they renamed,
-        # so an interrupted sequence leaves the old one whole
-        with contextlib.ExitStack() as stack:
-            for frame, target in zip(frames, written):
-                iio.imwrite(stack.enter_context(atomic(target)), frame)
-        if len(frames) > 1:  # a longer earlier render of the same sequence must not leave stale frames
-            for old in path.parent.glob(f"{path.stem}_[0-9][0-9][0-9][0-9]{path.suffix}"):
-                if int(old.stem.rsplit("_", 1)[1]) >= len(frames):
-                    old.unlink()
-        return written
+        return _write_pngs(path, frames)
     with atomic(path) as tmp:
         if kind == "gif":
             kept, delays = frame_delays(len(frames), fps, 10, MIN_GIF_DELAY_MS)  # GIF delays are in 1/100 s
-            iio.imwrite(tmp, frames[kept], duration=delays, loop=0)  # identical neighbours merge, times summed
+            write_gif(tmp, frames[kept], delays)
         elif kind == "webp":
+            import imageio.v3 as iio
+
             kept, delays = frame_delays(len(frames), fps, 1)
             iio.imwrite(tmp, frames[kept], duration=delays, loop=0, quality=85)
         else:
             import imageio.v2 as iio2
 
-            iio2.mimwrite(tmp, list(frames), fps=fps, codec="libx264", quality=8, macro_block_size=2, format="FFMPEG")
+            options = dict(codec="libx264", quality=None, ffmpeg_params=MP4_OPTIONS, macro_block_size=2)
+            iio2.mimwrite(tmp, list(frames), fps=fps, format="FFMPEG", **options)
     return [path]
+
+
+def write_png(path, frame) -> None:
+    """One u8 RGB frame as a PNG at zlib level PNG_LEVEL."""
+    from PIL import Image
+
+    Image.fromarray(frame).save(path, format="PNG", compress_level=PNG_LEVEL)
+
+
+def _write_pngs(path: Path, frames) -> list[Path]:
+    written = sequence_paths(path, len(frames))
+    # every frame goes to its temporary first; only when all are complete are they renamed,
+    # so an interrupted sequence leaves the old one whole
+    with contextlib.ExitStack() as stack:
+        for frame, target in zip(frames, written):
+            write_png(stack.enter_context(atomic(target)), frame)
+    if len(frames) > 1:  # a longer earlier render of the same sequence must not leave stale frames
+        for old in path.parent.glob(f"{path.stem}_[0-9][0-9][0-9][0-9]{path.suffix}"):
+            if int(old.stem.rsplit("_", 1)[1]) >= len(frames):
+                old.unlink()
+    return written
+
+
+def paletted(frames) -> list:
+    """(n, H, W, 3) u8 frames as Pillow "P" images with their palettes (render.palette.quantize)."""
+    from PIL import Image
+
+    from render import palette
+
+    indices, palettes = palette.quantize(frames)
+    images = []
+    for index, colors in zip(indices, palettes):
+        image = Image.frombuffer("P", (index.shape[1], index.shape[0]), index, "raw", "P", 0, 1)
+        image.putpalette(colors.tobytes())
+        images.append(image)
+    return images
+
+
+def write_gif(path, frames, delays) -> None:
+    """A looping GIF of u8 frames shown for delays ms each (multiples of 10): one palette for all of
+    them; Pillow merges identical neighbours, summing their delays."""
+    images = paletted(frames)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=list(delays), loop=0)

@@ -9,7 +9,7 @@ from PIL import Image
 
 import fx
 import render
-from render import writers
+from render import palette, writers
 from render.post import srgb_to_linear
 
 W = H = 128
@@ -371,6 +371,63 @@ def test_identical_neighbouring_gif_frames_merge_and_keep_their_summed_time(tmp_
     assert len(delays) == 3 and sum(delays) == 300
 
 
+def preset_frames(name, count=6, warm=30, size=(128, 96)):
+    """`count` real frames of a preset at its defaults, after `warm` frames."""
+    import effects
+
+    effect = effects.build(name, seed=0)
+    renderer = render.Renderer(*size)
+    for _ in range(warm):
+        effect.scene.advance()
+    frames = []
+    for _ in range(count):
+        effect.scene.advance()
+        frames.append(renderer.render(effect.scene, effect.view))
+    return np.stack(frames)
+
+
+def gif_frames(path):
+    with Image.open(path) as gif:
+        frames = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            frames.append(np.asarray(gif.convert("RGB")))
+        return np.stack(frames)
+
+
+@pytest.fixture(scope="module")
+def real_frames():
+    return {name: preset_frames(name) for name in ("fireworks", "dust", "hair")}
+
+
+@pytest.mark.parametrize("name", ["fireworks", "dust", "hair"])
+def test_a_gif_is_as_close_to_its_frames_as_pillows_palette_per_frame(tmp_path, real_frames, name):
+    frames = real_frames[name]
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    ours = palette.psnr(frames, gif_frames(path))
+    pillow = palette.psnr(
+        frames, [np.asarray(Image.fromarray(f).convert("P", palette=Image.ADAPTIVE).convert("RGB")) for f in frames]
+    )
+    assert ours >= pillow - 0.5, (ours, pillow)
+
+
+def test_the_same_frames_give_the_same_gif_bytes(tmp_path, real_frames):
+    frames = real_frames["fireworks"]
+    writers.write(tmp_path / "a.gif", frames, 30)
+    writers.write(tmp_path / "b.gif", frames.copy(), 30)
+    assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
+
+
+def test_repeated_real_frames_merge_into_one_gif_frame(tmp_path, real_frames):
+    frames = real_frames["dust"][[0, 1, 1, 1, 2, 3, 3]]
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    _, delays = gif_delays(path)
+    assert delays == [30, 100, 40, 60]  # the 7 frames start at 0, 30, 70, 100, 130, 170, 200 ms; the end: 230
+    np.testing.assert_array_equal(gif_frames(path), gif_frames(path)[[0, 1, 2, 3]])
+
+
 def test_png_sequence_and_single_png(tmp_path):
     files = writers.write(tmp_path / "f.png", frames_of(3), 30)
     assert [f.name for f in files] == ["f_0000.png", "f_0001.png", "f_0002.png"]
@@ -411,7 +468,7 @@ def test_an_existing_file_is_replaced_only_by_a_complete_one(tmp_path, monkeypat
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(iio, "imwrite", broken)
+    monkeypatch.setattr(Image.Image, "save", broken)  # what writes the GIF
     with pytest.raises(RuntimeError, match="disk full"):
         writers.write(path, frames_of(4), 25)
     assert path.read_bytes() == before and [f.name for f in tmp_path.iterdir()] == ["a.gif"]

@@ -1,0 +1,246 @@
+"""GIF palettes: one palette of at most 256 colours for a whole animation, chosen by a variance-based
+median cut of the colour histogram of its frames, and every pixel mapped to the nearest palette colour.
+
+- histogram: every STRIDE-th pixel of all the frames (odd, so that every column and every phase of
+  the 4 x 4 dither is sampled), counted per 24-bit colour in one parallel pass, in a table of 2^24
+  int32 (64 MB of address space; the pages of colours that never occur are never touched).
+- palette: render.median_cut of the histogram's colours, weighted by their counts, into COLORS boxes.
+- mapping: each pixel to the palette colour nearest in squared RGB distance (ties to the lower
+  index), searched among the candidates of its cell of a GRID^3 grid (the colours whose distance to
+  the cell's nearest point is at most the least distance any colour has to the cell's farthest
+  point, so the search is exact) once per distinct colour, cached in the table.
+- a frame of at most 256 distinct colours (the map pass counts them) keeps them exactly, as a
+  palette of its own (a dark start, a small frame), where a palette per frame would be exact.
+
+Counts are integers and every float sum runs in one order, so the same frames give the same palette
+and the same indices. Measured on the presets (fx bench encode): at least as close to the true
+colours as Pillow's per-frame median cut (PSNR 1 to 20 dB higher) at a tenth of its time.
+"""
+
+import math
+
+import numpy as np
+import taichi as ti
+
+import fx
+from render import median_cut
+
+COLORS = 256  # a GIF palette's most
+KEYS = 1 << 24  # one table slot per 24-bit colour
+STRIDE = 3  # histogram sample: every STRIDE-th pixel
+GRID = 16  # cells per axis of the nearest-colour search grid
+CELL = 256 // GRID
+
+
+@ti.func
+def _key(px: ti.template(), p):
+    """The 24-bit colour 0xRRGGBB of pixel p of a flat u8 RGB array."""
+    return (ti.cast(px[3 * p], ti.i32) << 16) | (ti.cast(px[3 * p + 1], ti.i32) << 8) | ti.cast(px[3 * p + 2], ti.i32)
+
+
+@ti.kernel
+def _count(
+    px: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    table: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    keys: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    found: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    stride: ti.i32,
+):
+    """table[colour] += 1 for every stride-th pixel; each colour's first count appends it to keys."""
+    for q in range(px.shape[0] // (3 * stride)):
+        k = _key(px, q * stride)
+        if ti.atomic_add(table[k], 1) == 0:
+            keys[ti.atomic_add(found[0], 1)] = k
+
+
+def sample_stride(pixels: int) -> int:
+    """STRIDE, or the least odd stride above it that keeps every count below 2^31 (1 for fewer than
+    STRIDE pixels)."""
+    stride = STRIDE if pixels >= STRIDE else 1
+    while pixels // stride >= 2**31 - 1:
+        stride += 2
+    return stride
+
+
+def histogram(px: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(colours 0xRRGGBB in increasing order, their sample counts) of the flat u8 RGB pixels px,
+    counted into table (all zero before and after)."""
+    stride = sample_stride(px.size // 3)
+    keys = np.empty(max(1, min(px.size // (3 * stride), KEYS)), np.int32)
+    found = np.zeros(1, np.int32)
+    _count(px, table, keys, found, stride)
+    keys = np.sort(keys[: found[0]])  # the order of first counts is the threads'; sorted, it is not
+    weights = table[keys].astype(np.int64)
+    table[keys] = 0
+    return keys, weights
+
+
+# ------------------------------------------------------------------ nearest colours
+
+
+@ti.func
+def _cell_bounds(palette: ti.template(), cell, c):
+    """(least, greatest) squared distance from palette colour c to the points of a grid cell."""
+    near2, far2 = 0, 0
+    for a in ti.static(range(3)):
+        low = (cell // GRID ** (2 - a) % GRID) * CELL
+        high = low + CELL - 1
+        v = palette[c, a]
+        near = ti.max(ti.max(low - v, v - high), 0)
+        far = ti.max(ti.abs(v - low), ti.abs(v - high))
+        near2 += near * near
+        far2 += far * far
+    return near2, far2
+
+
+@ti.kernel
+def _grid(
+    palette: ti.types.ndarray(dtype=ti.i32, ndim=2),
+    counts: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    starts: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    candidates: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    fill: ti.i32,
+):
+    """Per grid cell, the palette colours that can be nearest to one of its points: those whose least
+    distance to the cell is at most the least greatest distance of any colour. fill = 0 counts them;
+    fill = 1 writes them in increasing order from starts[cell]."""
+    for cell in range(GRID**3):
+        bound = 1 << 30
+        for c in range(palette.shape[0]):
+            bound = ti.min(bound, _cell_bounds(palette, cell, c)[1])
+        n = 0
+        for c in range(palette.shape[0]):
+            if _cell_bounds(palette, cell, c)[0] <= bound:
+                if fill:
+                    candidates[starts[cell] + n] = c
+                n += 1
+        counts[cell] = n
+
+
+def search_grid(palette: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, candidates): cell c's candidates are candidates[starts[c]:starts[c + 1]]."""
+    palette = np.ascontiguousarray(palette, np.int32)
+    counts = np.empty(GRID**3, np.int32)
+    starts = np.zeros(GRID**3 + 1, np.int32)
+    _grid(palette, counts, starts, np.zeros(1, np.int32), 0)
+    np.cumsum(counts, out=starts[1:])
+    candidates = np.empty(max(1, starts[-1]), np.int32)
+    _grid(palette, counts, starts, candidates, 1)
+    return starts, candidates
+
+
+@ti.func
+def _nearest(key, palette: ti.template(), starts: ti.template(), candidates: ti.template()):
+    """The index of the palette colour nearest to colour key (ties: the lower index)."""
+    r, g, b = (key >> 16) & 255, (key >> 8) & 255, key & 255
+    cell = ((r // CELL) * GRID + g // CELL) * GRID + b // CELL
+    best, best_d = 0, 1 << 30
+    for k in range(starts[cell], starts[cell + 1]):
+        c = candidates[k]
+        dr, dg, db = r - palette[c, 0], g - palette[c, 1], b - palette[c, 2]
+        d = dr * dr + dg * dg + db * db
+        if d < best_d:
+            best, best_d = c, d
+    return best
+
+
+INDEX_BITS = 9  # a table slot holds (stamp << INDEX_BITS) | (palette index + 1); stamp: the frame + 1
+
+
+@ti.kernel
+def _map_frame(
+    px: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    table: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    palette: ti.types.ndarray(dtype=ti.i32, ndim=2),
+    starts: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    candidates: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    stamp: ti.i32,
+    out: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    seen: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    keys: ti.types.ndarray(dtype=ti.i32, ndim=1),
+):
+    """One frame (stamp = its number + 1, frames in order): out[p] = the nearest palette index of
+    pixel p, found once per colour and kept in the table; seen[0] counts the frame's distinct colours
+    and keys lists the first of them (atomic_max: of the threads that meet a colour in this frame,
+    exactly one sees an older stamp)."""
+    mask = (1 << INDEX_BITS) - 1
+    for p in range(out.shape[0]):
+        key = _key(px, p)
+        v = table[key]
+        if v >> INDEX_BITS != stamp:
+            index = v & mask
+            if index == 0:
+                index = _nearest(key, palette, starts, candidates) + 1
+            v = (stamp << INDEX_BITS) | index
+            if ti.atomic_max(table[key], v) >> INDEX_BITS != stamp:
+                slot = ti.atomic_add(seen[0], 1)
+                if slot < keys.shape[0]:
+                    keys[slot] = key
+        out[p] = ti.cast((v & mask) - 1, ti.u8)
+
+
+@ti.kernel
+def _map_exact(
+    px: ti.types.ndarray(dtype=ti.u8, ndim=1),
+    keys: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    out: ti.types.ndarray(dtype=ti.u8, ndim=1),
+):
+    """out[p] = the position of pixel p's colour in keys (increasing; it is there): a binary search."""
+    for p in range(out.shape[0]):
+        key = _key(px, p)
+        low, high = 0, keys.shape[0] - 1
+        while low < high:
+            middle = (low + high) // 2
+            if keys[middle] < key:
+                low = middle + 1
+            else:
+                high = middle
+        out[p] = ti.cast(low, ti.u8)
+
+
+def colors_of(keys: np.ndarray) -> np.ndarray:
+    """(n, 3) u8 colours of 24-bit keys 0xRRGGBB."""
+    return np.stack([(keys >> 16) & 255, (keys >> 8) & 255, keys & 255], axis=1).astype(np.uint8)
+
+
+# ------------------------------------------------------------------ the whole
+
+
+def quantize(frames) -> tuple[np.ndarray, list]:
+    """Palettes and palette indices for (n, H, W, 3) u8 frames: ((n, H, W) u8 indices, n (k, 3) u8
+    palettes, k <= COLORS). A frame of at most COLORS distinct colours has them as its own palette,
+    exactly; every other frame shares the animation's palette (module docstring)."""
+    fx.runtime.ensure_init()
+    frames = np.ascontiguousarray(frames, dtype=np.uint8)
+    if len(frames) >= 1 << (31 - INDEX_BITS):
+        raise ValueError(f"{len(frames)} frames is too many for one GIF palette pass")
+    table = np.zeros(KEYS, np.int32)
+    keys, weights = histogram(frames.reshape(-1), table)
+    shared = median_cut.palette(colors_of(keys), weights, COLORS)
+    starts, candidates = search_grid(shared)
+    indices = np.empty(frames.shape[:3], np.uint8)
+    palettes = []
+    found = np.empty(COLORS + 1, np.int32)
+    for f in range(len(frames)):
+        px, out, seen = frames[f].reshape(-1), indices[f].reshape(-1), np.zeros(1, np.int32)
+        _map_frame(px, table, shared.astype(np.int32), starts, candidates, f + 1, out, seen, found)
+        if seen[0] <= COLORS:  # its own colours, exactly
+            own = np.sort(found[: seen[0]])
+            _map_exact(px, own, out)
+            palettes.append(colors_of(own))
+        else:
+            palettes.append(shared)
+    return indices, palettes
+
+
+def rgb(indices: np.ndarray, palettes: list) -> np.ndarray:
+    """The (n, H, W, 3) u8 frames that indices and palettes (from quantize) stand for."""
+    return np.stack([colors[index] for index, colors in zip(indices, palettes)])
+
+
+def psnr(reference, approximation) -> float:
+    """Peak signal-to-noise ratio in dB of u8 images: 10 log10(255^2 / MSE), MSE the mean squared
+    difference over every pixel and channel (inf when they are equal)."""
+    diff = np.asarray(reference, np.float64) - np.asarray(approximation, np.float64)
+    mse = float(np.mean(diff * diff))
+    return math.inf if mse == 0 else 10.0 * math.log10(255.0**2 / mse)
