@@ -20,10 +20,10 @@ LEVELS = 256  # levels per channel
 
 @ti.func
 def _moments(colors: ti.template(), weights: ti.template(), order: ti.template(), start, end, m: ti.template()):
-    """m[a, v] = (sum w, sum w r, sum w g, sum w b, sum w |c|^2) over the colours order[start:end]
-    whose channel a is v."""
-    for a, v, j in ti.ndrange(3, LEVELS, 5):
-        m[a, v, j] = 0.0
+    """m[a, v] += (sum w, sum w r, sum w g, sum w b, sum w |c|^2) over the colours order[start:end]
+    whose channel a is v; returns each channel's least and greatest level among them."""
+    low = ti.Vector([LEVELS, LEVELS, LEVELS])
+    high = ti.Vector([-1, -1, -1])
     for i in range(start, end):
         p = order[i]
         w = ti.cast(weights[p], ti.f64)
@@ -31,12 +31,14 @@ def _moments(colors: ti.template(), weights: ti.template(), order: ti.template()
         q = w * ti.cast(r * r + g * g + b * b, ti.f64)
         for a in ti.static(range(3)):
             v = colors[p, a]
+            low[a], high[a] = ti.min(low[a], v), ti.max(high[a], v)
             # no +=: Taichi would make these atomic adds
             m[a, v, 0] = m[a, v, 0] + w
             m[a, v, 1] = m[a, v, 1] + w * r
             m[a, v, 2] = m[a, v, 2] + w * g
             m[a, v, 3] = m[a, v, 3] + w * b
             m[a, v, 4] = m[a, v, 4] + q
+    return low, high
 
 
 @ti.func
@@ -57,10 +59,10 @@ def _evaluate(
 ):
     """Box k's mean (stats[k, 1:4]), and its best split (box[k, 2:4] = axis, level: the left part
     holds the colours whose channel is at most level) and what that gains (stats[k, 0]; -1 when the
-    box holds one colour)."""
-    _moments(colors, weights, order, box[k, 0], box[k, 1], m)
+    box holds one colour). m is all zero before and after."""
+    low, high = _moments(colors, weights, order, box[k, 0], box[k, 1], m)
     total = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0], ti.f64)
-    for v in range(LEVELS):
+    for v in range(low[0], high[0] + 1):
         for j in ti.static(range(5)):
             total[j] += m[0, v, j]
     for j in ti.static(range(3)):
@@ -69,14 +71,16 @@ def _evaluate(
     best, axis, level = whole, -1, 0
     for a in range(3):
         left = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0], ti.f64)
-        for v in range(LEVELS - 1):
+        for v in range(low[a], high[a]):  # a cut below the greatest level leaves both sides some
             for j in ti.static(range(5)):
                 left[j] += m[a, v, j]
-            right = total - left
-            if left[0] > 0 and right[0] > 0:
-                split = _sse(left) + _sse(right)
+            if left[0] > 0:
+                split = _sse(left) + _sse(total - left)
                 if split < best:
                     best, axis, level = split, a, v
+        for v in range(low[a], high[a] + 1):
+            for j in ti.static(range(5)):
+                m[a, v, j] = 0.0
     box[k, 2], box[k, 3] = axis, level
     stats[k, 0] = whole - best if axis >= 0 else -1.0
 
@@ -135,7 +139,7 @@ def palette(colors: np.ndarray, weights: np.ndarray, count: int) -> np.ndarray:
     box = np.zeros((count, 4), np.int32)
     stats = np.zeros((count, 4), np.float64)
     order = np.empty(len(colors), np.int32)
-    moments = np.empty((3, LEVELS, 5), np.float64)
+    moments = np.zeros((3, LEVELS, 5), np.float64)
     boxes = _median_cut(
         np.ascontiguousarray(colors, np.int32), np.ascontiguousarray(weights, np.int64), order, box, stats, moments
     )

@@ -1,5 +1,5 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|sweep|plots` runs one single-purpose part.
+speed-vs-error report; `fx bench step|integrators|render|encode|sweep|plots` runs one single-purpose part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
@@ -12,7 +12,7 @@ import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "sweep", "plots")
+BENCHMARKS = ("step", "integrators", "render", "encode", "sweep", "plots")
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -30,6 +30,23 @@ def count(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} is not allowed; use an integer >= 1")
     return value
+
+
+def presets(text: str) -> list[str]:
+    """An argparse type: comma-separated preset names, each one of fx's own."""
+    import difflib
+
+    import effects
+
+    names = [name.strip() for name in text.split(",")]
+    for name in names:
+        if name not in effects.names():
+            close = difflib.get_close_matches(name, effects.names(), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise argparse.ArgumentTypeError(
+                f"--presets: {name!r} is not a preset{hint}; use names from {', '.join(effects.names())}"
+            )
+    return names
 
 
 def _threads(parser) -> None:
@@ -72,8 +89,13 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import sweep
+    from fx.bench import encode, sweep
 
+    encode.add_arguments(
+        commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
+        count,
+        presets,
+    )
     sweep.add_arguments(
         commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one after another"),
         size_type,
@@ -93,9 +115,8 @@ def main(args) -> int:
             f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
-    return {"step": _step, "integrators": _integrators, "render": _render, "sweep": _sweep, "plots": _plots}[
-        args.benchmark
-    ](args)
+    parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode, "sweep": _sweep}
+    return {**parts, "plots": _plots}[args.benchmark](args)
 
 
 def _report(args) -> int:
@@ -133,6 +154,12 @@ def _render(args) -> int:
     fx.init(threads=args.threads)
     print("\n".join(speed.render_table(speed.render_throughput(args.repeats, extras=True))))
     return 0
+
+
+def _encode(args) -> int:
+    from fx.bench import encode
+
+    return encode.run(args)
 
 
 def _sweep(args) -> int:
