@@ -63,20 +63,20 @@ def sample_stride(pixels: int) -> int:
     return stride
 
 
-def zeroed_table() -> np.ndarray:
-    """KEYS int32 zeros in fresh anonymous memory, on huge pages where the OS offers them (Linux's
+def zeroed_table(dtype=np.int32) -> np.ndarray:
+    """KEYS zeros in fresh anonymous memory, on huge pages where the OS offers them (Linux's
     MADV_HUGEPAGE): the table's scattered first touches then fault in a few pages of 2 MB instead of
     thousands of 4 KB (measured here: 15 to 25 ms against 190 to 280 ms for 200,000 scattered colours)."""
     import mmap
 
-    size = KEYS * 4
+    size = KEYS * np.dtype(dtype).itemsize
     if hasattr(mmap, "MAP_ANONYMOUS"):
         memory = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     else:
         memory = mmap.mmap(-1, size)
     if hasattr(mmap, "MADV_HUGEPAGE"):
         memory.madvise(mmap.MADV_HUGEPAGE)
-    return np.frombuffer(memory, np.int32)
+    return np.frombuffer(memory, dtype)
 
 
 def histogram(px: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -194,20 +194,12 @@ def _map_frame(
 @ti.kernel
 def _map_exact(
     px: ti.types.ndarray(dtype=ti.u8, ndim=1),
-    keys: ti.types.ndarray(dtype=ti.i32, ndim=1),
+    positions: ti.types.ndarray(dtype=ti.u8, ndim=1),
     out: ti.types.ndarray(dtype=ti.u8, ndim=1),
 ):
-    """out[p] = the position of pixel p's colour in keys (increasing; it is there): a binary search."""
+    """out[p] = positions[pixel p's colour]: its index in the frame's own palette."""
     for p in range(out.shape[0]):
-        key = _key(px, p)
-        low, high = 0, keys.shape[0] - 1
-        while low < high:
-            middle = (low + high) // 2
-            if keys[middle] < key:
-                low = middle + 1
-            else:
-                high = middle
-        out[p] = ti.cast(low, ti.u8)
+        out[p] = positions[_key(px, p)]
 
 
 def colors_of(keys: np.ndarray) -> np.ndarray:
@@ -231,14 +223,17 @@ def quantize(frames) -> tuple[np.ndarray, list]:
     shared = median_cut.palette(colors_of(keys), weights, COLORS)
     starts, candidates = search_grid(shared)
     indices = np.empty(frames.shape[:3], np.uint8)
-    palettes = []
+    palettes, positions = [], None
     found = np.empty(COLORS + 1, np.int32)
     for f in range(len(frames)):
         px, out, seen = frames[f].reshape(-1), indices[f].reshape(-1), np.zeros(1, np.int32)
         _map_frame(px, table, shared.astype(np.int32), starts, candidates, f + 1, out, seen, found)
         if seen[0] <= COLORS:  # its own colours, exactly
             own = np.sort(found[: seen[0]])
-            _map_exact(px, own, out)
+            if positions is None:
+                positions = zeroed_table(np.uint8)
+            positions[own] = np.arange(len(own))  # another frame's entries linger, never read here
+            _map_exact(px, positions, out)
             palettes.append(colors_of(own))
         else:
             palettes.append(shared)

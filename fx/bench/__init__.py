@@ -32,7 +32,7 @@ def count(text: str) -> int:
     return value
 
 
-def presets(text: str) -> list[str]:
+def preset_names(text: str) -> list[str]:
     """An argparse type: comma-separated preset names, each one of fx's own."""
     import difflib
 
@@ -94,7 +94,7 @@ def add_arguments(parser, size_type) -> None:
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
         count,
-        presets,
+        preset_names,
     )
     sweep.add_arguments(
         commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one after another"),

@@ -232,7 +232,12 @@ def run_all(names, frames: int, warm: int, repeats: int, log=None) -> tuple[list
 def _psnr(value) -> str:
     if value == "":
         return "-"
-    return "lossless" if value == float("inf") else f"{value:.2f}"
+    return "exact" if value == float("inf") else f"{value:.2f}"
+
+
+def psnr_gain(ours: float, theirs: float) -> float:
+    """ours - theirs in dB; 0 where both are exact (inf)."""
+    return 0.0 if ours == theirs else ours - theirs
 
 
 def table(rows: list[dict], blooms: list[dict]) -> list[str]:
@@ -247,9 +252,9 @@ def table(rows: list[dict], blooms: list[dict]) -> list[str]:
         cases = {r["case"]: r for r in rows if r["preset"] == name}
         pillow, ours = cases["palette: Pillow per frame"], cases["palette: render.palette"]
         lines.append(
-            f"  {name:<10} {pillow['ms']:6.2f} ms, {_psnr(pillow['psnr'])} dB  ->  {ours['ms']:5.2f} ms, "
-            f"{_psnr(ours['psnr'])} dB: {pillow['ms'] / ours['ms']:.1f}x as fast, "
-            f"{ours['psnr'] - pillow['psnr']:+.2f} dB"
+            f"  {name:<10} {pillow['ms']:6.2f} ms, PSNR {_psnr(pillow['psnr'])}  ->  {ours['ms']:5.2f} ms, PSNR "
+            f"{_psnr(ours['psnr'])}: {pillow['ms'] / ours['ms']:.1f}x as fast, "
+            f"{psnr_gain(ours['psnr'], pillow['psnr']):+.2f} dB"
         )
     lines += ["", "Bloom, per preset: ms per frame and share of the frame's render (render ms with bloom)"]
     for b in blooms:

@@ -130,6 +130,17 @@ def preset_frames(folder: Path, quick: bool) -> None:
     write_csv(folder / "presets_frames.csv", rows)
 
 
+def encoding(folder: Path, quick: bool) -> None:
+    """encode.csv (every writer and GIF palette on each preset's frames) and bloom.csv."""
+    import effects
+    from fx.bench import encode
+
+    _log("fx bench: per preset: writers, GIF palettes and bloom")
+    rows, blooms = encode.run_all(effects.names(), log=_log, **(encode.QUICK if quick else encode.FULL))
+    write_csv(folder / "encode.csv", rows)
+    write_csv(folder / "bloom.csv", blooms)
+
+
 def preset_choices(folder: Path) -> dict:
     """presets_choice.csv (every candidate evaluated); returns, per preset, the search's choice
     beside the preset's default."""
@@ -185,6 +196,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     speed_meta = _timed_step(meta, "throughput_seconds", step_throughput, folder, quick)
     _timed_step(meta, "render_seconds", render_throughput, folder, quick)
     _timed_step(meta, "frames_seconds", preset_frames, folder, quick)
+    _timed_step(meta, "encode_seconds", encoding, folder, quick)
     # the search compiles every integrator for every preset: the full report only
     choices = {} if quick else _timed_step(meta, "choice_seconds", preset_choices, folder)
     meta.setdefault("choice_seconds", 0.0)

@@ -7,10 +7,12 @@ import os
 from pathlib import Path
 
 from fx.bench import baselines, summaries
+from fx.bench.encode import psnr_gain
 from fx.bench.summaries import FLOOR_RELATIVE, ORDER_SLACK
 from fx.bench.tables import read_csv
 
 TARGET_NUMPY_RATIO, TARGET_BOUND_FRACTION = 5.0, 0.7
+TARGET_PALETTE_SPEEDUP, TARGET_PSNR_SLACK, TARGET_BLOOM_SHARE = 5.0, 0.5, 0.2
 
 
 def _fmt(x, digits=3) -> str:
@@ -50,6 +52,8 @@ class Inputs:
     through: list
     render_rows: list
     frames: list
+    encode: list  # encode.csv: writers and GIF palettes per preset
+    bloom: list  # bloom.csv
 
     @classmethod
     def load(cls, folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> "Inputs":
@@ -69,6 +73,8 @@ class Inputs:
             through=read_csv(folder / "throughput.csv"),
             render_rows=read_csv(folder / "render.csv"),
             frames=read_csv(folder / "presets_frames.csv"),
+            encode=read_csv(folder / "encode.csv"),
+            bloom=read_csv(folder / "bloom.csv"),
         )
 
     def fig(self, name: str, alt: str) -> list[str]:
@@ -140,6 +146,7 @@ def targets(d: Inputs) -> list[str]:
                 f"{splat_ratio:.2f}x NumPy's speed",
                 _verdict(splat_ratio >= 1.0),
             ],
+            *encoding_targets(d),
             [
                 f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
                 f"{orders_ok} of {len(smooth)}",
@@ -148,6 +155,42 @@ def targets(d: Inputs) -> list[str]:
             ],
         ],
     )
+
+
+def _cases(d: Inputs) -> dict:
+    """preset -> case -> its encode.csv row."""
+    out = {}
+    for r in d.encode:
+        out.setdefault(r["preset"], {})[r["case"]] = r
+    return out
+
+
+def encoding_targets(d: Inputs) -> list[list]:
+    """The targets rows of the GIF palette and the bloom."""
+    palettes = {name: (c["palette: Pillow per frame"], c["palette: render.palette"]) for name, c in _cases(d).items()}
+    speedups = {name: pillow["ms"] / ours["ms"] for name, (pillow, ours) in palettes.items()}
+    gains = {name: psnr_gain(ours["psnr"], pillow["psnr"]) for name, (pillow, ours) in palettes.items()}
+    slowest, worst = min(speedups, key=speedups.get), min(gains, key=gains.get)
+    shares = {b["preset"]: b["share"] for b in d.bloom if b["bloom"] > 0}
+    largest = max(shares, key=shares.get) if shares else None
+    return [
+        [
+            f"GIF palette >= {TARGET_PALETTE_SPEEDUP:g}x as fast as Pillow's per-frame quantisation, PSNR within "
+            f"{TARGET_PSNR_SLACK} dB of it or better, on every preset",
+            f"{speedups[slowest]:.1f}x at the least ({slowest}); PSNR {gains[worst]:+.2f} dB at the least ({worst})",
+            _verdict(speedups[slowest] >= TARGET_PALETTE_SPEEDUP and gains[worst] >= -TARGET_PSNR_SLACK)
+            + (
+                " (--quick: a few frames, where the palette's fixed costs weigh; the full report judges this)"
+                if d.meta["quick"]
+                else ""
+            ),
+        ],
+        [
+            f"bloom <= {TARGET_BLOOM_SHARE} of a frame's render at every preset's defaults (those with bloom)",
+            f"{shares[largest]:.2f} at the most ({largest})" if largest else "no preset blooms",
+            _verdict(not shares or shares[largest] <= TARGET_BLOOM_SHARE),
+        ],
+    ]
 
 
 def problems(d: Inputs) -> list[str]:
@@ -354,6 +397,55 @@ def preset_frames(d: Inputs) -> list[str]:
     )
 
 
+def _ms_db(row) -> str:
+    """A case's ms per frame and the PSNR of what it wrote (none for a PNG)."""
+    if row is None:
+        return "-"
+    if row["psnr"] == "" or row["format"] == "png":
+        return f"{row['ms']:.3g}"
+    return f"{row['ms']:.3g}, " + ("exact" if row["psnr"] == float("inf") else f"{row['psnr']:.1f} dB")
+
+
+def encoding(d: Inputs) -> list[str]:
+    lines = [
+        "",
+        "Encoding per preset at its defaults, 512 x 384 (`fx bench encode`): ms per frame of each writer on the "
+        f"same {d.encode[0]['frames']} frames, '(before)' the settings it replaced, beside it; PSNR in dB against "
+        "the true-colour frames, read back from the file. The GIF palette is render.palette (one median-cut palette "
+        "per animation; frames of at most 256 colours keep their own); Pillow's is a median cut per frame.",
+        "",
+    ]
+    rows = []
+    for name, c in _cases(d).items():
+        rows.append(
+            [name]
+            + [_ms_db(c.get(case)) for case in ("palette: Pillow per frame", "palette: render.palette")]
+            + [
+                f"{_ms_db(c.get(before))} -> {_ms_db(c.get(now))}"
+                for before, now in (
+                    ("gif, Pillow per frame (before)", "gif"),
+                    ("png, zlib 6 (before)", "png"),
+                    ("mp4, CRF 10 medium (before)", "mp4"),
+                )
+            ]
+            + [_ms_db(c.get("webp"))]
+        )
+    lines += _table(
+        ["preset", "Pillow palettes", "render.palette", "GIF file", "PNG (zlib 6 -> 1)", "MP4", "WebP"], rows
+    )
+    lines += ["", "Bloom (each frame rendered with its look and with the bloom off, in turn):", ""]
+    lines += _table(
+        ["preset", "bloom", "render ms", "bloom ms", "share of the render"],
+        [
+            [b["preset"], _fmt(b["bloom"]), f"{b['render_ms']:.3g}", f"{b['bloom_ms']:.3g}", f"{b['share']:.2f}"]
+            if b["bloom"] > 0
+            else [b["preset"], "off", f"{b['render_ms']:.3g}", "-", "-"]
+            for b in d.bloom
+        ],
+    )
+    return lines
+
+
 def preset_choices(d: Inputs) -> list[str]:
     lines = ["", "## 6. Per preset: the cheapest integrator that meets the tolerance", ""]
     if not d.choices:
@@ -429,6 +521,7 @@ SECTIONS = (
     throughput,
     render_speed,
     preset_frames,
+    encoding,
     preset_choices,
     notes,
 )
