@@ -84,7 +84,11 @@ class Post:
     loop over the levels that reads their geometry at run time, so their down and up passes are
     compiled once whatever their number (one per level, as fields of their own were, cost about
     20 ms of compilation each); a larger level is a parallel loop of its own, as is every level on
-    a GPU. The last upsample, onto the frame, is done by the encode pass, which reads the frame anyway.
+    a GPU. The last upsample, onto the frame, is done by the encode pass, which reads the frame
+    anyway; when the frame is exactly twice level 0's size it is split in two linear passes (the
+    same bilinear weights, rounded in another order): along j by the pass that finishes level 0,
+    into `columns` (w_0 x H), and along i by the encode pass, which then reads two neighbours in
+    the order it walks instead of four anywhere (measured: a third of the bloom's time in a frame).
     """
 
     LEVELS = 5
@@ -106,6 +110,10 @@ class Post:
         cpu = fx.runtime.ensure_init().backend in ("x64", "arm64")
         small = [k for k in range(self.LEVELS) if cpu and levels[k][1] * levels[k][2] <= SMALL_LEVEL]
         self.first_small = small[0] if small else self.LEVELS
+        _, w0, h0 = levels[0]
+        self.twice = width == 2 * w0 and height == 2 * h0 and self.first_small > 0  # level 0 a loop of its own
+        if self.twice:
+            self.columns = ti.Vector.field(3, ti.f32, (w0, height))
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
         self._load_tables(
@@ -191,16 +199,30 @@ class Post:
 
     @ti.func
     def _up_large(self, k: ti.template()):
-        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it)."""
+        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it). For
+        level 0 of a frame twice its size, also its upsample along j onto the frame's rows: columns."""
         dst, dw, dh = ti.static(self.chain_levels[k])
         src, cw, ch = ti.static(self.chain_levels[k + 1])
         for i in range(dw):
+            last = ti.Vector([0.0, 0.0, 0.0])
             for j in range(dh):
                 t = dst + i * dh + j  # no +=: Taichi makes that an atomic add in a parallel loop
+                value = self.chain[t]
                 if ti.static(dw == 2 * cw and dh == 2 * ch):
-                    self.chain[t] = self.chain[t] + self._upsample_twice(src, cw, ch, i, j)
+                    value = value + self._upsample_twice(src, cw, ch, i, j)
                 else:
-                    self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
+                    value = value + self._upsample(src, cw, ch, i, j, dw, dh)
+                self.chain[t] = value
+                if ti.static(k == 0 and self.twice):
+                    # frame rows 2j - 1 and 2j lie a quarter of a texel either side of j - 1 / 2
+                    if j == 0:
+                        last = value
+                    else:
+                        self.columns[i, 2 * j - 1] = 0.75 * last + 0.25 * value
+                    self.columns[i, 2 * j] = 0.25 * last + 0.75 * value
+                    last = value
+            if ti.static(k == 0 and self.twice):
+                self.columns[i, 2 * dh - 1] = last
 
     @ti.func
     def _small_levels(self):
@@ -260,31 +282,6 @@ class Post:
             x = x + strength * self._upsample(offset, cw, ch, i, j, self.width, self.height)
         return x
 
-    @ti.func
-    def _encode_blocks(self, hdr: ti.template(), exposure, mode: ti.template(), dither: ti.template(), strength):
-        """The encode with bloom when the frame is twice level 0's size. Texel (a, b) covers pixels
-        (2a + p, 2b + q), whose bilinear taps (those of _upsample_twice, summed in its order) lie in its 3 x 3
-        neighbourhood; walking b in order, each step reads only the neighbourhood's next column."""
-        offset, cw, ch = ti.static(self.chain_levels[0])
-        for a in range(cw):
-            rows = ti.Vector([ti.max(a - 1, 0), a, ti.min(a + 1, cw - 1)]) * ch + offset
-            last = ti.Matrix.rows([self.chain[rows[r]] for r in ti.static(range(3))])  # column b - 1, clamped
-            here = last
-            for b in range(ch):
-                right = ti.min(b + 1, ch - 1)
-                ahead = ti.Matrix.rows([self.chain[rows[r] + right] for r in ti.static(range(3))])
-                window = (last, here, ahead)  # columns b - 1, b, b + 1; rows a - 1, a, a + 1
-                for p, q in ti.static(ti.ndrange(2, 2)):
-                    fx, fy = ti.static(0.75 - 0.5 * p, 0.75 - 0.5 * q)  # as in _upsample_twice
-                    value = ti.Vector([0.0, 0.0, 0.0])
-                    for di, dj in ti.static(ti.ndrange(2, 2)):
-                        weight = ti.static((fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy))
-                        tap = window[q + dj]
-                        value += weight * ti.Vector([tap[p + di, 0], tap[p + di, 1], tap[p + di, 2]])
-                    i, j = 2 * a + p, 2 * b + q
-                    self._write(i, j, (hdr[i, j] + strength * value) * exposure, mode, dither)
-                last, here = here, ahead
-
     @ti.kernel
     def _encode(
         self,
@@ -296,8 +293,11 @@ class Post:
         bloom: ti.template(),
     ):
         offset, cw, ch = ti.static(self.chain_levels[0])
-        if ti.static(bloom and self.width == 2 * cw and self.height == 2 * ch):
-            self._encode_blocks(hdr, exposure, mode, dither, strength)
+        if ti.static(bloom and self.twice):
+            for i, j in hdr:
+                a, fx = (i - 1) >> 1, 0.75 - 0.5 * (i & 1)
+                value = (1.0 - fx) * self.columns[ti.max(a, 0), j] + fx * self.columns[ti.min(a + 1, cw - 1), j]
+                self._write(i, j, (hdr[i, j] + strength * value) * exposure, mode, dither)
         else:
             for i, j in hdr:
                 self._write(i, j, self._bloomed(hdr, i, j, strength, bloom) * exposure, mode, dither)

@@ -297,13 +297,14 @@ def reference_bloom(hdr, strength, threshold, levels=5):
     return up_add(up, hdr, strength)
 
 
-@pytest.mark.parametrize("size", [(128, 96), (75, 50)], ids=["twice-each-level", "odd"])
+@pytest.mark.parametrize("size", [(320, 240), (75, 50)], ids=["twice-each-level", "odd"])
 def test_bloom_in_one_field_is_the_per_level_chain(size):
-    # (128, 96): every level is half the one above, so the encode pass's 2 x 2 block path runs;
-    # (75, 50): odd sizes, the general bilinear path
+    # (320, 240): every level is half the one above and level 0 a loop of its own, so the last
+    # upsample runs as two linear passes; (75, 50): odd sizes, small levels, the general path
     rng = np.random.default_rng(5)
     image = (rng.random((*size, 3)) ** 12 * 8).astype(np.float32)  # sparse bright sparks on dark
     renderer = render.Renderer(*size)
+    assert renderer.post.twice == (size == (320, 240))
     renderer.raster.hdr.from_numpy(image)
     look = render.Look(bloom=0.7, bloom_threshold=0.5, tonemap="clamp", dither=False)
     bloomed = renderer.post.bloomed(renderer.raster.hdr, look)
