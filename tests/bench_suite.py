@@ -175,6 +175,8 @@ def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
         ["-m", "fx.bench", "nonsense"],
         ["-m", "fx.bench", "plots", str(tmp_path / "missing")],
         ["-m", "fx.bench", "sweep", "--size", "8x8"],
+        ["-m", "fx.bench", "encode", "--frames", "0"],
+        ["-m", "fx.bench", "encode", "--presets", "fireworks,firework"],
     ):
         done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
         assert done.returncode == 2, (command, done.stderr)
@@ -204,3 +206,44 @@ def test_render_throughput_extras_add_rows_and_the_numpy_splats_agree():
     splat = baselines.NumpySplat(pool.state()["pos"], speed.CAMERA, speed.RENDER_SIZE)
     np.testing.assert_array_equal(splat.nearest(), splat.accumulate(splat.nearest_index()))
     assert 0 < splat.nearest()[:, 0].sum() <= 500
+
+
+def test_fx_bench_encode_prints_every_writer_the_palettes_and_the_bloom(capsys):
+    args = ["bench", "encode", "--frames", "2", "--warm", "1", "--repeats", "1", "--presets", "rain"]
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    for case in ("gif", "gif, Pillow per frame (before)", "png", "webp", "palette: render.palette"):
+        assert f"rain       {case} " in out, case
+    assert "as fast" in out and "rain       " in out.split("Bloom")[1]
+
+
+def test_the_report_reads_the_encoding_rows_and_judges_its_targets():
+    from types import SimpleNamespace
+
+    from fx.bench import report_text
+
+    def row(preset, case, fmt, ms, psnr):
+        return dict(preset=preset, case=case, format=fmt, ms=ms, ms_min=ms, ms_max=ms, mb=1.0, psnr=psnr, frames=60)
+
+    rows = [
+        row("rain", "palette: Pillow per frame", "palette", 20.0, float("inf")),
+        row("rain", "palette: render.palette", "palette", 2.0, float("inf")),  # both exact: no loss
+        row("dust", "palette: Pillow per frame", "palette", 20.0, 50.0),
+        row("dust", "palette: render.palette", "palette", 5.0, 49.6),  # 4x as fast: not met
+        row("dust", "gif", "gif", 6.0, 49.6),
+        row("dust", "png, zlib 6 (before)", "png", 15.0, float("inf")),
+    ]
+    blooms = [
+        dict(preset="rain", bloom=0.25, render_ms=10.0, bloom_ms=1.5, share=0.15),
+        dict(preset="hair", bloom=0.0, render_ms=10.0, bloom_ms=0.0, share=0.0),
+    ]
+    d = SimpleNamespace(encode=rows, bloom=blooms, meta=dict(quick=False))
+    palette_target, bloom_target = report_text.encoding_targets(d)
+    assert palette_target[1] == "4.0x at the least (dust); PSNR -0.40 dB at the least (dust)"
+    assert palette_target[2] == "NOT met" and bloom_target[1:] == ["0.15 at the most (rain)", "met"]
+    text = "\n".join(report_text.encoding(d))
+    assert (
+        "| rain | 20, exact | 2, exact |" in text
+        and "| dust | 20, 50.0 dB | 5, 49.6 dB | - -> 6, 49.6 dB | 15 -> -" in text
+    )
+    assert "| hair | off |" in text
