@@ -9,7 +9,7 @@ from PIL import Image
 
 import fx
 import render
-from render import writers
+from render import palette, writers
 from render.post import srgb_to_linear
 
 W = H = 128
@@ -253,6 +253,72 @@ def test_dither_changes_values_by_at_most_one_level_and_keeps_the_mean():
     assert abs(dithered.mean() - plain.mean()) < 0.5
 
 
+# ------------------------------------------------------------------ bloom
+
+
+def reference_bloom(hdr, strength, threshold, levels=5):
+    """hdr plus its bloom as the chain of one field per level computed it, in float32 NumPy: each level
+    the 2 x 2 box filter of the one above (edges clamped; level 0 of the part of hdr above the
+    threshold), then, coarsest first, each level plus the bilinear upsample of the one below."""
+    f32 = np.float32
+
+    def box(src, weigh):
+        sw, sh = src.shape[:2]
+        w, h = max(1, sw // 2), max(1, sh // 2)
+        total = np.zeros((w, h, 3), f32)
+        for di in (0, 1):
+            for dj in (0, 1):
+                rows, cols = np.minimum(2 * np.arange(w) + di, sw - 1), np.minimum(2 * np.arange(h) + dj, sh - 1)
+                total += weigh(src[rows][:, cols])
+        return f32(0.25) * total
+
+    def soft_knee(c):
+        lum = f32(0.2126) * c[..., 0] + f32(0.7152) * c[..., 1] + f32(0.0722) * c[..., 2]
+        return c * (np.maximum(lum - f32(threshold), 0) / np.maximum(lum, f32(1e-6)))[..., None]
+
+    def up_add(coarse, fine, gain):
+        (cw, ch), (w, h) = coarse.shape[:2], fine.shape[:2]
+        x = (np.arange(w, dtype=f32) + f32(0.5)) * f32(cw) / f32(w) - f32(0.5)
+        y = (np.arange(h, dtype=f32) + f32(0.5)) * f32(ch) / f32(h) - f32(0.5)
+        i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
+        fx, fy = (x - i0)[:, None, None], (y - j0)[None, :, None]
+        value = np.zeros_like(fine)
+        for di, wx in ((0, 1 - fx), (1, fx)):
+            for dj, wy in ((0, 1 - fy), (1, fy)):
+                value += wx * wy * coarse[np.clip(i0 + di, 0, cw - 1)][:, np.clip(j0 + dj, 0, ch - 1)]
+        return fine + f32(gain) * value
+
+    chain = [box(hdr, soft_knee)]
+    for _ in range(levels - 1):
+        chain.append(box(chain[-1], lambda c: c))
+    up = chain[-1]
+    for fine in reversed(chain[:-1]):
+        up = up_add(up, fine, 1.0)
+    return up_add(up, hdr, strength)
+
+
+@pytest.mark.parametrize("size", [(320, 240), (75, 50)], ids=["twice-each-level", "odd"])
+def test_bloom_in_one_field_is_the_per_level_chain(size):
+    # (320, 240): every level is half the one above and level 0 a loop of its own, so the last
+    # upsample runs as two linear passes; (75, 50): odd sizes, small levels, the general path
+    rng = np.random.default_rng(5)
+    image = (rng.random((*size, 3)) ** 12 * 8).astype(np.float32)  # sparse bright sparks on dark
+    renderer = render.Renderer(*size)
+    assert renderer.post.twice == (size == (320, 240))
+    renderer.raster.hdr.from_numpy(image)
+    look = render.Look(bloom=0.7, bloom_threshold=0.5, tonemap="clamp", dither=False)
+    bloomed = renderer.post.bloomed(renderer.raster.hdr, look)
+    expected = reference_bloom(image, 0.7, 0.5)
+    assert np.abs(expected - image).max() > 0.05  # a visible glow
+    np.testing.assert_allclose(bloomed, expected, rtol=1e-5, atol=1e-6 * expected.max())
+    np.testing.assert_array_equal(renderer.raster.hdr.to_numpy(), image)  # hdr is read, never written
+    # the frame the encode pass makes is that image, tone mapped
+    frame = renderer.post.finish(renderer.raster.hdr, look).astype(int)
+    renderer.raster.hdr.from_numpy(bloomed)
+    plain = renderer.post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=False)).astype(int)
+    assert np.abs(frame - plain).max() <= 1
+
+
 # ------------------------------------------------------------------ files
 
 
@@ -306,6 +372,63 @@ def test_identical_neighbouring_gif_frames_merge_and_keep_their_summed_time(tmp_
     assert len(delays) == 3 and sum(delays) == 300
 
 
+def preset_frames(name, count=6, warm=30, size=(128, 96)):
+    """`count` real frames of a preset at its defaults, after `warm` frames."""
+    import effects
+
+    effect = effects.build(name, seed=0)
+    renderer = render.Renderer(*size)
+    for _ in range(warm):
+        effect.scene.advance()
+    frames = []
+    for _ in range(count):
+        effect.scene.advance()
+        frames.append(renderer.render(effect.scene, effect.view))
+    return np.stack(frames)
+
+
+def gif_frames(path):
+    with Image.open(path) as gif:
+        frames = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            frames.append(np.asarray(gif.convert("RGB")))
+        return np.stack(frames)
+
+
+@pytest.fixture(scope="module")
+def real_frames():
+    return {name: preset_frames(name) for name in ("fireworks", "dust", "hair")}
+
+
+@pytest.mark.parametrize("name", ["fireworks", "dust", "hair"])
+def test_a_gif_is_as_close_to_its_frames_as_pillows_palette_per_frame(tmp_path, real_frames, name):
+    frames = real_frames[name]
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    ours = palette.psnr(frames, gif_frames(path))
+    pillow = palette.psnr(
+        frames, [np.asarray(Image.fromarray(f).convert("P", palette=Image.ADAPTIVE).convert("RGB")) for f in frames]
+    )
+    assert ours >= pillow - 0.5, (ours, pillow)
+
+
+def test_the_same_frames_give_the_same_gif_bytes(tmp_path, real_frames):
+    frames = real_frames["fireworks"]
+    writers.write(tmp_path / "a.gif", frames, 30)
+    writers.write(tmp_path / "b.gif", frames.copy(), 30)
+    assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
+
+
+def test_repeated_real_frames_merge_into_one_gif_frame(tmp_path, real_frames):
+    frames = real_frames["dust"][[0, 1, 1, 1, 2, 3, 3]]
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    _, delays = gif_delays(path)
+    assert delays == [30, 100, 40, 60]  # the 7 frames start at 0, 30, 70, 100, 130, 170, 200 ms; the end: 230
+    np.testing.assert_array_equal(gif_frames(path), gif_frames(path)[[0, 1, 2, 3]])
+
+
 def test_png_sequence_and_single_png(tmp_path):
     files = writers.write(tmp_path / "f.png", frames_of(3), 30)
     assert [f.name for f in files] == ["f_0000.png", "f_0001.png", "f_0002.png"]
@@ -346,7 +469,7 @@ def test_an_existing_file_is_replaced_only_by_a_complete_one(tmp_path, monkeypat
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(iio, "imwrite", broken)
+    monkeypatch.setattr(Image.Image, "save", broken)  # what writes the GIF
     with pytest.raises(RuntimeError, match="disk full"):
         writers.write(path, frames_of(4), 25)
     assert path.read_bytes() == before and [f.name for f in tmp_path.iterdir()] == ["a.gif"]
