@@ -39,6 +39,7 @@ class Integrator:
     order = 1
     evaluations = 1  # force evaluations per substep
     implicit_forces = ()  # force types the method treats implicitly (left out of the stability bound)
+    fuses_substeps = False  # whether a frame's substeps can run in one kernel (OneStage's can)
 
     def settings(self) -> dict:
         """The constructor arguments that make an integrator like this one (none by default)."""
@@ -88,7 +89,10 @@ class Integrator:
 
 @ti.data_oriented
 class OneStage(Integrator):
-    """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v')."""
+    """A one-stage method: the subclass gives @ti.func update(sim, i, x, v, t, h) -> (x', v').
+    Its substeps can run a frame at a time in one kernel (fx.program.StepProgram.frame)."""
+
+    fuses_substeps = True
 
     def step(self, prog, sim, h, t, check):
         pool = sim.particles
@@ -104,16 +108,21 @@ class OneStage(Integrator):
         number: ti.i32,
         h: float,
         t: float,
-        check: ti.template(),
+        check: ti.i32,
         serial: ti.template(),
     ):
-        p = prog.arena
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
         for i in range(base, base + n):
-            if p.alive[i]:
-                x, v = p.pos[i], p.vel[i]
-                x_new, v_new = self.update(prog, i, x, v, t, h)
-                prog.commit(i, number, x, v, x_new, v_new, t, h, check)
+            self.advance(prog, i, number, h, t, check)
+
+    @ti.func
+    def advance(self, prog, i, number, h, t, check):
+        """One substep of slot i if it holds a live particle (the program's fused frame calls it too)."""
+        p = prog.arena
+        if p.alive[i]:
+            x, v = p.pos[i], p.vel[i]
+            x_new, v_new = self.update(prog, i, x, v, t, h)
+            prog.commit(i, number, x, v, x_new, v_new, t, h, check)
 
 
 @ti.data_oriented
@@ -261,7 +270,7 @@ class ExplicitRK(Integrator):
         number: ti.i32,
         h: float,
         t: float,
-        check: ti.template(),
+        check: ti.i32,
         serial: ti.template(),
     ):
         p = prog.arena
@@ -419,7 +428,7 @@ class XPBD(Integrator):
         number: ti.i32,
         h: float,
         t: float,
-        check: ti.template(),
+        check: ti.i32,
         serial: ti.template(),
     ):
         p = prog.arena

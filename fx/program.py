@@ -84,7 +84,11 @@ class StepProgram:
         self.flow_view = ValueView(self.arena, offset)
         offset += len(sim.advection.values()) if self.advected else 0
         self.rotation = sim.rotation.bound(self.arena, offset) if sim.rotation is not None else None
+        self.rotates = self.rotation is not None  # a plain bool for ti.static
         self.pair_force = self.arena.scratch("pair_force") if self.has_pairs else None
+        # a frame's substeps in one kernel (frame()): one-stage methods whose N-ary forces are springs
+        self.fuses = sim.integrator.fuses_substeps and all(hasattr(f, "table") for f in sim.pair_forces)
+        self.spring_tables = tuple(f.arena.kernels for f in sim.pair_forces) if self.fuses else ()
         self.integrator = sim.integrator.fresh()
         self.integrator.bind(self)
 
@@ -151,7 +155,7 @@ class StepProgram:
         return dxdt
 
     @ti.func
-    def commit(self, i, number, x_old, v_old, x_new, v_new, t, h, check: ti.template()):
+    def commit(self, i, number, x_old, v_old, x_new, v_new, t, h, check):
         """Store slot i's new state, or keep the old one and tell the sentinel if it is not finite;
         then age the particle by h and retire it at the end of the first substep that reaches its
         life: age >= life - h/1000, so a particle is alive at time t exactly when t - birth < life,
@@ -163,7 +167,7 @@ class StepProgram:
         # NaN persists, so one sum is tested on the frame's last substep only; each vector only when it fails
         # (two finite ones can overflow together). A bad particle gets its old state back (XPBD moved it in place).
         ok = True
-        if ti.static(check):
+        if check:
             ok = is_finite(x_new.sum() + v_new.sum())
         bad = 0
         if ok:  # the store is repeated below so that the fast path is one test
@@ -192,6 +196,41 @@ class StepProgram:
         """Mark slot i as gone non-finite in field bits (1 pos, 2 vel, 4 rotation) for the sentinel."""
         self.arena.alive[i] |= ti.cast(field_bits << 1, ti.u8)
         ti.atomic_add(self.arena.flag_count[number], 1)
+
+    # ------------------------------------------------------------------ a frame in one launch
+    @ti.kernel
+    def frame(
+        self,
+        base: ti.i32,
+        n: ti.i32,
+        number: ti.i32,
+        h: float,
+        times: ti.types.ndarray(),
+        springs: ti.types.ndarray(),
+    ):
+        """Every substep of a frame, substep k at time times[k], on one thread: each substep
+        gathers the springs' forces (springs[f] = (first spring, count, first row) of the f-th
+        Springs), advances every slot, then turns it (rotation); the last one tests for NaN/Inf.
+        The same arithmetic as the per-substep kernels, in one launch instead of 2 per Springs
+        + 1 (+ 1 rotating) per substep: for small pools, where launching is what a substep costs."""
+        ti.loop_config(serialize=True)
+        for k in range(times.shape[0]):
+            t = times[k]
+            check = k == times.shape[0] - 1
+            for f in ti.static(range(len(self.spring_tables))):
+                table = self.spring_tables[f]
+                for s in range(springs[f, 0], springs[f, 0] + springs[f, 1]):
+                    table.spring_force[s] = table.force_of(self.arena, self.arena.pos, self.arena.vel, s)
+                for i in range(n):
+                    if ti.static(f == 0):
+                        self.pair_force[base + i] = table.gathered(springs[f, 0], springs[f, 2], i)
+                    else:
+                        self.pair_force[base + i] += table.gathered(springs[f, 0], springs[f, 2], i)
+            for i in range(base, base + n):
+                self.integrator.advance(self, i, number, h, t, check)
+            if ti.static(self.rotates):
+                for i in range(base, base + n):
+                    self.rotation.rotate(self, i, number, h, t, check)
 
     # ------------------------------------------------------------------ the sentinel, inspection
     @ti.kernel

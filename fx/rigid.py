@@ -160,35 +160,40 @@ class Rotation:
         number: ti.i32,
         h: float,
         t: float,
-        check: ti.template(),
+        check: ti.i32,
         serial: ti.template(),
     ):
-        p = prog.arena
-        inertia = self.inertia_view.v3(0)
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
         for i in range(base, base + n):
-            if p.alive[i]:
-                q, w = p.orientation[i], p.angvel[i]
-                x, v = p.pos[i], p.vel[i]
-                mass = p.mass[i]
-                tau = ti.Vector([0.0, 0.0, 0.0])
-                for k in ti.static(range(len(self.torques))):
-                    tau += self.torques[k].torque(self.torque_views[k], i, q, w, x, v, t)
-                torque_rate = tau / (mass * inertia)  # tau / I, held over the substep
-                k1 = torque_rate - w.cross(inertia * w) / inertia
-                w2 = w + 0.5 * h * k1
-                k2 = torque_rate - w2.cross(inertia * w2) / inertia
-                w3 = w + 0.5 * h * k2
-                k3 = torque_rate - w3.cross(inertia * w3) / inertia
-                w4 = w + h * k3
-                k4 = torque_rate - w4.cross(inertia * w4) / inertia
-                w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-                q_new = quat.multiply(q, quat.exp(h * 0.5 * (w + w_new)))
-                q_new /= q_new.norm()
-                bad = False
-                if ti.static(check):
-                    bad = not prog.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
-                if bad:
-                    prog.flag_non_finite(i, number, 4)
-                else:
-                    p.orientation[i], p.angvel[i] = q_new, w_new
+            self.rotate(prog, i, number, h, t, check)
+
+    @ti.func
+    def rotate(self, prog, i, number, h, t, check):
+        """One substep of slot i's rotation if it holds a live particle (the program's fused frame calls it too)."""
+        p = prog.arena
+        if p.alive[i]:
+            inertia = self.inertia_view.v3(0)
+            q, w = p.orientation[i], p.angvel[i]
+            x, v = p.pos[i], p.vel[i]
+            mass = p.mass[i]
+            tau = ti.Vector([0.0, 0.0, 0.0])
+            for k in ti.static(range(len(self.torques))):
+                tau += self.torques[k].torque(self.torque_views[k], i, q, w, x, v, t)
+            torque_rate = tau / (mass * inertia)  # tau / I, held over the substep
+            k1 = torque_rate - w.cross(inertia * w) / inertia
+            w2 = w + 0.5 * h * k1
+            k2 = torque_rate - w2.cross(inertia * w2) / inertia
+            w3 = w + 0.5 * h * k2
+            k3 = torque_rate - w3.cross(inertia * w3) / inertia
+            w4 = w + h * k3
+            k4 = torque_rate - w4.cross(inertia * w4) / inertia
+            w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            q_new = quat.multiply(q, quat.exp(h * 0.5 * (w + w_new)))
+            q_new /= q_new.norm()
+            bad = False
+            if check:
+                bad = not prog.is_finite(q_new.sum() + w_new.sum())  # NaN and Inf propagate into sums
+            if bad:
+                prog.flag_non_finite(i, number, 4)
+            else:
+                p.orientation[i], p.angvel[i] = q_new, w_new

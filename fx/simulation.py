@@ -101,6 +101,9 @@ class Simulation:
             rotation.check(self)
         integrator.check(self)
         self._program = program_for(self)
+        # fused frames (StepProgram.frame): the springs' table ranges, one row per Springs (at least one row)
+        self._fused = self._program.fuses and particles.serial
+        self._spring_tables = np.array([f.table() for f in self.pair_forces] or [(0, 0, 0)], dtype=np.int32)
         self._stability_version = None
         self._report = None
         self._rates_seen = None
@@ -120,6 +123,12 @@ class Simulation:
         program, pool = self._program, self.particles
         pool.arena.load_values(values_of(self))
         h = self.dt / self.substeps
+        if self._fused:
+            times = np.array([self.time + k * h for k in range(self.substeps)], dtype=pool.numpy_real)
+            program.frame(pool.base, pool.capacity, pool.number, h, times, self._spring_tables)
+            self.steps_done += 1
+            self._check_finite()
+            return
         for k in range(self.substeps):
             t = self.time + k * h
             last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)

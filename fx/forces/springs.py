@@ -133,25 +133,41 @@ class _SpringKernels:
         i, j = self.end_a[s], self.end_b[s]
         return p.alive[i] and p.alive[j] and p.id[i] == self.id_a[s] and p.id[j] == self.id_b[s]
 
+    @ti.func
+    def force_of(self, p: ti.template(), x: ti.template(), v: ti.template(), s):
+        """The force (N) spring s puts on its end a at positions x and velocities v (the module
+        docstring's f_i; 0 when it is slack for good or its ends coincide)."""
+        i, j = self.end_a[s], self.end_b[s]
+        dx = x[i] - x[j]
+        length = dx.norm()
+        f = ti.Vector([0.0, 0.0, 0.0])
+        if self.active(p, s):
+            if self.rest_length[s] == 0.0:
+                f = -self.stiffness[s] * dx
+            if length > MIN_LENGTH:
+                d = dx / length
+                if self.rest_length[s] > 0.0:
+                    f = -self.stiffness[s] * (length - self.rest_length[s]) * d
+                f -= self.damping[s] * (v[i] - v[j]).dot(d) * d
+        return f
+
+    @ti.func
+    def gathered(self, s0, r0, i):
+        """The sum (N) of the forces of slot i's springs, in spring order: +f where it is end a, -f at end b."""
+        total = ti.Vector([0.0, 0.0, 0.0])
+        for e in range(self.offsets[r0 + i], self.offsets[r0 + i + 1]):
+            code = self.entries[e]
+            f = self.spring_force[s0 + (code >> 1)]
+            total += f if (code & 1) == 0 else -f
+        return total
+
     @ti.kernel
     def compute(
         self, p: ti.template(), x: ti.template(), v: ti.template(), s0: ti.i32, count: ti.i32, serial: ti.template()
     ):
         ti.loop_config(serialize=serial)
         for s in range(s0, s0 + count):
-            i, j = self.end_a[s], self.end_b[s]
-            dx = x[i] - x[j]
-            length = dx.norm()
-            f = ti.Vector([0.0, 0.0, 0.0])
-            if self.active(p, s):
-                if self.rest_length[s] == 0.0:
-                    f = -self.stiffness[s] * dx
-                if length > MIN_LENGTH:
-                    d = dx / length
-                    if self.rest_length[s] > 0.0:
-                        f = -self.stiffness[s] * (length - self.rest_length[s]) * d
-                    f -= self.damping[s] * (v[i] - v[j]).dot(d) * d
-            self.spring_force[s] = f
+            self.spring_force[s] = self.force_of(p, x, v, s)
 
     @ti.kernel
     def gather(
@@ -166,15 +182,10 @@ class _SpringKernels:
     ):
         ti.loop_config(serialize=serial)
         for i in range(rows):
-            total = ti.Vector([0.0, 0.0, 0.0])
-            for e in range(self.offsets[r0 + i], self.offsets[r0 + i + 1]):
-                code = self.entries[e]
-                f = self.spring_force[s0 + (code >> 1)]
-                total += f if (code & 1) == 0 else -f
             if ti.static(overwrite):
-                out[base + i] = total
+                out[base + i] = self.gathered(s0, r0, i)
             else:
-                out[base + i] += total
+                out[base + i] += self.gathered(s0, r0, i)
 
     @ti.kernel
     def gershgorin(
@@ -330,7 +341,12 @@ class Springs(PairForce):
         )
 
     def structure(self) -> tuple:
-        return (type(self),)
+        # a step program that fuses substeps reads this arena's tables
+        return (type(self), id(getattr(self, "arena", None)))
+
+    def table(self) -> tuple:
+        """(first spring, count, first row) of its tables in its SpringArena, for fused substeps."""
+        return (self.start, self.count, self.row_start)
 
     def accumulate(self, x, v, out, overwrite: bool = False) -> None:
         p, k = self.particles, self.arena.kernels
