@@ -30,6 +30,7 @@ OPTIONAL_COLUMNS = {
     "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
 }
 
+CORE_REALS = 10  # pos (3), vel (3), mass, inv_mass, age, life: the reals of a row before its optional columns
 FIRST_SIZE = 1 << 17  # slots in the first arena of a kind: every preset at its defaults fits
 MAX_POOLS = 4096  # pools one arena holds at once (its sentinel counters)
 VALUES = 8192  # reals in an arena's value table: the run-time values of whatever steps or draws next
@@ -83,6 +84,8 @@ class Arena:
         self.life = ti.field(real, size)
         self.alive = ti.field(ti.u8, size)
         self.id = ti.field(ti.i64, size)
+        # 1 where a kernel retired the slot's particle since its pool last harvested (Particles.harvest)
+        self.retired = ti.field(ti.u8, size)
         # per pool: non-finite events flagged in its alive bytes since its sentinel last read them
         self.flag_count = ti.field(ti.i32, MAX_POOLS)
         self.extra = {}
@@ -90,6 +93,12 @@ class Arena:
             width = OPTIONAL_COLUMNS[name][0]
             self.extra[name] = ti.field(real, size) if width == 1 else ti.Vector.field(width, real, size)
             setattr(self, name, self.extra[name])  # arena.color etc., for kernels
+        # a row of reals, as fx.state's row kernels pack one particle: the CORE_REALS, then each optional column
+        self.extra_fields = tuple(self.extra[name] for name in columns)
+        self.extra_widths = tuple(OPTIONAL_COLUMNS[name][0] for name in columns)
+        self.extra_offsets = tuple(CORE_REALS + sum(self.extra_widths[:k]) for k in range(len(columns)))
+        self.row_width = CORE_REALS + sum(self.extra_widths)
+        self.row_offsets = dict(zip(columns, self.extra_offsets))
         # the values of the forces (or look) about to run: kernels shared by many simulations read
         # them here, each loading its own just before it launches (see ValueView)
         self.values = ti.field(real, VALUES)
@@ -110,6 +119,20 @@ class Arena:
 
     @ti.kernel
     def _load_values(self, values: ti.types.ndarray()):
+        self.copy_values(values)
+
+    def staged(self, values) -> np.ndarray:
+        """`values` as the argument of a kernel that copies them into the table itself (copy_values)
+        before its work: one launch instead of two. The table holds them after that launch."""
+        values = np.asarray(values, dtype=np.float64 if self.real == ti.f64 else np.float32)
+        if len(values) > VALUES:
+            raise ParameterError(f"{len(values)} run-time values do not fit an arena's table of {VALUES}")
+        self._loaded = values
+        return values
+
+    @ti.func
+    def copy_values(self, values: ti.template()):
+        ti.loop_config(serialize=True)  # a few dozen numbers: no thread pool
         for k in range(values.shape[0]):
             self.values[k] = values[k]
 
@@ -152,6 +175,7 @@ class Arena:
         for i in range(base, base + n):
             self.alive[i] = ti.u8(0)
             self.id[i] = ti.i64(0)
+            self.retired[i] = ti.u8(0)
         self.flag_count[number] = 0
 
 

@@ -31,20 +31,28 @@ are uniform on the spherical cap of half-angle `spread` about `direction` (cos t
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
 
 from fx import quat, validate
 from fx.errors import ParameterError
-from fx.rng import hash_u32_np, uniform_np
+from fx.rng import Draws, hash_u32_np, uniform_np
 
 SHAPES = ("point", "ball", "sphere", "disk", "box", "line", "cone")
 _BURST_STREAM = 1000  # burst k draws whether a cycle fires from stream 1000 + k, indexed by cycle
+# what a spawn draws from, per spawn index: position 10-14, velocity 20-22, life 30, tint 40, size 50
+SPAWN_STREAMS = (10, 11, 12, 13, 14, 20, 21, 22, 30, 40, 50)
 
 
 def _basis(axis):
     """Two unit vectors perpendicular to a unit axis (and to each other)."""
+    return _basis_of(tuple(float(c) for c in np.asarray(axis, dtype=float)))
+
+
+@functools.lru_cache(maxsize=256)
+def _basis_of(axis: tuple):
     axis = np.asarray(axis, dtype=float)
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(axis, helper)
@@ -121,21 +129,23 @@ class Shape:
     def cone(cls, center, axis, angle, length):
         return cls("cone", center, length, axis=axis, angle=angle)
 
-    def sample(self, seed, index, stream=0, center=None) -> np.ndarray:
-        """(n, 3) positions for spawn indices `index` (center: (3,) or (n, 3) instead of the shape's)."""
-        return sample_shape(self, seed, index, stream, self.center if center is None else center)
+    def sample(self, seed, index, stream=0, center=None, draws=None) -> np.ndarray:
+        """(n, 3) positions for spawn indices `index` (center: (3,) or (n, 3) instead of the shape's;
+        draws: an fx.rng.Draws of (seed, index), if at hand)."""
+        return sample_shape(self, seed, index, stream, self.center if center is None else center, draws)
 
 
-def sample_shape(shape: Shape, seed, index, stream, center) -> np.ndarray:
+def sample_shape(shape: Shape, seed, index, stream, center, draws=None) -> np.ndarray:
     """(n, 3) positions of `shape` about `center` for spawn indices `index`."""
     index = np.asarray(index, dtype=np.int64)
-    u = [uniform_np(seed, index, stream + k) for k in range(3)]
+    draws = draws or Draws(seed, index)
+    u = [draws(stream + k) for k in range(3)]
     center = np.asarray(center, dtype=float)
     kind, radius = shape.kind, shape.radius
     if kind == "point":
         offset = np.zeros((index.size, 3))
     elif kind in ("ball", "sphere"):
-        direction = cone_directions((0, 0, 1), 180.0, seed, index, stream + 3)
+        direction = cone_directions((0, 0, 1), 180.0, seed, index, stream + 3, draws)
         r = radius * (np.cbrt(u[0]) if kind == "ball" else 1.0)
         offset = direction * np.reshape(r, (-1, 1))
     elif kind == "disk":
@@ -157,12 +167,13 @@ def sample_shape(shape: Shape, seed, index, stream, center) -> np.ndarray:
     return center + offset
 
 
-def cone_directions(axis, spread_deg, seed, index, stream=0):
+def cone_directions(axis, spread_deg, seed, index, stream=0, draws=None):
     """(n, 3) unit directions uniform on the cap of half-angle spread_deg about axis."""
     axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     cos_max = math.cos(math.radians(spread_deg))
-    z = 1.0 - uniform_np(seed, index, stream) * (1.0 - cos_max)
-    phi = 2 * math.pi * uniform_np(seed, index, stream + 1)
+    draws = draws or Draws(seed, index)
+    z = 1.0 - draws(stream) * (1.0 - cos_max)
+    phi = 2 * math.pi * draws(stream + 1)
     r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
     a, b = _basis(axis)
     return (r * np.cos(phi))[:, None] * a + (r * np.sin(phi))[:, None] * b + z[:, None] * axis
@@ -185,11 +196,12 @@ class Velocity:
         object.__setattr__(self, "speed", _pair("speed", self.speed))
         object.__setattr__(self, "base", validate.vector3("base", self.base))
 
-    def sample(self, seed, index, stream=20) -> np.ndarray:
+    def sample(self, seed, index, stream=20, draws=None) -> np.ndarray:
         """(n, 3) velocities in m/s for spawn indices `index` (the base velocity not added)."""
         lo, hi = self.speed
-        speed = lo + (hi - lo) * uniform_np(seed, index, stream)
-        return cone_directions(self.direction, self.spread, seed, index, stream=stream + 1) * speed[:, None]
+        draws = draws or Draws(seed, index)
+        speed = lo + (hi - lo) * draws(stream)
+        return cone_directions(self.direction, self.spread, seed, index, stream + 1, draws) * speed[:, None]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -386,10 +398,11 @@ class Emitter:
         index = self.spawned + np.arange(n)
         self.spawned += n
         s = self.seed
-        pos = self.shape.sample(s, index, stream=10, center=origin)
+        draws = Draws(s, index, SPAWN_STREAMS)
+        pos = self.shape.sample(s, index, stream=10, center=origin, draws=draws)
         if velocities is None:
             drawn_from = self.velocity if velocity is None else velocity
-            vel = drawn_from.sample(s, index, stream=20)
+            vel = drawn_from.sample(s, index, stream=20, draws=draws)
             if inherit is not None:
                 vel = vel + np.asarray(inherit, dtype=float)
             if any(drawn_from.base):
@@ -398,26 +411,26 @@ class Emitter:
             vel = np.asarray(velocities, dtype=float)
         pos, vel = self.flight.fly(pos, vel, since)
         lo, hi = self.birth.life
-        life = lo + (hi - lo) * uniform_np(s, index, 30)
+        life = lo + (hi - lo) * draws(30)
         ids = self.pool.add(
-            pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since, **self._columns(index, n, tint)
+            pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since, **self._columns(draws, n, tint)
         )
         if self.birth.tumble > 0:
             self._tumble(ids, since)
         return ids
 
-    def _columns(self, index, n: int, tint) -> dict:
-        """The optional columns of n particles born with spawn indices `index`."""
+    def _columns(self, draws, n: int, tint) -> dict:
+        """The optional columns of n particles born with the spawn indices of `draws`."""
         columns, have = {}, self.pool.columns
         if "tint" in have:
             tints = np.asarray(self.birth.tints or ((1.0, 1.0, 1.0),), dtype=float)
-            pick = (uniform_np(self.seed, index, 40) * len(tints)).astype(int) % len(tints)
+            pick = (draws(40) * len(tints)).astype(int) % len(tints)
             columns["tint"] = tints[pick] if tint is None else np.broadcast_to(tint, (n, 3))
             if "color" in have:
                 columns["color"] = columns["tint"]
         if "size" in have:
             lo, hi = self.birth.radius or (0.01, 0.01)
-            columns["size"] = lo + (hi - lo) * uniform_np(self.seed, index, 50)
+            columns["size"] = lo + (hi - lo) * draws(50)
             if "birth_size" in have:
                 columns["birth_size"] = columns["size"]
         return columns

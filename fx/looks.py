@@ -70,8 +70,7 @@ class LifeLook:
     def apply(self, frame: int) -> None:
         """Recolour the pool's live particles for this frame number (the flicker's noise)."""
         pool = self.pool
-        pool.arena.load_values(self.values())
-        self._kernel.apply(pool.base, pool.capacity, frame, self.seed, pool.serial)
+        self._kernel.apply(pool.base, pool.capacity, frame, self.seed, pool.serial, pool.arena.staged(self.values()))
 
     def __call__(self, scene) -> None:
         self.apply(scene.frame)
@@ -133,8 +132,11 @@ class _LifeLookKernel:
         return value
 
     @ti.kernel
-    def apply(self, base: ti.i32, n: ti.i32, frame: ti.i32, seed: ti.i32, serial: ti.template()):
+    def apply(
+        self, base: ti.i32, n: ti.i32, frame: ti.i32, seed: ti.i32, serial: ti.template(), values: ti.types.ndarray()
+    ):
         p = self.arena
+        p.copy_values(values)
         flicker = self.table[0]
         ti.loop_config(serialize=serial)
         for i in range(base, base + n):
@@ -177,8 +179,7 @@ class BeamLight:
 
     def apply(self) -> None:
         pool = self.pool
-        pool.arena.load_values(self.values())
-        self._kernel.apply(pool.base, pool.capacity, pool.serial)
+        self._kernel.apply(pool.base, pool.capacity, pool.serial, pool.arena.staged(self.values()))
 
     def __call__(self, scene) -> None:
         self.apply()
@@ -190,8 +191,9 @@ class _BeamKernel:
         self.arena, self.values = arena, ValueView(arena, 0)
 
     @ti.kernel
-    def apply(self, base: ti.i32, n: ti.i32, serial: ti.template()):
+    def apply(self, base: ti.i32, n: ti.i32, serial: ti.template(), values: ti.types.ndarray()):
         p, v = self.arena, self.values
+        p.copy_values(values)
         start, axis = v.v3(0), v.v3(3)
         ti.loop_config(serialize=serial)
         for i in range(base, base + n):

@@ -15,6 +15,7 @@ import taichi as ti
 
 from fx import runtime
 from fx.arena import ValueView
+from fx.state import harvest_deaths
 
 
 @ti.func
@@ -184,6 +185,7 @@ class StepProgram:
         p.age[i] += h
         if p.age[i] + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
+            p.retired[i] = ti.u8(1)  # for the pool's harvest: the host learns of deaths, not of every slot
         elif bad != 0:
             self.flag_non_finite(i, number, bad)
 
@@ -207,12 +209,16 @@ class StepProgram:
         h: float,
         times: ti.types.ndarray(),
         springs: ti.types.ndarray(),
+        values: ti.types.ndarray(),
+        harvest: ti.types.ndarray(),
     ):
         """Every substep of a frame, substep k at time times[k], on one thread: each substep
         gathers the springs' forces (springs[f] = (first spring, count, first row) of the f-th
         Springs), advances every slot, then turns it (rotation); the last one tests for NaN/Inf.
         The same arithmetic as the per-substep kernels, in one launch instead of 2 per Springs
-        + 1 (+ 1 rotating) per substep: for small pools, where launching is what a substep costs."""
+        + 1 (+ 1 rotating) per substep: for small pools, where launching is what a substep costs.
+        It loads the simulation's values first and harvests the pool's deaths last (fx.state.harvest)."""
+        self.arena.copy_values(values)
         ti.loop_config(serialize=True)
         for k in range(times.shape[0]):
             t = times[k]
@@ -231,6 +237,7 @@ class StepProgram:
             if ti.static(self.rotates):
                 for i in range(base, base + n):
                     self.rotation.rotate(self, i, number, h, t, check)
+        harvest_deaths(self.arena, base, n, number, True, harvest)
 
     # ------------------------------------------------------------------ the sentinel, inspection
     @ti.kernel

@@ -70,3 +70,20 @@ def hash_u32_np(seed, index, stream) -> np.ndarray:
 def uniform_np(seed, index, stream) -> np.ndarray:
     """Host twin of uniform: float64 values in [0, 1), exactly representable in float32."""
     return (hash_u32_np(seed, index, stream) >> np.uint32(8)).astype(np.float64) * _TO_UNIT
+
+
+class Draws:
+    """uniform_np(seed, index, stream) of one (seed, index) for many streams: the streams named
+    up front are hashed together in one vectorised pass (identical values), others on first use."""
+
+    def __init__(self, seed, index, streams=()):
+        self.seed, self.index = seed, np.asarray(index, dtype=np.int64)
+        streams = tuple(streams)
+        rows = uniform_np(seed, self.index[None, :], np.asarray(streams, dtype=np.int64)[:, None]) if streams else ()
+        self._rows = dict(zip(streams, rows))
+
+    def __call__(self, stream: int) -> np.ndarray:
+        row = self._rows.get(stream)
+        if row is None:
+            row = self._rows[stream] = uniform_np(self.seed, self.index, stream)
+        return row

@@ -121,14 +121,17 @@ class Simulation:
         """Advance by dt: `substeps` substeps of dt / substeps; then check the state is finite."""
         self._recheck_stability()
         program, pool = self._program, self.particles
-        pool.arena.load_values(values_of(self))
         h = self.dt / self.substeps
         if self._fused:
             times = np.array([self.time + k * h for k in range(self.substeps)], dtype=pool.numpy_real)
-            program.frame(pool.base, pool.capacity, pool.number, h, times, self._spring_tables)
+            values = pool.arena.staged(values_of(self))
+            program.frame(
+                pool.base, pool.capacity, pool.number, h, times, self._spring_tables, values, pool.harvest_buffer
+            )
             self.steps_done += 1
-            self._check_finite()
+            self._check_finite(pool.take_harvest())
             return
+        pool.arena.load_values(values_of(self))
         for k in range(self.substeps):
             t = self.time + k * h
             last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)
@@ -282,13 +285,14 @@ class Simulation:
         looks at every flag."""
         return self.particles.flag_count
 
-    def _check_finite(self) -> None:
-        """Once a step: one counter read; a pass over the flags only when it is not zero. A particle
+    def _check_finite(self, flagged: int | None = None) -> None:
+        """Once a step: the pool's harvest (its deaths, and the sentinel's counter: flagged, when the
+        step's kernel harvested already); a pass over the flags only when it is not zero. A particle
         that went non-finite kept its values from before the frame's last substep and has flags in
         the high bits of its alive byte (2 pos, 4 vel, 8 rotation); the pass counts them, finds the
         smallest flagged id (integer atomics: the same on every thread count) and clears them."""
         pool = self.particles
-        if pool.flag_count == 0:
+        if (pool.harvest() if flagged is None else flagged) == 0:  # the deaths into the pool's books, and the counter
             return
         self._program.take_sentinel(pool.base, pool.capacity, pool.number, pool.serial, self._sentinel_out)
         count, key = (int(v) for v in self._sentinel_out)

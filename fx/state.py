@@ -25,7 +25,7 @@ import taichi as ti
 
 from fx import arena as arenas
 from fx import memory, validate
-from fx.arena import OPTIONAL_COLUMNS
+from fx.arena import CORE_REALS, OPTIONAL_COLUMNS
 from fx.errors import CapacityError, ParameterError
 from fx.runtime import ensure_init
 
@@ -72,52 +72,107 @@ def _gather(column: ti.template(), base: ti.i32, out: ti.types.ndarray()):
 
 
 @ti.kernel
-def _core_out(
-    a: ti.template(),
-    base: ti.i32,
-    serial: ti.template(),
-    pos: ti.types.ndarray(),
-    vel: ti.types.ndarray(),
-    mass: ti.types.ndarray(),
-    inv_mass: ti.types.ndarray(),
-    age: ti.types.ndarray(),
-    life: ti.types.ndarray(),
-    alive: ti.types.ndarray(),
-    ids: ti.types.ndarray(),
-):
-    ti.loop_config(serialize=serial)
-    for k in range(alive.shape[0]):
-        i = base + k
-        for c in ti.static(range(3)):
-            pos[k, c] = a.pos[i][c]
-            vel[k, c] = a.vel[i][c]
-        mass[k], inv_mass[k], age[k], life[k] = a.mass[i], a.inv_mass[i], a.age[i], a.life[i]
-        alive[k], ids[k] = a.alive[i], a.id[i]
-
-
-@ti.kernel
-def _core_in(
+def _rows_out(
     a: ti.template(),
     base: ti.i32,
     serial: ti.template(),
     slots: ti.types.ndarray(),
-    pos: ti.types.ndarray(),
-    vel: ti.types.ndarray(),
-    mass: ti.types.ndarray(),
-    inv_mass: ti.types.ndarray(),
-    age: ti.types.ndarray(),
-    life: ti.types.ndarray(),
+    reals: ti.types.ndarray(),
     alive: ti.types.ndarray(),
     ids: ti.types.ndarray(),
 ):
+    """Rows of these slots: reals[k] = pos, vel, mass, inv_mass, age, life, then the optional
+    columns (the arena's row layout); alive and id beside."""
     ti.loop_config(serialize=serial)
     for k in range(slots.shape[0]):
         i = base + slots[k]
         for c in ti.static(range(3)):
-            a.pos[i][c] = pos[k, c]
-            a.vel[i][c] = vel[k, c]
-        a.mass[i], a.inv_mass[i], a.age[i], a.life[i] = mass[k], inv_mass[k], age[k], life[k]
-        a.alive[i], a.id[i] = alive[k], ids[k]
+            reals[k, c] = a.pos[i][c]
+            reals[k, 3 + c] = a.vel[i][c]
+        reals[k, 6], reals[k, 7], reals[k, 8], reals[k, 9] = a.mass[i], a.inv_mass[i], a.age[i], a.life[i]
+        for j in ti.static(range(len(a.extra_fields))):
+            if ti.static(a.extra_widths[j] == 1):
+                reals[k, a.extra_offsets[j]] = a.extra_fields[j][i]
+            else:
+                for c in ti.static(range(a.extra_widths[j])):
+                    reals[k, a.extra_offsets[j] + c] = a.extra_fields[j][i][c]
+        alive[k], ids[k] = a.alive[i], a.id[i]
+
+
+@ti.kernel
+def _rows_in(
+    a: ti.template(),
+    base: ti.i32,
+    serial: ti.template(),
+    extra: ti.template(),
+    slots: ti.types.ndarray(),
+    reals: ti.types.ndarray(),
+    alive: ti.types.ndarray(),
+    ids: ti.types.ndarray(),
+):
+    """Write rows (the layout of _rows_out) into these slots: the core columns, and the optional
+    ones too when `extra`; the slots' retired marks are cleared."""
+    ti.loop_config(serialize=serial)
+    for k in range(slots.shape[0]):
+        i = base + slots[k]
+        for c in ti.static(range(3)):
+            a.pos[i][c] = reals[k, c]
+            a.vel[i][c] = reals[k, 3 + c]
+        a.mass[i], a.inv_mass[i], a.age[i], a.life[i] = reals[k, 6], reals[k, 7], reals[k, 8], reals[k, 9]
+        if ti.static(extra):
+            for j in ti.static(range(len(a.extra_fields))):
+                if ti.static(a.extra_widths[j] == 1):
+                    a.extra_fields[j][i] = reals[k, a.extra_offsets[j]]
+                else:
+                    for c in ti.static(range(a.extra_widths[j])):
+                        a.extra_fields[j][i][c] = reals[k, a.extra_offsets[j] + c]
+        a.alive[i], a.id[i], a.retired[i] = alive[k], ids[k], ti.u8(0)
+
+
+@ti.func
+def harvest_deaths(a: ti.template(), base, n, number, serial: ti.template(), out: ti.template()):
+    """out[0] = how many slots kernels retired since the last harvest, out[1] = the sentinel's
+    count, out[2:2 + out[0]] = those slots (the pool's own, in any order); their marks are cleared."""
+    out[0] = 0
+    out[1] = a.flag_count[number]
+    ti.loop_config(serialize=serial)
+    for k in range(n):
+        if a.retired[base + k] != 0:
+            a.retired[base + k] = ti.u8(0)
+            out[2 + ti.atomic_add(out[0], 1)] = k
+
+
+@ti.kernel
+def _harvest(a: ti.template(), base: ti.i32, n: ti.i32, number: ti.i32, serial: ti.template(), out: ti.types.ndarray()):
+    harvest_deaths(a, base, n, number, serial, out)
+
+
+@ti.kernel
+def _retire(a: ti.template(), base: ti.i32, slots: ti.types.ndarray()):
+    for k in range(slots.shape[0]):
+        a.alive[base + slots[k]] = ti.u8(0)
+
+
+@ti.kernel
+def _near_or_below(
+    a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(), plane: ti.types.ndarray(), out: ti.types.ndarray()
+):
+    """out[0] = how many live slots are within a margin of the plane (point plane[0:3], normal
+    plane[3:6]) or behind it, out[1:1 + out[0]] = those slots (any order): candidates, in float64
+    with a margin far above the pool's rounding, for the exact test on the host."""
+    out[0] = 0
+    ti.loop_config(serialize=serial)
+    for k in range(n):
+        i = base + k
+        if a.alive[i] & 1:
+            depth = ti.f64(0.0)
+            scale = ti.f64(1.0)
+            for c in ti.static(range(3)):
+                x = ti.cast(a.pos[i][c], ti.f64)
+                depth += (x - plane[c]) * plane[3 + c]
+                scale += ti.abs(x) + ti.abs(plane[c])
+            if depth <= 1e-5 * scale:
+                out[1 + ti.atomic_add(out[0], 1)] = k
 
 
 @ti.kernel
@@ -140,8 +195,7 @@ def _live_maxima(a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(
             ti.atomic_max(out[1], ti.cast(a.vel[i].norm(), ti.f64))
 
 
-@ti.data_oriented
-class Particles:
+class Particles:  # not @ti.data_oriented: kernels take its arena, and plain attribute access is fast
     """A fixed-capacity particle pool (state; see the module docstring for the columns).
 
     In kernels: p.arena's fields at global slots p.base .. p.base + p.capacity - 1."""
@@ -173,6 +227,13 @@ class Particles:
         self.pos, self.vel, self.mass, self.inv_mass = a.pos, a.vel, a.mass, a.inv_mass
         self.age, self.life, self.alive, self.id = a.age, a.life, a.alive, a.id
         self.extra = {name: a.extra[name] for name in columns}
+        # the host's books of the slots, kept by every write and by harvest() after each step, so
+        # counting, finding free slots and listing the live ones copy nothing from the device
+        self._alive = np.zeros(capacity, dtype=bool)
+        self._ids = np.zeros(capacity, dtype=np.int64)
+        self._live = 0
+        self._harvest_out = np.zeros(capacity + 2, dtype=np.int32)
+        self._deaths = None  # a list of slot arrays retired since take_deaths(), once someone watches
 
     # ------------------------------------------------------------------ host <-> fields
     def rate_maxima(self) -> tuple:
@@ -191,26 +252,25 @@ class Particles:
 
     def core_arrays(self) -> dict:
         """Every core column over all slots (free ones included), as numpy arrays."""
-        np_real = self.numpy_real
-        n = self.capacity
-        out = {"pos": np.empty((n, 3), np_real), "vel": np.empty((n, 3), np_real)}
-        for name in ("mass", "inv_mass", "age", "life"):
-            out[name] = np.empty(n, np_real)
-        out["alive"] = np.empty(n, np.uint8)
-        out["id"] = np.empty(n, np.int64)
-        _core_out(
-            self.arena,
-            self.base,
-            self.serial,
-            out["pos"],
-            out["vel"],
-            out["mass"],
-            out["inv_mass"],
-            out["age"],
-            out["life"],
-            out["alive"],
-            out["id"],
-        )
+        return self.rows(np.arange(self.capacity, dtype=np.int32), extra=False)
+
+    def rows(self, slots, extra: bool = True) -> dict:
+        """The rows of these slots (every core column, and the optional ones with extra), gathered
+        on the device in one launch: work in proportion to the slots, not the pool."""
+        slots = np.ascontiguousarray(slots, dtype=np.int32)
+        n, a = len(slots), self.arena
+        reals = np.empty((n, a.row_width), self.numpy_real)
+        alive, ids = np.empty(n, np.uint8), np.empty(n, np.int64)
+        if n:
+            _rows_out(a, self.base, self.serial, slots, reals, alive, ids)
+        spans = {"pos": (0, 3), "vel": (3, 3), "mass": (6, 1), "inv_mass": (7, 1), "age": (8, 1), "life": (9, 1)}
+        if extra:
+            spans.update({name: (a.row_offsets[name], OPTIONAL_COLUMNS[name][0]) for name in self.columns})
+        out = {
+            name: np.ascontiguousarray(reals[:, offset] if width == 1 else reals[:, offset : offset + width])
+            for name, (offset, width) in spans.items()
+        }
+        out.update(alive=alive, id=ids)
         return out
 
     def array(self, name: str) -> np.ndarray:
@@ -223,30 +283,30 @@ class Particles:
         return out
 
     def write(self, slots: np.ndarray, values: dict) -> None:
-        """Write per-slot values into columns: all core columns together, optional ones by name.
+        """Write per-slot values into columns: all core columns together, optional ones by name
+        (all of them in the same launch when all are given).
         A raw write: it does not bump version (add, update, retire and load do)."""
-        np_real = self.numpy_real
         slots = np.ascontiguousarray(slots, dtype=np.int32)
-        core = {name: values[name] for name in CORE_COLUMNS}
-        cast = {
-            name: np.ascontiguousarray(v, dtype=np.uint8 if name == "alive" else np.int64 if name == "id" else np_real)
-            for name, v in core.items()
-        }
-        _core_in(
-            self.arena,
-            self.base,
-            self.serial,
-            slots,
-            cast["pos"],
-            cast["vel"],
-            cast["mass"],
-            cast["inv_mass"],
-            cast["age"],
-            cast["life"],
-            cast["alive"],
-            cast["id"],
-        )
-        self.set_columns(slots, **{name: values[name] for name in self.columns if name in values})
+        a, n = self.arena, len(slots)
+        given = [name for name in self.columns if name in values]
+        extra = len(given) == len(self.columns)
+        reals = np.empty((n, a.row_width if extra else CORE_REALS), self.numpy_real)
+        reals[:, 0:3], reals[:, 3:6] = values["pos"], values["vel"]
+        for k, name in enumerate(("mass", "inv_mass", "age", "life")):
+            reals[:, 6 + k] = values[name]
+        if extra:
+            for name in given:
+                offset, width = a.row_offsets[name], OPTIONAL_COLUMNS[name][0]
+                reals[:, offset : offset + width] = np.reshape(values[name], (n, width))
+        alive = np.ascontiguousarray(values["alive"], dtype=np.uint8)
+        ids = np.ascontiguousarray(values["id"], dtype=np.int64)
+        if n:
+            _rows_in(a, self.base, self.serial, extra, slots, reals, alive, ids)
+        if not extra and given:
+            self.set_columns(slots, **{name: values[name] for name in given})
+        live = (alive & 1).astype(bool)
+        self._live += int(np.count_nonzero(live)) - int(np.count_nonzero(self._alive[slots]))
+        self._alive[slots], self._ids[slots] = live, ids
 
     # ------------------------------------------------------------------ host-side API
     def add(
@@ -279,7 +339,7 @@ class Particles:
             )
         extra = {name: _column_values(name, columns.get(name, OPTIONAL_COLUMNS[name][1]), n) for name in self.columns}
 
-        free = np.flatnonzero(self.index_arrays()[0] == 0)
+        free = np.flatnonzero(~self._alive)
         if free.size < n:
             raise CapacityError(f"cannot add {n} particles: {free.size} of capacity {self.capacity} slots are free")
         slots = free[:n].astype(np.int32)
@@ -336,7 +396,7 @@ class Particles:
 
     def live_slots(self, core: dict | None = None) -> np.ndarray:
         """Slots of the live particles, ordered by particle id (core: core_arrays(), if at hand)."""
-        alive, ids = self.index_arrays() if core is None else (core["alive"], core["id"])
+        alive, ids = (self._alive, self._ids) if core is None else (core["alive"], core["id"])
         slots = np.flatnonzero(alive)
         return slots[np.argsort(ids[slots], kind="stable")]
 
@@ -345,9 +405,8 @@ class Particles:
         ids = np.asarray(ids)
         if ids.size and not np.issubdtype(ids.dtype, np.integer):
             raise ParameterError(f"{name} must be integer particle ids; got dtype {ids.dtype}")
-        alive, all_ids = self.index_arrays()
-        live = self.live_slots({"alive": alive, "id": all_ids})
-        live_ids = all_ids[live]
+        live = self.live_slots()
+        live_ids = self._ids[live]
         where = np.minimum(np.searchsorted(live_ids, ids), max(live_ids.size - 1, 0))
         known = (live_ids[where] == ids) if live_ids.size else np.zeros(ids.shape, dtype=bool)
         if not np.all(known):
@@ -362,8 +421,8 @@ class Particles:
         Changing mass, inv_mass, alive or id bumps version, so simulations re-check their stability."""
         slots = np.asarray(slots, dtype=np.int32)
         if slots.size:
-            core = self.core_arrays()
-            values = {name: core[name][slots] for name in CORE_COLUMNS}
+            core = self.rows(slots, extra=False)  # these slots' rows only
+            values = {name: core[name] for name in CORE_COLUMNS}
             values.update(changes)
             self.write(slots, values)
             if RATE_COLUMNS.intersection(changes):
@@ -373,7 +432,54 @@ class Particles:
         """Retire the live particles with these ids now (their slots become free)."""
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size:
-            self.update(self.slots_of(ids), alive=np.zeros(ids.size, dtype=np.uint8))
+            slots = self.slots_of(ids)
+            _retire(self.arena, self.base, slots)
+            self._alive[slots] = False
+            self._live -= len(slots)
+            self.version += 1
+            if self._deaths is not None:
+                self._deaths.append(slots)
+
+    def harvest(self) -> int:
+        """After kernels stepped the pool: take the slots they retired into the host's books (work
+        in proportion to them); returns the sentinel's count of flagged events. A simulation calls
+        it after every step. Deaths do not bump version (the stability re-check is for additions,
+        retire() and new masses), as before the books were kept."""
+        _harvest(self.arena, self.base, self.capacity, self.number, self.serial, self._harvest_out)
+        return self.take_harvest()
+
+    @property
+    def harvest_buffer(self) -> np.ndarray:
+        """Where a kernel that harvests as its last work writes (see harvest(); then take_harvest())."""
+        return self._harvest_out
+
+    def take_harvest(self) -> int:
+        """Book what the last harvest wrote into harvest_buffer; returns the sentinel's count."""
+        out = self._harvest_out
+        count = int(out[0])
+        if count:
+            slots = np.sort(out[2 : 2 + count])  # threads find them in any order
+            self._alive[slots] = False
+            self._live -= count
+            if self._deaths is not None:
+                self._deaths.append(slots)
+        return int(out[1])
+
+    def take_deaths(self) -> np.ndarray:
+        """The slots retired (by kernels or retire()) since the last call, ascending; the first
+        call starts the watch (fx.triggers.DeathWatch). Their rows keep their last values until
+        the slots are reused."""
+        taken = self._deaths or []
+        self._deaths = []
+        return np.sort(np.concatenate(taken)).astype(np.int32) if taken else np.zeros(0, dtype=np.int32)
+
+    def near_or_below(self, point, normal) -> np.ndarray:
+        """Slots (ascending) of the live particles behind the plane through point with this normal,
+        or within a margin of it: the candidates an exact test on the host then decides."""
+        plane = np.array([*point, *normal], dtype=np.float64)
+        out = self._harvest_out
+        _near_or_below(self.arena, self.base, self.capacity, self.serial, plane, out)
+        return np.sort(out[1 : 1 + int(out[0])])
 
     @property
     def next_id(self) -> int:
@@ -387,6 +493,8 @@ class Particles:
         next_id = validate.integer("next_id", next_id, low=0)
         self.write(np.arange(self.capacity), columns)
         self._next_id = next_id
+        if self._deaths is not None:
+            self._deaths = []
         self.version += 1
         self.arena.flag_count[self.number] = 1
 
@@ -402,7 +510,7 @@ class Particles:
     @property
     def count(self) -> int:
         """Number of live particles."""
-        return int(np.count_nonzero(self.index_arrays()[0]))
+        return self._live
 
     def state(self) -> dict:
         """The live particles as numpy arrays, ordered by id.
@@ -410,13 +518,13 @@ class Particles:
         Keys: id (n,), pos (n, 3), vel (n, 3), mass (n,), pinned (n,) bool, age (n,), life (n,),
         then each optional column.
         """
-        core = self.core_arrays()
-        slots = self.live_slots(core)
-        out = {name: core[name][slots] for name in ("id", "pos", "vel", "mass")}
-        out["pinned"] = core["inv_mass"][slots] == 0
-        out["age"], out["life"] = core["age"][slots], core["life"][slots]
+        slots = self.live_slots()
+        rows = self.rows(slots)
+        out = {name: rows[name] for name in ("id", "pos", "vel", "mass")}
+        out["pinned"] = rows["inv_mass"] == 0
+        out["age"], out["life"] = rows["age"], rows["life"]
         for name in self.columns:
-            out[name] = self.array(name)[slots]
+            out[name] = rows[name]
         return out
 
 

@@ -105,44 +105,38 @@ class Trail:
 class DeathWatch:
     """Finds the particles of a pool that died during a frame.
 
-    before() records which slots hold live particles; deaths() returns, for those that retired
-    since, in the order they died (then by id), their rows as they died (every column; a retired
-    slot keeps its last values until it is reused: call deaths() before anything is added to the
-    pool) and "since": how long ago each died, age - life in s.
+    before() starts the frame's watch; deaths() returns, for the particles retired since (by the
+    kernels or by retire()), in the order they died (then by id), their rows as they died (every
+    column; a retired slot keeps its last values until it is reused: call deaths() before
+    anything is added to the pool) and "since": how long ago each died, age - life in s. The
+    pool's books name the dead slots, so only their rows are read.
     """
 
     def __init__(self, pool):
         self.pool = pool
-        self._slots = self._ids = None
 
     def before(self) -> None:
-        alive, ids = self.pool.index_arrays()
-        self._slots = np.flatnonzero(alive & 1)
-        self._ids = ids[self._slots]
+        self.pool.take_deaths()
 
     def deaths(self) -> dict:
-        columns = self.pool.core_arrays()
-        dead = self._slots[(columns["alive"][self._slots] & 1 == 0) & (columns["id"][self._slots] == self._ids)]
-        since = np.maximum(columns["age"][dead] - columns["life"][dead], 0.0).astype(float)
-        order = np.lexsort((columns["id"][dead], -since))  # in the order they died: the same at any frame rate
-        dead = dead[order]
-        rows = {name: columns[name][dead] for name in ("id", "pos", "vel", "mass", "age", "life")}
-        rows.update({name: self.pool.array(name)[dead] for name in self.pool.columns})
+        columns = self.pool.rows(self.pool.take_deaths())
+        since = np.maximum(columns["age"] - columns["life"], 0.0).astype(float)
+        order = np.lexsort((columns["id"], -since))  # in the order they died: the same at any frame rate
+        rows = {name: columns[name][order] for name in ("id", "pos", "vel", "mass", "age", "life")}
+        rows.update({name: columns[name][order] for name in self.pool.columns})
         rows["since"] = since[order]
         return rows
 
 
 @dataclasses.dataclass
 class _Run:
-    """Consecutive events that fire one trigger of one emitter: spawned in one call."""
+    """Consecutive events that fire one trigger of one emitter: spawned in one call. rows: the
+    parents' rows (deaths or crossings), events: the row of each event, in order."""
 
     emitter: object
     trigger: object
-    counts: list = dataclasses.field(default_factory=list)
-    origins: list = dataclasses.field(default_factory=list)
-    velocities: list = dataclasses.field(default_factory=list)  # parent velocities, or pattern outputs
-    tints: list = dataclasses.field(default_factory=list)
-    since: list = dataclasses.field(default_factory=list)
+    rows: dict
+    events: list = dataclasses.field(default_factory=list)
 
 
 class FrameEvents:
@@ -186,14 +180,13 @@ class FrameEvents:
         events.sort(key=lambda event: event[:3])
         run = None
         for _, _, k, rows, fired in events:
-            parent = {name: values[k] for name, values in rows.items()}
             for emitter, trigger in fired:
-                if getattr(trigger, "when", None) is not None and not trigger.when(parent):
+                if getattr(trigger, "when", None) is not None and not trigger.when(_parent(rows, k)):
                     continue
                 if run is None or run.trigger is not trigger:
                     _spawn(run)
-                    run = _Run(emitter, trigger)
-                _queue(run, parent)
+                    run = _Run(emitter, trigger, rows)
+                run.events.append(k)
         _spawn(run)
 
     def fire_trails(self, dt: float) -> None:
@@ -206,10 +199,13 @@ class FrameEvents:
 
 def _crossings(trigger: OnCollision, dt: float) -> dict:
     """The parents that crossed the trigger's plane this frame, retired, in crossing order: id,
-    pos (on the plane where each crossed), vel, since (how long ago). Computed in the pool's own
-    float type, as the particles are stored."""
+    pos (on the plane where each crossed), vel, since (how long ago). The device picks the
+    candidates near or behind the plane; the test and the rest are computed here in the pool's
+    own float type, as the particles are stored."""
     pool = trigger.parents
-    state = pool.state()
+    near = pool.rows(pool.near_or_below(trigger.point, trigger.normal), extra=False)  # candidates, on the device
+    by_id = np.argsort(near["id"], kind="stable")
+    state = {name: near[name][by_id] for name in ("id", "pos", "vel")}
     real = pool.numpy_real
     n, point = np.asarray(trigger.normal, dtype=real), np.asarray(trigger.point, dtype=real)
     depth = (state["pos"] - point) @ n
@@ -225,45 +221,42 @@ def _crossings(trigger: OnCollision, dt: float) -> dict:
     return {"id": state["id"][hit][order], "pos": where, "vel": vel, "since": since}
 
 
-def _queue(run: _Run, parent: dict) -> None:
-    """One event's children, queued on its run."""
-    trigger, count = run.trigger, run.trigger.count
-    pos, vel = parent["pos"], parent["vel"]
-    if isinstance(trigger, OnDeath):  # where and how fast the parent was when it died
-        where, speed = trigger.flight.fly(
-            np.asarray([pos], dtype=float), np.asarray([vel], dtype=float), [-parent["since"]]
-        )
-        pos, vel = where[0], speed[0]
-    pattern = getattr(trigger, "pattern", None)
-    if pattern is not None:
-        velocities = np.asarray(pattern(run.emitter, dict(parent, pos=pos, vel=vel), count), dtype=float)
-        count = len(velocities)
-    else:
-        velocities = np.broadcast_to(trigger.inherit * np.asarray(vel, dtype=float), (count, 3))
-    tint = parent["tint"] if getattr(trigger, "inherit_tint", False) else trigger.tint
-    run.velocities.append(velocities)
-    run.origins.append(np.broadcast_to(pos, (count, 3)))
-    run.since.append(np.full(count, parent["since"]))
-    if tint is not None:
-        run.tints.append(np.broadcast_to(tint, (count, 3)))
-    run.counts.append(count)
+def _parent(rows: dict, k: int) -> dict:
+    """Event k's parent: its row as a dict of values."""
+    return {name: values[k] for name, values in rows.items()}
 
 
 def _spawn(run: _Run | None) -> None:
-    if run is None or not sum(run.counts):
+    """A run's children in one spawn: per event `count` of them (or as many as its pattern gives)
+    where and how fast its parent was when the event happened, the parent's velocity times
+    `inherit` (or the pattern's velocities), the parent's tint or the trigger's, and the event's since."""
+    if run is None or not run.events:
         return
-    stack = np.concatenate
-    options = dict(
-        origin=stack(run.origins),
-        since=stack(run.since),
-        tint=stack(run.tints) if run.tints else None,
-        velocity=run.trigger.velocity,
-    )
-    if getattr(run.trigger, "pattern", None) is not None:
-        options["velocities"] = stack(run.velocities)
-    elif run.trigger.inherit != 0.0:
-        options["inherit"] = stack(run.velocities)
-    run.emitter.spawn(sum(run.counts), **options)
+    trigger, rows, k = run.trigger, run.rows, np.asarray(run.events)
+    pos, vel, since = rows["pos"][k], rows["vel"][k], rows["since"][k]
+    if isinstance(trigger, OnDeath):  # where and how fast the parents were when they died
+        pos, vel = trigger.flight.fly(np.asarray(pos, dtype=float), np.asarray(vel, dtype=float), -since)
+    pattern = getattr(trigger, "pattern", None)
+    if pattern is not None:
+        patterns = [
+            np.asarray(pattern(run.emitter, dict(_parent(rows, j), pos=pos[e], vel=vel[e]), trigger.count), dtype=float)
+            for e, j in enumerate(run.events)
+        ]
+        counts = np.array([len(v) for v in patterns])
+    else:
+        counts = np.full(len(k), trigger.count)
+    total = int(counts.sum())
+    if not total:
+        return
+    options = dict(origin=np.repeat(pos, counts, axis=0), since=np.repeat(since, counts), velocity=trigger.velocity)
+    tints = rows["tint"][k] if getattr(trigger, "inherit_tint", False) else None
+    if tints is not None or trigger.tint is not None:
+        options["tint"] = np.repeat(tints, counts, axis=0) if tints is not None else np.tile(trigger.tint, (total, 1))
+    if pattern is not None:
+        options["velocities"] = np.concatenate(patterns)
+    elif trigger.inherit != 0.0:
+        options["inherit"] = np.repeat(trigger.inherit * np.asarray(vel, dtype=float), counts, axis=0)
+    run.emitter.spawn(total, **options)
 
 
 def _trail(emitter, trigger: Trail, dead: dict, dt: float) -> None:
