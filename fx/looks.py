@@ -50,18 +50,21 @@ class LifeLook:
             raise ParameterError("brightness=() is not allowed; give at least one key (u, value)")
         self.flicker = validate.scalar("flicker", flicker, low=0.0, high=1.0)
         self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel argument must fit an i32
-        shape = (len(self.keys), len(self.color_keys), len(self.size_keys))
-        self._kernel = _shared(_LifeLookKernel, pool.arena, shape)
+        self._kernel = _shared(_LifeLookKernel, pool.arena, (bool(self.size_keys),))
 
     def values(self) -> list:
-        """flicker, then per brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first
-        key's value, the same for the size keys, then per colour key (u, r, g, b, max(u_next - u,
-        1e-9)); the differences are taken here in float64, before they become kernel values."""
+        """flicker, the numbers of brightness segments, size segments and colour keys, then per
+        brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first key's value, the
+        same for the size keys, then per colour key (u, r, g, b, max(u_next - u, 1e-9)); the
+        differences are taken here in float64, before they become kernel values."""
         colors = [(u, *rgb, max(nxt[0] - u, 1e-9)) for (u, rgb), nxt in zip(self.color_keys, self.color_keys[1:])]
         if self.color_keys:
             colors.append((self.color_keys[-1][0], *self.color_keys[-1][1], 1.0))
         return [
             self.flicker,
+            len(self.keys) - 1,
+            max(len(self.size_keys) - 1, 0),
+            len(self.color_keys),
             *_ramp_values(self.keys),
             *_ramp_values(self.size_keys),
             *[value for key in colors for value in key],
@@ -96,33 +99,31 @@ def _shared(kind, arena, shape):
 
 @ti.data_oriented
 class _LifeLookKernel:
-    """LifeLook's kernel for `keys` brightness, `color_keys` colour and `size_keys` size keys; its
-    numbers come from the arena's value table (see LifeLook.values)."""
+    """LifeLook's kernel, one per arena (and whether it sizes): the numbers of keys are run-time
+    values like the keys themselves (see LifeLook.values), so every look of an arena shares it."""
 
-    def __init__(self, arena, keys: int, color_keys: int, size_keys: int):
-        self.arena, self.table = arena, arena.values
-        self.keys, self.color_keys, self.size_keys = keys, color_keys, size_keys
-        self.bright_at = 1  # offsets in the table
-        self.size_at = self.bright_at + 4 * (keys - 1) + 1
-        self.color_at_ = self.size_at + (4 * (size_keys - 1) + 1 if size_keys else 0)
+    HEADER = 4  # flicker, brightness segments, size segments, colour keys
+
+    def __init__(self, arena, sized: bool):
+        self.arena, self.table, self.sized = arena, arena.values, sized
 
     @ti.func
-    def ramp(self, at: ti.template(), segments: ti.template(), u):
+    def ramp(self, at, segments, u):
         """A piecewise-linear ramp at u, held beyond its ends, from the segments at `at` in the table."""
         value = self.table[at + 4 * segments]  # the first key's value
-        for k in ti.static(range(segments)):
+        for k in range(segments):
             o = at + 4 * k
             if u >= self.table[o]:
                 value = self.table[o + 1] + self.table[o + 2] * ti.min((u - self.table[o]) / self.table[o + 3], 1.0)
         return value
 
     @ti.func
-    def color_at(self, u):
+    def color_at(self, at, keys, u):
+        """The colour ramp (keys of 5 numbers from `at`) at u; white without keys."""
         value = ti.Vector([1.0, 1.0, 1.0])
-        if ti.static(self.color_keys > 0):
-            at = self.color_at_
+        if keys > 0:
             value = ti.Vector([self.table[at + 1], self.table[at + 2], self.table[at + 3]])
-            for k in ti.static(range(self.color_keys - 1)):
+            for k in range(keys - 1):
                 o, n = at + 5 * k, at + 5 * (k + 1)
                 if u >= self.table[o]:
                     w = ti.min((u - self.table[o]) / self.table[o + 4], 1.0)
@@ -138,16 +139,22 @@ class _LifeLookKernel:
         p = self.arena
         p.copy_values(values)
         flicker = self.table[0]
+        bright_segments = ti.cast(self.table[1], ti.i32)
+        size_segments = ti.cast(self.table[2], ti.i32)
+        color_keys = ti.cast(self.table[3], ti.i32)
+        bright_at = self.HEADER
+        size_at = bright_at + 4 * bright_segments + 1
+        color_at = size_at + (4 * size_segments + 1 if ti.static(self.sized) else 0)
         ti.loop_config(serialize=serial)
         for i in range(base, base + n):
             if p.alive[i]:
                 u = ti.min(p.age[i] / p.life[i], 1.0)
-                b = self.ramp(self.bright_at, self.keys - 1, u)
+                b = self.ramp(bright_at, bright_segments, u)
                 if flicker > 0.0:
                     b *= 1.0 - flicker * _frame_noise(seed, p.id[i], frame)
-                p.color[i] = p.tint[i] * self.color_at(u) * b
-                if ti.static(self.size_keys > 0):
-                    p.size[i] = p.birth_size[i] * self.ramp(self.size_at, self.size_keys - 1, u)
+                p.color[i] = p.tint[i] * self.color_at(color_at, color_keys, u) * b
+                if ti.static(self.sized):
+                    p.size[i] = p.birth_size[i] * self.ramp(size_at, size_segments, u)
 
 
 @ti.func

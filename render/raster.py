@@ -183,13 +183,14 @@ class Raster:
         shutter: float,
         use_color: ti.template(),
         use_size: ti.template(),
-        streak: ti.template(),
-        nearest: ti.template(),
+        streak: ti.i32,
+        nearest: ti.i32,
         falloff: float,
         target: ti.template(),
         mono: ti.template(),
     ):
-        """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies."""
+        """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies.
+        streak and nearest are run-time flags: points and streaks of a pool share one compile."""
         for k in range(base, base + n):
             if p.alive[k]:
                 x = p.pos[k]
@@ -199,7 +200,7 @@ class Raster:
                     e = _energy(energy, c, mono)
                     if falloff > 0.0 and z > falloff:
                         e *= (falloff / z) ** 2
-                    if ti.static(streak):
+                    if streak:
                         qx, qy, qz, qppu = camera_project(cam, x - p.vel[k] * shutter)
                         if qz < cam[16]:
                             qx, qy = px, py
@@ -208,7 +209,7 @@ class Raster:
                         for s in range(count):
                             u = (s + 0.5) / count
                             self.splat(target, qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
-                    elif ti.static(nearest):
+                    elif nearest:
                         i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
                         if 0 <= i < self.width and 0 <= j < self.height:
                             target[i, j] += e
