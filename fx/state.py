@@ -148,6 +148,26 @@ def _harvest(a: ti.template(), base: ti.i32, n: ti.i32, number: ti.i32, serial: 
 
 
 @ti.kernel
+def _move(
+    a: ti.template(),
+    base: ti.i32,
+    slots: ti.types.ndarray(),
+    pos: ti.types.ndarray(),
+    vel: ti.types.ndarray(),
+    set_pos: ti.i32,
+    set_vel: ti.i32,
+):
+    """New positions and/or velocities (the flags say which) for these slots."""
+    for k in range(slots.shape[0]):
+        i = base + slots[k]
+        for c in ti.static(range(3)):
+            if set_pos:
+                a.pos[i][c] = pos[k, c]
+            if set_vel:
+                a.vel[i][c] = vel[k, c]
+
+
+@ti.kernel
 def _retire(a: ti.template(), base: ti.i32, slots: ti.types.ndarray()):
     for k in range(slots.shape[0]):
         a.alive[base + slots[k]] = ti.u8(0)
@@ -419,8 +439,15 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
     def update(self, slots, **changes) -> None:
         """Change some core columns of these slots, keeping the others (e.g. update(s, vel=v)).
         Changing mass, inv_mass, alive or id bumps version, so simulations re-check their stability."""
-        slots = np.asarray(slots, dtype=np.int32)
-        if slots.size:
+        slots = np.ascontiguousarray(slots, dtype=np.int32)
+        if slots.size and set(changes) <= {"pos", "vel"}:  # moving particles (driven roots): one launch
+            shape = (len(slots), 3)
+            pos, vel = (
+                np.ascontiguousarray(np.broadcast_to(changes.get(k, 0.0), shape), self.numpy_real)
+                for k in ("pos", "vel")
+            )
+            _move(self.arena, self.base, slots, pos, vel, "pos" in changes, "vel" in changes)
+        elif slots.size:
             core = self.rows(slots, extra=False)  # these slots' rows only
             values = {name: core[name] for name in CORE_COLUMNS}
             values.update(changes)
