@@ -12,6 +12,7 @@ import dataclasses
 import io
 import os
 import sys
+import textwrap
 import time
 import types
 
@@ -112,6 +113,7 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     with contextlib.redirect_stdout(io.StringIO()):
         ti.init(arch=target or ti.cpu, **options)
     _count_compilations()
+    _quick_position_text()
     backend = taichi_config().arch.name
     _current = RuntimeConfig(
         arch=arch, backend=backend, threads=threads, precision=precision, seed=seed, cpu_threads=cpu_threads
@@ -174,13 +176,34 @@ def _count_compilations() -> None:
     kernel.materialize = materialize
 
 
+class _QuickWrapper(textwrap.TextWrapper):
+    """TextWrapper.wrap with a shortcut for a line that fits: [line without its trailing blanks],
+    or [] for a blank one, which is what wrap returns for it (printable text without tabs)."""
+
+    def wrap(self, text):
+        if len(text) <= self.width and text.isprintable() and "\t" not in text:
+            stripped = text.rstrip(" ")
+            return [stripped] if stripped.strip() else []
+        return super().wrap(text)
+
+
+def _quick_position_text() -> None:
+    """Taichi writes, for every node of a kernel's Python source it turns into IR, the message a
+    compile error there would show (the source line under a caret line), through
+    textwrap.TextWrapper: about half of the time a kernel takes to compile in a fresh process.
+    The same messages, the short lines (nearly all) without the word-wrapping machinery."""
+    _taichi_internals().ast_utils.TextWrapper = _QuickWrapper
+
+
 def _taichi_internals():
-    """The two private Taichi names fx uses, and only here: is_arch_supported (Taichi 1.7.4 has no
-    public probe) and the Kernel class (its materialisation is what kernels_compiled counts)."""
+    """The private Taichi names fx uses, and only here: is_arch_supported (Taichi 1.7.4 has no
+    public probe), the Kernel class (its materialisation is what kernels_compiled counts) and the
+    AST builder's module (its TextWrapper, see _quick_position_text)."""
+    from taichi.lang.ast import ast_transformer_utils
     from taichi.lang.kernel_impl import Kernel
     from taichi.lang.misc import is_arch_supported
 
-    return types.SimpleNamespace(is_arch_supported=is_arch_supported, Kernel=Kernel)
+    return types.SimpleNamespace(is_arch_supported=is_arch_supported, Kernel=Kernel, ast_utils=ast_transformer_utils)
 
 
 def taichi_config():

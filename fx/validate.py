@@ -126,6 +126,9 @@ def per_item(
     """One value for all items or one per item: shape () or (count,) without width, (width,) or
     (count, width) with it; returned as float64 of shape (count,) or (count, width)."""
     shape = (count,) if width is None else (count, width)
+    quick = _quick_per_item(value, shape, low, low_open, allow_inf)
+    if quick is not None:
+        return quick
     what = "a number" if width is None else f"{width} numbers"
     try:
         arr = _real_array(name, value, f"{what}, or an array of shape {shape}")
@@ -147,6 +150,24 @@ def per_item(
             f"{name}[{first[0]}]={_shown(arr[first].item())} is out of range; {_range(low, None, low_open, allow_inf)}"
         )
     return arr
+
+
+def _quick_per_item(value, shape, low, low_open: bool, allow_inf: bool):
+    """per_item's result without its checks' passes for what emitters hand over (a float64 array of
+    the full shape, or a float) when every value is allowed; None otherwise (the full path then
+    checks again and names the first bad value)."""
+    if isinstance(value, float):
+        arr = np.full(shape, value)
+    elif isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == shape:
+        arr = value.copy()
+    else:
+        return None
+    ok = np.abs(arr) <= LIMIT  # False for NaN and +-inf
+    if allow_inf:
+        ok |= arr == np.inf
+    if low is not None:
+        ok &= (arr > low) if low_open else (arr >= low)
+    return arr if ok.all() else None
 
 
 def flag(name: str, value) -> bool:
