@@ -98,18 +98,23 @@ def write(path, frames, fps: float) -> list[Path]:
     with atomic(path) as tmp:
         if kind == "gif":
             kept, delays = frame_delays(len(frames), fps, 10, MIN_GIF_DELAY_MS)  # GIF delays are in 1/100 s
-            write_gif(tmp, frames[kept], delays)
+            write_gif(tmp, _kept(frames, kept), delays)
         elif kind == "webp":
             import imageio.v3 as iio
 
             kept, delays = frame_delays(len(frames), fps, 1)
-            iio.imwrite(tmp, frames[kept], duration=delays, loop=0, quality=85)
+            iio.imwrite(tmp, _kept(frames, kept), duration=delays, loop=0, quality=85)
         else:
             import imageio.v2 as iio2
 
             options = dict(codec="libx264", quality=None, ffmpeg_params=MP4_OPTIONS, macro_block_size=2)
             iio2.mimwrite(tmp, list(frames), fps=fps, format="FFMPEG", **options)
     return [path]
+
+
+def _kept(frames, kept: list):
+    """frames[kept], without copying every frame when all are kept (the usual case)."""
+    return frames if len(kept) == len(frames) else frames[kept]
 
 
 def write_png(path, frame) -> None:
