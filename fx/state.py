@@ -174,25 +174,34 @@ def _retire(a: ti.template(), base: ti.i32, slots: ti.types.ndarray()):
 
 
 @ti.kernel
-def _near_or_below(
-    a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(), plane: ti.types.ndarray(), out: ti.types.ndarray()
+def _take_behind(
+    a: ti.template(),
+    base: ti.i32,
+    n: ti.i32,
+    serial: ti.template(),
+    plane: ti.types.ndarray(),
+    found: ti.types.ndarray(),
+    slots: ti.types.ndarray(),
+    motion: ti.types.ndarray(),
+    ids: ti.types.ndarray(),
 ):
-    """out[0] = how many live slots are within a margin of the plane (point plane[0:3], normal
-    plane[3:6]) or behind it, out[1:1 + out[0]] = those slots (any order): candidates, in float64
-    with a margin far above the pool's rounding, for the exact test on the host."""
-    out[0] = 0
+    """Retire the live particles on or behind the plane (point plane[0:3], normal plane[3:6], in the
+    pool's float type: (x - point) . normal <= 0) and list them: found[0] of them, their slots, pos
+    and vel (motion[k] = x, v) and ids, in any order."""
+    found[0] = 0
     ti.loop_config(serialize=serial)
     for k in range(n):
         i = base + k
         if a.alive[i] & 1:
-            depth = ti.f64(0.0)
-            scale = ti.f64(1.0)
-            for c in ti.static(range(3)):
-                x = ti.cast(a.pos[i][c], ti.f64)
-                depth += (x - plane[c]) * plane[3 + c]
-                scale += ti.abs(x) + ti.abs(plane[c])
-            if depth <= 1e-5 * scale:
-                out[1 + ti.atomic_add(out[0], 1)] = k
+            x = a.pos[i]
+            depth = (x[0] - plane[0]) * plane[3] + (x[1] - plane[1]) * plane[4] + (x[2] - plane[2]) * plane[5]
+            if depth <= 0.0:
+                a.alive[i] = ti.u8(0)
+                j = ti.atomic_add(found[0], 1)
+                slots[j], ids[j] = k, a.id[i]
+                for c in ti.static(range(3)):
+                    motion[j, c] = x[c]
+                    motion[j, 3 + c] = a.vel[i][c]
 
 
 @ti.kernel
@@ -500,13 +509,24 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         self._deaths = []
         return np.sort(np.concatenate(taken)).astype(np.int32) if taken else np.zeros(0, dtype=np.int32)
 
-    def near_or_below(self, point, normal) -> np.ndarray:
-        """Slots (ascending) of the live particles behind the plane through point with this normal,
-        or within a margin of it: the candidates an exact test on the host then decides."""
-        plane = np.array([*point, *normal], dtype=np.float64)
-        out = self._harvest_out
-        _near_or_below(self.arena, self.base, self.capacity, self.serial, plane, out)
-        return np.sort(out[1 : 1 + int(out[0])])
+    def take_behind(self, point, normal) -> dict:
+        """Retire the live particles on or behind the plane through `point` with unit `normal`
+        ((x - point) . normal <= 0 in the pool's float type) in one launch, and return them ordered
+        by id: id, pos and vel as they were."""
+        plane = np.array([*point, *normal], dtype=self.numpy_real)
+        found, slots = np.zeros(1, np.int32), np.empty(self.capacity, np.int32)
+        motion, ids = np.empty((self.capacity, 6), self.numpy_real), np.empty(self.capacity, np.int64)
+        _take_behind(self.arena, self.base, self.capacity, self.serial, plane, found, slots, motion, ids)
+        count = int(found[0])
+        order = np.argsort(ids[:count], kind="stable")
+        slots, motion = slots[:count][order], motion[:count][order]
+        if count:
+            self._alive[slots] = False
+            self._live -= count
+            self.version += 1
+            if self._deaths is not None:
+                self._deaths.append(np.sort(slots))
+        return {"id": ids[:count][order], "pos": motion[:, :3].copy(), "vel": motion[:, 3:].copy()}
 
     @property
     def next_id(self) -> int:

@@ -199,26 +199,20 @@ class FrameEvents:
 
 def _crossings(trigger: OnCollision, dt: float) -> dict:
     """The parents that crossed the trigger's plane this frame, retired, in crossing order: id,
-    pos (on the plane where each crossed), vel, since (how long ago). The device picks the
-    candidates near or behind the plane; the test and the rest are computed here in the pool's
-    own float type, as the particles are stored."""
+    pos (on the plane where each crossed), vel, since (how long ago). The device finds and
+    retires them; the rest is computed here in the pool's own float type, as they are stored."""
     pool = trigger.parents
-    near = pool.rows(pool.near_or_below(trigger.point, trigger.normal), extra=False)  # candidates, on the device
-    by_id = np.argsort(near["id"], kind="stable")
-    state = {name: near[name][by_id] for name in ("id", "pos", "vel")}
+    state = pool.take_behind(trigger.point, trigger.normal)
     real = pool.numpy_real
     n, point = np.asarray(trigger.normal, dtype=real), np.asarray(trigger.point, dtype=real)
     depth = (state["pos"] - point) @ n
-    hit = depth <= 0.0
-    pos, vel = state["pos"][hit], state["vel"][hit]
-    since = np.clip(depth[hit] / np.minimum(vel @ n, real(-1e-6)), 0.0, dt)  # straight back to the plane
+    pos, vel = state["pos"], state["vel"]
+    since = np.clip(depth / np.minimum(vel @ n, real(-1e-6)), 0.0, dt)  # straight back to the plane
     order = np.argsort(-since, kind="stable")
     pos, vel, since = pos[order], vel[order], since[order]
     where = pos - vel * since[:, None]
     where = where - ((where - point) @ n)[:, None] * n
-    if hit.any():
-        pool.retire(state["id"][hit])
-    return {"id": state["id"][hit][order], "pos": where, "vel": vel, "since": since}
+    return {"id": state["id"][order], "pos": where, "vel": vel, "since": since}
 
 
 def _parent(rows: dict, k: int) -> dict:

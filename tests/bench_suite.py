@@ -177,6 +177,8 @@ def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
         ["-m", "fx.bench", "sweep", "--size", "8x8"],
         ["-m", "fx.bench", "encode", "--frames", "0"],
         ["-m", "fx.bench", "encode", "--presets", "fireworks,firework"],
+        ["-m", "fx.bench", "host", "--warm", "0"],
+        ["-m", "fx.bench", "host", "--presets", "snow"],
     ):
         done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
         assert done.returncode == 2, (command, done.stderr)
@@ -247,3 +249,33 @@ def test_the_report_reads_the_encoding_rows_and_judges_its_targets():
         and "| dust | 20, 50.0 dB | 5, 49.6 dB | - -> 6, 49.6 dB | 15 -> -" in text
     )
     assert "| hair | off |" in text
+
+
+def test_fx_bench_host_splits_a_frame_and_judges_the_host_target(capsys):
+    from fx.bench import host
+
+    assert cli.main(["bench", "host", "--frames", "3", "--warm", "2", "--presets", "dust"]) == 0
+    line = next(row for row in capsys.readouterr().out.splitlines() if row.startswith("dust"))
+    wall, kernels, work, launches = (float(v) for v in line.split()[1:5])
+    assert kernels <= wall and launches >= 1 and work > 0  # kernel time lies within the frame's wall time
+    rows = [{"preset": "a", "wall_ms": 3.0, "kernel_ms": 0.5, "host_ms": 2.5, "launches": 9}]
+    rows.append({"preset": "b", "wall_ms": 3.0, "kernel_ms": 2.0, "host_ms": 1.0, "launches": 2})
+    lines = host.table(rows)
+    assert lines[1].endswith("NOT met") and lines[2].endswith(": met")
+
+
+def test_the_launch_clock_counts_every_launch_and_gives_the_program_back():
+    import taichi as ti
+    from taichi.lang import impl
+
+    from fx.bench import host
+
+    fx.init()
+    before = impl.get_runtime().prog
+    pool = fx.Particles(8)
+    with host.launch_clock() as clock:
+        pool.add(np.zeros((3, 3)))
+        pool.retire(pool.state()["id"][:1])
+        ti.sync()
+    assert clock.launches == 3  # the write, the rows of state(), the retire
+    assert impl.get_runtime().prog is before and pool.count == 2

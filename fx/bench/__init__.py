@@ -1,5 +1,5 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|encode|sweep|plots` runs one single-purpose part.
+speed-vs-error report; `fx bench step|integrators|render|encode|host|sweep|plots` runs one single-purpose part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
@@ -12,7 +12,7 @@ import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "encode", "sweep", "plots")
+BENCHMARKS = ("step", "integrators", "render", "encode", "host", "sweep", "plots")
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -89,10 +89,15 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, sweep
+    from fx.bench import encode, host, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
+        count,
+        preset_names,
+    )
+    host.add_arguments(
+        commands.add_parser("host", help="per preset, a frame's kernels against its host work (target <= 2 ms)"),
         count,
         preset_names,
     )
@@ -116,6 +121,7 @@ def main(args) -> int:
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
     parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode, "sweep": _sweep}
+    parts["host"] = _host
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -160,6 +166,12 @@ def _encode(args) -> int:
     from fx.bench import encode
 
     return encode.run(args)
+
+
+def _host(args) -> int:
+    from fx.bench import host
+
+    return host.run(args)
 
 
 def _sweep(args) -> int:
