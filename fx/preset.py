@@ -153,7 +153,7 @@ class Retune:
     def __str__(self) -> str:
         if not self.changed and not self.seed_changed:
             return "nothing changed; restarted at frame 0"
-        what = ", ".join(f"{k}={new!r}" for k, (_, new) in self.changed.items()) or "the seed"
+        what = ", ".join([f"{k}={new!r}" for k, (_, new) in self.changed.items()] + ["the seed"] * self.seed_changed)
         layout = f"; {', '.join(self.layout)} set the layout: pools made again" if self.layout else ""
         compiled = f", {self.kernels_compiled} kernels compiled" if self.kernels_compiled else ", nothing compiled"
         return f"re-tuned {what}{layout} ({self.seconds:.2f} s{compiled})"
