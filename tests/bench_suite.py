@@ -177,6 +177,9 @@ def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
         ["-m", "fx.bench", "sweep", "--size", "8x8"],
         ["-m", "fx.bench", "encode", "--frames", "0"],
         ["-m", "fx.bench", "encode", "--presets", "fireworks,firework"],
+        ["-m", "fx.bench", "latency", "--repeats", "0"],
+        ["-m", "fx.bench", "latency", "--presets", "rain,rian"],
+        ["-m", "fx.bench", "latency", "--frames", "x"],
     ):
         done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
         assert done.returncode == 2, (command, done.stderr)
@@ -247,3 +250,98 @@ def test_the_report_reads_the_encoding_rows_and_judges_its_targets():
         and "| dust | 20, 50.0 dB | 5, 49.6 dB | - -> 6, 49.6 dB | 15 -> -" in text
     )
     assert "| hair | off |" in text
+
+
+def test_fx_bench_latency_prints_every_part_cold_and_warm(capsys):
+    from fx.bench import latency
+
+    assert cli.main(["bench", "latency", "--presets", "rain", "--repeats", "1", "--frames", "2"]) == 0
+    out = capsys.readouterr().out
+    first = out.split("Time to the first frame")[1].split("End to end")[0]
+    for part in (*latency.FIRST_PARTS, "kernels", "to IR", "exit", "bound by"):
+        assert part in first.splitlines()[2], part
+    cold, warm = (line.split() for line in first.splitlines()[3:5])
+    assert cold[:2] == ["rain", "cold"] and warm[:2] == ["rain", "warm"] and int(cold[9]) > 0  # kernels compiled
+    end = out.split("End to end")[1].split("Re-tune")[0].splitlines()
+    for part in (*latency.RENDER_PARTS, "wall", "floor", "x floor", "bound by"):
+        assert part in end[1], part
+    assert end[2].split()[:2] == ["rain", "2"] and end[2].split()[-1] in latency.RENDER_PARTS
+    tune = out.split("Re-tune")[1].split("Targets:")[0].splitlines()
+    assert tune[2].split()[:3] == ["rain", "wind.speed=-2.0", "2"] and tune[2].split()[-1] == "0"  # no kernel
+    targets = out.split("Targets:")[1]
+    assert (
+        "<= 5x the floor, every preset" in targets
+        and "compiles no kernel, every preset: 0 on every preset: met" in targets
+    )
+    assert "fewer frames than the defaults" in targets
+
+
+def test_every_latency_change_is_a_value_of_its_preset():
+    from fx.bench import latency_probe
+    from fx.params import leaves
+
+    assert sorted(latency_probe.CHANGES) == effects.names()
+    for name, change in latency_probe.CHANGES.items():
+        preset = effects.get(name)
+        layout = {leaf.name for leaf in leaves(preset.params) if leaf.layout}
+        assert not layout & set(change), name
+        assert fx.params.as_flat_dict(preset.parameters(change)) != fx.params.as_flat_dict(preset.parameters())
+
+
+def _latency_rows():
+    """Synthetic latency rows: two runs of two presets; rain is slow against the floor and compiles."""
+
+    def first(name, cache, materialise):
+        parts = dict(python=0.02, import_=0.5, init=0.1, build=0.01, materialise=materialise, first_frame=0.03)
+        row = {f"{k.rstrip('_')}_s": v for k, v in parts.items()}
+        return dict(row, preset=name, cache=cache, kernels=19, to_ir_s=0.4, exit_s=0.1, total_s=sum(parts.values()))
+
+    def end(name, wall, floor):
+        split = dict(startup_s=1.0, build_s=0.2, simulate_s=1.0, render_s=wall - 3.2, encode_s=1.0)
+        return dict(preset=name, frames=90, floor_s=floor, wall_s=wall, **split)
+
+    def tune(name, first_s, retune_s, kernels):
+        return dict(
+            preset=name,
+            frames=90,
+            first_s=first_s,
+            retune_s=retune_s,
+            retune_only_s=0.002,
+            kernels=kernels,
+            change="wind.speed=-2.0",
+        )
+
+    return {
+        "first": [first(n, c, m) for n in ("fireworks", "rain") for c, m in (("cold", 3.0), ("warm", 1.0))] * 2,
+        "render": [
+            end("fireworks", 3.9, 1.0),
+            end("fireworks", 4.1, 1.0),
+            end("rain", 6.0, 1.0),
+            end("rain", 6.0, 1.2),
+        ],
+        "retune": [tune("fireworks", 4.0, 0.8, 0), tune("fireworks", 4.0, 1.2, 0), tune("rain", 3.0, 0.6, 1)] * 1,
+    }
+
+
+def test_the_report_reads_the_latency_rows_and_judges_its_targets():
+    from types import SimpleNamespace
+
+    from fx.bench import latency, report_text
+
+    d = SimpleNamespace(latency=_latency_rows(), meta=dict(quick=False))
+    fireworks, every, ratio, kernels = report_text.latency_targets(d)
+    assert fireworks[1:] == ["4.0x", "met"]  # the median of 3.9 and 4.1 over a floor of 1.0
+    assert every[1:] == ["5.5x at the most (rain)", "NOT met"]  # 6.0 over the median floor 1.1
+    assert ratio[1:] == ["0.25 at the most (fireworks)", "met"]
+    assert kernels[1:] == ["rain 1 compiled", "NOT met"]
+    text = "\n".join(report_text.latency_section(d))
+    assert (
+        "| fireworks | cold | 0.020 | 0.500 | 0.100 | 0.010 | 3.000 | 0.030 | 3.66 | 19 | 0.40 | materialise |" in text
+    )
+    assert "| rain | 90 | 1.00 | 0.20 | 1.00 | 2.80 | 1.00 | 6.00 | 1.10 | 5.5x | render |" in text
+    assert "| rain | `wind.speed=-2.0` | 90 | 3.00 | 0.60 | 0.002 | 0.20 | 1 |" in text
+    quick = report_text.latency_targets(SimpleNamespace(latency=_latency_rows(), meta=dict(quick=True)))
+    assert quick[0][2] == "met (fewer frames than the defaults; the full report judges this)"
+    assert latency.targets(
+        latency.render_summary(_latency_rows()["render"][2:]), [dict(preset="rain", ratio=0.3, kernels=0)]
+    )[0][0].startswith("`fx render PRESET` <= 5x")  # without fireworks: no fireworks row

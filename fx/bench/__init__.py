@@ -1,18 +1,20 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|encode|sweep|plots` runs one single-purpose part.
+speed-vs-error report; `fx bench step|integrators|render|encode|latency|sweep|plots` runs one single-purpose
+part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
-integrators, sweep and plots, then summaries, report_text and report. The options are declared
-here and parsed by fx.cli, so both spellings share its one-line errors; a part is imported only
-when it runs (but for the sweep's option list).
+integrators, encode, latency (with latency_probe, what it runs in fresh processes), sweep and
+plots, then summaries, report_text and report. The options are declared here and parsed by
+fx.cli, so both spellings share its one-line errors; a part is imported only when it runs (but
+for the option lists).
 """
 
 import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "encode", "sweep", "plots")
+BENCHMARKS = ("step", "integrators", "render", "encode", "latency", "sweep", "plots")
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -89,10 +91,17 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, sweep
+    from fx.bench import encode, latency, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
+        count,
+        preset_names,
+    )
+    latency.add_arguments(
+        commands.add_parser(
+            "latency", help="time to the first frame, cold and warm; fx render against the floor; re-tune"
+        ),
         count,
         preset_names,
     )
@@ -115,7 +124,8 @@ def main(args) -> int:
             f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
-    parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode, "sweep": _sweep}
+    parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode}
+    parts.update(latency=_latency, sweep=_sweep)
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -160,6 +170,12 @@ def _encode(args) -> int:
     from fx.bench import encode
 
     return encode.run(args)
+
+
+def _latency(args) -> int:
+    from fx.bench import latency
+
+    return latency.run(args)
 
 
 def _sweep(args) -> int:

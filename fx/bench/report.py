@@ -141,6 +141,18 @@ def encoding(folder: Path, quick: bool) -> None:
     write_csv(folder / "bloom.csv", blooms)
 
 
+def latency(folder: Path, quick: bool, threads) -> None:
+    """latency_first.csv, latency_render.csv, latency_retune.csv: per preset, fresh processes."""
+    import effects
+    from fx.bench import latency as latencies
+
+    _log("fx bench: per preset: latency (fresh processes)")
+    settings = latencies.QUICK if quick else latencies.FULL
+    rows = latencies.measure(effects.names(), threads=threads, log=_log, **settings)
+    for part, part_rows in rows.items():
+        write_csv(folder / f"latency_{part}.csv", part_rows)
+
+
 def preset_choices(folder: Path) -> dict:
     """presets_choice.csv (every candidate evaluated); returns, per preset, the search's choice
     beside the preset's default."""
@@ -197,6 +209,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     _timed_step(meta, "render_seconds", render_throughput, folder, quick)
     _timed_step(meta, "frames_seconds", preset_frames, folder, quick)
     _timed_step(meta, "encode_seconds", encoding, folder, quick)
+    _timed_step(meta, "latency_seconds", latency, folder, quick, threads)
     # the search compiles every integrator for every preset: the full report only
     choices = {} if quick else _timed_step(meta, "choice_seconds", preset_choices, folder)
     meta.setdefault("choice_seconds", 0.0)

@@ -6,7 +6,7 @@ import math
 import os
 from pathlib import Path
 
-from fx.bench import baselines, summaries
+from fx.bench import baselines, latency, summaries
 from fx.bench.encode import psnr_gain
 from fx.bench.summaries import FLOOR_RELATIVE, ORDER_SLACK
 from fx.bench.tables import read_csv
@@ -54,6 +54,7 @@ class Inputs:
     frames: list
     encode: list  # encode.csv: writers and GIF palettes per preset
     bloom: list  # bloom.csv
+    latency: dict  # latency_first.csv, latency_render.csv, latency_retune.csv: {"first": rows, ...}
 
     @classmethod
     def load(cls, folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> "Inputs":
@@ -75,6 +76,7 @@ class Inputs:
             frames=read_csv(folder / "presets_frames.csv"),
             encode=read_csv(folder / "encode.csv"),
             bloom=read_csv(folder / "bloom.csv"),
+            latency={part: read_csv(folder / f"latency_{part}.csv") for part in ("first", "render", "retune")},
         )
 
     def fig(self, name: str, alt: str) -> list[str]:
@@ -147,6 +149,7 @@ def targets(d: Inputs) -> list[str]:
                 _verdict(splat_ratio >= 1.0),
             ],
             *encoding_targets(d),
+            *latency_targets(d),
             [
                 f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
                 f"{orders_ok} of {len(smooth)}",
@@ -191,6 +194,14 @@ def encoding_targets(d: Inputs) -> list[list]:
             _verdict(not shares or shares[largest] <= TARGET_BLOOM_SHARE),
         ],
     ]
+
+
+def latency_targets(d: Inputs) -> list[list]:
+    """The targets rows of the time to a picture (fx.bench.latency.targets on the summaries of the rows)."""
+    rows = d.latency
+    return latency.targets(
+        latency.render_summary(rows["render"]), latency.retune_summary(rows["retune"]), defaults=not d.meta["quick"]
+    )
 
 
 def problems(d: Inputs) -> list[str]:
@@ -498,9 +509,70 @@ def preset_choices(d: Inputs) -> list[str]:
     return lines + ["", f"Every candidate evaluated: `{d.rel}/presets_choice.csv`.", ""]
 
 
+def latency_section(d: Inputs) -> list[str]:
+    rows = d.latency
+    first, ends, tunes = (
+        latency.first_summary(rows["first"]),
+        latency.render_summary(rows["render"]),
+        latency.retune_summary(rows["retune"]),
+    )
+    runs = first[0]["runs"] if first else 0
+    lines = [
+        "## 7. Latency: from a command to a picture",
+        "",
+        f"Per preset, in fresh processes (`fx bench latency`), medians of {runs} run{'s' if runs != 1 else ''}, the "
+        "parts taking turns. Time to the first frame (s), by phase: the interpreter's start, `import fx` (with "
+        "render and the presets), fx.init, the build, the kernels' materialisation (Taichi compiling them, or "
+        "loading them from its offline cache; 'to IR' is its Python-to-IR part, which Taichi does either way) and "
+        "the first frame (a step and a 512 x 384 render); cold: an empty offline cache, warm: the same cache on "
+        "the next run.",
+        "",
+    ]
+    lines += _table(
+        ["preset", "cache", *latency.FIRST_PARTS, "total", "kernels", "to IR", "bound by"],
+        [
+            [r["preset"], r["cache"], *(f"{r[p]:.3f}" for p in latency.FIRST_PARTS)]
+            + [f"{r['total']:.2f}", r["kernels"], f"{r['to_ir']:.2f}", r["bound"]]
+            for r in first
+        ],
+    )
+    lines += [
+        "",
+        "End to end: `fx render PRESET` (the preset's frames, 512 x 384 GIF), split as `--verbose` prints it, "
+        'start-up being the rest (interpreter, imports, fx.init, exit), beside the floor, `python -c "import fx; '
+        'fx.init()"`, run just before it; a warm offline cache.',
+        "",
+    ]
+    lines += _table(
+        ["preset", "frames", *latency.RENDER_PARTS, "wall", "floor", "x floor", "bound by"],
+        [
+            [r["preset"], r["frames"], *(f"{r[p]:.2f}" for p in latency.RENDER_PARTS)]
+            + [f"{r['wall']:.2f}", f"{r['floor']:.2f}", f"{r['ratio']:.1f}x", r["bound"]]
+            for r in ends
+        ],
+    )
+    lines += [
+        "",
+        "Re-tune: in one process, the first build plus the frames (simulated and rendered) against "
+        "`Effect.retune` with a value-only change and a new seed plus the same frames; kernels compiled during "
+        "the re-tunes and their frames.",
+        "",
+    ]
+    lines += _table(
+        ["preset", "change", "frames", "first build + frames s", "re-tune + frames s", "re-tune alone s", "ratio"]
+        + ["kernels"],
+        [
+            [r["preset"], f"`{r['change']}`", r["frames"], f"{r['first']:.2f}", f"{r['retune']:.2f}"]
+            + [f"{r['retune_only']:.3f}", f"{r['ratio']:.2f}", r["kernels"]]
+            for r in tunes
+        ],
+    )
+    return lines + [""]
+
+
 def notes(d: Inputs) -> list[str]:
     return [
-        "## 7. Notes",
+        "## 8. Notes",
         "",
         "- Work-precision and convergence run in float64: float32 cannot show errors below ~1e-7 of the scene "
         "size, where RK4's order is measured. Float64 steps cost more than the float32 default.",
@@ -523,6 +595,7 @@ SECTIONS = (
     preset_frames,
     encoding,
     preset_choices,
+    latency_section,
     notes,
 )
 
