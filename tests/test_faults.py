@@ -56,20 +56,18 @@ def test_a_signal_mid_render_keeps_the_old_file_and_leaves_no_temporaries(tmp_pa
 
 
 def test_an_interrupted_png_sequence_leaves_the_old_one_whole(tmp_path, monkeypatch):
-    import imageio.v3 as iio
-
     target = tmp_path / "f.png"
     old = writers.write(target, np.zeros((4, 8, 8, 3), np.uint8), 30)
     before = {p.name: p.read_bytes() for p in old}
-    real_write, calls = iio.imwrite, []
+    real_write, calls = writers.write_png, []
 
-    def write_then_stop(path, image, **kwargs):
+    def write_then_stop(path, image):
         calls.append(path)
         if len(calls) == 3:
             raise KeyboardInterrupt
-        return real_write(path, image, **kwargs)
+        return real_write(path, image)
 
-    monkeypatch.setattr(iio, "imwrite", write_then_stop)
+    monkeypatch.setattr(writers, "write_png", write_then_stop)
     with pytest.raises(KeyboardInterrupt):
         writers.write(target, np.full((6, 8, 8, 3), 200, np.uint8), 30)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before

@@ -86,5 +86,5 @@ def test_a_broken_effect_file_is_one_line_naming_it(tmp_path, source, message):
 
 def test_an_edited_effect_file_is_loaded_anew(sparkler):
     first = effects.get(str(sparkler))
-    sparkler.write_text(readme_example().replace('"sparkler", summary="a fountain', '"sparkler", summary="hotter'))
+    sparkler.write_text(readme_example().replace('summary="a fountain', 'summary="hotter'))
     assert effects.get(str(sparkler)).summary.startswith("hotter") and first.summary.startswith("a fountain")
