@@ -180,6 +180,7 @@ def test_python_m_fx_bench_is_fx_bench_and_bad_input_is_one_line(tmp_path):
         ["-m", "fx.bench", "latency", "--repeats", "0"],
         ["-m", "fx.bench", "latency", "--presets", "rain,rian"],
         ["-m", "fx.bench", "latency", "--frames", "x"],
+        ["-m", "fx.bench", "sweep", "--only", "both"],
     ):
         done = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=120, cwd=tmp_path)
         assert done.returncode == 2, (command, done.stderr)
@@ -328,8 +329,8 @@ def test_the_report_reads_the_latency_rows_and_judges_its_targets():
 
     from fx.bench import latency, report_text
 
-    d = SimpleNamespace(latency=_latency_rows(), meta=dict(quick=False))
-    fireworks, every, ratio, kernels = report_text.latency_targets(d)
+    d = SimpleNamespace(latency=_latency_rows(), variants=[], meta=dict(quick=False))
+    fireworks, every, ratio, kernels, _ = report_text.latency_targets(d)
     assert fireworks[1:] == ["4.0x", "met"]  # the median of 3.9 and 4.1 over a floor of 1.0
     assert every[1:] == ["5.5x at the most (rain)", "NOT met"]  # 6.0 over the median floor 1.1
     assert ratio[1:] == ["0.25 at the most (fireworks)", "met"]
@@ -340,8 +341,55 @@ def test_the_report_reads_the_latency_rows_and_judges_its_targets():
     )
     assert "| rain | 90 | 1.00 | 0.20 | 1.00 | 2.80 | 1.00 | 6.00 | 1.10 | 5.5x | render |" in text
     assert "| rain | `wind.speed=-2.0` | 90 | 3.00 | 0.60 | 0.002 | 0.20 | 1 |" in text
-    quick = report_text.latency_targets(SimpleNamespace(latency=_latency_rows(), meta=dict(quick=True)))
+    quick = report_text.latency_targets(SimpleNamespace(latency=_latency_rows(), variants=[], meta=dict(quick=True)))
     assert quick[0][2] == "met (fewer frames than the defaults; the full report judges this)"
     assert latency.targets(
         latency.render_summary(_latency_rows()["render"][2:]), [dict(preset="rain", ratio=0.3, kernels=0)]
     )[0][0].startswith("`fx render PRESET` <= 5x")  # without fireworks: no fireworks row
+
+
+def test_fx_bench_sweep_variants_prints_every_variant_and_which_re_tuned(capsys):
+    args = ["bench", "sweep", "--only", "variants", "--frames", "2", "--repeats", "1", "--size", "32x24"]
+    assert cli.main(args) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = [line.split() for line in lines if line.startswith(("values ", "layout "))]
+    # "values  drag=0.8  seed 0  job  re-tuned ...": the first job builds; the rest re-tune
+    assert [r[:4] + r[5:6] for r in rows[:2]] == [["values", "drag=0.8", "seed", "0", "no"]] + [
+        ["values", "drag=0.8", "seed", "1", "yes"]
+    ]
+    assert all(r[5] == "yes" for r in rows[1:8]) and len(rows) == 16
+    assert [r[5] for r in rows[8:]] == ["no", "yes"] * 4  # burst.count sets the layout: each count builds
+    assert lines[-1].startswith("Target: a re-tuned sweep variant (value-only, warm worker) <= 1.2x")
+
+
+def test_the_report_judges_the_sweep_variants_target_from_rows():
+    from types import SimpleNamespace
+
+    from fx.bench import report_text, sweep_variants
+
+    def row(sweep, variant, retuned, job, own):
+        return dict(
+            sweep=sweep,
+            variant=variant,
+            sets="",
+            retuned=retuned,
+            frames=60,
+            job_s=job,
+            rebuilt_s=2 * own,
+            own_s=own,
+            ratio=job / own,
+            rebuilt_ratio=2.0,
+        )
+
+    rows = [row("values", "drag=0.8  seed 0", False, 3.0, 1.0), row("values", "drag=0.8  seed 1", True, 1.1, 1.0)]
+    met = ["1.10x at the most (drag=0.8  seed 1; 1 of 2 re-tuned, median 1.10x)", "met"]
+    assert sweep_variants.target(rows)[1:] == met
+    rows.append(row("values", "drag=1.3  seed 0", True, 1.3, 1.0))  # 1.3x: not met
+    rows.append(row("layout", "count=100  seed 0", False, 9.0, 1.0))  # the layout sweep is not judged
+    unmet = ["1.30x at the most (drag=1.3  seed 0; 2 of 3 re-tuned, median 1.20x)", "NOT met"]
+    assert sweep_variants.target(rows)[1:] == unmet
+    assert sweep_variants.target(rows[:1])[1:] == ["no re-tuned variant", "NOT met"]
+    d = SimpleNamespace(latency=_latency_rows(), variants=rows, meta=dict(quick=False))
+    assert report_text.latency_targets(d)[-1] == sweep_variants.target(rows)
+    text = "\n".join(report_text.latency_section(d))
+    assert "| values | drag=1.3  seed 0 | yes | 1.300 | 2.000 | 1.000 | 1.30x | 2.00x |" in text

@@ -246,6 +246,69 @@ def test_the_cache_renders_only_what_changed(tmp_path, monkeypatch):
         assert caching.key(preset, flat, *changed_input)[0] != first.keys[0]
 
 
+def test_an_inline_sweep_retunes_its_value_variants_and_equals_fresh_renders_bit_for_bit(tmp_path, monkeypatch):
+    from fx import runtime
+
+    done = []  # (result, kernels compiled by its job)
+    real = engine.render_job
+
+    def counted(job):
+        before = runtime.kernels_compiled()
+        result = real(job)
+        done.append((result, runtime.kernels_compiled() - before))
+        return result
+
+    monkeypatch.setattr(engine, "render_job", counted)
+    cache, frames = tmp_path / "cache", 5
+    report = sweep.run(
+        PRESET,
+        ["wind.speed=-4,4", "splash.count=2,3"],  # splash.count sets the layout: the jobs are grouped by it
+        seeds="0,1",
+        frames=frames,
+        animate=True,
+        size=SIZE,
+        out=tmp_path / "s.png",
+        cache_dir=cache,
+        workers=0,
+    )
+    assert report.failures == {} and len(report.rendered) == 8
+    assert [r.retuned for r, _ in done] == [False, True, True, True] * 2  # the first of each layout builds
+    assert all(kernels == 0 for r, kernels in done if r.retuned)
+    assert jobs.kept_effect() is None  # an inline sweep gives its last effect's pools back
+    renderer = render.renderer_for(*SIZE)
+    for variant, key in zip(report.variants, report.keys):
+        effect = effects.build(PRESET, sets=variant.sets, seed=variant.seed)  # a fresh build each
+        reference = []
+        for _ in range(frames):
+            effect.scene.advance()
+            reference.append(renderer.render(effect.scene, effect.view))
+        with np.load(cache / f"{key}.npz") as stored:
+            np.testing.assert_array_equal(stored["frames"], np.stack(reference), err_msg=str(variant))
+
+
+def test_a_warm_process_rebuilds_for_another_layout_frame_rate_or_preset():
+    def job(preset, sets, fps=30.0, seed=0):
+        return jobs.Job("k", preset, sets, seed, fps, SIZE, 2, False)
+
+    try:
+        kinds = [
+            jobs.render_job(j).retuned
+            for j in (
+                job(PRESET, ("wind.speed=1",)),
+                job(PRESET, ("wind.speed=2",), seed=3),  # values and seed: re-tuned
+                job(PRESET, ("wind.speed=2", "splash.count=6")),  # a layout parameter: built
+                job(PRESET, ("wind.speed=2", "splash.count=6"), fps=24.0),  # another frame rate: built
+                job("dust", ()),  # another preset: built
+                job("dust", ("motes.life=4",)),
+            )
+        ]
+    finally:
+        jobs.release_warm_effect()
+    assert kinds == [False, True, False, False, False, True]
+    bad = jobs.render_job(job(PRESET, ("wind.speed=nan",)))
+    assert bad.error and not bad.retuned
+
+
 def test_without_the_extra_it_says_how_and_runs_one_after_another(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # `import distributed` now raises ImportError
     out = tmp_path / "s.png"

@@ -4,8 +4,8 @@ part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
-integrators, encode, latency (with latency_probe, what it runs in fresh processes), sweep and
-plots, then summaries, report_text and report. The options are declared here and parsed by
+integrators, encode, latency (with latency_probe, what it runs in fresh processes), sweep (with
+sweep_variants) and plots, then summaries, report_text and report. The options are declared here and parsed by
 fx.cli, so both spellings share its one-line errors; a part is imported only when it runs (but
 for the option lists).
 """
@@ -106,7 +106,9 @@ def add_arguments(parser, size_type) -> None:
         preset_names,
     )
     sweep.add_arguments(
-        commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one after another"),
+        commands.add_parser(
+            "sweep", help="a variant's cost on a warm worker; an 8-variant fx sweep on local workers or in turn"
+        ),
         size_type,
         count,
     )

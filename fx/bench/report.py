@@ -153,6 +153,14 @@ def latency(folder: Path, quick: bool, threads) -> None:
         write_csv(folder / f"latency_{part}.csv", part_rows)
 
 
+def sweep_variants(folder: Path, quick: bool) -> None:
+    """sweep_variants.csv: a value-only sweep's variants on a warm worker against their frames' own work."""
+    from fx.bench import sweep_variants as variants
+
+    _log("fx bench: sweep variants on a warm worker")
+    write_csv(folder / "sweep_variants.csv", variants.measure(log=_log, **(variants.QUICK if quick else variants.FULL)))
+
+
 def preset_choices(folder: Path) -> dict:
     """presets_choice.csv (every candidate evaluated); returns, per preset, the search's choice
     beside the preset's default."""
@@ -210,6 +218,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     _timed_step(meta, "frames_seconds", preset_frames, folder, quick)
     _timed_step(meta, "encode_seconds", encoding, folder, quick)
     _timed_step(meta, "latency_seconds", latency, folder, quick, threads)
+    _timed_step(meta, "sweep_variants_seconds", sweep_variants, folder, quick)
     # the search compiles every integrator for every preset: the full report only
     choices = {} if quick else _timed_step(meta, "choice_seconds", preset_choices, folder)
     meta.setdefault("choice_seconds", 0.0)

@@ -6,7 +6,7 @@ import math
 import os
 from pathlib import Path
 
-from fx.bench import baselines, latency, summaries
+from fx.bench import baselines, latency, summaries, sweep_variants
 from fx.bench.encode import psnr_gain
 from fx.bench.summaries import FLOOR_RELATIVE, ORDER_SLACK
 from fx.bench.tables import read_csv
@@ -55,6 +55,7 @@ class Inputs:
     encode: list  # encode.csv: writers and GIF palettes per preset
     bloom: list  # bloom.csv
     latency: dict  # latency_first.csv, latency_render.csv, latency_retune.csv: {"first": rows, ...}
+    variants: list  # sweep_variants.csv: a sweep's variants on a warm worker
 
     @classmethod
     def load(cls, folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> "Inputs":
@@ -77,6 +78,7 @@ class Inputs:
             encode=read_csv(folder / "encode.csv"),
             bloom=read_csv(folder / "bloom.csv"),
             latency={part: read_csv(folder / f"latency_{part}.csv") for part in ("first", "render", "retune")},
+            variants=read_csv(folder / "sweep_variants.csv"),
         )
 
     def fig(self, name: str, alt: str) -> list[str]:
@@ -199,9 +201,12 @@ def encoding_targets(d: Inputs) -> list[list]:
 def latency_targets(d: Inputs) -> list[list]:
     """The targets rows of the time to a picture (fx.bench.latency.targets on the summaries of the rows)."""
     rows = d.latency
-    return latency.targets(
-        latency.render_summary(rows["render"]), latency.retune_summary(rows["retune"]), defaults=not d.meta["quick"]
-    )
+    return [
+        *latency.targets(
+            latency.render_summary(rows["render"]), latency.retune_summary(rows["retune"]), defaults=not d.meta["quick"]
+        ),
+        sweep_variants.target(d.variants),
+    ]
 
 
 def problems(d: Inputs) -> list[str]:
@@ -565,6 +570,31 @@ def latency_section(d: Inputs) -> list[str]:
             [r["preset"], f"`{r['change']}`", r["frames"], f"{r['first']:.2f}", f"{r['retune']:.2f}"]
             + [f"{r['retune_only']:.3f}", f"{r['ratio']:.2f}", r["kernels"]]
             for r in tunes
+        ],
+    )
+    return lines + variants_section(d)
+
+
+def variants_section(d: Inputs) -> list[str]:
+    """The sweep's variants on a warm worker (fx.bench.sweep_variants)."""
+    rows = d.variants
+    if not rows:
+        return [""]
+    lines = [
+        "",
+        f"A sweep's variants on a warm worker (`fx bench sweep --only variants`): {sweep_variants.PRESET} over "
+        f"seeds 0-1, {rows[0]['frames']} frames each (stills, 512 x 384), run here as a worker runs them; per "
+        "variant, the job (re-tuning the last job's effect where only values differ), the same job building its "
+        "effect (as every job did before), and the frames' own work (simulated and rendered on an effect built "
+        "beforehand; a job encodes nothing), in turns, medians in s.",
+        "",
+    ]
+    lines += _table(
+        ["sweep", "variant", "re-tuned", "job", "job building", "own work", "job / own", "building / own"],
+        [
+            [r["sweep"], r["variant"], "yes" if r["retuned"] else "no", f"{r['job_s']:.3f}", f"{r['rebuilt_s']:.3f}"]
+            + [f"{r['own_s']:.3f}", f"{r['ratio']:.2f}x", f"{r['rebuilt_ratio']:.2f}x"]
+            for r in rows
         ],
     )
     return lines + [""]

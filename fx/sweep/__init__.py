@@ -8,9 +8,11 @@
 Steps: check every input (grid.py says which errors stop the sweep up front and which fail one
 cell), validate each variant against the preset's parameter model, look each up in the cache
 (cache.py), run the rest as independent jobs on Dask distributed or in this process (engine.py,
-jobs.py), store what came back, and write the sheet PNG (and, with animate, the sheet GIF) through
-render/writers.py, atomically. Each cell is the variant's frame `frame` (default: the last of
-`frames`), exactly as `render.still(scene, view, frame=frame)` gives it.
+jobs.py; those that share their layout parameters one after another, so that a process re-tunes
+its last effect rather than building one), store what came back, and write the sheet PNG (and,
+with animate, the sheet GIF) through render/writers.py, atomically. Each cell is the variant's
+frame `frame` (default: the last of `frames`), exactly as `render.still(scene, view, frame=frame)`
+gives it.
 """
 
 import dataclasses
@@ -24,7 +26,7 @@ from fx.errors import ParameterError
 from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.sweep import cache as caching
 from fx.sweep import engine, grid
-from fx.sweep.jobs import Job
+from fx.sweep.jobs import Job, layout_of
 
 DEFAULT_SIZE = (192, 144)
 AUTO = "auto"
@@ -219,6 +221,8 @@ def run(
     store = caching.Cache(_cache_folder(plan.out.parent / ".sweep-cache" if cache_dir == AUTO else cache_dir))
     frames_by_key, cached = _cached(store, jobs, animate)
     todo = [job for key, (job, _) in jobs.items() if key not in frames_by_key]
+    # those of one layout one after another, so that a process re-tunes its last effect (jobs.warm_effect)
+    todo.sort(key=lambda job: layout_of(plan.preset, jobs[job.key][1]["parameters"]))
     how = engine.plan(len(todo), workers, cluster)
     if how.note:
         say(how.note)

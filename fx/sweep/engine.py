@@ -8,6 +8,9 @@
   `dask scheduler` and `dask worker tcp://HOST:8786` on machines that have fx installed.
 - Inline (`--workers 0`, or the extra is not installed): the jobs run one after another here.
 
+Either way, a process re-tunes the effect of its last job when the next differs from it only in
+values (jobs.warm_effect), so jobs are handed out grouped by their layout parameters.
+
 Jobs are submitted as futures; each result (or a worker's crash, as an exception on its future)
 comes back on its own, in completion order, so one failure never stops the others.
 """
@@ -18,7 +21,7 @@ import logging
 import os
 
 from fx.errors import ClusterError, ParameterError
-from fx.sweep.jobs import Job, Result, finish_worker, render_job, run_on_worker
+from fx.sweep.jobs import Job, Result, finish_worker, release_warm_effect, render_job, run_on_worker
 
 INSTALL = "pip install 'fx[cluster]'"
 CONNECT_TIMEOUT_S = 10
@@ -147,8 +150,11 @@ def run(how: Plan, jobs: list[Job], on_result) -> None:
     if not jobs:
         return
     if how.kind == "inline":
-        for job in jobs:
-            on_result(render_job(job))
+        try:
+            for job in jobs:
+                on_result(render_job(job))
+        finally:
+            release_warm_effect()  # this process goes on: its pools back to their arenas
         return
     if how.kind == "remote":
         _run_on(how.address, jobs, on_result)
