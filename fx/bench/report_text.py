@@ -205,8 +205,13 @@ def latency_targets(d: Inputs) -> list[list]:
         *latency.targets(
             latency.render_summary(rows["render"]), latency.retune_summary(rows["retune"]), defaults=not d.meta["quick"]
         ),
-        sweep_variants.target(d.variants),
+        _quick_caveat(sweep_variants.target(d.variants), d.meta["quick"]),
     ]
+
+
+def _quick_caveat(row: list, quick: bool) -> list:
+    """A target row, its verdict marked as a --quick run's (one short run) where it is."""
+    return row[:2] + [row[2] + (" (--quick: one short run; the full report judges this)" if quick else "")]
 
 
 def problems(d: Inputs) -> list[str]:
