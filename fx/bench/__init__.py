@@ -1,18 +1,20 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|encode|host|sweep|plots` runs one single-purpose part.
+speed-vs-error report; `fx bench step|integrators|render|encode|host|latency|sweep|plots` runs one
+single-purpose part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
 problems (the reference problems), tables (the CSV files), then speed, accuracy, presets,
-integrators, sweep and plots, then summaries, report_text and report. The options are declared
-here and parsed by fx.cli, so both spellings share its one-line errors; a part is imported only
-when it runs (but for the sweep's option list).
+integrators, encode, latency (with latency_probe, what it runs in fresh processes), sweep (with
+sweep_variants) and plots, then summaries, report_text and report. The options are declared here and parsed by
+fx.cli, so both spellings share its one-line errors; a part is imported only when it runs (but
+for the option lists).
 """
 
 import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "encode", "host", "sweep", "plots")
+BENCHMARKS = ("step", "integrators", "render", "encode", "host", "latency", "sweep", "plots")
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -89,7 +91,7 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, host, sweep
+    from fx.bench import encode, host, latency, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
@@ -101,8 +103,17 @@ def add_arguments(parser, size_type) -> None:
         count,
         preset_names,
     )
+    latency.add_arguments(
+        commands.add_parser(
+            "latency", help="time to the first frame, cold and warm; fx render against the floor; re-tune"
+        ),
+        count,
+        preset_names,
+    )
     sweep.add_arguments(
-        commands.add_parser("sweep", help="an 8-variant fx sweep on local workers against one after another"),
+        commands.add_parser(
+            "sweep", help="a variant's cost on a warm worker; an 8-variant fx sweep on local workers or in turn"
+        ),
         size_type,
         count,
     )
@@ -120,8 +131,8 @@ def main(args) -> int:
             f"{', '.join(given)} before {args.benchmark!r} belongs to the report; "
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
-    parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode, "sweep": _sweep}
-    parts["host"] = _host
+    parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode}
+    parts.update(host=_host, latency=_latency, sweep=_sweep)
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -172,6 +183,12 @@ def _host(args) -> int:
     from fx.bench import host
 
     return host.run(args)
+
+
+def _latency(args) -> int:
+    from fx.bench import latency
+
+    return latency.run(args)
 
 
 def _sweep(args) -> int:

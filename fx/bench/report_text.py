@@ -6,7 +6,7 @@ import math
 import os
 from pathlib import Path
 
-from fx.bench import baselines, summaries
+from fx.bench import baselines, latency, summaries, sweep_variants
 from fx.bench.encode import psnr_gain
 from fx.bench.summaries import FLOOR_RELATIVE, ORDER_SLACK
 from fx.bench.tables import read_csv
@@ -54,6 +54,8 @@ class Inputs:
     frames: list
     encode: list  # encode.csv: writers and GIF palettes per preset
     bloom: list  # bloom.csv
+    latency: dict  # latency_first.csv, latency_render.csv, latency_retune.csv: {"first": rows, ...}
+    variants: list  # sweep_variants.csv: a sweep's variants on a warm worker
 
     @classmethod
     def load(cls, folder: Path, report: Path, meta: dict, speed: dict, choices: dict, figures: list) -> "Inputs":
@@ -75,6 +77,8 @@ class Inputs:
             frames=read_csv(folder / "presets_frames.csv"),
             encode=read_csv(folder / "encode.csv"),
             bloom=read_csv(folder / "bloom.csv"),
+            latency={part: read_csv(folder / f"latency_{part}.csv") for part in ("first", "render", "retune")},
+            variants=read_csv(folder / "sweep_variants.csv"),
         )
 
     def fig(self, name: str, alt: str) -> list[str]:
@@ -147,6 +151,7 @@ def targets(d: Inputs) -> list[str]:
                 _verdict(splat_ratio >= 1.0),
             ],
             *encoding_targets(d),
+            *latency_targets(d),
             [
                 f"measured convergence orders within {ORDER_SLACK} of theory (smooth problems)",
                 f"{orders_ok} of {len(smooth)}",
@@ -191,6 +196,22 @@ def encoding_targets(d: Inputs) -> list[list]:
             _verdict(not shares or shares[largest] <= TARGET_BLOOM_SHARE),
         ],
     ]
+
+
+def latency_targets(d: Inputs) -> list[list]:
+    """The targets rows of the time to a picture (fx.bench.latency.targets on the summaries of the rows)."""
+    rows = d.latency
+    return [
+        *latency.targets(
+            latency.render_summary(rows["render"]), latency.retune_summary(rows["retune"]), defaults=not d.meta["quick"]
+        ),
+        _quick_caveat(sweep_variants.target(d.variants), d.meta["quick"]),
+    ]
+
+
+def _quick_caveat(row: list, quick: bool) -> list:
+    """A target row, its verdict marked as a --quick run's (one short run) where it is."""
+    return row[:2] + [row[2] + (" (--quick: one short run; the full report judges this)" if quick else "")]
 
 
 def problems(d: Inputs) -> list[str]:
@@ -498,9 +519,95 @@ def preset_choices(d: Inputs) -> list[str]:
     return lines + ["", f"Every candidate evaluated: `{d.rel}/presets_choice.csv`.", ""]
 
 
+def latency_section(d: Inputs) -> list[str]:
+    rows = d.latency
+    first, ends, tunes = (
+        latency.first_summary(rows["first"]),
+        latency.render_summary(rows["render"]),
+        latency.retune_summary(rows["retune"]),
+    )
+    runs = first[0]["runs"] if first else 0
+    lines = [
+        "## 7. Latency: from a command to a picture",
+        "",
+        f"Per preset, in fresh processes (`fx bench latency`), medians of {runs} run{'s' if runs != 1 else ''}, the "
+        "parts taking turns. Time to the first frame (s), by phase: the interpreter's start, `import fx` (with "
+        "render and the presets), fx.init, the build, the kernels' materialisation (Taichi compiling them, or "
+        "loading them from its offline cache; 'to IR' is its Python-to-IR part, which Taichi does either way) and "
+        "the first frame (a step and a 512 x 384 render); cold: an empty offline cache, warm: the same cache on "
+        "the next run.",
+        "",
+    ]
+    lines += _table(
+        ["preset", "cache", *latency.FIRST_PARTS, "total", "kernels", "to IR", "bound by"],
+        [
+            [r["preset"], r["cache"], *(f"{r[p]:.3f}" for p in latency.FIRST_PARTS)]
+            + [f"{r['total']:.2f}", r["kernels"], f"{r['to_ir']:.2f}", r["bound"]]
+            for r in first
+        ],
+    )
+    lines += [
+        "",
+        "End to end: `fx render PRESET` (the preset's frames, 512 x 384 GIF), split as `--verbose` prints it, "
+        'start-up being the rest (interpreter, imports, fx.init, exit), beside the floor, `python -c "import fx; '
+        'fx.init()"`, run just before it; a warm offline cache.',
+        "",
+    ]
+    lines += _table(
+        ["preset", "frames", *latency.RENDER_PARTS, "wall", "floor", "x floor", "bound by"],
+        [
+            [r["preset"], r["frames"], *(f"{r[p]:.2f}" for p in latency.RENDER_PARTS)]
+            + [f"{r['wall']:.2f}", f"{r['floor']:.2f}", f"{r['ratio']:.1f}x", r["bound"]]
+            for r in ends
+        ],
+    )
+    lines += [
+        "",
+        "Re-tune: in one process, the first build plus the frames (simulated and rendered) against "
+        "`Effect.retune` with a value-only change and a new seed plus the same frames; kernels compiled during "
+        "the re-tunes and their frames.",
+        "",
+    ]
+    lines += _table(
+        ["preset", "change", "frames", "first build + frames s", "re-tune + frames s", "re-tune alone s", "ratio"]
+        + ["kernels"],
+        [
+            [r["preset"], f"`{r['change']}`", r["frames"], f"{r['first']:.2f}", f"{r['retune']:.2f}"]
+            + [f"{r['retune_only']:.3f}", f"{r['ratio']:.2f}", r["kernels"]]
+            for r in tunes
+        ],
+    )
+    return lines + variants_section(d)
+
+
+def variants_section(d: Inputs) -> list[str]:
+    """The sweep's variants on a warm worker (fx.bench.sweep_variants)."""
+    rows = d.variants
+    if not rows:
+        return [""]
+    lines = [
+        "",
+        f"A sweep's variants on a warm worker (`fx bench sweep --only variants`): {sweep_variants.PRESET} over "
+        f"seeds 0-1, {rows[0]['frames']} frames each (stills, 512 x 384), run here as a worker runs them; per "
+        "variant, the job (re-tuning the last job's effect where only values differ), the same job building its "
+        "effect (as every job did before), and the frames' own work (simulated and rendered on an effect built "
+        "beforehand; a job encodes nothing), in turns, medians in s.",
+        "",
+    ]
+    lines += _table(
+        ["sweep", "variant", "re-tuned", "job", "job building", "own work", "job / own", "building / own"],
+        [
+            [r["sweep"], r["variant"], "yes" if r["retuned"] else "no", f"{r['job_s']:.3f}", f"{r['rebuilt_s']:.3f}"]
+            + [f"{r['own_s']:.3f}", f"{r['ratio']:.2f}x", f"{r['rebuilt_ratio']:.2f}x"]
+            for r in rows
+        ],
+    )
+    return lines + [""]
+
+
 def notes(d: Inputs) -> list[str]:
     return [
-        "## 7. Notes",
+        "## 8. Notes",
         "",
         "- Work-precision and convergence run in float64: float32 cannot show errors below ~1e-7 of the scene "
         "size, where RK4's order is measured. Float64 steps cost more than the float32 default.",
@@ -523,6 +630,7 @@ SECTIONS = (
     preset_frames,
     encoding,
     preset_choices,
+    latency_section,
     notes,
 )
 
