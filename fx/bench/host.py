@@ -25,7 +25,7 @@ class LaunchClock:
     stand-in costs nothing after the first use)."""
 
     def __init__(self, prog):
-        object.__setattr__(self, "_prog", prog)
+        object.__setattr__(self, "program", prog)  # Taichi's own, given back on removal
         object.__setattr__(self, "seconds", 0.0)
         object.__setattr__(self, "cpu_seconds", 0.0)  # this thread's CPU time in launches
         object.__setattr__(self, "launches", 0)
@@ -33,14 +33,14 @@ class LaunchClock:
     def launch_kernel(self, *args):
         start, cpu = time.perf_counter(), time.thread_time()
         try:
-            return self._prog.launch_kernel(*args)
+            return self.program.launch_kernel(*args)
         finally:
             object.__setattr__(self, "seconds", self.seconds + time.perf_counter() - start)
             object.__setattr__(self, "cpu_seconds", self.cpu_seconds + time.thread_time() - cpu)
             object.__setattr__(self, "launches", self.launches + 1)
 
     def __getattr__(self, name):
-        value = getattr(self._prog, name)
+        value = getattr(self.program, name)
         object.__setattr__(self, name, value)
         return value
 
@@ -56,7 +56,7 @@ def launch_clock():
     try:
         yield clock
     finally:
-        runtime.prog = clock._prog
+        runtime.prog = clock.program
 
 
 def frame_split(scene, frames: int) -> dict:
