@@ -24,6 +24,7 @@ from fx import validate
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
+MIN_BLOCK = 512  # iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long
 SMALL_LEVEL = 16384  # texels: bloom levels this small run on one CPU thread (see Post)
 _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
 
@@ -111,15 +112,22 @@ class Post:
         small = [k for k in range(self.LEVELS) if cpu and levels[k][1] * levels[k][2] <= SMALL_LEVEL]
         self.first_small = small[0] if small else self.LEVELS
         _, w0, h0 = levels[0]
-        self.twice = width == 2 * w0 and height == 2 * h0 and self.first_small > 0  # level 0 a loop of its own
-        if self.twice:
-            self.columns = ti.Vector.field(3, ti.f32, (w0, height))
+        self.twice = width == 2 * w0 and height == 2 * h0  # the encode pass walks rows, upsampling level 0
+        self.threads = fx.runtime.ensure_init().cpu_threads if cpu else None
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
         self._load_tables(
             (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
             srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
         )
+
+    def pieces(self, rows: int, length: int) -> int:
+        """How many pieces to cut each of `rows` rows of `length` into for a parallel loop over (row,
+        piece): on a CPU enough for every thread to get a block (Taichi hands each at least
+        MIN_BLOCK iterations, so a loop over 256 rows would run on one), on a GPU one per element."""
+        if self.threads is None:
+            return length
+        return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
 
     @ti.kernel
     def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray()):
@@ -166,6 +174,35 @@ class Post:
         return self._taps(src, cw, ch, (i - 1) >> 1, (j - 1) >> 1, fx, fy)
 
     @ti.func
+    def _coarse_rows(self, src, cw, ch, i):
+        """For row i of a grid twice the size of the level at offset src (cw x ch): the offsets of the
+        level's rows a = (i - 1) >> 1 and a + 1 (clamped) and fx, the weight of the second (as in
+        _upsample_twice)."""
+        a = (i - 1) >> 1
+        return src + ti.max(a, 0) * ch, src + ti.min(a + 1, cw - 1) * ch, 0.75 - 0.5 * (i & 1)
+
+    @ti.func
+    def _between_rows(self, r0, r1, fx, m):
+        """X_m = (1 - fx) L[r0 + m] + fx L[r1 + m]: the level's column m between two of its rows."""
+        return (1.0 - fx) * self.chain[r0 + m] + fx * self.chain[r1 + m]
+
+    @ti.func
+    def _up_row_twice(self, dst, src, cw, ch, i, m0, m1):
+        """Texels 2 m0 to 2 m1 - 1 of row i of the level at offset dst (2 cw x 2 ch) plus the upsample of
+        the level at src, walked in order: with X_m from _between_rows (m clamped to the level), texel
+        2m gets 0.25 X_(m-1) + 0.75 X_m and texel 2m + 1 gets 0.75 X_m + 0.25 X_(m+1): the weights of
+        _upsample_twice, each X computed once and carried (two reads a texel instead of four)."""
+        r0, r1, fx = self._coarse_rows(src, cw, ch, i)
+        prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
+        cur = self._between_rows(r0, r1, fx, m0)
+        t = dst + i * 2 * ch
+        for m in range(m0, m1):
+            nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
+            self.chain[t + 2 * m] = self.chain[t + 2 * m] + (0.25 * prev + 0.75 * cur)
+            self.chain[t + 2 * m + 1] = self.chain[t + 2 * m + 1] + (0.75 * cur + 0.25 * nxt)
+            prev, cur = cur, nxt
+
+    @ti.func
     def _box(self, src, sw, sh, i, j):
         """Texel (i, j) of the 2 x 2 box filter of the level at offset src (sw x sh), edges clamped."""
         total = ti.Vector([0.0, 0.0, 0.0])
@@ -178,8 +215,9 @@ class Post:
         """Level 0: the half-resolution box filter of the part of hdr above the threshold, each pixel
         weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
         offset, w, h = ti.static(self.chain_levels[0])
-        for i in range(w):  # rows in parallel, each in order (cheaper here than a 2-D range)
-            for j in range(h):
+        n = ti.static(self.pieces(w, h))
+        for i, s in ti.ndrange(w, n):
+            for j in range(s * h // n, (s + 1) * h // n):
                 total = ti.Vector([0.0, 0.0, 0.0])
                 for di, dj in ti.static(ti.ndrange(2, 2)):
                     c = hdr[ti.min(2 * i + di, hdr.shape[0] - 1), ti.min(2 * j + dj, hdr.shape[1] - 1)]
@@ -193,36 +231,26 @@ class Post:
         """Level k, one parallel loop: the box filter of level k - 1."""
         src, sw, sh = ti.static(self.chain_levels[k - 1])
         dst, dw, dh = ti.static(self.chain_levels[k])
-        for i in range(dw):
-            for j in range(dh):
+        n = ti.static(self.pieces(dw, dh))
+        for i, s in ti.ndrange(dw, n):
+            for j in range(s * dh // n, (s + 1) * dh // n):
                 self.chain[dst + i * dh + j] = self._box(src, sw, sh, i, j)
 
     @ti.func
     def _up_large(self, k: ti.template()):
-        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it). For
-        level 0 of a frame twice its size, also its upsample along j onto the frame's rows: columns."""
+        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it)."""
         dst, dw, dh = ti.static(self.chain_levels[k])
         src, cw, ch = ti.static(self.chain_levels[k + 1])
-        for i in range(dw):
-            last = ti.Vector([0.0, 0.0, 0.0])
-            for j in range(dh):
-                t = dst + i * dh + j  # no +=: Taichi makes that an atomic add in a parallel loop
-                value = self.chain[t]
-                if ti.static(dw == 2 * cw and dh == 2 * ch):
-                    value = value + self._upsample_twice(src, cw, ch, i, j)
-                else:
-                    value = value + self._upsample(src, cw, ch, i, j, dw, dh)
-                self.chain[t] = value
-                if ti.static(k == 0 and self.twice):
-                    # frame rows 2j - 1 and 2j lie a quarter of a texel either side of j - 1 / 2
-                    if j == 0:
-                        last = value
-                    else:
-                        self.columns[i, 2 * j - 1] = 0.75 * last + 0.25 * value
-                    self.columns[i, 2 * j] = 0.25 * last + 0.75 * value
-                    last = value
-            if ti.static(k == 0 and self.twice):
-                self.columns[i, 2 * dh - 1] = last
+        if ti.static(dw == 2 * cw and dh == 2 * ch):
+            n = ti.static(self.pieces(dw, ch))
+            for i, s in ti.ndrange(dw, n):
+                self._up_row_twice(dst, src, cw, ch, i, s * ch // n, (s + 1) * ch // n)
+        else:
+            n = ti.static(self.pieces(dw, dh))
+            for i, s in ti.ndrange(dw, n):
+                for j in range(s * dh // n, (s + 1) * dh // n):
+                    t = dst + i * dh + j  # no +=: Taichi makes that an atomic add in a parallel loop
+                    self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
 
     @ti.func
     def _small_levels(self):
@@ -240,12 +268,12 @@ class Post:
                 k = levels - 2 - m  # coarsest first
                 src, cw, ch = self.geometry[k + 1, 0], self.geometry[k + 1, 1], self.geometry[k + 1, 2]
                 dst, dw, dh = self.geometry[k, 0], self.geometry[k, 1], self.geometry[k, 2]
-                twice = dw == 2 * cw and dh == 2 * ch
-                for i, j in ti.ndrange(dw, dh):
-                    t = dst + i * dh + j
-                    if twice:
-                        self.chain[t] = self.chain[t] + self._upsample_twice(src, cw, ch, i, j)
-                    else:
+                if dw == 2 * cw and dh == 2 * ch:
+                    for i in range(dw):
+                        self._up_row_twice(dst, src, cw, ch, i, 0, ch)
+                else:
+                    for i, j in ti.ndrange(dw, dh):
+                        t = dst + i * dh + j
                         self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
 
     @ti.kernel
@@ -282,6 +310,65 @@ class Post:
             x = x + strength * self._upsample(offset, cw, ch, i, j, self.width, self.height)
         return x
 
+    @ti.func
+    def _emit(self, i, j, x, exposure, mode: ti.template(), dither: ti.template(), out: ti.template()):
+        """Pixel (i, j) of the bloomed hdr x: encoded into out8, or where out is an array, stored there."""
+        if ti.static(isinstance(out, int)):
+            self._write(i, j, x * exposure, mode, dither)
+        else:
+            for c in ti.static(range(3)):
+                out[i, j, c] = x[c]
+
+    @ti.func
+    def _row_twice(
+        self,
+        hdr: ti.template(),
+        i,
+        m0,
+        m1,
+        strength,
+        exposure,
+        mode: ti.template(),
+        dither: ti.template(),
+        out: ti.template(),
+    ):
+        """Pixels 2 m0 to 2 m1 - 1 of row i of hdr plus strength times the upsample of level 0, the frame
+        being exactly twice its size, walked in order as in _up_row_twice."""
+        src, cw, ch = ti.static(self.chain_levels[0])
+        r0, r1, fx = self._coarse_rows(src, cw, ch, i)
+        prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
+        cur = self._between_rows(r0, r1, fx, m0)
+        for m in range(m0, m1):
+            nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
+            even, odd = (
+                hdr[i, 2 * m] + strength * (0.25 * prev + 0.75 * cur),
+                hdr[i, 2 * m + 1] + strength * (0.75 * cur + 0.25 * nxt),
+            )
+            self._emit(i, 2 * m, even, exposure, mode, dither, out)
+            self._emit(i, 2 * m + 1, odd, exposure, mode, dither, out)
+            prev, cur = cur, nxt
+
+    @ti.func
+    def _finish(
+        self,
+        hdr: ti.template(),
+        exposure,
+        mode: ti.template(),
+        dither: ti.template(),
+        strength,
+        bloom: ti.template(),
+        out: ti.template(),
+    ):
+        """Every pixel of hdr, bloomed if bloom, through _emit."""
+        if ti.static(bloom and self.twice):
+            ch = ti.static(self.chain_levels[0][2])
+            n = ti.static(self.pieces(self.width, ch))
+            for i, s in ti.ndrange(self.width, n):
+                self._row_twice(hdr, i, s * ch // n, (s + 1) * ch // n, strength, exposure, mode, dither, out)
+        else:
+            for i, j in hdr:
+                self._emit(i, j, self._bloomed(hdr, i, j, strength, bloom), exposure, mode, dither, out)
+
     @ti.kernel
     def _encode(
         self,
@@ -292,26 +379,15 @@ class Post:
         strength: float,
         bloom: ti.template(),
     ):
-        offset, cw, ch = ti.static(self.chain_levels[0])
-        if ti.static(bloom and self.twice):
-            for i, j in hdr:
-                a, fx = (i - 1) >> 1, 0.75 - 0.5 * (i & 1)
-                value = (1.0 - fx) * self.columns[ti.max(a, 0), j] + fx * self.columns[ti.min(a + 1, cw - 1), j]
-                self._write(i, j, (hdr[i, j] + strength * value) * exposure, mode, dither)
-        else:
-            for i, j in hdr:
-                self._write(i, j, self._bloomed(hdr, i, j, strength, bloom) * exposure, mode, dither)
+        self._finish(hdr, exposure, mode, dither, strength, bloom, 0)
 
     @ti.kernel
     def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float):
-        for i, j in hdr:
-            x = self._bloomed(hdr, i, j, strength, True)
-            for c in ti.static(range(3)):
-                out[i, j, c] = x[c]
+        self._finish(hdr, 1.0, "clamp", False, strength, True, out)
 
     def bloomed(self, hdr, look: Look) -> np.ndarray:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
-        [i, j] with j up, like hdr (which is left as it is)."""
+        [i, j] with j up, like hdr (which is left as it is). The encode pass's own code computes it."""
         out = np.empty((self.width, self.height, 3), np.float32)
         self._bloom_chain(hdr, look.bloom_threshold)
         self._read_bloomed(hdr, out, look.bloom)
