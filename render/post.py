@@ -1,10 +1,15 @@
 """Post-processing: HDR buffer -> bloom -> exposure -> tone map -> exact sRGB -> dither -> u8.
 
-- bloom: the part above a threshold (soft knee on luminance) is box-filtered down a chain of
-  half-resolution levels, then tent-filtered back up, adding each level (Jimenez 2014), so a
-  one-pixel spark gets both a tight glow and a wide halo; added back times `strength`. The levels
-  share one field and one kernel; the last upsample is done by the encode pass, so hdr is read,
-  never written.
+- bloom (Jimenez 2014): level 0 is the 2 x 2 box filter of hdr, each pixel weighted by
+  max(lum - threshold, 0) / lum (a soft knee on luminance); each of the next four levels is the
+  2 x 2 box filter of the one above, at half its size. Back up, coarsest first, each level gets the
+  bilinear upsample of the one below added (a tent filter, for a level twice the size), and the
+  frame gets strength x the upsample of level 0; so a one-pixel spark gets both a tight glow and a
+  wide halo (level 4's texels are 32 pixels across). The levels share one field and one kernel,
+  launched once a frame; the last upsample is done by the encode pass, so hdr is read, never
+  written. Upsamples onto twice the size walk rows carrying the interpolated columns, and every
+  large pass is a parallel loop over pieces of rows (see Post); at 512 x 384 the bloom costs about
+  a tenth of a frame's render (fx bench encode).
 - tone maps (per channel, x after exposure): "aces" (Narkowicz 2016 fit,
   x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)), "reinhard" (x / (1 + x)), "clamp" (min(x, 1)).
 - sRGB (IEC 61966-2-1): 12.92 x for x <= 0.0031308, else 1.055 x^(1/2.4) - 0.055, read from a
@@ -85,11 +90,15 @@ class Post:
     loop over the levels that reads their geometry at run time, so their down and up passes are
     compiled once whatever their number (one per level, as fields of their own were, cost about
     20 ms of compilation each); a larger level is a parallel loop of its own, as is every level on
-    a GPU. The last upsample, onto the frame, is done by the encode pass, which reads the frame
-    anyway; when the frame is exactly twice level 0's size it is split in two linear passes (the
-    same bilinear weights, rounded in another order): along j by the pass that finishes level 0,
-    into `columns` (w_0 x H), and along i by the encode pass, which then reads two neighbours in
-    the order it walks instead of four anywhere (measured: a third of the bloom's time in a frame).
+    a GPU. A parallel loop runs over (row, piece of a row) with `pieces` per row, each piece walked
+    in memory order: Taichi's CPU backend hands every thread a block of at least MIN_BLOCK
+    iterations, so a loop over level 0's rows alone would run on one thread.
+
+    An upsample onto a level exactly twice the size of the one below (every level of a frame whose
+    sides are multiples of 32) walks each row carrying the interpolated columns (_up_row_twice).
+    The last upsample, onto the frame, is done by the encode pass, which reads the frame anyway;
+    when the frame is exactly twice level 0 it walks its rows the same way (_row_twice), else it
+    samples level 0 per pixel. `bloomed` reads back what the encode pass tone maps, by the same code.
     """
 
     LEVELS = 5
@@ -167,17 +176,11 @@ class Post:
         return self._taps(src, cw, ch, i0, j0, x - i0, y - j0)
 
     @ti.func
-    def _upsample_twice(self, src, cw, ch, i, j):
-        """_upsample onto a grid of exactly twice the level's size: (i + 0.5) / 2 - 0.5 is texel
-        (i - 1) >> 1 plus 0.75 for even i, texel i >> 1 plus 0.25 for odd i (the same numbers)."""
-        fx, fy = 0.75 - 0.5 * (i & 1), 0.75 - 0.5 * (j & 1)
-        return self._taps(src, cw, ch, (i - 1) >> 1, (j - 1) >> 1, fx, fy)
-
-    @ti.func
     def _coarse_rows(self, src, cw, ch, i):
         """For row i of a grid twice the size of the level at offset src (cw x ch): the offsets of the
-        level's rows a = (i - 1) >> 1 and a + 1 (clamped) and fx, the weight of the second (as in
-        _upsample_twice)."""
+        level's rows a and a + 1 (clamped) that its centre lies between, and fx, the weight of the
+        second. The centre is at (i + 0.5) / 2 - 0.5 in the level: a = (i - 1) >> 1 plus 0.75 for even
+        i, a = i >> 1 plus 0.25 for odd i (_upsample's numbers, without a division)."""
         a = (i - 1) >> 1
         return src + ti.max(a, 0) * ch, src + ti.min(a + 1, cw - 1) * ch, 0.75 - 0.5 * (i & 1)
 
@@ -188,10 +191,11 @@ class Post:
 
     @ti.func
     def _up_row_twice(self, dst, src, cw, ch, i, m0, m1):
-        """Texels 2 m0 to 2 m1 - 1 of row i of the level at offset dst (2 cw x 2 ch) plus the upsample of
-        the level at src, walked in order: with X_m from _between_rows (m clamped to the level), texel
-        2m gets 0.25 X_(m-1) + 0.75 X_m and texel 2m + 1 gets 0.75 X_m + 0.25 X_(m+1): the weights of
-        _upsample_twice, each X computed once and carried (two reads a texel instead of four)."""
+        """Texels 2 m0 to 2 m1 - 1 of row i of the level at offset dst (2 cw x 2 ch) plus the bilinear
+        upsample of the level at src (cw x ch), walked in order: with X_m from _between_rows (m clamped
+        to the level), texel 2m gets 0.25 X_(m-1) + 0.75 X_m and texel 2m + 1 gets 0.75 X_m + 0.25 X_(m+1)
+        (_upsample's weights, see _coarse_rows), each X computed once and carried: two reads a texel
+        instead of four taps, and no clamps inside the walk."""
         r0, r1, fx = self._coarse_rows(src, cw, ch, i)
         prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
         cur = self._between_rows(r0, r1, fx, m0)
@@ -285,7 +289,7 @@ class Post:
             self._down_large(k)
         if ti.static(self.first_small < self.LEVELS):
             self._small_levels()
-        for k in ti.static(range(self.first_small - 1, -1, -1)):
+        for k in ti.static(range(min(self.first_small, self.LEVELS - 1) - 1, -1, -1)):  # the coarsest has none below
             self._up_large(k)
 
     # ------------------------------------------------------------------ encode

@@ -1,5 +1,6 @@
 """The renderer: energy conservation, projection, opaque visibility, tone mapping, files, goldens."""
 
+import dataclasses
 import math
 
 import imageio.v3 as iio
@@ -297,26 +298,68 @@ def reference_bloom(hdr, strength, threshold, levels=5):
     return up_add(up, hdr, strength)
 
 
-@pytest.mark.parametrize("size", [(320, 240), (75, 50)], ids=["twice-each-level", "odd"])
-def test_bloom_in_one_field_is_the_per_level_chain(size):
-    # (320, 240): every level is half the one above and level 0 a loop of its own, so the last
-    # upsample runs as two linear passes; (75, 50): odd sizes, small levels, the general path
-    rng = np.random.default_rng(5)
-    image = (rng.random((*size, 3)) ** 12 * 8).astype(np.float32)  # sparse bright sparks on dark
+def laid_out_post(monkeypatch, size, backend=None, threads=None):
+    """A Post whose loops are laid out as on `backend` with `threads` CPU threads (its kernels run on
+    this process's backend whatever it is): the layout is the only thing those settings change."""
+    config = fx.runtime.ensure_init()
+    fake = dataclasses.replace(config, backend=backend or config.backend, cpu_threads=threads or config.cpu_threads)
+    with monkeypatch.context() as patch:
+        patch.setattr(fx.runtime, "ensure_init", lambda: fake)
+        return render.post.Post(*size)
+
+
+def sparks(size, seed=5):
+    """Sparse bright sparks on dark, (W, H, 3) float32."""
+    return (np.random.default_rng(seed).random((*size, 3)) ** 12 * 8).astype(np.float32)
+
+
+@pytest.mark.parametrize("backend", [None, "cuda"], ids=["cpu-loops", "gpu-loops"])
+@pytest.mark.parametrize(
+    "size", [(512, 384), (320, 240), (128, 96), (75, 50)], ids=["default", "twice-each-level", "small", "odd"]
+)
+def test_bloom_in_one_field_is_the_per_level_chain(monkeypatch, size, backend):
+    # (512, 384): every level half the one above, the small ones in the serial loop; (320, 240): level 4
+    # is 10 x 7, not half of 20 x 15; (128, 96): every level in the serial loop; (75, 50): odd sizes,
+    # the general upsample everywhere, also onto the frame. gpu-loops: every level a parallel loop of
+    # one element (or a pair of texels) per iteration, as on a GPU
+    image = sparks(size)
     renderer = render.Renderer(*size)
-    assert renderer.post.twice == (size == (320, 240))
+    post = laid_out_post(monkeypatch, size, backend)
+    assert post.twice == (size != (75, 50))
+    assert (post.first_small, post.threads is None) == {
+        (None, (512, 384)): (1, False),
+        (None, (320, 240)): (1, False),
+        (None, (128, 96)): (0, False),
+        (None, (75, 50)): (0, False),
+    }.get((backend, size), (post.LEVELS, True))
     renderer.raster.hdr.from_numpy(image)
     look = render.Look(bloom=0.7, bloom_threshold=0.5, tonemap="clamp", dither=False)
-    bloomed = renderer.post.bloomed(renderer.raster.hdr, look)
+    bloomed = post.bloomed(renderer.raster.hdr, look)
     expected = reference_bloom(image, 0.7, 0.5)
     assert np.abs(expected - image).max() > 0.05  # a visible glow
     np.testing.assert_allclose(bloomed, expected, rtol=1e-5, atol=1e-6 * expected.max())
     np.testing.assert_array_equal(renderer.raster.hdr.to_numpy(), image)  # hdr is read, never written
     # the frame the encode pass makes is that image, tone mapped
-    frame = renderer.post.finish(renderer.raster.hdr, look).astype(int)
+    frame = post.finish(renderer.raster.hdr, look).astype(int)
     renderer.raster.hdr.from_numpy(bloomed)
-    plain = renderer.post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=False)).astype(int)
+    plain = post.finish(renderer.raster.hdr, render.Look(tonemap="clamp", dither=False)).astype(int)
     assert np.abs(frame - plain).max() <= 1
+
+
+def test_bloom_is_bit_identical_whatever_the_thread_count(monkeypatch):
+    # the CPU loops are cut into pieces by thread count; every texel is still computed by the same
+    # arithmetic, only by another thread: the bloom and the frame come out bit for bit the same
+    size, look = (512, 384), render.Look(bloom=0.7, bloom_threshold=0.5)
+    renderer = render.Renderer(*size)
+    renderer.raster.hdr.from_numpy(sparks(size, seed=6))
+    results = []
+    for threads in (1, 3, 8, 64):
+        post = laid_out_post(monkeypatch, size, threads=threads)
+        results.append((post.bloomed(renderer.raster.hdr, look), post.finish(renderer.raster.hdr, look)))
+    assert len({post.pieces(256, 192) for post in [laid_out_post(monkeypatch, size, threads=t) for t in (1, 64)]}) == 2
+    for bloomed, frame in results[1:]:
+        np.testing.assert_array_equal(bloomed, results[0][0])
+        np.testing.assert_array_equal(frame, results[0][1])
 
 
 # ------------------------------------------------------------------ files
