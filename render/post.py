@@ -122,6 +122,9 @@ class Post:
         self.first_small = small[0] if small else self.LEVELS
         _, w0, h0 = levels[0]
         self.twice = width == 2 * w0 and height == 2 * h0  # the encode pass walks rows, upsampling level 0
+        _, w1, h1 = levels[1]
+        # level 1 boxed from level 0's texels as they are made: the down passes start at first_down
+        self.first_down = 2 if self.twice and w0 == 2 * w1 and h0 == 2 * h1 else 1
         self.threads = fx.runtime.ensure_init().cpu_threads if cpu else None
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
@@ -215,20 +218,46 @@ class Post:
         return 0.25 * total
 
     @ti.func
+    def _hdr_texel(self, hdr: ti.template(), i, j):
+        """hdr[i, j], clamped to the frame unless it is exactly twice level 0 (then always inside)."""
+        a, b = i, j
+        if ti.static(not self.twice):
+            a, b = ti.min(i, hdr.shape[0] - 1), ti.min(j, hdr.shape[1] - 1)
+        return hdr[a, b]
+
+    @ti.func
+    def _threshold_texel(self, hdr: ti.template(), threshold, i, j):
+        """Level 0's texel (i, j): the 2 x 2 box filter of the part of hdr above the threshold, each
+        pixel c weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
+        total = ti.Vector([0.0, 0.0, 0.0])
+        for di, dj in ti.static(ti.ndrange(2, 2)):
+            c = self._hdr_texel(hdr, 2 * i + di, 2 * j + dj)
+            lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+            if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
+                total += c * (ti.max(lum - threshold, 0.0) / ti.max(lum, 1e-6))
+        return 0.25 * total
+
+    @ti.func
     def _threshold_down(self, hdr: ti.template(), threshold):
-        """Level 0: the half-resolution box filter of the part of hdr above the threshold, each pixel
-        weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
-        offset, w, h = ti.static(self.chain_levels[0])
-        n = ti.static(self.pieces(w, h))
-        for i, s in ti.ndrange(w, n):
-            for j in range(s * h // n, (s + 1) * h // n):
-                total = ti.Vector([0.0, 0.0, 0.0])
-                for di, dj in ti.static(ti.ndrange(2, 2)):
-                    c = hdr[ti.min(2 * i + di, hdr.shape[0] - 1), ti.min(2 * j + dj, hdr.shape[1] - 1)]
-                    lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
-                    if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
-                        total += c * (ti.max(lum - threshold, 0.0) / ti.max(lum, 1e-6))
-                self.chain[offset + i * h + j] = 0.25 * total
+        """Level 0 from hdr, one parallel loop; where first_down is 2, level 1 too, each of its texels
+        the box filter (as _box, in the same order) of the four of level 0 just made."""
+        o0, w0, h0 = ti.static(self.chain_levels[0])
+        o1, w1, h1 = ti.static(self.chain_levels[1])
+        if ti.static(self.first_down == 2):
+            n = ti.static(self.pieces(w1, h1))
+            for i, s in ti.ndrange(w1, n):
+                for j in range(s * h1 // n, (s + 1) * h1 // n):
+                    total = ti.Vector([0.0, 0.0, 0.0])
+                    for di, dj in ti.static(ti.ndrange(2, 2)):
+                        texel = self._threshold_texel(hdr, threshold, 2 * i + di, 2 * j + dj)
+                        self.chain[o0 + (2 * i + di) * h0 + 2 * j + dj] = texel
+                        total += texel
+                    self.chain[o1 + i * h1 + j] = 0.25 * total
+        else:
+            n = ti.static(self.pieces(w0, h0))
+            for i, s in ti.ndrange(w0, n):
+                for j in range(s * h0 // n, (s + 1) * h0 // n):
+                    self.chain[o0 + i * h0 + j] = self._threshold_texel(hdr, threshold, i, j)
 
     @ti.func
     def _down_large(self, k: ti.template()):
@@ -263,7 +292,7 @@ class Post:
         first, levels = ti.static(self.first_small, self.LEVELS)
         ti.loop_config(serialize=True)
         for _ in range(1):
-            for k in range(max(first, 1), levels):  # level 0 comes from hdr
+            for k in range(max(first, self.first_down), levels):  # the levels above come from hdr
                 src, sw, sh = self.geometry[k - 1, 0], self.geometry[k - 1, 1], self.geometry[k - 1, 2]
                 dst, dw, dh = self.geometry[k, 0], self.geometry[k, 1], self.geometry[k, 2]
                 for i, j in ti.ndrange(dw, dh):
@@ -285,7 +314,7 @@ class Post:
         """Threshold and down into level 0, down the levels, then up from the coarsest to level 0:
         the large levels one parallel loop each, the small ones (first_small on) one serial loop."""
         self._threshold_down(hdr, threshold)
-        for k in ti.static(range(1, max(self.first_small, 1))):
+        for k in ti.static(range(self.first_down, max(self.first_small, self.first_down))):
             self._down_large(k)
         if ti.static(self.first_small < self.LEVELS):
             self._small_levels()
@@ -331,26 +360,30 @@ class Post:
         m0,
         m1,
         strength,
+        bloom: ti.template(),
         exposure,
         mode: ti.template(),
         dither: ti.template(),
         out: ti.template(),
     ):
-        """Pixels 2 m0 to 2 m1 - 1 of row i of hdr plus strength times the upsample of level 0, the frame
-        being exactly twice its size, walked in order as in _up_row_twice."""
+        """Pixels 2 m0 to 2 m1 - 1 of row i of hdr, two a step, plus (if bloom) strength times the
+        upsample of level 0, the frame being exactly twice its size, walked as in _up_row_twice."""
         src, cw, ch = ti.static(self.chain_levels[0])
         r0, r1, fx = self._coarse_rows(src, cw, ch, i)
-        prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
-        cur = self._between_rows(r0, r1, fx, m0)
+        prev = ti.Vector([0.0, 0.0, 0.0])
+        cur = ti.Vector([0.0, 0.0, 0.0])
+        if ti.static(bloom):
+            prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
+            cur = self._between_rows(r0, r1, fx, m0)
         for m in range(m0, m1):
-            nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
-            even, odd = (
-                hdr[i, 2 * m] + strength * (0.25 * prev + 0.75 * cur),
-                hdr[i, 2 * m + 1] + strength * (0.75 * cur + 0.25 * nxt),
-            )
+            even, odd = hdr[i, 2 * m], hdr[i, 2 * m + 1]
+            if ti.static(bloom):
+                nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
+                even += strength * (0.25 * prev + 0.75 * cur)
+                odd += strength * (0.75 * cur + 0.25 * nxt)
+                prev, cur = cur, nxt
             self._emit(i, 2 * m, even, exposure, mode, dither, out)
             self._emit(i, 2 * m + 1, odd, exposure, mode, dither, out)
-            prev, cur = cur, nxt
 
     @ti.func
     def _finish(
@@ -363,12 +396,15 @@ class Post:
         bloom: ti.template(),
         out: ti.template(),
     ):
-        """Every pixel of hdr, bloomed if bloom, through _emit."""
-        if ti.static(bloom and self.twice):
+        """Every pixel of hdr, bloomed if bloom, through _emit (out: 0 for the frame, or an array). A
+        frame twice level 0 is walked in pieces of rows with or without the bloom, the same loop
+        either way (it is also the cheaper one for the encoding alone, measured)."""
+        if ti.static(self.twice):
             ch = ti.static(self.chain_levels[0][2])
             n = ti.static(self.pieces(self.width, ch))
             for i, s in ti.ndrange(self.width, n):
-                self._row_twice(hdr, i, s * ch // n, (s + 1) * ch // n, strength, exposure, mode, dither, out)
+                m0, m1 = s * ch // n, (s + 1) * ch // n
+                self._row_twice(hdr, i, m0, m1, strength, bloom, exposure, mode, dither, out)
         else:
             for i, j in hdr:
                 self._emit(i, j, self._bloomed(hdr, i, j, strength, bloom), exposure, mode, dither, out)
