@@ -8,8 +8,8 @@
   wide halo (level 4's texels are 32 pixels across). The levels share one field and one kernel,
   launched once a frame; the last upsample is done by the encode pass, so hdr is read, never
   written. Upsamples onto twice the size walk rows carrying the interpolated columns, and every
-  large pass is a parallel loop over pieces of rows (see Post); at 512 x 384 the bloom costs about
-  a tenth of a frame's render (fx bench encode).
+  large pass is a parallel loop over pieces of rows (see Post); `fx bench encode` measures the
+  bloom's share of a frame's render.
 - tone maps (per channel, x after exposure): "aces" (Narkowicz 2016 fit,
   x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)), "reinhard" (x / (1 + x)), "clamp" (min(x, 1)).
 - sRGB (IEC 61966-2-1): 12.92 x for x <= 0.0031308, else 1.055 x^(1/2.4) - 0.055, read from a
@@ -96,9 +96,12 @@ class Post:
 
     An upsample onto a level exactly twice the size of the one below (every level of a frame whose
     sides are multiples of 32) walks each row carrying the interpolated columns (_up_row_twice).
-    The last upsample, onto the frame, is done by the encode pass, which reads the frame anyway;
-    when the frame is exactly twice level 0 it walks its rows the same way (_row_twice), else it
-    samples level 0 per pixel. `bloomed` reads back what the encode pass tone maps, by the same code.
+    Where the frame is twice level 0 and level 0 twice level 1, the threshold pass also makes level
+    1, from level 0's texels as it makes them (first_down = 2). The last upsample, onto the frame,
+    is done by the encode pass, which reads the frame anyway; when the frame is exactly twice level
+    0 it walks its rows the same way (_row_twice), with or without the bloom, so the two differ by
+    the bloom's work alone; else it samples level 0 per pixel. `bloomed` reads back what the encode
+    pass tone maps, by the same code.
     """
 
     LEVELS = 5
