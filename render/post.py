@@ -5,11 +5,11 @@
   2 x 2 box filter of the one above, at half its size. Back up, coarsest first, each level gets the
   bilinear upsample of the one below added (a tent filter, for a level twice the size), and the
   frame gets strength x the upsample of level 0; so a one-pixel spark gets both a tight glow and a
-  wide halo (level 4's texels are 32 pixels across). The levels share one field and one kernel,
-  launched once a frame; the last upsample is done by the encode pass, so hdr is read, never
-  written. Upsamples onto twice the size walk rows carrying the interpolated columns, and every
-  large pass is a parallel loop over pieces of rows (see Post); `fx bench encode` measures the
-  bloom's share of a frame's render.
+  wide halo (level 4's texels are 32 pixels across). The levels share one field; the chain and the
+  encode pass are one kernel, launched once a frame; the last upsample is done by the encode pass,
+  so hdr is read, never written. Upsamples onto twice the size walk rows carrying the interpolated
+  columns, and every large pass is a parallel loop over pieces of rows (see Post); `fx bench
+  encode` measures the bloom's share of a frame's render.
 - tone maps (per channel, x after exposure): "aces" (Narkowicz 2016 fit,
   x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)), "reinhard" (x / (1 + x)), "clamp" (min(x, 1)).
 - sRGB (IEC 61966-2-1): 12.92 x for x <= 0.0031308, else 1.055 x^(1/2.4) - 0.055, read from a
@@ -84,15 +84,15 @@ def srgb_exact(y):
 class Post:
     """The bloom chain and the u8 output of one resolution (state), and the kernels that fill them.
 
-    The bloom levels live in one flat field, `chain`: level k, of (w_k, h_k) = half the size above
-    (at least 1), at offset o_k, its texel (i, j) at o_k + i h_k + j. One kernel, launched once a
-    frame, runs the whole chain. On a CPU the levels of at most SMALL_LEVEL texels run in one serial
-    loop over the levels that reads their geometry at run time, so their down and up passes are
-    compiled once whatever their number (one per level, as fields of their own were, cost about
-    20 ms of compilation each); a larger level is a parallel loop of its own, as is every level on
-    a GPU. A parallel loop runs over (row, piece of a row) with `pieces` per row, each piece walked
-    in memory order: Taichi's CPU backend hands every thread a block of at least MIN_BLOCK
-    iterations, so a loop over level 0's rows alone would run on one thread.
+    The bloom levels live in one flat field, `chain`: level k, of (w_k, h_k) = half the size above (at
+    least 1), at offset o_k, its texel (i, j) at o_k + i h_k + j. One kernel, launched once a frame,
+    runs the whole chain and then the encode pass. On a CPU the levels of at most SMALL_LEVEL texels
+    run in one serial loop over the levels that reads their geometry at run time, so their down and up
+    passes are compiled once whatever their number (one per level, as fields of their own were, cost
+    about 20 ms of compilation each); a larger level is a parallel loop of its own, as is every level
+    on a GPU. A parallel loop runs over (row, piece of a row) with `pieces` per row, each piece walked
+    in memory order: Taichi's CPU backend hands every thread a block of at least MIN_BLOCK iterations,
+    so a loop over level 0's rows alone would run on one thread.
 
     An upsample onto a level exactly twice the size of the one below (every level of a frame whose
     sides are multiples of 32) walks each row carrying the interpolated columns (_up_row_twice).
@@ -312,8 +312,8 @@ class Post:
                         t = dst + i * dh + j
                         self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
 
-    @ti.kernel
-    def _bloom_chain(self, hdr: ti.template(), threshold: float):
+    @ti.func
+    def _bloom_chain(self, hdr: ti.template(), threshold):
         """Threshold and down into level 0, down the levels, then up from the coarsest to level 0:
         the large levels one parallel loop each, the small ones (first_small on) one serial loop."""
         self._threshold_down(hdr, threshold)
@@ -420,28 +420,30 @@ class Post:
         mode: ti.template(),
         dither: ti.template(),
         strength: float,
+        threshold: float,
         bloom: ti.template(),
     ):
+        """The frame into out8: one kernel, the bloom chain's passes first if bloom."""
+        if ti.static(bloom):
+            self._bloom_chain(hdr, threshold)
         self._finish(hdr, exposure, mode, dither, strength, bloom, 0)
 
     @ti.kernel
-    def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float):
+    def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float, threshold: float):
+        self._bloom_chain(hdr, threshold)
         self._finish(hdr, 1.0, "clamp", False, strength, True, out)
 
     def bloomed(self, hdr, look: Look) -> np.ndarray:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
         [i, j] with j up, like hdr (which is left as it is). The encode pass's own code computes it."""
         out = np.empty((self.width, self.height, 3), np.float32)
-        self._bloom_chain(hdr, look.bloom_threshold)
-        self._read_bloomed(hdr, out, look.bloom)
+        self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold)
         return out
 
     def finish(self, hdr, look: Look) -> np.ndarray:
         """The (H, W, 3) u8 frame of hdr under look (hdr itself is left as it is)."""
         bloom = look.bloom > 0
-        if bloom:
-            self._bloom_chain(hdr, look.bloom_threshold)
-        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, bloom)
+        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom)
         return self.out8.to_numpy()
 
 
