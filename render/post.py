@@ -1,10 +1,15 @@
 """Post-processing: HDR buffer -> bloom -> exposure -> tone map -> exact sRGB -> dither -> u8.
 
-- bloom: the part above a threshold (soft knee on luminance) is box-filtered down a chain of
-  half-resolution levels, then tent-filtered back up, adding each level (Jimenez 2014), so a
-  one-pixel spark gets both a tight glow and a wide halo; added back times `strength`. The levels
-  share one field and one kernel; the last upsample is done by the encode pass, so hdr is read,
-  never written.
+- bloom (Jimenez 2014): level 0 is the 2 x 2 box filter of hdr, each pixel weighted by
+  max(lum - threshold, 0) / lum (a soft knee on luminance); each of the next four levels is the
+  2 x 2 box filter of the one above, at half its size. Back up, coarsest first, each level gets the
+  bilinear upsample of the one below added (a tent filter, for a level twice the size), and the
+  frame gets strength x the upsample of level 0; so a one-pixel spark gets both a tight glow and a
+  wide halo (level 4's texels are 32 pixels across). The levels share one field; the chain and the
+  encode pass are one kernel, launched once a frame; the last upsample is done by the encode pass,
+  so hdr is read, never written. Upsamples onto twice the size walk rows carrying the interpolated
+  columns, and every large pass is a parallel loop over pieces of rows (see Post); `fx bench
+  encode` measures the bloom's share of a frame's render.
 - tone maps (per channel, x after exposure): "aces" (Narkowicz 2016 fit,
   x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)), "reinhard" (x / (1 + x)), "clamp" (min(x, 1)).
 - sRGB (IEC 61966-2-1): 12.92 x for x <= 0.0031308, else 1.055 x^(1/2.4) - 0.055, read from a
@@ -24,6 +29,7 @@ from fx import validate
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
+MIN_BLOCK = 512  # iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long
 SMALL_LEVEL = 16384  # texels: bloom levels this small run on one CPU thread (see Post)
 _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
 
@@ -78,17 +84,24 @@ def srgb_exact(y):
 class Post:
     """The bloom chain and the u8 output of one resolution (state), and the kernels that fill them.
 
-    The bloom levels live in one flat field, `chain`: level k, of (w_k, h_k) = half the size above
-    (at least 1), at offset o_k, its texel (i, j) at o_k + i h_k + j. One kernel, launched once a
-    frame, runs the whole chain. On a CPU the levels of at most SMALL_LEVEL texels run in one serial
-    loop over the levels that reads their geometry at run time, so their down and up passes are
-    compiled once whatever their number (one per level, as fields of their own were, cost about
-    20 ms of compilation each); a larger level is a parallel loop of its own, as is every level on
-    a GPU. The last upsample, onto the frame, is done by the encode pass, which reads the frame
-    anyway; when the frame is exactly twice level 0's size it is split in two linear passes (the
-    same bilinear weights, rounded in another order): along j by the pass that finishes level 0,
-    into `columns` (w_0 x H), and along i by the encode pass, which then reads two neighbours in
-    the order it walks instead of four anywhere (measured: a third of the bloom's time in a frame).
+    The bloom levels live in one flat field, `chain`: level k, of (w_k, h_k) = half the size above (at
+    least 1), at offset o_k, its texel (i, j) at o_k + i h_k + j. One kernel, launched once a frame,
+    runs the whole chain and then the encode pass. On a CPU the levels of at most SMALL_LEVEL texels
+    run in one serial loop over the levels that reads their geometry at run time, so their down and up
+    passes are compiled once whatever their number (one per level, as fields of their own were, cost
+    about 20 ms of compilation each); a larger level is a parallel loop of its own, as is every level
+    on a GPU. A parallel loop runs over (row, piece of a row) with `pieces` per row, each piece walked
+    in memory order: Taichi's CPU backend hands every thread a block of at least MIN_BLOCK iterations,
+    so a loop over level 0's rows alone would run on one thread.
+
+    An upsample onto a level exactly twice the size of the one below (every level of a frame whose
+    sides are multiples of 32) walks each row carrying the interpolated columns (_up_row_twice).
+    Where the frame is twice level 0 and level 0 twice level 1, the threshold pass also makes level
+    1, from level 0's texels as it makes them (first_down = 2). The last upsample, onto the frame,
+    is done by the encode pass, which reads the frame anyway; when the frame is exactly twice level
+    0 it walks its rows the same way (_row_twice), with or without the bloom, so the two differ by
+    the bloom's work alone; else it samples level 0 per pixel. `bloomed` reads back what the encode
+    pass tone maps, by the same code.
     """
 
     LEVELS = 5
@@ -111,15 +124,25 @@ class Post:
         small = [k for k in range(self.LEVELS) if cpu and levels[k][1] * levels[k][2] <= SMALL_LEVEL]
         self.first_small = small[0] if small else self.LEVELS
         _, w0, h0 = levels[0]
-        self.twice = width == 2 * w0 and height == 2 * h0 and self.first_small > 0  # level 0 a loop of its own
-        if self.twice:
-            self.columns = ti.Vector.field(3, ti.f32, (w0, height))
+        self.twice = width == 2 * w0 and height == 2 * h0  # the encode pass walks rows, upsampling level 0
+        _, w1, h1 = levels[1]
+        # level 1 boxed from level 0's texels as they are made: the down passes start at first_down
+        self.first_down = 2 if self.twice and w0 == 2 * w1 and h0 == 2 * h1 else 1
+        self.threads = fx.runtime.ensure_init().cpu_threads if cpu else None
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
         self._load_tables(
             (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
             srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
         )
+
+    def pieces(self, rows: int, length: int) -> int:
+        """How many pieces to cut each of `rows` rows of `length` into for a parallel loop over (row,
+        piece): on a CPU enough for every thread to get a block (Taichi hands each at least
+        MIN_BLOCK iterations, so a loop over 256 rows would run on one), on a GPU one per element."""
+        if self.threads is None:
+            return length
+        return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
 
     @ti.kernel
     def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray()):
@@ -159,11 +182,35 @@ class Post:
         return self._taps(src, cw, ch, i0, j0, x - i0, y - j0)
 
     @ti.func
-    def _upsample_twice(self, src, cw, ch, i, j):
-        """_upsample onto a grid of exactly twice the level's size: (i + 0.5) / 2 - 0.5 is texel
-        (i - 1) >> 1 plus 0.75 for even i, texel i >> 1 plus 0.25 for odd i (the same numbers)."""
-        fx, fy = 0.75 - 0.5 * (i & 1), 0.75 - 0.5 * (j & 1)
-        return self._taps(src, cw, ch, (i - 1) >> 1, (j - 1) >> 1, fx, fy)
+    def _coarse_rows(self, src, cw, ch, i):
+        """For row i of a grid twice the size of the level at offset src (cw x ch): the offsets of the
+        level's rows a and a + 1 (clamped) that its centre lies between, and fx, the weight of the
+        second. The centre is at (i + 0.5) / 2 - 0.5 in the level: a = (i - 1) >> 1 plus 0.75 for even
+        i, a = i >> 1 plus 0.25 for odd i (_upsample's numbers, without a division)."""
+        a = (i - 1) >> 1
+        return src + ti.max(a, 0) * ch, src + ti.min(a + 1, cw - 1) * ch, 0.75 - 0.5 * (i & 1)
+
+    @ti.func
+    def _between_rows(self, r0, r1, fx, m):
+        """X_m = (1 - fx) L[r0 + m] + fx L[r1 + m]: the level's column m between two of its rows."""
+        return (1.0 - fx) * self.chain[r0 + m] + fx * self.chain[r1 + m]
+
+    @ti.func
+    def _up_row_twice(self, dst, src, cw, ch, i, m0, m1):
+        """Texels 2 m0 to 2 m1 - 1 of row i of the level at offset dst (2 cw x 2 ch) plus the bilinear
+        upsample of the level at src (cw x ch), walked in order: with X_m from _between_rows (m clamped
+        to the level), texel 2m gets 0.25 X_(m-1) + 0.75 X_m and texel 2m + 1 gets 0.75 X_m + 0.25 X_(m+1)
+        (_upsample's weights, see _coarse_rows), each X computed once and carried: two reads a texel
+        instead of four taps, and no clamps inside the walk."""
+        r0, r1, fx = self._coarse_rows(src, cw, ch, i)
+        prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
+        cur = self._between_rows(r0, r1, fx, m0)
+        t = dst + i * 2 * ch
+        for m in range(m0, m1):
+            nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
+            self.chain[t + 2 * m] = self.chain[t + 2 * m] + (0.25 * prev + 0.75 * cur)
+            self.chain[t + 2 * m + 1] = self.chain[t + 2 * m + 1] + (0.75 * cur + 0.25 * nxt)
+            prev, cur = cur, nxt
 
     @ti.func
     def _box(self, src, sw, sh, i, j):
@@ -174,55 +221,72 @@ class Post:
         return 0.25 * total
 
     @ti.func
+    def _hdr_texel(self, hdr: ti.template(), i, j):
+        """hdr[i, j], clamped to the frame unless it is exactly twice level 0 (then always inside)."""
+        a, b = i, j
+        if ti.static(not self.twice):
+            a, b = ti.min(i, hdr.shape[0] - 1), ti.min(j, hdr.shape[1] - 1)
+        return hdr[a, b]
+
+    @ti.func
+    def _threshold_texel(self, hdr: ti.template(), threshold, i, j):
+        """Level 0's texel (i, j): the 2 x 2 box filter of the part of hdr above the threshold, each
+        pixel c weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
+        total = ti.Vector([0.0, 0.0, 0.0])
+        for di, dj in ti.static(ti.ndrange(2, 2)):
+            c = self._hdr_texel(hdr, 2 * i + di, 2 * j + dj)
+            lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+            if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
+                total += c * (ti.max(lum - threshold, 0.0) / ti.max(lum, 1e-6))
+        return 0.25 * total
+
+    @ti.func
     def _threshold_down(self, hdr: ti.template(), threshold):
-        """Level 0: the half-resolution box filter of the part of hdr above the threshold, each pixel
-        weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
-        offset, w, h = ti.static(self.chain_levels[0])
-        for i in range(w):  # rows in parallel, each in order (cheaper here than a 2-D range)
-            for j in range(h):
-                total = ti.Vector([0.0, 0.0, 0.0])
-                for di, dj in ti.static(ti.ndrange(2, 2)):
-                    c = hdr[ti.min(2 * i + di, hdr.shape[0] - 1), ti.min(2 * j + dj, hdr.shape[1] - 1)]
-                    lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
-                    if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
-                        total += c * (ti.max(lum - threshold, 0.0) / ti.max(lum, 1e-6))
-                self.chain[offset + i * h + j] = 0.25 * total
+        """Level 0 from hdr, one parallel loop; where first_down is 2, level 1 too, each of its texels
+        the box filter (as _box, in the same order) of the four of level 0 just made."""
+        o0, w0, h0 = ti.static(self.chain_levels[0])
+        o1, w1, h1 = ti.static(self.chain_levels[1])
+        if ti.static(self.first_down == 2):
+            n = ti.static(self.pieces(w1, h1))
+            for i, s in ti.ndrange(w1, n):
+                for j in range(s * h1 // n, (s + 1) * h1 // n):
+                    total = ti.Vector([0.0, 0.0, 0.0])
+                    for di, dj in ti.static(ti.ndrange(2, 2)):
+                        texel = self._threshold_texel(hdr, threshold, 2 * i + di, 2 * j + dj)
+                        self.chain[o0 + (2 * i + di) * h0 + 2 * j + dj] = texel
+                        total += texel
+                    self.chain[o1 + i * h1 + j] = 0.25 * total
+        else:
+            n = ti.static(self.pieces(w0, h0))
+            for i, s in ti.ndrange(w0, n):
+                for j in range(s * h0 // n, (s + 1) * h0 // n):
+                    self.chain[o0 + i * h0 + j] = self._threshold_texel(hdr, threshold, i, j)
 
     @ti.func
     def _down_large(self, k: ti.template()):
         """Level k, one parallel loop: the box filter of level k - 1."""
         src, sw, sh = ti.static(self.chain_levels[k - 1])
         dst, dw, dh = ti.static(self.chain_levels[k])
-        for i in range(dw):
-            for j in range(dh):
+        n = ti.static(self.pieces(dw, dh))
+        for i, s in ti.ndrange(dw, n):
+            for j in range(s * dh // n, (s + 1) * dh // n):
                 self.chain[dst + i * dh + j] = self._box(src, sw, sh, i, j)
 
     @ti.func
     def _up_large(self, k: ti.template()):
-        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it). For
-        level 0 of a frame twice its size, also its upsample along j onto the frame's rows: columns."""
+        """Level k, one parallel loop: plus the upsample of level k + 1 (which holds all below it)."""
         dst, dw, dh = ti.static(self.chain_levels[k])
         src, cw, ch = ti.static(self.chain_levels[k + 1])
-        for i in range(dw):
-            last = ti.Vector([0.0, 0.0, 0.0])
-            for j in range(dh):
-                t = dst + i * dh + j  # no +=: Taichi makes that an atomic add in a parallel loop
-                value = self.chain[t]
-                if ti.static(dw == 2 * cw and dh == 2 * ch):
-                    value = value + self._upsample_twice(src, cw, ch, i, j)
-                else:
-                    value = value + self._upsample(src, cw, ch, i, j, dw, dh)
-                self.chain[t] = value
-                if ti.static(k == 0 and self.twice):
-                    # frame rows 2j - 1 and 2j lie a quarter of a texel either side of j - 1 / 2
-                    if j == 0:
-                        last = value
-                    else:
-                        self.columns[i, 2 * j - 1] = 0.75 * last + 0.25 * value
-                    self.columns[i, 2 * j] = 0.25 * last + 0.75 * value
-                    last = value
-            if ti.static(k == 0 and self.twice):
-                self.columns[i, 2 * dh - 1] = last
+        if ti.static(dw == 2 * cw and dh == 2 * ch):
+            n = ti.static(self.pieces(dw, ch))
+            for i, s in ti.ndrange(dw, n):
+                self._up_row_twice(dst, src, cw, ch, i, s * ch // n, (s + 1) * ch // n)
+        else:
+            n = ti.static(self.pieces(dw, dh))
+            for i, s in ti.ndrange(dw, n):
+                for j in range(s * dh // n, (s + 1) * dh // n):
+                    t = dst + i * dh + j  # no +=: Taichi makes that an atomic add in a parallel loop
+                    self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
 
     @ti.func
     def _small_levels(self):
@@ -231,7 +295,7 @@ class Post:
         first, levels = ti.static(self.first_small, self.LEVELS)
         ti.loop_config(serialize=True)
         for _ in range(1):
-            for k in range(max(first, 1), levels):  # level 0 comes from hdr
+            for k in range(max(first, self.first_down), levels):  # the levels above come from hdr
                 src, sw, sh = self.geometry[k - 1, 0], self.geometry[k - 1, 1], self.geometry[k - 1, 2]
                 dst, dw, dh = self.geometry[k, 0], self.geometry[k, 1], self.geometry[k, 2]
                 for i, j in ti.ndrange(dw, dh):
@@ -240,24 +304,24 @@ class Post:
                 k = levels - 2 - m  # coarsest first
                 src, cw, ch = self.geometry[k + 1, 0], self.geometry[k + 1, 1], self.geometry[k + 1, 2]
                 dst, dw, dh = self.geometry[k, 0], self.geometry[k, 1], self.geometry[k, 2]
-                twice = dw == 2 * cw and dh == 2 * ch
-                for i, j in ti.ndrange(dw, dh):
-                    t = dst + i * dh + j
-                    if twice:
-                        self.chain[t] = self.chain[t] + self._upsample_twice(src, cw, ch, i, j)
-                    else:
+                if dw == 2 * cw and dh == 2 * ch:
+                    for i in range(dw):
+                        self._up_row_twice(dst, src, cw, ch, i, 0, ch)
+                else:
+                    for i, j in ti.ndrange(dw, dh):
+                        t = dst + i * dh + j
                         self.chain[t] = self.chain[t] + self._upsample(src, cw, ch, i, j, dw, dh)
 
-    @ti.kernel
-    def _bloom_chain(self, hdr: ti.template(), threshold: float):
+    @ti.func
+    def _bloom_chain(self, hdr: ti.template(), threshold):
         """Threshold and down into level 0, down the levels, then up from the coarsest to level 0:
         the large levels one parallel loop each, the small ones (first_small on) one serial loop."""
         self._threshold_down(hdr, threshold)
-        for k in ti.static(range(1, max(self.first_small, 1))):
+        for k in ti.static(range(self.first_down, max(self.first_small, self.first_down))):
             self._down_large(k)
         if ti.static(self.first_small < self.LEVELS):
             self._small_levels()
-        for k in ti.static(range(self.first_small - 1, -1, -1)):
+        for k in ti.static(range(min(self.first_small, self.LEVELS - 1) - 1, -1, -1)):  # the coarsest has none below
             self._up_large(k)
 
     # ------------------------------------------------------------------ encode
@@ -282,6 +346,72 @@ class Post:
             x = x + strength * self._upsample(offset, cw, ch, i, j, self.width, self.height)
         return x
 
+    @ti.func
+    def _emit(self, i, j, x, exposure, mode: ti.template(), dither: ti.template(), out: ti.template()):
+        """Pixel (i, j) of the bloomed hdr x: encoded into out8, or where out is an array, stored there."""
+        if ti.static(isinstance(out, int)):
+            self._write(i, j, x * exposure, mode, dither)
+        else:
+            for c in ti.static(range(3)):
+                out[i, j, c] = x[c]
+
+    @ti.func
+    def _row_twice(
+        self,
+        hdr: ti.template(),
+        i,
+        m0,
+        m1,
+        strength,
+        bloom: ti.template(),
+        exposure,
+        mode: ti.template(),
+        dither: ti.template(),
+        out: ti.template(),
+    ):
+        """Pixels 2 m0 to 2 m1 - 1 of row i of hdr, two a step, plus (if bloom) strength times the
+        upsample of level 0, the frame being exactly twice its size, walked as in _up_row_twice."""
+        src, cw, ch = ti.static(self.chain_levels[0])
+        r0, r1, fx = self._coarse_rows(src, cw, ch, i)
+        prev = ti.Vector([0.0, 0.0, 0.0])
+        cur = ti.Vector([0.0, 0.0, 0.0])
+        if ti.static(bloom):
+            prev = self._between_rows(r0, r1, fx, ti.max(m0 - 1, 0))
+            cur = self._between_rows(r0, r1, fx, m0)
+        for m in range(m0, m1):
+            even, odd = hdr[i, 2 * m], hdr[i, 2 * m + 1]
+            if ti.static(bloom):
+                nxt = self._between_rows(r0, r1, fx, ti.min(m + 1, ch - 1))
+                even += strength * (0.25 * prev + 0.75 * cur)
+                odd += strength * (0.75 * cur + 0.25 * nxt)
+                prev, cur = cur, nxt
+            self._emit(i, 2 * m, even, exposure, mode, dither, out)
+            self._emit(i, 2 * m + 1, odd, exposure, mode, dither, out)
+
+    @ti.func
+    def _finish(
+        self,
+        hdr: ti.template(),
+        exposure,
+        mode: ti.template(),
+        dither: ti.template(),
+        strength,
+        bloom: ti.template(),
+        out: ti.template(),
+    ):
+        """Every pixel of hdr, bloomed if bloom, through _emit (out: 0 for the frame, or an array). A
+        frame twice level 0 is walked in pieces of rows with or without the bloom, the same loop
+        either way (it is also the cheaper one for the encoding alone, measured)."""
+        if ti.static(self.twice):
+            ch = ti.static(self.chain_levels[0][2])
+            n = ti.static(self.pieces(self.width, ch))
+            for i, s in ti.ndrange(self.width, n):
+                m0, m1 = s * ch // n, (s + 1) * ch // n
+                self._row_twice(hdr, i, m0, m1, strength, bloom, exposure, mode, dither, out)
+        else:
+            for i, j in hdr:
+                self._emit(i, j, self._bloomed(hdr, i, j, strength, bloom), exposure, mode, dither, out)
+
     @ti.kernel
     def _encode(
         self,
@@ -290,39 +420,30 @@ class Post:
         mode: ti.template(),
         dither: ti.template(),
         strength: float,
+        threshold: float,
         bloom: ti.template(),
     ):
-        offset, cw, ch = ti.static(self.chain_levels[0])
-        if ti.static(bloom and self.twice):
-            for i, j in hdr:
-                a, fx = (i - 1) >> 1, 0.75 - 0.5 * (i & 1)
-                value = (1.0 - fx) * self.columns[ti.max(a, 0), j] + fx * self.columns[ti.min(a + 1, cw - 1), j]
-                self._write(i, j, (hdr[i, j] + strength * value) * exposure, mode, dither)
-        else:
-            for i, j in hdr:
-                self._write(i, j, self._bloomed(hdr, i, j, strength, bloom) * exposure, mode, dither)
+        """The frame into out8: one kernel, the bloom chain's passes first if bloom."""
+        if ti.static(bloom):
+            self._bloom_chain(hdr, threshold)
+        self._finish(hdr, exposure, mode, dither, strength, bloom, 0)
 
     @ti.kernel
-    def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float):
-        for i, j in hdr:
-            x = self._bloomed(hdr, i, j, strength, True)
-            for c in ti.static(range(3)):
-                out[i, j, c] = x[c]
+    def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float, threshold: float):
+        self._bloom_chain(hdr, threshold)
+        self._finish(hdr, 1.0, "clamp", False, strength, True, out)
 
     def bloomed(self, hdr, look: Look) -> np.ndarray:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
-        [i, j] with j up, like hdr (which is left as it is)."""
+        [i, j] with j up, like hdr (which is left as it is). The encode pass's own code computes it."""
         out = np.empty((self.width, self.height, 3), np.float32)
-        self._bloom_chain(hdr, look.bloom_threshold)
-        self._read_bloomed(hdr, out, look.bloom)
+        self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold)
         return out
 
     def finish(self, hdr, look: Look) -> np.ndarray:
         """The (H, W, 3) u8 frame of hdr under look (hdr itself is left as it is)."""
         bloom = look.bloom > 0
-        if bloom:
-            self._bloom_chain(hdr, look.bloom_threshold)
-        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, bloom)
+        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom)
         return self.out8.to_numpy()
 
 
