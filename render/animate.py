@@ -69,7 +69,7 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
             start = time.perf_counter()
             scene.advance()
             middle = time.perf_counter()
-            images[k] = renderer.render(scene, view)
+            renderer.render(scene, view, images[k])  # straight into the animation's frames
             timings["simulate"] += middle - start
             timings["render"] += time.perf_counter() - middle
             if progress is not None:

@@ -108,7 +108,6 @@ class Post:
 
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
-        self.out8 = ti.Vector.field(3, ti.u8, (height, width))
         levels, offset, w, h = [], 0, width, height
         for _ in range(self.LEVELS):
             w, h = max(1, w // 2), max(1, h // 2)
@@ -327,8 +326,9 @@ class Post:
     # ------------------------------------------------------------------ encode
 
     @ti.func
-    def _write(self, i, j, x, mode: ti.template(), dither: ti.template()):
-        """Tone map, sRGB-encode, dither and store exposed linear colour x as pixel (i, j)."""
+    def _write(self, i, j, x, mode: ti.template(), dither: ti.template(), frame: ti.template()):
+        """Tone map, sRGB-encode, dither and store exposed linear colour x as pixel (i, j) of frame
+        ((H, W, 3) u8, rows top down)."""
         shift = 0.0
         if ti.static(dither):
             shift = self.bayer[(j % 4) * 4 + i % 4]
@@ -336,7 +336,8 @@ class Post:
         for c in ti.static(range(3)):
             s = self.srgb(tonemap_value(ti.max(x[c], 0.0), mode))
             pixel[c] = ti.cast(ti.min(ti.max(ti.floor(s * 255.0 + 0.5 + shift), 0.0), 255.0), ti.u8)
-        self.out8[self.height - 1 - j, i] = pixel
+        for c in ti.static(range(3)):
+            frame[self.height - 1 - j, i, c] = pixel[c]
 
     @ti.func
     def _bloomed(self, hdr: ti.template(), i, j, strength, bloom: ti.template()):
@@ -347,10 +348,12 @@ class Post:
         return x
 
     @ti.func
-    def _emit(self, i, j, x, exposure, mode: ti.template(), dither: ti.template(), out: ti.template()):
-        """Pixel (i, j) of the bloomed hdr x: encoded into out8, or where out is an array, stored there."""
+    def _emit(
+        self, i, j, x, exposure, mode: ti.template(), dither: ti.template(), out: ti.template(), frame: ti.template()
+    ):
+        """Pixel (i, j) of the bloomed hdr x: encoded into frame, or where out is an array, stored there."""
         if ti.static(isinstance(out, int)):
-            self._write(i, j, x * exposure, mode, dither)
+            self._write(i, j, x * exposure, mode, dither, frame)
         else:
             for c in ti.static(range(3)):
                 out[i, j, c] = x[c]
@@ -368,6 +371,7 @@ class Post:
         mode: ti.template(),
         dither: ti.template(),
         out: ti.template(),
+        frame: ti.template(),
     ):
         """Pixels 2 m0 to 2 m1 - 1 of row i of hdr, two a step, plus (if bloom) strength times the
         upsample of level 0, the frame being exactly twice its size, walked as in _up_row_twice."""
@@ -385,8 +389,8 @@ class Post:
                 even += strength * (0.25 * prev + 0.75 * cur)
                 odd += strength * (0.75 * cur + 0.25 * nxt)
                 prev, cur = cur, nxt
-            self._emit(i, 2 * m, even, exposure, mode, dither, out)
-            self._emit(i, 2 * m + 1, odd, exposure, mode, dither, out)
+            self._emit(i, 2 * m, even, exposure, mode, dither, out, frame)
+            self._emit(i, 2 * m + 1, odd, exposure, mode, dither, out, frame)
 
     @ti.func
     def _finish(
@@ -398,6 +402,7 @@ class Post:
         strength,
         bloom: ti.template(),
         out: ti.template(),
+        frame: ti.template(),
     ):
         """Every pixel of hdr, bloomed if bloom, through _emit (out: 0 for the frame, or an array). A
         frame twice level 0 is walked in pieces of rows with or without the bloom, the same loop
@@ -407,10 +412,10 @@ class Post:
             n = ti.static(self.pieces(self.width, ch))
             for i, s in ti.ndrange(self.width, n):
                 m0, m1 = s * ch // n, (s + 1) * ch // n
-                self._row_twice(hdr, i, m0, m1, strength, bloom, exposure, mode, dither, out)
+                self._row_twice(hdr, i, m0, m1, strength, bloom, exposure, mode, dither, out, frame)
         else:
             for i, j in hdr:
-                self._emit(i, j, self._bloomed(hdr, i, j, strength, bloom), exposure, mode, dither, out)
+                self._emit(i, j, self._bloomed(hdr, i, j, strength, bloom), exposure, mode, dither, out, frame)
 
     @ti.kernel
     def _encode(
@@ -422,16 +427,17 @@ class Post:
         strength: float,
         threshold: float,
         bloom: ti.template(),
+        frame: ti.types.ndarray(dtype=ti.u8, ndim=3),
     ):
-        """The frame into out8: one kernel, the bloom chain's passes first if bloom."""
+        """The frame into `frame`: one kernel, the bloom chain's passes first if bloom."""
         if ti.static(bloom):
             self._bloom_chain(hdr, threshold)
-        self._finish(hdr, exposure, mode, dither, strength, bloom, 0)
+        self._finish(hdr, exposure, mode, dither, strength, bloom, 0, frame)
 
     @ti.kernel
     def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float, threshold: float):
         self._bloom_chain(hdr, threshold)
-        self._finish(hdr, 1.0, "clamp", False, strength, True, out)
+        self._finish(hdr, 1.0, "clamp", False, strength, True, out, 0)
 
     def bloomed(self, hdr, look: Look) -> np.ndarray:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
@@ -440,11 +446,13 @@ class Post:
         self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold)
         return out
 
-    def finish(self, hdr, look: Look) -> np.ndarray:
-        """The (H, W, 3) u8 frame of hdr under look (hdr itself is left as it is)."""
+    def finish(self, hdr, look: Look, out: np.ndarray | None = None) -> np.ndarray:
+        """The (H, W, 3) u8 frame of hdr under look, written into out (a C-contiguous array of that
+        shape, e.g. a row of the animation's frames) or a new array; hdr is left as it is."""
+        frame = np.empty((self.height, self.width, 3), np.uint8) if out is None else out
         bloom = look.bloom > 0
-        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom)
-        return self.out8.to_numpy()
+        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom, frame)
+        return frame
 
 
 def srgb_to_linear(value):

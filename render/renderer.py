@@ -20,8 +20,9 @@ class Renderer:
         self.raster = Raster(width, height)
         self.post = Post(width, height)
 
-    def render(self, scene, view) -> np.ndarray:
-        """Draw the scene's current state as the view shows it: an (H, W, 3) u8 frame."""
+    def render(self, scene, view, out: np.ndarray | None = None) -> np.ndarray:
+        """Draw the scene's current state as the view shows it: an (H, W, 3) u8 frame, written into
+        out when given (a C-contiguous array of that shape)."""
         raster, look = self.raster, view.look
         cam = view.camera.at(scene.time).packed(self.width, self.height)
         bottom = np.asarray(look.background_bottom, dtype=np.float32)
@@ -34,7 +35,7 @@ class Renderer:
                 layer.draw(raster, cam, scale, scene.fps)
             if group == "translucent" and layers:
                 raster.composite_translucent()
-        return self.post.finish(raster.hdr, look)
+        return self.post.finish(raster.hdr, look, out)
 
 
 _RENDERERS: dict = {}  # (width, height) -> Renderer: its kernels compile once per size and process
