@@ -205,15 +205,6 @@ def _take_behind(
 
 
 @ti.kernel
-def _index_out(
-    a: ti.template(), base: ti.i32, serial: ti.template(), alive: ti.types.ndarray(), ids: ti.types.ndarray()
-):
-    ti.loop_config(serialize=serial)
-    for k in range(alive.shape[0]):
-        alive[k], ids[k] = a.alive[base + k], a.id[base + k]
-
-
-@ti.kernel
 def _live_maxima(a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(), out: ti.types.ndarray()):
     out[0] = 0.0
     out[1] = 0.0
@@ -272,12 +263,6 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         out = np.zeros(2, np.float64)
         _live_maxima(self.arena, self.base, self.capacity, self.serial, out)
         return float(out[0]), float(out[1])
-
-    def index_arrays(self):
-        """(alive, id) over all slots: the cheap part of core_arrays() that bookkeeping needs."""
-        alive, ids = np.empty(self.capacity, np.uint8), np.empty(self.capacity, np.int64)
-        _index_out(self.arena, self.base, self.serial, alive, ids)
-        return alive, ids
 
     def core_arrays(self) -> dict:
         """Every core column over all slots (free ones included), as numpy arrays."""
