@@ -257,7 +257,8 @@ def _trail(emitter, trigger: Trail, dead: dict, dt: float) -> None:
     """Children along every parent's path during the frame [t - dt, t): evenly spaced in time,
     earliest first, then by parent id; a parent that died in the frame trails up to its death."""
     per_frame = max(1, int(round(trigger.rate * dt)))
-    live = trigger.parents.state()
+    parents = trigger.parents
+    live = parents.rows(parents.live_slots(), extra=False)  # the core columns are all a trail needs
     flying = {name: np.concatenate([live[name], dead[name]]) for name in ("id", "pos", "vel", "age")}
     died = np.concatenate([np.zeros(len(live["id"])), dead["since"]])
     order = np.argsort(flying["id"], kind="stable")
