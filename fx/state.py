@@ -247,11 +247,10 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         self.pos, self.vel, self.mass, self.inv_mass = a.pos, a.vel, a.mass, a.inv_mass
         self.age, self.life, self.alive, self.id = a.age, a.life, a.alive, a.id
         self.extra = {name: a.extra[name] for name in columns}
-        # the host's books of the slots, kept by every write and by harvest() after each step, so
-        # counting, finding free slots and listing the live ones copy nothing from the device
+        # the host's books of the slots (alive, id), kept by every write and by harvest() after each step,
+        # so counting, finding free slots and listing the live ones copy nothing from the device
         self._alive = np.zeros(capacity, dtype=bool)
         self._ids = np.zeros(capacity, dtype=np.int64)
-        self._live = 0
         self._harvest_out = np.zeros(capacity + 2, dtype=np.int32)
         self._deaths = None  # a list of slot arrays retired since take_deaths(), once someone watches
 
@@ -318,9 +317,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
             _rows_in(a, self.base, self.serial, extra, slots, reals, alive, ids)
         if not extra and given:
             self.set_columns(slots, **{name: values[name] for name in given})
-        live = (alive & 1).astype(bool)
-        self._live += int(np.count_nonzero(live)) - int(np.count_nonzero(self._alive[slots]))
-        self._alive[slots], self._ids[slots] = live, ids
+        self._alive[slots], self._ids[slots] = (alive & 1).astype(bool), ids
 
     # ------------------------------------------------------------------ host-side API
     def add(
@@ -455,11 +452,8 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         if ids.size:
             slots = self.slots_of(ids)
             _retire(self.arena, self.base, slots)
-            self._alive[slots] = False
-            self._live -= len(slots)
+            self._book_retired(slots)
             self.version += 1
-            if self._deaths is not None:
-                self._deaths.append(slots)
 
     def harvest(self) -> int:
         """After kernels stepped the pool: take the slots they retired into the host's books (work
@@ -478,16 +472,18 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         """Book what the last harvest wrote into harvest_buffer; returns the sentinel's count."""
         out = self._harvest_out
         count = int(out[0])
-        if count:
-            slots = np.sort(out[2 : 2 + count])  # threads find them in any order
-            self._alive[slots] = False
-            self._live -= count
-            if self._deaths is not None:
-                self._deaths.append(slots)
+        self._book_retired(out[2 : 2 + count].copy())
         return int(out[1])
 
+    def _book_retired(self, slots: np.ndarray) -> None:
+        """Retired slots into the books (and the deaths' watch, once someone watches)."""
+        self._alive[slots] = False
+        if self._deaths is not None and len(slots):
+            self._deaths.append(slots)
+
     def take_deaths(self) -> np.ndarray:
-        """The slots retired (by kernels or retire()) since the last call, ascending; the first
+        """The slots retired (by kernels or retire()) since the last call, ascending (kernels' threads
+        find them in any order); the first
         call starts the watch (fx.triggers.DeathWatch). Their rows keep their last values until
         the slots are reused."""
         taken = self._deaths or []
@@ -506,11 +502,8 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         order = np.argsort(ids[:count], kind="stable")
         slots, motion = slots[:count][order], motion[:count][order]
         if count:
-            self._alive[slots] = False
-            self._live -= count
+            self._book_retired(slots)
             self.version += 1
-            if self._deaths is not None:
-                self._deaths.append(np.sort(slots))
         return {"id": ids[:count][order], "pos": motion[:, :3].copy(), "vel": motion[:, 3:].copy()}
 
     @property
@@ -542,7 +535,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
     @property
     def count(self) -> int:
         """Number of live particles."""
-        return self._live
+        return int(np.count_nonzero(self._alive))
 
     def state(self) -> dict:
         """The live particles as numpy arrays, ordered by id.
