@@ -96,6 +96,11 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_arguments(
         commands.add_parser("sweep", help="render a grid of parameter values and seeds as a contact sheet"), size_type
     )
+    from fx import studio
+
+    studio.add_arguments(
+        commands.add_parser("studio", help="tweak an effect in the browser and watch it change (the studio extra)")
+    )
     from fx import bench
 
     bench.add_arguments(
@@ -267,6 +272,12 @@ def _sweep(args) -> int:
     return sweep.main(args)
 
 
+def _studio(args) -> int:
+    from fx import studio
+
+    return studio.main(args)
+
+
 def _bench(args) -> int:
     from fx import bench
 
@@ -281,6 +292,7 @@ COMMANDS = {
     "diff": _diff,
     "sweep": _sweep,
     "bench": _bench,
+    "studio": _studio,
 }
 
 

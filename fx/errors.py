@@ -10,7 +10,12 @@ class FxError(Exception):
 
 
 class ParameterError(FxError, ValueError):
-    """An argument or parameter is of the wrong type, shape or range."""
+    """An argument or parameter is of the wrong type, shape or range. key: the dotted name of the
+    parameter it is about, when it is about one (the studio shows the message beside its control)."""
+
+    def __init__(self, message: str, key: str | None = None):
+        super().__init__(message)
+        self.key = key
 
 
 class RuntimeConfigError(FxError, RuntimeError):

@@ -192,9 +192,9 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         if key not in names:
             close = difflib.get_close_matches(key, names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else "; see the list with fx show"
-            raise ParameterError(f"unknown parameter {key!r}{where.get(key, '')}{hint}")
+            raise ParameterError(f"unknown parameter {key!r}{where.get(key, '')}{hint}", key)
         if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f"{key}={value!r}{where.get(key, '')} is not allowed; use a finite number")
+            raise ParameterError(f"{key}={value!r}{where.get(key, '')} is not allowed; use a finite number", key)
     try:
         return model_cls.model_validate(_nested(flat))
     except pydantic.ValidationError as error:
@@ -203,7 +203,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
         raise ParameterError(
-            f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}"
+            f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}", key
         ) from None
 
 

@@ -54,9 +54,10 @@ def _check_view(view) -> None:
         raise ParameterError(f"view={view!r} is not allowed; use a render.View (an effect's is effect.view)")
 
 
-def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "rendering") -> tuple:
+def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "rendering", on_frame=None) -> tuple:
     """Simulate and render `frames` frames of the scene as the view shows it: ((frames, H, W, 3)
-    u8 images, {"simulate", "render"} seconds). A progress bar shows on a terminal."""
+    u8 images, {"simulate", "render"} seconds). A progress bar shows on a terminal; on_frame(done)
+    is called after each frame (the studio's progress)."""
     _check_view(view)
     frames = validate.integer("frames", frames, low=1, high=MAX_FRAMES)
     check_memory(frames, size)
@@ -74,6 +75,8 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
             timings["render"] += time.perf_counter() - middle
             if progress is not None:
                 progress.advance(progress.task_ids[0])
+            if on_frame is not None:
+                on_frame(k + 1)
     finally:
         if progress is not None:
             progress.stop()

@@ -1,0 +1,224 @@
+"""The studio's engine: everything that touches Taichi, on the thread that called fx.init (Taichi
+refuses to build fields from any other), fed by a queue from the web server's thread.
+
+Each preset (and fps) keeps one warm Effect: a change re-tunes it in place, which compiles nothing
+when only values change, and restarts it at frame 0. A preview streams every frame as it is drawn,
+as JPEG; it checks before each frame whether its session has asked for something newer, and stops
+if so, so a drag never waits for the renders of the positions it passed.
+"""
+
+import io
+import queue
+import struct
+import sys
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from fx.errors import FxError
+
+FRAME_HEADER = struct.Struct("<III")  # request id, frame index, frame count; the JPEG follows
+JPEG_QUALITY = 88
+PROGRESS_EVERY = 4  # frames between a render's progress messages
+
+
+def jpeg(frame: np.ndarray) -> bytes:
+    """An (H, W, 3) u8 frame as JPEG bytes (about 1 ms at 320x240)."""
+    from PIL import Image
+
+    buffer = io.BytesIO()
+    Image.fromarray(frame).save(buffer, format="JPEG", quality=JPEG_QUALITY)
+    return buffer.getvalue()
+
+
+class Session:
+    """One page's connection (state): the id of its newest preview, which older ones yield to, and
+    send(message), which the engine calls from its thread (dict: JSON; bytes: a frame)."""
+
+    def __init__(self, send, latest: int = -1):
+        self.send = send
+        self.latest = latest
+        self.preset = None  # the preset key it shows (the file watcher tells it of reloads)
+        self.last_preview = None
+
+    def superseded(self, request_id: int) -> bool:
+        return self.latest != request_id
+
+
+class Engine:
+    """The warm effects and the job queue (state). run_forever() on the fx.init thread does the work;
+    submit() from any thread queues it. presets: key -> Preset, read by the server's thread."""
+
+    def __init__(self, presets: dict, out_dir: Path):
+        self.presets = dict(presets)
+        self.out_dir = Path(out_dir)
+        self._effects: dict = {}  # (preset key, fps) -> Effect
+        self._jobs: queue.Queue = queue.Queue()
+
+    def submit(self, job, *args) -> None:
+        self._jobs.put((job, args))
+
+    def run_forever(self, stopped) -> None:
+        """Do queued jobs until stopped() is true (checked every 0.2 s)."""
+        while not stopped():
+            try:
+                job, args = self._jobs.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            job(*args)
+
+    # jobs: each reports to its session and never raises
+
+    def warm(self, key: str) -> None:
+        """Build a preset at its defaults and draw one preview frame: the page's first change then
+        compiles nothing."""
+        from fx.studio import requests
+
+        preset = self.presets[key]
+        request = requests.Request("preview", 0, key, preset.parameters(), 0, 1, 30.0, requests.PREVIEW_SIZE)
+        self.preview(Session(lambda message: None, latest=0), request)
+
+    def preview(self, session: Session, request) -> None:
+        """Re-tune and stream request.frames frames at request.size, as JPEG, while still the newest."""
+        if session.superseded(request.id):
+            return
+        with _reported(session, request):
+            start = time.perf_counter()
+            effect, summary = self._tuned(request)
+            session.send({"type": "tuned", "id": request.id, **summary})
+            from render.renderer import renderer_for
+
+            renderer = renderer_for(*request.size)
+            frame = np.empty((request.size[1], request.size[0], 3), dtype=np.uint8)
+            first = None
+            for k in range(request.frames):
+                if session.superseded(request.id):
+                    return
+                effect.scene.advance()
+                renderer.render(effect.scene, effect.view, frame)
+                session.send(FRAME_HEADER.pack(request.id, k, request.frames) + jpeg(frame))
+                first = time.perf_counter() - start if first is None else first
+            seconds = time.perf_counter() - start
+            session.send({"type": "done", "id": request.id, "seconds": seconds, "first_frame_seconds": first})
+
+    def render(self, session: Session, request) -> None:
+        """The full-size output into the output folder (atomically), with progress."""
+        from render import writers
+        from render.animate import check_memory, render_frames
+
+        with _reported(session, request):
+            start = time.perf_counter()
+            name = f"{self.presets[request.preset].name}.{request.format}"
+            path = self.out_dir / name
+            writers.check_output(path, create_folder=True)
+            check_memory(request.frames, request.size)
+            effect, _ = self._tuned(request)
+
+            def progress(done: int) -> None:
+                if done % PROGRESS_EVERY == 0 or done == request.frames:
+                    session.send({"type": "progress", "id": request.id, "done": done, "total": request.frames})
+
+            images, _ = render_frames(effect.scene, effect.view, request.frames, request.size, on_frame=progress)
+            session.send(
+                {
+                    "type": "progress",
+                    "id": request.id,
+                    "done": request.frames,
+                    "total": request.frames,
+                    "stage": "encoding",
+                }
+            )
+            self.out_dir.mkdir(exist_ok=True)
+            files = writers.write(path, images, request.fps)
+            self._written(session, request, files, start)
+
+    def snapshot(self, session: Session, request) -> None:
+        """The state after request.frame frames, as a snapshot file in the output folder."""
+        import fx
+        from fx import snapshot
+
+        with _reported(session, request):
+            start = time.perf_counter()
+            path = self.out_dir / f"{self.presets[request.preset].name}-frame{request.frame}.npz"
+            snapshot.check_output(path, create_folder=True)
+            effect, _ = self._tuned(request)
+            for _ in range(request.frame):
+                effect.scene.advance()
+            self.out_dir.mkdir(exist_ok=True)
+            fx.save(effect.scene.snapshot(), path)
+            self._written(session, request, [path], start)
+
+    def reload(self, key: str, sessions, on_done) -> None:
+        """Load an effect file again after an edit; tell the sessions that show it (on_done(key,
+        error), error None on success); a file that no longer loads keeps its last good preset."""
+        import effects
+
+        try:
+            preset = effects.load_file(key)
+        except FxError as error:
+            on_done(key, str(error))
+            return
+        if preset is not self.presets.get(key):
+            self.presets[key] = preset
+            self._effects = {k: e for k, e in self._effects.items() if k[0] != key}
+        on_done(key, None)
+
+    def _tuned(self, request):
+        """The preset's warm effect re-tuned to the request (built on first use): (effect, summary)."""
+        key = (request.preset, request.fps)
+        effect = self._effects.get(key)
+        preset = self.presets[request.preset]
+        if effect is None or effect.preset is not preset:
+            from fx.runtime import kernels_compiled
+
+            start, compiled = time.perf_counter(), kernels_compiled()
+            effect = self._effects[key] = preset.build_from(request.params, seed=request.seed, fps=request.fps)
+            seconds, kernels = time.perf_counter() - start, kernels_compiled() - compiled
+            return effect, {
+                "built": True,
+                "layout": [],
+                "kernels": kernels,
+                "seconds": seconds,
+                "summary": f"built {preset.name} ({seconds:.2f} s, {kernels} kernels compiled)",
+            }
+        record = effect.retune(request.params, seed=request.seed)
+        summary = {"built": False, "layout": list(record.layout), "kernels": record.kernels_compiled}
+        return effect, dict(summary, seconds=record.seconds, summary=str(record))
+
+    def _written(self, session: Session, request, files, start: float) -> None:
+        paths = [str(path) for path in files]
+        session.send(
+            {
+                "type": "written",
+                "id": request.id,
+                "kind": request.kind,
+                "paths": paths,
+                "urls": [f"/out/{Path(path).name}" for path in paths],
+                "seconds": time.perf_counter() - start,
+            }
+        )
+
+
+class _reported:
+    """A job's errors as messages to its session: an fx error's one line (and the parameter it is
+    about); anything else as an internal error, with its traceback on the server's stderr."""
+
+    def __init__(self, session: Session, request):
+        self.session, self.request = session, request
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, error, tb):
+        if error is None or not isinstance(error, Exception):
+            return False
+        message = {"type": "error", "id": self.request.id, "kind": self.request.kind}
+        if isinstance(error, FxError):
+            message.update(message=str(error), key=getattr(error, "key", None), error=type(error).__name__)
+        else:
+            traceback.print_exception(kind, error, tb, file=sys.stderr)
+            message.update(message=f"internal error: {type(error).__name__}: {error}", key=None, error="internal")
+        self.session.send(message)
+        return True

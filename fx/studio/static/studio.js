@@ -1,0 +1,471 @@
+// fx studio's page: controls built from the preset's parameter model, a WebSocket that sends each
+// change and receives the frames as they are drawn, and a player that loops them.
+"use strict";
+
+const DEBOUNCE_MS = 40;        // a drag sends at most one change per this long
+const HEADER_BYTES = 12;       // u32 request id, frame index, frame count (little-endian), then a JPEG
+const RUN_KEYS = ["seed", "frames", "fps"];
+
+const $ = (id) => document.getElementById(id);
+const studio = {
+  presets: {},          // key -> {name, summary, frames, sections, file}
+  preset: null,         // the key shown
+  values: {},           // dotted name -> last good value
+  run: { seed: 0, frames: 90, fps: 30 },
+  controls: {},         // dotted name -> {row, set(value), kind}
+  socket: null,
+  nextId: 1,
+  previewId: 0,         // the newest preview asked for
+  frames: [],           // ImageBitmaps of the newest preview, by frame index
+  total: 0,
+  complete: false,
+  playhead: 0,
+  playing: true,
+  lastTick: 0,
+  pending: null,        // the debounce timer
+  timings: [],          // per preview: {id, sent, firstFrame, done} in ms of performance.now()
+  lastGood: null,       // the last state the server accepted
+};
+window.fxStudio = studio;  // the browser tests read timings and state here
+
+// ---- the URL holds the state: ?preset=fireworks&seed=3&burst.count=400&burst.patterns=peony,ring
+
+function readUrl() {
+  const query = new URLSearchParams(location.search);
+  const state = { preset: query.get("preset"), values: {}, run: {} };
+  for (const [key, text] of query) {
+    if (key === "preset") continue;
+    if (RUN_KEYS.includes(key)) state.run[key] = Number(text);
+    else state.values[key] = text;
+  }
+  return state;
+}
+
+function writeUrl() {
+  const query = new URLSearchParams({ preset: studio.preset });
+  const info = studio.presets[studio.preset];
+  if (studio.run.seed !== 0) query.set("seed", studio.run.seed);
+  if (studio.run.frames !== info.frames) query.set("frames", studio.run.frames);
+  if (studio.run.fps !== 30) query.set("fps", studio.run.fps);
+  for (const section of info.sections) {
+    for (const c of section.controls) {
+      const value = studio.values[c.name];
+      if (JSON.stringify(value) !== JSON.stringify(c.default)) {
+        query.set(c.name, Array.isArray(value) ? value.join(",") : String(value));
+      }
+    }
+  }
+  history.replaceState(null, "", "?" + query.toString());
+}
+
+// a value typed or read from the URL, as the model's kind: numbers when they parse, else the text
+// (the server then says what is wrong with it, as the command line would)
+function typed(control, text) {
+  if (control.kind === "choices") return Array.isArray(text) ? text : String(text).split(",").filter((s) => s);
+  if (control.kind === "int" || control.kind === "float") {
+    const trimmed = String(text).trim();
+    if (trimmed !== "" && !Number.isNaN(Number(trimmed))) return Number(trimmed);
+    return trimmed;
+  }
+  return String(text);
+}
+
+// ---- controls
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [key, value] of Object.entries(attrs)) {
+    if (key === "class") node.className = value;
+    else if (key === "text") node.textContent = value;
+    else node.setAttribute(key, value);
+  }
+  for (const child of children) node.append(child);
+  return node;
+}
+
+function sliderPosition(c, value) {
+  if (!c.log) return value;
+  return (1000 * Math.log(value / c.min)) / Math.log(c.max / c.min);
+}
+
+function sliderValue(c, position) {
+  let value = c.log ? c.min * Math.pow(c.max / c.min, position / 1000) : Number(position);
+  if (c.kind === "int") return Math.round(value);
+  const digits = Math.max(0, -Math.floor(Math.log10(c.log ? value / 1000 : c.step)) + 1);
+  return Number(value.toFixed(Math.min(digits, 8)));
+}
+
+function numberControl(c, inputs) {
+  const slider = el("input", { type: "range", "aria-label": c.name + " slider" });
+  if (c.log) Object.assign(slider, { min: 0, max: 1000, step: 1 });
+  else Object.assign(slider, { min: c.min, max: c.max, step: c.step });
+  const box = el("input", { type: "number", "aria-label": c.name, step: c.kind === "int" ? 1 : "any" });
+  slider.addEventListener("input", () => {
+    const value = sliderValue(c, slider.value);
+    box.value = value;
+    changed(c.name, value, true);
+  });
+  box.addEventListener("change", () => changed(c.name, typed(c, box.value), false));
+  inputs.append(slider, box);
+  return (value) => {
+    box.value = value;
+    if (typeof value === "number") slider.value = sliderPosition(c, Math.min(Math.max(value, c.min), c.max));
+  };
+}
+
+function choiceControl(c, inputs) {
+  const select = el("select", { "aria-label": c.name });
+  for (const choice of c.choices) select.append(el("option", { value: choice, text: choice }));
+  select.addEventListener("change", () => changed(c.name, select.value, false));
+  inputs.append(select);
+  return (value) => { select.value = value; };
+}
+
+function choicesControl(c, inputs) {
+  const group = el("div", { class: "choices", role: "group", "aria-label": c.name });
+  const boxes = c.choices.map((choice) => {
+    const box = el("input", { type: "checkbox", value: choice });
+    box.addEventListener("change", () => changed(c.name, boxes.filter((b) => b.checked).map((b) => b.value), false));
+    group.append(el("label", {}, box, choice));
+    return box;
+  });
+  inputs.append(group);
+  return (value) => { for (const box of boxes) box.checked = value.includes(box.value); };
+}
+
+function textControl(c, inputs) {
+  const box = el("input", { type: "text", "aria-label": c.name });
+  box.addEventListener("change", () => changed(c.name, box.value, false));
+  inputs.append(box);
+  return (value) => { box.value = value; };
+}
+
+const BUILDERS = { int: numberControl, float: numberControl, choice: choiceControl, choices: choicesControl, text: textControl };
+
+function buildControls(info) {
+  const root = $("sections");
+  root.replaceChildren();
+  studio.controls = {};
+  for (const section of info.sections) {
+    const group = el("details", { class: "group", open: "" }, el("summary", {}, el("h2", { text: section.name })));
+    for (const c of section.controls) {
+      const label = el("label", { title: `${c.name}: ${c.help}` }, c.label);
+      if (c.unit) label.append(el("span", { class: "unit", text: c.unit }));
+      if (c.layout) label.append(el("span", { class: "layout-mark", text: "◆", title: "sets the layout: a change rebuilds the pools" }));
+      const inputs = el("div", { class: "inputs" });
+      const row = el("div", { class: "row", "data-name": c.name }, label, inputs);
+      const set = BUILDERS[c.kind](c, inputs);
+      row.append(el("p", { class: "help", text: c.range ? `${c.help} · ${c.range}` : c.help }));
+      row.append(el("p", { class: "error", role: "alert" }));
+      group.append(row);
+      studio.controls[c.name] = { row, set, control: c };
+    }
+    root.append(group);
+  }
+  for (const key of RUN_KEYS) {
+    studio.controls[key] = { row: document.querySelector(`.row[data-name="${key}"]`), set: (v) => { $(key).value = v; } };
+  }
+}
+
+function showValues() {
+  for (const [name, value] of Object.entries(studio.values)) studio.controls[name]?.set(value);
+  for (const key of RUN_KEYS) $(key).value = studio.run[key];
+}
+
+function clearErrors() {
+  for (const { row } of Object.values(studio.controls)) {
+    row.classList.remove("invalid");
+    row.querySelector(".error").textContent = "";
+  }
+  $("problem").hidden = true;
+}
+
+function showError(key, message) {
+  const target = studio.controls[key];
+  if (target) {
+    target.row.classList.add("invalid");
+    target.row.querySelector(".error").textContent = message;
+    target.row.closest("details")?.setAttribute("open", "");
+  } else {
+    $("problem").textContent = message;
+    $("problem").hidden = false;
+  }
+}
+
+// ---- changes
+
+function changed(name, value, dragging) {
+  if (RUN_KEYS.includes(name)) studio.run[name] = value;
+  else studio.values[name] = value;
+  clearTimeout(studio.pending);
+  if (dragging) studio.pending = setTimeout(preview, DEBOUNCE_MS);
+  else preview();
+}
+
+function request(type, extra = {}) {
+  return {
+    type, id: studio.nextId++, preset: studio.preset, values: studio.values,
+    seed: studio.run.seed, frames: studio.run.frames, fps: studio.run.fps, ...extra,
+  };
+}
+
+function send(message) {
+  if (studio.socket?.readyState !== WebSocket.OPEN) return false;
+  studio.socket.send(JSON.stringify(message));
+  return true;
+}
+
+function preview() {
+  const message = request("preview", { size: [320, 240] });
+  studio.previewId = message.id;
+  studio.timings.push({ id: message.id, sent: performance.now(), firstFrame: null, done: null });
+  if (studio.timings.length > 200) studio.timings.shift();
+  send(message);
+}
+
+function timing(id) {
+  return studio.timings.find((t) => t.id === id);
+}
+
+// ---- messages from the server
+
+const handlers = {
+  checked(m) {
+    clearErrors();
+    studio.lastGood = { values: m.values, run: { ...studio.run } };
+    studio.values = { ...m.values };
+    $("command").textContent = m.command;
+    $("toml").textContent = m.toml;
+    writeUrl();
+  },
+  invalid(m) {
+    showError(m.key, m.message);
+    if (studio.lastGood) {  // the preview keeps the last good state; the control keeps what was typed
+      studio.values = { ...studio.lastGood.values };
+      if (RUN_KEYS.includes(m.key)) studio.run[m.key] = studio.lastGood.run[m.key];
+    }
+    $("status").textContent = "not rendered: " + m.message;
+  },
+  tuned(m) {
+    if (m.id !== studio.previewId) return;
+    studio.frames = [];
+    studio.total = 0;
+    studio.complete = false;
+    studio.playhead = 0;
+    const notice = $("notice");
+    if (m.built || m.layout.length) {
+      notice.textContent = m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`;
+      notice.hidden = false;
+      clearTimeout(studio.noticeTimer);
+      studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
+    }
+    $("status").textContent = m.summary;
+  },
+  done(m) {
+    if (m.id !== studio.previewId) return;
+    studio.complete = true;
+    const t = timing(m.id);
+    if (t) t.done = performance.now();
+    const wall = t ? ((t.done - t.sent) / 1000).toFixed(2) : m.seconds.toFixed(2);
+    const first = t && t.firstFrame ? ((t.firstFrame - t.sent) / 1000).toFixed(2) : "–";
+    $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s`;
+  },
+  error(m) {
+    if (m.kind === "preview" && m.id !== studio.previewId) return;
+    if (m.kind === "render" || m.kind === "snapshot") busy(false);
+    showError(m.key, m.message);
+    $("status").textContent = `${m.kind === "reload" ? "effect file" : m.kind} failed`;
+  },
+  progress(m) {
+    const bar = $("render-progress");
+    bar.hidden = false;
+    bar.max = m.total;
+    bar.value = m.done;
+    $("written").textContent = m.stage === "encoding" ? "encoding…" : `rendering ${m.done} / ${m.total}`;
+  },
+  written(m) {
+    busy(false);
+    $("render-progress").hidden = true;
+    const line = $("written");
+    line.replaceChildren(`${m.kind === "snapshot" ? "saved" : "wrote"} `);
+    m.paths.forEach((path, k) => {
+      if (k) line.append(", ");
+      line.append(el("a", { href: m.urls[k], download: path.split("/").pop(), text: path }));
+    });
+    line.append(` in ${m.seconds.toFixed(2)} s`);
+  },
+  reloaded(m) {
+    studio.presets[m.preset.key] = m.preset;
+    const kept = {};
+    for (const section of m.preset.sections) {
+      for (const c of section.controls) kept[c.name] = c.name in studio.values ? studio.values[c.name] : c.default;
+    }
+    studio.values = kept;
+    buildControls(m.preset);
+    showValues();
+    $("notice").textContent = "effect file reloaded";
+    $("notice").hidden = false;
+    preview();
+  },
+};
+
+function frameArrived(buffer) {
+  const view = new DataView(buffer);
+  const id = view.getUint32(0, true), index = view.getUint32(4, true), total = view.getUint32(8, true);
+  if (id !== studio.previewId) return;
+  const t = timing(id);
+  if (t && t.firstFrame === null) t.firstFrame = performance.now();
+  studio.total = total;
+  $("scrubber").max = total - 1;
+  createImageBitmap(new Blob([buffer.slice(HEADER_BYTES)], { type: "image/jpeg" })).then((bitmap) => {
+    if (id !== studio.previewId) return;
+    studio.frames[index] = bitmap;
+    if (index === 0) draw(0);
+  });
+}
+
+function connect() {
+  const socket = new WebSocket(`ws://${location.host}/ws`);
+  socket.binaryType = "arraybuffer";
+  socket.onopen = () => {
+    $("connection").textContent = "live";
+    $("connection").className = "pill live";
+    if (studio.preset) preview();
+  };
+  socket.onmessage = (event) => {
+    if (typeof event.data !== "string") return frameArrived(event.data);
+    const message = JSON.parse(event.data);
+    handlers[message.type]?.(message);
+  };
+  socket.onclose = () => {
+    $("connection").textContent = "disconnected: is fx studio running? retrying…";
+    $("connection").className = "pill lost";
+    setTimeout(connect, 1000);
+  };
+  studio.socket = socket;
+}
+
+// ---- the player: loops the frames drawn so far; waits at the newest while a render streams
+
+function draw(index) {
+  const bitmap = studio.frames[index];
+  if (!bitmap) return;
+  const canvas = $("preview");
+  if (canvas.width !== bitmap.width) Object.assign(canvas, { width: bitmap.width, height: bitmap.height });
+  canvas.getContext("2d").drawImage(bitmap, 0, 0);
+  $("scrubber").value = index;
+  $("frame-label").textContent = `frame ${index + 1} / ${studio.total || "–"}`;
+}
+
+function tick(now) {
+  requestAnimationFrame(tick);
+  const fps = studio.run.fps || 30;
+  $("fps-label").textContent = `${fps} fps`;
+  if (!studio.playing || !studio.frames.length || now - studio.lastTick < 1000 / fps) return;
+  studio.lastTick = now;
+  let next = studio.playhead + 1;
+  if (next >= studio.total) next = studio.complete ? 0 : studio.playhead;
+  if (!studio.frames[next]) return;  // not drawn yet
+  studio.playhead = next;
+  draw(next);
+}
+
+function setPlaying(playing) {
+  studio.playing = playing;
+  $("play").textContent = playing ? "❚❚" : "▶";
+  $("play").setAttribute("aria-label", playing ? "pause" : "play");
+}
+
+// ---- outputs
+
+function busy(on) {
+  $("render").disabled = on;
+  $("snapshot").disabled = on;
+}
+
+function renderSize() {
+  const match = /^\s*(\d+)\s*x\s*(\d+)\s*$/i.exec($("render-size").value);
+  return match ? [Number(match[1]), Number(match[2])] : $("render-size").value;
+}
+
+async function copy(button) {
+  const text = $(button.dataset.copy).textContent;
+  try {
+    await navigator.clipboard.writeText(text);
+  } catch {
+    const range = document.createRange();
+    range.selectNodeContents($(button.dataset.copy));
+    getSelection().removeAllRanges();
+    getSelection().addRange(range);
+    document.execCommand("copy");
+  }
+  button.textContent = "copied";
+  button.classList.add("done");
+  setTimeout(() => { button.textContent = "copy"; button.classList.remove("done"); }, 1200);
+}
+
+// ---- start
+
+async function choose(key, fromUrl) {
+  if (!studio.presets[key]) {
+    const response = await fetch(`/api/presets/${encodeURIComponent(key)}`);
+    if (!response.ok) return showError(null, (await response.json()).error);
+    studio.presets[key] = await response.json();
+  }
+  const info = studio.presets[key];
+  studio.preset = key;
+  $("preset").value = key;
+  $("summary").textContent = info.summary;
+  buildControls(info);
+  studio.values = {};
+  for (const section of info.sections) for (const c of section.controls) studio.values[c.name] = c.default;
+  studio.run = { seed: 0, frames: info.frames, fps: 30 };
+  studio.lastGood = null;
+  if (fromUrl) {
+    for (const [name, text] of Object.entries(fromUrl.values)) {
+      const control = studio.controls[name]?.control;
+      studio.values[name] = control ? typed(control, text) : text;
+    }
+    Object.assign(studio.run, fromUrl.run);
+  }
+  showValues();
+  clearErrors();
+  preview();
+}
+
+async function start() {
+  const list = await (await fetch("/api/presets")).json();
+  for (const info of list) {
+    studio.presets[info.key] = info;
+    $("preset").append(el("option", { value: info.key, text: info.file ? `${info.name} (${info.key})` : info.name }));
+  }
+  const state = readUrl();
+  const key = state.preset && studio.presets[state.preset] ? state.preset : list[0].key;
+  $("preset").addEventListener("change", () => choose($("preset").value, null));
+  $("seed").addEventListener("change", () => changed("seed", typed({ kind: "int" }, $("seed").value), false));
+  $("frames").addEventListener("change", () => changed("frames", typed({ kind: "int" }, $("frames").value), false));
+  $("fps").addEventListener("change", () => changed("fps", typed({ kind: "float" }, $("fps").value), false));
+  $("new-seed").addEventListener("click", () => {
+    const seed = crypto.getRandomValues(new Uint32Array(1))[0];
+    $("seed").value = seed;
+    changed("seed", seed, false);
+  });
+  $("play").addEventListener("click", () => setPlaying(!studio.playing));
+  $("scrubber").addEventListener("input", () => {
+    setPlaying(false);
+    studio.playhead = Number($("scrubber").value);
+    draw(studio.playhead);
+  });
+  $("render").addEventListener("click", () => {
+    if (send(request("render", { size: renderSize(), format: $("render-format").value }))) busy(true);
+  });
+  $("snapshot").addEventListener("click", () => {
+    if (send(request("snapshot", { frame: studio.playhead + 1 }))) busy(true);
+  });
+  for (const button of document.querySelectorAll(".copy")) button.addEventListener("click", () => copy(button));
+  connect();
+  await choose(key, state.preset === key ? state : null);
+  requestAnimationFrame(tick);
+}
+
+start();
