@@ -70,7 +70,11 @@ def test_the_presets_and_their_parameter_trees(studio):
     assert (count["kind"], count["min"], count["max"], count["default"], count["layout"]) == ("int", 1, 5000, 260, True)
     assert count["log"] and count["help"] == "sparks per burst (stars for crossette)"
     assert controls["launch.speed"]["unit"] == "m/s" and controls["launch.speed"]["kind"] == "float"
-    assert controls["burst.palette"] == {**controls["burst.palette"], "kind": "choice", "choices": ["classic", "gold", "ice"]}
+    assert controls["burst.palette"] == {
+        **controls["burst.palette"],
+        "kind": "choice",
+        "choices": ["classic", "gold", "ice"],
+    }
     assert controls["burst.patterns"]["kind"] == "choices"
     assert get(studio, "/api/presets/nope").status_code == 404
 
@@ -164,7 +168,7 @@ def test_a_good_request_gives_the_command_line_and_toml_that_reproduce_it(studio
     body = json.dumps({"type": "preview", "id": 3, "preset": "fireworks", "values": values, "seed": 7, "frames": 60})
     answer = check(studio, body).json()
     assert answer["command"] == (
-        "fx render fireworks --set burst.count=400 --set 'burst.patterns=[\"ring\", \"willow\"]' "
+        'fx render fireworks --set burst.count=400 --set \'burst.patterns=["ring", "willow"]\' '
         "--set 'burst.palette=\"gold\"' --frames 60 --seed 7"
     )
     assert '[burst]\ncount = 400\nspeed = 15.0\npatterns = ["ring", "willow"]\npalette = "gold"\n' in answer["toml"]

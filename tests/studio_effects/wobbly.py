@@ -14,7 +14,9 @@ class WobblyParams(Params):
 
 def scene(params, seed=0, fps=30.0, integrator=None):
     beads = fx.Particles(2, name="beads")
-    beads.add(pos=np.array([[0.0, 0.0, 0.0], [0.0, -0.2 - params.drop, 0.0]]), mass=0.01, pinned=np.array([True, False]))
+    beads.add(
+        pos=np.array([[0.0, 0.0, 0.0], [0.0, -0.2 - params.drop, 0.0]]), mass=0.01, pinned=np.array([True, False])
+    )
     spring = fx.Springs([(0, 1)], rest=0.2, ks=params.ks, kd=0.001)
     sim = fx.Simulation(beads, forces=[spring, fx.Gravity()], dt=1 / fps, substeps=1)
     return fx.Scene([sim], [], fps=fps)
@@ -27,4 +29,6 @@ def view(params, scene):
     return render.View([beads], render.Camera(eye=(0.0, -0.3, 1.5), target=(0.0, -0.3, 0.0)), render.Look(bloom=0.0))
 
 
-PRESET = fx.Preset(name="wobbly", summary="two beads on a spring", params=WobblyParams, scene=scene, view=view, frames=12)
+PRESET = fx.Preset(
+    name="wobbly", summary="two beads on a spring", params=WobblyParams, scene=scene, view=view, frames=12
+)

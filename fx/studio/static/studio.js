@@ -16,6 +16,7 @@ const studio = {
   socket: null,
   nextId: 1,
   previewId: 0,         // the newest preview asked for
+  doneId: 0,            // the newest preview whose every frame has arrived
   frames: [],           // ImageBitmaps of the newest preview, by frame index
   total: 0,
   complete: false,
@@ -99,7 +100,8 @@ function numberControl(c, inputs) {
   const slider = el("input", { type: "range", "aria-label": c.name + " slider" });
   if (c.log) Object.assign(slider, { min: 0, max: 1000, step: 1 });
   else Object.assign(slider, { min: c.min, max: c.max, step: c.step });
-  const box = el("input", { type: "number", "aria-label": c.name, step: c.kind === "int" ? 1 : "any" });
+  // a text box, not type=number: whatever is typed reaches the model, which says what is wrong with it
+  const box = el("input", { type: "text", class: "value", inputmode: "decimal", "aria-label": c.name, spellcheck: "false" });
   slider.addEventListener("input", () => {
     const value = sliderValue(c, slider.value);
     box.value = value;
@@ -264,6 +266,7 @@ const handlers = {
   done(m) {
     if (m.id !== studio.previewId) return;
     studio.complete = true;
+    studio.doneId = m.id;
     const t = timing(m.id);
     if (t) t.done = performance.now();
     const wall = t ? ((t.done - t.sent) / 1000).toFixed(2) : m.seconds.toFixed(2);

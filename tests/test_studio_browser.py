@@ -1,0 +1,175 @@
+"""`fx studio` in a real browser (headless Chromium from Debian's `chromium`, driven by Playwright): for
+every preset, open the page, drag a slider and see the preview and the command line change, type a
+bad value and see the command line's message beside its control, click Render and find the file,
+reload the URL and get the same values back. The page's own timings are written beside the
+screenshots (the figures `fx bench studio` reports come from the same page)."""
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+import studio_server
+
+import effects
+from fx.errors import ParameterError
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",  # this machine's network is closed: no lookups at start-up
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+if not Path(CHROMIUM).exists():
+    if os.environ.get("FX_REQUIRE_BROWSER"):
+        raise RuntimeError(f"no Chromium at {CHROMIUM}: install Debian's chromium (CI does)")
+    pytest.skip("no Chromium: install Debian's chromium package to run the browser tests", allow_module_level=True)
+playwright = pytest.importorskip("playwright.sync_api")
+
+# per preset: a slider to drag to its end, and a bad value to type into a number box
+CASES = {
+    "fireworks": ("look.exposure", "burst.count", "99999"),
+    "confetti": ("flake.width", "cannon.speed", "-1"),
+    "rain": ("look.exposure", "drops.rate", "lots"),
+    "dust": ("beam.brightness", "motes.alpha", "2"),
+    "hair": ("strands.length", "strands.nodes", "1"),
+}
+
+FRAME_PIXELS = """(k) => {
+  const bitmap = window.fxStudio.frames[k];
+  const canvas = new OffscreenCanvas(bitmap.width, bitmap.height);
+  const context = canvas.getContext("2d");
+  context.drawImage(bitmap, 0, 0);
+  return Array.from(context.getImageData(0, 0, bitmap.width, bitmap.height).data);
+}"""
+PREVIEW_DONE = """(after) => {
+  const s = window.fxStudio;
+  if (!(s.doneId === s.previewId && s.previewId > after) || s.frames.length !== s.total) return false;
+  for (let k = 0; k < s.total; k++) if (!s.frames[k]) return false;  // decoded, every one
+  return true;
+}"""
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    running = studio_server.start(tmp_path_factory.mktemp("studio-browser"), "fireworks")
+    yield running
+    running.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright.sync_playwright() as driver:
+        chromium = driver.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield chromium
+        chromium.close()
+
+
+@pytest.fixture
+def page(browser):
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    yield page
+    page.close()
+    assert not errors, errors  # the page's script raised
+
+
+def wait_for_preview(page, after: int = 0) -> int:
+    page.wait_for_function(PREVIEW_DONE, arg=after, timeout=120_000)
+    return page.evaluate("window.fxStudio.previewId")
+
+
+def mean_difference(a: list, b: list) -> float:
+    return sum(abs(x - y) for x, y in zip(a, b)) / len(a)
+
+
+def cli_message(preset: str, name: str, text: str) -> str:
+    """What `fx render PRESET --set NAME=TEXT` says of the value."""
+    with pytest.raises(ParameterError) as refused:
+        effects.get(preset).parameters(sets=[f"{name}={text}"])
+    return str(refused.value)
+
+
+@pytest.mark.parametrize("preset", sorted(CASES))
+def test_tweak_see_it_render_it_reload_it(studio, page, preset, tmp_path):
+    slider_name, bad_name, bad_value = CASES[preset]
+    page.goto(f"{studio.base}/?preset={preset}")
+    first = wait_for_preview(page)
+    assert page.locator("#command").inner_text() == f"fx render {preset}"
+    last = page.evaluate("window.fxStudio.total") - 1
+    before = page.evaluate(FRAME_PIXELS, last)
+
+    # drag: the slider to its end; the preview re-renders and the command line follows
+    page.locator(f'.row[data-name="{slider_name}"] input[type=range]').press("End")
+    changed = wait_for_preview(page, first)
+    after = page.evaluate(FRAME_PIXELS, last)
+    assert mean_difference(before, after) > 2.0  # the last frame looks different (0..255 per channel)
+    value = page.locator(f'.row[data-name="{slider_name}"] input.value').input_value()
+    command = page.locator("#command").inner_text()
+    assert f"--set {slider_name}={float(value)!r}" in command
+    assert f"{slider_name.split('.')[1]} = {float(value)!r}" in page.locator("#toml").inner_text()
+    timing = page.evaluate(f"window.fxStudio.timings.find(t => t.id === {changed})")
+
+    # a bad value: the command line's message beside its control; the preview keeps its state
+    box = page.locator(f'.row[data-name="{bad_name}"] input.value')
+    box.fill(bad_value)
+    box.press("Tab")
+    error = page.locator(f'.row[data-name="{bad_name}"] .error')
+    error.wait_for(state="visible", timeout=30_000)
+    assert error.inner_text() == cli_message(preset, bad_name, bad_value)
+    assert page.locator("#command").inner_text() == command
+    assert page.evaluate("window.fxStudio.doneId") == changed and page.evaluate(FRAME_PIXELS, last) == after
+
+    # Render: the full output into out/, linked from the page
+    page.locator("#render-size").fill("96x72")
+    page.locator("#render").click()
+    link = page.locator("#written a")
+    link.wait_for(timeout=120_000)
+    assert link.inner_text() == f"out/{preset}.gif" and (studio.folder / "out" / f"{preset}.gif").stat().st_size > 0
+
+    # the URL holds the state: a reload restores the same values
+    assert f"{slider_name}=" in page.url
+    page.screenshot(path=str(tmp_path / f"{preset}.png"))
+    page.reload()
+    wait_for_preview(page)
+    assert page.locator(f'.row[data-name="{slider_name}"] input.value').input_value() == value
+    assert page.locator("#command").inner_text() == command
+    (tmp_path / "timings.json").write_text(json.dumps({preset: timing}))
+
+
+def test_the_seed_box_and_new_seed_button(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&seed=5")
+    first = wait_for_preview(page)
+    assert page.locator("#seed").input_value() == "5" and "--seed 5" in page.locator("#command").inner_text()
+    page.locator("#new-seed").click()
+    wait_for_preview(page, first)
+    seed = int(page.locator("#seed").input_value())
+    assert f"--seed {seed}" in page.locator("#command").inner_text() or seed == 0
+    assert f"seed={seed}" in page.url or seed == 0
+
+
+def test_a_list_parameter_is_a_group_of_checkboxes(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks")
+    first = wait_for_preview(page)
+    page.locator('.row[data-name="burst.patterns"] input[value="willow"]').uncheck()
+    wait_for_preview(page, first)
+    assert '--set \'burst.patterns=["peony", "ring", "crossette"]\'' in page.locator("#command").inner_text()
+    assert "burst.patterns=peony%2Cring%2Ccrossette" in page.url
+
+
+def test_snapshot_saves_the_frame_shown(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=20")
+    wait_for_preview(page)
+    page.locator("#play").click()  # pause
+    page.locator("#scrubber").fill("9")
+    assert page.locator("#frame-label").inner_text() == "frame 10 / 20"
+    page.locator("#snapshot").click()
+    link = page.locator("#written a")
+    link.wait_for(timeout=60_000)
+    assert link.inner_text() == "out/fireworks-frame10.npz"
+    assert (studio.folder / "out" / "fireworks-frame10.npz").stat().st_size > 0
