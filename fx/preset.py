@@ -201,6 +201,25 @@ class Effect:
         self.scene = self.build_scene()
         return Retune(changed, layout, new_seed != old_seed, kernels_compiled() - compiled, time.perf_counter() - start)
 
+    def render(self, frames: int | None = None, size=(320, 240)):
+        """The next `frames` frames (default: the preset's) as a render.animate.Animation, drawn from
+        the state the effect is in, which they advance. In Jupyter the Animation shows inline."""
+        from render.animate import Animation, render_frames
+
+        count = self.preset.frames if frames is None else frames
+        images, _ = render_frames(self.scene, self.view, count, size)
+        return Animation(images, self.fps)
+
+    def _repr_html_(self) -> str:
+        """Jupyter: the effect's animation from frame 0 at 320x240, inline; the effect is left at the
+        frame it was at."""
+        saved = self.scene.snapshot()
+        self.retune()  # back to frame 0 with the same values (compiles nothing)
+        try:
+            return self.render()._repr_html_()
+        finally:
+            self.scene.restore(saved)
+
     @property
     def view(self):
         if self._view is None:

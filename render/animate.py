@@ -5,6 +5,8 @@ in memory (120 frames of 512x512 are 94 MB) and written atomically at the end. A
 shows on a terminal and stays quiet when stderr is piped or CI is set.
 """
 
+import base64
+import dataclasses
 import os
 import sys
 import time
@@ -112,3 +114,29 @@ def still(scene, view, out, frame: int = 0, size=DEFAULT_SIZE) -> np.ndarray:
     image = renderer_for(*size).render(scene, view)
     writers.write(out, image[None], scene.fps)
     return image
+
+
+NOTEBOOK_SIZE = (320, 240)
+NOTEBOOK_QUALITY = 80  # WebP; at Pillow's fastest effort (method 0) 120 frames of 320x240 encode in ~0.6 s
+
+
+@dataclasses.dataclass(frozen=True)
+class Animation:
+    """Rendered frames (a record): (n, H, W, 3) u8 images and their rate. In Jupyter it shows inline as
+    a looping animated WebP; save() writes it like `fx render` does."""
+
+    frames: np.ndarray
+    fps: float
+
+    def save(self, path) -> list:
+        """Write the frames to path (.gif, .mp4, .webp, .png) atomically; returns the files written."""
+        return writers.write(path, self.frames, self.fps)
+
+    def _repr_html_(self) -> str:
+        data = writers.write_webp("<bytes>", self.frames, self.fps, quality=NOTEBOOK_QUALITY, method=0)
+        height, width = self.frames.shape[1:3]
+        seconds = len(self.frames) / self.fps
+        return (
+            f'<img src="data:image/webp;base64,{base64.b64encode(data).decode()}" width="{width}" '
+            f'height="{height}" alt="{len(self.frames)} frames, {seconds:.3g} s at {self.fps:g} fps">'
+        )

@@ -14,7 +14,7 @@ time (see frame_delays); a GIF frame shows for at least 20 ms (browsers play sho
 - MP4: libx264 at CRF 8 with the veryfast preset (measured on the presets: within 0.1 dB of the
   PSNR of CRF 10 at the medium preset, about twice as fast, files 10 to 30 % larger). Needs the
   `mp4` extra (imageio-ffmpeg, which ships its own ffmpeg).
-- WebP: Pillow's, quality 85, through imageio (already its fastest method).
+- WebP: Pillow's, quality 85 at its default effort (method 4), through imageio.
 """
 
 import contextlib
@@ -100,16 +100,27 @@ def write(path, frames, fps: float) -> list[Path]:
             kept, delays = frame_delays(len(frames), fps, 10, MIN_GIF_DELAY_MS)  # GIF delays are in 1/100 s
             write_gif(tmp, _kept(frames, kept), delays)
         elif kind == "webp":
-            import imageio.v3 as iio
-
-            kept, delays = frame_delays(len(frames), fps, 1)
-            iio.imwrite(tmp, _kept(frames, kept), duration=delays, loop=0, quality=85)
+            write_webp(tmp, frames, fps)
         else:
             import imageio.v2 as iio2
 
             options = dict(codec="libx264", quality=None, ffmpeg_params=MP4_OPTIONS, macro_block_size=2)
             iio2.mimwrite(tmp, list(frames), fps=fps, format="FFMPEG", **options)
     return [path]
+
+
+WEBP_QUALITY = 85
+
+
+def write_webp(target, frames, fps: float, quality: int = WEBP_QUALITY, method: int = 4):
+    """A looping animated WebP of u8 frames at fps (delays in whole ms that keep time); target: a path,
+    or "<bytes>" to get the file's bytes back. method: Pillow's effort, 0 (fastest) to 6."""
+    import imageio.v3 as iio
+
+    kept, delays = frame_delays(len(frames), fps, 1)
+    return iio.imwrite(
+        target, _kept(frames, kept), extension=".webp", duration=delays, loop=0, quality=quality, method=method
+    )
 
 
 def _kept(frames, kept: list):
