@@ -82,6 +82,11 @@ def _parser() -> argparse.ArgumentParser:
         help="output .gif, .mp4, .webp or .png (default out/PRESET.gif, or out/PRESET-frameK.png with --frame)",
     )
     rend.add_argument("--verbose", action="store_true", help="print the time split: build, simulate, render, encode")
+    rend.add_argument(
+        "--watch",
+        action="store_true",
+        help="stay warm and render again whenever the --params file or the effect file is saved (Ctrl-C stops)",
+    )
     snap = commands.add_parser("snapshot", help="simulate a preset to a frame and save its state (.npz)")
     _preset_arguments(snap)
     snap.add_argument("--frame", type=int, required=True, help="frames to simulate before the snapshot (0 = as built)")
@@ -156,7 +161,7 @@ def _effect(args, preset, parameters):
 
 def _render(args) -> int:
     from render import writers
-    from render.animate import check_memory, render_frames
+    from render.animate import check_memory
 
     preset = _preset(args)
     still = args.frame is not None
@@ -169,10 +174,37 @@ def _render(args) -> int:
     if writers.check_output(out, create_folder=args.out is None) != "png" and still:
         raise ParameterError(f"--frame writes one PNG still; -o {str(out)!r} is not a .png path")
     check_memory(max(count, 1), args.size)
+
+    def draw(effect):
+        return _draw(args, effect, out, count, still)
+
+    if args.watch:
+        from fx import watch
+
+        return watch.run(
+            args.preset,
+            args.params,
+            preset,
+            parameters,
+            lambda p, v: _effect(args, p, v),
+            lambda p: _parameters(args, p),
+            draw,
+        )
     start = time.perf_counter()
     effect = _effect(args, preset, parameters)
-    view = effect.view
     built = time.perf_counter() - start
+    files, timings = draw(effect)
+    timings.update(build=built, total=time.perf_counter() - start)
+    _report_render(args, files, count, still, effect.scene, timings)
+    return 0
+
+
+def _draw(args, effect, out: Path, count: int, still: bool):
+    """Simulate and draw the effect from where it is, and write the file: (files, timings)."""
+    from render import writers
+    from render.animate import render_frames
+
+    view = effect.view
     if still:
         images, timings = _still(effect.scene, view, count, args.size)
     else:
@@ -180,9 +212,8 @@ def _render(args) -> int:
     encoding = time.perf_counter()
     out.parent.mkdir(exist_ok=True)
     files = writers.write(out, images, args.fps)
-    timings.update(build=built, encode=time.perf_counter() - encoding, total=time.perf_counter() - start)
-    _report_render(args, files, count, still, effect.scene, timings)
-    return 0
+    timings["encode"] = time.perf_counter() - encoding
+    return files, timings
 
 
 def _still(scene, view, frame: int, size):
