@@ -1,63 +1,25 @@
 """`fx studio` for the tests: the real command in a subprocess, in a folder of its own, and a small
 WebSocket client that speaks the page's protocol."""
 
-import dataclasses
 import json
-import os
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 from websockets.sync.client import connect
 
+from fx.studio import process
 from fx.studio.engine import FRAME_HEADER
 
 EFFECTS = Path(__file__).resolve().parent / "studio_effects"
 
 
-@dataclasses.dataclass
-class RunningStudio:
-    process: subprocess.Popen
-    url: str
-    folder: Path
-
-    @property
-    def base(self) -> str:
-        return self.url.split("/?", 1)[0]
-
-    @property
-    def ws_url(self) -> str:
-        return self.base.replace("http://", "ws://") + "/ws"
-
-    def socket(self, **headers):
-        return Client(connect(self.ws_url, additional_headers=headers or None, max_size=1 << 24, open_timeout=30))
-
-    def stop(self) -> str:
-        self.process.terminate()
-        try:
-            _, err = self.process.communicate(timeout=20)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            _, err = self.process.communicate()
-        return err
-
-
-def start(folder: Path, preset: str = "fireworks", *options) -> RunningStudio:
-    """`fx studio PRESET --port 0 --no-browser` in `folder`; returns once it printed its address."""
-    process = subprocess.Popen(
-        [sys.executable, "-m", "fx", "studio", preset, "--port", "0", "--no-browser", *options],
-        cwd=folder,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=dict(os.environ, CI="1"),
+def start(folder: Path, preset: str = "fireworks", *options):
+    """`fx studio` in a subprocess (fx.studio.process), with socket(**headers) for a protocol client."""
+    running = process.start(folder, preset, *options)
+    running.socket = lambda **headers: Client(
+        connect(running.ws_url, additional_headers=headers or None, max_size=1 << 24, open_timeout=30)
     )
-    line = process.stdout.readline()
-    if not line.startswith("fx studio: http://"):
-        process.kill()
-        raise RuntimeError(f"fx studio did not start: {line!r} {process.stderr.read()}")
-    return RunningStudio(process, line.split()[2], folder)
+    return running
 
 
 class Client:

@@ -92,16 +92,13 @@ class Engine:
 
             renderer = renderer_for(*request.size)
             frame = np.empty((request.size[1], request.size[0], 3), dtype=np.uint8)
-            first = None
             for k in range(request.frames):
                 if session.superseded(request.id):
                     return
                 effect.scene.advance()
                 renderer.render(effect.scene, effect.view, frame)
                 session.send(FRAME_HEADER.pack(request.id, k, request.frames) + jpeg(frame))
-                first = time.perf_counter() - start if first is None else first
-            seconds = time.perf_counter() - start
-            session.send({"type": "done", "id": request.id, "seconds": seconds, "first_frame_seconds": first})
+            session.send({"type": "done", "id": request.id, "seconds": time.perf_counter() - start})
 
     def render(self, session: Session, request) -> None:
         """The full-size output into the output folder (atomically), with progress."""

@@ -1,0 +1,129 @@
+"""`fx bench studio`: the studio's speed as its page sees it, in headless Chromium (Debian's `chromium`,
+driven by Playwright, both in the test extras): `fx studio` runs in a subprocess, and per preset the
+page is opened and a parameter changed `--repeats` times, alternating two values.
+
+Timed by the page itself (performance.now, from sending the change): the first preview frame's
+arrival and the whole loop's (the preset's frames at 320x240), after a value change and after a
+layout change (a pool capacity or node count: the pools are made again, and the page says so).
+Medians are printed. Targets: the first frame within FIRST_FRAME_TARGET_S and the whole 4 s loop
+within LOOP_TARGET_S, in a warm process.
+"""
+
+import statistics
+import tempfile
+from pathlib import Path
+
+from fx.errors import OutputError
+
+FIRST_FRAME_TARGET_S = 0.3
+LOOP_TARGET_S = 1.5
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+VALUE_CHANGES = {  # per preset, a value parameter and the factor its second value is of its default
+    "confetti": ("flake.spin", 1.5),
+    "dust": ("beam.brightness", 2.0),
+    "fireworks": ("look.exposure", 1.5),
+    "hair": ("head.sway", 1.5),
+    "rain": ("look.exposure", 1.5),
+}
+DONE = """(after) => {
+  const s = window.fxStudio;
+  return s.doneId === s.previewId && s.previewId > after;
+}"""
+
+
+def add_arguments(parser, count, preset_names) -> None:
+    parser.add_argument("--presets", type=preset_names, default=sorted(VALUE_CHANGES), help="comma-separated presets")
+    parser.add_argument("--repeats", type=count, default=5, help="changes of each kind per preset (default 5)")
+
+
+def _change(page, name: str, value) -> dict:
+    """Type a value into a control, wait for its preview to finish: the page's timings of it (s)."""
+    before = page.evaluate("window.fxStudio.previewId")
+    box = page.locator(f'.row[data-name="{name}"] input.value')
+    box.fill(str(value))
+    box.press("Tab")
+    page.wait_for_function(DONE, arg=before, timeout=300_000)
+    timing = page.evaluate("window.fxStudio.timings.find(t => t.id === window.fxStudio.previewId)")
+    notice = page.locator("#notice")
+    said = notice.inner_text() if notice.is_visible() else ""
+    return {
+        "first": (timing["firstFrame"] - timing["sent"]) / 1000,
+        "loop": (timing["done"] - timing["sent"]) / 1000,
+        "said": said,
+    }
+
+
+def _layout_parameter(info: dict):
+    """The first integer layout parameter of a preset and a second value for it."""
+    for section in info["sections"]:
+        for control in section["controls"]:
+            if control["layout"] and control["kind"] == "int":
+                low, high, default = control["min"], control["max"], control["default"]
+                return control["name"], default + 1 if default < high else max(low, default - 1)
+    return None, None
+
+
+def measure(page, base: str, preset: str, repeats: int) -> dict:
+    """One preset's medians: value and layout changes' first frame and loop, in s, and what the page said."""
+    page.goto(f"{base}/?preset={preset}")
+    page.wait_for_function(DONE, arg=0, timeout=300_000)
+    info = page.evaluate(f"window.fxStudio.presets[{preset!r}]")
+    controls = {c["name"]: c for section in info["sections"] for c in section["controls"]}
+    name, factor = VALUE_CHANGES[preset]
+    default = controls[name]["default"]
+    values = [_change(page, name, round(default * (factor if k % 2 == 0 else 1.0), 6)) for k in range(repeats)]
+    layout_name, other = _layout_parameter(info)
+    layout_default = controls[layout_name]["default"]
+    layouts = [_change(page, layout_name, other if k % 2 == 0 else layout_default) for k in range(repeats)]
+    return {
+        "frames": info["frames"],
+        "value": (name, statistics.median(v["first"] for v in values), statistics.median(v["loop"] for v in values)),
+        "layout": (
+            layout_name,
+            statistics.median(v["first"] for v in layouts),
+            statistics.median(v["loop"] for v in layouts),
+            all(v["said"].startswith("rebuilt:") for v in layouts),
+        ),
+    }
+
+
+def run(args) -> int:
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        raise OutputError("fx bench studio needs Playwright: pip install -e '.[test]'") from None
+    if not Path(CHROMIUM).exists():
+        raise OutputError(f"fx bench studio needs Chromium at {CHROMIUM}: apt-get install chromium")
+    from fx.studio.process import start
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder, sync_playwright() as driver:
+        studio = start(Path(folder), args.presets[0])
+        browser = driver.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 1000})
+            for preset in args.presets:
+                rows.append((preset, measure(page, studio.base, preset, args.repeats)))
+        finally:
+            browser.close()
+            studio.stop()
+    print(f"fx studio, as its page sees it (medians of {args.repeats} changes; preview 320x240; seconds)")
+    print(f"targets: first frame <= {FIRST_FRAME_TARGET_S} s, the whole loop <= {LOOP_TARGET_S} s")
+    print("| preset | frames | value change | first frame | loop | layout change | first frame | loop | page says |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for preset, row in rows:
+        name, first, loop = row["value"]
+        layout, layout_first, layout_loop, said = row["layout"]
+        print(
+            f"| {preset} | {row['frames']} | {name} | {first:.2f} | {loop:.2f} | {layout} | {layout_first:.2f} | "
+            f"{layout_loop:.2f} | {'rebuilt' if said else 'NOT SAID'} |"
+        )
+    return 0
