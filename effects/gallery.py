@@ -1,6 +1,8 @@
 """Regenerate the README gallery: `python -m effects.gallery` writes, for every preset, a still
-(frame 60, 384x288 PNG) and a small GIF (240x180, 75 frames) into effects/gallery/."""
+(frame 60, 384x288 PNG) and a small GIF (240x180, 75 frames) into effects/gallery/, and a screenshot
+of `fx studio` (when Debian's Chromium and Playwright are installed, as the test extras do)."""
 
+import tempfile
 from pathlib import Path
 
 import effects
@@ -18,6 +20,40 @@ def main() -> None:
         render.still(still.scene, still.view, FOLDER / f"{name}.png", frame=60, size=(384, 288))
         render.animate(loop.scene, loop.view, 75, FOLDER / f"{name}.gif", size=(240, 180))
         print(f"{name}: {FOLDER / (name + '.png')}, {FOLDER / (name + '.gif')}")
+    studio_screenshot(FOLDER / "studio.png")
+
+
+STUDIO_QUERY = "preset=fireworks&seed=3&burst.count=420&burst.palette=gold&spark.life=2.2"
+
+
+def studio_screenshot(path: Path, frame: int = 75) -> None:
+    """The studio page with a tweaked fireworks, paused at `frame`, as a PNG (skipped without Chromium)."""
+    from fx.bench.studio import CHROMIUM, CHROMIUM_ARGS, DONE
+
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        print("studio screenshot skipped: no Playwright (pip install -e '.[test]')")
+        return
+    if not Path(CHROMIUM).exists():
+        print(f"studio screenshot skipped: no Chromium at {CHROMIUM}")
+        return
+    from fx.studio.process import start
+
+    with tempfile.TemporaryDirectory() as folder, sync_playwright() as driver:
+        studio = start(Path(folder), "fireworks")
+        browser = driver.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page(viewport={"width": 1280, "height": 820})
+            page.goto(f"{studio.base}/?{STUDIO_QUERY}")
+            page.wait_for_function(DONE, arg=0, timeout=300_000)
+            page.locator("#play").click()
+            page.locator("#scrubber").fill(str(frame))
+            page.screenshot(path=str(path))
+        finally:
+            browser.close()
+            studio.stop()
+    print(f"studio: {path}")
 
 
 if __name__ == "__main__":

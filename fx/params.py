@@ -112,7 +112,7 @@ def _leaf_names(model_cls):
     return [row[0] for row in rows(model_cls)]
 
 
-def _parse_value(text: str):
+def parse_value(text: str):
     """A --set value: a TOML literal if it parses (numbers, booleans, strings, lists), else the text."""
     try:
         return tomllib.loads(f"v = {text}")["v"]
@@ -185,7 +185,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         if "=" not in item:
             raise ParameterError(f"--set {item!r} is not allowed; use name=value, e.g. burst.count=400")
         key, text = item.split("=", 1)
-        flat[key.strip()] = _parse_value(text.strip())
+        flat[key.strip()] = parse_value(text.strip())
         where.pop(key.strip(), None)
     names = _leaf_names(model_cls)
     for key, value in flat.items():

@@ -169,7 +169,7 @@ def test_a_good_request_gives_the_command_line_and_toml_that_reproduce_it(studio
     answer = check(studio, body).json()
     assert answer["command"] == (
         'fx render fireworks --set burst.count=400 --set \'burst.patterns=["ring", "willow"]\' '
-        "--set 'burst.palette=\"gold\"' --frames 60 --seed 7"
+        "--set burst.palette=gold --frames 60 --seed 7"
     )
     assert '[burst]\ncount = 400\nspeed = 15.0\npatterns = ["ring", "willow"]\npalette = "gold"\n' in answer["toml"]
 

@@ -1,10 +1,9 @@
 """`fx studio` in a real browser (headless Chromium from Debian's `chromium`, driven by Playwright): for
 every preset, open the page, drag a slider and see the preview and the command line change, type a
 bad value and see the command line's message beside its control, click Render and find the file,
-reload the URL and get the same values back. The page's own timings are written beside the
-screenshots (the figures `fx bench studio` reports come from the same page)."""
+reload the URL and get the same values back. (How fast it answers is measured, in the same browser
+and from the page's own clock, by `fx bench studio`, not here.)"""
 
-import json
 import os
 import shutil
 from pathlib import Path
@@ -113,7 +112,6 @@ def test_tweak_see_it_render_it_reload_it(studio, page, preset, tmp_path):
     command = page.locator("#command").inner_text()
     assert f"--set {slider_name}={float(value)!r}" in command
     assert f"{slider_name.split('.')[1]} = {float(value)!r}" in page.locator("#toml").inner_text()
-    timing = page.evaluate(f"window.fxStudio.timings.find(t => t.id === {changed})")
 
     # a bad value: the command line's message beside its control; the preview keeps its state
     box = page.locator(f'.row[data-name="{bad_name}"] input.value')
@@ -139,7 +137,6 @@ def test_tweak_see_it_render_it_reload_it(studio, page, preset, tmp_path):
     wait_for_preview(page)
     assert page.locator(f'.row[data-name="{slider_name}"] input.value').input_value() == value
     assert page.locator("#command").inner_text() == command
-    (tmp_path / "timings.json").write_text(json.dumps({preset: timing}))
 
 
 def test_the_seed_box_and_new_seed_button(studio, page):

@@ -95,11 +95,20 @@ def toml(values: dict) -> str:
     return "\n\n".join(blocks) + "\n"
 
 
+def set_value(value) -> str:
+    """A value as `--set` reads it: a TOML literal, or a plain word when it reads back as the same string
+    (burst.palette=gold rather than burst.palette="gold")."""
+    literal = toml_value(value)
+    if isinstance(value, str) and parameter_trees.parse_value(value) == value:
+        return value
+    return literal
+
+
 def command(preset: str, model_cls, values: dict, seed: int, frames: int, default_frames: int, fps: float) -> str:
     """The `fx render` line that renders these values: a --set for each value off its default."""
     words = ["fx", "render", preset]
     for key, value in changed(model_cls, values).items():
-        words += ["--set", f"{key}={toml_value(value)}"]
+        words += ["--set", f"{key}={set_value(value)}"]
     if frames != default_frames:
         words += ["--frames", str(frames)]
     if fps != 30.0:
