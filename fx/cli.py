@@ -62,7 +62,7 @@ def _preset_arguments(parser) -> None:
     )
 
 
-def _parser() -> argparse.ArgumentParser:
+def parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fx", description="Headless particle-effects simulator: render presets to GIF/MP4/PNG.")
     parser.add_argument("--version", action="version", version=f"fx {fx.__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -328,7 +328,7 @@ COMMANDS = {
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    args = parser().parse_args(argv)
     try:
         with interrupts.sigterm_raises():
             return COMMANDS[args.command](args)

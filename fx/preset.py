@@ -210,15 +210,17 @@ class Effect:
         images, _ = render_frames(self.scene, self.view, count, size)
         return Animation(images, self.fps)
 
-    def _repr_html_(self) -> str:
-        """Jupyter: the effect's animation from frame 0 at 320x240, inline; the effect is left at the
-        frame it was at."""
+    def html(self) -> str:
+        """The effect's animation from frame 0 at 320x240 as an <img> (what Jupyter shows); the effect is
+        left at the frame it was at."""
         saved = self.scene.snapshot()
         self.retune()  # back to frame 0 with the same values (compiles nothing)
         try:
-            return self.render()._repr_html_()
+            return self.render().html()
         finally:
             self.scene.restore(saved)
+
+    _repr_html_ = html
 
     @property
     def view(self):

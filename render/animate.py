@@ -132,7 +132,8 @@ class Animation:
         """Write the frames to path (.gif, .mp4, .webp, .png) atomically; returns the files written."""
         return writers.write(path, self.frames, self.fps)
 
-    def _repr_html_(self) -> str:
+    def html(self) -> str:
+        """An <img> of the frames as an embedded, looping animated WebP."""
         data = writers.write_webp("<bytes>", self.frames, self.fps, quality=NOTEBOOK_QUALITY, method=0)
         height, width = self.frames.shape[1:3]
         seconds = len(self.frames) / self.fps
@@ -140,3 +141,5 @@ class Animation:
             f'<img src="data:image/webp;base64,{base64.b64encode(data).decode()}" width="{width}" '
             f'height="{height}" alt="{len(self.frames)} frames, {seconds:.3g} s at {self.fps:g} fps">'
         )
+
+    _repr_html_ = html  # what Jupyter shows

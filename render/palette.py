@@ -23,7 +23,7 @@ import math
 import numpy as np
 import taichi as ti
 
-import fx
+from fx import runtime
 from render import median_cut
 
 COLORS = 256  # a GIF palette's most
@@ -214,7 +214,7 @@ def quantize(frames) -> tuple[np.ndarray, list]:
     """Palettes and palette indices for (n, H, W, 3) u8 frames: ((n, H, W) u8 indices, n (k, 3) u8
     palettes, k <= COLORS). A frame of at most COLORS distinct colours has them as its own palette,
     exactly; every other frame shares the animation's palette (module docstring)."""
-    fx.runtime.ensure_init()
+    runtime.ensure_init()
     frames = np.ascontiguousarray(frames, dtype=np.uint8)
     if len(frames) >= 1 << (31 - INDEX_BITS):
         raise ValueError(f"{len(frames)} frames is too many for one GIF palette pass")

@@ -9,6 +9,7 @@ from PIL import Image
 
 import effects
 import fx
+import render
 
 
 def embedded(html: str) -> Image.Image:
@@ -31,11 +32,19 @@ def frames_at(image: Image.Image, count: int, fps: float):
     return shown, stored[-1][0] + stored[-1][1]
 
 
+JUPYTER_HOOK = "_repr_html_"  # the method a notebook calls, by name, to show an object as HTML
+
+
+def test_jupyter_shows_the_html():
+    for kind in (fx.Effect, render.Animation):
+        assert getattr(kind, JUPYTER_HOOK) is kind.html
+
+
 def test_a_render_shows_inline_as_the_frames_it_holds():
     effect = effects.build("rain", {"drops.rate": 800.0}, seed=2)
     animation = effect.render(frames=15, size=(96, 72))
     assert animation.frames.shape == (15, 72, 96, 3) and animation.fps == 30.0
-    image = embedded(animation._repr_html_())
+    image = embedded(animation.html())
     shown, shown_ms = frames_at(image, 15, 30.0)
     assert image.size == (96, 72) and shown_ms == 500  # 15 frames at 30 fps, delays that keep time
     for ours, theirs in zip(animation.frames, shown):
@@ -47,7 +56,7 @@ def test_an_effect_shows_its_animation_from_frame_0_and_is_left_where_it_was():
     for _ in range(5):
         effect.scene.advance()
     before = effect.scene.snapshot()
-    image = embedded(effect._repr_html_())
+    image = embedded(effect.html())
     assert effect.scene.frame == 5 and fx.compare(effect.scene.snapshot(), before).equal
     shown, shown_ms = frames_at(image, 120, 30.0)
     assert image.size == (320, 240) and shown_ms == 4000  # the preset's 120 frames

@@ -51,7 +51,7 @@ def test_the_command_line_and_toml_read_back_as_the_same_values(name, data, tmp_
     line = tree.command(name, preset.params, values, seed, frames, preset.frames, 30.0)
     words = shlex.split(line)
     assert words[:3] == ["fx", "render", name]
-    args = cli._parser().parse_args(words[1:])
+    args = cli.parser().parse_args(words[1:])
     assert params.as_flat_dict(preset.parameters(sets=args.sets)) == values and args.seed == seed
     assert (args.frames or preset.frames) == frames
     path = tmp_path_factory.mktemp("toml") / "values.toml"
