@@ -5,6 +5,9 @@ and random messages), what a preview streams, cancellation, Render, Snapshot and
 import io
 import json
 import shutil
+import socket
+import subprocess
+import sys
 import time
 
 import httpx
@@ -332,3 +335,55 @@ def test_an_edited_effect_file_is_reloaded_and_the_page_told(studio, client):
         assert get(studio, "/api/presets/wobbly.py").json()["name"] == "wobbly"  # the last good one stays
     finally:
         path.write_text(original)
+
+
+# the command
+
+
+def studio_command(folder, *args):
+    return subprocess.run(
+        [sys.executable, "-m", "fx", "studio", *args, "--no-browser"],
+        cwd=folder,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["nope"], "fx: error: unknown preset 'nope' (presets: confetti, dust, fireworks, hair, rain;"),
+        (["missing.py"], "fx: error: effect file 'missing.py' does not exist"),
+        (["--port", "70000"], "fx: error: --port 70000 is out of range; use 0 to 65535 (0: any free port)"),
+        (["--port", "x"], "fx: error: argument --port: invalid int value: 'x'"),
+        (["--out-dir", "no/such/folder"], "fx: error: --out-dir 'no/such/folder' cannot be made: 'no/such' does not"),
+        (["--out-dir", "a_file"], "fx: error: --out-dir 'a_file' is a file; give a folder"),
+    ],
+)
+def test_bad_arguments_are_one_line_and_nothing_is_written(tmp_path, args, message):
+    (tmp_path / "a_file").write_text("")
+    done = studio_command(tmp_path, *args)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.startswith(message) and done.stderr.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_a_port_in_use_is_one_line(tmp_path):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = studio_command(tmp_path, "--port", str(port))
+    assert done.returncode == 2
+    expected = f"cannot listen on 127.0.0.1:{port} (Address already in use); choose another --port or --host"
+    assert done.stderr == f"fx: error: {expected}\n"
+
+
+def test_listening_beyond_this_machine_warns(tmp_path):
+    running = studio_server.start(tmp_path, "rain", "--host", "0.0.0.0")
+    try:
+        assert get(running, "/api/presets/rain").status_code == 200
+    finally:
+        err = running.stop()
+    assert "fx: warning: --host 0.0.0.0 lets other machines reach the studio and write into out/" in err

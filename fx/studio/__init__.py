@@ -44,6 +44,22 @@ def catalogue(first: str) -> dict:
     return presets
 
 
+def _output_folder(text: str) -> Path:
+    """The folder Render and Snapshot write into: one that exists and is writable, or can be made (it is
+    made when the first file is written)."""
+    import os
+
+    folder = Path(text)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"--out-dir {text!r} is a file; give a folder")
+    where = folder if folder.exists() else folder.parent
+    if not where.is_dir():
+        raise OutputError(f"--out-dir {text!r} cannot be made: {str(where)!r} does not exist")
+    if not os.access(where, os.W_OK):
+        raise OutputError(f"--out-dir {text!r} is not writable; choose another folder")
+    return folder
+
+
 def _listening_socket(host: str, port: int) -> socket.socket:
     if not 0 <= port <= 65535:
         raise ParameterError(f"--port {port} is out of range; use 0 to 65535 (0: any free port)")
@@ -84,10 +100,7 @@ def main(args) -> int:
     from fx.studio.server import Studio
 
     presets = catalogue(args.preset)
-    out_dir = Path(args.out_dir)
-    from fx.files import check_folder
-
-    check_folder(out_dir / "x.gif", "x.gif", create=True)
+    out_dir = _output_folder(args.out_dir)
     sock = _listening_socket(args.host, args.port)
     if args.host not in LOCAL_HOSTS:
         print(
