@@ -199,6 +199,12 @@ def test_a_preview_streams_every_frame_as_jpeg_and_a_change_shows(client):
     assert messages["tuned"][0]["layout"] == ["burst.count"]
 
 
+def test_a_long_run_previews_its_first_frames(client):
+    request_id = client.send("preview", "wobbly.py", frames=5000, size=[16, 16])
+    messages, frames = client.until(request_id)
+    assert "done" in messages and sorted(frames) == list(range(requests.MAX_PREVIEW_FRAMES))
+
+
 def test_a_newer_change_cancels_an_older_preview(client):
     old = client.send("preview", "fireworks", frames=600, size=[320, 240], values={"spark.life": 2.0})
     while True:  # wait for the old one's first frame, so it is running when the new one comes

@@ -20,6 +20,7 @@ MAX_PREVIEW_SIDE = 1280
 MAX_RENDER_SIDE = 4096  # as `fx render --size`
 MIN_SIDE = 16
 MAX_ID = 2**31 - 1
+MAX_PREVIEW_FRAMES = 900  # 30 s at 30 fps: a longer run previews its first 900 frames (the page keeps them all)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +82,8 @@ def parse(message, presets: dict) -> Request:
     seed = _keyed("seed", validate.seed, "seed", message.get("seed", 0))
     fps = float(_keyed("fps", validate.scalar, "fps", message.get("fps", 30.0), low=1.0, high=MAX_FPS))
     frames = _keyed("frames", validate.integer, "frames", message.get("frames", preset.frames), low=1, high=MAX_FRAMES)
+    if kind == "preview":
+        frames = min(frames, MAX_PREVIEW_FRAMES)
     side = MAX_PREVIEW_SIDE if kind == "preview" else MAX_RENDER_SIDE
     size = _size(message.get("size", PREVIEW_SIZE), side)
     out_format = message.get("format", "gif")

@@ -271,7 +271,8 @@ const handlers = {
     if (t) t.done = performance.now();
     const wall = t ? ((t.done - t.sent) / 1000).toFixed(2) : m.seconds.toFixed(2);
     const first = t && t.firstFrame ? ((t.firstFrame - t.sent) / 1000).toFixed(2) : "–";
-    $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s`;
+    const shortened = studio.total < studio.run.frames ? ` (the preview stops at ${studio.total} of ${studio.run.frames})` : "";
+    $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s${shortened}`;
   },
   error(m) {
     if (m.kind === "preview" && m.id !== studio.previewId) return;
