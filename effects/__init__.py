@@ -71,13 +71,21 @@ def _run(path: Path, name: str):
     sys.modules[name] = module
     try:
         spec.loader.exec_module(module)
-    except Exception as error:  # the user's code: any error becomes one line naming the file
+    except (Exception, SystemExit) as error:  # the user's code: any error becomes one line naming the file
         del sys.modules[name]
-        where = f" (line {error.lineno})" if isinstance(error, SyntaxError) else _line_in(error, path)
-        raise ParameterError(
-            f"effect file {str(path)!r} failed to load: {type(error).__name__}: {error}{where}"
-        ) from None
+        raise failure(path, error, "failed to load") from None
     return module
+
+
+def failure(path, error: BaseException, what: str = "failed") -> ParameterError:
+    """An error the code of the effect file at `path` raised, as one line naming the file, the error and
+    its line there: "effect file 'x.py' failed: NameError: name 'y' is not defined (line 12)"."""
+    path = Path(path)
+    if isinstance(error, SyntaxError):  # its own text names the file and line already
+        text, where = error.msg, f" (line {error.lineno})"
+    else:
+        text, where = str(error), _line_in(error, path)
+    return ParameterError(f"effect file {str(path)!r} {what}: {type(error).__name__}: {text}{where}")
 
 
 def _line_in(error: Exception, path: Path) -> str:

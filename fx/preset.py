@@ -207,7 +207,10 @@ class Effect:
         from render.animate import Animation, render_frames
 
         count = self.preset.frames if frames is None else frames
-        images, _ = render_frames(self.scene, self.view, count, size)
+        pair = isinstance(size, tuple | list) and len(size) == 2
+        if not (pair and all(type(side) is int and 16 <= side <= 4096 for side in size)):  # as fx render --size
+            raise ParameterError(f"size={size!r} is not allowed; use (width, height), each 16 to 4096 pixels")
+        images, _ = render_frames(self.scene, self.view, count, tuple(size))
         return Animation(images, self.fps)
 
     def html(self) -> str:

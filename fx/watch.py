@@ -66,6 +66,11 @@ def run(spec: str, toml_path, preset, parameters, build, parameters_of, draw) ->
             except FxError as error:
                 print(f"fx: error: {error}", file=sys.stderr, flush=True)
                 continue
+            except Exception as error:  # the effect file's own code failed: one line naming it
+                if not effects.is_file(spec):
+                    raise
+                print(f"fx: error: {effects.failure(spec, error)}", file=sys.stderr, flush=True)
+                continue
             print(f"{what}; {_wrote(files, time.perf_counter() - start)}", flush=True)
     except KeyboardInterrupt:
         print("fx: stopped watching", file=sys.stderr)

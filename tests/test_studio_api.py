@@ -95,6 +95,7 @@ def test_the_presets_and_their_parameter_trees(studio):
         "/out/%2e%2e/wobbly.py",
         "/out/.hidden",
         "/out/nothing.gif",
+        "/out/fireworks.gif%00.txt",
         "/../../etc/passwd",
     ],
 )
@@ -112,6 +113,9 @@ def test_a_foreign_host_header_is_refused(studio, host):
 
 def test_a_foreign_origin_is_refused_and_its_own_page_is_not(studio):
     assert get(studio, "/api/presets", origin="http://evil.example").status_code == 403
+    port = studio.base.rsplit(":", 1)[1]
+    other_app = f"http://127.0.0.1:{int(port) + 1}"  # another local web app's page: same host, another port
+    assert get(studio, "/api/presets", origin=other_app).status_code == 403
     assert get(studio, "/api/presets", origin=studio.base).status_code == 200
     with pytest.raises(InvalidStatus):
         studio.socket(Origin="http://evil.example")
@@ -127,6 +131,7 @@ def check(studio, body):
     "body, status, key, message",
     [
         (b"not json", 400, None, "not JSON"),
+        (b"[" * 60000, 400, None, "nests too deeply"),
         (b"[1, 2]", 422, None, "must be a JSON object"),
         (json.dumps({"type": "explode", "id": 1, "preset": "fireworks"}), 422, "type", "type='explode'"),
         (json.dumps({"type": "preview", "id": -1, "preset": "fireworks"}), 422, "id", "id=-1"),
@@ -239,6 +244,8 @@ def test_a_newer_change_cancels_an_older_preview(client):
         ('{"type": "preview", "id": 1, "preset": "fireworks", "size": [99999, 1]}', "size=99999"),
         ('{"type": "render", "id": 1, "preset": "fireworks", "frames": 99999999}', "frames=99999999"),
         ("x" * (requests.MAX_MESSAGE_BYTES + 1), "at most 65536 bytes"),
+        ("[" * 60000, "nested at most a little"),
+        ('{"type": "cancel", "id": "x"}', "cancel needs the id of a render"),
         (b"\x00\x01binary", "not binary"),
     ],
 )
@@ -270,6 +277,24 @@ def test_no_message_crashes_the_server(client, junk):
         if answer["type"] in ("invalid", "done", "error", "written"):
             break
     assert answer["type"] != "error" or "internal error" not in answer["message"], answer
+
+
+def test_an_effect_files_own_error_names_the_file_and_line(client):
+    request_id = client.send("preview", "wobbly.py", frames=2, size=[32, 32], values={"fail": 1})
+    error = client.until(request_id)[0]["error"][0]
+    assert error["error"] == "KeyError" and "internal" not in error["message"]
+    assert error["message"] == "effect file 'wobbly.py' failed: KeyError: 'no such bead' (line 18)"
+
+
+def test_a_render_can_be_cancelled_and_writes_nothing(studio, client):
+    request_id = client.send("render", "wobbly.py", frames=20000, size=[64, 48])
+    while True:  # it has started
+        item = client.message()
+        if isinstance(item, dict) and item.get("type") == "progress":
+            break
+    client.raw(json.dumps({"type": "cancel", "id": request_id}))
+    messages, _ = client.until(request_id, ends=("cancelled", "written", "error"))
+    assert "cancelled" in messages and not (studio.folder / "out" / "wobbly.gif").exists()
 
 
 def test_a_stability_error_is_its_message_and_the_next_change_works(client):

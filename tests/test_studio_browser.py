@@ -170,3 +170,27 @@ def test_snapshot_saves_the_frame_shown(studio, page):
     link.wait_for(timeout=60_000)
     assert link.inner_text() == "out/fireworks-frame10.npz"
     assert (studio.folder / "out" / "fireworks-frame10.npz").stat().st_size > 0
+
+
+def test_a_link_with_a_bad_value_renders_the_rest_and_says_what_it_left_out(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&burst.count=lots&burst.palette=gold&bogus=1")
+    wait_for_preview(page)
+    problem = page.locator("#problem")
+    assert "the link's value was left out" in problem.inner_text()
+    assert page.locator('.row[data-name="burst.count"] input.value').input_value() == "260"  # its default
+    assert page.locator("#command").inner_text() == "fx render fireworks --set burst.palette=gold"
+
+
+def test_a_refused_render_size_says_why_and_the_buttons_work_again(studio, page):
+    page.goto(f"{studio.base}/?preset=rain&frames=6")
+    wait_for_preview(page)
+    page.locator("#render-size").fill("10x10")
+    page.locator("#render").click()
+    error = page.locator("#output-error")
+    error.wait_for(state="visible", timeout=30_000)
+    assert error.inner_text() == "size=10 is not allowed; use an integer in [16, 4096]"
+    assert page.locator("#render").is_enabled() and page.locator("#snapshot").is_enabled()
+    page.locator("#render-size").fill("64x48")
+    page.locator("#render").click()
+    page.locator("#written a").wait_for(timeout=60_000)
+    assert error.inner_text() == ""

@@ -87,7 +87,17 @@ def test_watch_re_tunes_reloads_and_keeps_the_last_good_file(tmp_path):
 
         save(effect, "def broken(:\n")
         stream, line = watching.next()
-        assert stream == "stderr" and "failed to load: SyntaxError" in line
+        assert (stream, line) == ("stderr", "fx: error: effect file 'sparkler.py' failed to load: SyntaxError: "
+                                            "invalid syntax (line 1)")  # fmt: skip
+
+        source = readme_example().replace(
+            "    sparks = fx.Particles(", "    undefined_name\n    sparks = fx.Particles("
+        )
+        save(effect, source)  # the effect's own code fails when it builds: one line, and watching goes on
+        stream, line = watching.next()
+        assert stream == "stderr"
+        assert line.startswith("fx: error: effect file 'sparkler.py' failed: NameError: name 'undefined_name' is not")
+        assert line.endswith(f"(line {source.splitlines().index('    undefined_name') + 1})")
     finally:
         code = watching.stop()
     assert code == 0

@@ -15,6 +15,7 @@ import webbrowser
 from pathlib import Path
 from urllib.parse import quote
 
+from fx import interrupts
 from fx.errors import OutputError, ParameterError
 
 DEFAULT_PORT = 8765
@@ -38,9 +39,8 @@ def catalogue(first: str) -> dict:
     is its path as given), the one named first."""
     import effects
 
-    chosen = effects.get(first)  # an unknown preset or a broken file: one line before anything starts
-    presets = {first: chosen} if effects.is_file(first) else {}
-    presets.update({name: effects.get(name) for name in effects.names()})
+    presets = {first: effects.get(first)}  # an unknown preset or a broken file: one line before anything starts
+    presets.update({name: effects.get(name) for name in effects.names() if name != first})
     return presets
 
 
@@ -125,7 +125,7 @@ def main(args) -> int:
         webbrowser.open(url)
     try:
         engine.run_forever(lambda: server.should_exit or not thread.is_alive())
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, interrupts.Terminated):
         print("fx studio: stopped", file=sys.stderr)
     finally:
         server.should_exit = True

@@ -33,18 +33,30 @@ def jpeg(frame: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
+class Cancelled(Exception):
+    """A render or snapshot its page cancelled, or whose page went away."""
+
+
 class Session:
-    """One page's connection (state): the id of its newest preview, which older ones yield to, and
-    send(message), which the engine calls from its thread (dict: JSON; bytes: a frame)."""
+    """One page's connection (state): the id of its newest preview, which older ones yield to, whether
+    it asked to cancel its render or has gone, the values its last preview showed (a re-tune's summary
+    is told against them, not against another page's), and send(message), which the engine calls from
+    its thread (dict: JSON; bytes: a frame)."""
 
     def __init__(self, send, latest: int = -1):
         self.send = send
         self.latest = latest
         self.preset = None  # the preset key it shows (the file watcher tells it of reloads)
-        self.last_preview = None
+        self.shown = None  # (preset key, values, seed) of its last preview
+        self.cancelled: set = set()  # ids of its renders and snapshots it asked to stop
+        self.closed = False
 
     def superseded(self, request_id: int) -> bool:
-        return self.latest != request_id
+        return self.closed or self.latest != request_id
+
+    def check_cancelled(self, request_id: int) -> None:
+        if self.closed or request_id in self.cancelled:
+            raise Cancelled()
 
 
 class Engine:
@@ -54,7 +66,7 @@ class Engine:
     def __init__(self, presets: dict, out_dir: Path):
         self.presets = dict(presets)
         self.out_dir = Path(out_dir)
-        self._effects: dict = {}  # (preset key, fps) -> Effect
+        self._effects: dict = {}  # preset key -> its one warm Effect (another fps builds anew, in its place)
         self._jobs: queue.Queue = queue.Queue()
 
     def submit(self, job, *args) -> None:
@@ -67,7 +79,10 @@ class Engine:
                 job, args = self._jobs.get(timeout=0.2)
             except queue.Empty:
                 continue
-            job(*args)
+            try:
+                job(*args)
+            except (Exception, SystemExit):  # a job reports its own errors; this is a bug's last line of defence
+                traceback.print_exc(file=sys.stderr)
 
     # jobs: each reports to its session and never raises
 
@@ -77,16 +92,19 @@ class Engine:
         from fx.studio import requests
 
         preset = self.presets[key]
-        request = requests.Request("preview", 0, key, preset.parameters(), 0, 1, 30.0, requests.PREVIEW_SIZE)
+        request = requests.Request("preview", 0, key, preset, preset.parameters(), 0, 1, 30.0, requests.PREVIEW_SIZE)
         self.preview(Session(lambda message: None, latest=0), request)
 
     def preview(self, session: Session, request) -> None:
         """Re-tune and stream request.frames frames at request.size, as JPEG, while still the newest."""
         if session.superseded(request.id):
             return
+        from fx.runtime import kernels_compiled
+
         with _reported(session, request):
-            start = time.perf_counter()
-            effect, summary = self._tuned(request)
+            start, compiled = time.perf_counter(), kernels_compiled()
+            effect, summary = self._tuned(request, session.shown)
+            session.shown = (request.preset, request.values, request.seed)
             session.send({"type": "tuned", "id": request.id, **summary})
             from render.renderer import renderer_for
 
@@ -98,7 +116,8 @@ class Engine:
                 effect.scene.advance()
                 renderer.render(effect.scene, effect.view, frame)
                 session.send(FRAME_HEADER.pack(request.id, k, request.frames) + jpeg(frame))
-            session.send({"type": "done", "id": request.id, "seconds": time.perf_counter() - start})
+            seconds, kernels = time.perf_counter() - start, kernels_compiled() - compiled
+            session.send({"type": "done", "id": request.id, "seconds": seconds, "kernels": kernels})
 
     def render(self, session: Session, request) -> None:
         """The full-size output into the output folder (atomically), with progress."""
@@ -106,14 +125,16 @@ class Engine:
         from render.animate import check_memory, render_frames
 
         with _reported(session, request):
+            session.check_cancelled(request.id)  # its page went away while it waited
             start = time.perf_counter()
-            name = f"{self.presets[request.preset].name}.{request.format}"
+            name = f"{request.model.name}.{request.format}"
             path = self.out_dir / name
             writers.check_output(path, create_folder=True)
             check_memory(request.frames, request.size)
             effect, _ = self._tuned(request)
 
             def progress(done: int) -> None:
+                session.check_cancelled(request.id)
                 if done % PROGRESS_EVERY == 0 or done == request.frames:
                     session.send({"type": "progress", "id": request.id, "done": done, "total": request.frames})
 
@@ -137,11 +158,13 @@ class Engine:
         from fx import snapshot
 
         with _reported(session, request):
+            session.check_cancelled(request.id)
             start = time.perf_counter()
-            path = self.out_dir / f"{self.presets[request.preset].name}-frame{request.frame}.npz"
+            path = self.out_dir / f"{request.model.name}-frame{request.frame}.npz"
             snapshot.check_output(path, create_folder=True)
             effect, _ = self._tuned(request)
             for _ in range(request.frame):
+                session.check_cancelled(request.id)
                 effect.scene.advance()
             self.out_dir.mkdir(exist_ok=True)
             fx.save(effect.scene.snapshot(), path)
@@ -159,28 +182,30 @@ class Engine:
             return
         if preset is not self.presets.get(key):
             self.presets[key] = preset
-            self._effects = {k: e for k, e in self._effects.items() if k[0] != key}
+            self._effects.pop(key, None)
         on_done(key, None)
 
-    def _tuned(self, request):
-        """The preset's warm effect re-tuned to the request (built on first use): (effect, summary)."""
-        key = (request.preset, request.fps)
-        effect = self._effects.get(key)
-        preset = self.presets[request.preset]
-        if effect is None or effect.preset is not preset:
-            from fx.runtime import kernels_compiled
+    def _tuned(self, request, shown=None):
+        """The preset's warm effect re-tuned to the request (built on first use, or when the fps or the
+        effect file changed): (effect, summary). shown: (preset key, values, seed) the page saw last,
+        which the summary's "what changed" is told against."""
+        from fx.preset import Retune
 
-            start, compiled = time.perf_counter(), kernels_compiled()
-            effect = self._effects[key] = preset.build_from(request.params, seed=request.seed, fps=request.fps)
-            seconds, kernels = time.perf_counter() - start, kernels_compiled() - compiled
-            return effect, {
-                "built": True,
-                "layout": [],
-                "kernels": kernels,
-                "seconds": seconds,
-                "summary": f"built {preset.name} ({seconds:.2f} s, {kernels} kernels compiled)",
-            }
+        effect = self._effects.get(request.preset)
+        preset = request.model  # the one the request was checked against, even if a reload came since
+        if effect is None or effect.preset is not preset or effect.fps != request.fps:
+            start = time.perf_counter()
+            effect = self._effects[request.preset] = preset.build_from(
+                request.params, seed=request.seed, fps=request.fps
+            )
+            seconds = time.perf_counter() - start
+            summary = f"built {preset.name} ({seconds:.2f} s; its kernels compile as the first frame draws)"
+            return effect, {"built": True, "layout": [], "seconds": seconds, "summary": summary}
         record = effect.retune(request.params, seed=request.seed)
+        if shown is not None and shown[0] == request.preset:  # what this page changed, not what the effect had
+            before, now = shown[1], request.values
+            changed = {k: (before.get(k), v) for k, v in now.items() if before.get(k) != v}
+            record = Retune(changed, record.layout, shown[2] != request.seed, record.kernels_compiled, record.seconds)
         summary = {"built": False, "layout": list(record.layout), "kernels": record.kernels_compiled}
         return effect, dict(summary, seconds=record.seconds, summary=str(record))
 
@@ -209,11 +234,19 @@ class _reported:
         return self
 
     def __exit__(self, kind, error, tb):
-        if error is None or not isinstance(error, Exception):
+        if error is None or not isinstance(error, Exception | SystemExit):
             return False
         message = {"type": "error", "id": self.request.id, "kind": self.request.kind}
-        if isinstance(error, FxError):
+        from_file = self.request.model.source is not None
+        if isinstance(error, Cancelled):
+            message.update(type="cancelled")
+        elif isinstance(error, FxError):
             message.update(message=str(error), key=getattr(error, "key", None), error=type(error).__name__)
+        elif from_file:  # the effect file's own code failed: its message, and the file and line as given
+            import effects
+
+            failure = effects.failure(self.request.preset, error)
+            message.update(message=str(failure), key=None, error=type(error).__name__)
         else:
             traceback.print_exception(kind, error, tb, file=sys.stderr)
             message.update(message=f"internal error: {type(error).__name__}: {error}", key=None, error="internal")

@@ -1,6 +1,7 @@
 """The studio's front door: requests must name this machine in their Host header (a page on another
 site that points its own name at 127.0.0.1, DNS rebinding, is refused) and, when a browser sends an
-Origin, come from the studio's own page (another site's script cannot drive it)."""
+Origin, come from the studio's own page, the same host and port (another site's script, or another
+local web app's, cannot drive it)."""
 
 from urllib.parse import urlsplit
 
@@ -29,9 +30,9 @@ class HostGuard:
         if _host_name(host) not in self.names:
             return f"Host {host!r} is not this studio's; open it at its own address"
         origin = headers.get("origin")
-        if origin is not None:
+        if origin is not None:  # the same origin: this host and this port (another local app's page is foreign)
             parts = urlsplit(origin)
-            if parts.scheme not in ("http", "https") or _host_name(parts.netloc) not in self.names:
+            if parts.scheme not in ("http", "https") or parts.netloc.lower() != host.strip().lower():
                 return f"Origin {origin!r} is not this studio's page"
         return None
 

@@ -25,12 +25,14 @@ MAX_PREVIEW_FRAMES = 900  # 30 s at 30 fps: a longer run previews its first 900 
 
 @dataclasses.dataclass(frozen=True)
 class Request:
-    """One checked request (parameters): its kind and id, the preset key, validated parameters, seed,
-    frame count and rate, frame size, output format (render) and frame (snapshot)."""
+    """One checked request (parameters): its kind and id, the preset key and the Preset it was checked
+    against (model), validated parameters, seed, frame count and rate, frame size, output format
+    (render) and frame (snapshot)."""
 
     kind: str
     id: int
     preset: str
+    model: object
     params: object
     seed: int
     frames: int
@@ -90,4 +92,4 @@ def parse(message, presets: dict) -> Request:
     if out_format not in FORMATS:
         raise ParameterError(f"format={out_format!r} is not allowed; use one of {', '.join(FORMATS)}", "format")
     frame = _keyed("frame", validate.integer, "frame", message.get("frame", 0), low=0, high=MAX_FRAMES)
-    return Request(kind, request_id, key, params, seed, frames, fps, size, out_format, frame)
+    return Request(kind, request_id, key, preset, params, seed, frames, fps, size, out_format, frame)

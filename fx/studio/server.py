@@ -9,6 +9,7 @@ can stop the server: a bad one gets a 4xx (HTTP) or an error message (WebSocket)
 import asyncio
 import contextlib
 import json
+import threading
 from importlib import resources
 from pathlib import Path
 
@@ -51,9 +52,9 @@ def preset_info(key: str, preset) -> dict:
     }
 
 
-def described(request: requests.Request, presets: dict) -> dict:
+def described(request: requests.Request) -> dict:
     """What the page shows of a checked request: the command line and TOML that reproduce it."""
-    preset = presets[request.preset]
+    preset = request.model
     values = request.values
     return {
         "command": tree.command(
@@ -71,6 +72,7 @@ class Studio:
     def __init__(self, engine: Engine, allowed_hosts=()):
         self.engine = engine
         self.sessions: set = set()
+        self._sessions_lock = threading.Lock()  # the engine's thread reads the set, this one changes it
         self._stamps = {key: _stamp(key) for key, preset in engine.presets.items() if preset.source is not None}
         routes = [
             Route("/", self.page),
@@ -117,18 +119,22 @@ class Studio:
             return _error(f"a request of {len(body)} bytes is too large; at most {requests.MAX_MESSAGE_BYTES}", 413)
         try:
             checked = requests.parse(json.loads(body), self.engine.presets)
-        except (json.JSONDecodeError, UnicodeDecodeError):
-            return _error("the request body is not JSON")
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
+            return _error("the request body is not JSON (or nests too deeply)")
         except ParameterError as error:
             return _error(str(error), 422, error.key)
-        return JSONResponse(described(checked, self.engine.presets))
+        return JSONResponse(described(checked))
 
     async def written(self, request: HttpRequest) -> Response:
         """A file the studio wrote into its output folder, by name (no folders: nothing else is reachable)."""
         name = request.path_params["name"]
         folder = self.engine.out_dir.resolve()
-        path = (folder / name).resolve()
-        if "/" in name or "\\" in name or name.startswith(".") or path.parent != folder or not path.is_file():
+        try:
+            path = (folder / name).resolve()
+            found = path.parent == folder and path.is_file()
+        except (OSError, ValueError):  # a NUL or an unreadable name
+            found = False
+        if "/" in name or "\\" in name or name.startswith(".") or not found:
             return _error(f"no output file {name!r}", 404)
         return FileResponse(path, headers=NO_STORE)
 
@@ -139,7 +145,8 @@ class Studio:
         outbox: asyncio.Queue = asyncio.Queue()
         loop = asyncio.get_running_loop()
         session = Session(lambda message: loop.call_soon_threadsafe(outbox.put_nowait, message))
-        self.sessions.add(session)
+        with self._sessions_lock:
+            self.sessions.add(session)
         sender = loop.create_task(_send_all(websocket, outbox))
         try:
             while True:
@@ -150,8 +157,9 @@ class Studio:
         except WebSocketDisconnect:
             pass
         finally:
-            self.sessions.discard(session)
-            session.latest = -2  # its running preview stops at the next frame
+            with self._sessions_lock:
+                self.sessions.discard(session)
+            session.closed = True  # its running job stops at the next frame; its queued ones do nothing
             sender.cancel()
 
     async def _received(self, session: Session, text, data) -> None:
@@ -164,19 +172,32 @@ class Studio:
             )
         try:
             message = json.loads(text)
+            if isinstance(message, dict) and message.get("type") == "cancel":
+                return self._cancel(session, message)
             checked = requests.parse(message, self.engine.presets)
-        except json.JSONDecodeError:
-            return session.send({"type": "invalid", "message": "a message must be JSON", "key": None})
+        except (json.JSONDecodeError, RecursionError):
+            return session.send(
+                {"type": "invalid", "message": "a message must be JSON (nested at most a little)", "key": None}
+            )
         except ParameterError as error:
             request_id = message.get("id") if isinstance(message, dict) else None
             return session.send({"type": "invalid", "id": request_id, "message": str(error), "key": error.key})
-        session.send({"type": "checked", "id": checked.id, **described(checked, self.engine.presets)})
+        session.send({"type": "checked", "id": checked.id, **described(checked)})
         session.preset = checked.preset
         if checked.kind == "preview":
             session.latest, session.last_preview = checked.id, checked
             self.engine.submit(self.engine.preview, session, checked)
         else:
             self.engine.submit(getattr(self.engine, checked.kind), session, checked)
+
+    def _cancel(self, session: Session, message: dict) -> None:
+        """{"type": "cancel", "id": n}: stop that render or snapshot at its next frame (or before it starts)."""
+        request_id = message.get("id")
+        if isinstance(request_id, bool) or not isinstance(request_id, int):
+            return session.send(
+                {"type": "invalid", "message": f"cancel needs the id of a render; got {request_id!r}", "key": "id"}
+            )
+        session.cancelled.add(request_id)
 
     # effect files
 
@@ -191,8 +212,10 @@ class Studio:
                     self.engine.submit(self.engine.reload, key, self.sessions, self._reloaded)
 
     def _reloaded(self, key: str, error) -> None:
-        """On the engine's thread: tell the pages that show this file, and re-run their previews."""
-        for session in list(self.sessions):
+        """On the engine's thread: tell the pages that show this file (they re-run their previews)."""
+        with self._sessions_lock:
+            sessions = list(self.sessions)
+        for session in sessions:
             if session.preset != key:
                 continue
             if error is not None:

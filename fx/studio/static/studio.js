@@ -90,9 +90,10 @@ function sliderPosition(c, value) {
 }
 
 function sliderValue(c, position) {
-  let value = c.log ? c.min * Math.pow(c.max / c.min, position / 1000) : Number(position);
+  const value = c.log ? c.min * Math.pow(c.max / c.min, position / 1000) : Number(position);
   if (c.kind === "int") return Math.round(value);
-  const digits = Math.max(0, -Math.floor(Math.log10(c.log ? value / 1000 : c.step)) + 1);
+  if (c.log) return Number(value.toPrecision(3));  // three significant digits at every scale
+  const digits = Math.max(0, -Math.floor(Math.log10(c.step)) + 1);
   return Number(value.toFixed(Math.min(digits, 8)));
 }
 
@@ -102,17 +103,33 @@ function numberControl(c, inputs) {
   else Object.assign(slider, { min: c.min, max: c.max, step: c.step });
   // a text box, not type=number: whatever is typed reaches the model, which says what is wrong with it
   const box = el("input", { type: "text", class: "value", inputmode: "decimal", "aria-label": c.name, spellcheck: "false" });
+  const set = (value) => {
+    box.value = value;
+    if (typeof value === "number") slider.value = sliderPosition(c, Math.min(Math.max(value, c.min), c.max));
+  };
   slider.addEventListener("input", () => {
     const value = sliderValue(c, slider.value);
     box.value = value;
     changed(c.name, value, true);
   });
-  box.addEventListener("change", () => changed(c.name, typed(c, box.value), false));
+  if (c.kind === "int") {  // arrow keys step the value by one, whatever the slider's scale
+    slider.addEventListener("keydown", (event) => {
+      const step = { ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1 }[event.key];
+      if (!step) return;
+      event.preventDefault();
+      const current = typeof studio.values[c.name] === "number" ? studio.values[c.name] : c.default;
+      const value = Math.min(Math.max(current + step, c.min), c.max);
+      set(value);
+      changed(c.name, value, true);
+    });
+  }
+  box.addEventListener("change", () => {
+    const value = typed(c, box.value);
+    set(value);
+    changed(c.name, value, false);
+  });
   inputs.append(slider, box);
-  return (value) => {
-    box.value = value;
-    if (typeof value === "number") slider.value = sliderPosition(c, Math.min(Math.max(value, c.min), c.max));
-  };
+  return set;
 }
 
 function choiceControl(c, inputs) {
@@ -151,7 +168,7 @@ function buildControls(info) {
   for (const section of info.sections) {
     const group = el("details", { class: "group", open: "" }, el("summary", {}, el("h2", { text: section.name })));
     for (const c of section.controls) {
-      const label = el("label", { title: `${c.name}: ${c.help}` }, c.label);
+      const label = el("label", { title: `${c.name}: ${c.help} (double-click: back to ${c.default})` }, c.label);
       if (c.unit) label.append(el("span", { class: "unit", text: c.unit }));
       if (c.layout) label.append(el("span", { class: "layout-mark", text: "◆", title: "sets the layout: a change rebuilds the pools" }));
       const inputs = el("div", { class: "inputs" });
@@ -161,6 +178,10 @@ function buildControls(info) {
       row.append(el("p", { class: "error", role: "alert" }));
       group.append(row);
       studio.controls[c.name] = { row, set, control: c };
+      label.addEventListener("dblclick", () => {
+        set(c.default);
+        changed(c.name, c.default, false);
+      });
     }
     root.append(group);
   }
@@ -172,6 +193,13 @@ function buildControls(info) {
 function showValues() {
   for (const [name, value] of Object.entries(studio.values)) studio.controls[name]?.set(value);
   for (const key of RUN_KEYS) $(key).value = studio.run[key];
+  markChanged();
+}
+
+function markChanged() {  // a value off its default is marked, as the command line's --set shows it
+  for (const { row, control } of Object.values(studio.controls)) {
+    if (control) row.classList.toggle("changed", JSON.stringify(studio.values[control.name]) !== JSON.stringify(control.default));
+  }
 }
 
 function clearErrors() {
@@ -179,12 +207,20 @@ function clearErrors() {
     row.classList.remove("invalid");
     row.querySelector(".error").textContent = "";
   }
-  $("problem").hidden = true;
+  $("output-error").textContent = "";
+  // a broken effect file stays said until it loads again; a bad link's value until the next change
+  const standing = studio.fileError || studio.note;
+  $("problem").textContent = standing || "";
+  $("problem").hidden = !standing;
 }
+
+const OUTPUT_KEYS = ["size", "format", "frame"];
 
 function showError(key, message) {
   const target = studio.controls[key];
-  if (target) {
+  if (OUTPUT_KEYS.includes(key)) {
+    $("output-error").textContent = message;
+  } else if (target) {
     target.row.classList.add("invalid");
     target.row.querySelector(".error").textContent = message;
     target.row.closest("details")?.setAttribute("open", "");
@@ -197,6 +233,7 @@ function showError(key, message) {
 // ---- changes
 
 function changed(name, value, dragging) {
+  studio.note = null;
   if (RUN_KEYS.includes(name)) studio.run[name] = value;
   else studio.values[name] = value;
   clearTimeout(studio.pending);
@@ -220,9 +257,10 @@ function send(message) {
 function preview() {
   const message = request("preview", { size: [320, 240] });
   studio.previewId = message.id;
+  if (!send(message)) return;
   studio.timings.push({ id: message.id, sent: performance.now(), firstFrame: null, done: null });
   if (studio.timings.length > 200) studio.timings.shift();
-  send(message);
+  $("status").textContent = studio.outputId ? "waiting for the render to finish…" : "drawing…";
 }
 
 function timing(id) {
@@ -233,20 +271,37 @@ function timing(id) {
 
 const handlers = {
   checked(m) {
+    for (const { row, set, control } of Object.values(studio.controls)) {
+      if (control && row.classList.contains("invalid")) set(m.values[control.name]);  // back to what is in use
+    }
     clearErrors();
     studio.lastGood = { values: m.values, run: { ...studio.run } };
     studio.values = { ...m.values };
     $("command").textContent = m.command;
     $("toml").textContent = m.toml;
+    markChanged();
     writeUrl();
   },
   invalid(m) {
     showError(m.key, m.message);
+    if (m.id === studio.outputId) return busy(false);
     if (studio.lastGood) {  // the preview keeps the last good state; the control keeps what was typed
       studio.values = { ...studio.lastGood.values };
       if (RUN_KEYS.includes(m.key)) studio.run[m.key] = studio.lastGood.run[m.key];
+      $("status").textContent = "not rendered: " + m.message;
+      return;
     }
-    $("status").textContent = "not rendered: " + m.message;
+    // nothing good yet (a link with a bad value): that value goes back to its default, and the rest renders
+    const control = studio.controls[m.key]?.control;
+    const info = studio.presets[studio.preset];
+    if (control) studio.values[m.key] = control.default;
+    else if (RUN_KEYS.includes(m.key)) studio.run[m.key] = { seed: 0, frames: info.frames, fps: 30 }[m.key];
+    else if (m.key in studio.values) delete studio.values[m.key];
+    else return;
+    studio.note = `${m.message}: the link's value was left out`;
+    showValues();
+    clearErrors();
+    preview();
   },
   tuned(m) {
     if (m.id !== studio.previewId) return;
@@ -254,13 +309,7 @@ const handlers = {
     studio.total = 0;
     studio.complete = false;
     studio.playhead = 0;
-    const notice = $("notice");
-    if (m.built || m.layout.length) {
-      notice.textContent = m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`;
-      notice.hidden = false;
-      clearTimeout(studio.noticeTimer);
-      studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
-    }
+    if (m.built || m.layout.length) notify(m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
   },
   done(m) {
@@ -270,15 +319,30 @@ const handlers = {
     const t = timing(m.id);
     if (t) t.done = performance.now();
     const wall = t ? ((t.done - t.sent) / 1000).toFixed(2) : m.seconds.toFixed(2);
+    const compiled = m.kernels ? `; ${m.kernels} kernels compiled` : "";
     const first = t && t.firstFrame ? ((t.firstFrame - t.sent) / 1000).toFixed(2) : "–";
     const shortened = studio.total < studio.run.frames ? ` (the preview stops at ${studio.total} of ${studio.run.frames})` : "";
-    $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s${shortened}`;
+    $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s${compiled}${shortened}`;
   },
   error(m) {
     if (m.kind === "preview" && m.id !== studio.previewId) return;
-    if (m.kind === "render" || m.kind === "snapshot") busy(false);
+    if (m.kind === "reload") {
+      studio.fileError = m.message;
+      return showError(null, m.message);
+    }
+    if (m.kind === "render" || m.kind === "snapshot") {
+      busy(false);
+      $("render-progress").hidden = true;
+      $("written").textContent = "";
+      return showError(OUTPUT_KEYS.includes(m.key) ? m.key : "size", m.message);
+    }
     showError(m.key, m.message);
-    $("status").textContent = `${m.kind === "reload" ? "effect file" : m.kind} failed`;
+    $("status").textContent = "preview failed";
+  },
+  cancelled() {
+    busy(false);
+    $("render-progress").hidden = true;
+    $("written").textContent = "cancelled; nothing was written";
   },
   progress(m) {
     const bar = $("render-progress");
@@ -289,6 +353,7 @@ const handlers = {
   },
   written(m) {
     busy(false);
+    $("output-error").textContent = "";
     $("render-progress").hidden = true;
     const line = $("written");
     line.replaceChildren(`${m.kind === "snapshot" ? "saved" : "wrote"} `);
@@ -305,10 +370,11 @@ const handlers = {
       for (const c of section.controls) kept[c.name] = c.name in studio.values ? studio.values[c.name] : c.default;
     }
     studio.values = kept;
+    studio.fileError = null;
     buildControls(m.preset);
     showValues();
-    $("notice").textContent = "effect file reloaded";
-    $("notice").hidden = false;
+    clearErrors();
+    notify("effect file reloaded");
     preview();
   },
 };
@@ -334,6 +400,8 @@ function connect() {
   socket.onopen = () => {
     $("connection").textContent = "live";
     $("connection").className = "pill live";
+    document.body.classList.remove("offline");
+    busy(false);  // whatever was rendering went with the old connection
     if (studio.preset) preview();
   };
   socket.onmessage = (event) => {
@@ -344,6 +412,7 @@ function connect() {
   socket.onclose = () => {
     $("connection").textContent = "disconnected: is fx studio running? retrying…";
     $("connection").className = "pill lost";
+    document.body.classList.add("offline");
     setTimeout(connect, 1000);
   };
   studio.socket = socket;
@@ -382,9 +451,27 @@ function setPlaying(playing) {
 
 // ---- outputs
 
-function busy(on) {
+function busy(on, id = 0) {
+  studio.outputId = on ? id : 0;
   $("render").disabled = on;
   $("snapshot").disabled = on;
+  $("cancel").hidden = !on;
+}
+
+function notify(text) {
+  const notice = $("notice");
+  notice.textContent = text;
+  notice.hidden = false;
+  clearTimeout(studio.noticeTimer);
+  studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
+}
+
+function output(type, extra) {
+  const message = request(type, extra);
+  if (!send(message)) return;
+  busy(true, message.id);
+  $("output-error").textContent = "";
+  $("written").textContent = "waiting for the engine…";
 }
 
 function renderSize() {
@@ -411,12 +498,16 @@ async function copy(button) {
 // ---- start
 
 async function choose(key, fromUrl) {
-  if (!studio.presets[key]) {
-    const response = await fetch(`/api/presets/${encodeURIComponent(key)}`);
-    if (!response.ok) return showError(null, (await response.json()).error);
-    studio.presets[key] = await response.json();
-  }
-  const info = studio.presets[key];
+  const response = await fetch(`/api/presets/${encodeURIComponent(key)}`);  // afresh: an effect file may have changed
+  if (!response.ok) return showError(null, (await response.json()).error);
+  const info = studio.presets[key] = await response.json();
+  studio.frames = [];
+  studio.total = 0;
+  studio.complete = false;
+  const canvas = $("preview");
+  canvas.getContext("2d").clearRect(0, 0, canvas.width, canvas.height);
+  $("frame-label").textContent = "frame – / –";
+  notify(`loading ${info.name}…`);
   studio.preset = key;
   $("preset").value = key;
   $("summary").textContent = info.summary;
@@ -445,7 +536,13 @@ async function start() {
   }
   const state = readUrl();
   const key = state.preset && studio.presets[state.preset] ? state.preset : list[0].key;
-  $("preset").addEventListener("change", () => choose($("preset").value, null));
+  if (state.preset && key !== state.preset) {
+    studio.note = `no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`;
+  }
+  $("preset").addEventListener("change", () => {
+    studio.note = null;
+    choose($("preset").value, null);
+  });
   $("seed").addEventListener("change", () => changed("seed", typed({ kind: "int" }, $("seed").value), false));
   $("frames").addEventListener("change", () => changed("frames", typed({ kind: "int" }, $("frames").value), false));
   $("fps").addEventListener("change", () => changed("fps", typed({ kind: "float" }, $("fps").value), false));
@@ -460,11 +557,20 @@ async function start() {
     studio.playhead = Number($("scrubber").value);
     draw(studio.playhead);
   });
-  $("render").addEventListener("click", () => {
-    if (send(request("render", { size: renderSize(), format: $("render-format").value }))) busy(true);
-  });
-  $("snapshot").addEventListener("click", () => {
-    if (send(request("snapshot", { frame: studio.playhead + 1 }))) busy(true);
+  $("render").addEventListener("click", () => output("render", { size: renderSize(), format: $("render-format").value }));
+  $("snapshot").addEventListener("click", () => output("snapshot", { frame: studio.playhead + 1 }));
+  $("cancel").addEventListener("click", () => send({ type: "cancel", id: studio.outputId }));
+  document.addEventListener("keydown", (event) => {  // space plays and pauses, arrows step, outside the boxes
+    if (event.target.closest("input, select, textarea, button")) return;
+    if (event.key === " ") {
+      event.preventDefault();
+      setPlaying(!studio.playing);
+    } else if ((event.key === "ArrowRight" || event.key === "ArrowLeft") && studio.frames.length) {
+      setPlaying(false);
+      const step = event.key === "ArrowRight" ? 1 : -1;
+      studio.playhead = Math.min(Math.max(studio.playhead + step, 0), studio.frames.length - 1);
+      draw(studio.playhead);
+    }
   });
   for (const button of document.querySelectorAll(".copy")) button.addEventListener("click", () => copy(button));
   connect();
