@@ -117,8 +117,16 @@ def _median_cut(
         for i in range(colors.shape[0]):
             order[i] = i
         box[0, 0], box[0, 1] = 0, colors.shape[0]
-        _evaluate(colors, weights, order, box, stats, m, 0)
-        while count < box.shape[0]:
+        # the boxes to evaluate next: box 0, then the two halves of each split. One call site of
+        # _evaluate in a loop, not three inlined copies: a third of the kernel to compile and load
+        first, second = 0, -1
+        while True:
+            for e in range(2):
+                k = first if e == 0 else second
+                if k >= 0:
+                    _evaluate(colors, weights, order, box, stats, m, k)
+            if count >= box.shape[0]:
+                break
             pick, gain = -1, ti.cast(0.0, ti.f64)
             for b in range(count):  # the first of equal gains: deterministic
                 if stats[b, 0] > gain:
@@ -126,8 +134,7 @@ def _median_cut(
             if pick < 0:
                 break
             _split(colors, order, box, pick, count)
-            _evaluate(colors, weights, order, box, stats, m, pick)
-            _evaluate(colors, weights, order, box, stats, m, count)
+            first, second = pick, count
             count += 1
     return count
 

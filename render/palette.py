@@ -96,24 +96,21 @@ def histogram(px: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 @ti.kernel
-def _axis_bounds(palette: ti.types.ndarray(dtype=ti.i32, ndim=2), bounds: ti.types.ndarray(dtype=ti.i32, ndim=4)):
-    """bounds[0 or 1, a, i, c]: the least (0) or greatest (1) squared distance along axis a from
-    palette colour c to the levels of the grid's slab i."""
-    for a, i, c in ti.ndrange(3, GRID, palette.shape[0]):
-        low, high, v = i * CELL, i * CELL + CELL - 1, palette[c, a]
-        near = ti.max(ti.max(low - v, v - high), 0)
-        far = ti.max(ti.abs(v - low), ti.abs(v - high))
-        bounds[0, a, i, c], bounds[1, a, i, c] = near * near, far * far
-
-
-@ti.kernel
 def _grid(
+    palette: ti.types.ndarray(dtype=ti.i32, ndim=2),
     bounds: ti.types.ndarray(dtype=ti.i32, ndim=4),
     counts: ti.types.ndarray(dtype=ti.i32, ndim=1),
     lists: ti.types.ndarray(dtype=ti.i32, ndim=2),
 ):
     """Per grid cell, the palette colours that can be nearest to one of its points, in increasing
-    order: those whose least distance to the cell is at most the least greatest distance of any."""
+    order: those whose least distance to the cell is at most the least greatest distance of any.
+    First (its own parallel loop, run before the second) bounds[0 or 1, a, i, c]: the least (0) or
+    greatest (1) squared distance along axis a from palette colour c to the levels of the grid's slab i."""
+    for a, i, c in ti.ndrange(3, GRID, palette.shape[0]):
+        low, high, v = i * CELL, i * CELL + CELL - 1, palette[c, a]
+        near = ti.max(ti.max(low - v, v - high), 0)
+        far = ti.max(ti.abs(v - low), ti.abs(v - high))
+        bounds[0, a, i, c], bounds[1, a, i, c] = near * near, far * far
     for cell in range(GRID**3):
         i, j, k = cell // (GRID * GRID), cell // GRID % GRID, cell % GRID
         bound = 1 << 30
@@ -132,10 +129,9 @@ def search_grid(palette: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     starts[c + 1]]."""
     palette = np.ascontiguousarray(palette, np.int32)
     bounds = np.empty((2, 3, GRID, len(palette)), np.int32)
-    _axis_bounds(palette, bounds)
     counts = np.empty(GRID**3, np.int32)
     lists = np.empty((GRID**3, len(palette)), np.int32)
-    _grid(bounds, counts, lists)
+    _grid(palette, bounds, counts, lists)
     starts = np.zeros(GRID**3 + 1, np.int32)
     np.cumsum(counts, out=starts[1:])
     return starts, lists[np.arange(len(palette))[None, :] < counts[:, None]]

@@ -152,11 +152,13 @@ class Post:
 
     @ti.func
     def srgb(self, y):
-        """sRGB encoding of y in [0, 1] from the table (linear interpolation)."""
+        """sRGB encoding of the vector y (each channel in [0, 1]) from the table (linear interpolation)."""
         x = ti.min(ti.max(y, 0.0), 1.0) * SRGB_TABLE
         k = ti.min(ti.cast(x, ti.i32), SRGB_TABLE - 1)
         f = x - k
-        return self.srgb_table[k] * (1.0 - f) + self.srgb_table[k + 1] * f
+        low = ti.Vector([self.srgb_table[k[0]], self.srgb_table[k[1]], self.srgb_table[k[2]]])
+        high = ti.Vector([self.srgb_table[k[0] + 1], self.srgb_table[k[1] + 1], self.srgb_table[k[2] + 1]])
+        return low * (1.0 - f) + high * f
 
     # ------------------------------------------------------------------ the bloom chain
 
@@ -165,7 +167,8 @@ class Post:
         """Bilinear interpolation in the level at offset src (cw x ch) between texels i0, i0 + 1 and
         j0, j0 + 1 (clamped to the level), fx and fy of the way from the first to the second."""
         value = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):  # not unrolled in Python: LLVM does it, and each copy costs compile time
+            di, dj = tap >> 1, tap & 1
             a = ti.min(ti.max(i0 + di, 0), cw - 1)
             b = ti.min(ti.max(j0 + dj, 0), ch - 1)
             value += (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy) * self.chain[src + a * ch + b]
@@ -215,7 +218,8 @@ class Post:
     def _box(self, src, sw, sh, i, j):
         """Texel (i, j) of the 2 x 2 box filter of the level at offset src (sw x sh), edges clamped."""
         total = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):
+            di, dj = tap >> 1, tap & 1
             total += self.chain[src + ti.min(2 * i + di, sw - 1) * sh + ti.min(2 * j + dj, sh - 1)]
         return 0.25 * total
 
@@ -232,7 +236,8 @@ class Post:
         """Level 0's texel (i, j): the 2 x 2 box filter of the part of hdr above the threshold, each
         pixel c weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
         total = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):
+            di, dj = tap >> 1, tap & 1
             c = self._hdr_texel(hdr, 2 * i + di, 2 * j + dj)
             lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
             if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
@@ -250,7 +255,8 @@ class Post:
             for i, s in ti.ndrange(w1, n):
                 for j in range(s * h1 // n, (s + 1) * h1 // n):
                     total = ti.Vector([0.0, 0.0, 0.0])
-                    for di, dj in ti.static(ti.ndrange(2, 2)):
+                    for tap in range(4):  # one inlined copy of the texel's code, not four
+                        di, dj = tap >> 1, tap & 1
                         texel = self._threshold_texel(hdr, threshold, 2 * i + di, 2 * j + dj)
                         self.chain[o0 + (2 * i + di) * h0 + 2 * j + dj] = texel
                         total += texel
@@ -332,10 +338,8 @@ class Post:
         shift = 0.0
         if ti.static(dither):
             shift = self.bayer[(j % 4) * 4 + i % 4]
-        pixel = ti.Vector([0, 0, 0], ti.u8)
-        for c in ti.static(range(3)):
-            s = self.srgb(tonemap_value(ti.max(x[c], 0.0), mode))
-            pixel[c] = ti.cast(ti.min(ti.max(ti.floor(s * 255.0 + 0.5 + shift), 0.0), 255.0), ti.u8)
+        s = self.srgb(tonemap_value(ti.max(x, 0.0), mode))  # per channel, as vector operations
+        pixel = ti.cast(ti.min(ti.max(ti.floor(s * 255.0 + 0.5 + shift), 0.0), 255.0), ti.u8)
         for c in ti.static(range(3)):
             frame[self.height - 1 - j, i, c] = pixel[c]
 

@@ -34,16 +34,16 @@ NO_QUAD = 0x7FFFFFFFFFFFFFFF
 @ti.func
 def camera_project(cam: ti.template(), p):
     """(px, py, depth z, pixels per metre) of world point p under the packed camera (camera.PACKED)."""
-    eye = ti.Vector([cam[0], cam[1], cam[2]])
-    right = ti.Vector([cam[3], cam[4], cam[5]])
-    up = ti.Vector([cam[6], cam[7], cam[8]])
-    forward = ti.Vector([cam[9], cam[10], cam[11]])
-    d = ti.cast(p, ti.f32) - eye
-    z = d.dot(forward)
+    # d = p - eye against the camera's forward, right and up axes, written out: Taichi's Vector.dot
+    # is three nested Python functions to compile per call (the same sums, in the same order)
+    q = ti.cast(p, ti.f32)
+    dx, dy, dz = q[0] - cam[0], q[1] - cam[1], q[2] - cam[2]
+    z = dx * cam[9] + dy * cam[10] + dz * cam[11]
     scale = cam[12]
     if cam[15] == 0.0:
         scale = cam[12] / ti.max(z, 1e-6)
-    return cam[13] + scale * d.dot(right), cam[14] + scale * d.dot(up), z, scale
+    x = cam[13] + scale * (dx * cam[3] + dy * cam[4] + dz * cam[5])
+    return x, cam[14] + scale * (dx * cam[6] + dy * cam[7] + dz * cam[8]), z, scale
 
 
 @ti.data_oriented
@@ -90,7 +90,8 @@ class Raster:
             x, y = px - 0.5, py - 0.5
             i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
             fx, fy = x - i0, y - j0
-            for di, dj in ti.static(ti.ndrange(2, 2)):
+            for tap in range(4):  # not unrolled in Python: each inlined copy costs compile time
+                di, dj = tap >> 1, tap & 1
                 i, j = i0 + di, j0 + dj
                 if 0 <= i < self.width and 0 <= j < self.height:
                     w = (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy)
@@ -200,21 +201,23 @@ class Raster:
                     e = _energy(energy, c, mono)
                     if falloff > 0.0 and z > falloff:
                         e *= (falloff / z) ** 2
+                    # a point is a streak of one sample from (px, py) to itself (at u = 0.5, exactly
+                    # (px, py) and e): one inlined copy of the splat for both
+                    qx, qy, count = px, py, 1
                     if streak:
                         qx, qy, qz, qppu = camera_project(cam, x - p.vel[k] * shutter)
                         if qz < cam[16]:
                             qx, qy = px, py
                         length = ti.sqrt((px - qx) ** 2 + (py - qy) ** 2)
                         count = ti.min(ti.cast(ti.ceil(length / 0.5), ti.i32), 512) + 1
-                        for s in range(count):
-                            u = (s + 0.5) / count
-                            self.splat(target, qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
-                    elif nearest:
+                    if nearest and not streak:
                         i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
                         if 0 <= i < self.width and 0 <= j < self.height:
                             target[i, j] += e
                     else:
-                        self.splat(target, px, py, radius * ppu, e)
+                        for s in range(count):
+                            u = (s + 0.5) / count
+                            self.splat(target, qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
 
     def strands(self, p, cam, root, tip, radiance: float, width: float, nodes: int, strand_count: int) -> None:
         """Strands of `nodes` consecutive slots each of pool p (strand s = its slots s*nodes ...
