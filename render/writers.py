@@ -7,8 +7,9 @@ time (see frame_delays); a GIF frame shows for at least 20 ms (browsers play sho
 ~100 ms), so above 50 fps some frames are left out. GIFs and WebPs loop forever.
 
 - GIF: one palette for the whole animation (render.palette: a median cut of its colours; a frame
-  of at most 256 colours keeps its own), the frames mapped to it, then Pillow only LZW-codes the
-  paletted frames; identical neighbours (the same indices and palette) merge, summing their time.
+  of at most 256 colours keeps its own), the frames mapped to it, then render.gif writes each
+  frame's changed box with its unchanged pixels transparent (Pillow's optimize, without its RGBA
+  comparisons) and Pillow only LZW-codes them; identical neighbours merge, summing their time.
 - PNG: zlib level 1 (lossless like any level; measured on the presets: about twice as fast as
   Pillow's default 6, files 8 to 28 % larger).
 - MP4: libx264 at CRF 8 with the veryfast preset (measured on the presets: within 0.1 dB of the
@@ -138,23 +139,19 @@ def _write_pngs(path: Path, frames) -> list[Path]:
     return written
 
 
-def paletted(frames) -> list:
-    """(n, H, W, 3) u8 frames as Pillow "P" images with their palettes (render.palette.quantize)."""
-    from PIL import Image
-
-    from render import palette
-
-    indices, palettes = palette.quantize(frames)
-    images = []
-    for index, colors in zip(indices, palettes):
-        image = Image.frombuffer("P", (index.shape[1], index.shape[0]), index, "raw", "P", 0, 1)
-        image.putpalette(colors.tobytes())
-        images.append(image)
-    return images
-
-
 def write_gif(path, frames, delays) -> None:
     """A looping GIF of u8 frames shown for delays ms each (multiples of 10): one palette for all of
-    them; Pillow merges identical neighbours, summing their delays."""
-    images = paletted(frames)
-    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=list(delays), loop=0)
+    them (render.palette); identical neighbours merge, summing their delays (render.gif)."""
+    from render import gif, palette
+
+    indices, palettes = palette.quantize(frames)
+    with open(path, "wb") as fp:
+        gif.write(fp, indices, palettes, _most_used(palettes), list(delays))
+
+
+def _most_used(palettes: list) -> np.ndarray:
+    """The palette most frames share (the same object; the first of equals): the GIF's global table."""
+    uses: dict = {}
+    for colors in palettes:
+        uses.setdefault(id(colors), [0, colors])[0] += 1
+    return max(uses.values(), key=lambda use: use[0])[1]

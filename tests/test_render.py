@@ -472,6 +472,22 @@ def test_repeated_real_frames_merge_into_one_gif_frame(tmp_path, real_frames):
     np.testing.assert_array_equal(gif_frames(path), gif_frames(path)[[0, 1, 2, 3]])
 
 
+def test_a_gif_reads_back_as_its_paletted_frames_in_pillow_and_imageio(tmp_path):
+    # a first frame of few colours has a palette of its own, the others share one; every frame
+    # after the first changes part of the picture (so it is a box with transparent pixels)
+    rng = np.random.default_rng(5)
+    frames = np.zeros((5, 24, 40, 3), np.uint8)
+    frames[0] = 10
+    for k in range(1, 5):
+        frames[k] = frames[k - 1] if k > 1 else rng.integers(0, 256, (24, 40, 3), np.uint8)
+        frames[k, 3 * k : 3 * k + 6, 2:30] = rng.integers(0, 256, (6, 28, 3), np.uint8)
+    path = tmp_path / "a.gif"
+    writers.write(path, frames, 30)
+    want = palette.rgb(*palette.quantize(frames))
+    np.testing.assert_array_equal(gif_frames(path), want)
+    np.testing.assert_array_equal(iio.imread(path, index=None)[..., :3], want)
+
+
 def test_png_sequence_and_single_png(tmp_path):
     files = writers.write(tmp_path / "f.png", frames_of(3), 30)
     assert [f.name for f in files] == ["f_0000.png", "f_0001.png", "f_0002.png"]
@@ -512,7 +528,7 @@ def test_an_existing_file_is_replaced_only_by_a_complete_one(tmp_path, monkeypat
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(Image.Image, "save", broken)  # what writes the GIF
+    monkeypatch.setattr(Image.Image, "tobytes", broken)  # what codes the GIF's frames (render.gif)
     with pytest.raises(RuntimeError, match="disk full"):
         writers.write(path, frames_of(4), 25)
     assert path.read_bytes() == before and [f.name for f in tmp_path.iterdir()] == ["a.gif"]
