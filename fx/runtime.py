@@ -176,15 +176,23 @@ def _count_compilations() -> None:
     kernel.materialize = materialize
 
 
+_WRAPPED: dict = {}  # (width, text) -> the lines of a text too long for the shortcut (Taichi sets width alone)
+
+
 class _QuickWrapper(textwrap.TextWrapper):
     """TextWrapper.wrap with a shortcut for a line that fits: [line without its trailing blanks],
-    or [] for a blank one, which is what wrap returns for it (printable text without tabs)."""
+    or [] for a blank one, which is what wrap returns for it (printable text without tabs). A
+    longer line is wrapped once per process and remembered: Taichi wraps the same source and caret
+    lines again for every node on them and every inlined copy of a function."""
 
     def wrap(self, text):
         if len(text) <= self.width and text.isprintable() and "\t" not in text:
             stripped = text.rstrip(" ")
             return [stripped] if stripped.strip() else []
-        return super().wrap(text)
+        key = (self.width, text)
+        if key not in _WRAPPED:
+            _WRAPPED[key] = super().wrap(text)
+        return list(_WRAPPED[key])
 
 
 def _quick_position_text() -> None:

@@ -68,3 +68,16 @@ def test_default_threads_are_four_per_usable_core_at_most_64():
     runtime = fx.runtime.ensure_init()
     assert runtime.cpu_threads == (runtime.threads or fx.runtime.default_threads())
     assert fx.runtime.taichi_config().cpu_max_num_threads == runtime.cpu_threads
+
+
+def test_the_quick_wrapper_wraps_as_textwrap_does_long_lines_again_and_again():
+    import textwrap
+
+    from fx.runtime import _QuickWrapper
+
+    long = "        value = ti.min(ti.max(i0 + di, 0), cw - 1) * some_long_name_of_a_field[src + a * ch + b] + tail"
+    texts = ["", "   ", "x = 1", long, " " * 12 + "^" * 90, long + "\t" + long, "short\tline"]
+    for text in texts + texts:  # the second time from the memory of the first
+        lines = _QuickWrapper(width=80).wrap(text)
+        assert lines == textwrap.TextWrapper(width=80).wrap(text)
+        lines.append("a caller's change")  # the remembered lines are not the caller's list
