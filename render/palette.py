@@ -95,46 +95,26 @@ def histogram(px: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray
 # ------------------------------------------------------------------ nearest colours
 
 
-@ti.kernel
-def _grid(
-    palette: ti.types.ndarray(dtype=ti.i32, ndim=2),
-    bounds: ti.types.ndarray(dtype=ti.i32, ndim=4),
-    counts: ti.types.ndarray(dtype=ti.i32, ndim=1),
-    lists: ti.types.ndarray(dtype=ti.i32, ndim=2),
-):
-    """Per grid cell, the palette colours that can be nearest to one of its points, in increasing
-    order: those whose least distance to the cell is at most the least greatest distance of any.
-    First (its own parallel loop, run before the second) bounds[0 or 1, a, i, c]: the least (0) or
-    greatest (1) squared distance along axis a from palette colour c to the levels of the grid's slab i."""
-    for a, i, c in ti.ndrange(3, GRID, palette.shape[0]):
-        low, high, v = i * CELL, i * CELL + CELL - 1, palette[c, a]
-        near = ti.max(ti.max(low - v, v - high), 0)
-        far = ti.max(ti.abs(v - low), ti.abs(v - high))
-        bounds[0, a, i, c], bounds[1, a, i, c] = near * near, far * far
-    for cell in range(GRID**3):
-        i, j, k = cell // (GRID * GRID), cell // GRID % GRID, cell % GRID
-        bound = 1 << 30
-        for c in range(bounds.shape[3]):
-            bound = ti.min(bound, bounds[1, 0, i, c] + bounds[1, 1, j, c] + bounds[1, 2, k, c])
-        n = 0
-        for c in range(bounds.shape[3]):
-            if bounds[0, 0, i, c] + bounds[0, 1, j, c] + bounds[0, 2, k, c] <= bound:
-                lists[cell, n] = c
-                n += 1
-        counts[cell] = n
-
-
 def search_grid(palette: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(starts, candidates): grid cell c's candidates (module docstring) are candidates[starts[c]:
-    starts[c + 1]]."""
-    palette = np.ascontiguousarray(palette, np.int32)
-    bounds = np.empty((2, 3, GRID, len(palette)), np.int32)
-    counts = np.empty(GRID**3, np.int32)
-    lists = np.empty((GRID**3, len(palette)), np.int32)
-    _grid(palette, bounds, counts, lists)
+    starts[c + 1]], in increasing order: the colours whose least squared distance to the cell is at
+    most the least greatest squared distance any colour has to it. In numpy, exact integers: one
+    kernel less to compile and load in every process, for a few ms of work."""
+    colors = np.ascontiguousarray(palette, np.int32).T[:, None, :]  # (axis, 1, colour)
+    low = (np.arange(GRID, dtype=np.int32) * CELL)[None, :, None]  # each slab's least level
+    high = low + CELL - 1
+    near = np.maximum(np.maximum(low - colors, colors - high), 0) ** 2  # (axis, slab, colour)
+    far = np.maximum(np.abs(colors - low), np.abs(colors - high)) ** 2
+
+    def per_cell(d):
+        """(GRID^3, colours): d summed over the axes for each cell (cell = (r slab, g slab, b slab))."""
+        return (d[0][:, None, None] + d[1][None, :, None] + d[2][None, None, :]).reshape(GRID**3, -1)
+
+    bound = per_cell(far).min(axis=1)
+    inside = per_cell(near) <= bound[:, None]
     starts = np.zeros(GRID**3 + 1, np.int32)
-    np.cumsum(counts, out=starts[1:])
-    return starts, lists[np.arange(len(palette))[None, :] < counts[:, None]]
+    np.cumsum(inside.sum(axis=1), out=starts[1:])
+    return starts, np.nonzero(inside)[1].astype(np.int32)
 
 
 @ti.func
@@ -187,15 +167,11 @@ def _map_frame(
         out[p] = ti.cast((v & mask) - 1, ti.u8)
 
 
-@ti.kernel
-def _map_exact(
-    px: ti.types.ndarray(dtype=ti.u8, ndim=1),
-    positions: ti.types.ndarray(dtype=ti.u8, ndim=1),
-    out: ti.types.ndarray(dtype=ti.u8, ndim=1),
-):
-    """out[p] = positions[pixel p's colour]: its index in the frame's own palette."""
-    for p in range(out.shape[0]):
-        out[p] = positions[_key(px, p)]
+def _map_exact(frame: np.ndarray, own: np.ndarray, out: np.ndarray) -> None:
+    """out = each pixel's index in own, the frame's colours 0xRRGGBB in increasing order (numpy: a
+    few frames of an animation need it, not worth a kernel to compile and load in every process)."""
+    c = frame.reshape(-1, 3).astype(np.int32)
+    out[:] = np.searchsorted(own, (c[:, 0] << 16) | (c[:, 1] << 8) | c[:, 2])
 
 
 def colors_of(keys: np.ndarray) -> np.ndarray:
@@ -219,17 +195,14 @@ def quantize(frames) -> tuple[np.ndarray, list]:
     shared = median_cut.palette(colors_of(keys), weights, COLORS)
     starts, candidates = search_grid(shared)
     indices = np.empty(frames.shape[:3], np.uint8)
-    palettes, positions = [], None
+    palettes, levels = [], shared.astype(np.int32)
     found = np.empty(COLORS + 1, np.int32)
     for f in range(len(frames)):
         px, out, seen = frames[f].reshape(-1), indices[f].reshape(-1), np.zeros(1, np.int32)
-        _map_frame(px, table, shared.astype(np.int32), starts, candidates, f + 1, out, seen, found)
+        _map_frame(px, table, levels, starts, candidates, f + 1, out, seen, found)
         if seen[0] <= COLORS:  # its own colours, exactly
             own = np.sort(found[: seen[0]])
-            if positions is None:
-                positions = zeroed_table(np.uint8)
-            positions[own] = np.arange(len(own))  # another frame's entries linger, never read here
-            _map_exact(px, positions, out)
+            _map_exact(frames[f], own, out)
             palettes.append(colors_of(own))
         else:
             palettes.append(shared)

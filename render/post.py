@@ -115,8 +115,7 @@ class Post:
             offset += w * h
         self.chain_levels = tuple(levels)  # (offset, width, height) per level
         self.chain = ti.Vector.field(3, ti.f32, offset)
-        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))
-        self.geometry.from_numpy(np.array(levels, dtype=np.int32))
+        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))  # filled by _load_tables
         # on a CPU the levels from first_small on run on one thread, which costs less than waking the
         # thread pool for their few texels (measured); on a GPU every level is a parallel loop
         cpu = fx.runtime.ensure_init().backend in ("x64", "arm64")
@@ -133,6 +132,7 @@ class Post:
         self._load_tables(
             (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
             srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
+            np.array(levels, dtype=np.int32),
         )
 
     def pieces(self, rows: int, length: int) -> int:
@@ -144,7 +144,11 @@ class Post:
         return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
 
     @ti.kernel
-    def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray()):
+    def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray(), levels: ti.types.ndarray()):
+        """The dither and sRGB tables and the levels' geometry (one kernel: field.from_numpy is one more
+        to compile and load per process)."""
+        for k, a in ti.ndrange(self.LEVELS, 3):
+            self.geometry[k, a] = levels[k, a]
         for k in range(16):
             self.bayer[k] = bayer[k]
         for k in range(SRGB_TABLE + 1):
