@@ -15,6 +15,7 @@ from fx import memory, validate
 from fx.errors import ParameterError
 from fx.scene import MAX_FPS, MAX_FRAMES
 from render import writers
+from render.gc_pause import gc_paused
 from render.renderer import renderer_for
 from render.view import View
 
@@ -65,15 +66,16 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
     images = np.empty((frames, renderer.height, renderer.width, 3), dtype=np.uint8)
     progress = _progress(frames, label)
     try:
-        for k in range(frames):
-            start = time.perf_counter()
-            scene.advance()
-            middle = time.perf_counter()
-            renderer.render(scene, view, images[k])  # straight into the animation's frames
-            timings["simulate"] += middle - start
-            timings["render"] += time.perf_counter() - middle
-            if progress is not None:
-                progress.advance(progress.task_ids[0])
+        with gc_paused():
+            for k in range(frames):
+                start = time.perf_counter()
+                scene.advance()
+                middle = time.perf_counter()
+                renderer.render(scene, view, images[k])  # straight into the animation's frames
+                timings["simulate"] += middle - start
+                timings["render"] += time.perf_counter() - middle
+                if progress is not None:
+                    progress.advance(progress.task_ids[0])
     finally:
         if progress is not None:
             progress.stop()

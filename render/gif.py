@@ -17,6 +17,7 @@ The frames show exactly the colours of their indices; disposal is 0 (leave in pl
 animation loops forever.
 """
 
+import itertools
 import struct
 
 import numpy as np
@@ -99,21 +100,23 @@ def _frame_bytes(index, colors, delay_ms: int, box, changed, local: bool) -> byt
     return b"".join(parts)
 
 
-def write(fp, indices: np.ndarray, palettes: list, shared: np.ndarray, delays: list) -> None:
-    """A looping GIF of (n, H, W) u8 indices into palettes (each frame's (k, 3) u8 colours; those that
-    are `shared` (the same object) use the global table), frame k shown delays[k] ms (multiples of
-    10), written to the binary file fp."""
-    height, width = indices.shape[1:]
+def write(fp, frames, shared: np.ndarray, delays: list) -> None:
+    """A looping GIF of frames, an iterable of ((H, W) u8 indices, (k, 3) u8 palette) (those whose
+    palette is `shared`, the same object, use the global table), frame k shown delays[k] ms
+    (multiples of 10), written to the binary file fp as the frames come."""
+    frames = iter(frames)
+    first = next(frames)
+    height, width = first[0].shape
     bits = _table_bits(len(shared))
     fp.write(b"GIF89a" + struct.pack("<HHBBB", width, height, 0x80 | bits, 0, 0) + _table(shared, bits))
     fp.write(b"!\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00")  # loop forever
     # Pillow, while it decodes in P mode (as imageio has it do), reads a frame without a table of its
     # own in the first frame's palette; so after a first frame with its own table, the next frame
     # of the shared palette carries it too (Pillow decodes in RGB from then on, and right)
-    pillow_reads_global = palettes[0] is shared
+    pillow_reads_global = first[1] is shared
     # a frame is written once the next one differs from it: until then its delay may still grow
     pending, shown = None, None  # [index, colours, delay, box, changed]; the last frame's (index, colours)
-    for index, colors, delay in zip(indices, palettes, delays):
+    for (index, colors), delay in zip(itertools.chain([first], frames), delays):
         if shown is None:
             box, changed = (0, height, 0, width), None
         else:

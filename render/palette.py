@@ -182,10 +182,11 @@ def colors_of(keys: np.ndarray) -> np.ndarray:
 # ------------------------------------------------------------------ the whole
 
 
-def quantize(frames) -> tuple[np.ndarray, list]:
-    """Palettes and palette indices for (n, H, W, 3) u8 frames: ((n, H, W) u8 indices, n (k, 3) u8
-    palettes, k <= COLORS). A frame of at most COLORS distinct colours has them as its own palette,
-    exactly; every other frame shares the animation's palette (module docstring)."""
+def paletted(frames) -> tuple[np.ndarray, object]:
+    """(the animation's shared palette, an iterator of each frame's ((H, W) u8 indices, (k, 3) u8
+    palette, k <= COLORS)) for (n, H, W, 3) u8 frames, a frame's indices made as the iterator reaches
+    it, in new memory. A frame of at most COLORS distinct colours has them as its own palette,
+    exactly; every other frame's palette is the shared one, the same object (module docstring)."""
     fx.runtime.ensure_init()
     frames = np.ascontiguousarray(frames, dtype=np.uint8)
     if len(frames) >= 1 << (31 - INDEX_BITS):
@@ -193,19 +194,33 @@ def quantize(frames) -> tuple[np.ndarray, list]:
     table = zeroed_table()
     keys, weights = histogram(frames.reshape(-1), table)
     shared = median_cut.palette(colors_of(keys), weights, COLORS)
+    return shared, _mapped(frames, table, shared)
+
+
+def _mapped(frames: np.ndarray, table: np.ndarray, shared: np.ndarray):
+    """Each frame's (indices, palette), in order (the table's stamps need the frames in order)."""
     starts, candidates = search_grid(shared)
-    indices = np.empty(frames.shape[:3], np.uint8)
-    palettes, levels = [], shared.astype(np.int32)
-    found = np.empty(COLORS + 1, np.int32)
+    levels, found = shared.astype(np.int32), np.empty(COLORS + 1, np.int32)
     for f in range(len(frames)):
-        px, out, seen = frames[f].reshape(-1), indices[f].reshape(-1), np.zeros(1, np.int32)
-        _map_frame(px, table, levels, starts, candidates, f + 1, out, seen, found)
+        index, seen = np.empty(frames.shape[1:3], np.uint8), np.zeros(1, np.int32)
+        out = index.reshape(-1)
+        _map_frame(frames[f].reshape(-1), table, levels, starts, candidates, f + 1, out, seen, found)
         if seen[0] <= COLORS:  # its own colours, exactly
             own = np.sort(found[: seen[0]])
             _map_exact(frames[f], own, out)
-            palettes.append(colors_of(own))
+            yield index, colors_of(own)
         else:
-            palettes.append(shared)
+            yield index, shared
+
+
+def quantize(frames) -> tuple[np.ndarray, list]:
+    """Palettes and palette indices for (n, H, W, 3) u8 frames, all at once: ((n, H, W) u8 indices,
+    n (k, 3) u8 palettes), as paletted makes them."""
+    frames = np.ascontiguousarray(frames, dtype=np.uint8)
+    indices, palettes = np.empty(frames.shape[:3], np.uint8), []
+    for f, (index, colors) in enumerate(paletted(frames)[1]):
+        indices[f] = index
+        palettes.append(colors)
     return indices, palettes
 
 

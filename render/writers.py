@@ -26,6 +26,7 @@ import numpy as np
 
 from fx.errors import OutputError
 from fx.files import atomic, check_folder
+from render.gc_pause import gc_paused
 
 FORMATS = {".png": "png", ".gif": "gif", ".mp4": "mp4", ".webp": "webp"}
 
@@ -94,6 +95,12 @@ def write(path, frames, fps: float) -> list[Path]:
     kind = check_output(path)
     frames = np.asarray(frames, dtype=np.uint8)
     path = Path(path)
+    with gc_paused():
+        return _write(kind, path, frames, fps)
+
+
+def _write(kind: str, path: Path, frames, fps: float) -> list[Path]:
+    """write(), the format known and the collector paused."""
     if kind == "png":
         return _write_pngs(path, frames)
     with atomic(path) as tmp:
@@ -141,17 +148,10 @@ def _write_pngs(path: Path, frames) -> list[Path]:
 
 def write_gif(path, frames, delays) -> None:
     """A looping GIF of u8 frames shown for delays ms each (multiples of 10): one palette for all of
-    them (render.palette); identical neighbours merge, summing their delays (render.gif)."""
+    them (render.palette), each frame coded as it is mapped to it; identical neighbours merge,
+    summing their delays (render.gif)."""
     from render import gif, palette
 
-    indices, palettes = palette.quantize(frames)
+    shared, paletted = palette.paletted(frames)
     with open(path, "wb") as fp:
-        gif.write(fp, indices, palettes, _most_used(palettes), list(delays))
-
-
-def _most_used(palettes: list) -> np.ndarray:
-    """The palette most frames share (the same object; the first of equals): the GIF's global table."""
-    uses: dict = {}
-    for colors in palettes:
-        uses.setdefault(id(colors), [0, colors])[0] += 1
-    return max(uses.values(), key=lambda use: use[0])[1]
+        gif.write(fp, paletted, shared, list(delays))
