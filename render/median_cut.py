@@ -13,7 +13,7 @@ serial kernel, in one order: the same colours and weights give the same palette.
 import numpy as np
 import taichi as ti
 
-import fx
+from fx import runtime
 
 LEVELS = 256  # levels per channel
 
@@ -142,7 +142,7 @@ def _median_cut(
 def palette(colors: np.ndarray, weights: np.ndarray, count: int) -> np.ndarray:
     """(k, 3) uint8: the rounded weighted means of the k <= count boxes of the median cut of colours
     (n, 3) in levels with their weights (module docstring)."""
-    fx.runtime.ensure_init()
+    runtime.ensure_init()
     box = np.zeros((count, 4), np.int32)
     stats = np.zeros((count, 4), np.float64)
     order = np.empty(len(colors), np.int32)

@@ -23,7 +23,7 @@ import math
 import numpy as np
 import taichi as ti
 
-import fx
+from fx import runtime
 from render import median_cut
 
 COLORS = 256  # a GIF palette's most
@@ -187,7 +187,7 @@ def paletted(frames) -> tuple[np.ndarray, object]:
     palette, k <= COLORS)) for (n, H, W, 3) u8 frames, a frame's indices made as the iterator reaches
     it, in new memory. A frame of at most COLORS distinct colours has them as its own palette,
     exactly; every other frame's palette is the shared one, the same object (module docstring)."""
-    fx.runtime.ensure_init()
+    runtime.ensure_init()
     frames = np.ascontiguousarray(frames, dtype=np.uint8)
     if len(frames) >= 1 << (31 - INDEX_BITS):
         raise ValueError(f"{len(frames)} frames is too many for one GIF palette pass")

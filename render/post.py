@@ -24,8 +24,7 @@ import dataclasses
 import numpy as np
 import taichi as ti
 
-import fx
-from fx import validate
+from fx import runtime, validate
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
@@ -118,7 +117,7 @@ class Post:
         self.geometry = ti.field(ti.i32, (self.LEVELS, 3))  # filled by _load_tables
         # on a CPU the levels from first_small on run on one thread, which costs less than waking the
         # thread pool for their few texels (measured); on a GPU every level is a parallel loop
-        cpu = fx.runtime.ensure_init().backend in ("x64", "arm64")
+        cpu = runtime.ensure_init().backend in ("x64", "arm64")
         small = [k for k in range(self.LEVELS) if cpu and levels[k][1] * levels[k][2] <= SMALL_LEVEL]
         self.first_small = small[0] if small else self.LEVELS
         _, w0, h0 = levels[0]
@@ -126,7 +125,7 @@ class Post:
         _, w1, h1 = levels[1]
         # level 1 boxed from level 0's texels as they are made: the down passes start at first_down
         self.first_down = 2 if self.twice and w0 == 2 * w1 and h0 == 2 * h1 else 1
-        self.threads = fx.runtime.ensure_init().cpu_threads if cpu else None
+        self.threads = runtime.ensure_init().cpu_threads if cpu else None
         self.bayer = ti.field(ti.f32, 16)
         self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
         self._load_tables(

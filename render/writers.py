@@ -95,12 +95,6 @@ def write(path, frames, fps: float) -> list[Path]:
     kind = check_output(path)
     frames = np.asarray(frames, dtype=np.uint8)
     path = Path(path)
-    with gc_paused():
-        return _write(kind, path, frames, fps)
-
-
-def _write(kind: str, path: Path, frames, fps: float) -> list[Path]:
-    """write(), the format known and the collector paused."""
     if kind == "png":
         return _write_pngs(path, frames)
     with atomic(path) as tmp:
@@ -152,6 +146,6 @@ def write_gif(path, frames, delays) -> None:
     summing their delays (render.gif)."""
     from render import gif, palette
 
-    shared, paletted = palette.paletted(frames)
-    with open(path, "wb") as fp:
+    with gc_paused(), open(path, "wb") as fp:
+        shared, paletted = palette.paletted(frames)
         gif.write(fp, paletted, shared, list(delays))
