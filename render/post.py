@@ -114,8 +114,7 @@ class Post:
             offset += w * h
         self.chain_levels = tuple(levels)  # (offset, width, height) per level
         self.chain = ti.Vector.field(3, ti.f32, offset)
-        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))
-        self.geometry.from_numpy(np.array(levels, dtype=np.int32))
+        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))  # filled by _load_tables
         # on a CPU the levels from first_small on run on one thread, which costs less than waking the
         # thread pool for their few texels (measured); on a GPU every level is a parallel loop
         cpu = runtime.ensure_init().backend in ("x64", "arm64")
@@ -132,6 +131,7 @@ class Post:
         self._load_tables(
             (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
             srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
+            np.array(levels, dtype=np.int32),
         )
 
     def pieces(self, rows: int, length: int) -> int:
@@ -143,7 +143,11 @@ class Post:
         return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
 
     @ti.kernel
-    def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray()):
+    def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray(), levels: ti.types.ndarray()):
+        """The dither and sRGB tables and the levels' geometry (one kernel: field.from_numpy is one more
+        to compile and load per process)."""
+        for k, a in ti.ndrange(self.LEVELS, 3):
+            self.geometry[k, a] = levels[k, a]
         for k in range(16):
             self.bayer[k] = bayer[k]
         for k in range(SRGB_TABLE + 1):
@@ -164,7 +168,8 @@ class Post:
         """Bilinear interpolation in the level at offset src (cw x ch) between texels i0, i0 + 1 and
         j0, j0 + 1 (clamped to the level), fx and fy of the way from the first to the second."""
         value = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):  # not unrolled in Python: LLVM does it, and each copy costs compile time
+            di, dj = tap >> 1, tap & 1
             a = ti.min(ti.max(i0 + di, 0), cw - 1)
             b = ti.min(ti.max(j0 + dj, 0), ch - 1)
             value += (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy) * self.chain[src + a * ch + b]
@@ -214,7 +219,8 @@ class Post:
     def _box(self, src, sw, sh, i, j):
         """Texel (i, j) of the 2 x 2 box filter of the level at offset src (sw x sh), edges clamped."""
         total = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):
+            di, dj = tap >> 1, tap & 1
             total += self.chain[src + ti.min(2 * i + di, sw - 1) * sh + ti.min(2 * j + dj, sh - 1)]
         return 0.25 * total
 
@@ -231,7 +237,8 @@ class Post:
         """Level 0's texel (i, j): the 2 x 2 box filter of the part of hdr above the threshold, each
         pixel c weighted by max(lum - threshold, 0) / lum (a soft knee on luminance)."""
         total = ti.Vector([0.0, 0.0, 0.0])
-        for di, dj in ti.static(ti.ndrange(2, 2)):
+        for tap in range(4):
+            di, dj = tap >> 1, tap & 1
             c = self._hdr_texel(hdr, 2 * i + di, 2 * j + dj)
             lum = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
             if lum > threshold:  # below it the weight is 0: most pixels of a dark frame
@@ -249,7 +256,8 @@ class Post:
             for i, s in ti.ndrange(w1, n):
                 for j in range(s * h1 // n, (s + 1) * h1 // n):
                     total = ti.Vector([0.0, 0.0, 0.0])
-                    for di, dj in ti.static(ti.ndrange(2, 2)):
+                    for tap in range(4):  # one inlined copy of the texel's code, not four
+                        di, dj = tap >> 1, tap & 1
                         texel = self._threshold_texel(hdr, threshold, 2 * i + di, 2 * j + dj)
                         self.chain[o0 + (2 * i + di) * h0 + 2 * j + dj] = texel
                         total += texel
@@ -332,7 +340,7 @@ class Post:
         if ti.static(dither):
             shift = self.bayer[(j % 4) * 4 + i % 4]
         pixel = ti.Vector([0, 0, 0], ti.u8)
-        for c in ti.static(range(3)):
+        for c in ti.static(range(3)):  # per channel: as vector operations it ran 9 % slower (measured)
             s = self.srgb(tonemap_value(ti.max(x[c], 0.0), mode))
             pixel[c] = ti.cast(ti.min(ti.max(ti.floor(s * 255.0 + 0.5 + shift), 0.0), 255.0), ti.u8)
         for c in ti.static(range(3)):

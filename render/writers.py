@@ -7,8 +7,9 @@ time (see frame_delays); a GIF frame shows for at least 20 ms (browsers play sho
 ~100 ms), so above 50 fps some frames are left out. GIFs and WebPs loop forever.
 
 - GIF: one palette for the whole animation (render.palette: a median cut of its colours; a frame
-  of at most 256 colours keeps its own), the frames mapped to it, then Pillow only LZW-codes the
-  paletted frames; identical neighbours (the same indices and palette) merge, summing their time.
+  of at most 256 colours keeps its own), the frames mapped to it, then render.gif writes each
+  frame's changed box with its unchanged pixels transparent (Pillow's optimize, without its RGBA
+  comparisons) and Pillow only LZW-codes them; identical neighbours merge, summing their time.
 - PNG: zlib level 1 (lossless like any level; measured on the presets: about twice as fast as
   Pillow's default 6, files 8 to 28 % larger).
 - MP4: libx264 at CRF 8 with the veryfast preset (measured on the presets: within 0.1 dB of the
@@ -25,6 +26,7 @@ import numpy as np
 
 from fx.errors import OutputError
 from fx.files import atomic, check_folder
+from render.gc_pause import gc_paused
 
 FORMATS = {".png": "png", ".gif": "gif", ".mp4": "mp4", ".webp": "webp"}
 
@@ -149,23 +151,12 @@ def _write_pngs(path: Path, frames) -> list[Path]:
     return written
 
 
-def paletted(frames) -> list:
-    """(n, H, W, 3) u8 frames as Pillow "P" images with their palettes (render.palette.quantize)."""
-    from PIL import Image
-
-    from render import palette
-
-    indices, palettes = palette.quantize(frames)
-    images = []
-    for index, colors in zip(indices, palettes):
-        image = Image.frombuffer("P", (index.shape[1], index.shape[0]), index, "raw", "P", 0, 1)
-        image.putpalette(colors.tobytes())
-        images.append(image)
-    return images
-
-
 def write_gif(path, frames, delays) -> None:
     """A looping GIF of u8 frames shown for delays ms each (multiples of 10): one palette for all of
-    them; Pillow merges identical neighbours, summing their delays."""
-    images = paletted(frames)
-    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=list(delays), loop=0)
+    them (render.palette), each frame coded as it is mapped to it; identical neighbours merge,
+    summing their delays (render.gif)."""
+    from render import gif, palette
+
+    with gc_paused(), open(path, "wb") as fp:
+        shared, paletted = palette.paletted(frames)
+        gif.write(fp, paletted, shared, list(delays))
