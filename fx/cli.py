@@ -2,7 +2,6 @@
 and nothing is written: no file, not even the default out/ folder, until every check has passed."""
 
 import argparse
-import gc
 import sys
 import time
 from pathlib import Path
@@ -332,10 +331,7 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
         with interrupts.sigterm_raises():
-            code = COMMANDS[args.command](args)
-        if argv is None:  # run as the program, which ends next: its objects need no last collection (~0.1 s)
-            gc.freeze()
-        return code
+            return COMMANDS[args.command](args)
     except FxError as error:
         print(f"fx: error: {error}", file=sys.stderr)
         return 2

@@ -81,3 +81,14 @@ def test_the_quick_wrapper_wraps_as_textwrap_does_long_lines_again_and_again():
         lines = _QuickWrapper(width=80).wrap(text)
         assert lines == textwrap.TextWrapper(width=80).wrap(text)
         lines.append("a caller's change")  # the remembered lines are not the caller's list
+
+
+def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
+    """A second `fx render` in a fresh process must find the machine code the first compiled: Taichi
+    writes its offline cache as the process ends, which nothing in fx may skip."""
+    cache = tmp_path / "cache"
+    env = dict(os.environ, TI_OFFLINE_CACHE_FILE_PATH=str(cache), CI="1")
+    args = [sys.executable, "-m", "fx", "render", "rain", "--frames", "2", "--size", "32x24", "-o", "r.gif"]
+    done = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert len([p for p in cache.rglob("*") if p.is_file()]) >= 5  # the kernels it compiled, and the index
