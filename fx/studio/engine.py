@@ -170,7 +170,7 @@ class Engine:
             fx.save(effect.scene.snapshot(), path)
             self._written(session, request, [path], start)
 
-    def reload(self, key: str, sessions, on_done) -> None:
+    def reload(self, key: str, on_done) -> None:
         """Load an effect file again after an edit; tell the sessions that show it (on_done(key,
         error), error None on success); a file that no longer loads keeps its last good preset."""
         import effects

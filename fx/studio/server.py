@@ -11,7 +11,6 @@ import contextlib
 import json
 import threading
 from importlib import resources
-from pathlib import Path
 
 from starlette.applications import Starlette
 from starlette.requests import Request as HttpRequest
@@ -23,6 +22,7 @@ from fx.errors import ParameterError
 from fx.studio import requests, tree
 from fx.studio.engine import Engine, Session
 from fx.studio.guard import HostGuard
+from fx.watch import stamp
 
 STATIC = {  # the only files it serves besides what it wrote: name -> media type
     "studio.js": "text/javascript; charset=utf-8",
@@ -73,7 +73,7 @@ class Studio:
         self.engine = engine
         self.sessions: set = set()
         self._sessions_lock = threading.Lock()  # the engine's thread reads the set, this one changes it
-        self._stamps = {key: _stamp(key) for key, preset in engine.presets.items() if preset.source is not None}
+        self._stamps = {key: stamp(key) for key, preset in engine.presets.items() if preset.source is not None}
         routes = [
             Route("/", self.page),
             Route("/static/{name}", self.static),
@@ -185,7 +185,7 @@ class Studio:
         session.send({"type": "checked", "id": checked.id, **described(checked)})
         session.preset = checked.preset
         if checked.kind == "preview":
-            session.latest, session.last_preview = checked.id, checked
+            session.latest = checked.id
             self.engine.submit(self.engine.preview, session, checked)
         else:
             self.engine.submit(getattr(self.engine, checked.kind), session, checked)
@@ -205,11 +205,11 @@ class Studio:
         """Every WATCH_SECONDS: an effect file saved since it was loaded is loaded again on the engine."""
         while True:
             await asyncio.sleep(WATCH_SECONDS)
-            for key, stamp in list(self._stamps.items()):
-                now = _stamp(key)
-                if now != stamp:
+            for key, seen in list(self._stamps.items()):
+                now = stamp(key)
+                if now != seen:
                     self._stamps[key] = now
-                    self.engine.submit(self.engine.reload, key, self.sessions, self._reloaded)
+                    self.engine.submit(self.engine.reload, key, self._reloaded)
 
     def _reloaded(self, key: str, error) -> None:
         """On the engine's thread: tell the pages that show this file (they re-run their previews)."""
@@ -222,15 +222,6 @@ class Studio:
                 session.send({"type": "error", "id": None, "kind": "reload", "message": error, "key": None})
                 continue
             session.send({"type": "reloaded", "preset": preset_info(key, self.engine.presets[key])})
-
-
-def _stamp(path) -> tuple:
-    """What changes when a file is saved: its modification time and size (None if it is gone)."""
-    try:
-        info = Path(path).stat()
-    except OSError:
-        return (None, None)
-    return (info.st_mtime_ns, info.st_size)
 
 
 async def _send_all(websocket: WebSocket, outbox: asyncio.Queue) -> None:
