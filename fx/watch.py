@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from fx import interrupts
 from fx.errors import FxError, ParameterError
 
 POLL_SECONDS = 0.2
@@ -46,13 +47,19 @@ def run(spec: str, toml_path, preset, parameters, build, parameters_of, draw) ->
     files, _ = draw(effect)
     names = " and ".join(str(path) for path in watched)
     print(f"{_wrote(files, time.perf_counter() - start)}; watching {names} (Ctrl-C stops)", flush=True)
+    gone: set = set()
     try:
         while True:
             time.sleep(POLL_SECONDS)
-            saved = [path for path in watched if stamp(path) != stamps[path]]
-            if not saved or any(stamp(path) == (None, None) for path in saved):
-                continue  # nothing saved, or a file is being replaced: look again next time
-            stamps.update({path: stamp(path) for path in saved})
+            now = {path: stamp(path) for path in watched}
+            missing = {path for path, seen in now.items() if seen == (None, None)}
+            for path in sorted(missing - gone):  # said once, until it is back
+                print(f"fx: {path} is gone; waiting for it to come back", file=sys.stderr, flush=True)
+            gone = missing
+            saved = [path for path in watched if now[path] != stamps[path]]
+            if not saved or missing:
+                continue
+            stamps.update({path: now[path] for path in saved})
             start, compiled = time.perf_counter(), kernels_compiled()
             try:
                 if effects.is_file(spec) and Path(spec) in saved:
@@ -72,6 +79,6 @@ def run(spec: str, toml_path, preset, parameters, build, parameters_of, draw) ->
                 print(f"fx: error: {effects.failure(spec, error)}", file=sys.stderr, flush=True)
                 continue
             print(f"{what}; {_wrote(files, time.perf_counter() - start)}", flush=True)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, interrupts.Terminated):
         print("fx: stopped watching", file=sys.stderr)
     return 0

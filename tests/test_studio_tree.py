@@ -78,6 +78,13 @@ def test_controls_follow_the_model():
     assert count["layout"] and not spread["layout"]
 
 
+def test_a_wide_range_from_zero_is_logarithmic_above_a_floor():
+    controls = {c["name"]: c for s in tree.sections(effects.get("hair").params) for c in s["controls"]}
+    bend = controls["strands.bend"]  # [0, 1e5] N/m, default 2: a linear slider could not reach 2
+    assert (bend["log"], bend["zero"], bend["min"], bend["max"]) == (True, True, 0.02, 1e5)
+    assert "zero" not in controls["head.sway"]  # [0, 2] m: linear
+
+
 def test_an_error_key_names_its_leaf():
     model = effects.get("fireworks").params
     assert tree.leaf_of(model, "burst.patterns.0") == "burst.patterns"

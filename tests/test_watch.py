@@ -81,6 +81,12 @@ def test_watch_re_tunes_reloads_and_keeps_the_last_good_file(tmp_path):
         save(params, "rate = 900.0\nspeed = 2.0\n")
         stream, line = watching.next()  # the refused values never took: these are the ones it has
         assert stream == "stdout" and line.startswith("nothing changed; restarted at frame 0; wrote out/sparkler.gif")
+        params.unlink()
+        assert watching.next() == ("stderr", "fx: p.toml is gone; waiting for it to come back")
+        save(params, "rate = 900.0\nspeed = 2.0\n")
+        stream, line = watching.next()
+        assert stream == "stdout" and line.startswith("nothing changed; restarted at frame 0; wrote out/sparkler.gif")
+
         save(effect, readme_example().replace("(0.3 * params.life, params.life)", "(0.1 * params.life, params.life)"))
         stream, line = watching.next()
         assert stream == "stdout" and line.startswith("reloaded sparkler.py (") and "wrote out/sparkler.gif" in line

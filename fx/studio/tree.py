@@ -13,13 +13,19 @@ from fx import params as parameter_trees
 
 SLIDER_STEPS = 1000  # positions of a float slider over its range
 LOG_SPAN = 100.0  # a range from low > 0 to at least LOG_SPAN x low gets a logarithmic slider
+ZERO_SPAN = 1000.0  # a float range from 0 to LOG_SPAN x its default or more: logarithmic above a small floor
 
 
 def _slider(leaf) -> dict:
-    """The slider's reach, scale and step for a numeric leaf (its range closed where it is open)."""
+    """The slider's reach, scale and step for a numeric leaf (its range closed where it is open). A float
+    range [0, high] wide against its default (a stiffness up to 1e5 whose default is 2) is logarithmic
+    from default / 100, with its first position meaning 0 ("zero": that floor)."""
     low = 0.0 if leaf.low is None else float(leaf.low)
     high = float(leaf.high) if leaf.high is not None else max(4.0 * abs(float(leaf.default)), low + 1.0)
     log = low > 0.0 and high / low >= LOG_SPAN
+    default = abs(float(leaf.default))
+    if leaf.kind is float and low == 0.0 and not leaf.low_open and default > 0 and high / default >= ZERO_SPAN:
+        return {"min": default / LOG_SPAN, "max": high, "step": 0.0, "log": True, "zero": True}
     if leaf.kind is int:
         return {"min": int(math.ceil(low)), "max": int(math.floor(high)), "step": 1, "log": log}
     if leaf.low_open and not log:

@@ -65,7 +65,8 @@ function typed(control, text) {
   if (control.kind === "choices") return Array.isArray(text) ? text : String(text).split(",").filter((s) => s);
   if (control.kind === "int" || control.kind === "float") {
     const trimmed = String(text).trim();
-    if (trimmed !== "" && !Number.isNaN(Number(trimmed))) return Number(trimmed);
+    // JSON has no Infinity or NaN (it would send null): those stay text, and the model says what is wrong
+    if (trimmed !== "" && Number.isFinite(Number(trimmed))) return Number(trimmed);
     return trimmed;
   }
   return String(text);
@@ -86,10 +87,12 @@ function el(tag, attrs = {}, ...children) {
 
 function sliderPosition(c, value) {
   if (!c.log) return value;
+  if (c.zero && value < c.min) return 0;  // the first position of a "zero" slider is 0
   return (1000 * Math.log(value / c.min)) / Math.log(c.max / c.min);
 }
 
 function sliderValue(c, position) {
+  if (c.zero && Number(position) === 0) return 0;
   const value = c.log ? c.min * Math.pow(c.max / c.min, position / 1000) : Number(position);
   if (c.kind === "int") return Math.round(value);
   if (c.log) return Number(value.toPrecision(3));  // three significant digits at every scale
@@ -349,7 +352,10 @@ const handlers = {
     bar.hidden = false;
     bar.max = m.total;
     bar.value = m.done;
-    $("written").textContent = m.stage === "encoding" ? "encoding…" : `rendering ${m.done} / ${m.total}`;
+    if (!studio.outputStart) studio.outputStart = performance.now();
+    const elapsed = (performance.now() - studio.outputStart) / 1000;
+    const left = m.done ? ` (about ${Math.ceil((elapsed * (m.total - m.done)) / m.done)} s left)` : "";
+    $("written").textContent = m.stage === "encoding" ? "encoding…" : `rendering ${m.done} / ${m.total}${left}`;
   },
   written(m) {
     busy(false);
@@ -357,10 +363,12 @@ const handlers = {
     $("render-progress").hidden = true;
     const line = $("written");
     line.replaceChildren(`${m.kind === "snapshot" ? "saved" : "wrote"} `);
-    m.paths.forEach((path, k) => {
-      if (k) line.append(", ");
-      line.append(el("a", { href: m.urls[k], download: path.split("/").pop(), text: path }));
-    });
+    const link = (k) => el("a", { href: m.urls[k], download: m.paths[k].split("/").pop(), text: m.paths[k] });
+    if (m.paths.length <= 2) {
+      m.paths.forEach((_, k) => line.append(...(k ? [", "] : []), link(k)));
+    } else {  // a PNG sequence: its first and last frame
+      line.append(link(0), " … ", link(m.paths.length - 1), ` (${m.paths.length} files)`);
+    }
     line.append(` in ${m.seconds.toFixed(2)} s`);
   },
   reloaded(m) {
@@ -470,6 +478,7 @@ function output(type, extra) {
   const message = request(type, extra);
   if (!send(message)) return;
   busy(true, message.id);
+  studio.outputStart = null;
   $("output-error").textContent = "";
   $("written").textContent = "waiting for the engine…";
 }
@@ -514,7 +523,7 @@ async function choose(key, fromUrl) {
   buildControls(info);
   studio.values = {};
   for (const section of info.sections) for (const c of section.controls) studio.values[c.name] = c.default;
-  studio.run = { seed: 0, frames: info.frames, fps: 30 };
+  studio.run = { seed: studio.run.seed || 0, frames: info.frames, fps: studio.run.fps || 30 };  // seed, fps: kept
   studio.lastGood = null;
   if (fromUrl) {
     for (const [name, text] of Object.entries(fromUrl.values)) {
