@@ -24,7 +24,9 @@ LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("preset", nargs="?", default="fireworks", help="a preset, or your own effect file (.py)")
+    parser.add_argument(
+        "preset", nargs="?", default="fireworks", help="a preset (default fireworks), or your own effect file (.py)"
+    )
     parser.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0: any free)")
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help="address to listen on (default 127.0.0.1: this machine only)"
