@@ -9,6 +9,7 @@ of 1.5 s with the head still lets the strands drape before frame 0.
 """
 
 import math
+from typing import Literal
 
 import numpy as np
 
@@ -25,6 +26,9 @@ COLLIDER_STIFFNESS = 0.4
 
 
 class StrandParams(Params):
+    solver: Literal["springs", "ftl"] = field(
+        "springs", "strand solver: stretch and bend springs, or inextensible follow-the-leader", "", layout=True
+    )
     count: int = field(240, "strands", "", ge=1, le=20000, layout=True)
     nodes: int = field(14, "particles per strand", "", ge=3, le=128, layout=True)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
@@ -32,6 +36,8 @@ class StrandParams(Params):
     bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
     damping: float = field(6e-4, "spring dashpot", "kg/s", ge=0.0, le=10.0)
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)
+    rigidity: float = field(1e-5, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
+    velocity_correction: float = field(0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0)
 
 
 class HeadParams(Params):
@@ -106,20 +112,31 @@ def _strands(params: HairParams, scalp: np.ndarray):
     return hair, rest
 
 
+def _ftl_simulation(params: HairParams, hair: fx.Particles, rest: float, dt: float):
+    """The strands on the inextensible follow-the-leader solver (fx.strands): gravity and air drag
+    as forces, bending and the head sphere in the solver."""
+    st, head = params.strands, params.head
+    solver = fx.FollowTheLeader(
+        st.nodes,
+        rest,
+        rigidity=st.rigidity,
+        velocity_correction=st.velocity_correction,
+        sphere=(head.radius + 0.006, head_pose(head, 0.0)[0]),
+    )
+    return fx.strand_simulation(hair, [fx.Gravity(), fx.Drag(4.0 * st.node_mass)], solver, dt)
+
+
 def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
     dt = 1.0 / fps
     st, head = params.strands, params.head
     scalp = scalp_directions(params, seed)
     hair, rest = _strands(params, scalp)
-    stretch, bend = _springs(st.count, st.nodes, rest, st)
-    collider = fx.MovingSphere(
-        head.radius + 0.006,
-        stiffness=COLLIDER_STIFFNESS * st.stiffness,
-        damping=0.5 * st.damping,
-        center=head_pose(head, 0.0)[0],
-    )
-    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), bend, collider]  # air drag: strands settle in ~0.3 s
-    sim = ACCURACY.simulation(hair, forces, dt, integrator)
+    if st.solver == "ftl":
+        sim = _ftl_simulation(params, hair, rest, dt)
+        move_collider = sim.integrator.move_sphere
+    else:
+        sim = _spring_simulation(params, hair, rest, dt, integrator)
+        move_collider = sim.force_list[-1].move
     head_pool = fx.Particles(1, columns=["color"], name="head")
     head_pool.add(pos=[head_pose(head, 0.0)[0]], pinned=True, color=SKIN)
     root_slots = np.arange(st.count) * st.nodes
@@ -130,10 +147,24 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
         (c0, _), (c1, _) = head_pose(head, t0), head_pose(head, t0 + dt)
         start, end = roots(params, scalp, t0), roots(params, scalp, t0 + dt)
         hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
-        collider.move(c0, (c1 - c0) / dt, sim.time)  # the simulation's clock: it counts the pre-roll too
+        move_collider(c0, (c1 - c0) / dt, sim.time)  # the simulation's clock: it counts the pre-roll too
         head_pool.update([0], pos=np.asarray([c1]))
 
     return fx.Scene([sim], before_frame=[drive_head], pools=[head_pool], prewarm=PREROLL, fps=fps)
+
+
+def _spring_simulation(params: HairParams, hair: fx.Particles, rest: float, dt: float, integrator):
+    """The strands on stretch and bend springs with a penalty head (the collider is the last force)."""
+    st, head = params.strands, params.head
+    stretch, bend = _springs(st.count, st.nodes, rest, st)
+    collider = fx.MovingSphere(
+        head.radius + 0.006,
+        stiffness=COLLIDER_STIFFNESS * st.stiffness,
+        damping=0.5 * st.damping,
+        center=head_pose(head, 0.0)[0],
+    )
+    forces = [fx.Gravity(), stretch, fx.Drag(4.0 * st.node_mass), bend, collider]  # air drag: strands settle in ~0.3 s
+    return ACCURACY.simulation(hair, forces, dt, integrator)
 
 
 def build_view(params: HairParams, scene: fx.Scene):

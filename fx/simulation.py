@@ -132,6 +132,11 @@ class Simulation:
             self._check_finite(pool.take_harvest())
             return
         pool.arena.load_values(values_of(self))
+        if program.integrator.steps_frames:  # a frame's substeps in one launch (fx.strands)
+            program.integrator.frame(program, self, h, self.time, self.substeps)
+            self.steps_done += 1
+            self._check_finite()
+            return
         for k in range(self.substeps):
             t = self.time + k * h
             last = k == self.substeps - 1  # the sentinel tests the frame's last substep (NaN persists)

@@ -1,0 +1,301 @@
+"""Inextensible strands: dynamic follow-the-leader (Mueller, Kim and Chentanez 2012, "Fast
+Simulation of Inextensible Hair and Fur"), as an integrator a Simulation runs (stepping).
+
+The pool is laid out as contiguous strands of `nodes` particles, root first: slot s * nodes + j
+is node j of strand s. Pinned nodes (inverse mass 0: the roots) are kinematic, x <- x + h v, so a
+preset drives them by setting their velocity each frame, as with any integrator. Each substep of
+h seconds, for every strand (in parallel) and along it (in order, from the root):
+
+    predict:  p_j = x_j + h v_j + h^2 (a_j + f_bend_j / m_j)      a_j: the local forces (gravity,
+              wind, drag, ...) at (x_j, v_j, t), m/s^2; f_bend: N (below)
+    follow:   p_j <- p_{j-1} + L (p_j - p_{j-1}) / |p_j - p_{j-1}|,   d_j = p_j(after) - p_j(before)
+    collide:  a node inside the head sphere (centre c(t) = c0 + (t - t0) u, radius R) is moved to
+              its surface, then put back at distance L from p_{j-1} (twice), so segments stay L long
+    velocity: v_j = (p_j - x_j) / h - s d_{j+1} / h      (the paper's velocity correction, d_N = 0)
+    store:    x_j = p_j
+
+L (m) is the segment length, s (unitless, 0..1, ~0.9) the velocity correction: it cancels the
+momentum the follow step gives a node by moving its follower, which damps the strand (s = 0: the
+root-heavy, jittery plain FTL; s = 1: fully damped). Every segment is exactly L long after each
+substep by construction (to float rounding: 1e-6 relative in float32). Pinned nodes (other than
+the root too: two pinned nodes clamp a strand's direction) are not moved by the follow step.
+
+Bending is the discrete linear rod energy toward a straight rest shape,
+
+    E = EI / (2 L^3) sum_k |b_k|^2,   b_k = x_{k-1} - 2 x_k + x_{k+1}   (k = 1 .. nodes - 2)
+    f_bend_j = -dE/dx_j - (EI tau / L^3) (bv_{j-1} - 2 bv_j + bv_{j+1})   [N]
+
+(|b_k| = L theta_k for a hinge angle theta_k, so E = sum EI theta_k^2 / (2 L), the energy of a rod
+of bending rigidity EI in N m^2 at any resolution; bv: b of the velocities, tau in s the
+Kelvin-Voigt retardation time of the bend). A clamped cantilever of length l and weight per length
+w = m g / L sags at its tip by w l^4 / (8 EI) (small deflections). The bend is explicit: it bounds
+the substep like a force of omega^2 = 16 EI / (m L^3), gamma = tau omega^2 (symplectic Euler's
+bound, which the prediction is); with no bend the substep is `max_step` (the follow step is
+unconditionally stable).
+
+Frame-rate independence: the method is position based and its result depends on h, not on the
+frame rate; strand_simulation() takes ceil(dt / max_step) substeps, so 30 and 60 fps run the same
+h = 1/240 s at the default max_step (8 and 4 substeps a frame) and differ only in how the preset's
+kinematic drivers sample the head's motion.
+
+Every substep of a frame runs in one launch: strands are independent, so each thread takes a
+strand through all of them. No float atomics: the state is the same bits at any thread count.
+"""
+
+import math
+
+import numpy as np
+import taichi as ti
+
+from fx import stability, validate
+from fx.errors import ParameterError
+from fx.forces.base import max_inv_mass
+from fx.integrators import Integrator
+from fx.simulation import Simulation
+
+_TINY = 1e-12  # m: below this a direction is undefined and the node keeps the old one
+# the values' order in the kernel's `k` argument
+_L, _EI, _TAU, _S, _R, _C0, _U, _T0 = 0, 1, 2, 3, 4, 5, 8, 11
+_VALUES = 12
+
+
+@ti.data_oriented
+class FollowTheLeader(Integrator):
+    """Dynamic follow-the-leader for strands of `nodes` particles (stepping; see the module docstring).
+
+    nodes: particles per strand, >= 2 (the pool's capacity is a whole number of strands).
+    segment: m, L > 0, the length of every segment.
+    rigidity: N m^2, EI >= 0, the bending rigidity (0: a limp chain).
+    bend_damping: s, tau >= 0, the bend's retardation time.
+    velocity_correction: unitless s in [0, 1] (the paper's s_damping, ~0.9).
+    max_step: s, the longest substep (strand_simulation() takes ceil(dt / max_step)).
+    sphere: (radius m, center (3,) m) of a collider, or None; move_sphere() moves it each frame.
+    Everything but the class is a value: any setting runs the same compiled kernel.
+    """
+
+    name = "follow_the_leader"
+    steps_frames = True  # Simulation.step calls frame(): all substeps of a frame in one launch
+
+    def __init__(
+        self,
+        nodes: int,
+        segment: float,
+        rigidity: float = 0.0,
+        bend_damping: float = 0.0,
+        velocity_correction: float = 0.9,
+        max_step: float = 1.0 / 240.0,
+        sphere=None,
+    ):
+        self.nodes = validate.integer("nodes", nodes, low=2)
+        self.segment = validate.scalar("segment", segment, low=0.0, low_open=True)
+        self.rigidity = validate.scalar("rigidity", rigidity, low=0.0)
+        self.bend_damping = validate.scalar("bend_damping", bend_damping, low=0.0)
+        self.velocity_correction = validate.scalar("velocity_correction", velocity_correction, low=0.0, high=1.0)
+        self.max_step = validate.scalar("max_step", max_step, low=0.0, low_open=True)
+        self.sphere = None
+        if sphere is not None:
+            radius, center = sphere
+            self.sphere = validate.scalar("sphere radius", radius, low=0.0, low_open=True)
+            self.move_sphere(center)
+        self._particles = None
+
+    def settings(self) -> dict:
+        sphere = None if self.sphere is None else (self.sphere, self.center)
+        return {
+            "nodes": self.nodes,
+            "segment": self.segment,
+            "rigidity": self.rigidity,
+            "bend_damping": self.bend_damping,
+            "velocity_correction": self.velocity_correction,
+            "max_step": self.max_step,
+            "sphere": sphere,
+        }
+
+    def structure(self) -> tuple:
+        return (type(self),)  # every number is a kernel argument
+
+    def __repr__(self) -> str:
+        return (
+            f"FollowTheLeader(nodes={self.nodes}, segment={self.segment!r}, rigidity={self.rigidity!r}, "
+            f"velocity_correction={self.velocity_correction!r}, sphere={self.sphere!r})"
+        )
+
+    def move_sphere(self, center, velocity=(0.0, 0.0, 0.0), start_time: float = 0.0) -> None:
+        """The collider's centre c0 (m) at start_time t0 (s, the simulation's clock), moving at
+        velocity u (m/s) from then on; call it each frame, like fx.MovingSphere.move."""
+        self.center = validate.vector3("center", center)
+        self.velocity = validate.vector3("velocity", velocity)
+        self.start_time = validate.scalar("start_time", start_time)
+
+    def values(self) -> tuple:
+        """The kernel's numbers (see _VALUES): L, EI, tau, s, R (negative: no sphere), c0, u, t0."""
+        radius = -1.0 if self.sphere is None else self.sphere
+        center = self.center if self.sphere is not None else (0.0, 0.0, 0.0)
+        velocity = self.velocity if self.sphere is not None else (0.0, 0.0, 0.0)
+        start = self.start_time if self.sphere is not None else 0.0
+        return (
+            self.segment,
+            self.rigidity,
+            self.bend_damping,
+            self.velocity_correction,
+            radius,
+            *center,
+            *velocity,
+            start,
+        )
+
+    # ------------------------------------------------------------------ what Simulation asks
+    def check(self, sim) -> None:
+        if sim.pair_forces or sim.advection is not None:
+            extra = [repr(f) for f in sim.pair_forces] + ([repr(sim.advection)] if sim.advection is not None else [])
+            raise ParameterError(
+                f"FollowTheLeader keeps segment lengths itself and bends with its own rigidity; "
+                f"it takes local forces only (gravity, wind, drag), not {', '.join(extra)}"
+            )
+        if sim.particles.capacity % self.nodes:
+            raise ParameterError(
+                f"a pool of {sim.particles.capacity} slots is not a whole number of strands of {self.nodes} nodes"
+            )
+        self._particles = sim.particles
+
+    def bind(self, prog) -> None:
+        self.predicted = prog.arena.scratch("strand_predicted")
+
+    def bend_rates(self) -> tuple:
+        """(omega rad/s, gamma 1/s) of the bend: omega^2 = 16 EI / (m L^3), gamma = tau omega^2."""
+        inv_m = max_inv_mass(self._particles) if self._particles is not None else 0.0
+        omega2 = 16.0 * self.rigidity * inv_m / self.segment**3
+        return math.sqrt(omega2), self.bend_damping * omega2
+
+    def stable_step(self, omega, gamma, first_order=False):
+        bend_omega, bend_gamma = self.bend_rates()
+        return stability.symplectic_euler_step(math.hypot(omega, bend_omega), gamma + bend_gamma)
+
+    def amplification(self, z):
+        return 1.0 + z
+
+    def step(self, prog, sim, h, t, check):
+        self.frame(prog, sim, h, t, 1)
+
+    def frame(self, prog, sim, h: float, t: float, substeps: int) -> None:
+        """`substeps` substeps of h s from time t s, in one launch (the last tests for NaN/Inf)."""
+        pool = sim.particles
+        values = np.asarray(sim.integrator.values(), dtype=pool.numpy_real)
+        nodes = sim.integrator.nodes
+        self._frame(
+            prog, pool.base, pool.capacity // nodes, nodes, pool.number, h, t, substeps, pool.serial, values
+        )
+
+    # ------------------------------------------------------------------ kernels
+    @ti.func
+    def curvature(self, field: ti.template(), first, nodes, k):
+        """b_k = y_{k-1} - 2 y_k + y_{k+1} of a per-node field (0 outside 1 .. nodes - 2)."""
+        b = ti.Vector([0.0, 0.0, 0.0])
+        if k >= 1 and k <= nodes - 2:
+            i = first + k
+            b = field[i - 1] - 2.0 * field[i] + field[i + 1]
+        return b
+
+    @ti.func
+    def bend_force(self, p, first, nodes, j, stiffness, damping):
+        """f_bend of node j (N): stiffness = EI / L^3 (N/m), damping = EI tau / L^3 (kg/s)."""
+        f = -stiffness * (
+            self.curvature(p.pos, first, nodes, j - 1)
+            - 2.0 * self.curvature(p.pos, first, nodes, j)
+            + self.curvature(p.pos, first, nodes, j + 1)
+        )
+        if damping > 0.0:
+            f -= damping * (
+                self.curvature(p.vel, first, nodes, j - 1)
+                - 2.0 * self.curvature(p.vel, first, nodes, j)
+                + self.curvature(p.vel, first, nodes, j + 1)
+            )
+        return f
+
+    @ti.func
+    def follow(self, leader, q, fallback, length):
+        """The point at `length` from `leader` toward q (toward `fallback` when q is on it)."""
+        r = q - leader
+        n = r.norm()
+        if n < _TINY:
+            r = fallback
+            n = ti.max(r.norm(), _TINY)
+        return leader + (length / n) * r
+
+    @ti.func
+    def collide(self, leader, q, center, radius, length):
+        """q moved out of the sphere and back to `length` from `leader`, twice (radius < 0: no sphere)."""
+        if radius > 0.0:
+            for _ in ti.static(range(2)):
+                r = q - center
+                n = r.norm()
+                if n < radius and n > _TINY:
+                    q = self.follow(leader, center + (radius / n) * r, q - leader, length)
+        return q
+
+    @ti.kernel
+    def _frame(
+        self,
+        prog: ti.template(),
+        base: ti.i32,
+        strands: ti.i32,
+        nodes: ti.i32,
+        number: ti.i32,
+        h: float,
+        t0: float,
+        substeps: ti.i32,
+        serial: ti.template(),
+        k: ti.types.ndarray(),
+    ):
+        p = prog.arena
+        length, s = k[_L], k[_S]
+        stiffness = k[_EI] / (length * length * length)
+        damping = stiffness * k[_TAU]
+        radius = k[_R]
+        c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
+        u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
+        ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
+        for strand in range(strands):
+            first = base + strand * nodes
+            for step in range(substeps):
+                t = t0 + step * h
+                check = step == substeps - 1
+                center = c0 + (t + h - k[_T0]) * u  # where the sphere is at the end of the substep
+                for j in range(nodes):  # predict (reads the stored state only)
+                    i = first + j
+                    x, v = p.pos[i], p.vel[i]
+                    q = x + h * v
+                    if p.inv_mass[i] > 0.0:
+                        a = prog.acceleration(i, x, v, t)
+                        if stiffness > 0.0:
+                            a += p.inv_mass[i] * self.bend_force(p, first, nodes, j, stiffness, damping)
+                        q += (h * h) * a
+                    self.predicted[i] = q
+                leader = self.predicted[first]
+                for j in range(1, nodes + 1):  # follow from the root; store node j - 1 once d_j is known
+                    d = ti.Vector([0.0, 0.0, 0.0])
+                    if j < nodes:
+                        i = first + j
+                        q = self.predicted[i]
+                        if p.inv_mass[i] > 0.0:
+                            fallback = p.pos[i] - p.pos[i - 1]
+                            moved = self.collide(leader, self.follow(leader, q, fallback, length), center, radius, length)
+                            d = moved - q
+                            q = moved
+                            self.predicted[i] = q
+                        leader = q
+                    i = first + j - 1
+                    if p.alive[i]:
+                        x, v = p.pos[i], p.vel[i]
+                        x_new, v_new = x + h * v, v
+                        if p.inv_mass[i] > 0.0:
+                            x_new = self.predicted[i]
+                            v_new = (x_new - x - s * d) / h
+                        prog.commit(i, number, x, v, x_new, v_new, t, h, check)
+
+
+def strand_simulation(particles, forces, solver: FollowTheLeader, dt: float):
+    """A Simulation of strands under local `forces` with `solver`, dt s a step, at least
+    ceil(dt / max_step) substeps (more where the bend's stability bound asks for them)."""
+    least = max(1, math.ceil(dt / solver.max_step - 1e-9))
+    return Simulation(particles, forces, solver, dt, substeps="auto", min_substeps=least)
