@@ -9,8 +9,9 @@ h seconds, for every strand (in parallel) and along it (in order, from the root)
     predict:  p_j = x_j + h v_j + h^2 (a_j + f_bend_j / m_j)      a_j: the local forces (gravity,
               wind, drag, ...) at (x_j, v_j, t), m/s^2; f_bend: N (below)
     follow:   p_j <- p_{j-1} + L (p_j - p_{j-1}) / |p_j - p_{j-1}|,   d_j = p_j(after) - p_j(before)
-    collide:  a node inside the head sphere (centre c(t) = c0 + (t - t0) u, radius R) is moved to
-              its surface, then put back at distance L from p_{j-1} (twice), so segments stay L long
+    collide:  a node that lands inside the head sphere (centre c(t) = c0 + (t - t0) u at the end of
+              the substep, radius R) moves to the nearest point that is both on the sphere and L from
+              p_{j-1} (the circle where the two spheres meet): segments stay L long, nodes outside
     velocity: v_j = (p_j - x_j) / h - s d_{j+1} / h      (the paper's velocity correction, d_N = 0)
     store:    x_j = p_j
 
@@ -224,13 +225,23 @@ class FollowTheLeader(Integrator):
 
     @ti.func
     def collide(self, leader, q, center, radius, length):
-        """q moved out of the sphere and back to `length` from `leader`, twice (radius < 0: no sphere)."""
-        if radius > 0.0:
-            for _ in ti.static(range(2)):
-                r = q - center
-                n = r.norm()
-                if n < radius and n > _TINY:
-                    q = self.follow(leader, center + (radius / n) * r, q - leader, length)
+        """q inside the sphere (radius < 0: none) moved to the nearest point at `length` from `leader`
+        on its surface: on the circle where the sphere about the leader meets it, toward q."""
+        r = q - center
+        if radius > 0.0 and r.norm() < radius:
+            axis = leader - center
+            gap = axis.norm()
+            if gap > _TINY:
+                e = axis / gap
+                along = (gap * gap + radius * radius - length * length) / (2.0 * gap)
+                rho2 = radius * radius - along * along
+                if rho2 > 0.0:  # else the spheres do not meet (a leader deep inside): q stays
+                    side = r - r.dot(e) * e
+                    if side.norm() < _TINY:  # q straight below the leader: any side will do
+                        side = e.cross(ti.Vector([1.0, 0.0, 0.0]))
+                        if side.norm() < 0.5:
+                            side = e.cross(ti.Vector([0.0, 1.0, 0.0]))
+                    q = center + along * e + (ti.sqrt(rho2) / side.norm()) * side
         return q
 
     @ti.kernel
