@@ -44,8 +44,8 @@ from fx.runtime import init  # noqa: E402
 from fx.scene import Scene  # noqa: E402
 from fx.simulation import Simulation  # noqa: E402
 from fx.snapshot import Snapshot, load, save  # noqa: E402
-from fx.strands import FollowTheLeader, strand_simulation  # noqa: E402
 from fx.state import Particles  # noqa: E402
+from fx.strands import FollowTheLeader, strand_simulation  # noqa: E402
 from fx.triggers import OnCollision, OnDeath, Trail  # noqa: E402
 from fx.version import __version__  # noqa: E402, F401  (fx.__version__)
 

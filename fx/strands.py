@@ -183,9 +183,7 @@ class FollowTheLeader(Integrator):
         pool = sim.particles
         values = np.asarray(sim.integrator.values(), dtype=pool.numpy_real)
         nodes = sim.integrator.nodes
-        self._frame(
-            prog, pool.base, pool.capacity // nodes, nodes, pool.number, h, t, substeps, pool.serial, values
-        )
+        self._frame(prog, pool.base, pool.capacity // nodes, nodes, pool.number, h, t, substeps, pool.serial, values)
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -212,6 +210,20 @@ class FollowTheLeader(Integrator):
                 + self.curvature(p.vel, first, nodes, j + 1)
             )
         return f
+
+    @ti.func
+    def predict(self, prog, first, nodes, j, h, t, stiffness, damping):
+        """p_j = x_j + h v_j + h^2 (a_j + f_bend_j / m_j), from the stored state (pinned: x_j + h v_j)."""
+        p = prog.arena
+        i = first + j
+        x, v = p.pos[i], p.vel[i]
+        q = x + h * v
+        if p.inv_mass[i] > 0.0:
+            a = prog.acceleration(i, x, v, t)
+            if stiffness > 0.0:
+                a += p.inv_mass[i] * self.bend_force(p, first, nodes, j, stiffness, damping)
+            q += (h * h) * a
+        return q
 
     @ti.func
     def follow(self, leader, q, fallback, length):
@@ -272,37 +284,37 @@ class FollowTheLeader(Integrator):
                 t = t0 + step * h
                 check = step == substeps - 1
                 center = c0 + (t + h - k[_T0]) * u  # where the sphere is at the end of the substep
-                for j in range(nodes):  # predict (reads the stored state only)
-                    i = first + j
-                    x, v = p.pos[i], p.vel[i]
-                    q = x + h * v
-                    if p.inv_mass[i] > 0.0:
-                        a = prog.acceleration(i, x, v, t)
-                        if stiffness > 0.0:
-                            a += p.inv_mass[i] * self.bend_force(p, first, nodes, j, stiffness, damping)
-                        q += (h * h) * a
-                    self.predicted[i] = q
-                leader = self.predicted[first]
+                bends = stiffness > 0.0
+                if bends:  # predict first: the bend reads the neighbours' stored state
+                    for j in range(nodes):
+                        self.predicted[first + j] = self.predict(prog, first, nodes, j, h, t, stiffness, damping)
+                leader = p.pos[first] + h * p.vel[first]
+                placed = leader  # where node j - 1 goes
                 for j in range(1, nodes + 1):  # follow from the root; store node j - 1 once d_j is known
                     d = ti.Vector([0.0, 0.0, 0.0])
+                    q = leader
                     if j < nodes:
                         i = first + j
-                        q = self.predicted[i]
+                        if bends:
+                            q = self.predicted[i]
+                        else:  # no bend: predicted here, from the stored state (node j is not stored yet)
+                            q = self.predict(prog, first, nodes, j, h, t, 0.0, 0.0)
                         if p.inv_mass[i] > 0.0:
                             fallback = p.pos[i] - p.pos[i - 1]
-                            moved = self.collide(leader, self.follow(leader, q, fallback, length), center, radius, length)
+                            moved = self.collide(
+                                leader, self.follow(leader, q, fallback, length), center, radius, length
+                            )
                             d = moved - q
                             q = moved
-                            self.predicted[i] = q
-                        leader = q
                     i = first + j - 1
                     if p.alive[i]:
                         x, v = p.pos[i], p.vel[i]
-                        x_new, v_new = x + h * v, v
+                        v_new = v  # pinned: kinematic
                         if p.inv_mass[i] > 0.0:
-                            x_new = self.predicted[i]
-                            v_new = (x_new - x - s * d) / h
-                        prog.commit(i, number, x, v, x_new, v_new, t, h, check)
+                            v_new = (placed - x - s * d) / h
+                        prog.commit(i, number, x, v, placed, v_new, t, h, check)
+                    placed = q
+                    leader = q
 
 
 def strand_simulation(particles, forces, solver: FollowTheLeader, dt: float):

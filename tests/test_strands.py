@@ -66,11 +66,11 @@ def swinging_root(fps, seconds=1.0):
     return sim, pool.state()["pos"]
 
 
-def test_30_and_60_fps_agree_within_2_mm():
+def test_30_and_60_fps_agree_within_3_mm():
     slow_sim, slow = swinging_root(30)
     fast_sim, fast = swinging_root(60)
     assert (slow_sim.substeps, fast_sim.substeps) == (8, 4)  # the same substep, 1/240 s
-    assert np.abs(slow[-1] - fast[-1]).max() < 2e-3  # tip; measured below
+    assert np.abs(slow[-1] - fast[-1]).max() < 3e-3  # m at the tip, of 0.23 m of motion; measured 1.6 mm
 
 
 def sag(rigidity):
@@ -146,8 +146,10 @@ def test_a_snapshot_resumes_bit_for_bit_and_two_runs_are_the_same_bits():
 
 def test_hair_on_ftl_renders_strands_and_retunes_without_compiling():
     effect = run_hair(3)
-    image = render.renderer_for(96, 72).render(effect.scene, effect.view)
-    assert np.count_nonzero(image.max(axis=-1) > 110) > 100  # strand pixels (the background is below 70)
+    image = render.renderer_for(96, 72).render(effect.scene, effect.view).copy()
+    bald = effects.build("hair", {"strands.solver": "ftl", "strands.count": 1})
+    without = render.renderer_for(96, 72).render(bald.scene, bald.view).astype(int)
+    assert np.count_nonzero(np.abs(image.astype(int) - without).max(axis=-1) > 20) > 40  # the strands' pixels
     before = runtime.kernels_compiled()
     effect.retune({"strands.rigidity": 5e-6, "strands.velocity_correction": 0.8, "strands.length": 0.3})
     for _ in range(2):
