@@ -425,3 +425,13 @@ def test_the_report_judges_the_sweep_variants_target_from_rows():
     assert report_text.latency_targets(d)[-1] == sweep_variants.target(rows)
     text = "\n".join(report_text.latency_section(d))
     assert "| values | drag=1.3  seed 0 | yes | 1.300 | 2.000 | 1.000 | 1.30x | 2.00x |" in text
+
+
+def test_fx_bench_strands_times_the_solver_beside_a_plain_kernel(capsys):
+    assert cli.main(["bench", "strands", "--strands", "40", "--nodes", "8", "--repeats", "1"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    rows = {line.split("  ")[1].strip(): line for line in lines[1:4]}
+    assert set(rows) == {"fx.FollowTheLeader, no bend", "fx.FollowTheLeader, bend", "plain FTL kernel"}
+    for line in rows.values():  # every one holds its segments' lengths, the solver as the plain kernel
+        assert float(line.rsplit("largest stretch ", 1)[1]) < 1e-5
+    assert "1.00x plain" in rows["plain FTL kernel"] and lines[4].startswith("  bend: ")

@@ -1,5 +1,5 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|encode|host|latency|sweep|studio|plots` runs one
+speed-vs-error report; `fx bench step|integrators|render|encode|host|latency|sweep|studio|strands|plots` runs one
 single-purpose part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
@@ -14,7 +14,7 @@ import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "encode", "host", "latency", "sweep", "studio", "plots")
+BENCHMARKS = ("step", "integrators", "render", "encode", "host", "latency", "sweep", "studio", "strands", "plots")
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -91,7 +91,7 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, host, latency, studio, sweep
+    from fx.bench import encode, host, latency, strands, studio, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
@@ -124,6 +124,9 @@ def add_arguments(parser, size_type) -> None:
         count,
         preset_names,
     )
+    strands.add_arguments(
+        commands.add_parser("strands", help="the follow-the-leader strand solver against a plain kernel"), count
+    )
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 
@@ -139,7 +142,7 @@ def main(args) -> int:
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
     parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode}
-    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio)
+    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio, strands=_strands)
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -208,6 +211,12 @@ def _studio(args) -> int:
     from fx.bench import studio
 
     return studio.run(args)
+
+
+def _strands(args) -> int:
+    from fx.bench import strands
+
+    return strands.run(args)
 
 
 def _plots(args) -> int:
