@@ -153,7 +153,7 @@ class Studio:
                 message = await websocket.receive()
                 if message["type"] == "websocket.disconnect":
                     break
-                await self._received(session, message.get("text"), message.get("bytes"))
+                await self._received(session, message.get("text"))  # binary messages have no text: refused
         except WebSocketDisconnect:
             pass
         finally:
@@ -162,7 +162,7 @@ class Studio:
             session.closed = True  # its running job stops at the next frame; its queued ones do nothing
             sender.cancel()
 
-    async def _received(self, session: Session, text, data) -> None:
+    async def _received(self, session: Session, text) -> None:
         """One message from a page: checked here, queued for the engine, or answered with its error."""
         if text is None:
             return session.send({"type": "invalid", "message": "messages are JSON text, not binary", "key": None})
