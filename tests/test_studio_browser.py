@@ -5,24 +5,15 @@ reload the URL and get the same values back. (How fast it answers is measured, i
 and from the page's own clock, by `fx bench studio`, not here.)"""
 
 import os
-import shutil
 from pathlib import Path
 
 import pytest
 import studio_server
 
 import effects
+from fx.bench.studio import CHROMIUM, CHROMIUM_ARGS
 from fx.errors import ParameterError
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",  # this machine's network is closed: no lookups at start-up
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 if not Path(CHROMIUM).exists():
     if os.environ.get("FX_REQUIRE_BROWSER"):
         raise RuntimeError(f"no Chromium at {CHROMIUM}: install Debian's chromium (CI does)")

@@ -9,6 +9,7 @@ Medians are printed. Targets: the first frame within FIRST_FRAME_TARGET_S and th
 within LOOP_TARGET_S, in a warm process.
 """
 
+import shutil
 import statistics
 import tempfile
 from pathlib import Path
@@ -17,7 +18,7 @@ from fx.errors import OutputError
 
 FIRST_FRAME_TARGET_S = 0.3
 LOOP_TARGET_S = 1.5
-CHROMIUM = "/usr/bin/chromium"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"  # Debian's package
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",

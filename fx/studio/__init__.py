@@ -17,10 +17,10 @@ from urllib.parse import quote
 
 from fx import interrupts
 from fx.errors import OutputError, ParameterError
+from fx.studio.guard import LOCAL_NAMES
 
 DEFAULT_PORT = 8765
 DEFAULT_HOST = "127.0.0.1"
-LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 
 def add_arguments(parser) -> None:
@@ -104,7 +104,7 @@ def main(args) -> int:
     presets = catalogue(args.preset)
     out_dir = _output_folder(args.out_dir)
     sock = _listening_socket(args.host, args.port)
-    if args.host not in LOCAL_HOSTS:
+    if args.host not in LOCAL_NAMES:
         print(
             f"fx: warning: --host {args.host} lets other machines reach the studio and write into {out_dir}/",
             file=sys.stderr,

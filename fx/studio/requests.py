@@ -6,6 +6,7 @@ name: value}, "seed": n, "frames": n, "fps": x, "size": [w, h], "format": "gif",
 """
 
 import dataclasses
+import functools
 
 from fx import validate
 from fx.errors import ParameterError
@@ -41,7 +42,7 @@ class Request:
     format: str = "gif"
     frame: int = 0
 
-    @property
+    @functools.cached_property
     def values(self) -> dict:
         from fx.params import as_flat_dict
 
