@@ -1,11 +1,12 @@
-"""Hair: strands pinned to a head that sways and turns, with stretch and bend springs, collision
-with the head, and anti-aliased strands shaded from root to tip.
+"""Hair: guide strands rooted on a head that sways and turns, simulated inextensible (dynamic
+follow-the-leader, fx.FollowTheLeader) with bending and head collision, drawn as a groom of
+interpolated children, tangent-shaded and self-shadowed over an opaque, lit head (render.Hair).
 
-Each strand is a chain of particles: stretch springs join neighbours, softer bend springs join
-every second node. Roots are pinned (inverse mass 0) and moved kinematically with the head:
-each frame they get the velocity that carries them to the head's new pose, so the integrator
-moves them there exactly. The head is a penalty sphere whose centre follows the sway. A pre-roll
-of 1.5 s with the head still lets the strands drape before frame 0.
+Each guide is a chain of particles, root first. Roots are pinned (inverse mass 0) and moved
+kinematically with the head: each frame they get the velocity that carries them to the head's new
+pose, so the solver moves them there exactly. The head is a sphere whose centre follows the sway.
+A pre-roll of 1.5 s with the head still lets the strands drape before frame 0. The older model,
+stretch and bend springs on a penalty head (strands.solver = "springs"), stays as an option.
 """
 
 import math
@@ -18,7 +19,14 @@ from fx.emitters import cone_directions
 from fx.params import Params, field
 
 CENTER = np.array([0.0, 1.6, 0.0])
-SKIN = (0.55, 0.36, 0.27)
+# linear RGB albedos: hair at (root, tip), skin
+HAIR_COLORS = {
+    "brown": ((0.045, 0.022, 0.01), (0.28, 0.15, 0.065)),
+    "black": ((0.012, 0.01, 0.009), (0.05, 0.04, 0.034)),
+    "auburn": ((0.07, 0.02, 0.008), (0.42, 0.13, 0.04)),
+    "blond": ((0.25, 0.15, 0.07), (0.75, 0.55, 0.3)),
+}
+SKINS = {"light": (0.62, 0.42, 0.33), "medium": (0.5, 0.3, 0.22), "deep": (0.2, 0.11, 0.07)}
 PREROLL = 1.5  # s of simulation before the first frame: frame 0 shows draped hair
 # The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
 # drags draped strands along as the head sways and stretches them; a softer one lets them slide.
@@ -26,11 +34,11 @@ COLLIDER_STIFFNESS = 0.4
 
 
 class StrandParams(Params):
-    solver: Literal["springs", "ftl"] = field(
-        "springs", "strand solver: stretch and bend springs, or inextensible follow-the-leader", "", layout=True
+    solver: Literal["ftl", "springs"] = field(
+        "ftl", "strand solver: inextensible follow-the-leader, or stretch and bend springs", "", layout=True
     )
-    count: int = field(240, "strands", "", ge=1, le=20000, layout=True)
-    nodes: int = field(14, "particles per strand", "", ge=3, le=128, layout=True)
+    count: int = field(2000, "simulated guide strands", "", ge=1, le=20000, layout=True)
+    nodes: int = field(24, "particles per strand", "", ge=3, le=128, layout=True)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
     stiffness: float = field(25.0, "stretch spring stiffness", "N/m", ge=1e-3, le=1e5)
     bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
@@ -38,6 +46,23 @@ class StrandParams(Params):
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)
     rigidity: float = field(3e-6, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
     velocity_correction: float = field(0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0)
+
+
+class GroomParams(Params):
+    children: int = field(10, "rendered strands per guide", "", ge=1, le=64)
+    spread: float = field(1.0, "how far toward the neighbour guides a child's root lies", "", ge=0.0, le=1.0)
+    clump: float = field(0.4, "pull of the children toward their guide at the tip", "", ge=0.0, le=1.0)
+    length_variation: float = field(0.25, "how much shorter a child may be than its guide", "", ge=0.0, le=0.95)
+    frizz: float = field(0.003, "radius of the children's helix at the tip", "m", ge=0.0, le=0.1)
+
+
+class LookParams(Params):
+    color: Literal["brown", "black", "auburn", "blond"] = field("brown", "hair colour", "")
+    skin: Literal["light", "medium", "deep"] = field("medium", "skin tone", "")
+    specular: float = field(0.22, "primary (white) highlight", "", ge=0.0, le=10.0)
+    secondary: float = field(0.45, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
+    shadows: bool = field(True, "self-shadowing from the key light (deep opacity map)", "")
+    shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0)
 
 
 class HeadParams(Params):
@@ -52,7 +77,9 @@ class HairParams(Params):
     """Parameters of the hair preset."""
 
     strands: StrandParams = StrandParams()
+    groom: GroomParams = GroomParams()
     head: HeadParams = HeadParams()
+    look: LookParams = LookParams()
 
 
 # the largest position error accepted for any node at a frame time: 2.5 px at the default camera
@@ -74,6 +101,11 @@ def yawed(directions, angle: float):
     c, s = math.cos(angle), math.sin(angle)
     rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
     return directions @ rot.T
+
+
+def turned(yaw: float) -> tuple:
+    """The unit quaternion (w, x, y, z) of a turn by `yaw` rad about the vertical."""
+    return (math.cos(yaw / 2), 0.0, math.sin(yaw / 2), 0.0)
 
 
 def scalp_directions(params: HairParams, seed: int) -> np.ndarray:
@@ -137,18 +169,19 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
     else:
         sim = _spring_simulation(params, hair, rest, dt, integrator)
         move_collider = sim.force_list[-1].move
-    head_pool = fx.Particles(1, columns=["color"], name="head")
-    head_pool.add(pos=[head_pose(head, 0.0)[0]], pinned=True, color=SKIN)
+    head_pool = fx.Particles(1, columns=["color", "orientation"], name="head")
+    head_pool.add(pos=[head_pose(head, 0.0)[0]], pinned=True, color=SKINS[params.look.skin], orientation=[turned(0.0)])
     root_slots = np.arange(st.count) * st.nodes
 
     def drive_head(scene):
         """Move the roots and the collider through the coming frame, and the drawn head to its end."""
         t0 = scene.time
-        (c0, _), (c1, _) = head_pose(head, t0), head_pose(head, t0 + dt)
+        (c0, _), (c1, yaw1) = head_pose(head, t0), head_pose(head, t0 + dt)
         start, end = roots(params, scalp, t0), roots(params, scalp, t0 + dt)
         hair.update(root_slots, pos=start, vel=(end - start) / dt)  # pinned: they move with their velocity
         move_collider(c0, (c1 - c0) / dt, sim.time)  # the simulation's clock: it counts the pre-roll too
         head_pool.update([0], pos=np.asarray([c1]))
+        head_pool.set_columns([0], orientation=np.asarray([turned(yaw1)]))
 
     return fx.Scene([sim], before_frame=[drive_head], pools=[head_pool], prewarm=PREROLL, fps=fps)
 
@@ -171,25 +204,29 @@ def build_view(params: HairParams, scene: fx.Scene):
     import render  # here, not at the top: simulating a preset never loads the renderer
 
     pools = scene.pools()
-    layers = [
-        render.Sprites(pools["head"], color=render.PER_PARTICLE, alpha=0.97, radius=params.head.radius * 1.05),
-        render.Strands(
-            pools["hair"],
-            nodes=params.strands.nodes,
-            width=0.0012,
-            root_color=(0.35, 0.2, 0.08),
-            tip_color=(1.0, 0.75, 0.4),
-            energy=0.55,
-        ),
-    ]
-    camera = render.Camera(eye=(0.0, 1.55, 0.95), target=(0.0, 1.5, 0.0), fov=45.0)
-    look = render.Look(background_top=(0.035, 0.04, 0.05), background_bottom=(0.01, 0.012, 0.016), tonemap="aces")
-    return render.View(layers, camera, look)
+    gr, lk = params.groom, params.look
+    hair = render.Hair(
+        pools["hair"],
+        nodes=params.strands.nodes,
+        head=pools["head"],
+        head_radius=params.head.radius,
+        groom=render.Groom(gr.children, gr.spread, gr.clump, gr.length_variation, gr.frizz),
+        root_color=HAIR_COLORS[lk.color][0],
+        tip_color=HAIR_COLORS[lk.color][1],
+        skin=SKINS[lk.skin],
+        specular=lk.specular,
+        secondary=lk.secondary,
+        shadows=lk.shadows,
+        shadow_density=lk.shadow_density,
+    )
+    camera = render.Camera(eye=(0.42, 1.64, 0.82), target=(0.0, 1.55, 0.0), fov=38.0)
+    look = render.Look(background_top=(0.05, 0.055, 0.07), background_bottom=(0.012, 0.013, 0.018), tonemap="aces")
+    return render.View([hair], camera, look)
 
 
 PRESET = fx.Preset(
     name="hair",
-    summary="strands on a swaying, turning head: stretch and bend springs, head collision",
+    summary="a groom on a swaying, turning head: inextensible guides, shaded, self-shadowed children",
     params=HairParams,
     scene=build_scene,
     view=build_view,

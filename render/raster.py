@@ -57,6 +57,7 @@ class Raster:
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
         self.weight = None  # one channel for layers of one colour, allocated on first use (see points)
+        self.extras = {}  # buffers other layers keep for this frame size (render.Hair's), made on first use
 
     # ------------------------------------------------------------------ frame setup
     @ti.kernel

@@ -5,13 +5,14 @@ import dataclasses
 
 from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
+from render.hair import Hair
 from render.layers import LAYERS
 from render.post import Look
 
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads or Sprites, drawn opaque first, translucent
+    """layers: render.Points, Streaks, Strands, Quads, Sprites or Hair, drawn opaque first, translucent
     composited over them, additive light on top (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
     ACES tone map)."""
@@ -23,9 +24,9 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS):
+            if not isinstance(layer, LAYERS + (Hair,)):
                 raise ParameterError(
-                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads or Sprites"
+                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites or Hair"
                 )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):

@@ -1,0 +1,278 @@
+"""render.Hair: simulated guide strands drawn as a groom of interpolated children, shaded along
+their tangents and self-shadowed, over and behind an opaque, lit head (parameters; the kernels are
+render.hair_raster's).
+
+A Groom says how the rendered strands grow from the guides: `children` per guide, each a blend of
+its parent and the parent's two nearest neighbours on the scalp (barycentric weights drawn once,
+`spread` of the way toward the neighbours), clumped toward the parent at the tip, shortened by up to
+`length_variation`, wound in a small helix of radius up to `frizz` m. Every random draw is a pure
+function of (seed, child): the same groom on every run.
+"""
+
+import dataclasses
+import functools
+import math
+
+import numpy as np
+
+from fx import rng, validate
+from fx.errors import ParameterError
+from render import hair_raster
+
+SHADOW_SIZE = 256  # texels a side of the deep opacity map
+FACE = (  # the face cue: (longitude, latitude) rad of a feature's centre in the head's frame (+z
+    # forward), its half sizes (rad), and the albedo factor (r, g, b) inside it
+    ((0.36, 0.10), (0.16, 0.055), (0.22, 0.16, 0.14)),  # eyes
+    ((-0.36, 0.10), (0.16, 0.055), (0.22, 0.16, 0.14)),
+    ((0.38, 0.27), (0.2, 0.035), (0.35, 0.25, 0.2)),  # brows
+    ((-0.38, 0.27), (0.2, 0.035), (0.35, 0.25, 0.2)),
+    ((0.0, -0.45), (0.2, 0.045), (0.75, 0.42, 0.4)),  # mouth
+    ((0.0, -0.12), (0.05, 0.16), (1.12, 1.05, 1.0)),  # the nose's ridge catches light
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Groom:
+    """How the rendered strands grow from the guides (parameters).
+
+    children: rendered strands per guide, >= 1. spread: in [0, 1], how far toward the two neighbour
+    guides a child's root may lie (0: on its parent). clump: in [0, 1], the pull toward the parent
+    at the tip (clump t^0.7 at t from 0 at the root to 1 at the tip). length_variation: in [0, 1),
+    a child is 1 - length_variation u of its guide's length, u uniform. frizz: m >= 0, the radius
+    at the tip of a helix of 2.5 turns about the parent. seed: the draws' seed.
+    """
+
+    children: int = 10
+    spread: float = 1.0
+    clump: float = 0.4
+    length_variation: float = 0.25
+    frizz: float = 0.003
+    seed: int = 0
+
+    def __post_init__(self):
+        validate.integer("children", self.children, low=1, high=64)
+        validate.scalar("spread", self.spread, low=0.0, high=1.0)
+        validate.scalar("clump", self.clump, low=0.0, high=1.0)
+        validate.scalar("length_variation", self.length_variation, low=0.0, high=0.95)
+        validate.scalar("frizz", self.frizz, low=0.0, high=0.1)
+        validate.integer("seed", self.seed, low=0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Hair:
+    """Guide strands drawn as a groom over a head (parameters).
+
+    guides: the strands' pool, `nodes` consecutive slots a strand, root first. head: a pool whose
+    first particle is the head's centre (and, with an orientation column, its turn: +z is the
+    face); head_radius: m, the drawn sphere (children are kept outside it).
+    groom: a Groom. width: m, a strand's width (the shadows' density follows it).
+    root_color, tip_color: linear RGB albedo, blended along the strand, varied per strand by
+    +-tint_variation. skin: linear RGB albedo of the head. light: the direction toward the key
+    light; light_intensity: its strength; ambient: the sky's. specular, secondary: the weights of
+    the primary (white) and secondary (hair-coloured) highlights; shininess: their exponents.
+    shadows: self-shadowing from the deep opacity map; shadow_density: its opacity per strand
+    (a fibre's extinction relative to an opaque one). supersample: subpixels a side (1 to 4).
+    """
+
+    guides: object
+    nodes: int
+    head: object
+    head_radius: float
+    groom: Groom = Groom()
+    width: float = 7e-5
+    root_color: tuple = (0.045, 0.022, 0.01)
+    tip_color: tuple = (0.28, 0.15, 0.065)
+    tint_variation: float = 0.25
+    skin: tuple = (0.5, 0.3, 0.22)
+    light: tuple = (0.5, 0.75, 0.45)
+    light_intensity: float = 1.3
+    ambient: float = 0.1
+    specular: float = 0.22
+    secondary: float = 0.45
+    shininess: tuple = (80.0, 24.0)
+    shadows: bool = True
+    shadow_density: float = 1.0
+    supersample: int = 2
+    group = "opaque"
+
+    def __post_init__(self):
+        for name in ("guides", "head"):
+            if getattr(getattr(self, name), "columns", None) is None:
+                raise ParameterError(f"{name}={getattr(self, name)!r} is not allowed; pass an fx.Particles pool")
+        validate.integer("nodes", self.nodes, low=3)
+        if self.guides.capacity % self.nodes:
+            raise ParameterError(f"nodes={self.nodes} does not divide the guides' capacity {self.guides.capacity}")
+        if not isinstance(self.groom, Groom):
+            raise ParameterError(f"groom={self.groom!r} is not allowed; use render.Groom")
+        validate.scalar("head_radius", self.head_radius, low=0.0, low_open=True)
+        validate.scalar("width", self.width, low=0.0, low_open=True)
+        for name in ("root_color", "tip_color", "skin"):
+            object.__setattr__(self, name, validate.vector3(name, getattr(self, name)))
+        object.__setattr__(self, "light", validate.unit_vector3("light", self.light))
+        validate.scalar("tint_variation", self.tint_variation, low=0.0, high=0.9)
+        for name in ("light_intensity", "ambient", "specular", "secondary", "shadow_density"):
+            validate.scalar(name, getattr(self, name), low=0.0)
+        for value in self.shininess:
+            validate.scalar("shininess", value, low=1.0, high=10000.0)
+        validate.integer("supersample", self.supersample, low=1, high=4)
+        guides = self.guides.capacity // self.nodes
+        count = guides * self.groom.children
+        object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
+        object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
+
+    @property
+    def strand_count(self) -> int:
+        """Rendered strands: guides x children."""
+        return len(self.points) // self.nodes
+
+    def draw(self, raster, cam, scale: float, fps: float) -> None:
+        buffers = _buffers(raster, self.supersample)
+        head = _head_values(self.head, self.head_radius, cam)
+        tables = self.tables
+        buffers.children(
+            self.guides.arena,
+            self.guides.base,
+            self.nodes,
+            tables["parents"],
+            tables["weights"],
+            tables["lam"],
+            tables["phase"],
+            tables["profile"],
+            head,
+            self.groom.frizz,
+            self.points,
+        )
+        light = _light_values(self.light, head, self.guides, self.nodes)
+        if self.shadows:
+            buffers.shadow_clear()
+            buffers.shadow_depth(self.points, light)
+            texel = 2.0 * light[12] / SHADOW_SIZE
+            segment = _segment_length(self.guides, self.nodes)
+            buffers.shadow_opacity(self.points, light, self.shadow_density * self.width * segment / texel**2)
+        buffers.visibility_clear()
+        buffers.visibility(self.points, self.nodes, cam)
+        shade = np.array(
+            [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary, self.shininess[1]],
+            np.float32,
+        )
+        colors = np.array([*self.root_color, *self.tip_color], np.float32)
+        buffers.resolve(
+            raster.hdr,
+            self.points,
+            self.nodes,
+            cam,
+            light,
+            head,
+            colors,
+            tables["tints"],
+            np.asarray(self.skin, np.float32),
+            shade,
+            _FACE_TABLE,
+            self.shadows,
+        )
+
+
+def _face_table() -> np.ndarray:
+    """FACE as the kernel reads it: centre (2), half sizes (2), albedo factor (3) a row."""
+    return np.array([[*c, *r, *a] for c, r, a in FACE], np.float32)
+
+
+_FACE_TABLE = _face_table()
+
+
+def _buffers(raster, supersample: int):
+    """The raster's hair buffers for this supersampling, made on first use (their kernels compile once)."""
+    key = ("hair", supersample)
+    if key not in raster.extras:
+        raster.extras[key] = hair_raster.HairRaster(raster.width, raster.height, supersample, SHADOW_SIZE)
+    return raster.extras[key]
+
+
+def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
+    """centre (3), radius, cos and sin of the turn about +y (from the orientation column, if any),
+    and the pixels (i0, i1, j0, j1) of a box on screen that holds the head (none where it is behind
+    the camera or the eye is inside it)."""
+    state = pool.state()
+    yaw = 0.0
+    if "orientation" in state:
+        w, _, y, _ = state["orientation"][0]
+        yaw = 2.0 * math.atan2(y, w)
+    centre = state["pos"][0]
+    d = centre - cam[0:3]
+    z = float(d @ cam[9:12])
+    box = (1.0, 0.0, 1.0, 0.0)  # empty
+    if z - radius > cam[16]:
+        scale = cam[12] if cam[15] else cam[12] / (z - radius)  # px per m at the head's nearest depth
+        px = cam[13] + (cam[12] if cam[15] else cam[12] / z) * float(d @ cam[3:6])
+        py = cam[14] + (cam[12] if cam[15] else cam[12] / z) * float(d @ cam[6:9])
+        reach = 1.2 * radius * scale + 2.0  # margin: a sphere's outline reaches past its centre's scale
+        below = 5.0 * radius * scale  # the neck and shoulders hang below, as wide as 2.7 radii
+        box = (px - 2.4 * reach, px + 2.4 * reach, py - reach - below, py + reach)
+    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box], np.float32)
+
+
+def _segment_length(pool, nodes: int) -> float:
+    """The guides' first segment length (m): the strands' rest segment, which the solver keeps."""
+    pos = pool.state()["pos"][:2]
+    return float(np.linalg.norm(pos[1] - pos[0]))
+
+
+def _light_values(light, head, guides, nodes: int) -> np.ndarray:
+    """The deep opacity map's frame: centre (the head's), right, up, travel direction, half extent
+    (m: the head and a strand's reach), layer depth (m)."""
+    travel = -np.asarray(light, np.float64)
+    right = np.cross(travel, (0.0, 1.0, 0.0))
+    if np.linalg.norm(right) < 1e-6:
+        right = np.cross(travel, (1.0, 0.0, 0.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, travel)
+    reach = head[3] + (nodes - 1) * _segment_length(guides, nodes) * 1.15
+    out = np.zeros(16, np.float32)
+    out[0:3], out[3:6], out[6:9], out[9:12] = head[:3], right, up, travel
+    out[12] = reach
+    out[13] = 0.02 * reach  # the first layer: the outer strands, whose shadows matter most
+    return out
+
+
+def _groom_tables(guides, nodes: int, groom: Groom, tint_variation: float) -> dict:
+    """The per-child and per-node numbers the children kernel reads (see hair_raster)."""
+    count = guides.capacity // nodes
+    roots = guides.state()["pos"][::nodes].astype(np.float64)
+    neighbours = _neighbours(roots.tobytes(), count)
+    children = count * groom.children
+    parent = np.repeat(np.arange(count), groom.children)
+    index = np.arange(children)
+    a, b = rng.uniform_np(groom.seed, index, 1), rng.uniform_np(groom.seed, index, 2)
+    fold = a + b > 1.0  # (a, b) uniform in the triangle a + b <= 1
+    a, b = np.where(fold, 1.0 - a, a), np.where(fold, 1.0 - b, b)
+    a, b = groom.spread * a, groom.spread * b
+    first = index % groom.children == 0  # each guide's first child is the guide itself
+    a, b = np.where(first, 0.0, a), np.where(first, 0.0, b)
+    angle = 2.0 * math.pi * rng.uniform_np(groom.seed, index, 3)
+    t = np.arange(nodes) / (nodes - 1)
+    turns = 2.0 * math.pi * hair_raster.FRIZZ_TURNS * t
+    return {
+        "parents": np.stack([parent, neighbours[parent, 0], neighbours[parent, 1]], -1).astype(np.int32),
+        "weights": np.stack([1.0 - a - b, a, b], -1).astype(np.float32),
+        "lam": (1.0 - groom.length_variation * rng.uniform_np(groom.seed, index, 4)).astype(np.float32),
+        "phase": np.stack([np.cos(angle), np.sin(angle)], -1).astype(np.float32),
+        "profile": np.stack([groom.clump * t**hair_raster.CLUMP_SHAPE, np.cos(turns), np.sin(turns), t], -1).astype(
+            np.float32
+        ),
+        "tints": (1.0 + tint_variation * (2.0 * rng.uniform_np(groom.seed, index, 5) - 1.0)).astype(np.float32),
+    }
+
+
+@functools.lru_cache(maxsize=8)
+def _neighbours(roots: bytes, count: int) -> np.ndarray:
+    """(count, 2) the two nearest other roots of each root (cached: a re-tune keeps the scalp)."""
+    points = np.frombuffer(roots, np.float64).reshape(count, 3)
+    if count < 3:
+        return np.zeros((count, 2), np.int64) + np.arange(count)[:, None]
+    out = np.empty((count, 2), np.int64)
+    for start in range(0, count, 512):  # in blocks: count^2 distances at once would be large
+        block = points[start : start + 512]
+        d2 = ((block[:, None, :] - points[None, :, :]) ** 2).sum(-1)
+        d2[np.arange(len(block)), start + np.arange(len(block))] = np.inf
+        out[start : start + len(block)] = np.argpartition(d2, 2, axis=1)[:, :2]
+    return out

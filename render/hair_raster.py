@@ -1,0 +1,424 @@
+"""Hair drawn as an opaque, self-shadowed mass over and behind a lit head (state: the buffers of one
+frame size; the kernels). render.Hair is the layer that says what to draw; this draws it.
+
+Per frame:
+
+1. children: each rendered strand c is a blend of three guides (its parent g0 and two neighbours on
+   the scalp) with weights w, sampled at k * lam_c (its length factor), clumped toward the parent by
+   clump * t^CLUMP_SHAPE (t = k / (nodes - 1), 0 at the root) and wound by frizz * t in a helix of
+   FRIZZ_TURNS turns about the parent's tangent; a node inside the head sphere is moved onto it.
+2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
+   2 * extent m about the head, each texel keeps the depth d0 of the nearest strand node (integer
+   atomic min) and three layers of opacity beyond it, [d0, d0 + D), [d0 + D, d0 + 3D),
+   [d0 + 3D, inf): every node adds sigma * width * segment / texel area to its layer, bilinearly over
+   its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
+   at depth d reads the layers before its own in full and its own linearly, and its light is
+   exp(-opacity); the head sphere blocks the light analytically.
+3. visibility: each strand segment is stepped at one sample per subpixel (a supersample x
+   supersample grid per pixel) and keeps, per subpixel, the nearest segment by an integer atomic min
+   of (float bits of depth << 32 | segment), so the picture is the same whatever the thread order.
+4. resolve: each subpixel shows the nearer of its segment and the head (ray-sphere), shaded:
+   hair  c (ambient a(s) + k_d sqrt(1 - (T.L)^2) s) + s (R + TRT c), with T the segment's unit
+         tangent, L and V the directions to the light and the eye, H = (L + V)/|L + V|, theta the
+         angle of H from the normal plane of T (sin theta = T.H) and the two Marschner-style lobes
+         R = k_r cos(theta - alpha_r)^p_r, TRT = k_trt cos(theta - alpha_trt)^p_trt, shifted by
+         alpha_r = -ALPHA_R and alpha_trt = +1.5 ALPHA_R along the strand (Marschner et al. 2003);
+         s the light's transmittance, a(s) = ambient (0.35 + 0.65 s);
+   head  (a sphere, and a capsule for the neck below it)
+         skin (ambient + wrap diffuse max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP, plus a
+         face cue in the head's frame (eyes, brows and a mouth darker, from its orientation).
+   The pixel is the mean of its subpixels, the background where neither is.
+"""
+
+import math
+
+import taichi as ti
+
+from render.raster import camera_project
+
+NO_HIT = 0x7FFFFFFFFFFFFFFF
+OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
+LAYERS = 3
+CLUMP_SHAPE = 0.7
+FRIZZ_TURNS = 2.5
+ALPHA_R = math.radians(6.0)
+SKIN_WRAP = 0.35
+# the neck, in head radii: a capsule from NECK_TOP to NECK_BOTTOM below the centre, NECK_BACK behind it
+NECK_TOP, NECK_BOTTOM, NECK_BACK, NECK_RADIUS = 0.5, 2.8, 0.12, 0.4
+TORSO = (0.0, -3.4, -0.1, 2.5, 1.3, 1.0)  # the shoulders' ellipsoid: centre and semi-axes, head radii
+CLOTH = (0.018, 0.02, 0.026)  # linear RGB albedo of the shoulders' cloth
+
+
+@ti.data_oriented
+class HairRaster:
+    """Buffers for hair in frames of one size (state): the subpixel visibility and the light's map."""
+
+    def __init__(self, width: int, height: int, supersample: int, shadow_size: int):
+        self.width, self.height, self.ss = width, height, supersample
+        self.vis = ti.field(ti.i64, (width * supersample, height * supersample))
+        self.shadow_size = shadow_size
+        self.depth0 = ti.field(ti.i32, (shadow_size, shadow_size))
+        self.opacity = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
+
+    # ------------------------------------------------------------------ 1. children
+    @ti.kernel
+    def children(
+        self,
+        guides: ti.template(),
+        base: ti.i32,
+        nodes: ti.i32,
+        parents: ti.types.ndarray(),
+        weights: ti.types.ndarray(),
+        lam: ti.types.ndarray(),
+        phase: ti.types.ndarray(),
+        profile: ti.types.ndarray(),
+        head: ti.types.ndarray(),
+        frizz: ti.f32,
+        out: ti.types.ndarray(),
+    ):
+        """out[c * nodes + k] = node k of child c (m), from the guides' positions (see the docstring)."""
+        count = parents.shape[0]
+        centre = ti.Vector([head[0], head[1], head[2]])
+        radius = head[3]
+        for c in range(count):  # a thread a child: its numbers are read once
+            lam_c, cos_p, sin_p = lam[c], phase[c, 0], phase[c, 1]
+            w0, w1, w2 = weights[c, 0], weights[c, 1], weights[c, 2]
+            first0 = base + parents[c, 0] * nodes
+            first1 = base + parents[c, 1] * nodes
+            first2 = base + parents[c, 2] * nodes
+            for k in range(nodes):
+                s = k * lam_c
+                k0 = ti.min(ti.cast(s, ti.i32), nodes - 2)  # s >= 0: the cast is the floor
+                f = s - k0
+                a0, b0 = ti.cast(guides.pos[first0 + k0], ti.f32), ti.cast(guides.pos[first0 + k0 + 1], ti.f32)
+                a1, b1 = ti.cast(guides.pos[first1 + k0], ti.f32), ti.cast(guides.pos[first1 + k0 + 1], ti.f32)
+                a2, b2 = ti.cast(guides.pos[first2 + k0], ti.f32), ti.cast(guides.pos[first2 + k0 + 1], ti.f32)
+                g0 = a0 + f * (b0 - a0)
+                x = w0 * g0 + w1 * (a1 + f * (b1 - a1)) + w2 * (a2 + f * (b2 - a2))
+                x += profile[k, 0] * (g0 - x)
+                if frizz > 0.0:
+                    tangent = b0 - a0
+                    e1 = ti.Vector([-tangent[2], 0.0, tangent[0]])  # tangent x (0, 1, 0)
+                    if e1.norm_sqr() < 1e-12 * tangent.norm_sqr() + 1e-30:
+                        e1 = ti.Vector([0.0, tangent[2], -tangent[1]])  # tangent x (1, 0, 0)
+                    e1 *= ti.rsqrt(ti.max(e1.norm_sqr(), 1e-30))
+                    e2 = tangent.cross(e1) * ti.rsqrt(ti.max(tangent.norm_sqr(), 1e-30))
+                    # cos and sin of phase_c + 2 pi turns t_k from the child's and the node's (no trig here)
+                    cos_a = cos_p * profile[k, 1] - sin_p * profile[k, 2]
+                    sin_a = sin_p * profile[k, 1] + cos_p * profile[k, 2]
+                    x += (frizz * profile[k, 3]) * (cos_a * e1 + sin_a * e2)
+                r = x - centre
+                r2 = r.norm_sqr()
+                if r2 < radius * radius:
+                    x = centre + (radius * ti.rsqrt(ti.max(r2, 1e-30))) * r
+                n = c * nodes + k
+                out[n, 0], out[n, 1], out[n, 2] = x[0], x[1], x[2]
+
+    # ------------------------------------------------------------------ 2. deep opacity map
+    @ti.func
+    def light_coords(self, light: ti.template(), x):
+        """(u, v) texel coordinates and depth (m) of x in the light's orthographic map; light packs the
+        map's centre (0:3), right (3:6), up (6:9), direction of travel (9:12) and half extent (12)."""
+        d = x - ti.Vector([light[0], light[1], light[2]])
+        extent = light[12]
+        scale = self.shadow_size / (2.0 * extent)
+        u = (d.dot(ti.Vector([light[3], light[4], light[5]])) + extent) * scale
+        v = (d.dot(ti.Vector([light[6], light[7], light[8]])) + extent) * scale
+        return u, v, d.dot(ti.Vector([light[9], light[10], light[11]])) + 2.0 * extent
+
+    @ti.kernel
+    def shadow_clear(self):
+        for i, j in self.depth0:
+            self.depth0[i, j] = 0x7FFFFFFF
+            for layer in ti.static(range(LAYERS)):
+                self.opacity[i, j, layer] = 0
+
+    @ti.kernel
+    def shadow_depth(self, points: ti.types.ndarray(), light: ti.types.ndarray()):
+        """depth0 = the nearest node's depth per texel (float bits: depths are positive)."""
+        for n in range(points.shape[0]):
+            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
+            u, v, d = self.light_coords(light, x)
+            i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
+            if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
+                bits = ti.bit_cast(ti.max(d, 0.0), ti.i32)
+                if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
+                    ti.atomic_min(self.depth0[i, j], bits)
+
+    @ti.kernel
+    def shadow_opacity(self, points: ti.types.ndarray(), light: ti.types.ndarray(), node_opacity: ti.f32):
+        """Each node's opacity into its layer of its texel (fixed point); layer 0 starts at depth0."""
+        layer_depth = light[13]
+        amount = ti.cast(node_opacity * OPACITY_SCALE + 0.5, ti.i32)
+        for n in range(points.shape[0]):
+            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
+            u, v, d = self.light_coords(light, x)
+            i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
+            if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
+                gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
+                layer = 2
+                if gap < layer_depth:
+                    layer = 0
+                elif gap < 3.0 * layer_depth:
+                    layer = 1
+                ti.atomic_add(self.opacity[i, j, layer], amount)
+
+    @ti.func
+    def optical_depth(self, light: ti.template(), x):
+        """The deep opacity map's optical depth in front of x (bilinear over texels)."""
+        u, v, d = self.light_coords(light, x)
+        layer_depth = light[13]
+        i0, j0 = ti.cast(ti.floor(u - 0.5), ti.i32), ti.cast(ti.floor(v - 0.5), ti.i32)
+        fu, fv = u - 0.5 - i0, v - 0.5 - j0
+        total = 0.0
+        for tap in range(4):
+            di, dj = tap >> 1, tap & 1
+            i, j = i0 + di, j0 + dj
+            if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
+                gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
+                if gap > 0.0:
+                    a0 = ti.cast(self.opacity[i, j, 0], ti.f32)
+                    a1 = ti.cast(self.opacity[i, j, 1], ti.f32)
+                    a2 = ti.cast(self.opacity[i, j, 2], ti.f32)
+                    sum_ = a0 * ti.min(gap / layer_depth, 1.0)
+                    if gap > layer_depth:
+                        sum_ += a1 * ti.min((gap - layer_depth) / (2.0 * layer_depth), 1.0)
+                    if gap > 3.0 * layer_depth:
+                        sum_ += a2 * ti.min((gap - 3.0 * layer_depth) / (4.0 * layer_depth), 1.0)
+                    w = (fu if di else 1.0 - fu) * (fv if dj else 1.0 - fv)
+                    total += w * sum_
+        return total / OPACITY_SCALE
+
+    @ti.func
+    def light_through(self, light: ti.template(), head: ti.template(), x, shadows: ti.template()):
+        """Transmittance of the key light to x: the hair's exp(-optical depth), 0 behind the head."""
+        s = 1.0
+        if ti.static(shadows):
+            s = ti.exp(-self.optical_depth(light, x))
+            to_light = -ti.Vector([light[9], light[10], light[11]])
+            r = x - ti.Vector([head[0], head[1], head[2]])
+            along = r.dot(to_light)
+            if along < 0.0 and r.dot(r) - along * along < head[3] * head[3] * 0.98:
+                s *= 0.0  # the ray to the light passes through the head
+        return s
+
+    # ------------------------------------------------------------------ 3. visibility
+    @ti.kernel
+    def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray()):
+        """Each segment's subpixels: atomic min of (depth bits << 32 | segment)."""
+        ss = ti.static(self.ss)
+        segments = points.shape[0] // nodes * (nodes - 1)
+        for seg in range(segments):
+            c, k = seg // (nodes - 1), seg % (nodes - 1)
+            n = c * nodes + k
+            a = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
+            b = ti.Vector([points[n + 1, 0], points[n + 1, 1], points[n + 1, 2]])
+            ax, ay, az, a_scale = camera_project(cam, a)
+            bx, by, bz, b_scale = camera_project(cam, b)
+            w, h = self.width * ss, self.height * ss
+            ax, ay, bx, by = ax * ss, ay * ss, bx * ss, by * ss
+            inside = ti.max(ax, bx) >= 0.0 and ti.min(ax, bx) < w and ti.max(ay, by) >= 0.0 and ti.min(ay, by) < h
+            if az >= cam[16] and bz >= cam[16] and inside:
+                steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)), ti.i32) + 1, 4096)
+                # the samples at u = (step + 0.5) / steps, walked by increments
+                du = 1.0 / steps
+                x, y, z = ax + 0.5 * du * (bx - ax), ay + 0.5 * du * (by - ay), az + 0.5 * du * (bz - az)
+                sx, sy, sz = du * (bx - ax), du * (by - ay), du * (bz - az)
+                low = ti.cast(seg, ti.i64)
+                for step in range(steps):
+                    if 0.0 <= x < w and 0.0 <= y < h:
+                        i, j = ti.cast(x, ti.i32), ti.cast(y, ti.i32)  # x, y >= 0: the cast is the floor
+                        key = (ti.cast(ti.bit_cast(z, ti.i32), ti.i64) << 32) | low
+                        if key < self.vis[i, j]:  # most samples are hidden: skip their atomic
+                            ti.atomic_min(self.vis[i, j], key)
+                    x, y, z = x + sx, y + sy, z + sz
+
+    @ti.kernel
+    def visibility_clear(self):
+        for i, j in self.vis:
+            self.vis[i, j] = ti.i64(NO_HIT)
+
+    # ------------------------------------------------------------------ 4. resolve
+    @ti.func
+    def shade_hair(
+        self,
+        points: ti.template(),
+        nodes,
+        seg,
+        cam: ti.template(),
+        light: ti.template(),
+        head: ti.template(),
+        colors: ti.template(),
+        tints: ti.template(),
+        shade: ti.template(),
+        shadows: ti.template(),
+    ):
+        """Linear RGB of segment seg at its midpoint (see the module docstring)."""
+        c, k = seg // (nodes - 1), seg % (nodes - 1)
+        n = c * nodes + k
+        a = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
+        b = ti.Vector([points[n + 1, 0], points[n + 1, 1], points[n + 1, 2]])
+        x = 0.5 * (a + b)
+        tangent = (b - a).normalized(1e-12)
+        to_light = -ti.Vector([light[9], light[10], light[11]])
+        to_eye = (ti.Vector([cam[0], cam[1], cam[2]]) - x).normalized(1e-12)
+        half = (to_light + to_eye).normalized(1e-12)
+        t = (k + 0.5) / (nodes - 1)
+        root = ti.Vector([colors[0], colors[1], colors[2]])
+        tip = ti.Vector([colors[3], colors[4], colors[5]])
+        base = (root + t * (tip - root)) * tints[c]
+        s = self.light_through(light, head, x, shadows)
+        tl = tangent.dot(to_light)
+        diffuse = ti.sqrt(ti.max(1.0 - tl * tl, 0.0))
+        sin_h = ti.min(ti.max(tangent.dot(half), -1.0), 1.0)
+        cos_h = ti.sqrt(1.0 - sin_h * sin_h)
+        # cos(theta - alpha) = cos theta cos alpha + sin theta sin alpha
+        r_lobe = ti.max(cos_h * ti.cos(-ALPHA_R) + sin_h * ti.sin(-ALPHA_R), 0.0) ** shade[3]
+        trt_lobe = ti.max(cos_h * ti.cos(1.5 * ALPHA_R) + sin_h * ti.sin(1.5 * ALPHA_R), 0.0) ** shade[5]
+        intensity = shade[0]
+        ambient = shade[1] * (0.35 + 0.65 * s)
+        return base * (ambient + diffuse * s * intensity) + (s * intensity) * (
+            shade[2] * r_lobe + shade[4] * trt_lobe * base
+        )
+
+    @ti.func
+    def head_hit(self, cam: ti.template(), head: ti.template(), px, py):
+        """The nearest of the head sphere, the neck (a capsule below it) and the shoulders (an
+        ellipsoid) under pixel (px, py): (depth along the camera's forward axis in m, -1 where the
+        ray misses all; the hit point; the unit normal; 1 on the head, 0 on the neck, -1 on the
+        shoulders)."""
+        eye = ti.Vector([cam[0], cam[1], cam[2]])
+        forward = ti.Vector([cam[9], cam[10], cam[11]])
+        ray = (
+            forward
+            + ((px - cam[13]) / cam[12]) * ti.Vector([cam[3], cam[4], cam[5]])
+            + ((py - cam[14]) / cam[12]) * ti.Vector([cam[6], cam[7], cam[8]])
+        )
+        ray_len = ray.norm()
+        rd = ray / ray_len
+        centre = ti.Vector([head[0], head[1], head[2]])
+        radius = head[3]
+        best, hit, normal, on_head = 1e30, centre, ti.Vector([0.0, 1.0, 0.0]), 0.0
+        oc = eye - centre
+        b = oc.dot(rd)
+        disc = b * b - (oc.dot(oc) - radius * radius)
+        if disc > 0.0:
+            t = -b - ti.sqrt(disc)
+            if t > 0.0:
+                best, on_head = t, 1.0
+                hit = eye + t * rd
+                normal = (hit - centre) / radius
+        # the neck: a capsule from pa down to pb (Quilez's ray-capsule intersection)
+        pa = centre + radius * ti.Vector([0.0, -NECK_TOP, -NECK_BACK])
+        pb = centre + radius * ti.Vector([0.0, -NECK_BOTTOM, -NECK_BACK])
+        neck = NECK_RADIUS * radius
+        ba, oa = pb - pa, eye - pa
+        baba, bard, baoa = ba.dot(ba), ba.dot(rd), ba.dot(oa)
+        qa = baba - bard * bard
+        qb = baba * rd.dot(oa) - baoa * bard
+        qc = baba * oa.dot(oa) - baoa * baoa - neck * neck * baba
+        h = qb * qb - qa * qc
+        if h >= 0.0 and qa > 1e-12:
+            t = (-qb - ti.sqrt(h)) / qa
+            y = baoa + t * bard
+            if 0.0 < y < baba and 0.0 < t < best:  # the side; its caps are hidden in the head and below
+                best, on_head = t, 0.0
+                hit = eye + t * rd
+                axis = pa + (y / baba) * ba
+                normal = (hit - axis) / neck
+        # the shoulders: an ellipsoid in dark cloth (on_head = -1), ray and all scaled to a unit sphere
+        semi = radius * ti.Vector([TORSO[3], TORSO[4], TORSO[5]])
+        o = (eye - centre - radius * ti.Vector([TORSO[0], TORSO[1], TORSO[2]])) / semi
+        d = rd / semi
+        qa, qb, qc = d.dot(d), o.dot(d), o.dot(o) - 1.0
+        h = qb * qb - qa * qc
+        if h > 0.0:
+            t = (-qb - ti.sqrt(h)) / qa
+            if 0.0 < t < best:
+                best, on_head = t, -1.0
+                hit = eye + t * rd
+                normal = ((o + t * d) / semi).normalized(1e-12)
+        depth = -1.0
+        if best < 1e29:
+            depth = best / ray_len  # forward . ray = 1: depth = t |ray|^-1 along rd's unit length
+        return depth, hit, normal, on_head
+
+    @ti.func
+    def shade_skin(
+        self,
+        head: ti.template(),
+        light: ti.template(),
+        x,
+        normal,
+        on_head,
+        skin: ti.template(),
+        shade: ti.template(),
+        face: ti.template(),
+        shadows: ti.template(),
+    ):
+        """Linear RGB of the head or neck at surface point x of unit normal `normal` (see the
+        module docstring); the face cue where on_head is 1."""
+        to_light = -ti.Vector([light[9], light[10], light[11]])
+        s = self.light_through(light, head, x + 0.002 * normal, shadows)
+        wrap = ti.max((normal.dot(to_light) + SKIN_WRAP) / (1.0 + SKIN_WRAP), 0.0)
+        albedo = ti.Vector([skin[0], skin[1], skin[2]])
+        if on_head < 0.0:
+            albedo = ti.Vector(CLOTH)
+        elif on_head == 0.0:
+            albedo *= 0.8  # the neck: in the head's and the hair's shade more than the light shows
+        if on_head > 0.0:
+            # the face cue: features are ellipses in (longitude, latitude) of the head's own frame
+            across = head[4] * normal[0] - head[5] * normal[2]  # the head's turn (cos, sin) undone
+            ahead = head[5] * normal[0] + head[4] * normal[2]
+            longitude, latitude = ti.atan2(across, ahead), ti.asin(ti.min(ti.max(normal[1], -1.0), 1.0))
+            for f in range(face.shape[0]):
+                du = (longitude - face[f, 0]) / face[f, 2]
+                dv = (latitude - face[f, 1]) / face[f, 3]
+                inside = ti.max(0.0, ti.min(1.0, (1.0 - (du * du + dv * dv)) * 3.0))  # soft-edged
+                albedo *= 1.0 + inside * (ti.Vector([face[f, 4], face[f, 5], face[f, 6]]) - 1.0)
+        return albedo * (shade[1] + shade[0] * wrap * s)
+
+    @ti.kernel
+    def resolve(
+        self,
+        hdr: ti.template(),
+        points: ti.types.ndarray(),
+        nodes: ti.i32,
+        cam: ti.types.ndarray(),
+        light: ti.types.ndarray(),
+        head: ti.types.ndarray(),
+        colors: ti.types.ndarray(),
+        tints: ti.types.ndarray(),
+        skin: ti.types.ndarray(),
+        shade: ti.types.ndarray(),
+        face: ti.types.ndarray(),
+        shadows: ti.template(),
+    ):
+        """Each pixel: the mean of its subpixels' nearer hair or head, the background elsewhere."""
+        ss = ti.static(self.ss)
+        for i, j in hdr:
+            total = ti.Vector([0.0, 0.0, 0.0])
+            covered = 0
+            last_seg = -1
+            last = ti.Vector([0.0, 0.0, 0.0])
+            for si, sj in ti.static(ti.ndrange(ss, ss)):
+                key = self.vis[i * ss + si, j * ss + sj]
+                hair_depth = 1e30
+                if key != ti.i64(NO_HIT):
+                    hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
+                head_depth, hit, normal, on_head = -1.0, ti.Vector([0.0, 0.0, 0.0]), ti.Vector([0.0, 0.0, 0.0]), 0.0
+                if head[6] <= i <= head[7] and head[8] <= j <= head[9]:  # within the head's box on screen
+                    px, py = i + (si + 0.5) / ss, j + (sj + 0.5) / ss
+                    head_depth, hit, normal, on_head = self.head_hit(cam, head, px, py)
+                if head_depth > 0.0 and head_depth < hair_depth:
+                    total += self.shade_skin(head, light, hit, normal, on_head, skin, shade, face, shadows)
+                    covered += 1
+                elif key != ti.i64(NO_HIT):
+                    seg = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
+                    if seg != last_seg:  # neighbouring subpixels often show one segment: shade it once
+                        last = self.shade_hair(points, nodes, seg, cam, light, head, colors, tints, shade, shadows)
+                        last_seg = seg
+                    total += last
+                    covered += 1
+            if covered > 0:
+                hdr[i, j] = (total + (ss * ss - covered) * hdr[i, j]) / (ss * ss)
