@@ -61,7 +61,7 @@ class LookParams(Params):
     skin: Literal["light", "medium", "deep"] = field("medium", "skin tone", "")
     specular: float = field(0.22, "primary (white) highlight", "", ge=0.0, le=10.0)
     secondary: float = field(0.45, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
-    shadows: bool = field(True, "self-shadowing from the key light (deep opacity map)", "")
+    shadows: Literal["on", "off"] = field("on", "self-shadowing from the key light (deep opacity map)", "")
     shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0)
 
 
@@ -216,7 +216,7 @@ def build_view(params: HairParams, scene: fx.Scene):
         skin=SKINS[lk.skin],
         specular=lk.specular,
         secondary=lk.secondary,
-        shadows=lk.shadows,
+        shadows=lk.shadows == "on",
         shadow_density=lk.shadow_density,
     )
     camera = render.Camera(eye=(0.42, 1.64, 0.82), target=(0.0, 1.55, 0.0), fov=38.0)

@@ -126,50 +126,62 @@ class Hair:
         return len(self.points) // self.nodes
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
+        for step in self.passes(raster, cam).values():
+            step()
+
+    def passes(self, raster, cam) -> dict:
+        """The frame's passes in order, by name (children, shadow map, visibility, resolve): draw()
+        runs them all; `fx bench hair` times each."""
         buffers = _buffers(raster, self.supersample)
         head = _head_values(self.head, self.head_radius, cam)
-        tables = self.tables
-        buffers.children(
-            self.guides.arena,
-            self.guides.base,
-            self.nodes,
-            tables["parents"],
-            tables["weights"],
-            tables["lam"],
-            tables["phase"],
-            tables["profile"],
-            head,
-            self.groom.frizz,
-            self.points,
-        )
         light = _light_values(self.light, head, self.guides, self.nodes)
-        if self.shadows:
-            buffers.shadow_clear()
-            buffers.shadow_depth(self.points, light)
-            texel = 2.0 * light[12] / SHADOW_SIZE
-            segment = _segment_length(self.guides, self.nodes)
-            buffers.shadow_opacity(self.points, light, self.shadow_density * self.width * segment / texel**2)
-        buffers.visibility_clear()
-        buffers.visibility(self.points, self.nodes, cam)
-        shade = np.array(
-            [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary, self.shininess[1]],
-            np.float32,
-        )
-        colors = np.array([*self.root_color, *self.tip_color], np.float32)
-        buffers.resolve(
-            raster.hdr,
-            self.points,
-            self.nodes,
-            cam,
-            light,
-            head,
-            colors,
-            tables["tints"],
-            np.asarray(self.skin, np.float32),
-            shade,
-            _FACE_TABLE,
-            self.shadows,
-        )
+        tables, points = self.tables, self.points
+
+        def children():
+            buffers.children(
+                self.guides.arena,
+                self.guides.base,
+                self.nodes,
+                tables["parents"],
+                tables["weights"],
+                tables["lam"],
+                tables["phase"],
+                tables["profile"],
+                head,
+                self.groom.frizz,
+                points,
+            )
+
+        def shadow_map():
+            if self.shadows:
+                buffers.shadow_clear()
+                buffers.shadow_depth(points, light)
+                texel = 2.0 * light[12] / SHADOW_SIZE
+                segment = _segment_length(self.guides, self.nodes)
+                buffers.shadow_opacity(points, light, self.shadow_density * self.width * segment / texel**2)
+
+        def visibility():
+            buffers.visibility_clear()
+            buffers.visibility(points, self.nodes, cam)
+
+        def resolve():
+            shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
+            buffers.resolve(
+                raster.hdr,
+                points,
+                self.nodes,
+                cam,
+                light,
+                head,
+                np.array([*self.root_color, *self.tip_color], np.float32),
+                tables["tints"],
+                np.asarray(self.skin, np.float32),
+                np.array([*shade, self.shininess[1]], np.float32),
+                _FACE_TABLE,
+                int(self.shadows),
+            )
+
+        return {"children": children, "shadow map": shadow_map, "visibility": visibility, "resolve": resolve}
 
 
 def _face_table() -> np.ndarray:

@@ -190,10 +190,10 @@ class HairRaster:
         return total / OPACITY_SCALE
 
     @ti.func
-    def light_through(self, light: ti.template(), head: ti.template(), x, shadows: ti.template()):
+    def light_through(self, light: ti.template(), head: ti.template(), x, shadows):
         """Transmittance of the key light to x: the hair's exp(-optical depth), 0 behind the head."""
         s = 1.0
-        if ti.static(shadows):
+        if shadows:
             s = ti.exp(-self.optical_depth(light, x))
             to_light = -ti.Vector([light[9], light[10], light[11]])
             r = x - ti.Vector([head[0], head[1], head[2]])
@@ -225,7 +225,7 @@ class HairRaster:
                 x, y, z = ax + 0.5 * du * (bx - ax), ay + 0.5 * du * (by - ay), az + 0.5 * du * (bz - az)
                 sx, sy, sz = du * (bx - ax), du * (by - ay), du * (bz - az)
                 low = ti.cast(seg, ti.i64)
-                for step in range(steps):
+                for _sample in range(steps):
                     if 0.0 <= x < w and 0.0 <= y < h:
                         i, j = ti.cast(x, ti.i32), ti.cast(y, ti.i32)  # x, y >= 0: the cast is the floor
                         key = (ti.cast(ti.bit_cast(z, ti.i32), ti.i64) << 32) | low
@@ -251,7 +251,7 @@ class HairRaster:
         colors: ti.template(),
         tints: ti.template(),
         shade: ti.template(),
-        shadows: ti.template(),
+        shadows,
     ):
         """Linear RGB of segment seg at its midpoint (see the module docstring)."""
         c, k = seg // (nodes - 1), seg % (nodes - 1)
@@ -354,7 +354,7 @@ class HairRaster:
         skin: ti.template(),
         shade: ti.template(),
         face: ti.template(),
-        shadows: ti.template(),
+        shadows,
     ):
         """Linear RGB of the head or neck at surface point x of unit normal `normal` (see the
         module docstring); the face cue where on_head is 1."""
@@ -392,7 +392,7 @@ class HairRaster:
         skin: ti.types.ndarray(),
         shade: ti.types.ndarray(),
         face: ti.types.ndarray(),
-        shadows: ti.template(),
+        shadows: ti.i32,
     ):
         """Each pixel: the mean of its subpixels' nearer hair or head, the background elsewhere."""
         ss = ti.static(self.ss)

@@ -159,6 +159,6 @@ def test_hair_on_ftl_renders_strands_and_retunes_without_compiling():
 
 def test_the_hair_strands_stay_inextensible():
     effect = run_hair(20)
-    x = effect.scene.pools()["hair"].state()["pos"].reshape(8, 14, 3)
-    segment = 0.26 / 13
+    x = effect.scene.pools()["hair"].state()["pos"].reshape(8, 24, 3)
+    segment = 0.26 / 23
     assert max(stretch(s, segment) for s in x) < 1e-5

@@ -1,5 +1,5 @@
 """The benchmark harness, one command: `fx bench` (or `python -m fx.bench`, the same) writes the
-speed-vs-error report; `fx bench step|integrators|render|encode|host|latency|sweep|studio|strands|plots` runs one
+speed-vs-error report; `fx bench step|integrators|render|encode|host|latency|sweep|studio|strands|hair|plots` runs one
 single-purpose part.
 
 The modules, bottom up: timing (the clock), baselines (what the engine is measured against),
@@ -14,7 +14,19 @@ import argparse
 
 from fx.errors import ParameterError
 
-BENCHMARKS = ("step", "integrators", "render", "encode", "host", "latency", "sweep", "studio", "strands", "plots")
+BENCHMARKS = (
+    "step",
+    "integrators",
+    "render",
+    "encode",
+    "host",
+    "latency",
+    "sweep",
+    "studio",
+    "strands",
+    "hair",
+    "plots",
+)
 REPORT_OPTIONS = (
     ("report_out", "-o"),
     ("report_quick", "--quick"),
@@ -91,7 +103,7 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, host, latency, strands, studio, sweep
+    from fx.bench import encode, hair, host, latency, strands, studio, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
@@ -127,6 +139,7 @@ def add_arguments(parser, size_type) -> None:
     strands.add_arguments(
         commands.add_parser("strands", help="the follow-the-leader strand solver against a plain kernel"), count
     )
+    hair.add_arguments(commands.add_parser("hair", help="a frame of the hair preset's groom, pass by pass"), count)
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 
@@ -142,7 +155,7 @@ def main(args) -> int:
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
     parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode}
-    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio, strands=_strands)
+    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio, strands=_strands, hair=_hair)
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -217,6 +230,12 @@ def _strands(args) -> int:
     from fx.bench import strands
 
     return strands.run(args)
+
+
+def _hair(args) -> int:
+    from fx.bench import hair
+
+    return hair.run(args)
 
 
 def _plots(args) -> int:
