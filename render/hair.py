@@ -202,8 +202,8 @@ def _buffers(raster, supersample: int):
 
 def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
     """centre (3), radius, cos and sin of the turn about +y (from the orientation column, if any),
-    and the pixels (i0, i1, j0, j1) of a box on screen that holds the head (none where it is behind
-    the camera or the eye is inside it)."""
+    the pixels (i0, i1, j0, j1) of a box on screen that holds the head, neck and shoulders (none
+    where they are behind the camera or the eye is inside the head), and pixels per metre there."""
     state = pool.state()
     yaw = 0.0
     if "orientation" in state:
@@ -212,7 +212,7 @@ def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
     centre = state["pos"][0]
     d = centre - cam[0:3]
     z = float(d @ cam[9:12])
-    box = (1.0, 0.0, 1.0, 0.0)  # empty
+    box, ppm = (1.0, 0.0, 1.0, 0.0), 0.0  # empty
     if z - radius > cam[16]:
         scale = cam[12] if cam[15] else cam[12] / (z - radius)  # px per m at the head's nearest depth
         px = cam[13] + (cam[12] if cam[15] else cam[12] / z) * float(d @ cam[3:6])
@@ -220,7 +220,8 @@ def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
         reach = 1.2 * radius * scale + 2.0  # margin: a sphere's outline reaches past its centre's scale
         below = 5.0 * radius * scale  # the neck and shoulders hang below, as wide as 2.7 radii
         box = (px - 2.4 * reach, px + 2.4 * reach, py - reach - below, py + reach)
-    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box], np.float32)
+        ppm = cam[12] if cam[15] else cam[12] / z
+    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box, ppm], np.float32)
 
 
 def _segment_length(pool, nodes: int) -> float:

@@ -205,7 +205,9 @@ class HairRaster:
     # ------------------------------------------------------------------ 3. visibility
     @ti.kernel
     def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray()):
-        """Each segment's subpixels: atomic min of (depth bits << 32 | segment)."""
+        """Each segment's samples, one a pixel along it (a strand is thinner than a pixel: it covers one
+        subpixel in ss of each pixel it crosses), into their subpixels: atomic min of
+        (depth bits << 32 | segment)."""
         ss = ti.static(self.ss)
         segments = points.shape[0] // nodes * (nodes - 1)
         for seg in range(segments):
@@ -219,7 +221,7 @@ class HairRaster:
             ax, ay, bx, by = ax * ss, ay * ss, bx * ss, by * ss
             inside = ti.max(ax, bx) >= 0.0 and ti.min(ax, bx) < w and ti.max(ay, by) >= 0.0 and ti.min(ay, by) < h
             if az >= cam[16] and bz >= cam[16] and inside:
-                steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)), ti.i32) + 1, 4096)
+                steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)) / ss, ti.i32) + 1, 4096)
                 # the samples at u = (step + 0.5) / steps, walked by increments
                 du = 1.0 / steps
                 x, y, z = ax + 0.5 * du * (bx - ax), ay + 0.5 * du * (by - ay), az + 0.5 * du * (bz - az)
@@ -286,7 +288,7 @@ class HairRaster:
         """The nearest of the head sphere, the neck (a capsule below it) and the shoulders (an
         ellipsoid) under pixel (px, py): (depth along the camera's forward axis in m, -1 where the
         ray misses all; the hit point; the unit normal; 1 on the head, 0 on the neck, -1 on the
-        shoulders)."""
+        shoulders; the ray's least distance (m) from any of their outlines)."""
         eye = ti.Vector([cam[0], cam[1], cam[2]])
         forward = ti.Vector([cam[9], cam[10], cam[11]])
         ray = (
@@ -302,6 +304,7 @@ class HairRaster:
         oc = eye - centre
         b = oc.dot(rd)
         disc = b * b - (oc.dot(oc) - radius * radius)
+        margin = ti.abs(ti.sqrt(ti.max(oc.dot(oc) - b * b, 0.0)) - radius)
         if disc > 0.0:
             t = -b - ti.sqrt(disc)
             if t > 0.0:
@@ -318,6 +321,9 @@ class HairRaster:
         qb = baba * rd.dot(oa) - baoa * bard
         qc = baba * oa.dot(oa) - baoa * baoa - neck * neck * baba
         h = qb * qb - qa * qc
+        across = rd.cross(ba)  # the ray's distance from the neck's axis (a line: its ends are hidden)
+        if across.norm_sqr() > 1e-12:
+            margin = ti.min(margin, ti.abs(ti.abs(oa.dot(across)) / across.norm() - neck))
         if h >= 0.0 and qa > 1e-12:
             t = (-qb - ti.sqrt(h)) / qa
             y = baoa + t * bard
@@ -332,6 +338,8 @@ class HairRaster:
         d = rd / semi
         qa, qb, qc = d.dot(d), o.dot(d), o.dot(o) - 1.0
         h = qb * qb - qa * qc
+        closest = ti.sqrt(ti.max(o.dot(o) - qb * qb / qa, 0.0))  # the scaled ray's from the centre
+        margin = ti.min(margin, ti.abs(closest - 1.0) * ti.min(semi[0], ti.min(semi[1], semi[2])))
         if h > 0.0:
             t = (-qb - ti.sqrt(h)) / qa
             if 0.0 < t < best:
@@ -341,7 +349,7 @@ class HairRaster:
         depth = -1.0
         if best < 1e29:
             depth = best / ray_len  # forward . ray = 1: depth = t |ray|^-1 along rd's unit length
-        return depth, hit, normal, on_head
+        return depth, hit, normal, on_head, margin
 
     @ti.func
     def shade_skin(
@@ -394,24 +402,40 @@ class HairRaster:
         face: ti.types.ndarray(),
         shadows: ti.i32,
     ):
-        """Each pixel: the mean of its subpixels' nearer hair or head, the background elsewhere."""
+        """Each pixel: the mean of its subpixels' nearer hair or body, the background elsewhere. The
+        body is traced once at the pixel's centre, and at every subpixel only where an outline
+        passes within half a pixel of it (head[10]: pixels per metre at the head)."""
         ss = ti.static(self.ss)
         for i, j in hdr:
             total = ti.Vector([0.0, 0.0, 0.0])
             covered = 0
             last_seg = -1
             last = ti.Vector([0.0, 0.0, 0.0])
+            in_box = head[6] <= i <= head[7] and head[8] <= j <= head[9]  # within the body's box on screen
+            body_depth, hit, normal, on_head, margin = -1.0, ti.Vector([0.0, 0.0, 0.0]), hit_zero(), 0.0, 1e30
+            if in_box:
+                body_depth, hit, normal, on_head, margin = self.head_hit(cam, head, i + 0.5, j + 0.5)
+            uniform = margin * head[10] > 0.5
+            body = ti.Vector([0.0, 0.0, 0.0])
+            if body_depth > 0.0 and uniform:
+                body = self.shade_skin(head, light, hit, normal, on_head, skin, shade, face, shadows)
             for si, sj in ti.static(ti.ndrange(ss, ss)):
                 key = self.vis[i * ss + si, j * ss + sj]
                 hair_depth = 1e30
                 if key != ti.i64(NO_HIT):
                     hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
-                head_depth, hit, normal, on_head = -1.0, ti.Vector([0.0, 0.0, 0.0]), ti.Vector([0.0, 0.0, 0.0]), 0.0
-                if head[6] <= i <= head[7] and head[8] <= j <= head[9]:  # within the head's box on screen
-                    px, py = i + (si + 0.5) / ss, j + (sj + 0.5) / ss
-                    head_depth, hit, normal, on_head = self.head_hit(cam, head, px, py)
-                if head_depth > 0.0 and head_depth < hair_depth:
-                    total += self.shade_skin(head, light, hit, normal, on_head, skin, shade, face, shadows)
+                depth, colour = body_depth, body
+                if in_box and not uniform:  # an outline crosses the pixel: trace this subpixel
+                    sub_depth, sub_hit, sub_normal, sub_on_head, _ = self.head_hit(
+                        cam, head, i + (si + 0.5) / ss, j + (sj + 0.5) / ss
+                    )
+                    depth = sub_depth
+                    if sub_depth > 0.0 and sub_depth < hair_depth:
+                        colour = self.shade_skin(
+                            head, light, sub_hit, sub_normal, sub_on_head, skin, shade, face, shadows
+                        )
+                if depth > 0.0 and depth < hair_depth:
+                    total += colour
                     covered += 1
                 elif key != ti.i64(NO_HIT):
                     seg = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
@@ -422,3 +446,8 @@ class HairRaster:
                     covered += 1
             if covered > 0:
                 hdr[i, j] = (total + (ss * ss - covered) * hdr[i, j]) / (ss * ss)
+
+
+@ti.func
+def hit_zero():
+    return ti.Vector([0.0, 0.0, 0.0])

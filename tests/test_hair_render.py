@@ -1,0 +1,139 @@
+"""render.Hair: children grown from the guides, depth-correct compositing with the head, self-shadows,
+and the same picture at any thread count. Each test asserts a measured fact."""
+
+import subprocess
+import sys
+import types
+
+import numpy as np
+import pytest
+
+import fx
+import render
+from fx.errors import ParameterError
+
+CENTRE = np.array([0.0, 0.0, 0.0])
+RADIUS = 0.1
+NODES = 8
+SIZE = (96, 96)
+FRAME = types.SimpleNamespace(time=0.0, fps=30.0)  # what a renderer reads of a scene
+CAMERA = render.Camera(eye=(0.0, 0.0, 0.6), target=(0.0, 0.0, 0.0), fov=40.0)  # looks along -z at the head
+
+
+def pools(strands):
+    """A guide pool of the given strands ((nodes, 3) m each) and a head pool at CENTRE."""
+    guides = fx.Particles(len(strands) * NODES, name="guides")
+    guides.add(pos=np.concatenate(strands), pinned=np.tile(np.arange(NODES) == 0, len(strands)))
+    head = fx.Particles(1, name="head")
+    head.add(pos=[CENTRE], pinned=True)
+    return guides, head
+
+
+def straight(start, direction, length=0.15):
+    k = np.arange(NODES)[:, None] / (NODES - 1)
+    return np.asarray(start) + k * length * np.asarray(direction, float)
+
+
+def draw(layer, size=SIZE):
+    view = render.View([layer], CAMERA, render.Look(dither=False))
+    return render.renderer_for(*size).render(FRAME, view).astype(int)
+
+
+def hair(strands, **options):
+    guides, head = pools(strands)
+    options.setdefault("groom", render.Groom(children=1, frizz=0.0))
+    return render.Hair(guides, NODES, head, RADIUS, **options)
+
+
+def test_a_strand_behind_the_head_is_hidden_and_one_in_front_is_seen():
+    bald = draw(hair([straight((5.0, 5.0, 5.0), (0, 1, 0))]))  # the strand out of view
+    across = (1, 0, 0)
+    behind = draw(hair([straight((-0.075, 0.0, -0.2), across)], width=2e-3))
+    in_front = draw(hair([straight((-0.075, 0.0, 0.2), across)], width=2e-3))
+    changed_behind = np.abs(behind - bald).max(axis=-1) > 8
+    changed_front = np.abs(in_front - bald).max(axis=-1) > 8
+    head_disc = np.abs(bald - draw(hair([straight((5.0, 5.0, 5.0), (0, 1, 0))], head_radius=1e-3))).max(axis=-1) > 8
+    assert changed_front[head_disc].sum() >= 20  # measured 31: the strand drawn over the face
+    assert changed_behind[head_disc].sum() == 0  # not a pixel of it through the head
+    assert changed_behind[~head_disc].sum() == 0  # and it does not poke out: it is shorter than the head
+
+
+def test_every_child_grows_from_its_guides_and_stays_outside_the_head():
+    strands = [straight(RADIUS * np.array(d), d) for d in ((0, 1, 0), (0.3, 0.95, 0), (-0.3, 0.95, 0.1))]
+    strands = [s / 1.0 for s in strands]
+    layer = hair(strands, groom=render.Groom(children=6, spread=1.0, clump=0.0, length_variation=0.0, frizz=0.0))
+    draw(layer)
+    grown = layer.points.reshape(-1, NODES, 3)
+    guides = np.stack(strands)
+    assert layer.strand_count == 18
+    np.testing.assert_allclose(grown[::6], guides, atol=1e-6)  # each guide's first child is the guide
+    assert (np.linalg.norm(grown - CENTRE, axis=-1) >= RADIUS * (1 - 1e-5)).all()
+    # the others lie in the triangle of the three guides (convex weights), pushed out onto the head at most
+    lows, highs = guides.min(axis=0), guides.max(axis=0)
+    assert (grown[:, 1:] >= lows[1:] - 1e-5).all() and (grown[:, 1:] <= highs[1:] + 1e-5).all()
+
+
+def test_length_variation_shortens_children_and_clump_pulls_tips_to_the_guide():
+    strands = [straight(RADIUS * np.array(d), d) for d in ((0, 1, 0), (0.3, 0.95, 0), (-0.3, 0.95, 0.1))]
+    loose = hair(strands, groom=render.Groom(children=8, spread=1.0, clump=0.0, length_variation=0.5, frizz=0.0))
+    tight = hair(strands, groom=render.Groom(children=8, spread=1.0, clump=1.0, length_variation=0.5, frizz=0.0))
+    draw(loose), draw(tight)
+    lengths = np.linalg.norm(np.diff(loose.points.reshape(-1, NODES, 3), axis=1), axis=-1).sum(-1)
+    assert lengths.min() < 0.85 * 0.15 and lengths.max() <= 0.15 + 1e-5  # u in [0, 1): down to half as long
+    tips = tight.points.reshape(3, 8, NODES, 3)[:, :, -1]
+    parents = tips[:, :1]  # the guides' own children; with full clump every tip lies on its guide's curve
+    spread_loose = np.linalg.norm(loose.points.reshape(3, 8, NODES, 3)[:, :, -1] - parents, axis=-1).max()
+    spread_tight = np.linalg.norm(tips - parents, axis=-1)
+    # a shorter child ends on its guide at its own length, so tips differ only along the guide
+    assert spread_tight.max() < spread_loose
+
+
+def test_self_shadowing_darkens_the_hair_the_light_reaches_through_other_hair():
+    rng = np.random.default_rng(2)
+    directions = rng.normal(size=(60, 3)) * [1.0, 0.2, 1.0] + [0.0, 1.0, 0.0]
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    strands = [straight(RADIUS * d, d) for d in directions]
+    options = dict(groom=render.Groom(children=8, frizz=0.0), light=(0.0, 1.0, 0.0), width=3e-4)
+    lit = draw(hair(strands, shadows=False, **options), (128, 128))
+    shadowed = draw(hair(strands, shadows=True, **options), (128, 128))
+    hair_pixels = np.abs(lit - draw(hair([straight((5, 5, 5), (0, 1, 0))]), (128, 128))).max(axis=-1) > 8
+    ratio = shadowed[hair_pixels].mean() / lit[hair_pixels].mean()
+    assert ratio < 0.9  # measured 0.72
+    assert (shadowed[hair_pixels] <= lit[hair_pixels] + 1).all()  # shadows only take light away
+
+
+def test_bad_groom_and_hair_values_are_refused_in_one_line():
+    guides, head = pools([straight((0, 0.1, 0), (0, 1, 0))])
+    with pytest.raises(ParameterError, match="children=0"):
+        render.Groom(children=0)
+    with pytest.raises(ParameterError, match="clump=1.5"):
+        render.Groom(clump=1.5)
+    with pytest.raises(ParameterError, match="nodes=3 does not divide"):
+        render.Hair(guides, 3, head, RADIUS)
+    with pytest.raises(ParameterError, match="supersample=8"):
+        render.Hair(guides, NODES, head, RADIUS, supersample=8)
+    with pytest.raises(ParameterError, match="groom="):
+        render.Hair(guides, NODES, head, RADIUS, groom={"children": 2})
+
+
+IMAGE_DIGEST = """
+import hashlib, sys
+import fx
+fx.init(threads=int(sys.argv[1]))
+import effects, render
+effect = effects.build("hair", {"strands.count": 300})
+for _ in range(4):
+    effect.scene.advance()
+image = render.renderer_for(160, 120).render(effect.scene, effect.view)
+print(hashlib.sha256(image.tobytes()).hexdigest())
+"""
+
+
+def test_the_hair_frame_is_the_same_bits_at_one_and_two_threads():
+    digests = {
+        threads: subprocess.run(
+            [sys.executable, "-c", IMAGE_DIGEST, str(threads)], capture_output=True, text=True, check=True
+        ).stdout.split()[-1]
+        for threads in (1, 2)
+    }
+    assert digests[1] == digests[2]
