@@ -91,7 +91,7 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, host, latency, strands, studio, sweep
+    from fx.bench import encode, host, latency, strand_accuracy, strands, studio, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
@@ -124,9 +124,9 @@ def add_arguments(parser, size_type) -> None:
         count,
         preset_names,
     )
-    strands.add_arguments(
-        commands.add_parser("strands", help="the follow-the-leader strand solver against a plain kernel"), count
-    )
+    strand_parser = commands.add_parser("strands", help="the follow-the-leader strand solver against a plain kernel")
+    strands.add_arguments(strand_parser, count)
+    strand_accuracy.add_arguments(strand_parser, count)  # --compare: springs and ftl against a reference
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 
@@ -214,6 +214,10 @@ def _studio(args) -> int:
 
 
 def _strands(args) -> int:
+    if args.compare:
+        from fx.bench import strand_accuracy
+
+        return strand_accuracy.run(args)
     from fx.bench import strands
 
     return strands.run(args)

@@ -1,0 +1,319 @@
+"""`fx bench strands --compare`: hair's two strand solvers on one physical strand, against an
+independent fine reference: stretch, tip trajectory and cost.
+
+The strand (SI units; y is up, the motion stays in the x-y plane):
+
+    length l = 0.26 m (hair's StrandParams.length), linear density rho = 5e-4 kg/m (hair's node_mass
+    1e-5 kg at its 14 nodes, 13 segments of 0.02 m), root fixed at the origin, released at rest
+    along +x under gravity g = 9.81 m/s^2 (a swinging, whipping fall), linear air drag on every
+    node f = -c m v with rate c = 4 1/s (hair's fx.Drag(4 * node_mass)), 1.5 s at 30 fps.
+
+A model of N nodes has segments L = l / (N - 1) and node masses m = rho L (the root pinned).
+
+The models:
+
+    springs  hair's solver at its defaults: stretch springs ks = 25 N/m between neighbours, bend
+             springs kb = 2 N/m (rest 2 L) between every second node, dashpots kd = 6e-4 kg/s (bend:
+             kd / 2), symplectic Euler at hair's automatic substeps, no head.
+    ftl      fx.FollowTheLeader at rigidity EI (below) and velocity correction s (hair: 0.9), its
+             default substep (1/240 s, more where the bend's bound asks).
+
+EI, the mapping. A bend spring across two segments of length L meeting at hinge angle theta is
+2 L cos(theta / 2) long, so it stores
+
+    E_spring(theta) = 2 kb L^2 (1 - cos(theta / 2))^2 ~ kb L^2 theta^4 / 32   [J]
+
+while the rod's discrete hinge (fx.strands, and the reference) stores E_rod = EI theta^2 / (2 L).
+The springs' bending is quartic: their linear (small-angle) bending rigidity is zero, the chain is
+limp where it is nearly straight. Equal energies at one hinge angle theta_ref give the secant
+
+    EI(theta_ref) = 4 kb L^3 (1 - cos(theta_ref / 2))^2 / theta_ref^2 ~ kb L^3 theta_ref^2 / 16  [N m^2]
+
+and this bench takes theta_ref = 0.4 rad (the largest hinge angle the spring strand reaches in this
+fall is 0.37 rad; the RMS over nodes and frames is 0.06): EI = 1.6e-7 N m^2 for hair's kb = 2 N/m,
+L = 0.02 m, used by the ftl rows and the reference alike. The bench prints how far the reference's
+tip moves when EI is halved, doubled or zero: that is the uncertainty this mapping leaves on the
+springs' row (hair's own ftl default, 3e-6 N m^2, is a 19 times stiffer strand).
+
+The reference (no part of either solver): a planar chain of n rigid links of length a = l / n (exactly
+inextensible), in generalised coordinates, the links' absolute angles phi_i (i = 0 .. n - 1, from
++x), node k = 1 .. n at x_k = sum_{i<k} a (cos phi_i, sin phi_i), masses m_k = rho a (the tip
+rho a / 2: the trapezoid lumping of a uniform rod, which makes it converge at second order in
+1 / n). With tau_i = sum_{k>i} m_k (the mass outboard of link i) and mu_ij = tau_max(i,j),
+Lagrange's equations are
+
+    sum_j M_ij phi_j'' = -a^2 sum_j mu_ij sin(phi_i - phi_j) phi_j'^2 - g a tau_i cos phi_i
+                         - (EI / a) (theta_i - theta_{i+1}) - c sum_j M_ij phi_j'
+    M_ij = a^2 mu_ij cos(phi_i - phi_j),   theta_k = phi_k - phi_{k-1} (k = 1 .. n - 1),
+    theta_0 = theta_n = 0
+
+(hinge springs of stiffness EI / a: the bend energy EI / (2 a) sum theta_k^2; the root is a free
+hinge, as in both models; the drag, being proportional to mass, is -c M phi'), integrated with
+classical RK4 in float64 at h = dt / k, k = max(100, ceil(omega dt / 1.5)), omega^2 = 16 EI / (m_min
+a^3) + (2 / a)^2 10 g l (the bend's and the chain's largest rates, tension up to 10 weights).
+The bench checks it by halving h, and by n / 2, n and 2 n links (default n = 64).
+
+The table: per model, the largest relative stretch | |x_{j+1} - x_j| / L - 1 | over every segment,
+strand and frame; the tip's distance from the reference tip at the 45 frame times, RMS and max, in
+mm, against the converged reference (the continuum strand: discretisation and solver error
+together) and against a chain of the model's own resolution (N - 1 links, equal node masses m: the
+solver's error alone); ms per frame for hair's 240 strands, medians of --repeats interleaved runs.
+"""
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+LENGTH = 0.26  # m, hair's StrandParams.length
+NODES = 14  # hair's StrandParams.nodes: its node mass sets the density
+NODE_MASS = 1e-5  # kg, hair's StrandParams.node_mass
+DENSITY = NODE_MASS / (LENGTH / (NODES - 1))  # kg/m, 5e-4
+GRAVITY = 9.81  # m/s^2
+DRAG_RATE = 4.0  # 1/s: fx.Drag(4 * node_mass)
+FPS, FRAMES = 30.0, 45  # 1.5 s
+THETA_REF = 0.4  # rad, the hinge angle the springs' EI is matched at
+TIMED_FRAMES = 10  # frames a timed run
+FTL_NODES = (14, 24, 32)
+CORRECTIONS = (0.5, 0.9, 1.0)
+
+
+def add_arguments(parser, count) -> None:
+    """The comparison's options on `fx bench strands`' parser (its --repeats is shared)."""
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help="instead: springs against follow-the-leader on one strand against a fine reference "
+        "(stretch, tip error, ms per frame of hair's 240 strands; --repeats applies)",
+    )
+    parser.add_argument(
+        "--links", type=count, default=64, help="--compare: the reference's links (default 64; checked at /2 and x2)"
+    )
+
+
+def spring_rigidity(bend: float, segment: float, theta: float = THETA_REF) -> float:
+    """EI (N m^2) of the rod hinge EI theta^2 / (2 L) that stores what a bend spring of stiffness
+    `bend` (N/m, rest 2 L) across two segments of L m stores at hinge angle theta (rad):
+    4 kb L^3 (1 - cos(theta / 2))^2 / theta^2 (the module docstring)."""
+    return 4.0 * bend * segment**3 * (1.0 - math.cos(0.5 * theta)) ** 2 / theta**2
+
+
+# ---------------------------------------------------------------------------- the reference
+def pendulum_substeps(links: int, rigidity: float, tip_mass: float = 0.5, fps: float = FPS) -> int:
+    """RK4 steps per frame for the reference: max(100, ceil(omega dt / 1.5)) (module docstring)."""
+    a = LENGTH / links
+    m_min = DENSITY * a * min(1.0, tip_mass)
+    omega2 = 16.0 * rigidity / (m_min * a**3) + (2.0 / a) ** 2 * 10.0 * GRAVITY * LENGTH
+    return max(100, math.ceil(math.sqrt(omega2) / fps / 1.5))
+
+
+def pendulum_tips(
+    links: int,
+    rigidity: float,
+    tip_mass: float = 0.5,
+    frames: int = FRAMES,
+    fps: float = FPS,
+    substeps: int | None = None,
+) -> np.ndarray:
+    """(frames, 2) m: the reference chain's tip (x, y) at the end of each frame (module docstring).
+
+    links: n; rigidity: EI, N m^2 (hinge stiffness EI / a); tip_mass: the tip node's mass in units
+    of rho a (0.5: the trapezoid lumping of a uniform rod; 1: equal node masses, as the models have);
+    substeps: RK4 steps per frame (default pendulum_substeps())."""
+    n, a = links, LENGTH / links
+    mass = np.full(n, DENSITY * a)
+    mass[-1] *= tip_mass
+    tau = np.cumsum(mass[::-1])[::-1]  # tau_i = sum_{k > i} m_k: node k = i + 1 .. n
+    index = np.arange(n)
+    mu = tau[np.maximum(index[:, None], index[None, :])]
+    hinge = rigidity / a
+
+    def rate(y):
+        phi, w = y[:n], y[n:]
+        c, s = np.cos(phi), np.sin(phi)
+        mass_matrix = (np.outer(c, c) + np.outer(s, s)) * mu  # / a^2: mu_ij cos(phi_i - phi_j)
+        w2 = w * w
+        coriolis = s * (mu @ (c * w2)) - c * (mu @ (s * w2))  # sum_j mu_ij sin(phi_i - phi_j) w_j^2
+        theta = np.zeros(n + 1)
+        theta[1:n] = np.diff(phi)
+        rhs = -coriolis - (GRAVITY / a) * tau * c - (hinge / a**2) * (theta[:n] - theta[1:])
+        return np.concatenate([w, np.linalg.solve(mass_matrix, rhs) - DRAG_RATE * w])
+
+    k = substeps or pendulum_substeps(links, rigidity, tip_mass, fps)
+    h = 1.0 / fps / k
+    y = np.zeros(2 * n)
+    tips = np.empty((frames, 2))
+    for frame in range(frames):
+        for _ in range(k):
+            k1 = rate(y)
+            k2 = rate(y + 0.5 * h * k1)
+            k3 = rate(y + 0.5 * h * k2)
+            k4 = rate(y + h * k3)
+            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        tips[frame] = a * np.cos(y[:n]).sum(), a * np.sin(y[:n]).sum()
+    return tips
+
+
+def tip_error(tips: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(RMS, max) over frames of the tip's distance from the reference's, in mm."""
+    distance = np.linalg.norm(np.asarray(tips)[:, :2] - reference, axis=1) * 1e3
+    return float(np.sqrt(np.mean(distance**2))), float(distance.max())
+
+
+# ---------------------------------------------------------------------------- the models
+def strand_pool(nodes: int, count: int):
+    """(pool, segment m): `count` strands of `nodes` nodes along +x from roots 1 cm apart in z,
+    node mass rho L, roots pinned."""
+    import fx
+
+    segment = LENGTH / (nodes - 1)
+    k = np.arange(nodes)
+    pos = np.zeros((count, nodes, 3))
+    pos[:, :, 0] = k * segment
+    pos[:, :, 2] = 0.01 * np.arange(count)[:, None]
+    pool = fx.Particles(count * nodes, name="strands")
+    pool.add(pos=pos.reshape(-1, 3), mass=DENSITY * segment, pinned=np.tile(k == 0, count))
+    return pool, segment
+
+
+def spring_simulation(nodes: int, count: int, params=None):
+    """(simulation, pool, segment): hair's spring strands (its stretch and bend springs, drag and
+    accuracy choice, as effects.hair builds them, without the head) at StrandParams `params`."""
+    import fx
+    from effects import hair
+
+    st = params or hair.StrandParams()
+    pool, segment = strand_pool(nodes, count)
+    base = (np.arange(count) * nodes)[:, None]
+    k = np.arange(nodes)
+    stretch = fx.Springs(
+        np.stack([base + k[:-1], base + k[1:]], -1).reshape(-1, 2), rest=segment, ks=st.stiffness, kd=st.damping
+    )
+    bend = fx.Springs(
+        np.stack([base + k[:-2], base + k[2:]], -1).reshape(-1, 2), rest=2 * segment, ks=st.bend, kd=0.5 * st.damping
+    )
+    forces = [fx.Gravity(), stretch, fx.Drag(DRAG_RATE * DENSITY * segment), bend]
+    return hair.ACCURACY.simulation(pool, forces, 1.0 / FPS), pool, segment
+
+
+def ftl_simulation(nodes: int, count: int, rigidity: float, correction: float = 0.9):
+    """(simulation, pool, segment): fx.FollowTheLeader strands under gravity and drag."""
+    import fx
+
+    pool, segment = strand_pool(nodes, count)
+    solver = fx.FollowTheLeader(nodes, segment, rigidity=rigidity, velocity_correction=correction)
+    forces = [fx.Gravity(), fx.Drag(DRAG_RATE * DENSITY * segment)]
+    return fx.strand_simulation(pool, forces, solver, 1.0 / FPS), pool, segment
+
+
+def trajectory(sim, pool, nodes: int, segment: float, frames: int = FRAMES):
+    """((frames, 2) m, the first strand's tip (x, y) after each frame; the largest relative stretch
+    over every segment of every strand at every frame)."""
+    tips, worst = [], 0.0
+    for _ in range(frames):
+        sim.step()
+        pos = pool.state()["pos"].reshape(-1, nodes, 3)
+        tips.append(pos[0, -1, :2].astype(np.float64))
+        lengths = np.linalg.norm(np.diff(pos.astype(np.float64), axis=1), axis=-1)
+        worst = max(worst, float(np.abs(lengths / segment - 1.0).max()))
+    return np.array(tips), worst
+
+
+def _ms_per_frame(sim) -> float:
+    import taichi as ti
+
+    ti.sync()
+    began = time.perf_counter()
+    for _ in range(TIMED_FRAMES):
+        sim.step()
+    ti.sync()
+    return (time.perf_counter() - began) / TIMED_FRAMES * 1e3
+
+
+def _mm(error) -> str:
+    return f"{error[0]:6.1f} {error[1]:6.1f}"
+
+
+def run(args) -> int:
+    import taichi as ti
+
+    import fx
+    from effects import hair
+
+    fx.init()
+    params = hair.StrandParams()
+    count, links = params.count, args.links
+    rigidity = spring_rigidity(params.bend, LENGTH / (params.nodes - 1))
+    began = time.perf_counter()
+
+    # the reference and its checks
+    reference = pendulum_tips(links, rigidity)
+    coarse, fine = pendulum_tips(max(2, links // 2), rigidity), pendulum_tips(2 * links, rigidity)
+    half_k = 2 * pendulum_substeps(max(2, links // 2), rigidity)
+    halved = pendulum_tips(max(2, links // 2), rigidity, substeps=half_k)
+    sensitivity = {f"{f:g} EI": pendulum_tips(max(2, links // 2), f * rigidity) for f in (0.0, 0.5, 2.0)}
+
+    # the models: hair's 240 strands each, accuracy from the start, then timed in turn
+    cases = {f"springs {params.nodes} nodes": (params.nodes, *spring_simulation(params.nodes, count, params))}
+    s = params.velocity_correction
+    for nodes in FTL_NODES:
+        cases[f"ftl {nodes} nodes, s {s:g}"] = (nodes, *ftl_simulation(nodes, count, rigidity, s))
+    rows = {}
+    for label, (nodes, sim, pool, segment) in cases.items():
+        tips, worst = trajectory(sim, pool, nodes, segment)
+        own = pendulum_tips(nodes - 1, rigidity, tip_mass=1.0)
+        rows[label] = (sim.substeps, worst, tip_error(tips, reference), tip_error(tips, own))
+    times = {label: [] for label in cases}
+    for _ in range(args.repeats):
+        for label, (_, sim, _, _) in cases.items():
+            times[label].append(_ms_per_frame(sim))
+
+    # the velocity correction, one strand each
+    corrections = {}
+    for nodes in FTL_NODES:
+        for s in CORRECTIONS:
+            sim, pool, segment = ftl_simulation(nodes, 1, rigidity, s)
+            tips, _ = trajectory(sim, pool, nodes, segment)
+            corrections[nodes, s] = (tip_error(tips, reference), float(tips[:, 0].min()))
+
+    ref_k = pendulum_substeps(links, rigidity)
+    print(
+        f"One strand of {LENGTH} m, {DENSITY:g} kg/m, released horizontal at rest, drag {DRAG_RATE:g}/s, "
+        f"{FRAMES} frames at {FPS:g} fps; EI = {rigidity:.3g} N m^2 (hair's bend springs kb = {params.bend:g} N/m "
+        f"matched at {THETA_REF} rad)"
+    )
+    print(
+        f"Reference: {links}-link pendulum, RK4 float64 at {ref_k} steps a frame. Tip differences RMS/max mm: "
+        f"{links // 2} vs {2 * links} links {_mm(tip_error(coarse, fine))}, {links} vs {2 * links} "
+        f"{_mm(tip_error(reference, fine))}; {links // 2} links at h vs h/2 {_mm(tip_error(coarse, halved))}"
+    )
+    print(
+        "Reference's sensitivity to the EI mapping, tip RMS/max mm from EI's ({} links): {}".format(
+            links // 2, ", ".join(f"{k} {_mm(tip_error(v, coarse))}" for k, v in sensitivity.items())
+        )
+    )
+    print(
+        f"\n{'model':24s} {'substeps':>8s} {'stretch':>9s}   {'tip vs reference':>16s}   {'vs own chain':>13s}   "
+        f"ms/frame, {count} strands"
+    )
+    print(f"{'':24s} {'':8s} {'':9s}   {'RMS mm':>8s} {'max':>6s}   {'RMS':>6s} {'max':>6s}")
+    for label, (substeps, worst, against, own) in rows.items():
+        ms = statistics.median(times[label])
+        print(f"{label:24s} {substeps:8d} {worst:9.2g}   {_mm(against):>15s}   {_mm(own)}   {ms:8.2f}")
+    print(
+        f"\nftl's velocity correction s: tip vs reference RMS/max mm, and the leftmost tip x in mm (reference "
+        f"{reference[:, 0].min() * 1e3:.0f})"
+    )
+    print(f"{'nodes':>5s} " + " ".join(f"{'s ' + format(s, 'g'):>20s}" for s in CORRECTIONS))
+    for nodes in FTL_NODES:
+        cells = []
+        for s in CORRECTIONS:
+            error, left = corrections[nodes, s]
+            cells.append(f"{_mm(error)} {left * 1e3:6.0f}")
+        print(f"{nodes:5d} " + " ".join(f"{c:>20s}" for c in cells))
+    print(
+        f"\n{args.repeats} timed runs of {TIMED_FRAMES} frames each, interleaved, {ti.cfg.cpu_max_num_threads} "
+        f"threads; {time.perf_counter() - began:.0f} s in all"
+    )
+    return 0
