@@ -29,11 +29,13 @@ limp where it is nearly straight. Equal energies at one hinge angle theta_ref gi
 
     EI(theta_ref) = 4 kb L^3 (1 - cos(theta_ref / 2))^2 / theta_ref^2 ~ kb L^3 theta_ref^2 / 16  [N m^2]
 
-and this bench takes theta_ref = 0.4 rad (the largest hinge angle the spring strand reaches in this
-fall is 0.37 rad; the RMS over nodes and frames is 0.06): EI = 1.6e-7 N m^2 for hair's kb = 2 N/m,
-L = 0.02 m, used by the ftl rows and the reference alike. The bench prints how far the reference's
-tip moves when EI is halved, doubled or zero: that is the uncertainty this mapping leaves on the
-springs' row (hair's own ftl default, 3e-6 N m^2, is a 19 times stiffer strand).
+and this bench takes theta_ref = 0.2 rad: EI = 4.0e-8 N m^2 for hair's kb = 2 N/m, L = 0.02 m, used by
+the ftl rows and the reference alike. That is the EI the spring strand behaves like in this fall:
+against rigid 13-link chains of rigidity 0, EI / 2, EI, 2 EI and 4 EI (equal node masses, the
+springs' own resolution) its tip's RMS distance is smallest, about 1 mm, near EI (printed; the fall's
+hinge angles reach 0.37 rad, their RMS over nodes and frames is 0.06 rad). The bench also prints how
+far the reference's tip moves when EI is zero, halved or doubled: the uncertainty the mapping leaves
+on the rows. Hair's own ftl default, 3e-6 N m^2, is a 75 times stiffer strand.
 
 The reference (no part of either solver): a planar chain of n rigid links of length a = l / n (exactly
 inextensible), in generalised coordinates, the links' absolute angles phi_i (i = 0 .. n - 1, from
@@ -73,10 +75,11 @@ DENSITY = NODE_MASS / (LENGTH / (NODES - 1))  # kg/m, 5e-4
 GRAVITY = 9.81  # m/s^2
 DRAG_RATE = 4.0  # 1/s: fx.Drag(4 * node_mass)
 FPS, FRAMES = 30.0, 45  # 1.5 s
-THETA_REF = 0.4  # rad, the hinge angle the springs' EI is matched at
+THETA_REF = 0.2  # rad, the hinge angle the springs' EI is matched at
 TIMED_FRAMES = 10  # frames a timed run
 FTL_NODES = (14, 24, 32)
 CORRECTIONS = (0.5, 0.9, 1.0)
+MAPPING_CHECK = (0.0, 0.5, 1.0, 2.0, 4.0)  # the springs against own-resolution chains of these multiples of EI
 
 
 def add_arguments(parser, count) -> None:
@@ -231,8 +234,8 @@ def _ms_per_frame(sim) -> float:
     return (time.perf_counter() - began) / TIMED_FRAMES * 1e3
 
 
-def _mm(error) -> str:
-    return f"{error[0]:6.1f} {error[1]:6.1f}"
+def _pair(error) -> str:
+    return f"{error[0]:.1f}/{error[1]:.1f}"
 
 
 def run(args) -> int:
@@ -253,15 +256,17 @@ def run(args) -> int:
     half_k = 2 * pendulum_substeps(max(2, links // 2), rigidity)
     halved = pendulum_tips(max(2, links // 2), rigidity, substeps=half_k)
     sensitivity = {f"{f:g} EI": pendulum_tips(max(2, links // 2), f * rigidity) for f in (0.0, 0.5, 2.0)}
+    chains = {f: pendulum_tips(params.nodes - 1, f * rigidity, tip_mass=1.0) for f in MAPPING_CHECK}
 
     # the models: hair's 240 strands each, accuracy from the start, then timed in turn
-    cases = {f"springs {params.nodes} nodes": (params.nodes, *spring_simulation(params.nodes, count, params))}
+    cases = {f"springs, {params.nodes} nodes": (params.nodes, *spring_simulation(params.nodes, count, params))}
     s = params.velocity_correction
     for nodes in FTL_NODES:
-        cases[f"ftl {nodes} nodes, s {s:g}"] = (nodes, *ftl_simulation(nodes, count, rigidity, s))
-    rows = {}
+        cases[f"ftl, {nodes} nodes, s {s:g}"] = (nodes, *ftl_simulation(nodes, count, rigidity, s))
+    rows, spring_tips = {}, None
     for label, (nodes, sim, pool, segment) in cases.items():
         tips, worst = trajectory(sim, pool, nodes, segment)
+        spring_tips = tips if spring_tips is None else spring_tips
         own = pendulum_tips(nodes - 1, rigidity, tip_mass=1.0)
         rows[label] = (sim.substeps, worst, tip_error(tips, reference), tip_error(tips, own))
     times = {label: [] for label in cases}
@@ -277,41 +282,39 @@ def run(args) -> int:
             tips, _ = trajectory(sim, pool, nodes, segment)
             corrections[nodes, s] = (tip_error(tips, reference), float(tips[:, 0].min()))
 
-    ref_k = pendulum_substeps(links, rigidity)
+    ref_k, half = pendulum_substeps(links, rigidity), max(2, links // 2)
     print(
-        f"One strand of {LENGTH} m, {DENSITY:g} kg/m, released horizontal at rest, drag {DRAG_RATE:g}/s, "
-        f"{FRAMES} frames at {FPS:g} fps; EI = {rigidity:.3g} N m^2 (hair's bend springs kb = {params.bend:g} N/m "
-        f"matched at {THETA_REF} rad)"
+        f"One strand: {LENGTH} m, {DENSITY:g} kg/m, root fixed, released horizontal at rest under gravity, drag "
+        f"{DRAG_RATE:g}/s, {FRAMES} frames at {FPS:g} fps; EI = {rigidity:.3g} N m^2 (hair's bend springs, "
+        f"kb = {params.bend:g} N/m, matched at {THETA_REF} rad)"
+    )
+    print(f"Reference: a {links}-link pendulum, RK4 in float64 at {ref_k} steps a frame; tip differences, RMS/max mm:")
+    print(
+        f"  {half} vs {2 * links} links {_pair(tip_error(coarse, fine))}, {links} vs {2 * links} links "
+        f"{_pair(tip_error(reference, fine))}, {half} links at h vs h/2 {_pair(tip_error(coarse, halved))}"
     )
     print(
-        f"Reference: {links}-link pendulum, RK4 float64 at {ref_k} steps a frame. Tip differences RMS/max mm: "
-        f"{links // 2} vs {2 * links} links {_mm(tip_error(coarse, fine))}, {links} vs {2 * links} "
-        f"{_mm(tip_error(reference, fine))}; {links // 2} links at h vs h/2 {_mm(tip_error(coarse, halved))}"
+        f"  EI's uncertainty ({half} links, from EI): "
+        + ", ".join(f"{k} {_pair(tip_error(v, coarse))}" for k, v in sensitivity.items())
     )
     print(
-        "Reference's sensitivity to the EI mapping, tip RMS/max mm from EI's ({} links): {}".format(
-            links // 2, ", ".join(f"{k} {_mm(tip_error(v, coarse))}" for k, v in sensitivity.items())
-        )
+        f"  the mapping: the springs' tip from {params.nodes - 1}-link chains of equal node masses: "
+        + ", ".join(f"{f:g} EI {_pair(tip_error(spring_tips, chain))}" for f, chain in chains.items())
     )
-    print(
-        f"\n{'model':24s} {'substeps':>8s} {'stretch':>9s}   {'tip vs reference':>16s}   {'vs own chain':>13s}   "
-        f"ms/frame, {count} strands"
-    )
-    print(f"{'':24s} {'':8s} {'':9s}   {'RMS mm':>8s} {'max':>6s}   {'RMS':>6s} {'max':>6s}")
+    heads = ("model", "substeps", "largest stretch", "tip vs reference", "vs own chain", f"ms/frame, {count} strands")
+    print(f"\n{heads[0]:22s} {heads[1]:>8s}  {heads[2]:>15s}  {heads[3]:>16s}  {heads[4]:>12s}  {heads[5]}")
+    print(f"{'':22s} {'':8s}  {'':15s}  {'RMS/max mm':>16s}  {'RMS/max mm':>12s}")
     for label, (substeps, worst, against, own) in rows.items():
         ms = statistics.median(times[label])
-        print(f"{label:24s} {substeps:8d} {worst:9.2g}   {_mm(against):>15s}   {_mm(own)}   {ms:8.2f}")
+        print(f"{label:22s} {substeps:8d}  {worst:15.2g}  {_pair(against):>16s}  {_pair(own):>12s}  {ms:8.2f}")
     print(
-        f"\nftl's velocity correction s: tip vs reference RMS/max mm, and the leftmost tip x in mm (reference "
-        f"{reference[:, 0].min() * 1e3:.0f})"
+        f"\nftl's velocity correction s: tip vs reference RMS/max mm, and the leftmost tip x in mm (the backswing; "
+        f"reference {reference[:, 0].min() * 1e3:.0f})"
     )
-    print(f"{'nodes':>5s} " + " ".join(f"{'s ' + format(s, 'g'):>20s}" for s in CORRECTIONS))
+    print(f"{'nodes':>5s}  " + "  ".join(f"{'s = ' + format(s, 'g'):>18s}" for s in CORRECTIONS))
     for nodes in FTL_NODES:
-        cells = []
-        for s in CORRECTIONS:
-            error, left = corrections[nodes, s]
-            cells.append(f"{_mm(error)} {left * 1e3:6.0f}")
-        print(f"{nodes:5d} " + " ".join(f"{c:>20s}" for c in cells))
+        cells = [f"{_pair(corrections[nodes, s][0])} {corrections[nodes, s][1] * 1e3:5.0f}" for s in CORRECTIONS]
+        print(f"{nodes:5d}  " + "  ".join(f"{c:>18s}" for c in cells))
     print(
         f"\n{args.repeats} timed runs of {TIMED_FRAMES} frames each, interleaved, {ti.cfg.cpu_max_num_threads} "
         f"threads; {time.perf_counter() - began:.0f} s in all"
