@@ -39,21 +39,27 @@ on the rows. Hair's own ftl default, 3e-6 N m^2, is a 75 times stiffer strand.
 
 The reference (no part of either solver): a planar chain of n rigid links of length a = l / n (exactly
 inextensible), in generalised coordinates, the links' absolute angles phi_i (i = 0 .. n - 1, from
-+x), node k = 1 .. n at x_k = sum_{i<k} a (cos phi_i, sin phi_i), masses m_k = rho a (the tip
-rho a / 2: the trapezoid lumping of a uniform rod, which makes it converge at second order in
-1 / n). With tau_i = sum_{k>i} m_k (the mass outboard of link i) and mu_ij = tau_max(i,j),
-Lagrange's equations are
++x), node k = 1 .. n at x_k = sum_{i<k} a e_i, e_i = (cos phi_i, sin phi_i), masses m_k = rho a (the
+tip rho a / 2: the trapezoid lumping of a uniform rod, which makes it converge at second order in
+1 / n), hinge springs of stiffness EI / a at nodes 1 .. n - 1 (the bend energy EI / (2 a) sum theta_k^2,
+theta_k = phi_k - phi_{k-1}; the root is a free hinge, as in both models) and the drag -c m_k v_k.
+With tau_i = sum_{k>i} m_k (the mass outboard of link i) and mu_ij = tau_max(i,j), Lagrange's
+equations are
 
-    sum_j M_ij phi_j'' = -a^2 sum_j mu_ij sin(phi_i - phi_j) phi_j'^2 - g a tau_i cos phi_i
-                         - (EI / a) (theta_i - theta_{i+1}) - c sum_j M_ij phi_j'
-    M_ij = a^2 mu_ij cos(phi_i - phi_j),   theta_k = phi_k - phi_{k-1} (k = 1 .. n - 1),
-    theta_0 = theta_n = 0
+    sum_j M_ij phi_j'' = -a^2 sum_j mu_ij sin(phi_i - phi_j) phi_j'^2 - g a tau_i cos phi_i + Q_i
+                         - c sum_j M_ij phi_j'
+    M_ij = a^2 mu_ij cos(phi_i - phi_j),   Q_i = -(EI / a) (theta_i - theta_{i+1}),  theta_0 = theta_n = 0
 
-(hinge springs of stiffness EI / a: the bend energy EI / (2 a) sum theta_k^2; the root is a free
-hinge, as in both models; the drag, being proportional to mass, is -c M phi'), integrated with
-classical RK4 in float64 at h = dt / k, k = max(100, ceil(omega dt / 1.5)), omega^2 = 16 EI / (m_min
-a^3) + (2 / a)^2 10 g l (the bend's and the chain's largest rates, tension up to 10 weights).
-The bench checks it by halving h, and by n / 2, n and 2 n links (default n = 64).
+(Chain.lagrange_rate, O(n^3)). Chain.rate computes the same phi'' in O(n), from the link tensions
+T_i: with n_i = (-sin phi_i, cos phi_i), the hinges' moments are shears Q_i / a across the massless
+links, node k's force is F_k = m_k (g - c v_k) + (Q_{k-1} n_{k-1} - Q_k n_k) / a, its acceleration
+A_k = (F_k - T_{k-1} e_{k-1} + T_k e_k) / m_k (T_n = 0, A_0 = 0), and the links keep their length,
+e_i . (A_{i+1} - A_i) = -a phi_i'^2: a symmetric tridiagonal system for T (solved by elimination),
+then phi_i'' = n_i . (A_{i+1} - A_i) / a. The two agree to rounding (the tests check it, and that
+the energy is conserved without drag). It is integrated with classical RK4 in float64 at h = dt / k,
+k = max(30, ceil(omega dt / 1.5)), omega^2 = 16 EI / (m_min a^3) + (2 / a)^2 10 g l (the bend's and
+the chain's largest rates, tension up to 10 weights). The bench checks it by halving h, and by
+n / 2, n and 2 n links (default n = 64).
 
 The table: per model, the largest relative stretch | |x_{j+1} - x_j| / L - 1 | over every segment,
 strand and frame; the tip's distance from the reference tip at the 45 frame times, RMS and max, in
@@ -103,59 +109,125 @@ def spring_rigidity(bend: float, segment: float, theta: float = THETA_REF) -> fl
 
 
 # ---------------------------------------------------------------------------- the reference
-def pendulum_substeps(links: int, rigidity: float, tip_mass: float = 0.5, fps: float = FPS) -> int:
-    """RK4 steps per frame for the reference: max(100, ceil(omega dt / 1.5)) (module docstring)."""
-    a = LENGTH / links
-    m_min = DENSITY * a * min(1.0, tip_mass)
-    omega2 = 16.0 * rigidity / (m_min * a**3) + (2.0 / a) ** 2 * 10.0 * GRAVITY * LENGTH
-    return max(100, math.ceil(math.sqrt(omega2) / fps / 1.5))
+class Chain:
+    """The reference: a planar chain of `links` rigid links (module docstring), rigidity EI in N m^2
+    (hinge stiffness EI / a), the tip node's mass `tip_mass` in units of rho a (0.5: the trapezoid
+    lumping of a uniform rod; 1: equal node masses, as the models have), drag rate c in 1/s.
+    A state y is (phi rad, phi' rad/s), 2 n numbers."""
 
+    def __init__(self, links: int, rigidity: float, tip_mass: float = 0.5, drag: float = DRAG_RATE):
+        self.links, self.rigidity, self.drag = links, rigidity, drag
+        self.a = LENGTH / links
+        self.mass = np.full(links, DENSITY * self.a)  # kg, nodes 1 .. n
+        self.mass[-1] *= tip_mass
+        self.inverse = 1.0 / self.mass
+        self.diagonal = (-self.inverse - np.concatenate([[0.0], self.inverse[:-1]])).tolist()
 
-def pendulum_tips(
-    links: int,
-    rigidity: float,
-    tip_mass: float = 0.5,
-    frames: int = FRAMES,
-    fps: float = FPS,
-    substeps: int | None = None,
-) -> np.ndarray:
-    """(frames, 2) m: the reference chain's tip (x, y) at the end of each frame (module docstring).
+    def substeps(self, fps: float = FPS) -> int:
+        """RK4 steps per frame: max(30, ceil(omega dt / 1.5)) (module docstring)."""
+        a = self.a
+        omega2 = 16.0 * self.rigidity / (self.mass.min() * a**3) + (2.0 / a) ** 2 * 10.0 * GRAVITY * LENGTH
+        return max(30, math.ceil(math.sqrt(omega2) / fps / 1.5))
 
-    links: n; rigidity: EI, N m^2 (hinge stiffness EI / a); tip_mass: the tip node's mass in units
-    of rho a (0.5: the trapezoid lumping of a uniform rod; 1: equal node masses, as the models have);
-    substeps: RK4 steps per frame (default pendulum_substeps())."""
-    n, a = links, LENGTH / links
-    mass = np.full(n, DENSITY * a)
-    mass[-1] *= tip_mass
-    tau = np.cumsum(mass[::-1])[::-1]  # tau_i = sum_{k > i} m_k: node k = i + 1 .. n
-    index = np.arange(n)
-    mu = tau[np.maximum(index[:, None], index[None, :])]
-    hinge = rigidity / a
-
-    def rate(y):
+    def rate(self, y: np.ndarray) -> np.ndarray:
+        """y' = (phi', phi''), phi'' from the link tensions in O(n) (module docstring)."""
+        n, a, inv = self.links, self.a, self.inverse
         phi, w = y[:n], y[n:]
         c, s = np.cos(phi), np.sin(phi)
-        mass_matrix = (np.outer(c, c) + np.outer(s, s)) * mu  # / a^2: mu_ij cos(phi_i - phi_j)
+        shear = np.zeros(n + 1)  # Q_i / a, N; Q_n = 0
+        shear[1:n] = np.diff(phi)
+        shear[:n] -= shear[1:]
+        shear *= -self.rigidity / a**2
+        sine_shear, cosine_shear = shear[:n] * s, shear[:n] * c
+        # F_k / m_k, m/s^2: gravity, drag (v_k = a sum_{i<k} phi_i' n_i), the shears of links k - 1 and k
+        ax = (a * self.drag) * np.cumsum(w * s) - sine_shear * inv
+        ay = -GRAVITY - (a * self.drag) * np.cumsum(w * c) + cosine_shear * inv
+        ax[:-1] += sine_shear[1:] * inv[:-1]
+        ay[:-1] -= cosine_shear[1:] * inv[:-1]
+        # the tensions: T_{i-1} (e_i . e_{i-1}) / m_i - T_i (1 / m_{i+1} + 1 / m_i) + T_{i+1} (e_i . e_{i+1}) / m_{i+1}
+        # = -a phi_i'^2 - e_i . F_{i+1} / m_{i+1} + e_i . F_i / m_i  (node i + 1 is index i here)
+        off = ((c[:-1] * c[1:] + s[:-1] * s[1:]) * inv[:-1]).tolist()
+        rhs = -a * w * w - (c * ax + s * ay)
+        rhs[1:] += c[1:] * ax[:-1] + s[1:] * ay[:-1]
+        tension = _symmetric_tridiagonal(self.diagonal, off, rhs.tolist())
+        ax -= tension * c * inv
+        ay -= tension * s * inv
+        ax[:-1] += tension[1:] * c[1:] * inv[:-1]
+        ay[:-1] += tension[1:] * s[1:] * inv[:-1]
+        ax[1:] -= ax[:-1].copy()  # A_{i+1} - A_i
+        ay[1:] -= ay[:-1].copy()
+        return np.concatenate([w, (c * ay - s * ax) / a])
+
+    def lagrange_rate(self, y: np.ndarray) -> np.ndarray:
+        """y' from Lagrange's equations, M phi'' = ... solved densely in O(n^3): rate()'s check."""
+        n, a = self.links, self.a
+        phi, w = y[:n], y[n:]
+        tau = np.cumsum(self.mass[::-1])[::-1]  # tau_i = sum_{k > i} m_k: nodes i + 1 .. n
+        index = np.arange(n)
+        mu = tau[np.maximum(index[:, None], index[None, :])]
+        c, s = np.cos(phi), np.sin(phi)
         w2 = w * w
-        coriolis = s * (mu @ (c * w2)) - c * (mu @ (s * w2))  # sum_j mu_ij sin(phi_i - phi_j) w_j^2
+        coriolis = s * (mu @ (c * w2)) - c * (mu @ (s * w2))  # sum_j mu_ij sin(phi_i - phi_j) phi_j'^2
         theta = np.zeros(n + 1)
         theta[1:n] = np.diff(phi)
-        rhs = -coriolis - (GRAVITY / a) * tau * c - (hinge / a**2) * (theta[:n] - theta[1:])
-        return np.concatenate([w, np.linalg.solve(mass_matrix, rhs) - DRAG_RATE * w])
+        forces = -coriolis - (GRAVITY / a) * tau * c - self.rigidity / a**3 * (theta[:n] - theta[1:])  # / a^2
+        mass_matrix = (np.outer(c, c) + np.outer(s, s)) * mu  # M / a^2
+        return np.concatenate([w, np.linalg.solve(mass_matrix, forces) - self.drag * w])
 
-    k = substeps or pendulum_substeps(links, rigidity, tip_mass, fps)
-    h = 1.0 / fps / k
-    y = np.zeros(2 * n)
-    tips = np.empty((frames, 2))
-    for frame in range(frames):
-        for _ in range(k):
-            k1 = rate(y)
-            k2 = rate(y + 0.5 * h * k1)
-            k3 = rate(y + 0.5 * h * k2)
-            k4 = rate(y + h * k3)
-            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        tips[frame] = a * np.cos(y[:n]).sum(), a * np.sin(y[:n]).sum()
-    return tips
+    def run(self, frames: int = FRAMES, fps: float = FPS, substeps: int | None = None) -> np.ndarray:
+        """(frames, 2 n): the state at the end of each frame from rest along +x (phi = 0), RK4 at
+        `substeps` steps a frame (default substeps())."""
+        k = substeps or self.substeps(fps)
+        h = 1.0 / fps / k
+        y = np.zeros(2 * self.links)
+        states = np.empty((frames, 2 * self.links))
+        for frame in range(frames):
+            for _ in range(k):
+                k1 = self.rate(y)
+                k2 = self.rate(y + 0.5 * h * k1)
+                k3 = self.rate(y + 0.5 * h * k2)
+                k4 = self.rate(y + h * k3)
+                y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            states[frame] = y
+        return states
+
+    def tips(self, states: np.ndarray) -> np.ndarray:
+        """(frames, 2) m: the tip x_n = a sum_i (cos phi_i, sin phi_i) at each state."""
+        phi = states[:, : self.links]
+        return self.a * np.stack([np.cos(phi).sum(axis=1), np.sin(phi).sum(axis=1)], axis=1)
+
+    def energy(self, states: np.ndarray) -> np.ndarray:
+        """(frames,) J: sum_k m_k (|v_k|^2 / 2 + g y_k) + EI / (2 a) sum_k theta_k^2 at each state
+        (0 at the start; constant when drag = 0, falling with drag)."""
+        n, a, mass = self.links, self.a, self.mass
+        phi, w = states[:, :n], states[:, n:]
+        velocity = a * np.cumsum(np.stack([-np.sin(phi) * w, np.cos(phi) * w], axis=-1), axis=1)
+        height = a * np.cumsum(np.sin(phi), axis=1)
+        kinetic = 0.5 * (mass * (velocity**2).sum(axis=-1)).sum(axis=1)
+        bend = 0.5 * self.rigidity / a * (np.diff(phi, axis=1) ** 2).sum(axis=1)
+        return kinetic + GRAVITY * (mass * height).sum(axis=1) + bend
+
+
+def _symmetric_tridiagonal(diagonal: list, off: list, rhs: list) -> np.ndarray:
+    """x of the symmetric tridiagonal system diagonal_i x_i + off_{i-1} x_{i-1} + off_i x_{i+1} = rhs_i
+    (Thomas' elimination; the tension system is definite, no pivoting needed)."""
+    n = len(diagonal)
+    ratio, x = [0.0] * n, [0.0] * n
+    pivot = diagonal[0]
+    x[0] = rhs[0] / pivot
+    for i in range(1, n):
+        ratio[i - 1] = off[i - 1] / pivot
+        pivot = diagonal[i] - off[i - 1] * ratio[i - 1]
+        x[i] = (rhs[i] - off[i - 1] * x[i - 1]) / pivot
+    for i in range(n - 2, -1, -1):
+        x[i] -= ratio[i] * x[i + 1]
+    return np.array(x)
+
+
+def pendulum_tips(links: int, rigidity: float, tip_mass: float = 0.5, substeps: int | None = None) -> np.ndarray:
+    """(FRAMES, 2) m: the reference chain's tip after each frame (Chain's arguments)."""
+    chain = Chain(links, rigidity, tip_mass)
+    return chain.tips(chain.run(substeps=substeps))
 
 
 def tip_error(tips: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
@@ -253,7 +325,7 @@ def run(args) -> int:
     # the reference and its checks
     reference = pendulum_tips(links, rigidity)
     coarse, fine = pendulum_tips(max(2, links // 2), rigidity), pendulum_tips(2 * links, rigidity)
-    half_k = 2 * pendulum_substeps(max(2, links // 2), rigidity)
+    half_k = 2 * Chain(max(2, links // 2), rigidity).substeps()
     halved = pendulum_tips(max(2, links // 2), rigidity, substeps=half_k)
     sensitivity = {f"{f:g} EI": pendulum_tips(max(2, links // 2), f * rigidity) for f in (0.0, 0.5, 2.0)}
     chains = {f: pendulum_tips(params.nodes - 1, f * rigidity, tip_mass=1.0) for f in MAPPING_CHECK}
@@ -282,7 +354,7 @@ def run(args) -> int:
             tips, _ = trajectory(sim, pool, nodes, segment)
             corrections[nodes, s] = (tip_error(tips, reference), float(tips[:, 0].min()))
 
-    ref_k, half = pendulum_substeps(links, rigidity), max(2, links // 2)
+    ref_k, half = Chain(links, rigidity).substeps(), max(2, links // 2)
     print(
         f"One strand: {LENGTH} m, {DENSITY:g} kg/m, root fixed, released horizontal at rest under gravity, drag "
         f"{DRAG_RATE:g}/s, {FRAMES} frames at {FPS:g} fps; EI = {rigidity:.3g} N m^2 (hair's bend springs, "
