@@ -73,3 +73,11 @@ def test_follow_the_leader_keeps_lengths_and_stays_within_measured_bounds(refere
         assert stretch <= 1e-5  # measured 7e-7 and 1.3e-6 (float32)
         rms, _ = sa.tip_error(tips, reference)
         assert rms < bound  # mm; measured 22.6 and 34.3 at s = 0.9
+
+
+def test_follow_the_leader_at_full_velocity_correction_nears_the_reference_at_a_fine_substep(reference):
+    fx.init()
+    sim, pool, segment = sa.ftl_simulation(24, 1, EI, correction=1.0, max_step=1.0 / 3840.0)
+    tips, _ = sa.trajectory(sim, pool, 24, segment)
+    rms, worst = sa.tip_error(tips, reference)
+    assert rms < 9.0 and worst < 20.0  # mm; measured 6.1 and 13.0 (34.8 and 64.3 at its default 1/240 s)

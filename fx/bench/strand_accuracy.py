@@ -66,6 +66,11 @@ strand and frame; the tip's distance from the reference tip at the 45 frame time
 mm, against the converged reference (the continuum strand: discretisation and solver error
 together) and against a chain of the model's own resolution (N - 1 links, equal node masses m: the
 solver's error alone); ms per frame for hair's 240 strands, medians of --repeats interleaved runs.
+Its ftl rows run at hair's s = 0.9 and the default substep, and at s = 1 with a 16 times finer one
+(1/3840 s). Two more tables, one strand each: ftl's tip error against s = 0.5, 0.9, 1 (with the
+leftmost tip x, the backswing's reach: over-damped swings fall short of the reference's), and
+against the substep, 1/240, 1/960 and 1/3840 s, at s = 0.9 and 1 (s < 1 does not converge as h
+shrinks; s = 1 does, at first order).
 """
 
 import math
@@ -85,6 +90,8 @@ THETA_REF = 0.2  # rad, the hinge angle the springs' EI is matched at
 TIMED_FRAMES = 10  # frames a timed run
 FTL_NODES = (14, 24, 32)
 CORRECTIONS = (0.5, 0.9, 1.0)
+FINE_NODES, FINE_STEP = (14, 24), 1.0 / 3840.0  # ftl at s = 1 and a 16 times finer substep
+STEPS = (1.0 / 240.0, 1.0 / 960.0, 1.0 / 3840.0)  # s, ftl's max_step: its default, 4 and 16 times finer
 MAPPING_CHECK = (0.0, 0.5, 1.0, 2.0, 4.0)  # the springs against own-resolution chains of these multiples of EI
 
 
@@ -272,12 +279,13 @@ def spring_simulation(nodes: int, count: int, params=None):
     return hair.ACCURACY.simulation(pool, forces, 1.0 / FPS), pool, segment
 
 
-def ftl_simulation(nodes: int, count: int, rigidity: float, correction: float = 0.9):
-    """(simulation, pool, segment): fx.FollowTheLeader strands under gravity and drag."""
+def ftl_simulation(nodes: int, count: int, rigidity: float, correction: float = 0.9, max_step: float = 1.0 / 240.0):
+    """(simulation, pool, segment): fx.FollowTheLeader strands under gravity and drag (max_step: s,
+    its longest substep; 1/240 is its default)."""
     import fx
 
     pool, segment = strand_pool(nodes, count)
-    solver = fx.FollowTheLeader(nodes, segment, rigidity=rigidity, velocity_correction=correction)
+    solver = fx.FollowTheLeader(nodes, segment, rigidity=rigidity, velocity_correction=correction, max_step=max_step)
     forces = [fx.Gravity(), fx.Drag(DRAG_RATE * DENSITY * segment)]
     return fx.strand_simulation(pool, forces, solver, 1.0 / FPS), pool, segment
 
@@ -306,8 +314,8 @@ def _ms_per_frame(sim) -> float:
     return (time.perf_counter() - began) / TIMED_FRAMES * 1e3
 
 
-def _pair(error) -> str:
-    return f"{error[0]:.1f}/{error[1]:.1f}"
+def _pair(error, digits: int = 1) -> str:
+    return f"{error[0]:.{digits}f}/{error[1]:.{digits}f}"
 
 
 def run(args) -> int:
@@ -318,52 +326,66 @@ def run(args) -> int:
 
     fx.init()
     params = hair.StrandParams()
-    count, links = params.count, args.links
+    count, links, half = params.count, args.links, max(2, args.links // 2)
     rigidity = spring_rigidity(params.bend, LENGTH / (params.nodes - 1))
     began = time.perf_counter()
 
     # the reference and its checks
     reference = pendulum_tips(links, rigidity)
-    coarse, fine = pendulum_tips(max(2, links // 2), rigidity), pendulum_tips(2 * links, rigidity)
-    half_k = 2 * Chain(max(2, links // 2), rigidity).substeps()
-    halved = pendulum_tips(max(2, links // 2), rigidity, substeps=half_k)
-    sensitivity = {f"{f:g} EI": pendulum_tips(max(2, links // 2), f * rigidity) for f in (0.0, 0.5, 2.0)}
+    coarse, fine = pendulum_tips(half, rigidity), pendulum_tips(2 * links, rigidity)
+    halved = pendulum_tips(half, rigidity, substeps=2 * Chain(half, rigidity).substeps())
+    sensitivity = {f"{f:g} EI": pendulum_tips(half, f * rigidity) for f in (0.0, 0.5, 2.0)}
     chains = {f: pendulum_tips(params.nodes - 1, f * rigidity, tip_mass=1.0) for f in MAPPING_CHECK}
 
     # the models: hair's 240 strands each, accuracy from the start, then timed in turn
-    cases = {f"springs, {params.nodes} nodes": (params.nodes, *spring_simulation(params.nodes, count, params))}
     s = params.velocity_correction
+    nodes = params.nodes
+    builders = {f"springs, {nodes} nodes": (nodes, lambda: spring_simulation(nodes, count, params))}
     for nodes in FTL_NODES:
-        cases[f"ftl, {nodes} nodes, s {s:g}"] = (nodes, *ftl_simulation(nodes, count, rigidity, s))
-    rows, spring_tips = {}, None
-    for label, (nodes, sim, pool, segment) in cases.items():
+        builders[f"ftl, {nodes} nodes, s {s:g}"] = (nodes, lambda n=nodes: ftl_simulation(n, count, rigidity, s))
+    for nodes in FINE_NODES:
+        builders[f"ftl, {nodes} nodes, s 1, h 1/{1 / FINE_STEP:.0f}"] = (
+            nodes,
+            lambda n=nodes: ftl_simulation(n, count, rigidity, 1.0, FINE_STEP),
+        )
+    cases, rows, spring_tips = {}, {}, None
+    for label, (nodes, build) in builders.items():
+        sim, pool, segment = cases[label] = build()
         tips, worst = trajectory(sim, pool, nodes, segment)
         spring_tips = tips if spring_tips is None else spring_tips
         own = pendulum_tips(nodes - 1, rigidity, tip_mass=1.0)
         rows[label] = (sim.substeps, worst, tip_error(tips, reference), tip_error(tips, own))
     times = {label: [] for label in cases}
     for _ in range(args.repeats):
-        for label, (_, sim, _, _) in cases.items():
+        for label, (sim, _, _) in cases.items():
             times[label].append(_ms_per_frame(sim))
 
-    # the velocity correction, one strand each
-    corrections = {}
+    # the velocity correction and the substep, one strand each
+    corrections, steps = {}, {}
     for nodes in FTL_NODES:
-        for s in CORRECTIONS:
-            sim, pool, segment = ftl_simulation(nodes, 1, rigidity, s)
+        for correction in CORRECTIONS:
+            sim, pool, segment = ftl_simulation(nodes, 1, rigidity, correction)
             tips, _ = trajectory(sim, pool, nodes, segment)
-            corrections[nodes, s] = (tip_error(tips, reference), float(tips[:, 0].min()))
+            corrections[nodes, correction] = (tip_error(tips, reference), float(tips[:, 0].min()))
+    for nodes in FINE_NODES:
+        for correction in (s, 1.0):
+            for step in STEPS:
+                sim, pool, segment = ftl_simulation(nodes, 1, rigidity, correction, step)
+                tips, _ = trajectory(sim, pool, nodes, segment)
+                steps[nodes, correction, step] = (sim.substeps, tip_error(tips, reference))
 
-    ref_k, half = Chain(links, rigidity).substeps(), max(2, links // 2)
     print(
         f"One strand: {LENGTH} m, {DENSITY:g} kg/m, root fixed, released horizontal at rest under gravity, drag "
         f"{DRAG_RATE:g}/s, {FRAMES} frames at {FPS:g} fps; EI = {rigidity:.3g} N m^2 (hair's bend springs, "
         f"kb = {params.bend:g} N/m, matched at {THETA_REF} rad)"
     )
-    print(f"Reference: a {links}-link pendulum, RK4 in float64 at {ref_k} steps a frame; tip differences, RMS/max mm:")
     print(
-        f"  {half} vs {2 * links} links {_pair(tip_error(coarse, fine))}, {links} vs {2 * links} links "
-        f"{_pair(tip_error(reference, fine))}, {half} links at h vs h/2 {_pair(tip_error(coarse, halved))}"
+        f"Reference: a {links}-link pendulum, RK4 in float64 at {Chain(links, rigidity).substeps()} steps a frame; "
+        "tip differences, RMS/max mm:"
+    )
+    print(
+        f"  {half} vs {2 * links} links {_pair(tip_error(coarse, fine), 2)}, {links} vs {2 * links} links "
+        f"{_pair(tip_error(reference, fine), 2)}, {half} links at h vs h/2 {_pair(tip_error(coarse, halved), 5)}"
     )
     print(
         f"  EI's uncertainty ({half} links, from EI): "
@@ -374,19 +396,25 @@ def run(args) -> int:
         + ", ".join(f"{f:g} EI {_pair(tip_error(spring_tips, chain))}" for f, chain in chains.items())
     )
     heads = ("model", "substeps", "largest stretch", "tip vs reference", "vs own chain", f"ms/frame, {count} strands")
-    print(f"\n{heads[0]:22s} {heads[1]:>8s}  {heads[2]:>15s}  {heads[3]:>16s}  {heads[4]:>12s}  {heads[5]}")
-    print(f"{'':22s} {'':8s}  {'':15s}  {'RMS/max mm':>16s}  {'RMS/max mm':>12s}")
+    print(f"\n{heads[0]:28s} {heads[1]:>8s}  {heads[2]:>15s}  {heads[3]:>16s}  {heads[4]:>12s}  {heads[5]}")
+    print(f"{'':28s} {'':8s}  {'':15s}  {'RMS/max mm':>16s}  {'RMS/max mm':>12s}")
     for label, (substeps, worst, against, own) in rows.items():
         ms = statistics.median(times[label])
-        print(f"{label:22s} {substeps:8d}  {worst:15.2g}  {_pair(against):>16s}  {_pair(own):>12s}  {ms:8.2f}")
+        print(f"{label:28s} {substeps:8d}  {worst:15.2g}  {_pair(against):>16s}  {_pair(own):>12s}  {ms:8.2f}")
     print(
         f"\nftl's velocity correction s: tip vs reference RMS/max mm, and the leftmost tip x in mm (the backswing; "
         f"reference {reference[:, 0].min() * 1e3:.0f})"
     )
-    print(f"{'nodes':>5s}  " + "  ".join(f"{'s = ' + format(s, 'g'):>18s}" for s in CORRECTIONS))
+    print(f"{'nodes':>5s}  " + "  ".join(f"{'s = ' + format(c, 'g'):>18s}" for c in CORRECTIONS))
     for nodes in FTL_NODES:
-        cells = [f"{_pair(corrections[nodes, s][0])} {corrections[nodes, s][1] * 1e3:5.0f}" for s in CORRECTIONS]
+        cells = [f"{_pair(corrections[nodes, c][0])} {corrections[nodes, c][1] * 1e3:5.0f}" for c in CORRECTIONS]
         print(f"{nodes:5d}  " + "  ".join(f"{c:>18s}" for c in cells))
+    print("\nftl's substep h (max_step): tip vs reference RMS/max mm (substeps a frame)")
+    print(f"{'nodes, s':>9s}  " + "  ".join(f"{'h = 1/' + format(1 / h, '.0f'):>17s}" for h in STEPS))
+    for nodes in FINE_NODES:
+        for correction in (s, 1.0):
+            cells = [f"{_pair(steps[nodes, correction, h][1])} ({steps[nodes, correction, h][0]})" for h in STEPS]
+            print(f"{f'{nodes}, {correction:g}':>9s}  " + "  ".join(f"{c:>17s}" for c in cells))
     print(
         f"\n{args.repeats} timed runs of {TIMED_FRAMES} frames each, interleaved, {ti.cfg.cpu_max_num_threads} "
         f"threads; {time.perf_counter() - began:.0f} s in all"
