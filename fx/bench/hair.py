@@ -49,7 +49,7 @@ def run(args) -> int:
     renderer = render.renderer_for(*SIZE)
     cam = view.camera.at(effect.scene.time).packed(*SIZE)
     timings = {}
-    for label, frame_view in (("shadows", view), ("no shadows", unshadowed)):
+    for frame_view in (view, unshadowed):
         renderer.render(effect.scene, frame_view)  # compiles
     for _ in range(args.repeats):
         for name, step in hair.passes(renderer.raster, cam).items():
