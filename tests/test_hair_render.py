@@ -39,6 +39,19 @@ def draw(layer, size=SIZE):
     return render.renderer_for(*size).render(FRAME, view).astype(int)
 
 
+def sphere_pixels(size):
+    """(H, W) image rows: whether the pixel's centre ray meets the head sphere."""
+    width, height = size
+    right, up, forward = CAMERA.basis()
+    f = CAMERA.focal(height)
+    i, j = np.meshgrid(np.arange(width) + 0.5, np.arange(height)[::-1] + 0.5)  # image row 0 is the top
+    rays = forward + ((i - width / 2) / f)[..., None] * right + ((j - height / 2) / f)[..., None] * up
+    rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
+    oc = CENTRE - np.asarray(CAMERA.eye)
+    along = rays @ oc
+    return (oc @ oc - along**2) < RADIUS**2
+
+
 def hair(strands, **options):
     guides, head = pools(strands)
     options.setdefault("groom", render.Groom(children=1, frizz=0.0))
@@ -52,15 +65,21 @@ def test_a_strand_behind_the_head_is_hidden_and_one_in_front_is_seen():
     in_front = draw(hair([straight((-0.075, 0.0, 0.2), across)], width=2e-3))
     changed_behind = np.abs(behind - bald).max(axis=-1) > 8
     changed_front = np.abs(in_front - bald).max(axis=-1) > 8
-    head_disc = np.abs(bald - draw(hair([straight((5.0, 5.0, 5.0), (0, 1, 0))], head_radius=1e-3))).max(axis=-1) > 8
-    assert changed_front[head_disc].sum() >= 20  # measured 31: the strand drawn over the face
+    head_disc = sphere_pixels(SIZE)
+    assert changed_front[head_disc].sum() >= 20  # measured 33: the strand drawn over the face
     assert changed_behind[head_disc].sum() == 0  # not a pixel of it through the head
     assert changed_behind[~head_disc].sum() == 0  # and it does not poke out: it is shorter than the head
 
 
+def scalp_strands():
+    """Three straight strands out of the top of the head, their roots on it."""
+    directions = np.array([(0, 1, 0), (0.3, 0.95, 0), (-0.3, 0.95, 0.1)])
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    return [straight(RADIUS * d, d) for d in directions]
+
+
 def test_every_child_grows_from_its_guides_and_stays_outside_the_head():
-    strands = [straight(RADIUS * np.array(d), d) for d in ((0, 1, 0), (0.3, 0.95, 0), (-0.3, 0.95, 0.1))]
-    strands = [s / 1.0 for s in strands]
+    strands = scalp_strands()
     layer = hair(strands, groom=render.Groom(children=6, spread=1.0, clump=0.0, length_variation=0.0, frizz=0.0))
     draw(layer)
     grown = layer.points.reshape(-1, NODES, 3)
@@ -74,7 +93,7 @@ def test_every_child_grows_from_its_guides_and_stays_outside_the_head():
 
 
 def test_length_variation_shortens_children_and_clump_pulls_tips_to_the_guide():
-    strands = [straight(RADIUS * np.array(d), d) for d in ((0, 1, 0), (0.3, 0.95, 0), (-0.3, 0.95, 0.1))]
+    strands = scalp_strands()
     loose = hair(strands, groom=render.Groom(children=8, spread=1.0, clump=0.0, length_variation=0.5, frizz=0.0))
     tight = hair(strands, groom=render.Groom(children=8, spread=1.0, clump=1.0, length_variation=0.5, frizz=0.0))
     draw(loose), draw(tight)
@@ -98,7 +117,7 @@ def test_self_shadowing_darkens_the_hair_the_light_reaches_through_other_hair():
     shadowed = draw(hair(strands, shadows=True, **options), (128, 128))
     hair_pixels = np.abs(lit - draw(hair([straight((5, 5, 5), (0, 1, 0))]), (128, 128))).max(axis=-1) > 8
     ratio = shadowed[hair_pixels].mean() / lit[hair_pixels].mean()
-    assert ratio < 0.9  # measured 0.72
+    assert ratio < 0.9  # measured 0.82
     assert (shadowed[hair_pixels] <= lit[hair_pixels] + 1).all()  # shadows only take light away
 
 
