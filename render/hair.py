@@ -84,7 +84,7 @@ class Hair:
     tip_color: tuple = (0.28, 0.15, 0.065)
     tint_variation: float = 0.25
     skin: tuple = (0.5, 0.3, 0.22)
-    light: tuple = (0.5, 0.75, 0.45)
+    light: tuple = (-0.5, 0.75, 0.45)
     light_intensity: float = 1.3
     ambient: float = 0.1
     specular: float = 0.22
@@ -159,6 +159,7 @@ class Hair:
                 texel = 2.0 * light[12] / SHADOW_SIZE
                 segment = _segment_length(self.guides, self.nodes)
                 buffers.shadow_opacity(points, light, self.shadow_density * self.width * segment / texel**2)
+                buffers.shadow_blur()
 
         def visibility():
             buffers.visibility_clear()

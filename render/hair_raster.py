@@ -13,7 +13,8 @@ Per frame:
    [d0 + 3D, inf): every node adds sigma * width * segment / texel area to its layer, bilinearly over
    its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
    at depth d reads the layers before its own in full and its own linearly, and its light is
-   exp(-opacity); the head sphere blocks the light analytically.
+   exp(-opacity); the layers are blurred by a [1, 2, 1] tent each way first (soft strand shadows);
+   the head sphere blocks the light analytically.
 3. visibility: each strand segment is stepped at one sample per subpixel (a supersample x
    supersample grid per pixel) and keeps, per subpixel, the nearest segment by an integer atomic min
    of (float bits of depth << 32 | segment), so the picture is the same whatever the thread order.
@@ -59,6 +60,7 @@ class HairRaster:
         self.shadow_size = shadow_size
         self.depth0 = ti.field(ti.i32, (shadow_size, shadow_size))
         self.opacity = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
+        self.blurred = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
 
     # ------------------------------------------------------------------ 1. children
     @ti.kernel
@@ -162,6 +164,18 @@ class HairRaster:
                 elif gap < 3.0 * layer_depth:
                     layer = 1
                 ti.atomic_add(self.opacity[i, j, layer], amount)
+
+    @ti.kernel
+    def shadow_blur(self):
+        """The layers filtered by the tent [1, 2, 1] / 4 across and then down (integer arithmetic):
+        a strand's shadow is a soft line, not the stairs of the texels it fell in."""
+        last = self.shadow_size - 1
+        for i, j, layer in self.opacity:
+            left, right = self.opacity[ti.max(i - 1, 0), j, layer], self.opacity[ti.min(i + 1, last), j, layer]
+            self.blurred[i, j, layer] = (left + 2 * self.opacity[i, j, layer] + right + 2) // 4
+        for i, j, layer in self.opacity:
+            below, above = self.blurred[i, ti.max(j - 1, 0), layer], self.blurred[i, ti.min(j + 1, last), layer]
+            self.opacity[i, j, layer] = (below + 2 * self.blurred[i, j, layer] + above + 2) // 4
 
     @ti.func
     def optical_depth(self, light: ti.template(), x):
