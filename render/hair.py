@@ -119,6 +119,7 @@ class Hair:
         count = guides * self.groom.children
         object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
         object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
+        object.__setattr__(self, "segment", _segment_length(self.guides, self.nodes))
 
     @property
     def strand_count(self) -> int:
@@ -134,7 +135,7 @@ class Hair:
         runs them all; `fx bench hair` times each."""
         buffers = _buffers(raster, self.supersample)
         head = _head_values(self.head, self.head_radius, cam)
-        light = _light_values(self.light, head, self.guides, self.nodes)
+        light = _light_values(self.light, head, self.nodes, self.segment)
         tables, points = self.tables, self.points
 
         def children():
@@ -157,13 +158,12 @@ class Hair:
                 buffers.shadow_clear()
                 buffers.shadow_depth(points, light)
                 texel = 2.0 * light[12] / SHADOW_SIZE
-                segment = _segment_length(self.guides, self.nodes)
-                buffers.shadow_opacity(points, light, self.shadow_density * self.width * segment / texel**2)
+                buffers.shadow_opacity(points, light, self.shadow_density * self.width * self.segment / texel**2)
                 buffers.shadow_blur()
 
         def visibility():
             buffers.visibility_clear()
-            buffers.visibility(points, self.nodes, cam)
+            buffers.visibility(points, self.nodes, cam, head)
 
         def resolve():
             shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
@@ -226,12 +226,12 @@ def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
 
 
 def _segment_length(pool, nodes: int) -> float:
-    """The guides' first segment length (m): the strands' rest segment, which the solver keeps."""
+    """The guides' first segment length (m) as built: the strands' rest segment, which the solver keeps."""
     pos = pool.state()["pos"][:2]
     return float(np.linalg.norm(pos[1] - pos[0]))
 
 
-def _light_values(light, head, guides, nodes: int) -> np.ndarray:
+def _light_values(light, head, nodes: int, segment: float) -> np.ndarray:
     """The deep opacity map's frame: centre (the head's), right, up, travel direction, half extent
     (m: the head and a strand's reach), layer depth (m)."""
     travel = -np.asarray(light, np.float64)
@@ -240,7 +240,7 @@ def _light_values(light, head, guides, nodes: int) -> np.ndarray:
         right = np.cross(travel, (1.0, 0.0, 0.0))
     right /= np.linalg.norm(right)
     up = np.cross(right, travel)
-    reach = head[3] + (nodes - 1) * _segment_length(guides, nodes) * 1.15
+    reach = head[3] + (nodes - 1) * segment * 1.15
     out = np.zeros(16, np.float32)
     out[0:3], out[3:6], out[6:9], out[9:12] = head[:3], right, up, travel
     out[12] = reach

@@ -219,11 +219,14 @@ class HairRaster:
 
     # ------------------------------------------------------------------ 3. visibility
     @ti.kernel
-    def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray()):
+    def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray(), head: ti.types.ndarray()):
         """Each segment's samples, one a pixel along it (a strand is thinner than a pixel: it covers one
         subpixel in ss of each pixel it crosses), into their subpixels: atomic min of
-        (depth bits << 32 | segment)."""
+        (depth bits << 32 | segment). A segment whose ends are both hidden by the head is skipped: the
+        head and the space it hides from the eye are convex together, so all of it is hidden."""
         ss = ti.static(self.ss)
+        eye = ti.Vector([cam[0], cam[1], cam[2]])
+        centre = ti.Vector([head[0], head[1], head[2]])
         segments = points.shape[0] // nodes * (nodes - 1)
         for seg in range(segments):
             c, k = seg // (nodes - 1), seg % (nodes - 1)
@@ -235,7 +238,8 @@ class HairRaster:
             w, h = self.width * ss, self.height * ss
             ax, ay, bx, by = ax * ss, ay * ss, bx * ss, by * ss
             inside = ti.max(ax, bx) >= 0.0 and ti.min(ax, bx) < w and ti.max(ay, by) >= 0.0 and ti.min(ay, by) < h
-            if az >= cam[16] and bz >= cam[16] and inside:
+            hidden = behind_sphere(eye, centre, head[3], a) and behind_sphere(eye, centre, head[3], b)
+            if az >= cam[16] and bz >= cam[16] and inside and not hidden:
                 steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)) / ss, ti.i32) + 1, 4096)
                 # the samples at u = (step + 0.5) / steps, walked by increments
                 du = 1.0 / steps
@@ -461,6 +465,23 @@ class HairRaster:
                     covered += 1
             if covered > 0:
                 hdr[i, j] = (total + (ss * ss - covered) * hdr[i, j]) / (ss * ss)
+
+
+@ti.func
+def behind_sphere(eye, centre, radius, p):
+    """Whether the sphere hides p from the eye: the ray meets it nearer than p (a hair's width short of
+    its surface, so strands lying on it stay seen)."""
+    ray = p - eye
+    distance2 = ray.norm_sqr()
+    oc = centre - eye
+    along = oc.dot(ray)  # |ray| times the distance along the ray to the centre's nearest point
+    r = 0.995 * radius
+    miss2 = oc.norm_sqr() * distance2 - along * along  # |ray|^2 times the ray's distance from the centre, squared
+    hidden = False
+    if along > 0.0 and miss2 < r * r * distance2:
+        near = along - ti.sqrt(ti.max(r * r * distance2 - miss2, 0.0))  # |ray| times the distance to the sphere
+        hidden = near < distance2
+    return hidden
 
 
 @ti.func
