@@ -59,14 +59,16 @@ def hair(strands, **options):
 
 
 def test_a_strand_behind_the_head_is_hidden_and_one_in_front_is_seen():
-    bald = draw(hair([straight((5.0, 5.0, 5.0), (0, 1, 0))]))  # the strand out of view
+    bald = draw(hair([straight((5.0, 5.0, 5.0), (0, 1, 0))], supersample=1, shadows=False))  # the strand out of view
     across = (1, 0, 0)
-    behind = draw(hair([straight((-0.075, 0.0, -0.2), across)], width=2e-3))
-    in_front = draw(hair([straight((-0.075, 0.0, 0.2), across)], width=2e-3))
+    # one sample a pixel: the strand covers whole pixels (at 2 x 2 it would cover a quarter of each);
+    # no shadows: a strand behind the head may shade the neck, which is right but not this test
+    behind = draw(hair([straight((-0.075, 0.0, -0.2), across)], supersample=1, shadows=False))
+    in_front = draw(hair([straight((-0.075, 0.0, 0.2), across)], supersample=1, shadows=False))
     changed_behind = np.abs(behind - bald).max(axis=-1) > 8
     changed_front = np.abs(in_front - bald).max(axis=-1) > 8
     head_disc = sphere_pixels(SIZE)
-    assert changed_front[head_disc].sum() >= 20  # measured 33: the strand drawn over the face
+    assert changed_front[head_disc].sum() >= 20  # measured 35: the strand drawn over the face
     assert changed_behind[head_disc].sum() == 0  # not a pixel of it through the head
     assert changed_behind[~head_disc].sum() == 0  # and it does not poke out: it is shorter than the head
 
@@ -117,7 +119,7 @@ def test_self_shadowing_darkens_the_hair_the_light_reaches_through_other_hair():
     shadowed = draw(hair(strands, shadows=True, **options), (128, 128))
     hair_pixels = np.abs(lit - draw(hair([straight((5, 5, 5), (0, 1, 0))]), (128, 128))).max(axis=-1) > 8
     ratio = shadowed[hair_pixels].mean() / lit[hair_pixels].mean()
-    assert ratio < 0.9  # measured 0.82
+    assert ratio < 0.9  # measured 0.86
     assert (shadowed[hair_pixels] <= lit[hair_pixels] + 1).all()  # shadows only take light away
 
 
