@@ -182,8 +182,9 @@ class StepProgram:
             else:
                 p.pos[i] = x_old
                 p.vel[i] = v_old
-        p.age[i] += h
-        if p.age[i] + 1e-3 * h >= p.life[i]:
+        age = p.age[i] + h  # a load and a store: `+=` on a field is an atomic add, a locked loop on a CPU
+        p.age[i] = age
+        if age + 1e-3 * h >= p.life[i]:
             p.alive[i] = ti.u8(0)
             p.retired[i] = ti.u8(1)  # for the pool's harvest: the host learns of deaths, not of every slot
         elif bad != 0:

@@ -159,9 +159,6 @@ class FollowTheLeader(Integrator):
             )
         self._particles = sim.particles
 
-    def bind(self, prog) -> None:
-        self.predicted = prog.arena.scratch("strand_predicted")
-
     def bend_rates(self) -> tuple:
         """(omega rad/s, gamma 1/s) of the bend: omega^2 = 16 EI / (m L^3), gamma = tau omega^2."""
         inv_m = max_inv_mass(self._particles) if self._particles is not None else 0.0
@@ -186,45 +183,6 @@ class FollowTheLeader(Integrator):
         self._frame(prog, pool.base, pool.capacity // nodes, nodes, pool.number, h, t, substeps, pool.serial, values)
 
     # ------------------------------------------------------------------ kernels
-    @ti.func
-    def curvature(self, field: ti.template(), first, nodes, k):
-        """b_k = y_{k-1} - 2 y_k + y_{k+1} of a per-node field (0 outside 1 .. nodes - 2)."""
-        b = ti.Vector([0.0, 0.0, 0.0])
-        if k >= 1 and k <= nodes - 2:
-            i = first + k
-            b = field[i - 1] - 2.0 * field[i] + field[i + 1]
-        return b
-
-    @ti.func
-    def bend_force(self, p, first, nodes, j, stiffness, damping):
-        """f_bend of node j (N): stiffness = EI / L^3 (N/m), damping = EI tau / L^3 (kg/s)."""
-        f = -stiffness * (
-            self.curvature(p.pos, first, nodes, j - 1)
-            - 2.0 * self.curvature(p.pos, first, nodes, j)
-            + self.curvature(p.pos, first, nodes, j + 1)
-        )
-        if damping > 0.0:
-            f -= damping * (
-                self.curvature(p.vel, first, nodes, j - 1)
-                - 2.0 * self.curvature(p.vel, first, nodes, j)
-                + self.curvature(p.vel, first, nodes, j + 1)
-            )
-        return f
-
-    @ti.func
-    def predict(self, prog, first, nodes, j, h, t, stiffness, damping):
-        """p_j = x_j + h v_j + h^2 (a_j + f_bend_j / m_j), from the stored state (pinned: x_j + h v_j)."""
-        p = prog.arena
-        i = first + j
-        x, v = p.pos[i], p.vel[i]
-        q = x + h * v
-        if p.inv_mass[i] > 0.0:
-            a = prog.acceleration(i, x, v, t)
-            if stiffness > 0.0:
-                a += p.inv_mass[i] * self.bend_force(p, first, nodes, j, stiffness, damping)
-            q += (h * h) * a
-        return q
-
     @ti.func
     def follow(self, leader, q, fallback, length):
         """The point at `length` from `leader` toward q (toward `fallback` when q is on it)."""
@@ -272,11 +230,13 @@ class FollowTheLeader(Integrator):
     ):
         p = prog.arena
         length, s = k[_L], k[_S]
-        stiffness = k[_EI] / (length * length * length)
-        damping = stiffness * k[_TAU]
+        stiffness = k[_EI] / (length * length * length)  # EI / L^3, N/m
+        damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
+        bends, viscous = stiffness > 0.0, damping > 0.0
         radius = k[_R]
         c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
         u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
+        zero = ti.Vector([0.0, 0.0, 0.0])
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
         for strand in range(strands):
             first = base + strand * nodes
@@ -284,38 +244,65 @@ class FollowTheLeader(Integrator):
                 t = t0 + step * h
                 check = step == substeps - 1
                 center = c0 + (t + h - k[_T0]) * u  # where the sphere is at the end of the substep
-                bends = stiffness > 0.0
-                if bends:  # predict first: the bend reads the neighbours' stored state
-                    for j in range(nodes):
-                        self.predicted[first + j] = self.predict(prog, first, nodes, j, h, t, stiffness, damping)
-                leader = p.pos[first] + h * p.vel[first]
+                # One walk from the root: node j is predicted, followed and collided, then node j - 1 is
+                # stored (its d_j known). The stored state of the nodes behind is overwritten by then, so
+                # what the prediction reads of it is carried along: x_a, v_a (node j - 1, stored state),
+                # x_b, v_b (node j), x_c, v_c (node j + 1), and the curvatures b_{j-1}, b_j of the positions
+                # (bx_a, bx_b) and of the velocities (bv_a, bv_b); node j + 2 is read fresh (not stored yet).
+                x_a, v_a = p.pos[first], p.vel[first]
+                x_b, v_b = zero, zero
+                x_c, v_c = zero, zero
+                if nodes > 1:
+                    x_b, v_b = p.pos[first + 1], p.vel[first + 1]
+                if nodes > 2:
+                    x_c, v_c = p.pos[first + 2], p.vel[first + 2]
+                bx_a, bx_b = zero, zero  # b_0 = 0; b_1 below
+                bv_a, bv_b = zero, zero
+                if bends and nodes > 2:
+                    bx_b = x_a - 2.0 * x_b + x_c
+                    if viscous:
+                        bv_b = v_a - 2.0 * v_b + v_c
+                leader = x_a + h * v_a
                 placed = leader  # where node j - 1 goes
                 for j in range(1, nodes + 1):  # follow from the root; store node j - 1 once d_j is known
-                    d = ti.Vector([0.0, 0.0, 0.0])
+                    d = zero
                     q = leader
+                    x_n, v_n = zero, zero  # node j + 2's stored state
+                    bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
                     if j < nodes:
                         i = first + j
-                        if bends:
-                            q = self.predicted[i]
-                        else:  # no bend: predicted here, from the stored state (node j is not stored yet)
-                            q = self.predict(prog, first, nodes, j, h, t, 0.0, 0.0)
-                        if p.inv_mass[i] > 0.0:
-                            fallback = p.pos[i] - p.pos[i - 1]
+                        if j + 2 < nodes:
+                            x_n = p.pos[i + 2]
+                            v_n = p.vel[i + 2]
+                            if bends:
+                                bx_c = x_b - 2.0 * x_c + x_n
+                                if viscous:
+                                    bv_c = v_b - 2.0 * v_c + v_n
+                        q = x_b + h * v_b
+                        inv_m = p.inv_mass[i]
+                        if inv_m > 0.0:
+                            a = prog.acceleration(i, x_b, v_b, t)
+                            if bends:
+                                f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
+                                if viscous:
+                                    f -= damping * (bv_a - 2.0 * bv_b + bv_c)
+                                a += inv_m * f
+                            q += (h * h) * a
                             moved = self.collide(
-                                leader, self.follow(leader, q, fallback, length), center, radius, length
+                                leader, self.follow(leader, q, x_b - x_a, length), center, radius, length
                             )
                             d = moved - q
                             q = moved
                     i = first + j - 1
                     if p.alive[i]:
-                        x, v = p.pos[i], p.vel[i]
-                        v_new = v  # pinned: kinematic
+                        v_new = v_a  # pinned: kinematic
                         if p.inv_mass[i] > 0.0:
-                            v_new = (placed - x - s * d) / h
-                        prog.commit(i, number, x, v, placed, v_new, t, h, check)
+                            v_new = (placed - x_a - s * d) / h
+                        prog.commit(i, number, x_a, v_a, placed, v_new, t, h, check)
                     placed = q
                     leader = q
-
+                    x_a, v_a, x_b, v_b, x_c, v_c = x_b, v_b, x_c, v_c, x_n, v_n
+                    bx_a, bx_b, bv_a, bv_b = bx_b, bx_c, bv_b, bv_c
 
 def strand_simulation(particles, forces, solver: FollowTheLeader, dt: float):
     """A Simulation of strands under local `forces` with `solver`, dt s a step, at least
