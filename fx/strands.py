@@ -229,21 +229,24 @@ class FollowTheLeader(Integrator):
         k: ti.types.ndarray(),
     ):
         p = prog.arena
-        length, s = k[_L], k[_S]
-        stiffness = k[_EI] / (length * length * length)  # EI / L^3, N/m
-        damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
-        bends, viscous = stiffness > 0.0, damping > 0.0
-        radius = k[_R]
-        c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
-        u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
-        zero = ti.Vector([0.0, 0.0, 0.0])
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
         for strand in range(strands):
+            # the constants, once a strand: computed here they live in registers (above the loop they
+            # would be the kernel's global temporaries, loaded from memory at every use)
+            length, s = k[_L], k[_S]
+            stiffness = k[_EI] / (length * length * length)  # EI / L^3, N/m
+            damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
+            bends, viscous = stiffness > 0.0, damping > 0.0
+            radius = k[_R]
+            c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
+            u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
+            t_sphere = k[_T0]
+            zero = ti.Vector([0.0, 0.0, 0.0])
             first = base + strand * nodes
             for step in range(substeps):
                 t = t0 + step * h
                 check = step == substeps - 1
-                center = c0 + (t + h - k[_T0]) * u  # where the sphere is at the end of the substep
+                center = c0 + (t + h - t_sphere) * u  # where the sphere is at the end of the substep
                 # One walk from the root: node j is predicted, followed and collided, then node j - 1 is
                 # stored (its d_j known). The stored state of the nodes behind is overwritten by then, so
                 # what the prediction reads of it is carried along: x_a, v_a (node j - 1, stored state),
