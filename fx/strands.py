@@ -248,64 +248,58 @@ class FollowTheLeader(Integrator):
                 check = step == substeps - 1
                 center = c0 + (t + h - t_sphere) * u  # where the sphere is at the end of the substep
                 # One walk from the root: node j is predicted, followed and collided, then node j - 1 is
-                # stored (its d_j known). The stored state of the nodes behind is overwritten by then, so
-                # what the prediction reads of it is carried along: x_a, v_a (node j - 1, stored state),
-                # x_b, v_b (node j), x_c, v_c (node j + 1), and the curvatures b_{j-1}, b_j of the positions
-                # (bx_a, bx_b) and of the velocities (bv_a, bv_b); node j + 2 is read fresh (not stored yet).
+                # stored (its d_j known). Node j - 1's stored state is carried in x_a, v_a and the
+                # curvatures b_{j-1}, b_j of the positions (bx_a, bx_b) and of the velocities (bv_a, bv_b),
+                # for the nodes behind are stored by then; nodes j .. j + 2 are read (not stored yet).
                 x_a, v_a = p.pos[first], p.vel[first]
-                x_b, v_b = zero, zero
-                x_c, v_c = zero, zero
-                if nodes > 1:
-                    x_b, v_b = p.pos[first + 1], p.vel[first + 1]
-                if nodes > 2:
-                    x_c, v_c = p.pos[first + 2], p.vel[first + 2]
                 bx_a, bx_b = zero, zero  # b_0 = 0; b_1 below
                 bv_a, bv_b = zero, zero
                 if bends and nodes > 2:
-                    bx_b = x_a - 2.0 * x_b + x_c
+                    bx_b = x_a - 2.0 * p.pos[first + 1] + p.pos[first + 2]
                     if viscous:
-                        bv_b = v_a - 2.0 * v_b + v_c
+                        bv_b = v_a - 2.0 * p.vel[first + 1] + p.vel[first + 2]
                 leader = x_a + h * v_a
                 placed = leader  # where node j - 1 goes
-                for j in range(1, nodes + 1):  # follow from the root; store node j - 1 once d_j is known
-                    d = zero
-                    q = leader
-                    x_n, v_n = zero, zero  # node j + 2's stored state
+                for j in range(1, nodes):  # follow from the root; store node j - 1 once d_j is known
+                    i = first + j
+                    x_b, v_b = p.pos[i], p.vel[i]
                     bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
-                    if j < nodes:
-                        i = first + j
-                        if j + 2 < nodes:
-                            x_n = p.pos[i + 2]
-                            v_n = p.vel[i + 2]
-                            if bends:
-                                bx_c = x_b - 2.0 * x_c + x_n
-                                if viscous:
-                                    bv_c = v_b - 2.0 * v_c + v_n
-                        q = x_b + h * v_b
-                        inv_m = p.inv_mass[i]
-                        if inv_m > 0.0:
-                            a = prog.acceleration(i, x_b, v_b, t)
-                            if bends:
-                                f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
-                                if viscous:
-                                    f -= damping * (bv_a - 2.0 * bv_b + bv_c)
-                                a += inv_m * f
-                            q += (h * h) * a
-                            moved = self.collide(
-                                leader, self.follow(leader, q, x_b - x_a, length), center, radius, length
-                            )
-                            d = moved - q
-                            q = moved
-                    i = first + j - 1
-                    if p.alive[i]:
-                        v_new = v_a  # pinned: kinematic
-                        if p.inv_mass[i] > 0.0:
-                            v_new = (placed - x_a - s * d) / h
-                        prog.commit(i, number, x_a, v_a, placed, v_new, t, h, check)
+                    if bends and j + 2 < nodes:
+                        bx_c = x_b - 2.0 * p.pos[i + 1] + p.pos[i + 2]
+                        if viscous:
+                            bv_c = v_b - 2.0 * p.vel[i + 1] + p.vel[i + 2]
+                    q = x_b + h * v_b
+                    d = zero
+                    inv_m = p.inv_mass[i]
+                    if inv_m > 0.0:
+                        a = prog.acceleration(i, x_b, v_b, t)
+                        if bends:
+                            f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
+                            if viscous:
+                                f -= damping * (bv_a - 2.0 * bv_b + bv_c)
+                            a += inv_m * f
+                        q += (h * h) * a
+                        moved = self.collide(leader, self.follow(leader, q, x_b - x_a, length), center, radius, length)
+                        d = moved - q
+                        q = moved
+                    self.store(prog, i - 1, number, x_a, v_a, placed, d, s, h, t, check)
                     placed = q
                     leader = q
-                    x_a, v_a, x_b, v_b, x_c, v_c = x_b, v_b, x_c, v_c, x_n, v_n
+                    x_a, v_a = x_b, v_b
                     bx_a, bx_b, bv_a, bv_b = bx_b, bx_c, bv_b, bv_c
+                self.store(prog, first + nodes - 1, number, x_a, v_a, placed, zero, s, h, t, check)  # d_N = 0
+
+    @ti.func
+    def store(self, prog, i, number, x, v, placed, d, s, h, t, check):
+        """Node i, from its stored state (x, v), goes to `placed` with v = (placed - x - s d) / h (pinned:
+        v is kept); dead nodes are not stored."""
+        p = prog.arena
+        if p.alive[i]:
+            v_new = v  # pinned: kinematic
+            if p.inv_mass[i] > 0.0:
+                v_new = (placed - x - s * d) / h
+            prog.commit(i, number, x, v, placed, v_new, t, h, check)
+
 
 def strand_simulation(particles, forces, solver: FollowTheLeader, dt: float):
     """A Simulation of strands under local `forces` with `solver`, dt s a step, at least
