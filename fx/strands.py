@@ -194,11 +194,17 @@ class FollowTheLeader(Integrator):
         return leader + (length / n) * r
 
     @ti.func
-    def collide(self, leader, q, center, radius, length):
+    def collide(self, leader, q, center, radius, near2, length):
         """q inside the sphere (radius < 0: none) moved to the nearest point at `length` from `leader`
-        on its surface: on the circle where the sphere about the leader meets it, toward q."""
+        on its surface: on the circle where the sphere about the leader meets it, toward q. near2 (m^2,
+        negative: no sphere) is over radius^2: |r| < radius implies |r|^2 < near2, so the square root is
+        taken near the sphere only, and the test is |r| < radius exactly."""
         r = q - center
-        if radius > 0.0 and r.norm() < radius:
+        r2 = r.norm_sqr()
+        inside = False
+        if r2 < near2:  # (`and` evaluates both sides in a kernel)
+            inside = ti.sqrt(r2) < radius
+        if inside:
             axis = leader - center
             gap = axis.norm()
             if gap > _TINY:
@@ -238,6 +244,9 @@ class FollowTheLeader(Integrator):
             damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
             bends, viscous = stiffness > 0.0, damping > 0.0
             radius = k[_R]
+            near2 = -1.0  # no sphere: no node is near it
+            if radius > 0.0:
+                near2 = (1.001 * radius) * (1.001 * radius)
             c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
             u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
             t_sphere = k[_T0]
@@ -279,7 +288,9 @@ class FollowTheLeader(Integrator):
                                 f -= damping * (bv_a - 2.0 * bv_b + bv_c)
                             a += inv_m * f
                         q += (h * h) * a
-                        moved = self.collide(leader, self.follow(leader, q, x_b - x_a, length), center, radius, length)
+                        moved = self.collide(
+                            leader, self.follow(leader, q, x_b - x_a, length), center, radius, near2, length
+                        )
                         d = moved - q
                         q = moved
                     self.store(prog, i - 1, number, x_a, v_a, placed, d, s, h, t, check)
