@@ -10,8 +10,9 @@ h seconds, for every strand (in parallel) and along it (in order, from the root)
               wind, drag, ...) at (x_j, v_j, t), m/s^2; f_bend: N (below)
     follow:   p_j <- p_{j-1} + L (p_j - p_{j-1}) / |p_j - p_{j-1}|,   d_j = p_j(after) - p_j(before)
     collide:  a node that lands inside the head sphere (centre c(t) = c0 + (t - t0) u at the end of
-              the substep, radius R) moves to the nearest point that is both on the sphere and L from
-              p_{j-1} (the circle where the two spheres meet): segments stay L long, nodes outside
+              the substep, radius R: |p_j - c| < R) moves to the nearest point that is both on the
+              sphere and L from p_{j-1} (the circle where the two spheres meet): segments stay L long,
+              nodes outside
     velocity: v_j = (p_j - x_j) / h - s d_{j+1} / h      (the paper's velocity correction, d_N = 0)
     store:    x_j = p_j
 
@@ -41,6 +42,15 @@ kinematic drivers sample the head's motion.
 
 Every substep of a frame runs in one launch: strands are independent, so each thread takes a
 strand through all of them. No float atomics: the state is the same bits at any thread count.
+
+A substep is one walk from the root, in registers but for the pool's columns: at node j it
+predicts p_j, follows, collides, then stores node j - 1 (its velocity needs d_j). The prediction
+reads the stored (start of substep) state of nodes j - 2 .. j + 2, but nodes up to j - 2 are stored
+by then: so the walk carries node j - 1's stored x, v and the curvatures b_{j-1}, b_j from the
+nodes before (of the positions, and of the velocities when tau > 0), and computes b_{j+1} from
+nodes j .. j + 2, which it reads (not stored yet). Each b_k is computed once a substep; no scratch
+field, no second pass. The sphere test compares |p_j - c|^2 (m^2) with (1.001 R)^2 first and takes
+the square root only under it: |r| < R implies |r|^2 < (1.001 R)^2, so it is the same test.
 """
 
 import math
