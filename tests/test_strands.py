@@ -162,3 +162,54 @@ def test_the_hair_strands_stay_inextensible():
     x = effect.scene.pools()["hair"].state()["pos"].reshape(8, 14, 3)
     segment = 0.26 / 13
     assert max(stretch(s, segment) for s in x) < 1e-5
+
+
+def reference_substeps(x, v, inv_m, h, substeps, segment, rigidity, tau, s, c):
+    """The module docstring's substep in float64 numpy: predict (gravity, drag -c v, the bend), follow
+    the leader, the velocity correction; no sphere."""
+    x, v = x.astype(np.float64), v.astype(np.float64)
+    nodes, free = len(x), inv_m > 0
+    g = np.array([0.0, -9.81, 0.0])
+    for _ in range(substeps):
+        bx, bv = np.zeros_like(x), np.zeros_like(v)  # b_k, 0 outside 1 .. nodes - 2
+        bx[1:-1], bv[1:-1] = x[:-2] - 2 * x[1:-1] + x[2:], v[:-2] - 2 * v[1:-1] + v[2:]
+        pad = np.zeros((1, 3))
+        lap_x = np.concatenate([pad, bx[:-1]]) - 2 * bx + np.concatenate([bx[1:], pad])
+        lap_v = np.concatenate([pad, bv[:-1]]) - 2 * bv + np.concatenate([bv[1:], pad])
+        f_bend = -(rigidity / segment**3) * (lap_x + tau * lap_v)
+        a = g + inv_m[:, None] * (-c * v + f_bend)
+        p = x + h * v + np.where(free[:, None], h * h * a, 0.0)
+        d = np.zeros_like(x)
+        for j in range(1, nodes):
+            if free[j]:
+                r = p[j] - p[j - 1]
+                moved = p[j - 1] + segment * r / np.linalg.norm(r)
+                d[j], p[j] = moved - p[j], moved
+        d_next = np.concatenate([d[1:], pad])
+        v = np.where(free[:, None], (p - x) / h - s * d_next / h, v)
+        x = p
+    return x, v
+
+
+def test_the_walk_is_the_documented_substep_with_bend_and_its_damping_at_every_node():
+    nodes, rigidity, tau, s, c = 12, 1e-5, 0.002, 0.8, 2e-4
+    segment = LENGTH / (nodes - 1)
+    rng = np.random.default_rng(4)
+    pos = np.zeros((nodes, 3))
+    pos[:, 0] = np.arange(nodes) * segment
+    pos[2:] += 0.2 * segment * rng.normal(size=(nodes - 2, 3))  # bent: every curvature term counts
+    vel = rng.normal(size=(nodes, 3)) * (np.arange(nodes) >= 2)[:, None]
+    pinned = np.arange(nodes) < 2  # a clamped root
+    pinned[6] = True  # and a pinned node inside the strand
+    pool = fx.Particles(nodes, name="strand")
+    pool.add(pos=pos, vel=vel, mass=MASS / nodes, pinned=pinned)
+    solver = fx.FollowTheLeader(nodes, segment, rigidity=rigidity, bend_damping=tau, velocity_correction=s)
+    sim = fx.strand_simulation(pool, [fx.Gravity(), fx.Drag(c)], solver, 1.0 / 30.0)
+    state = pool.state()
+    x0, v0, inv_m = state["pos"], state["vel"], np.where(state["pinned"], 0.0, nodes / MASS)
+    sim.step()
+    h = sim.dt / sim.substeps
+    x, v = reference_substeps(x0, v0, inv_m, h, sim.substeps, segment, rigidity, tau, s, c)
+    got = pool.state()
+    assert np.abs(got["pos"] - x).max() < 1e-6  # m; measured 6e-8 in float32
+    assert np.abs(got["vel"] - v).max() < 1e-4  # m/s, of up to 4.6 m/s; measured 1.1e-5
