@@ -10,8 +10,9 @@ h seconds, for every strand (in parallel) and along it (in order, from the root)
               wind, drag, ...) at (x_j, v_j, t), m/s^2; f_bend: N (below)
     follow:   p_j <- p_{j-1} + L (p_j - p_{j-1}) / |p_j - p_{j-1}|,   d_j = p_j(after) - p_j(before)
     collide:  a node that lands inside the head sphere (centre c(t) = c0 + (t - t0) u at the end of
-              the substep, radius R) moves to the nearest point that is both on the sphere and L from
-              p_{j-1} (the circle where the two spheres meet): segments stay L long, nodes outside
+              the substep, radius R: |p_j - c| < R) moves to the nearest point that is both on the
+              sphere and L from p_{j-1} (the circle where the two spheres meet): segments stay L long,
+              nodes outside
     velocity: v_j = (p_j - x_j) / h - s d_{j+1} / h      (the paper's velocity correction, d_N = 0)
     store:    x_j = p_j
 
@@ -41,6 +42,15 @@ kinematic drivers sample the head's motion.
 
 Every substep of a frame runs in one launch: strands are independent, so each thread takes a
 strand through all of them. No float atomics: the state is the same bits at any thread count.
+
+A substep is one walk from the root, in registers but for the pool's columns: at node j it
+predicts p_j, follows, collides, then stores node j - 1 (its velocity needs d_j). The prediction
+reads the stored (start of substep) state of nodes j - 2 .. j + 2, but nodes up to j - 2 are stored
+by then: so the walk carries node j - 1's stored x, v and the curvatures b_{j-1}, b_j from the
+nodes before (of the positions, and of the velocities when tau > 0), and computes b_{j+1} from
+nodes j .. j + 2, which it reads (not stored yet). Each b_k is computed once a substep; no scratch
+field, no second pass. The sphere test compares |p_j - c|^2 (m^2) with (1.001 R)^2 first and takes
+the square root only under it: |r| < R implies |r|^2 < (1.001 R)^2, so it is the same test.
 """
 
 import math
@@ -159,9 +169,6 @@ class FollowTheLeader(Integrator):
             )
         self._particles = sim.particles
 
-    def bind(self, prog) -> None:
-        self.predicted = prog.arena.scratch("strand_predicted")
-
     def bend_rates(self) -> tuple:
         """(omega rad/s, gamma 1/s) of the bend: omega^2 = 16 EI / (m L^3), gamma = tau omega^2."""
         inv_m = max_inv_mass(self._particles) if self._particles is not None else 0.0
@@ -187,45 +194,6 @@ class FollowTheLeader(Integrator):
 
     # ------------------------------------------------------------------ kernels
     @ti.func
-    def curvature(self, field: ti.template(), first, nodes, k):
-        """b_k = y_{k-1} - 2 y_k + y_{k+1} of a per-node field (0 outside 1 .. nodes - 2)."""
-        b = ti.Vector([0.0, 0.0, 0.0])
-        if k >= 1 and k <= nodes - 2:
-            i = first + k
-            b = field[i - 1] - 2.0 * field[i] + field[i + 1]
-        return b
-
-    @ti.func
-    def bend_force(self, p, first, nodes, j, stiffness, damping):
-        """f_bend of node j (N): stiffness = EI / L^3 (N/m), damping = EI tau / L^3 (kg/s)."""
-        f = -stiffness * (
-            self.curvature(p.pos, first, nodes, j - 1)
-            - 2.0 * self.curvature(p.pos, first, nodes, j)
-            + self.curvature(p.pos, first, nodes, j + 1)
-        )
-        if damping > 0.0:
-            f -= damping * (
-                self.curvature(p.vel, first, nodes, j - 1)
-                - 2.0 * self.curvature(p.vel, first, nodes, j)
-                + self.curvature(p.vel, first, nodes, j + 1)
-            )
-        return f
-
-    @ti.func
-    def predict(self, prog, first, nodes, j, h, t, stiffness, damping):
-        """p_j = x_j + h v_j + h^2 (a_j + f_bend_j / m_j), from the stored state (pinned: x_j + h v_j)."""
-        p = prog.arena
-        i = first + j
-        x, v = p.pos[i], p.vel[i]
-        q = x + h * v
-        if p.inv_mass[i] > 0.0:
-            a = prog.acceleration(i, x, v, t)
-            if stiffness > 0.0:
-                a += p.inv_mass[i] * self.bend_force(p, first, nodes, j, stiffness, damping)
-            q += (h * h) * a
-        return q
-
-    @ti.func
     def follow(self, leader, q, fallback, length):
         """The point at `length` from `leader` toward q (toward `fallback` when q is on it)."""
         r = q - leader
@@ -236,11 +204,17 @@ class FollowTheLeader(Integrator):
         return leader + (length / n) * r
 
     @ti.func
-    def collide(self, leader, q, center, radius, length):
+    def collide(self, leader, q, center, radius, near2, length):
         """q inside the sphere (radius < 0: none) moved to the nearest point at `length` from `leader`
-        on its surface: on the circle where the sphere about the leader meets it, toward q."""
+        on its surface: on the circle where the sphere about the leader meets it, toward q. near2 (m^2,
+        negative: no sphere) is over radius^2: |r| < radius implies |r|^2 < near2, so the square root is
+        taken near the sphere only, and the test is |r| < radius exactly."""
         r = q - center
-        if radius > 0.0 and r.norm() < radius:
+        r2 = r.norm_sqr()
+        inside = False
+        if r2 < near2:  # (`and` evaluates both sides in a kernel)
+            inside = ti.sqrt(r2) < radius
+        if inside:
             axis = leader - center
             gap = axis.norm()
             if gap > _TINY:
@@ -271,50 +245,81 @@ class FollowTheLeader(Integrator):
         k: ti.types.ndarray(),
     ):
         p = prog.arena
-        length, s = k[_L], k[_S]
-        stiffness = k[_EI] / (length * length * length)
-        damping = stiffness * k[_TAU]
-        radius = k[_R]
-        c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
-        u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
         for strand in range(strands):
+            # the constants, once a strand: computed here they live in registers (above the loop they
+            # would be the kernel's global temporaries, loaded from memory at every use)
+            length, s = k[_L], k[_S]
+            stiffness = k[_EI] / (length * length * length)  # EI / L^3, N/m
+            damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
+            bends, viscous = stiffness > 0.0, damping > 0.0
+            radius = k[_R]
+            near2 = -1.0  # no sphere: no node is near it
+            if radius > 0.0:
+                near2 = (1.001 * radius) * (1.001 * radius)
+            c0 = ti.Vector([k[_C0], k[_C0 + 1], k[_C0 + 2]])
+            u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
+            t_sphere = k[_T0]
+            zero = ti.Vector([0.0, 0.0, 0.0])
             first = base + strand * nodes
             for step in range(substeps):
                 t = t0 + step * h
                 check = step == substeps - 1
-                center = c0 + (t + h - k[_T0]) * u  # where the sphere is at the end of the substep
-                bends = stiffness > 0.0
-                if bends:  # predict first: the bend reads the neighbours' stored state
-                    for j in range(nodes):
-                        self.predicted[first + j] = self.predict(prog, first, nodes, j, h, t, stiffness, damping)
-                leader = p.pos[first] + h * p.vel[first]
+                center = c0 + (t + h - t_sphere) * u  # where the sphere is at the end of the substep
+                # One walk from the root: node j is predicted, followed and collided, then node j - 1 is
+                # stored (its d_j known). Node j - 1's stored state is carried in x_a, v_a and the
+                # curvatures b_{j-1}, b_j of the positions (bx_a, bx_b) and of the velocities (bv_a, bv_b),
+                # for the nodes behind are stored by then; nodes j .. j + 2 are read (not stored yet).
+                x_a, v_a = p.pos[first], p.vel[first]
+                bx_a, bx_b = zero, zero  # b_0 = 0; b_1 below
+                bv_a, bv_b = zero, zero
+                if bends and nodes > 2:
+                    bx_b = x_a - 2.0 * p.pos[first + 1] + p.pos[first + 2]
+                    if viscous:
+                        bv_b = v_a - 2.0 * p.vel[first + 1] + p.vel[first + 2]
+                leader = x_a + h * v_a
                 placed = leader  # where node j - 1 goes
-                for j in range(1, nodes + 1):  # follow from the root; store node j - 1 once d_j is known
-                    d = ti.Vector([0.0, 0.0, 0.0])
-                    q = leader
-                    if j < nodes:
-                        i = first + j
+                for j in range(1, nodes):  # follow from the root; store node j - 1 once d_j is known
+                    i = first + j
+                    x_b, v_b = p.pos[i], p.vel[i]
+                    bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
+                    if bends and j + 2 < nodes:
+                        bx_c = x_b - 2.0 * p.pos[i + 1] + p.pos[i + 2]
+                        if viscous:
+                            bv_c = v_b - 2.0 * p.vel[i + 1] + p.vel[i + 2]
+                    q = x_b + h * v_b
+                    d = zero
+                    inv_m = p.inv_mass[i]
+                    if inv_m > 0.0:
+                        a = prog.acceleration(i, x_b, v_b, t)
                         if bends:
-                            q = self.predicted[i]
-                        else:  # no bend: predicted here, from the stored state (node j is not stored yet)
-                            q = self.predict(prog, first, nodes, j, h, t, 0.0, 0.0)
-                        if p.inv_mass[i] > 0.0:
-                            fallback = p.pos[i] - p.pos[i - 1]
-                            moved = self.collide(
-                                leader, self.follow(leader, q, fallback, length), center, radius, length
-                            )
-                            d = moved - q
-                            q = moved
-                    i = first + j - 1
-                    if p.alive[i]:
-                        x, v = p.pos[i], p.vel[i]
-                        v_new = v  # pinned: kinematic
-                        if p.inv_mass[i] > 0.0:
-                            v_new = (placed - x - s * d) / h
-                        prog.commit(i, number, x, v, placed, v_new, t, h, check)
+                            f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
+                            if viscous:
+                                f -= damping * (bv_a - 2.0 * bv_b + bv_c)
+                            a += inv_m * f
+                        q += (h * h) * a
+                        moved = self.collide(
+                            leader, self.follow(leader, q, x_b - x_a, length), center, radius, near2, length
+                        )
+                        d = moved - q
+                        q = moved
+                    self.store(prog, i - 1, number, x_a, v_a, placed, d, s, h, t, check)
                     placed = q
                     leader = q
+                    x_a, v_a = x_b, v_b
+                    bx_a, bx_b, bv_a, bv_b = bx_b, bx_c, bv_b, bv_c
+                self.store(prog, first + nodes - 1, number, x_a, v_a, placed, zero, s, h, t, check)  # d_N = 0
+
+    @ti.func
+    def store(self, prog, i, number, x, v, placed, d, s, h, t, check):
+        """Node i, from its stored state (x, v), goes to `placed` with v = (placed - x - s d) / h (pinned:
+        v is kept); dead nodes are not stored."""
+        p = prog.arena
+        if p.alive[i]:
+            v_new = v  # pinned: kinematic
+            if p.inv_mass[i] > 0.0:
+                v_new = (placed - x - s * d) / h
+            prog.commit(i, number, x, v, placed, v_new, t, h, check)
 
 
 def strand_simulation(particles, forces, solver: FollowTheLeader, dt: float):
