@@ -139,7 +139,9 @@ def add_arguments(parser, size_type) -> None:
     strand_parser = commands.add_parser("strands", help="the follow-the-leader strand solver against a plain kernel")
     strands.add_arguments(strand_parser, count)
     strand_accuracy.add_arguments(strand_parser, count)  # --compare: springs and ftl against a reference
-    hair.add_arguments(commands.add_parser("hair", help="a frame of the hair preset's groom, pass by pass"), count)
+    hair.add_arguments(
+        commands.add_parser("hair", help="a frame of the hair preset's groom, pass by pass"), count, size_type
+    )
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 

@@ -1,4 +1,4 @@
-"""`fx bench hair`: the ms of one frame of the hair preset's groom (render.Hair) at 512 x 512, pass by
+"""`fx bench hair`: the ms of one frame of the hair preset's groom (render.Hair) at 512 x 512 (--size), pass by
 pass (children, shadow map, visibility, resolve) and whole (raster and post), with shadows on and
 off (target: the whole frame with shadows within HAIR_FRAME_TARGET ms).
 
@@ -15,7 +15,8 @@ HAIR_FRAME_TARGET = 60.0  # ms
 SIZE = (512, 512)
 
 
-def add_arguments(parser, count) -> None:
+def add_arguments(parser, count, size_type) -> None:
+    parser.add_argument("--size", type=size_type, default=SIZE, help="WIDTHxHEIGHT (default 512x512)")
     parser.add_argument("--repeats", type=count, default=9, help="timed frames (default 9)")
     parser.add_argument("--warm", type=count, default=30, help="frames simulated first (default 30)")
     parser.add_argument("--threads", type=count, default=None, metavar="N", help="CPU worker threads")
@@ -46,8 +47,8 @@ def run(args) -> int:
     view = effect.view
     hair = view.layers[0]
     unshadowed = render.View([dataclasses.replace(hair, shadows=False)], view.camera, view.look)
-    renderer = render.renderer_for(*SIZE)
-    cam = view.camera.at(effect.scene.time).packed(*SIZE)
+    renderer = render.renderer_for(*args.size)
+    cam = view.camera.at(effect.scene.time).packed(*args.size)
     timings = {}
     for frame_view in (view, unshadowed):
         renderer.render(effect.scene, frame_view)  # compiles
@@ -62,7 +63,7 @@ def run(args) -> int:
 
     segments = hair.strand_count * (hair.nodes - 1)
     print(
-        f"hair at {SIZE[0]}x{SIZE[1]}: {hair.strand_count} strands x {hair.nodes - 1} segments ({segments} segments), "
+        f"hair at {args.size[0]}x{args.size[1]}: {hair.strand_count} strands x {hair.nodes - 1} segments ({segments} segments), "
         f"{hair.guides.capacity // hair.nodes} guides, {hair.supersample}x{hair.supersample} subpixels, "
         f"medians of {args.repeats} frames, {ti.cfg.cpu_max_num_threads} threads"
     )
