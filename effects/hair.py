@@ -19,6 +19,12 @@ from fx.emitters import cone_directions
 from fx.params import Params, field
 
 CENTER = np.array([0.0, 1.6, 0.0])
+# where the roots grow, in the head's frame (+z the face, +y up): a cap about SCALP_AXIS of half angle
+# SCALP_ANGLE deg, less the brow (FACE_BAND: nearer the face than its z and nearer the middle than its
+# |x|), so the front strands grow at the temples and frame the face instead of falling over it
+SCALP_AXIS, SCALP_ANGLE = (0.0, 0.866, -0.5), 75.0
+FACE_BAND = (-0.05, 0.55)
+SCALP_COLOR_CAP = ((0.0, 0.8, -0.6), 90.0)  # the scalp drawn in the roots' colour (direction, half angle deg)
 # linear RGB albedos: hair at (root, tip), skin
 HAIR_COLORS = {
     "brown": ((0.045, 0.022, 0.01), (0.28, 0.15, 0.065)),
@@ -109,9 +115,17 @@ def turned(yaw: float) -> tuple:
 
 
 def scalp_directions(params: HairParams, seed: int) -> np.ndarray:
-    """(count, 3) unit directions from the head's centre to each strand's root, uniform on a cap
-    over the top and back of the scalp (in the head's rest pose)."""
-    return cone_directions((0.0, 0.55, -0.83), 62.0, seed, np.arange(params.strands.count), stream=1)
+    """(count, 3) unit directions from the head's centre to each strand's root, uniform on the scalp
+    (see SCALP_AXIS), in the head's rest pose: the first `count` of a seeded stream of draws on the
+    cap that are not on the brow."""
+    count = params.strands.count
+    found, start = [], 0
+    while sum(len(f) for f in found) < count:  # about 15 % of the cap is brow: one round, nearly always
+        draws = cone_directions(SCALP_AXIS, SCALP_ANGLE, seed, np.arange(start, start + 2 * count), stream=1)
+        brow = (draws[:, 2] > FACE_BAND[0]) & (np.abs(draws[:, 0]) < FACE_BAND[1])
+        found.append(draws[~brow])
+        start += 2 * count
+    return np.concatenate(found)[:count]
 
 
 def roots(params: HairParams, scalp: np.ndarray, t: float) -> np.ndarray:
@@ -218,6 +232,7 @@ def build_view(params: HairParams, scene: fx.Scene):
         secondary=lk.secondary,
         shadows=lk.shadows == "on",
         shadow_density=lk.shadow_density,
+        scalp=SCALP_COLOR_CAP,
     )
     camera = render.Camera(eye=(0.42, 1.64, 0.82), target=(0.0, 1.55, 0.0), fov=38.0)
     look = render.Look(background_top=(0.05, 0.055, 0.07), background_bottom=(0.012, 0.013, 0.018), tonemap="aces")

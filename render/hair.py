@@ -20,6 +20,7 @@ from fx.errors import ParameterError
 from render import hair_raster
 
 SHADOW_SIZE = 256  # texels a side of the deep opacity map
+SCALP_SHADE = 0.8  # the scalp's colour: the roots', a little darker (it lies under them)
 FACE = (  # the face cue: (longitude, latitude) rad of a feature's centre in the head's frame (+z
     # forward), its half sizes (rad), and the albedo factor (r, g, b) inside it
     ((0.36, 0.10), (0.16, 0.055), (0.22, 0.16, 0.14)),  # eyes
@@ -72,6 +73,8 @@ class Hair:
     the primary (white) and secondary (hair-coloured) highlights; shininess: their exponents.
     shadows: self-shadowing from the deep opacity map; shadow_density: its opacity per strand
     (a fibre's extinction relative to an opaque one). supersample: subpixels a side (1 to 4).
+    scalp: (direction (3,), half angle in degrees) of the cap in the head's frame (+z the face, +y up)
+    where the roots grow, drawn in the roots' colour, or None.
     """
 
     guides: object
@@ -93,6 +96,7 @@ class Hair:
     shadows: bool = True
     shadow_density: float = 1.0
     supersample: int = 2
+    scalp: object = None
     group = "opaque"
 
     def __post_init__(self):
@@ -115,6 +119,13 @@ class Hair:
         for value in self.shininess:
             validate.scalar("shininess", value, low=1.0, high=10000.0)
         validate.integer("supersample", self.supersample, low=1, high=4)
+        if self.scalp is not None:
+            try:
+                direction, angle = self.scalp
+            except (TypeError, ValueError):
+                raise ParameterError(f"scalp={self.scalp!r} is not allowed; use (direction, half angle deg)") from None
+            unit = validate.unit_vector3("scalp direction", direction)
+            object.__setattr__(self, "scalp", (unit, validate.scalar("scalp half angle", angle, low=0.0, high=180.0)))
         guides = self.guides.capacity // self.nodes
         count = guides * self.groom.children
         object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
@@ -134,7 +145,7 @@ class Hair:
         """The frame's passes in order, by name (children, shadow map, visibility, resolve): draw()
         runs them all; `fx bench hair` times each."""
         buffers = _buffers(raster, self.supersample)
-        head = _head_values(self.head, self.head_radius, cam)
+        head = _head_values(self.head, self.head_radius, cam, self.scalp)
         light = _light_values(self.light, head, self.nodes, self.segment)
         tables, points = self.tables, self.points
 
@@ -156,9 +167,11 @@ class Hair:
         def shadow_map():
             if self.shadows:
                 buffers.shadow_clear()
-                buffers.shadow_depth(points, light)
+                buffers.shadow_depth(points, self.nodes, light)
                 texel = 2.0 * light[12] / SHADOW_SIZE
-                buffers.shadow_opacity(points, light, self.shadow_density * self.width * self.segment / texel**2)
+                buffers.shadow_opacity(
+                    points, self.nodes, light, self.shadow_density * self.width * self.segment / texel**2
+                )
                 buffers.shadow_blur()
 
         def visibility():
@@ -176,7 +189,7 @@ class Hair:
                 head,
                 np.array([*self.root_color, *self.tip_color], np.float32),
                 tables["tints"],
-                np.asarray(self.skin, np.float32),
+                np.array([*self.skin, *(SCALP_SHADE * np.asarray(self.root_color))], np.float32),
                 np.array([*shade, self.shininess[1]], np.float32),
                 _FACE_TABLE,
                 int(self.shadows),
@@ -201,10 +214,11 @@ def _buffers(raster, supersample: int):
     return raster.extras[key]
 
 
-def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
+def _head_values(pool, radius: float, cam: np.ndarray, scalp) -> np.ndarray:
     """centre (3), radius, cos and sin of the turn about +y (from the orientation column, if any),
     the pixels (i0, i1, j0, j1) of a box on screen that holds the head, neck and shoulders (none
-    where they are behind the camera or the eye is inside the head), and pixels per metre there."""
+    where they are behind the camera or the eye is inside the head), pixels per metre there, and
+    the scalp: its centre's direction in the head's frame and the cosine of its half angle (2: none)."""
     state = pool.state()
     yaw = 0.0
     if "orientation" in state:
@@ -222,7 +236,8 @@ def _head_values(pool, radius: float, cam: np.ndarray) -> np.ndarray:
         below = 5.0 * radius * scale  # the neck and shoulders hang below, as wide as 2.7 radii
         box = (px - 2.4 * reach, px + 2.4 * reach, py - reach - below, py + reach)
         ppm = cam[12] if cam[15] else cam[12] / z
-    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box, ppm], np.float32)
+    cap = (0.0, 1.0, 0.0, 2.0) if scalp is None else (*scalp[0], math.cos(math.radians(scalp[1])))
+    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box, ppm, *cap], np.float32)
 
 
 def _segment_length(pool, nodes: int) -> float:

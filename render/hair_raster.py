@@ -10,8 +10,8 @@ Per frame:
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
    2 * extent m about the head, each texel keeps the depth d0 of the nearest strand node (integer
    atomic min) and three layers of opacity beyond it, [d0, d0 + D), [d0 + D, d0 + 3D),
-   [d0 + 3D, inf): every node adds sigma * width * segment / texel area to its layer, bilinearly over
-   its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
+   [d0 + 3D, inf): every node of every second child adds 2 sigma * width * segment / texel area to
+   its layer of its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
    at depth d reads the layers before its own in full and its own linearly, and its light is
    exp(-opacity); the layers are blurred by a [1, 2, 1] tent each way first (soft strand shadows);
    the head sphere blocks the light analytically.
@@ -27,7 +27,8 @@ Per frame:
          s the light's transmittance, a(s) = ambient (0.35 + 0.65 s);
    head  (a sphere, and a capsule for the neck below it)
          skin (ambient + wrap diffuse max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP, plus a
-         face cue in the head's frame (eyes, brows and a mouth darker, from its orientation).
+         face cue in the head's frame (eyes, brows and a mouth darker, from its orientation), and
+         the scalp under the roots (a cap in the head's frame) in the roots' colour, in combed lines.
    The pixel is the mean of its subpixels, the background where neither is.
 """
 
@@ -40,10 +41,13 @@ from render.raster import camera_project
 NO_HIT = 0x7FFFFFFFFFFFFFFF
 OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
 LAYERS = 3
+SHADOW_STRIDE = 2  # the map is made of every second child (half the cost, the same density on average)
 CLUMP_SHAPE = 0.7
 FRIZZ_TURNS = 2.5
 ALPHA_R = math.radians(6.0)
 SKIN_WRAP = 0.35
+SCALP_EDGE = 0.08  # the hairline's softness, in the cosine of the angle from the scalp's centre
+SCALP_LINES = 140.0  # combed lines on the scalp (front to back), in radians of phase per head radius across
 # the neck, in head radii: a capsule from NECK_TOP to NECK_BOTTOM below the centre, NECK_BACK behind it
 NECK_TOP, NECK_BOTTOM, NECK_BACK, NECK_RADIUS = 0.5, 2.8, 0.12, 0.4
 TORSO = (0.0, -3.4, -0.1, 2.5, 1.3, 1.0)  # the shoulders' ellipsoid: centre and semi-axes, head radii
@@ -136,9 +140,11 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.kernel
-    def shadow_depth(self, points: ti.types.ndarray(), light: ti.types.ndarray()):
-        """depth0 = the nearest node's depth per texel (float bits: depths are positive)."""
-        for n in range(points.shape[0]):
+    def shadow_depth(self, points: ti.types.ndarray(), nodes: ti.i32, light: ti.types.ndarray()):
+        """depth0 = the nearest node's depth per texel (float bits: depths are positive), over every
+        SHADOW_STRIDE-th child."""
+        for m in range(points.shape[0] // SHADOW_STRIDE):
+            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
             x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
@@ -148,11 +154,15 @@ class HairRaster:
                     ti.atomic_min(self.depth0[i, j], bits)
 
     @ti.kernel
-    def shadow_opacity(self, points: ti.types.ndarray(), light: ti.types.ndarray(), node_opacity: ti.f32):
-        """Each node's opacity into its layer of its texel (fixed point); layer 0 starts at depth0."""
+    def shadow_opacity(
+        self, points: ti.types.ndarray(), nodes: ti.i32, light: ti.types.ndarray(), node_opacity: ti.f32
+    ):
+        """Each node's opacity into its layer of its texel (fixed point); layer 0 starts at depth0. Every
+        SHADOW_STRIDE-th child stands for the children beside it (it adds SHADOW_STRIDE times its own)."""
         layer_depth = light[13]
-        amount = ti.cast(node_opacity * OPACITY_SCALE + 0.5, ti.i32)
-        for n in range(points.shape[0]):
+        amount = ti.cast(SHADOW_STRIDE * node_opacity * OPACITY_SCALE + 0.5, ti.i32)
+        for m in range(points.shape[0] // SHADOW_STRIDE):
+            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
             x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
@@ -398,6 +408,11 @@ class HairRaster:
             across = head[4] * normal[0] - head[5] * normal[2]  # the head's turn (cos, sin) undone
             ahead = head[5] * normal[0] + head[4] * normal[2]
             longitude, latitude = ti.atan2(across, ahead), ti.asin(ti.min(ti.max(normal[1], -1.0), 1.0))
+            # the scalp under the roots takes the roots' colour, so the crown reads as hair between strands
+            cap = across * head[11] + normal[1] * head[12] + ahead * head[13]
+            scalp = ti.min(ti.max((cap - head[14]) / SCALP_EDGE, 0.0), 1.0)
+            combed = 0.75 + 0.25 * ti.sin(SCALP_LINES * across + 3.0 * ti.sin(9.0 * ahead))  # combed back
+            albedo += scalp * (combed * ti.Vector([skin[3], skin[4], skin[5]]) - albedo)
             for f in range(face.shape[0]):
                 du = (longitude - face[f, 0]) / face[f, 2]
                 dv = (latitude - face[f, 1]) / face[f, 3]

@@ -63,7 +63,8 @@ def run(args) -> int:
 
     segments = hair.strand_count * (hair.nodes - 1)
     print(
-        f"hair at {args.size[0]}x{args.size[1]}: {hair.strand_count} strands x {hair.nodes - 1} segments ({segments} segments), "
+        f"hair at {args.size[0]}x{args.size[1]}: {hair.strand_count} strands x {hair.nodes - 1} segments "
+        f"({segments} segments), "
         f"{hair.guides.capacity // hair.nodes} guides, {hair.supersample}x{hair.supersample} subpixels, "
         f"medians of {args.repeats} frames, {ti.cfg.cpu_max_num_threads} threads"
     )
