@@ -129,6 +129,8 @@ class Hair:
         guides = self.guides.capacity // self.nodes
         count = guides * self.groom.children
         object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
+        object.__setattr__(self, "seen", np.zeros(count * (self.nodes - 1), np.uint8))  # segments shown
+        object.__setattr__(self, "shaded", np.zeros((count * (self.nodes - 1), 3), np.float32))  # their RGB
         object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
         object.__setattr__(self, "segment", _segment_length(self.guides, self.nodes))
 
@@ -167,7 +169,7 @@ class Hair:
         def shadow_map():
             if self.shadows:
                 buffers.shadow_clear()
-                buffers.shadow_depth(points, self.nodes, light)
+                buffers.shadow_depth(self.guides.arena, self.guides.base, self.guides.capacity, light)
                 texel = 2.0 * light[12] / SHADOW_SIZE
                 buffers.shadow_opacity(
                     points, self.nodes, light, self.shadow_density * self.width * self.segment / texel**2
@@ -178,19 +180,33 @@ class Hair:
             buffers.visibility_clear()
             buffers.visibility(points, self.nodes, cam, head)
 
+        shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
+        shade = np.array([*shade, self.shininess[1]], np.float32)
+
         def resolve():
-            shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
-            buffers.resolve(
-                raster.hdr,
+            buffers.mark_seen(self.seen)
+            colors = np.array([*self.root_color, *self.tip_color], np.float32)
+            buffers.shade_seen(
+                self.seen,
+                self.shaded,
                 points,
                 self.nodes,
                 cam,
                 light,
                 head,
-                np.array([*self.root_color, *self.tip_color], np.float32),
+                colors,
                 tables["tints"],
+                shade,
+                self.shadows,
+            )
+            buffers.resolve(
+                raster.hdr,
+                self.shaded,
+                cam,
+                light,
+                head,
                 np.array([*self.skin, *(SCALP_SHADE * np.asarray(self.root_color))], np.float32),
-                np.array([*shade, self.shininess[1]], np.float32),
+                shade,
                 _FACE_TABLE,
                 int(self.shadows),
             )

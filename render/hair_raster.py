@@ -6,9 +6,10 @@ Per frame:
 1. children: each rendered strand c is a blend of three guides (its parent g0 and two neighbours on
    the scalp) with weights w, sampled at k * lam_c (its length factor), clumped toward the parent by
    clump * t^CLUMP_SHAPE (t = k / (nodes - 1), 0 at the root) and wound by frizz * t in a helix of
-   FRIZZ_TURNS turns about the parent's tangent; a node inside the head sphere is moved onto it.
+   FRIZZ_TURNS turns about the parent's chord (root to tip); a node inside the head sphere is moved
+   onto it.
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
-   2 * extent m about the head, each texel keeps the depth d0 of the nearest strand node (integer
+   2 * extent m about the head, each texel keeps the depth d0 of the nearest guide node (integer
    atomic min) and three layers of opacity beyond it, [d0, d0 + D), [d0 + D, d0 + 3D),
    [d0 + 3D, inf): every node of every second child adds 2 sigma * width * segment / texel area to
    its layer of its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
@@ -18,7 +19,8 @@ Per frame:
 3. visibility: each strand segment is stepped at one sample per subpixel (a supersample x
    supersample grid per pixel) and keeps, per subpixel, the nearest segment by an integer atomic min
    of (float bits of depth << 32 | segment), so the picture is the same whatever the thread order.
-4. resolve: each subpixel shows the nearer of its segment and the head (ray-sphere), shaded:
+4. resolve: the segments some subpixel shows are shaded once each (at their midpoints), then each
+   subpixel shows the nearer of its segment and the body (ray-traced), shaded:
    hair  c (ambient a(s) + k_d sqrt(1 - (T.L)^2) s) + s (R + TRT c), with T the segment's unit
          tangent, L and V the directions to the light and the eye, H = (L + V)/|L + V|, theta the
          angle of H from the normal plane of T (sin theta = T.H) and the two Marschner-style lobes
@@ -92,6 +94,13 @@ class HairRaster:
             first0 = base + parents[c, 0] * nodes
             first1 = base + parents[c, 1] * nodes
             first2 = base + parents[c, 2] * nodes
+            # the helix winds about the parent's chord (root to tip): one frame a child, not a node
+            chord = ti.cast(guides.pos[first0 + nodes - 1], ti.f32) - ti.cast(guides.pos[first0], ti.f32)
+            e1 = ti.Vector([-chord[2], 0.0, chord[0]])  # chord x (0, 1, 0)
+            if e1.norm_sqr() < 1e-6 * chord.norm_sqr() + 1e-30:
+                e1 = ti.Vector([0.0, chord[2], -chord[1]])  # chord x (1, 0, 0)
+            e1 *= ti.rsqrt(ti.max(e1.norm_sqr(), 1e-30))
+            e2 = chord.cross(e1) * ti.rsqrt(ti.max(chord.norm_sqr(), 1e-30))
             for k in range(nodes):
                 s = k * lam_c
                 k0 = ti.min(ti.cast(s, ti.i32), nodes - 2)  # s >= 0: the cast is the floor
@@ -103,12 +112,6 @@ class HairRaster:
                 x = w0 * g0 + w1 * (a1 + f * (b1 - a1)) + w2 * (a2 + f * (b2 - a2))
                 x += profile[k, 0] * (g0 - x)
                 if frizz > 0.0:
-                    tangent = b0 - a0
-                    e1 = ti.Vector([-tangent[2], 0.0, tangent[0]])  # tangent x (0, 1, 0)
-                    if e1.norm_sqr() < 1e-12 * tangent.norm_sqr() + 1e-30:
-                        e1 = ti.Vector([0.0, tangent[2], -tangent[1]])  # tangent x (1, 0, 0)
-                    e1 *= ti.rsqrt(ti.max(e1.norm_sqr(), 1e-30))
-                    e2 = tangent.cross(e1) * ti.rsqrt(ti.max(tangent.norm_sqr(), 1e-30))
                     # cos and sin of phase_c + 2 pi turns t_k from the child's and the node's (no trig here)
                     cos_a = cos_p * profile[k, 1] - sin_p * profile[k, 2]
                     sin_a = sin_p * profile[k, 1] + cos_p * profile[k, 2]
@@ -140,12 +143,12 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.kernel
-    def shadow_depth(self, points: ti.types.ndarray(), nodes: ti.i32, light: ti.types.ndarray()):
-        """depth0 = the nearest node's depth per texel (float bits: depths are positive), over every
-        SHADOW_STRIDE-th child."""
-        for m in range(points.shape[0] // SHADOW_STRIDE):
-            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
-            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
+    def shadow_depth(self, guides: ti.template(), base: ti.i32, count: ti.i32, light: ti.types.ndarray()):
+        """depth0 = the nearest guide node's depth per texel (float bits: depths are positive): the
+        children lie within millimetres of their guides, and a child node in front of depth0 counts
+        in layer 0 and gets no shadow, as a node there would."""
+        for n in range(base, base + count):
+            x = ti.cast(guides.pos[n], ti.f32)
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
@@ -232,37 +235,40 @@ class HairRaster:
     def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray(), head: ti.types.ndarray()):
         """Each segment's samples, one a pixel along it (a strand is thinner than a pixel: it covers one
         subpixel in ss of each pixel it crosses), into their subpixels: atomic min of
-        (depth bits << 32 | segment). A segment whose ends are both hidden by the head is skipped: the
-        head and the space it hides from the eye are convex together, so all of it is hidden."""
+        (depth bits << 32 | segment), segment = c (nodes - 1) + k. A thread walks a child, projecting
+        each node once. A segment whose ends are both hidden by the head is skipped: the head and
+        the space it hides from the eye are convex together, so all of it is hidden."""
         ss = ti.static(self.ss)
         eye = ti.Vector([cam[0], cam[1], cam[2]])
         centre = ti.Vector([head[0], head[1], head[2]])
-        segments = points.shape[0] // nodes * (nodes - 1)
-        for seg in range(segments):
-            c, k = seg // (nodes - 1), seg % (nodes - 1)
-            n = c * nodes + k
+        w, h = self.width * ss, self.height * ss
+        for c in range(points.shape[0] // nodes):
+            n = c * nodes
             a = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
-            b = ti.Vector([points[n + 1, 0], points[n + 1, 1], points[n + 1, 2]])
-            ax, ay, az, a_scale = camera_project(cam, a)
-            bx, by, bz, b_scale = camera_project(cam, b)
-            w, h = self.width * ss, self.height * ss
-            ax, ay, bx, by = ax * ss, ay * ss, bx * ss, by * ss
-            inside = ti.max(ax, bx) >= 0.0 and ti.min(ax, bx) < w and ti.max(ay, by) >= 0.0 and ti.min(ay, by) < h
-            hidden = behind_sphere(eye, centre, head[3], a) and behind_sphere(eye, centre, head[3], b)
-            if az >= cam[16] and bz >= cam[16] and inside and not hidden:
-                steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)) / ss, ti.i32) + 1, 4096)
-                # the samples at u = (step + 0.5) / steps, walked by increments
-                du = 1.0 / steps
-                x, y, z = ax + 0.5 * du * (bx - ax), ay + 0.5 * du * (by - ay), az + 0.5 * du * (bz - az)
-                sx, sy, sz = du * (bx - ax), du * (by - ay), du * (bz - az)
-                low = ti.cast(seg, ti.i64)
-                for _sample in range(steps):
-                    if 0.0 <= x < w and 0.0 <= y < h:
-                        i, j = ti.cast(x, ti.i32), ti.cast(y, ti.i32)  # x, y >= 0: the cast is the floor
-                        key = (ti.cast(ti.bit_cast(z, ti.i32), ti.i64) << 32) | low
-                        if key < self.vis[i, j]:  # most samples are hidden: skip their atomic
-                            ti.atomic_min(self.vis[i, j], key)
-                    x, y, z = x + sx, y + sy, z + sz
+            ax, ay, az, _scale = camera_project(cam, a)
+            ax, ay = ax * ss, ay * ss
+            a_hidden = behind_sphere(eye, centre, head[3], a)
+            for k in range(nodes - 1):
+                b = ti.Vector([points[n + k + 1, 0], points[n + k + 1, 1], points[n + k + 1, 2]])
+                bx, by, bz, _scale_b = camera_project(cam, b)
+                bx, by = bx * ss, by * ss
+                b_hidden = behind_sphere(eye, centre, head[3], b)
+                inside = ti.max(ax, bx) >= 0.0 and ti.min(ax, bx) < w and ti.max(ay, by) >= 0.0 and ti.min(ay, by) < h
+                if az >= cam[16] and bz >= cam[16] and inside and not (a_hidden and b_hidden):
+                    steps = ti.min(ti.cast(ti.max(ti.abs(bx - ax), ti.abs(by - ay)) / ss, ti.i32) + 1, 4096)
+                    # the samples at u = (step + 0.5) / steps, walked by increments
+                    du = 1.0 / steps
+                    x, y, z = ax + 0.5 * du * (bx - ax), ay + 0.5 * du * (by - ay), az + 0.5 * du * (bz - az)
+                    sx, sy, sz = du * (bx - ax), du * (by - ay), du * (bz - az)
+                    low = ti.cast(c * (nodes - 1) + k, ti.i64)
+                    for _sample in range(steps):
+                        if 0.0 <= x < w and 0.0 <= y < h:
+                            i, j = ti.cast(x, ti.i32), ti.cast(y, ti.i32)  # x, y >= 0: the cast is the floor
+                            key = (ti.cast(ti.bit_cast(z, ti.i32), ti.i64) << 32) | low
+                            if key < self.vis[i, j]:  # most samples are hidden: skip their atomic
+                                ti.atomic_min(self.vis[i, j], key)
+                        x, y, z = x + sx, y + sy, z + sz
+                ax, ay, az, a_hidden = bx, by, bz, b_hidden
 
     @ti.kernel
     def visibility_clear(self):
@@ -421,9 +427,18 @@ class HairRaster:
         return albedo * (shade[1] + shade[0] * wrap * s)
 
     @ti.kernel
-    def resolve(
+    def mark_seen(self, seen: ti.types.ndarray()):
+        """seen[segment] = 1 for every segment some subpixel shows (writes of one value: no race)."""
+        for i, j in self.vis:
+            key = self.vis[i, j]
+            if key != ti.i64(NO_HIT):
+                seen[ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)] = ti.u8(1)
+
+    @ti.kernel
+    def shade_seen(
         self,
-        hdr: ti.template(),
+        seen: ti.types.ndarray(),
+        shaded: ti.types.ndarray(),
         points: ti.types.ndarray(),
         nodes: ti.i32,
         cam: ti.types.ndarray(),
@@ -431,20 +446,38 @@ class HairRaster:
         head: ti.types.ndarray(),
         colors: ti.types.ndarray(),
         tints: ti.types.ndarray(),
+        shade: ti.types.ndarray(),
+        shadows: ti.i32,
+    ):
+        """shaded[segment] = its linear RGB, for the segments seen (each once, however many pixels show
+        it); seen goes back to 0 for the next frame."""
+        for seg in range(seen.shape[0]):
+            if seen[seg] != 0:
+                c = self.shade_hair(points, nodes, seg, cam, light, head, colors, tints, shade, shadows)
+                shaded[seg, 0], shaded[seg, 1], shaded[seg, 2] = c[0], c[1], c[2]
+                seen[seg] = ti.u8(0)
+
+    @ti.kernel
+    def resolve(
+        self,
+        hdr: ti.template(),
+        shaded: ti.types.ndarray(),
+        cam: ti.types.ndarray(),
+        light: ti.types.ndarray(),
+        head: ti.types.ndarray(),
         skin: ti.types.ndarray(),
         shade: ti.types.ndarray(),
         face: ti.types.ndarray(),
         shadows: ti.i32,
     ):
-        """Each pixel: the mean of its subpixels' nearer hair or body, the background elsewhere. The
-        body is traced once at the pixel's centre, and at every subpixel only where an outline
-        passes within half a pixel of it (head[10]: pixels per metre at the head)."""
+        """Each pixel: the mean of its subpixels' nearer hair (its segment's shaded colour) or body,
+        the background elsewhere. The body is traced once at the pixel's centre, and at every
+        subpixel only where an outline passes within half a pixel of it (head[10]: pixels per metre
+        at the head)."""
         ss = ti.static(self.ss)
         for i, j in hdr:
             total = ti.Vector([0.0, 0.0, 0.0])
             covered = 0
-            last_seg = -1
-            last = ti.Vector([0.0, 0.0, 0.0])
             in_box = head[6] <= i <= head[7] and head[8] <= j <= head[9]  # within the body's box on screen
             body_depth, hit, normal, on_head, margin = -1.0, ti.Vector([0.0, 0.0, 0.0]), hit_zero(), 0.0, 1e30
             if in_box:
@@ -473,10 +506,7 @@ class HairRaster:
                     covered += 1
                 elif key != ti.i64(NO_HIT):
                     seg = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
-                    if seg != last_seg:  # neighbouring subpixels often show one segment: shade it once
-                        last = self.shade_hair(points, nodes, seg, cam, light, head, colors, tints, shade, shadows)
-                        last_seg = seg
-                    total += last
+                    total += ti.Vector([shaded[seg, 0], shaded[seg, 1], shaded[seg, 2]])
                     covered += 1
             if covered > 0:
                 hdr[i, j] = (total + (ss * ss - covered) * hdr[i, j]) / (ss * ss)
