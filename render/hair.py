@@ -168,23 +168,17 @@ class Hair:
 
         def shadow_map():
             if self.shadows:
-                buffers.shadow_clear()
-                buffers.shadow_depth(self.guides.arena, self.guides.base, self.guides.capacity, light)
                 texel = 2.0 * light[12] / SHADOW_SIZE
-                buffers.shadow_opacity(
-                    points, self.nodes, light, self.shadow_density * self.width * self.segment / texel**2
-                )
-                buffers.shadow_blur()
+                opacity = self.shadow_density * self.width * self.segment / texel**2
+                buffers.shadow_map(points, self.nodes, light, opacity)
 
         def visibility():
-            buffers.visibility_clear()
             buffers.visibility(points, self.nodes, cam, head)
 
         shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
         shade = np.array([*shade, self.shininess[1]], np.float32)
 
         def resolve():
-            buffers.mark_seen(self.seen)
             colors = np.array([*self.root_color, *self.tip_color], np.float32)
             buffers.shade_seen(
                 self.seen,

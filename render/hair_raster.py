@@ -9,7 +9,7 @@ Per frame:
    FRIZZ_TURNS turns about the parent's chord (root to tip); a node inside the head sphere is moved
    onto it.
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
-   2 * extent m about the head, each texel keeps the depth d0 of the nearest guide node (integer
+   2 * extent m about the head, each texel keeps the depth d0 of the nearest strand node (integer
    atomic min) and three layers of opacity beyond it, [d0, d0 + D), [d0 + D, d0 + 3D),
    [d0 + 3D, inf): every node of every second child adds 2 sigma * width * segment / texel area to
    its layer of its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
@@ -43,7 +43,7 @@ from render.raster import camera_project
 NO_HIT = 0x7FFFFFFFFFFFFFFF
 OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
 LAYERS = 3
-SHADOW_STRIDE = 2  # the map is made of every second child (half the cost, the same density on average)
+SHADOW_STRIDE = 2  # the opacity is of every second child, each adding twice its own (half the cost)
 CLUMP_SHAPE = 0.7
 FRIZZ_TURNS = 2.5
 ALPHA_R = math.radians(6.0)
@@ -136,19 +136,33 @@ class HairRaster:
         return u, v, d.dot(ti.Vector([light[9], light[10], light[11]])) + 2.0 * extent
 
     @ti.kernel
+    def shadow_map(
+        self,
+        points: ti.types.ndarray(),
+        nodes: ti.i32,
+        light: ti.types.ndarray(),
+        node_opacity: ti.f32,
+    ):
+        """The deep opacity map of this frame: cleared, depth0, the children's opacity into its layers,
+        blurred (one launch: each loop finishes before the next starts)."""
+        self.shadow_clear()
+        self.shadow_depth(points, light)
+        self.shadow_opacity(points, nodes, light, node_opacity)
+        self.shadow_blur()
+
+    @ti.func
     def shadow_clear(self):
         for i, j in self.depth0:
             self.depth0[i, j] = 0x7FFFFFFF
             for layer in ti.static(range(LAYERS)):
                 self.opacity[i, j, layer] = 0
 
-    @ti.kernel
-    def shadow_depth(self, guides: ti.template(), base: ti.i32, count: ti.i32, light: ti.types.ndarray()):
-        """depth0 = the nearest guide node's depth per texel (float bits: depths are positive): the
-        children lie within millimetres of their guides, and a child node in front of depth0 counts
-        in layer 0 and gets no shadow, as a node there would."""
-        for n in range(base, base + count):
-            x = ti.cast(guides.pos[n], ti.f32)
+    @ti.func
+    def shadow_depth(self, points: ti.template(), light: ti.template()):
+        """depth0 = the nearest child node's depth per texel (float bits: depths are positive); every
+        node, so that every texel the hair covers has one."""
+        for n in range(points.shape[0]):
+            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
@@ -156,10 +170,8 @@ class HairRaster:
                 if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
                     ti.atomic_min(self.depth0[i, j], bits)
 
-    @ti.kernel
-    def shadow_opacity(
-        self, points: ti.types.ndarray(), nodes: ti.i32, light: ti.types.ndarray(), node_opacity: ti.f32
-    ):
+    @ti.func
+    def shadow_opacity(self, points: ti.template(), nodes, light: ti.template(), node_opacity):
         """Each node's opacity into its layer of its texel (fixed point); layer 0 starts at depth0. Every
         SHADOW_STRIDE-th child stands for the children beside it (it adds SHADOW_STRIDE times its own)."""
         layer_depth = light[13]
@@ -178,7 +190,7 @@ class HairRaster:
                     layer = 1
                 ti.atomic_add(self.opacity[i, j, layer], amount)
 
-    @ti.kernel
+    @ti.func
     def shadow_blur(self):
         """The layers filtered by the tent [1, 2, 1] / 4 across and then down (integer arithmetic):
         a strand's shadow is a soft line, not the stairs of the texels it fell in."""
@@ -233,6 +245,11 @@ class HairRaster:
     # ------------------------------------------------------------------ 3. visibility
     @ti.kernel
     def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray(), head: ti.types.ndarray()):
+        self.visibility_clear()
+        self.visibility_walk(points, nodes, cam, head)
+
+    @ti.func
+    def visibility_walk(self, points: ti.template(), nodes, cam: ti.template(), head: ti.template()):
         """Each segment's samples, one a pixel along it (a strand is thinner than a pixel: it covers one
         subpixel in ss of each pixel it crosses), into their subpixels: atomic min of
         (depth bits << 32 | segment), segment = c (nodes - 1) + k. A thread walks a child, projecting
@@ -270,7 +287,7 @@ class HairRaster:
                         x, y, z = x + sx, y + sy, z + sz
                 ax, ay, az, a_hidden = bx, by, bz, b_hidden
 
-    @ti.kernel
+    @ti.func
     def visibility_clear(self):
         for i, j in self.vis:
             self.vis[i, j] = ti.i64(NO_HIT)
@@ -426,8 +443,8 @@ class HairRaster:
                 albedo *= 1.0 + inside * (ti.Vector([face[f, 4], face[f, 5], face[f, 6]]) - 1.0)
         return albedo * (shade[1] + shade[0] * wrap * s)
 
-    @ti.kernel
-    def mark_seen(self, seen: ti.types.ndarray()):
+    @ti.func
+    def mark_seen(self, seen: ti.template()):
         """seen[segment] = 1 for every segment some subpixel shows (writes of one value: no race)."""
         for i, j in self.vis:
             key = self.vis[i, j]
@@ -449,8 +466,9 @@ class HairRaster:
         shade: ti.types.ndarray(),
         shadows: ti.i32,
     ):
-        """shaded[segment] = its linear RGB, for the segments seen (each once, however many pixels show
-        it); seen goes back to 0 for the next frame."""
+        """shaded[segment] = its linear RGB, for the segments some subpixel shows (each once, however
+        many pixels show it); seen goes back to 0 for the next frame."""
+        self.mark_seen(seen)
         for seg in range(seen.shape[0]):
             if seen[seg] != 0:
                 c = self.shade_hair(points, nodes, seg, cam, light, head, colors, tints, shade, shadows)
