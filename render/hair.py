@@ -226,28 +226,45 @@ def _buffers(raster, supersample: int):
 
 def _head_values(pool, radius: float, cam: np.ndarray, scalp) -> np.ndarray:
     """centre (3), radius, cos and sin of the turn about +y (from the orientation column, if any),
-    the pixels (i0, i1, j0, j1) of a box on screen that holds the head, neck and shoulders (none
-    where they are behind the camera or the eye is inside the head), pixels per metre there, and
-    the scalp: its centre's direction in the head's frame and the cosine of its half angle (2: none)."""
+    the pixels (i0, i1, j0, j1) of a box on screen that holds the head, neck and shoulders, pixels
+    per metre at the head, the scalp (its centre's direction in the head's frame and the cosine of
+    its half angle; 2: none), then the boxes of the head, the neck and the shoulders alone."""
     state = pool.state()
     yaw = 0.0
     if "orientation" in state:
         w, _, y, _ = state["orientation"][0]
         yaw = 2.0 * math.atan2(y, w)
     centre = state["pos"][0]
-    d = centre - cam[0:3]
-    z = float(d @ cam[9:12])
-    box, ppm = (1.0, 0.0, 1.0, 0.0), 0.0  # empty
-    if z - radius > cam[16]:
-        scale = cam[12] if cam[15] else cam[12] / (z - radius)  # px per m at the head's nearest depth
-        px = cam[13] + (cam[12] if cam[15] else cam[12] / z) * float(d @ cam[3:6])
-        py = cam[14] + (cam[12] if cam[15] else cam[12] / z) * float(d @ cam[6:9])
-        reach = 1.2 * radius * scale + 2.0  # margin: a sphere's outline reaches past its centre's scale
-        below = 5.0 * radius * scale  # the neck and shoulders hang below, as wide as 2.7 radii
-        box = (px - 2.4 * reach, px + 2.4 * reach, py - reach - below, py + reach)
-        ppm = cam[12] if cam[15] else cam[12] / z
+    z = float((centre - cam[0:3]) @ cam[9:12])
+    ppm = 0.0 if z <= cam[16] else (cam[12] if cam[15] else cam[12] / z)
+    r = radius
+    neck_top = centre + r * np.array([0.0, -hair_raster.NECK_TOP, -hair_raster.NECK_BACK])
+    neck_bottom = centre + r * np.array([0.0, -hair_raster.NECK_BOTTOM, -hair_raster.NECK_BACK])
+    neck_reach = 0.5 * float(np.linalg.norm(neck_top - neck_bottom)) + hair_raster.NECK_RADIUS * r
+    torso = hair_raster.TORSO
+    boxes = [
+        _screen_box(cam, centre, r),
+        _screen_box(cam, 0.5 * (neck_top + neck_bottom), neck_reach),
+        _screen_box(cam, centre + r * np.asarray(torso[:3]), r * max(torso[3:])),
+    ]
+    union = (min(b[0] for b in boxes), max(b[1] for b in boxes), min(b[2] for b in boxes), max(b[3] for b in boxes))
     cap = (0.0, 1.0, 0.0, 2.0) if scalp is None else (*scalp[0], math.cos(math.radians(scalp[1])))
-    return np.array([*centre, radius, math.cos(yaw), math.sin(yaw), *box, ppm, *cap], np.float32)
+    values = [*centre, radius, math.cos(yaw), math.sin(yaw), *union, ppm, *cap, *boxes[0], *boxes[1], *boxes[2]]
+    return np.array(values, np.float32)
+
+
+def _screen_box(cam: np.ndarray, centre, reach: float) -> tuple:
+    """(i0, i1, j0, j1) pixels that hold the sphere of `reach` m about centre on screen (empty where
+    it is not wholly in front of the near plane: such a frame traces no body)."""
+    d = np.asarray(centre, np.float64) - cam[0:3]
+    z = float(d @ cam[9:12])
+    if z - reach <= cam[16]:
+        return (1.0, 0.0, 1.0, 0.0)
+    scale = cam[12] if cam[15] else cam[12] / z
+    px, py = cam[13] + scale * float(d @ cam[3:6]), cam[14] + scale * float(d @ cam[6:9])
+    # the outline of a sphere seen from z reaches out r z / sqrt(z^2 - r^2) on the image plane at z
+    spread = (cam[12] * reach if cam[15] else cam[12] * reach / math.sqrt(max(z * z - reach * reach, 1e-12))) + 2.0
+    return (px - spread, px + spread, py - spread, py + spread)
 
 
 def _segment_length(pool, nodes: int) -> float:

@@ -340,7 +340,8 @@ class HairRaster:
         """The nearest of the head sphere, the neck (a capsule below it) and the shoulders (an
         ellipsoid) under pixel (px, py): (depth along the camera's forward axis in m, -1 where the
         ray misses all; the hit point; the unit normal; 1 on the head, 0 on the neck, -1 on the
-        shoulders; the ray's least distance (m) from any of their outlines)."""
+        shoulders; the ray's least distance (m) from any of their outlines). Each is traced only in
+        its box on screen (head[15:19], head[19:23], head[23:27])."""
         eye = ti.Vector([cam[0], cam[1], cam[2]])
         forward = ti.Vector([cam[9], cam[10], cam[11]])
         ray = (
@@ -352,52 +353,53 @@ class HairRaster:
         rd = ray / ray_len
         centre = ti.Vector([head[0], head[1], head[2]])
         radius = head[3]
-        best, hit, normal, on_head = 1e30, centre, ti.Vector([0.0, 1.0, 0.0]), 0.0
-        oc = eye - centre
-        b = oc.dot(rd)
-        disc = b * b - (oc.dot(oc) - radius * radius)
-        margin = ti.abs(ti.sqrt(ti.max(oc.dot(oc) - b * b, 0.0)) - radius)
-        if disc > 0.0:
-            t = -b - ti.sqrt(disc)
-            if t > 0.0:
-                best, on_head = t, 1.0
-                hit = eye + t * rd
-                normal = (hit - centre) / radius
-        # the neck: a capsule from pa down to pb (Quilez's ray-capsule intersection)
-        pa = centre + radius * ti.Vector([0.0, -NECK_TOP, -NECK_BACK])
-        pb = centre + radius * ti.Vector([0.0, -NECK_BOTTOM, -NECK_BACK])
-        neck = NECK_RADIUS * radius
-        ba, oa = pb - pa, eye - pa
-        baba, bard, baoa = ba.dot(ba), ba.dot(rd), ba.dot(oa)
-        qa = baba - bard * bard
-        qb = baba * rd.dot(oa) - baoa * bard
-        qc = baba * oa.dot(oa) - baoa * baoa - neck * neck * baba
-        h = qb * qb - qa * qc
-        across = rd.cross(ba)  # the ray's distance from the neck's axis (a line: its ends are hidden)
-        if across.norm_sqr() > 1e-12:
-            margin = ti.min(margin, ti.abs(ti.abs(oa.dot(across)) / across.norm() - neck))
-        if h >= 0.0 and qa > 1e-12:
-            t = (-qb - ti.sqrt(h)) / qa
-            y = baoa + t * bard
-            if 0.0 < y < baba and 0.0 < t < best:  # the side; its caps are hidden in the head and below
-                best, on_head = t, 0.0
-                hit = eye + t * rd
-                axis = pa + (y / baba) * ba
-                normal = (hit - axis) / neck
-        # the shoulders: an ellipsoid in dark cloth (on_head = -1), ray and all scaled to a unit sphere
-        semi = radius * ti.Vector([TORSO[3], TORSO[4], TORSO[5]])
-        o = (eye - centre - radius * ti.Vector([TORSO[0], TORSO[1], TORSO[2]])) / semi
-        d = rd / semi
-        qa, qb, qc = d.dot(d), o.dot(d), o.dot(o) - 1.0
-        h = qb * qb - qa * qc
-        closest = ti.sqrt(ti.max(o.dot(o) - qb * qb / qa, 0.0))  # the scaled ray's from the centre
-        margin = ti.min(margin, ti.abs(closest - 1.0) * ti.min(semi[0], ti.min(semi[1], semi[2])))
-        if h > 0.0:
-            t = (-qb - ti.sqrt(h)) / qa
-            if 0.0 < t < best:
-                best, on_head = t, -1.0
-                hit = eye + t * rd
-                normal = ((o + t * d) / semi).normalized(1e-12)
+        best, hit, normal, on_head, margin = 1e30, centre, ti.Vector([0.0, 1.0, 0.0]), 0.0, 1e30
+        if in_box(head, 15, px, py):
+            oc = eye - centre
+            b = oc.dot(rd)
+            disc = b * b - (oc.dot(oc) - radius * radius)
+            margin = ti.abs(ti.sqrt(ti.max(oc.dot(oc) - b * b, 0.0)) - radius)
+            if disc > 0.0:
+                t = -b - ti.sqrt(disc)
+                if t > 0.0:
+                    best, on_head = t, 1.0
+                    hit = eye + t * rd
+                    normal = (hit - centre) / radius
+        if in_box(head, 19, px, py):  # the neck: a capsule from pa down to pb (Quilez's ray-capsule test)
+            pa = centre + radius * ti.Vector([0.0, -NECK_TOP, -NECK_BACK])
+            pb = centre + radius * ti.Vector([0.0, -NECK_BOTTOM, -NECK_BACK])
+            neck = NECK_RADIUS * radius
+            ba, oa = pb - pa, eye - pa
+            baba, bard, baoa = ba.dot(ba), ba.dot(rd), ba.dot(oa)
+            qa = baba - bard * bard
+            qb = baba * rd.dot(oa) - baoa * bard
+            qc = baba * oa.dot(oa) - baoa * baoa - neck * neck * baba
+            h = qb * qb - qa * qc
+            across = rd.cross(ba)  # the ray's distance from the neck's axis (a line: its ends are hidden)
+            if across.norm_sqr() > 1e-12:
+                margin = ti.min(margin, ti.abs(ti.abs(oa.dot(across)) / across.norm() - neck))
+            if h >= 0.0 and qa > 1e-12:
+                t = (-qb - ti.sqrt(h)) / qa
+                y = baoa + t * bard
+                if 0.0 < y < baba and 0.0 < t < best:  # the side; its caps are hidden in the head and below
+                    best, on_head = t, 0.0
+                    hit = eye + t * rd
+                    axis = pa + (y / baba) * ba
+                    normal = (hit - axis) / neck
+        if in_box(head, 23, px, py):  # the shoulders: an ellipsoid of cloth, scaled to a unit sphere
+            semi = radius * ti.Vector([TORSO[3], TORSO[4], TORSO[5]])
+            o = (eye - centre - radius * ti.Vector([TORSO[0], TORSO[1], TORSO[2]])) / semi
+            d = rd / semi
+            qa, qb, qc = d.dot(d), o.dot(d), o.dot(o) - 1.0
+            h = qb * qb - qa * qc
+            closest = ti.sqrt(ti.max(o.dot(o) - qb * qb / qa, 0.0))  # the scaled ray's from the centre
+            margin = ti.min(margin, ti.abs(closest - 1.0) * ti.min(semi[0], ti.min(semi[1], semi[2])))
+            if h > 0.0:
+                t = (-qb - ti.sqrt(h)) / qa
+                if 0.0 < t < best:
+                    best, on_head = t, -1.0
+                    hit = eye + t * rd
+                    normal = ((o + t * d) / semi).normalized(1e-12)
         depth = -1.0
         if best < 1e29:
             depth = best / ray_len  # forward . ray = 1: depth = t |ray|^-1 along rd's unit length
@@ -545,6 +547,12 @@ def behind_sphere(eye, centre, radius, p):
         near = along - ti.sqrt(ti.max(r * r * distance2 - miss2, 0.0))  # |ray| times the distance to the sphere
         hidden = near < distance2
     return hidden
+
+
+@ti.func
+def in_box(values: ti.template(), at: ti.template(), px, py):
+    """Whether pixel position (px, py) lies in the box (i0, i1, j0, j1) at values[at:at + 4]."""
+    return values[at] <= px <= values[at + 1] and values[at + 2] <= py <= values[at + 3]
 
 
 @ti.func
