@@ -50,7 +50,7 @@ class StrandParams(Params):
     bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
     damping: float = field(6e-4, "spring dashpot", "kg/s", ge=0.0, le=10.0)
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)
-    rigidity: float = field(1e-6, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
+    rigidity: float = field(5e-7, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
     velocity_correction: float = field(0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0)
 
 
