@@ -1,7 +1,7 @@
 """Hair drawn as an opaque, self-shadowed mass over and behind a lit head (state: the buffers of one
 frame size; the kernels). render.Hair is the layer that says what to draw; this draws it.
 
-Per frame:
+Per frame (five launches):
 
 1. children: each rendered strand c is a blend of three guides (its parent g0 and two neighbours on
    the scalp) with weights w, sampled at k * lam_c (its length factor), clumped toward the parent by
@@ -9,16 +9,18 @@ Per frame:
    FRIZZ_TURNS turns about the parent's chord (root to tip); a node inside the head sphere is moved
    onto it.
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
-   2 * extent m about the head, each texel keeps the depth d0 of the nearest strand node (integer
-   atomic min) and three layers of opacity beyond it, [d0, d0 + D), [d0 + D, d0 + 3D),
-   [d0 + 3D, inf): every node of every second child adds 2 sigma * width * segment / texel area to
-   its layer of its texel, in fixed point (integer adds: the map is the same bits in any thread order). A point
-   at depth d reads the layers before its own in full and its own linearly, and its light is
-   exp(-opacity); the layers are blurred by a [1, 2, 1] tent each way first (soft strand shadows);
-   the head sphere blocks the light analytically.
-3. visibility: each strand segment is stepped at one sample per subpixel (a supersample x
-   supersample grid per pixel) and keeps, per subpixel, the nearest segment by an integer atomic min
-   of (float bits of depth << 32 | segment), so the picture is the same whatever the thread order.
+   2 * extent m about the head. Every second child stands for itself and the one beside it: each
+   texel keeps the depth d0 of the nearest of its nodes (integer atomic min), and each node adds
+   2 sigma * width * segment / texel area to one of three layers of its texel, [d0, d0 + D),
+   [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
+   order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows). A point at
+   depth d reads the layers before its own in full and its own linearly (bilinearly over texels),
+   and its light is exp(-opacity); the head sphere blocks the light analytically.
+3. visibility: a strand is thinner than a pixel, so each segment is stepped at one sample a pixel
+   along its longer screen axis, each sample landing in one subpixel of a supersample x supersample
+   grid, which keeps the nearest segment by an integer atomic min of (float bits of depth << 32 |
+   segment): the same picture whatever the thread order. A segment whose ends the head hides from
+   the eye is skipped.
 4. resolve: the segments some subpixel shows are shaded once each (at their midpoints), then each
    subpixel shows the nearer of its segment and the body (ray-traced), shaded:
    hair  c (ambient a(s) + k_d sqrt(1 - (T.L)^2) s) + s (R + TRT c), with T the segment's unit
@@ -26,11 +28,11 @@ Per frame:
          angle of H from the normal plane of T (sin theta = T.H) and the two Marschner-style lobes
          R = k_r cos(theta - alpha_r)^p_r, TRT = k_trt cos(theta - alpha_trt)^p_trt, shifted by
          alpha_r = -ALPHA_R and alpha_trt = +1.5 ALPHA_R along the strand (Marschner et al. 2003);
-         s the light's transmittance, a(s) = ambient (0.35 + 0.65 s);
-   head  (a sphere, and a capsule for the neck below it)
-         skin (ambient + wrap diffuse max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP, plus a
-         face cue in the head's frame (eyes, brows and a mouth darker, from its orientation), and
-         the scalp under the roots (a cap in the head's frame) in the roots' colour, in combed lines.
+         s the light's transmittance, a(s) = ambient (0.35 + 0.65 s), k_d = 1;
+   body  (a sphere for the head, a capsule for the neck, an ellipsoid for the shoulders)
+         albedo (ambient + wrap diffuse max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP, plus a face
+         cue in the head's frame (eyes, brows and a mouth darker, from its orientation), and the
+         scalp under the roots (a cap in the head's frame) in the roots' colour, in combed lines.
    The pixel is the mean of its subpixels, the background where neither is.
 """
 
@@ -146,7 +148,7 @@ class HairRaster:
         """The deep opacity map of this frame: cleared, depth0, the children's opacity into its layers,
         blurred (one launch: each loop finishes before the next starts)."""
         self.shadow_clear()
-        self.shadow_depth(points, light)
+        self.shadow_depth(points, nodes, light)
         self.shadow_opacity(points, nodes, light, node_opacity)
         self.shadow_blur()
 
@@ -158,10 +160,11 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.func
-    def shadow_depth(self, points: ti.template(), light: ti.template()):
-        """depth0 = the nearest child node's depth per texel (float bits: depths are positive); every
-        node, so that every texel the hair covers has one."""
-        for n in range(points.shape[0]):
+    def shadow_depth(self, points: ti.template(), nodes, light: ti.template()):
+        """depth0 = the nearest child node's depth per texel (float bits: depths are positive), over the
+        children the opacity is made of (dense enough that every texel the hair covers has one)."""
+        for m in range(points.shape[0] // SHADOW_STRIDE):
+            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
             x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
