@@ -16,6 +16,7 @@ import numpy as np
 
 import fx
 from fx.emitters import cone_directions
+from fx.errors import ParameterError
 from fx.params import Params, field
 
 CENTER = np.array([0.0, 1.6, 0.0])
@@ -178,6 +179,11 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
     scalp = scalp_directions(params, seed)
     hair, rest = _strands(params, scalp)
     if st.solver == "ftl":
+        if integrator is not None:
+            raise ParameterError(
+                f"integrator={integrator!r} is not allowed with strands.solver='ftl', which steps the strands "
+                "itself; add --set strands.solver=springs to choose the springs' integrator"
+            )
         sim = _ftl_simulation(params, hair, rest, dt)
         move_collider = sim.integrator.move_sphere
     else:
@@ -247,9 +253,13 @@ PRESET = fx.Preset(
     view=build_view,
     frames=120,
     accuracy=ACCURACY,
-    bench=fx.BenchSample({"strands.count": 16}, warm_frames=0, horizon=15, reference_factor=4),
+    # the accuracy contract is the springs option's: the follow-the-leader solver steps itself (its
+    # error against a fine reference is `fx bench strands --compare`)
+    bench=fx.BenchSample(
+        {"strands.count": 16, "strands.solver": "springs"}, warm_frames=0, horizon=15, reference_factor=4
+    ),
     regression=fx.Regression(
-        {"strands.count": 8}, frames=(10, 25), pos_atol=5e-3, vel_atol=0.5, resume_at=12, fps_pos_atol=4e-3
+        {"strands.count": 8}, frames=(10, 25), pos_atol=5e-5, vel_atol=5e-3, resume_at=12, fps_pos_atol=4e-3
     ),
     pools=("hair", "head"),
     emitters=(),
