@@ -100,7 +100,11 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "--set", "burst.patterns=[]"], "burst.patterns=[]: list should have at least 1 item"),
         (["render", "fireworks", "--set", "burst.count=true"], "burst.count=True: input should be a valid integer"),
         (["render", "fireworks", "-o", ""], "-o '' is not allowed"),
-        (["render", "hair", "--integrator", "euler", "--frames", "1"], "euler has no stable step for this scene"),
+        (
+            ["render", "hair", "--set", "strands.solver=springs", "--integrator", "euler", "--frames", "1"],
+            "euler has no stable step for this scene",
+        ),
+        (["render", "hair", "--integrator", "rk4", "--frames", "1"], "is not allowed with strands.solver='ftl'"),
         (["render", "dust", "--integrator", "exponential", "--frames", "1"], "Exponential is exact only for"),
         (["render", "fireworks", "--set", "launch.speed=inf"], "launch.speed=inf is not allowed; use a finite number"),
         (["render", "fireworks", "--fps", "nan"], "--fps=nan is out of range"),
