@@ -1,5 +1,6 @@
 """Regenerate the README gallery: `python -m effects.gallery` writes, for every preset, a still
-(frame 60, 384x288 PNG) and a small GIF (240x180, 75 frames) into effects/gallery/, and a screenshot
+(frame 60, 384x288 PNG) and a small GIF (240x180, 75 frames) into effects/gallery/, hair's groom at
+640x480 (frame 40), and a screenshot
 of `fx studio` (when Debian's Chromium and Playwright are installed, as the test extras do)."""
 
 import tempfile
@@ -20,6 +21,8 @@ def main() -> None:
         render.still(still.scene, still.view, FOLDER / f"{name}.png", frame=60, size=(384, 288))
         render.animate(loop.scene, loop.view, 75, FOLDER / f"{name}.gif", size=(240, 180))
         print(f"{name}: {FOLDER / (name + '.png')}, {FOLDER / (name + '.gif')}")
+    groom = effects.build("hair", seed=0)  # the README's Hair section: the groom larger, as it turns
+    render.still(groom.scene, groom.view, FOLDER / "hair-groom.png", frame=40, size=(640, 480))
     studio_screenshot(FOLDER / "studio.png")
 
 

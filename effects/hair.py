@@ -58,7 +58,7 @@ class StrandParams(Params):
 class GroomParams(Params):
     children: int = field(10, "rendered strands per guide", "", ge=1, le=64)
     spread: float = field(1.0, "how far toward the neighbour guides a child's root lies", "", ge=0.0, le=1.0)
-    clump: float = field(0.4, "pull of the children toward their guide at the tip", "", ge=0.0, le=1.0)
+    clump: float = field(0.6, "pull of the children toward their guide at the tip", "", ge=0.0, le=1.0)
     length_variation: float = field(0.25, "how much shorter a child may be than its guide", "", ge=0.0, le=0.95)
     frizz: float = field(0.003, "radius of the children's helix at the tip", "m", ge=0.0, le=0.1)
 
@@ -66,8 +66,8 @@ class GroomParams(Params):
 class LookParams(Params):
     color: Literal["brown", "black", "auburn", "blond"] = field("brown", "hair colour", "")
     skin: Literal["light", "medium", "deep"] = field("medium", "skin tone", "")
-    specular: float = field(0.22, "primary (white) highlight", "", ge=0.0, le=10.0)
-    secondary: float = field(0.45, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
+    specular: float = field(0.4, "primary (white) highlight", "", ge=0.0, le=10.0)
+    secondary: float = field(0.7, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
     shadows: Literal["on", "off"] = field("on", "self-shadowing from the key light (deep opacity map)", "")
     shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0)
 

@@ -9,7 +9,7 @@ import fx
 from effects import hair
 from fx.bench import strand_accuracy as sa
 
-EI = sa.spring_rigidity(hair.StrandParams().bend, sa.LENGTH / (hair.StrandParams().nodes - 1))
+EI = sa.spring_rigidity(hair.StrandParams().bend, sa.LENGTH / (sa.NODES - 1))
 
 
 @pytest.fixture(scope="module")

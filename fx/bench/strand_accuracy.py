@@ -12,9 +12,10 @@ A model of N nodes has segments L = l / (N - 1) and node masses m = rho L (the r
 
 The models:
 
-    springs  hair's solver at its defaults: stretch springs ks = 25 N/m between neighbours, bend
-             springs kb = 2 N/m (rest 2 L) between every second node, dashpots kd = 6e-4 kg/s (bend:
-             kd / 2), symplectic Euler at hair's automatic substeps, no head.
+    springs  hair's springs option at 14 nodes (its settings before the groom): stretch springs
+             ks = 25 N/m between neighbours, bend springs kb = 2 N/m (rest 2 L) between every second
+             node, dashpots kd = 6e-4 kg/s (bend: kd / 2), symplectic Euler at hair's automatic
+             substeps, no head.
     ftl      fx.FollowTheLeader at rigidity EI (below) and velocity correction s (hair: 0.9), its
              default substep (1/240 s, more where the bend's bound asks).
 
@@ -35,7 +36,7 @@ against rigid 13-link chains of rigidity 0, EI / 2, EI, 2 EI and 4 EI (equal nod
 springs' own resolution) its tip's RMS distance is smallest, about 1 mm, near EI (printed; the fall's
 hinge angles reach 0.37 rad, their RMS over nodes and frames is 0.06 rad). The bench also prints how
 far the reference's tip moves when EI is zero, halved or doubled: the uncertainty the mapping leaves
-on the rows. Hair's own ftl default, 3e-6 N m^2, is a 75 times stiffer strand.
+on the rows. Hair's own ftl default, 5e-7 N m^2, is a 12 times stiffer strand.
 
 The reference (no part of either solver): a planar chain of n rigid links of length a = l / n (exactly
 inextensible), in generalised coordinates, the links' absolute angles phi_i (i = 0 .. n - 1, from
@@ -80,7 +81,8 @@ import time
 import numpy as np
 
 LENGTH = 0.26  # m, hair's StrandParams.length
-NODES = 14  # hair's StrandParams.nodes: its node mass sets the density
+NODES = 14  # the springs option's strand (240 x 14, as it ran before the groom): its node mass sets the density
+SPRING_COUNT = 240  # strands timed
 NODE_MASS = 1e-5  # kg, hair's StrandParams.node_mass
 DENSITY = NODE_MASS / (LENGTH / (NODES - 1))  # kg/m, 5e-4
 GRAVITY = 9.81  # m/s^2
@@ -265,7 +267,7 @@ def spring_simulation(nodes: int, count: int, params=None):
     import fx
     from effects import hair
 
-    st = params or hair.StrandParams()
+    st = params or hair.StrandParams(solver="springs", count=SPRING_COUNT, nodes=NODES)
     pool, segment = strand_pool(nodes, count)
     base = (np.arange(count) * nodes)[:, None]
     k = np.arange(nodes)
@@ -325,7 +327,7 @@ def run(args) -> int:
     from effects import hair
 
     fx.init()
-    params = hair.StrandParams()
+    params = hair.StrandParams(solver="springs", count=SPRING_COUNT, nodes=NODES)  # the springs option's classic set
     count, links, half = params.count, args.links, max(2, args.links // 2)
     rigidity = spring_rigidity(params.bend, LENGTH / (params.nodes - 1))
     began = time.perf_counter()
