@@ -502,35 +502,36 @@ class HairRaster:
             total = ti.Vector([0.0, 0.0, 0.0])
             covered = 0
             in_box = head[6] <= i <= head[7] and head[8] <= j <= head[9]  # within the body's box on screen
-            body_depth, hit, normal, on_head, margin = -1.0, ti.Vector([0.0, 0.0, 0.0]), hit_zero(), 0.0, 1e30
-            if in_box:
-                body_depth, hit, normal, on_head, margin = self.head_hit(cam, head, i + 0.5, j + 0.5)
-            uniform = margin * head[10] > 0.5
-            body = ti.Vector([0.0, 0.0, 0.0])
-            if body_depth > 0.0 and uniform:
-                body = self.shade_skin(head, light, hit, normal, on_head, skin, shade, face, shadows)
-            for si, sj in ti.static(ti.ndrange(ss, ss)):
-                key = self.vis[i * ss + si, j * ss + sj]
-                hair_depth = 1e30
-                if key != ti.i64(NO_HIT):
-                    hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
+            body_depth, body, uniform = -1.0, ti.Vector([0.0, 0.0, 0.0]), True
+            # sub = -1 is the pixel's centre, then its subpixels: one (unrolled-free) loop keeps one
+            # inlined copy of the tracing and the skin shading, which are most of the kernel's compile time
+            for sub in range(-1, ss * ss):
+                si, sj = sub // ss, sub % ss
+                key, hair_depth = ti.i64(NO_HIT), 1e30
+                if sub >= 0:
+                    key = self.vis[i * ss + si, j * ss + sj]
+                    if key != ti.i64(NO_HIT):
+                        hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
                 depth, colour = body_depth, body
-                if in_box and not uniform:  # an outline crosses the pixel: trace this subpixel
-                    sub_depth, sub_hit, sub_normal, sub_on_head, _ = self.head_hit(
-                        cam, head, i + (si + 0.5) / ss, j + (sj + 0.5) / ss
-                    )
-                    depth = sub_depth
-                    if sub_depth > 0.0 and sub_depth < hair_depth:
-                        colour = self.shade_skin(
-                            head, light, sub_hit, sub_normal, sub_on_head, skin, shade, face, shadows
-                        )
-                if depth > 0.0 and depth < hair_depth:
-                    total += colour
-                    covered += 1
-                elif key != ti.i64(NO_HIT):
-                    seg = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
-                    total += ti.Vector([shaded[seg, 0], shaded[seg, 1], shaded[seg, 2]])
-                    covered += 1
+                if in_box and (sub < 0 or not uniform):  # the centre, or a subpixel an outline crosses
+                    px, py = i + 0.5, j + 0.5
+                    if sub >= 0:
+                        px, py = i + (si + 0.5) / ss, j + (sj + 0.5) / ss
+                    depth, hit, normal, on_head, margin = self.head_hit(cam, head, px, py)
+                    if sub < 0:
+                        uniform = margin * head[10] > 0.5
+                    if depth > 0.0 and ((sub < 0 and uniform) or (sub >= 0 and depth < hair_depth)):
+                        colour = self.shade_skin(head, light, hit, normal, on_head, skin, shade, face, shadows)
+                    if sub < 0:
+                        body_depth, body = depth, colour
+                if sub >= 0:
+                    if depth > 0.0 and depth < hair_depth:
+                        total += colour
+                        covered += 1
+                    elif key != ti.i64(NO_HIT):
+                        seg = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
+                        total += ti.Vector([shaded[seg, 0], shaded[seg, 1], shaded[seg, 2]])
+                        covered += 1
             if covered > 0:
                 hdr[i, j] = (total + (ss * ss - covered) * hdr[i, j]) / (ss * ss)
 
@@ -556,8 +557,3 @@ def behind_sphere(eye, centre, radius, p):
 def in_box(values: ti.template(), at: ti.template(), px, py):
     """Whether pixel position (px, py) lies in the box (i0, i1, j0, j1) at values[at:at + 4]."""
     return values[at] <= px <= values[at + 1] and values[at + 2] <= py <= values[at + 3]
-
-
-@ti.func
-def hit_zero():
-    return ti.Vector([0.0, 0.0, 0.0])
