@@ -232,17 +232,19 @@ class HairRaster:
         return total / OPACITY_SCALE
 
     @ti.func
-    def light_through(self, light: ti.template(), head: ti.template(), x, shadows, by_head):
-        """Transmittance of the key light to x: the hair's exp(-optical depth), and 0 behind the head
-        when by_head (not for the head's own skin, whose wrap lighting is its self-shadow)."""
+    def light_through(self, light: ti.template(), head: ti.template(), x, by_hair, by_head):
+        """Transmittance of the key light to x: the hair's exp(-optical depth) when by_hair, and 0
+        behind the head when by_head (not for the head's own skin, whose wrap lighting is its
+        self-shadow)."""
         s = 1.0
-        if shadows:
+        if by_hair:
             s = ti.exp(-self.optical_depth(light, x))
+        if by_head:
             to_light = -ti.Vector([light[9], light[10], light[11]])
             r = x - ti.Vector([head[0], head[1], head[2]])
             along = r.dot(to_light)
-            if by_head and along < 0.0 and r.dot(r) - along * along < head[3] * head[3] * 0.98:
-                s *= 0.0  # the ray to the light passes through the head
+            if along < 0.0 and r.dot(r) - along * along < head[3] * head[3] * 0.98:
+                s = 0.0  # the ray to the light passes through the head
         return s
 
     # ------------------------------------------------------------------ 3. visibility
@@ -324,7 +326,7 @@ class HairRaster:
         root = ti.Vector([colors[0], colors[1], colors[2]])
         tip = ti.Vector([colors[3], colors[4], colors[5]])
         base = (root + t * (tip - root)) * tints[c]
-        s = self.light_through(light, head, x, shadows, True)
+        s = self.light_through(light, head, x, shadows, shadows)
         tl = tangent.dot(to_light)
         diffuse = ti.sqrt(ti.max(1.0 - tl * tl, 0.0))
         sin_h = ti.min(ti.max(tangent.dot(half), -1.0), 1.0)
@@ -424,7 +426,8 @@ class HairRaster:
         """Linear RGB of the head or neck at surface point x of unit normal `normal` (see the
         module docstring); the face cue where on_head is 1."""
         to_light = -ti.Vector([light[9], light[10], light[11]])
-        s = self.light_through(light, head, x + 0.002 * normal, shadows, on_head <= 0.0)
+        # the dark cloth shows no hair shadow worth a lookup: only the head's
+        s = self.light_through(light, head, x + 0.002 * normal, shadows and on_head >= 0.0, shadows and on_head <= 0.0)
         wrap = ti.max((normal.dot(to_light) + SKIN_WRAP) / (1.0 + SKIN_WRAP), 0.0)
         albedo = ti.Vector([skin[0], skin[1], skin[2]])
         if on_head < 0.0:
