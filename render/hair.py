@@ -20,6 +20,7 @@ from fx.errors import ParameterError
 from render import hair_raster
 
 SHADOW_SIZE = 256  # texels a side of the deep opacity map
+PREVIEW_CHILDREN = 3  # children a guide in a live preview (Hair.preview)
 SCALP_SHADE = 0.8  # the scalp's colour: the roots', a little darker (it lies under them)
 FACE = (  # the face cue: (longitude, latitude) rad of a feature's centre in the head's frame (+z
     # forward), its half sizes (rad), and the albedo factor (r, g, b) inside it
@@ -133,6 +134,12 @@ class Hair:
         object.__setattr__(self, "shaded", np.zeros((count * (self.nodes - 1), 3), np.float32))  # their RGB
         object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
         object.__setattr__(self, "segment", _segment_length(self.guides, self.nodes))
+
+    def preview(self) -> "Hair":
+        """A draft for live previews, as a viewport's display amount: at most PREVIEW_CHILDREN children a
+        guide, one sample a pixel (the renders keep the whole groom)."""
+        groom = dataclasses.replace(self.groom, children=min(self.groom.children, PREVIEW_CHILDREN))
+        return dataclasses.replace(self, groom=groom, supersample=1)
 
     @property
     def strand_count(self) -> int:

@@ -2,6 +2,7 @@
 it draws; `render.animate(scene, view, ...)` turns both into frames."""
 
 import dataclasses
+import functools
 
 from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
@@ -33,6 +34,13 @@ class View:
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
         if not isinstance(self.look, Look):
             raise ParameterError(f"look={self.look!r} is not allowed; use render.Look")
+
+    @functools.cached_property
+    def preview(self) -> "View":
+        """The view as a live preview draws it (`fx studio`): each layer that has a lighter draft
+        (render.Hair: fewer children, one sample a pixel) replaced by it, the others as they are."""
+        layers = tuple(layer.preview() if hasattr(layer, "preview") else layer for layer in self.layers)
+        return dataclasses.replace(self, layers=layers)
 
     def groups(self):
         """The layers in drawing order: (group name, its layers) for opaque, translucent, additive."""

@@ -158,3 +158,13 @@ def test_the_hair_frame_is_the_same_bits_at_one_and_two_threads():
         for threads in (1, 2)
     }
     assert digests[1] == digests[2]
+
+
+def test_a_preview_draws_a_lighter_groom_and_leaves_other_layers_alone():
+    layer = hair(scalp_strands(), groom=render.Groom(children=8, frizz=0.0))
+    other = render.Points(layer.guides)
+    view = render.View([layer, other], CAMERA)
+    draft = view.preview
+    assert draft.layers[1] is other and view.preview is draft  # made once a view
+    assert draft.layers[0].strand_count == 3 * 3 and draft.layers[0].supersample == 1
+    assert layer.strand_count == 3 * 8 and layer.supersample == 2

@@ -109,12 +109,13 @@ class Engine:
             from render.renderer import renderer_for
 
             renderer = renderer_for(*request.size)
+            view = effect.view.preview  # a layer's draft where it has one (hair: fewer children)
             frame = np.empty((request.size[1], request.size[0], 3), dtype=np.uint8)
             for k in range(request.frames):
                 if session.superseded(request.id):
                     return
                 effect.scene.advance()
-                renderer.render(effect.scene, effect.view, frame)
+                renderer.render(effect.scene, view, frame)
                 session.send(FRAME_HEADER.pack(request.id, k, request.frames) + jpeg(frame))
             seconds, kernels = time.perf_counter() - start, kernels_compiled() - compiled
             session.send({"type": "done", "id": request.id, "seconds": seconds, "kernels": kernels})
