@@ -26,7 +26,7 @@ CASES = {
     "confetti": ("flake.width", "cannon.speed", "-1"),
     "rain": ("look.exposure", "drops.rate", "lots"),
     "dust": ("beam.brightness", "motes.alpha", "2"),
-    "hair": ("strands.length", "strands.nodes", "1"),
+    "hair": ("head.sway", "strands.nodes", "1"),
 }
 
 FRAME_PIXELS = """(k) => {
