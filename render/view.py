@@ -2,16 +2,18 @@
 it draws; `render.animate(scene, view, ...)` turns both into frames."""
 
 import dataclasses
+import functools
 
 from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
+from render.hair import Hair
 from render.layers import LAYERS
 from render.post import Look
 
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads or Sprites, drawn opaque first, translucent
+    """layers: render.Points, Streaks, Strands, Quads, Sprites or Hair, drawn opaque first, translucent
     composited over them, additive light on top (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
     ACES tone map)."""
@@ -23,15 +25,22 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS):
+            if not isinstance(layer, LAYERS + (Hair,)):
                 raise ParameterError(
-                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads or Sprites"
+                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites or Hair"
                 )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
         if not isinstance(self.look, Look):
             raise ParameterError(f"look={self.look!r} is not allowed; use render.Look")
+
+    @functools.cached_property
+    def preview(self) -> "View":
+        """The view as a live preview draws it (`fx studio`): each layer that has a lighter draft
+        (render.Hair: fewer children, one sample a pixel) replaced by it, the others as they are."""
+        layers = tuple(layer.preview() if hasattr(layer, "preview") else layer for layer in self.layers)
+        return dataclasses.replace(self, layers=layers)
 
     def groups(self):
         """The layers in drawing order: (group name, its layers) for opaque, translucent, additive."""
