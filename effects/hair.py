@@ -47,9 +47,9 @@ class StrandParams(Params):
     count: int = field(2000, "simulated guide strands", "", ge=1, le=20000, layout=True)
     nodes: int = field(24, "particles per strand", "", ge=3, le=128, layout=True)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
-    stiffness: float = field(25.0, "stretch spring stiffness", "N/m", ge=1e-3, le=1e5)
-    bend: float = field(2.0, "bend spring stiffness", "N/m", ge=0.0, le=1e5)
-    damping: float = field(6e-4, "spring dashpot", "kg/s", ge=0.0, le=10.0)
+    stiffness: float = field(25.0, "stretch spring stiffness (springs solver)", "N/m", ge=1e-3, le=1e5)
+    bend: float = field(2.0, "bend spring stiffness (springs solver)", "N/m", ge=0.0, le=1e5)
+    damping: float = field(6e-4, "spring dashpot (springs solver)", "kg/s", ge=0.0, le=10.0)
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)
     rigidity: float = field(5e-7, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
     velocity_correction: float = field(0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0)
@@ -181,7 +181,7 @@ def build_scene(params: HairParams, seed: int = 0, fps: float = 30.0, integrator
     if st.solver == "ftl":
         if integrator is not None:
             raise ParameterError(
-                f"integrator={integrator!r} is not allowed with strands.solver='ftl', which steps the strands "
+                f"integrator={integrator.name!r} is not allowed with strands.solver='ftl', which steps the strands "
                 "itself; add --set strands.solver=springs to choose the springs' integrator"
             )
         sim = _ftl_simulation(params, hair, rest, dt)
@@ -230,7 +230,9 @@ def build_view(params: HairParams, scene: fx.Scene):
         nodes=params.strands.nodes,
         head=pools["head"],
         head_radius=params.head.radius,
-        groom=render.Groom(gr.children, gr.spread, gr.clump, gr.length_variation, gr.frizz),
+        groom=render.Groom(
+            gr.children, gr.spread, gr.clump, gr.length_variation, gr.frizz, seed=scene.meta.get("seed", 0)
+        ),
         root_color=HAIR_COLORS[lk.color][0],
         tip_color=HAIR_COLORS[lk.color][1],
         skin=SKINS[lk.skin],

@@ -39,8 +39,9 @@ class Groom:
 
     children: rendered strands per guide, >= 1. spread: in [0, 1], how far toward the two neighbour
     guides a child's root may lie (0: on its parent). clump: in [0, 1], the pull toward the parent
-    at the tip (clump t^0.7 at t from 0 at the root to 1 at the tip). length_variation: in [0, 1),
-    a child is 1 - length_variation u of its guide's length, u uniform. frizz: m >= 0, the radius
+    at the tip (clump t^0.7 at t from 0 at the root to 1 at the tip). length_variation: in [0, 0.95],
+    a child is 1 - length_variation u of its guide's length, u uniform (each guide's first child is
+    its full length, on it). frizz: m >= 0, the radius
     at the tip of a helix of 2.5 turns about the parent. seed: the draws' seed.
     """
 
@@ -67,7 +68,8 @@ class Hair:
     guides: the strands' pool, `nodes` consecutive slots a strand, root first. head: a pool whose
     first particle is the head's centre (and, with an orientation column, its turn: +z is the
     face); head_radius: m, the drawn sphere (children are kept outside it).
-    groom: a Groom. width: m, a strand's width (the shadows' density follows it).
+    groom: a Groom. width: m, a strand's width: it sets how much light a strand stops in the shadow
+    map (a strand is drawn thinner than a pixel, one subpixel in each pixel it crosses, at any width).
     root_color, tip_color: linear RGB albedo, blended along the strand, varied per strand by
     +-tint_variation. skin: linear RGB albedo of the head. light: the direction toward the key
     light; light_intensity: its strength; ambient: the sky's. specular, secondary: the weights of
@@ -120,6 +122,11 @@ class Hair:
         for value in self.shininess:
             validate.scalar("shininess", value, low=1.0, high=10000.0)
         validate.integer("supersample", self.supersample, low=1, high=4)
+        if self.guides.count != self.guides.capacity:
+            raise ParameterError(
+                f"the guides' pool holds {self.guides.count} particles in {self.guides.capacity} slots; "
+                "render.Hair draws every slot as a strand node, so fill the pool"
+            )
         if self.scalp is not None:
             try:
                 direction, angle = self.scalp
@@ -133,7 +140,7 @@ class Hair:
         object.__setattr__(self, "seen", np.zeros(count * (self.nodes - 1), np.uint8))  # segments shown
         object.__setattr__(self, "shaded", np.zeros((count * (self.nodes - 1), 3), np.float32))  # their RGB
         object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
-        object.__setattr__(self, "segment", _segment_length(self.guides, self.nodes))
+        object.__setattr__(self, "segment", _segment_length(self.guides))
 
     def preview(self) -> "Hair":
         """A draft for live previews, as a viewport's display amount: at most PREVIEW_CHILDREN children a
@@ -254,7 +261,8 @@ def _head_values(pool, radius: float, cam: np.ndarray, scalp) -> np.ndarray:
         _screen_box(cam, 0.5 * (neck_top + neck_bottom), neck_reach),
         _screen_box(cam, centre + r * np.asarray(torso[:3]), r * max(torso[3:])),
     ]
-    union = (min(b[0] for b in boxes), max(b[1] for b in boxes), min(b[2] for b in boxes), max(b[3] for b in boxes))
+    seen = [b for b in boxes if b[0] <= b[1]] or [(1.0, 0.0, 1.0, 0.0)]  # an empty box widens no union
+    union = (min(b[0] for b in seen), max(b[1] for b in seen), min(b[2] for b in seen), max(b[3] for b in seen))
     cap = (0.0, 1.0, 0.0, 2.0) if scalp is None else (*scalp[0], math.cos(math.radians(scalp[1])))
     values = [*centre, radius, math.cos(yaw), math.sin(yaw), *union, ppm, *cap, *boxes[0], *boxes[1], *boxes[2]]
     return np.array(values, np.float32)
@@ -274,7 +282,7 @@ def _screen_box(cam: np.ndarray, centre, reach: float) -> tuple:
     return (px - spread, px + spread, py - spread, py + spread)
 
 
-def _segment_length(pool, nodes: int) -> float:
+def _segment_length(pool) -> float:
     """The guides' first segment length (m) as built: the strands' rest segment, which the solver keeps."""
     pos = pool.state()["pos"][:2]
     return float(np.linalg.norm(pos[1] - pos[0]))
@@ -309,7 +317,7 @@ def _groom_tables(guides, nodes: int, groom: Groom, tint_variation: float) -> di
     fold = a + b > 1.0  # (a, b) uniform in the triangle a + b <= 1
     a, b = np.where(fold, 1.0 - a, a), np.where(fold, 1.0 - b, b)
     a, b = groom.spread * a, groom.spread * b
-    first = index % groom.children == 0  # each guide's first child is the guide itself
+    first = index % groom.children == 0  # each guide's first child follows the guide: its own weight, full length
     a, b = np.where(first, 0.0, a), np.where(first, 0.0, b)
     angle = 2.0 * math.pi * rng.uniform_np(groom.seed, index, 3)
     t = np.arange(nodes) / (nodes - 1)
@@ -317,7 +325,9 @@ def _groom_tables(guides, nodes: int, groom: Groom, tint_variation: float) -> di
     return {
         "parents": np.stack([parent, neighbours[parent, 0], neighbours[parent, 1]], -1).astype(np.int32),
         "weights": np.stack([1.0 - a - b, a, b], -1).astype(np.float32),
-        "lam": (1.0 - groom.length_variation * rng.uniform_np(groom.seed, index, 4)).astype(np.float32),
+        "lam": np.where(first, 1.0, 1.0 - groom.length_variation * rng.uniform_np(groom.seed, index, 4)).astype(
+            np.float32
+        ),
         "phase": np.stack([np.cos(angle), np.sin(angle)], -1).astype(np.float32),
         "profile": np.stack([groom.clump * t**hair_raster.CLUMP_SHAPE, np.cos(turns), np.sin(turns), t], -1).astype(
             np.float32

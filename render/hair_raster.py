@@ -13,9 +13,11 @@ Per frame (five launches):
    texel keeps the depth d0 of the nearest of its nodes (integer atomic min), and each node adds
    2 sigma * width * segment / texel area to one of three layers of its texel, [d0, d0 + D),
    [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
-   order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows). A point at
-   depth d reads the layers before its own in full and its own linearly (bilinearly over texels),
-   and its light is exp(-opacity); the head sphere blocks the light analytically.
+   order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
+   no node fell in takes its neighbours' nearest depth0. A point at depth d reads the layers before
+   its own in full and its own linearly over its width (D, 2D, and 4D for the open last one),
+   bilinearly over texels, and its light is exp(-opacity); the head sphere blocks the light
+   analytically.
 3. visibility: a strand is thinner than a pixel, so each segment is stepped at one sample a pixel
    along its longer screen axis, each sample landing in one subpixel of a supersample x supersample
    grid, which keeps the nearest segment by an integer atomic min of (float bits of depth << 32 |
@@ -23,14 +25,14 @@ Per frame (five launches):
    the eye is skipped.
 4. resolve: the segments some subpixel shows are shaded once each (at their midpoints), then each
    subpixel shows the nearer of its segment and the body (ray-traced), shaded:
-   hair  c (ambient a(s) + k_d sqrt(1 - (T.L)^2) s) + s (R + TRT c), with T the segment's unit
+   hair  c (a(s) + I sqrt(1 - (T.L)^2) s) + I s (R + TRT c), I the light's intensity, T the segment's unit
          tangent, L and V the directions to the light and the eye, H = (L + V)/|L + V|, theta the
          angle of H from the normal plane of T (sin theta = T.H) and the two Marschner-style lobes
          R = k_r cos(theta - alpha_r)^p_r, TRT = k_trt cos(theta - alpha_trt)^p_trt, shifted by
          alpha_r = -ALPHA_R and alpha_trt = +1.5 ALPHA_R along the strand (Marschner et al. 2003);
-         s the light's transmittance, a(s) = ambient (0.35 + 0.65 s), k_d = 1;
+         s the light's transmittance, a(s) = ambient (AMBIENT_FLOOR + (1 - AMBIENT_FLOOR) s);
    body  (a sphere for the head, a capsule for the neck, an ellipsoid for the shoulders)
-         albedo (ambient + wrap diffuse max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP, plus a face
+         albedo (ambient + I max(0, (N.L + w) / (1 + w)) s), w = SKIN_WRAP (wrap diffuse), plus a face
          cue in the head's frame (eyes, brows and a mouth darker, from its orientation), and the
          scalp under the roots (a cap in the head's frame) in the roots' colour, in combed lines.
    The pixel is the mean of its subpixels, the background where neither is.
@@ -45,11 +47,13 @@ from render.raster import camera_project
 NO_HIT = 0x7FFFFFFFFFFFFFFF
 OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
 LAYERS = 3
+EMPTY_DEPTH = 0x7149F2CA  # the float bits of 1e30 m: a texel no strand node fell in (finite, unlike NaN bits)
 SHADOW_STRIDE = 2  # the opacity is of every second child, each adding twice its own (half the cost)
 CLUMP_SHAPE = 0.7
 FRIZZ_TURNS = 2.5
 ALPHA_R = math.radians(6.0)
 SKIN_WRAP = 0.35
+AMBIENT_FLOOR = 0.5  # the sky's light left deep in the hair (its shadowed side keeps its strands)
 SCALP_EDGE = 0.08  # the hairline's softness, in the cosine of the angle from the scalp's centre
 SCALP_LINES = 140.0  # combed lines on the scalp (front to back), in radians of phase per head radius across
 # the neck, in head radii: a capsule from NECK_TOP to NECK_BOTTOM below the centre, NECK_BACK behind it
@@ -69,6 +73,7 @@ class HairRaster:
         self.depth0 = ti.field(ti.i32, (shadow_size, shadow_size))
         self.opacity = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
         self.blurred = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
+        self.filled = ti.field(ti.i32, (shadow_size, shadow_size))
 
     # ------------------------------------------------------------------ 1. children
     @ti.kernel
@@ -151,11 +156,28 @@ class HairRaster:
         self.shadow_depth(points, nodes, light)
         self.shadow_opacity(points, nodes, light, node_opacity)
         self.shadow_blur()
+        self.shadow_fill()
+
+    @ti.func
+    def shadow_fill(self):
+        """A texel no node fell in takes the nearest depth0 of its eight neighbours, so the opacity the
+        blur spread into it is read (a shadow's soft edge); depth0 then holds the filled map."""
+        last = self.shadow_size - 1
+        for i, j in self.depth0:
+            nearest = self.depth0[i, j]
+            if nearest == EMPTY_DEPTH:
+                for di, dj in ti.ndrange((-1, 2), (-1, 2)):
+                    nearest = ti.min(
+                        nearest, self.depth0[ti.min(ti.max(i + di, 0), last), ti.min(ti.max(j + dj, 0), last)]
+                    )
+            self.filled[i, j] = nearest
+        for i, j in self.depth0:
+            self.depth0[i, j] = self.filled[i, j]
 
     @ti.func
     def shadow_clear(self):
         for i, j in self.depth0:
-            self.depth0[i, j] = 0x7FFFFFFF
+            self.depth0[i, j] = EMPTY_DEPTH
             for layer in ti.static(range(LAYERS)):
                 self.opacity[i, j, layer] = 0
 
@@ -169,7 +191,7 @@ class HairRaster:
             u, v, d = self.light_coords(light, x)
             i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
-                bits = ti.bit_cast(ti.max(d, 0.0), ti.i32)
+                bits = ti.bit_cast(ti.cast(ti.max(d, 0.0), ti.f32), ti.i32)  # f32 bits at any precision
                 if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
                     ti.atomic_min(self.depth0[i, j], bits)
 
@@ -286,7 +308,7 @@ class HairRaster:
                     for _sample in range(steps):
                         if 0.0 <= x < w and 0.0 <= y < h:
                             i, j = ti.cast(x, ti.i32), ti.cast(y, ti.i32)  # x, y >= 0: the cast is the floor
-                            key = (ti.cast(ti.bit_cast(z, ti.i32), ti.i64) << 32) | low
+                            key = (ti.cast(ti.bit_cast(ti.cast(z, ti.f32), ti.i32), ti.i64) << 32) | low
                             if key < self.vis[i, j]:  # most samples are hidden: skip their atomic
                                 ti.atomic_min(self.vis[i, j], key)
                         x, y, z = x + sx, y + sy, z + sz
@@ -335,7 +357,7 @@ class HairRaster:
         r_lobe = ti.max(cos_h * ti.cos(-ALPHA_R) + sin_h * ti.sin(-ALPHA_R), 0.0) ** shade[3]
         trt_lobe = ti.max(cos_h * ti.cos(1.5 * ALPHA_R) + sin_h * ti.sin(1.5 * ALPHA_R), 0.0) ** shade[5]
         intensity = shade[0]
-        ambient = shade[1] * (0.35 + 0.65 * s)
+        ambient = shade[1] * (AMBIENT_FLOOR + (1.0 - AMBIENT_FLOOR) * s)
         return base * (ambient + diffuse * s * intensity) + (s * intensity) * (
             shade[2] * r_lobe + shade[4] * trt_lobe * base
         )
@@ -423,8 +445,8 @@ class HairRaster:
         face: ti.template(),
         shadows,
     ):
-        """Linear RGB of the head or neck at surface point x of unit normal `normal` (see the
-        module docstring); the face cue where on_head is 1."""
+        """Linear RGB of the head, neck or shoulders' cloth (on_head 1, 0, -1) at surface point x of
+        unit normal `normal` (see the module docstring); the face cue and scalp on the head."""
         to_light = -ti.Vector([light[9], light[10], light[11]])
         # the dark cloth shows no hair shadow worth a lookup: only the head's
         s = self.light_through(light, head, x + 0.002 * normal, shadows and on_head >= 0.0, shadows and on_head <= 0.0)
@@ -442,7 +464,7 @@ class HairRaster:
             # the scalp under the roots takes the roots' colour, so the crown reads as hair between strands
             cap = across * head[11] + normal[1] * head[12] + ahead * head[13]
             scalp = ti.min(ti.max((cap - head[14]) / SCALP_EDGE, 0.0), 1.0)
-            combed = 0.75 + 0.25 * ti.sin(SCALP_LINES * across + 3.0 * ti.sin(9.0 * ahead))  # combed back
+            combed = 0.88 + 0.12 * ti.sin(SCALP_LINES * across + 3.0 * ti.sin(9.0 * ahead))  # combed back
             albedo += scalp * (combed * ti.Vector([skin[3], skin[4], skin[5]]) - albedo)
             for f in range(face.shape[0]):
                 du = (longitude - face[f, 0]) / face[f, 2]
@@ -504,7 +526,7 @@ class HairRaster:
         for i, j in hdr:
             total = ti.Vector([0.0, 0.0, 0.0])
             covered = 0
-            in_box = head[6] <= i <= head[7] and head[8] <= j <= head[9]  # within the body's box on screen
+            in_body_box = head[6] <= i <= head[7] and head[8] <= j <= head[9]  # within the body's box on screen
             body_depth, body, uniform = -1.0, ti.Vector([0.0, 0.0, 0.0]), True
             # sub = -1 is the pixel's centre, then its subpixels: one (unrolled-free) loop keeps one
             # inlined copy of the tracing and the skin shading, which are most of the kernel's compile time
@@ -516,7 +538,7 @@ class HairRaster:
                     if key != ti.i64(NO_HIT):
                         hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
                 depth, colour = body_depth, body
-                if in_box and (sub < 0 or not uniform):  # the centre, or a subpixel an outline crosses
+                if in_body_box and (sub < 0 or not uniform):  # the centre, or a subpixel an outline crosses
                     px, py = i + 0.5, j + 0.5
                     if sub >= 0:
                         px, py = i + (si + 0.5) / ss, j + (sj + 0.5) / ss

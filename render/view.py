@@ -32,6 +32,10 @@ class View:
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
+        hair = any(isinstance(layer, Hair) for layer in layers)
+        kinds = {c.kind for _, c in self.camera.keys} if isinstance(self.camera, CameraPath) else {self.camera.kind}
+        if hair and "orthographic" in kinds:
+            raise ParameterError("render.Hair traces its head through a pinhole; use a perspective camera")
         if not isinstance(self.look, Look):
             raise ParameterError(f"look={self.look!r} is not allowed; use render.Look")
 

@@ -135,6 +135,12 @@ def test_bad_groom_and_hair_values_are_refused_in_one_line():
         render.Hair(guides, NODES, head, RADIUS, supersample=8)
     with pytest.raises(ParameterError, match="groom="):
         render.Hair(guides, NODES, head, RADIUS, groom={"children": 2})
+    with pytest.raises(ParameterError, match="use a perspective camera"):
+        render.View([render.Hair(guides, NODES, head, RADIUS)], render.Camera(kind="orthographic"))
+    half_full = fx.Particles(2 * NODES, name="half")
+    half_full.add(pos=straight((0, 0.1, 0), (0, 1, 0)))
+    with pytest.raises(ParameterError, match="holds 8 particles in 16 slots"):
+        render.Hair(half_full, NODES, head, RADIUS)
 
 
 IMAGE_DIGEST = """
@@ -148,6 +154,22 @@ for _ in range(4):
 image = render.renderer_for(160, 120).render(effect.scene, effect.view)
 print(hashlib.sha256(image.tobytes()).hexdigest())
 """
+
+
+F64_FRAME = """
+import fx
+fx.init(precision="f64")
+import effects, render
+effect = effects.build("hair", {"strands.count": 200})
+effect.scene.advance()
+print(render.renderer_for(96, 72).render(effect.scene, effect.view).mean())
+"""
+
+
+def test_hair_renders_in_double_precision():
+    done = subprocess.run([sys.executable, "-c", F64_FRAME], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert float(done.stdout.split()[-1]) > 10.0  # a picture, not a black frame (measured 52)
 
 
 def test_the_hair_frame_is_the_same_bits_at_one_and_two_threads():
