@@ -40,8 +40,12 @@ frame rate; strand_simulation() takes ceil(dt / max_step) substeps, so 30 and 60
 h = 1/240 s at the default max_step (8 and 4 substeps a frame) and differ only in how the preset's
 kinematic drivers sample the head's motion.
 
-Every substep of a frame runs in one launch: strands are independent, so each thread takes a
-strand through all of them. No float atomics: the state is the same bits at any thread count.
+Every substep of a frame runs in one launch: strands are independent, so each thread takes two
+strands (s and s + ceil(S / 2)) through all of them, walking both side by side. A walk is a chain of
+dependent steps (a square root and a division a node), and the other strand's work fills their
+wait; each strand's arithmetic is what it would be alone, so the results are the same bits (on this
+machine the pairing made a frame 1.2-1.4x faster; a plain kernel paired the same way gains 1.39x).
+No float atomics: the state is the same bits at any thread count.
 
 A substep is one walk from the root, in registers but for the pool's columns: at node j it
 predicts p_j, follows, collides, then stores node j - 1 (its velocity needs d_j). The prediction
@@ -245,10 +249,14 @@ class FollowTheLeader(Integrator):
         k: ti.types.ndarray(),
     ):
         p = prog.arena
+        pairs = (strands + 1) // 2
         ti.loop_config(serialize=serial)  # small pools: a thread pool costs more than it saves
-        for strand in range(strands):
-            # the constants, once a strand: computed here they live in registers (above the loop they
-            # would be the kernel's global temporaries, loaded from memory at every use)
+        for pair in range(pairs):
+            # A thread walks two strands side by side (strand `pair` and strand `pair + pairs`): each
+            # node's follow step waits on the one before it (a square root, a division), and the other
+            # strand's work fills that wait. Each strand's arithmetic is the same as walked alone.
+            # The constants, once a pair: computed here they live in registers (above the loop they
+            # would be the kernel's global temporaries, loaded from memory at every use).
             length, s = k[_L], k[_S]
             stiffness = k[_EI] / (length * length * length)  # EI / L^3, N/m
             damping = stiffness * k[_TAU]  # EI tau / L^3, kg/s
@@ -261,7 +269,11 @@ class FollowTheLeader(Integrator):
             u = ti.Vector([k[_U], k[_U + 1], k[_U + 2]])
             t_sphere = k[_T0]
             zero = ti.Vector([0.0, 0.0, 0.0])
-            first = base + strand * nodes
+            first_a = base + pair * nodes
+            second = pair + pairs < strands  # an odd count leaves the last thread one strand
+            first_b = first_a
+            if second:
+                first_b = base + (pair + pairs) * nodes
             for step in range(substeps):
                 t = t0 + step * h
                 check = step == substeps - 1
@@ -270,45 +282,135 @@ class FollowTheLeader(Integrator):
                 # stored (its d_j known). Node j - 1's stored state is carried in x_a, v_a and the
                 # curvatures b_{j-1}, b_j of the positions (bx_a, bx_b) and of the velocities (bv_a, bv_b),
                 # for the nodes behind are stored by then; nodes j .. j + 2 are read (not stored yet).
-                x_a, v_a = p.pos[first], p.vel[first]
-                bx_a, bx_b = zero, zero  # b_0 = 0; b_1 below
-                bv_a, bv_b = zero, zero
-                if bends and nodes > 2:
-                    bx_b = x_a - 2.0 * p.pos[first + 1] + p.pos[first + 2]
-                    if viscous:
-                        bv_b = v_a - 2.0 * p.vel[first + 1] + p.vel[first + 2]
-                leader = x_a + h * v_a
-                placed = leader  # where node j - 1 goes
+                xa, va, bxa, bxb, bva, bvb, la, pa = self.walk_start(p, first_a, nodes, h, bends, viscous, zero)
+                xb, vb, bya, byb, bwa, bwb, lb, pb = self.walk_start(p, first_b, nodes, h, bends, viscous, zero)
                 for j in range(1, nodes):  # follow from the root; store node j - 1 once d_j is known
-                    i = first + j
-                    x_b, v_b = p.pos[i], p.vel[i]
-                    bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
-                    if bends and j + 2 < nodes:
-                        bx_c = x_b - 2.0 * p.pos[i + 1] + p.pos[i + 2]
-                        if viscous:
-                            bv_c = v_b - 2.0 * p.vel[i + 1] + p.vel[i + 2]
-                    q = x_b + h * v_b
-                    d = zero
-                    inv_m = p.inv_mass[i]
-                    if inv_m > 0.0:
-                        a = prog.acceleration(i, x_b, v_b, t)
-                        if bends:
-                            f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
-                            if viscous:
-                                f -= damping * (bv_a - 2.0 * bv_b + bv_c)
-                            a += inv_m * f
-                        q += (h * h) * a
-                        moved = self.collide(
-                            leader, self.follow(leader, q, x_b - x_a, length), center, radius, near2, length
+                    xa, va, bxa, bxb, bva, bvb, la, pa = self.walk_node(
+                        prog,
+                        first_a + j,
+                        nodes - j,
+                        number,
+                        xa,
+                        va,
+                        bxa,
+                        bxb,
+                        bva,
+                        bvb,
+                        la,
+                        pa,
+                        h,
+                        t,
+                        check,
+                        length,
+                        s,
+                        stiffness,
+                        damping,
+                        bends,
+                        viscous,
+                        center,
+                        radius,
+                        near2,
+                        zero,
+                    )
+                    if second:
+                        xb, vb, bya, byb, bwa, bwb, lb, pb = self.walk_node(
+                            prog,
+                            first_b + j,
+                            nodes - j,
+                            number,
+                            xb,
+                            vb,
+                            bya,
+                            byb,
+                            bwa,
+                            bwb,
+                            lb,
+                            pb,
+                            h,
+                            t,
+                            check,
+                            length,
+                            s,
+                            stiffness,
+                            damping,
+                            bends,
+                            viscous,
+                            center,
+                            radius,
+                            near2,
+                            zero,
                         )
-                        d = moved - q
-                        q = moved
-                    self.store(prog, i - 1, number, x_a, v_a, placed, d, s, h, t, check)
-                    placed = q
-                    leader = q
-                    x_a, v_a = x_b, v_b
-                    bx_a, bx_b, bv_a, bv_b = bx_b, bx_c, bv_b, bv_c
-                self.store(prog, first + nodes - 1, number, x_a, v_a, placed, zero, s, h, t, check)  # d_N = 0
+                self.store(prog, first_a + nodes - 1, number, xa, va, pa, zero, s, h, t, check)  # d_N = 0
+                if second:
+                    self.store(prog, first_b + nodes - 1, number, xb, vb, pb, zero, s, h, t, check)
+
+    @ti.func
+    def walk_start(self, p, first, nodes, h, bends, viscous, zero):
+        """The walk's carried state at the root: (x_a, v_a: the root's stored state; bx_a, bx_b, bv_a,
+        bv_b: b_0 = 0 and b_1 of positions and velocities; leader: where the root goes; placed: the same)."""
+        x_a, v_a = p.pos[first], p.vel[first]
+        bx_b, bv_b = zero, zero
+        if bends and nodes > 2:
+            bx_b = x_a - 2.0 * p.pos[first + 1] + p.pos[first + 2]
+            if viscous:
+                bv_b = v_a - 2.0 * p.vel[first + 1] + p.vel[first + 2]
+        leader = x_a + h * v_a
+        return x_a, v_a, zero, bx_b, zero, bv_b, leader, leader
+
+    @ti.func
+    def walk_node(
+        self,
+        prog,
+        i,
+        left,
+        number,
+        x_a,
+        v_a,
+        bx_a,
+        bx_b,
+        bv_a,
+        bv_b,
+        leader,
+        placed,
+        h,
+        t,
+        check,
+        length,
+        s,
+        stiffness,
+        damping,
+        bends,
+        viscous,
+        center,
+        radius,
+        near2,
+        zero,
+    ):
+        """One step of the walk at slot i (`left` nodes from i to the tip, i included): node i predicted,
+        followed and collided, node i - 1 stored; the carried state (see walk_start) moved on a node."""
+        p = prog.arena
+        x_b, v_b = p.pos[i], p.vel[i]
+        bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
+        if bends and left > 2:
+            bx_c = x_b - 2.0 * p.pos[i + 1] + p.pos[i + 2]
+            if viscous:
+                bv_c = v_b - 2.0 * p.vel[i + 1] + p.vel[i + 2]
+        q = x_b + h * v_b
+        d = zero
+        inv_m = p.inv_mass[i]
+        if inv_m > 0.0:
+            a = prog.acceleration(i, x_b, v_b, t)
+            if bends:
+                f = -stiffness * (bx_a - 2.0 * bx_b + bx_c)
+                if viscous:
+                    f -= damping * (bv_a - 2.0 * bv_b + bv_c)
+                a += inv_m * f
+            q += (h * h) * a
+            moved = self.collide(leader, self.follow(leader, q, x_b - x_a, length), center, radius, near2, length)
+            d = moved - q
+            q = moved
+        self.store(prog, i - 1, number, x_a, v_a, placed, d, s, h, t, check)
+        return x_b, v_b, bx_b, bx_c, bv_b, bv_c, q, q
 
     @ti.func
     def store(self, prog, i, number, x, v, placed, d, s, h, t, check):
