@@ -66,7 +66,7 @@ class GroomParams(Params):
 class LookParams(Params):
     color: Literal["brown", "black", "auburn", "blond"] = field("brown", "hair colour", "")
     skin: Literal["light", "medium", "deep"] = field("medium", "skin tone", "")
-    specular: float = field(0.4, "primary (white) highlight", "", ge=0.0, le=10.0)
+    specular: float = field(0.25, "primary (white) highlight", "", ge=0.0, le=10.0)
     secondary: float = field(0.7, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
     shadows: Literal["on", "off"] = field("on", "self-shadowing from the key light (deep opacity map)", "")
     shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0)

@@ -95,7 +95,7 @@ class Hair:
     ambient: float = 0.1
     specular: float = 0.22
     secondary: float = 0.45
-    shininess: tuple = (80.0, 24.0)
+    shininess: tuple = (140.0, 24.0)
     shadows: bool = True
     shadow_density: float = 1.0
     supersample: int = 2
