@@ -345,15 +345,23 @@ class FollowTheLeader(Integrator):
                     self.store(prog, first_b + nodes - 1, number, xb, vb, pb, zero, s, h, t, check)
 
     @ti.func
+    def curvatures(self, p, i, x, v, left, bends, viscous, zero):
+        """b of the positions and of the velocities at the node after slot i (x, v: slot i's stored
+        state; `left` nodes from i to the tip): x_i - 2 x_{i+1} + x_{i+2}, 0 past the strand's
+        second-last node, without bending, or (velocities) without bend damping."""
+        bx, bv = zero, zero
+        if bends and left > 2:
+            bx = x - 2.0 * p.pos[i + 1] + p.pos[i + 2]
+            if viscous:
+                bv = v - 2.0 * p.vel[i + 1] + p.vel[i + 2]
+        return bx, bv
+
+    @ti.func
     def walk_start(self, p, first, nodes, h, bends, viscous, zero):
         """The walk's carried state at the root: (x_a, v_a: the root's stored state; bx_a, bx_b, bv_a,
         bv_b: b_0 = 0 and b_1 of positions and velocities; leader: where the root goes; placed: the same)."""
         x_a, v_a = p.pos[first], p.vel[first]
-        bx_b, bv_b = zero, zero
-        if bends and nodes > 2:
-            bx_b = x_a - 2.0 * p.pos[first + 1] + p.pos[first + 2]
-            if viscous:
-                bv_b = v_a - 2.0 * p.vel[first + 1] + p.vel[first + 2]
+        bx_b, bv_b = self.curvatures(p, first, x_a, v_a, nodes, bends, viscous, zero)
         leader = x_a + h * v_a
         return x_a, v_a, zero, bx_b, zero, bv_b, leader, leader
 
@@ -390,11 +398,7 @@ class FollowTheLeader(Integrator):
         followed and collided, node i - 1 stored; the carried state (see walk_start) moved on a node."""
         p = prog.arena
         x_b, v_b = p.pos[i], p.vel[i]
-        bx_c, bv_c = zero, zero  # b_{j+1} (0 past node nodes - 2)
-        if bends and left > 2:
-            bx_c = x_b - 2.0 * p.pos[i + 1] + p.pos[i + 2]
-            if viscous:
-                bv_c = v_b - 2.0 * p.vel[i + 1] + p.vel[i + 2]
+        bx_c, bv_c = self.curvatures(p, i, x_b, v_b, left, bends, viscous, zero)  # b_{j+1}
         q = x_b + h * v_b
         d = zero
         inv_m = p.inv_mass[i]

@@ -139,8 +139,14 @@ class Hair:
         object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
         object.__setattr__(self, "seen", np.zeros(count * (self.nodes - 1), np.uint8))  # segments shown
         object.__setattr__(self, "shaded", np.zeros((count * (self.nodes - 1), 3), np.float32))  # their RGB
-        object.__setattr__(self, "tables", _groom_tables(self.guides, self.nodes, self.groom, self.tint_variation))
-        object.__setattr__(self, "segment", _segment_length(self.guides))
+        built = self.guides.state()["pos"]  # the guides as built: their roots and rest segment
+        object.__setattr__(self, "tables", _groom_tables(built, self.nodes, self.groom, self.tint_variation))
+        object.__setattr__(self, "segment", float(np.linalg.norm(built[1] - built[0])))
+        shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
+        object.__setattr__(self, "shade", np.array([*shade, self.shininess[1]], np.float32))  # kernel numbers
+        object.__setattr__(self, "colors", np.array([*self.root_color, *self.tip_color], np.float32))
+        scalp = SCALP_SHADE * np.asarray(self.root_color)
+        object.__setattr__(self, "skin_colors", np.array([*self.skin, *scalp], np.float32))
 
     def preview(self) -> "Hair":
         """A draft for live previews, as a viewport's display amount: at most PREVIEW_CHILDREN children a
@@ -189,11 +195,8 @@ class Hair:
         def visibility():
             buffers.visibility(points, self.nodes, cam, head)
 
-        shade = [self.light_intensity, self.ambient, self.specular, self.shininess[0], self.secondary]
-        shade = np.array([*shade, self.shininess[1]], np.float32)
-
         def resolve():
-            colors = np.array([*self.root_color, *self.tip_color], np.float32)
+            shadows = int(self.shadows)
             buffers.shade_seen(
                 self.seen,
                 self.shaded,
@@ -202,21 +205,13 @@ class Hair:
                 cam,
                 light,
                 head,
-                colors,
+                self.colors,
                 tables["tints"],
-                shade,
-                self.shadows,
+                self.shade,
+                shadows,
             )
             buffers.resolve(
-                raster.hdr,
-                self.shaded,
-                cam,
-                light,
-                head,
-                np.array([*self.skin, *(SCALP_SHADE * np.asarray(self.root_color))], np.float32),
-                shade,
-                _FACE_TABLE,
-                int(self.shadows),
+                raster.hdr, self.shaded, cam, light, head, self.skin_colors, self.shade, _FACE_TABLE, shadows
             )
 
         return {"children": children, "shadow map": shadow_map, "visibility": visibility, "resolve": resolve}
@@ -282,12 +277,6 @@ def _screen_box(cam: np.ndarray, centre, reach: float) -> tuple:
     return (px - spread, px + spread, py - spread, py + spread)
 
 
-def _segment_length(pool) -> float:
-    """The guides' first segment length (m) as built: the strands' rest segment, which the solver keeps."""
-    pos = pool.state()["pos"][:2]
-    return float(np.linalg.norm(pos[1] - pos[0]))
-
-
 def _light_values(light, head, nodes: int, segment: float) -> np.ndarray:
     """The deep opacity map's frame: centre (the head's), right, up, travel direction, half extent
     (m: the head and a strand's reach), layer depth (m)."""
@@ -305,10 +294,11 @@ def _light_values(light, head, nodes: int, segment: float) -> np.ndarray:
     return out
 
 
-def _groom_tables(guides, nodes: int, groom: Groom, tint_variation: float) -> dict:
-    """The per-child and per-node numbers the children kernel reads (see hair_raster)."""
-    count = guides.capacity // nodes
-    roots = guides.state()["pos"][::nodes].astype(np.float64)
+def _groom_tables(positions: np.ndarray, nodes: int, groom: Groom, tint_variation: float) -> dict:
+    """The per-child and per-node numbers the children kernel reads (see hair_raster), from the guides'
+    (n, 3) positions as built."""
+    count = len(positions) // nodes
+    roots = positions[::nodes].astype(np.float64)
     neighbours = _neighbours(roots.tobytes(), count)
     children = count * groom.children
     parent = np.repeat(np.arange(count), groom.children)

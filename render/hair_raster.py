@@ -182,14 +182,19 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.func
+    def shadow_texel(self, points: ti.template(), nodes, light: ti.template(), m):
+        """(texel i, j, depth m) in the light's map of the m-th node the map is made of: node m % nodes of
+        every SHADOW_STRIDE-th child."""
+        n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
+        u, v, d = self.light_coords(light, ti.Vector([points[n, 0], points[n, 1], points[n, 2]]))
+        return ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32), d
+
+    @ti.func
     def shadow_depth(self, points: ti.template(), nodes, light: ti.template()):
         """depth0 = the nearest child node's depth per texel (float bits: depths are positive), over the
         children the opacity is made of (dense enough that every texel the hair covers has one)."""
         for m in range(points.shape[0] // SHADOW_STRIDE):
-            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
-            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
-            u, v, d = self.light_coords(light, x)
-            i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
+            i, j, d = self.shadow_texel(points, nodes, light, m)
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
                 bits = ti.bit_cast(ti.cast(ti.max(d, 0.0), ti.f32), ti.i32)  # f32 bits at any precision
                 if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
@@ -202,10 +207,7 @@ class HairRaster:
         layer_depth = light[13]
         amount = ti.cast(SHADOW_STRIDE * node_opacity * OPACITY_SCALE + 0.5, ti.i32)
         for m in range(points.shape[0] // SHADOW_STRIDE):
-            n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
-            x = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
-            u, v, d = self.light_coords(light, x)
-            i, j = ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32)
+            i, j, d = self.shadow_texel(points, nodes, light, m)
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
                 gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
                 layer = 2
