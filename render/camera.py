@@ -9,6 +9,14 @@ y up. With d = p - eye in the camera basis (right, up, forward):
 Orthographic: the same basis, px = W/2 + s (d . right), py = H/2 + s (d . up), s = H / height.
 Pixel (i, j) covers [i, i+1) x [j, j+1) with j up (the row flip happens only when writing u8).
 Points with z < near are culled. A CameraPath interpolates keyframes for a moving camera.
+
+Depth of field (thin lens, perspective only): a lens of diameter `aperture` m focused at distance
+`focus` m images a point at depth z as a disc of radius
+
+    c = (aperture / 2) f |1 / focus - 1 / z|   (pixels)
+
+(the pinhole's f; exact for a thin lens whose focal length is small against focus). The splatting
+layers widen each footprint by it (see render.raster); aperture 0 is a pinhole, all in focus.
 """
 
 import dataclasses
@@ -21,12 +29,15 @@ from fx.errors import ParameterError
 
 # layout of the packed camera passed to kernels (see Camera.packed)
 PACKED = 20
+COC, INVERSE_FOCUS = 17, 18  # the depth of field's numbers in it: c = cam[COC] |cam[INVERSE_FOCUS] - 1 / z|
 
 
 @dataclasses.dataclass(frozen=True)
 class Camera:
     """A camera (parameters). kind: "perspective" or "orthographic"; eye, target, up: (3,) m;
-    fov: degrees (perspective); height: m of world shown vertically (orthographic); near: m."""
+    fov: degrees (perspective); height: m of world shown vertically (orthographic); near: m.
+    aperture: m, the lens diameter for depth of field (0: a pinhole, everything sharp); focus: m,
+    the distance in focus (None: the target's distance)."""
 
     eye: tuple = (0.0, 1.0, 5.0)
     target: tuple = (0.0, 1.0, 0.0)
@@ -35,6 +46,8 @@ class Camera:
     kind: str = "perspective"
     height: float = 4.0
     near: float = 0.05
+    aperture: float = 0.0
+    focus: float | None = None
 
     def __post_init__(self):
         for name in ("eye", "target", "up"):
@@ -43,6 +56,9 @@ class Camera:
         validate.scalar("fov", self.fov, low=1.0, high=179.0)
         validate.scalar("height", self.height, low=0.0, low_open=True)
         validate.scalar("near", self.near, low=0.0, low_open=True)
+        validate.scalar("aperture", self.aperture, low=0.0, high=10.0)
+        if self.focus is not None:
+            validate.scalar("focus", self.focus, low=0.0, low_open=True)
         if np.linalg.norm(np.subtract(self.target, self.eye)) < 1e-9:
             raise ParameterError(f"eye={self.eye} and target={self.target} coincide; the camera needs a direction")
         forward = np.subtract(self.target, self.eye)
@@ -63,15 +79,35 @@ class Camera:
             return height_px / self.height
         return (height_px / 2) / math.tan(math.radians(self.fov) / 2)
 
+    def focus_distance(self) -> float:
+        """m: the distance in focus (the target's when focus is None)."""
+        if self.focus is not None:
+            return float(self.focus)
+        return float(np.linalg.norm(np.subtract(self.target, self.eye)))
+
     def packed(self, width: int, height: int) -> np.ndarray:
-        """The camera as float32 numbers for kernels: eye, right, up, forward, f, W/2, H/2, ortho, near."""
-        right, up, forward = self.basis()
+        """The camera as float32 numbers for kernels: eye, right, up, forward, f, W/2, H/2, ortho,
+        near, then the depth of field's (aperture / 2) f and 1 / focus (see the module docstring)."""
+        return self._pack(width, height, *self.basis(), self.eye)
+
+    def mirrored(self, width: int, height: int, plane_y: float) -> np.ndarray:
+        """The packed camera that draws the world reflected in the horizontal plane y = plane_y as it
+        is seen in that plane: a point p under it lands where its mirror image R p lands under this
+        camera (R flips y about the plane), so the kernels need no change to draw reflections."""
+        flip = np.array([1.0, -1.0, 1.0])
+        eye = np.array(self.eye) * flip + np.array([0.0, 2.0 * plane_y, 0.0])
+        return self._pack(width, height, *(v * flip for v in self.basis()), eye)
+
+    def _pack(self, width, height, right, up, forward, eye) -> np.ndarray:
         out = np.zeros(PACKED, dtype=np.float32)
-        out[0:3], out[3:6], out[6:9], out[9:12] = self.eye, right, up, forward
+        out[0:3], out[3:6], out[6:9], out[9:12] = eye, right, up, forward
         out[12] = self.focal(height)
         out[13], out[14] = width / 2, height / 2
         out[15] = 1.0 if self.kind == "orthographic" else 0.0
         out[16] = self.near
+        if self.kind == "perspective":
+            out[COC] = 0.5 * self.aperture * out[12]
+            out[INVERSE_FOCUS] = 1.0 / self.focus_distance()
         return out
 
     def project(self, points, width: int, height: int):
@@ -128,4 +164,6 @@ class CameraPath:
             up=mix(a.up, b.up),
             fov=(1 - u) * a.fov + u * b.fov,
             height=(1 - u) * a.height + u * b.height,
+            aperture=(1 - u) * a.aperture + u * b.aperture,
+            focus=None if a.focus is None or b.focus is None else (1 - u) * a.focus + u * b.focus,
         )

@@ -151,6 +151,7 @@ class Strands:
     tip_color: tuple = (1.0, 1.0, 1.0)
     energy: float = 1.0
     group = "additive"
+    reflected = False  # drawn straight into the frame: not seen again in a wet floor
 
     def __post_init__(self):
         _pool(self)
@@ -179,10 +180,14 @@ class Strands:
 class Quads:
     """Opaque oriented rectangles (parameters), one per particle, in its body x-y plane (normal +z,
     from the orientation column), in its color column, shaded two-sided:
-    colour x brightness x (ambient + (1 - ambient) |n . l|).
+    brightness x (colour x (ambient + (1 - ambient) |n . l|) x side + sheen (n . h)^sheen_exponent),
+    n turned to face the camera, h the half vector of the light and the view direction, side 1 for
+    the face (+z) and `back` for the other side.
 
     extent: (width, height) m. light: the direction towards the light (normalised). ambient: the
-    unlit fraction in [0, 1]. brightness: a factor >= 0.
+    unlit fraction in [0, 1]. brightness: a factor >= 0. sheen: the white glint's strength >= 0 (a
+    flake flashes as it turns through the mirror angle; 0: matte). sheen_exponent: its tightness,
+    >= 1. back: the back side's brightness relative to the face, in [0, 1] (printed paper).
     """
 
     pool: object
@@ -190,6 +195,9 @@ class Quads:
     light: tuple = (0.3, 1.0, 0.5)
     ambient: float = 0.25
     brightness: float = 1.0
+    sheen: float = 0.0
+    sheen_exponent: float = 40.0
+    back: float = 1.0
     group = "opaque"
 
     def __post_init__(self):
@@ -205,10 +213,18 @@ class Quads:
         object.__setattr__(self, "light", validate.unit_vector3("light", self.light))
         validate.scalar("ambient", self.ambient, low=0.0, high=1.0)
         validate.scalar("brightness", self.brightness, low=0.0)
+        validate.scalar("sheen", self.sheen, low=0.0)
+        validate.scalar("sheen_exponent", self.sheen_exponent, low=1.0, high=10000.0)
+        validate.scalar("back", self.back, low=0.0, high=1.0)
+
+    def shading(self) -> np.ndarray:
+        """The resolve kernel's numbers: light, brightness, ambient, sheen, sheen exponent, back."""
+        values = (*self.light, self.brightness, self.ambient, self.sheen, self.sheen_exponent, self.back)
+        return np.asarray(values, np.float32)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
         raster.quads_visibility(self.pool, cam, self.extent[0] / 2, self.extent[1] / 2)
-        raster.quads_resolve(self.pool, cam, np.asarray(self.light, np.float32), self.brightness, self.ambient)
+        raster.quads_resolve(self.pool, cam, self.shading())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -216,13 +232,16 @@ class Sprites:
     """Soft translucent discs (parameters): a gaussian of opacity, peak `alpha` in [0, 1], sigma
     half the radius; composited over what is below in any order (weighted blended OIT).
 
-    color: linear RGB, or PER_PARTICLE. radius: m, or PER_PARTICLE.
+    color: linear RGB, or PER_PARTICLE. radius: m, or PER_PARTICLE. soft: m, soft particles: in
+    front of an opaque layer (a floor) a sprite's opacity fades as clamp(gap / soft, 0, 1) with
+    the depth gap, so it thins out where it meets the surface (0: cut hard at the surface).
     """
 
     pool: object
     color: object = (1.0, 1.0, 1.0)
     alpha: float = 0.5
     radius: object = 0.01
+    soft: float = 0.0
     group = "translucent"
 
     def __post_init__(self):
@@ -230,9 +249,10 @@ class Sprites:
         _color(self)
         _radius(self)
         validate.scalar("alpha", self.alpha, low=0.0, high=1.0)
+        validate.scalar("soft", self.soft, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        raster.sprites(self.pool, cam, color=self.color, alpha=self.alpha, radius=self.radius)
+        raster.sprites(self.pool, cam, color=self.color, alpha=self.alpha, radius=self.radius, soft=self.soft)
 
 
 LAYERS = (Points, Streaks, Strands, Quads, Sprites)

@@ -15,9 +15,23 @@ All footprints are energy-normalised: a point, streak or strand segment adds exa
   are not counted twice. Widths below 1 px are drawn 1 px wide and dimmed by the ratio.
 - quads: opaque oriented rectangles through a visibility pass, atomic_min of
   (float bits of depth << 32 | slot) per pixel, deterministic whatever the thread schedule;
-  then a resolve pass shades the winner two-sided by its normal and a light.
+  then a resolve pass shades the winner two-sided by its normal and a light, with a sheen.
 - translucent points: weighted blended order-independent transparency (McGuire & Bavoil 2013):
   accumulate (a c, a) and log(1 - a) per pixel, then composite over what is below.
+
+The opaque layers (a floor, quads, a skyline) keep each pixel's nearest depth in `depth` (z, m),
+and a floor its albedo in `albedo` (what a light shaft lights);
+points and streaks whose centre lies behind it by more than DEPTH_BIAS of their depth are hidden,
+and sprites fade out over `soft` m in front of it (soft particles: a sprite meeting the floor
+thins out instead of being cut along a line).
+
+Depth of field: a footprint of radius r px is widened to sqrt(r^2 + c^2), c the circle of
+confusion (render.camera): a gaussian of a gaussian, so energy is kept; a sprite's peak opacity
+falls by (r / sqrt(r^2 + c^2))^2, so it keeps its summed opacity.
+
+Reflections: with `reflecting(plane_y)` the point and streak layers splat into `reflection`
+instead (the floor scales it by its reflectance per pixel and adds it), drawn through the
+mirrored camera, skipping particles below the plane and without the depth test.
 """
 
 import numpy as np
@@ -29,6 +43,15 @@ MIN_FOOTPRINT = 0.7  # px
 PER_PARTICLE = "per-particle"  # a layer's colour or radius taken from each particle's own column
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
 NO_QUAD = 0x7FFFFFFFFFFFFFFF
+FAR = 1e30  # m: the depth of a pixel no opaque layer covers
+DEPTH_BIAS = 0.02  # a point this fraction of its depth behind a surface still shows (it sits on it)
+
+
+@ti.func
+def blurred_radius(cam: ti.template(), r, z):
+    """px: footprint radius r widened by the circle of confusion at depth z (see the module docstring)."""
+    coc = cam[17] * ti.abs(cam[18] - 1.0 / ti.max(z, 1e-6))
+    return ti.sqrt(r * r + coc * coc)
 
 
 @ti.func
@@ -46,6 +69,17 @@ def camera_project(cam: ti.template(), p):
     return x, cam[14] + scale * (dx * cam[6] + dy * cam[7] + dz * cam[8]), z, scale
 
 
+@ti.func
+def pixel_ray(cam: ti.template(), x, y):
+    """The unit direction of the perspective camera's ray through pixel position (x, y)."""
+    f = cam[12]
+    a, b = (x - cam[13]) / f, (y - cam[14]) / f
+    d = ti.Vector(
+        [cam[9] + a * cam[3] + b * cam[6], cam[10] + a * cam[4] + b * cam[7], cam[11] + a * cam[5] + b * cam[8]]
+    )
+    return d.normalized()
+
+
 @ti.data_oriented
 class Raster:
     """The frame buffers of one resolution (state) and the kernels that draw into them."""
@@ -56,25 +90,51 @@ class Raster:
         self.vis = ti.field(ti.i64, (width, height))
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
+        self.depth = ti.field(ti.f32, (width, height))
+        self.albedo = ti.Vector.field(3, ti.f32, (width, height))  # a floor's albedo under each pixel (0 off it)
+        self.reflection = None  # made on first use by a reflecting floor (see reflecting)
+        self.depth_test = 0  # whether an opaque layer fills `depth` this frame (the renderer sets it)
+        self.clip_below = -FAR  # m: particles below this height are skipped (reflections)
+        self.background = np.zeros(6, np.float32)  # this frame's bottom and top colours (the renderer sets them)
         self.weight = None  # one channel for layers of one colour, allocated on first use (see points)
         self.extras = {}  # buffers other layers keep for this frame size (render.Hair's), made on first use
 
     # ------------------------------------------------------------------ frame setup
     @ti.kernel
     def clear(
-        self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), quads: ti.template(), translucent: ti.template()
+        self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), opaque: ti.template(), translucent: ti.template()
     ):
-        """Fill with a vertical gradient (linear RGB); reset the visibility and OIT buffers if used."""
+        """Fill with a vertical gradient (linear RGB); reset the visibility, depth and OIT buffers if used."""
         for i, j in self.hdr:
             u = (j + 0.5) / self.height
             self.hdr[i, j] = (
                 ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
             )
-            if ti.static(quads):
+            if ti.static(opaque):
                 self.vis[i, j] = ti.i64(NO_QUAD)
+                self.depth[i, j] = FAR
             if ti.static(translucent):
                 self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
                 self.log_t[i, j] = 0.0
+
+    def reflecting(self, plane_y: float):
+        """A context in which points and streaks draw into `reflection` (cleared by its reader):
+        through a mirrored camera, without the depth test, and only particles above plane_y."""
+        import contextlib
+
+        if self.reflection is None:
+            self.reflection = ti.Vector.field(3, ti.f32, (self.width, self.height))
+
+        @contextlib.contextmanager
+        def scope():
+            saved = self.depth_test, self.clip_below
+            self.depth_test, self.clip_below = 0, float(plane_y)
+            try:
+                yield
+            finally:
+                self.depth_test, self.clip_below = saved
+
+        return scope()
 
     def energy(self) -> float:
         """Sum of the HDR buffer over pixels and channels (float64)."""
@@ -132,8 +192,11 @@ class Raster:
         """
         color, use_color = _uniform_color(color)
         size, use_size = _uniform_radius(radius)
+        reflected = self.clip_below > -FAR
         # by capacity, which the kernel loops over: counting the live particles would copy the pool
-        mono = not use_color and p.capacity >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
+        mono = (
+            not reflected and not use_color and p.capacity >= self.MONO_PARTICLES_PER_PIXEL * self.width * self.height
+        )
         if mono and self.weight is None:
             self.weight = ti.field(ti.f32, (self.width, self.height))  # zero; _add_weighted leaves it zero
         self._points(
@@ -150,17 +213,22 @@ class Raster:
             streak,
             nearest,
             falloff,
-            self.weight if mono else self.hdr,
+            self.depth_test,
+            self.clip_below,
+            self.weight if mono else (self.reflection if reflected else self.hdr),
             mono,
         )
         if mono:
             self._add_weighted(color)
 
-    def sprites(self, p, cam, *, color, alpha: float, radius) -> None:
-        """Soft translucent sprites into the order-independent accumulators (color, radius: as for points)."""
+    def sprites(self, p, cam, *, color, alpha: float, radius, soft: float = 0.0) -> None:
+        """Soft translucent sprites into the order-independent accumulators (color, radius: as for
+        points; soft: m, the fade in front of the opaque depth)."""
         color, use_color = _uniform_color(color)
         size, use_size = _uniform_radius(radius)
-        self.translucent(p.arena, p.base, p.capacity, cam, color, alpha, size, use_color, use_size)
+        self.translucent(
+            p.arena, p.base, p.capacity, cam, color, alpha, size, soft, self.depth_test, use_color, use_size
+        )
 
     @ti.kernel
     def _add_weighted(self, color: ti.types.ndarray()):
@@ -188,16 +256,19 @@ class Raster:
         streak: ti.i32,
         nearest: ti.i32,
         falloff: float,
+        depth_test: ti.i32,
+        clip_below: float,
         target: ti.template(),
         mono: ti.template(),
     ):
-        """points() into target: the HDR buffer, or (mono) the weight buffer with scalar energies.
-        streak and nearest are run-time flags: points and streaks of a pool share one compile."""
+        """points() into target: the HDR buffer, the reflection buffer, or (mono) the weight buffer
+        with scalar energies. streak, nearest and the depth test are run-time flags: points and
+        streaks of a pool share one compile."""
         for k in range(base, base + n):
-            if p.alive[k]:
+            if p.alive[k] and p.pos[k][1] >= clip_below:
                 x = p.pos[k]
                 px, py, z, ppu = camera_project(cam, x)
-                if z >= cam[16]:
+                if z >= cam[16] and not (depth_test and self.hidden(px, py, z)):
                     c, radius = _color_and_radius(p, k, color, size, use_color, use_size)
                     e = _energy(energy, c, mono)
                     if falloff > 0.0 and z > falloff:
@@ -216,9 +287,19 @@ class Raster:
                         if 0 <= i < self.width and 0 <= j < self.height:
                             target[i, j] += e
                     else:
+                        footprint = blurred_radius(cam, radius * ppu, z)
                         for s in range(count):
                             u = (s + 0.5) / count
-                            self.splat(target, qx + u * (px - qx), qy + u * (py - qy), radius * ppu, e / count)
+                            self.splat(target, qx + u * (px - qx), qy + u * (py - qy), footprint, e / count)
+
+    @ti.func
+    def hidden(self, px, py, z):
+        """Whether a point at pixel position (px, py) and depth z lies behind the opaque depth there."""
+        i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
+        out = False
+        if 0 <= i < self.width and 0 <= j < self.height:
+            out = self.depth[i, j] < z * (1.0 - DEPTH_BIAS)
+        return out
 
     def strands(self, p, cam, root, tip, radiance: float, width: float, nodes: int, strand_count: int) -> None:
         """Strands of `nodes` consecutive slots each of pool p (strand s = its slots s*nodes ...
@@ -276,9 +357,10 @@ class Raster:
         """Depth test of pool p's oriented rectangles (body x-y plane, normal +z, from `orientation`)."""
         self._quads_visibility(p.arena, p.base, p.capacity, cam, half_w, half_h)
 
-    def quads_resolve(self, p, cam, light, energy: float, ambient: float) -> None:
-        """Shade each pixel's winning quad of pool p: colour * (ambient + (1 - ambient) |n . l|), two-sided."""
-        self._quads_resolve(p.arena, cam, light, energy, ambient)
+    def quads_resolve(self, p, cam, shading) -> None:
+        """Shade each pixel's winning quad of pool p where it is nearer than the opaque depth (and
+        record its depth there); shading: the numbers of Quads.shading()."""
+        self._quads_resolve(p.arena, cam, shading)
 
     @ti.kernel
     def _quads_visibility(
@@ -309,17 +391,29 @@ class Raster:
                             ti.atomic_min(self.vis[i, j], key)
 
     @ti.kernel
-    def _quads_resolve(
-        self, p: ti.template(), cam: ti.types.ndarray(), light: ti.types.ndarray(), energy: float, ambient: float
-    ):
-        l_dir = ti.Vector([light[0], light[1], light[2]])
+    def _quads_resolve(self, p: ti.template(), cam: ti.types.ndarray(), shading: ti.types.ndarray()):
+        """colour x brightness x (ambient + (1 - ambient) |n . l|) x (1 on the side facing the
+        camera, `back` on the other), plus sheen x (n . h)^exponent in white, h the half vector of
+        the light and the view (Blinn-Phong on the side facing the camera)."""
+        l_dir = ti.Vector([shading[0], shading[1], shading[2]])
+        energy, ambient, sheen, exponent, back = shading[3], shading[4], shading[5], shading[6], shading[7]
+        eye = ti.Vector([cam[0], cam[1], cam[2]])
         for i, j in self.vis:
             key = self.vis[i, j]
             if key != ti.i64(NO_QUAD):
-                k = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
-                n = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
-                shade = ambient + (1.0 - ambient) * ti.abs(n.dot(l_dir))
-                self.hdr[i, j] = energy * shade * ti.cast(p.color[k], ti.f32)
+                z = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
+                if z <= self.depth[i, j]:
+                    k = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
+                    n = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
+                    view = (eye - ti.cast(p.pos[k], ti.f32)).normalized()
+                    facing = 1.0
+                    if n.dot(view) < 0.0:
+                        n, facing = -n, back
+                    half = (l_dir + view).normalized()
+                    shade = ambient + (1.0 - ambient) * ti.abs(n.dot(l_dir))
+                    glint = sheen * ti.max(n.dot(half), 0.0) ** exponent
+                    self.hdr[i, j] = energy * (shade * facing * ti.cast(p.color[k], ti.f32) + glint)
+                    self.depth[i, j] = z
 
     @ti.kernel
     def translucent(
@@ -331,17 +425,22 @@ class Raster:
         color: ti.types.ndarray(),
         alpha: float,
         size: float,
+        soft: float,
+        depth_test: ti.i32,
         use_color: ti.template(),
         use_size: ti.template(),
     ):
-        """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators."""
+        """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators, each
+        tap faded by clamp((depth - z) / soft, 0, 1) in front of the opaque depth."""
         for k in range(base, base + n):
             if p.alive[k]:
                 px, py, z, ppu = camera_project(cam, p.pos[k])
                 if z >= cam[16]:
                     c, radius = _color_and_radius(p, k, color, size, use_color, use_size)
-                    r = ti.min(ti.max(radius * ppu, MIN_FOOTPRINT), MAX_RADIUS)
-                    a0 = alpha * ti.min(1.0, (radius * ppu / r) ** 2)  # sub-footprint motes fade, not vanish
+                    sharp = radius * ppu
+                    wide = blurred_radius(cam, sharp, z)
+                    r = ti.min(ti.max(wide, MIN_FOOTPRINT), MAX_RADIUS)
+                    a0 = alpha * ti.min(1.0, (sharp / r) ** 2)  # sub-footprint or defocused motes fade, not vanish
                     sigma = r / 2.0
                     reach = ti.cast(ti.ceil(3.0 * sigma), ti.i32)
                     ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
@@ -350,6 +449,9 @@ class Raster:
                         if 0 <= i < self.width and 0 <= j < self.height:
                             dx, dy = i + 0.5 - px, j + 0.5 - py
                             a = ti.min(a0 * ti.exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma)), 0.999)
+                            if depth_test:
+                                gap = self.depth[i, j] - z
+                                a *= ti.min(ti.max(gap / ti.max(soft, 1e-6), 0.0), 1.0)
                             self.accum[i, j] += ti.Vector([a * c[0], a * c[1], a * c[2], a])
                             self.log_t[i, j] += ti.log(1.0 - a)
 

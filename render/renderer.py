@@ -24,17 +24,28 @@ class Renderer:
         """Draw the scene's current state as the view shows it: an (H, W, 3) u8 frame, written into
         out when given (a C-contiguous array of that shape)."""
         raster, look = self.raster, view.look
-        cam = view.camera.at(scene.time).packed(self.width, self.height)
+        camera = view.camera.at(scene.time)
+        cam = camera.packed(self.width, self.height)
         bottom = np.asarray(look.background_bottom, dtype=np.float32)
         top = np.asarray(look.background_top, dtype=np.float32)
+        raster.background = np.concatenate([bottom, top])
         groups = dict(view.groups())
         raster.clear(bottom, top, bool(groups["opaque"]), bool(groups["translucent"]))
+        raster.depth_test = int(bool(groups["opaque"]))
         scale = (self.height / REFERENCE_HEIGHT) ** 2
         for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)
             if group == "translucent" and layers:
                 raster.composite_translucent()
+        for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
+            # the light of the additive layers, seen in a wet floor: drawn through the mirrored camera
+            with raster.reflecting(mirror.height):
+                mirrored = camera.mirrored(self.width, self.height, mirror.height)
+                for layer in groups["additive"]:
+                    if getattr(layer, "reflected", True):
+                        layer.draw(raster, mirrored, scale, scene.fps)
+            mirror.add_reflection(raster)
         return self.post.finish(raster.hdr, look, out)
 
 

@@ -6,15 +6,19 @@ import functools
 
 from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
+from render.floor import Floor
 from render.hair import Hair
 from render.layers import LAYERS
 from render.post import Look
+from render.shaft import LightShaft
+
+TRACED = (Hair, Floor, LightShaft)  # layers that trace each pixel's ray: perspective cameras only
 
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads, Sprites or Hair, drawn opaque first, translucent
-    composited over them, additive light on top (in the given order within each group).
+    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor or LightShaft, drawn opaque
+    first, translucent composited over them, additive light on top (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
     ACES tone map)."""
 
@@ -25,17 +29,18 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS + (Hair,)):
+            if not isinstance(layer, LAYERS + TRACED):
                 raise ParameterError(
-                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites or Hair"
+                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites, "
+                    "Hair, Floor or LightShaft"
                 )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
-        hair = any(isinstance(layer, Hair) for layer in layers)
+        traced = [type(layer).__name__ for layer in layers if isinstance(layer, TRACED)]
         kinds = {c.kind for _, c in self.camera.keys} if isinstance(self.camera, CameraPath) else {self.camera.kind}
-        if hair and "orthographic" in kinds:
-            raise ParameterError("render.Hair traces its head through a pinhole; use a perspective camera")
+        if traced and "orthographic" in kinds:
+            raise ParameterError(f"render.{traced[0]} traces rays through a pinhole; use a perspective camera")
         if not isinstance(self.look, Look):
             raise ParameterError(f"look={self.look!r} is not allowed; use render.Look")
 

@@ -6,6 +6,7 @@ import pytest
 import effects
 import fx
 import render
+from effects import dust
 
 
 @pytest.mark.parametrize("name", effects.names())
@@ -113,8 +114,8 @@ def test_dust_drifts_slowly_and_stays_in_its_volume():
     state = effect.pool("motes").state()
     speed = np.linalg.norm(state["vel"], axis=1)
     assert np.median(speed) < 0.3 and speed.max() < 1.0  # slow air: RMS 0.12 m/s
-    half = np.array([3.0, 2.0, 2.0]) + 0.6  # the 6 x 4 x 4 m volume, with a margin for 3 s of drift
-    assert np.all(np.abs(state["pos"] - [0, 2, 0]) <= half)
+    half = np.array(dust.VOLUME) / 2 + 0.6  # the volume, with a margin for 3 s of drift
+    assert np.all(np.abs(state["pos"] - dust.VOLUME_CENTRE) <= half)
     lit = state["color"].sum(axis=1) / state["tint"].sum(axis=1)
     assert lit.max() > 3 * np.median(lit)  # motes in the beam shine brighter than the rest
 

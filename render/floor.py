@@ -1,0 +1,320 @@
+"""Floor: a lit horizontal ground plane, traced per pixel, that takes shadows and can be wet.
+
+Each pixel's camera ray d from the eye e meets the plane y = h at t = (h - e_y) / d_y (rays that
+point up, or start below the plane, miss it). At the hit point P = e + t d the floor's colour is
+
+    albedo(P) x (ambient + (1 - ambient) max(l_y, 0) x exp(-occlusion)) x key
+
+faded into the background with distance as fog f = exp(-t / fade): colour f + background (1 - f).
+
+- patterns (albedo(P), world units): "plain"; "grid" (lines `line` m wide every `spacing` m);
+  "tiles" (a checker of two tones with grout lines); "boards" (planks along x, each its own tone,
+  with grain); all times a value noise of `grain` depth. A pattern whose period is smaller than a
+  pixel's footprint on the floor (t / (f |d_y|) m) fades to its mean, so it does not alias.
+- shadows: each live particle of `shadow_pool` casts a soft blob where the ray from it towards the
+  light meets the floor, P_s = x - l (x_y - h) / l_y, of world radius
+  sqrt(r^2 |n . l| + (softness (x_y - h))^2) (n its normal when it has an orientation: a flake
+  edge-on to the light casts a thin shadow; the penumbra widens with height), peak optical depth
+  `shadow` x (r^2 |n . l|) / radius^2, splatted as a gaussian (sigma = radius / 2) squashed by
+  |d_y| vertically (the floor is seen at an angle). Blobs add as optical depth, so overlaps darken
+  towards black without clipping.
+- it records its albedo (times the fog) per pixel, which a light shaft lights where it lands.
+- wet: the fraction of light it reflects, Schlick's R = F0 + (1 - F0)(1 - |d_y|)^5 with F0 = 0.02
+  (water), times wetness (and, with puddles, a value-noise mask of them): it reflects the sky (the
+  background's top colour) and the additive layers, drawn through the mirrored camera into a
+  reflection buffer that is added times R per pixel. A wet floor is darker (albedo x (1 - wet / 2)).
+"""
+
+import dataclasses
+
+import numpy as np
+import taichi as ti
+
+from fx import validate
+from fx.errors import ParameterError
+from fx.quat import rotate
+from render.raster import FAR, camera_project, pixel_ray
+
+PATTERNS = ("plain", "grid", "tiles", "boards")
+F0_WATER = 0.02
+# where each number sits in Floor.values()
+HEIGHT, COLOR, PATTERN, SPACING, CONTRAST, LINE, GRAIN, LIGHT = 0, 1, 4, 5, 6, 7, 8, 9
+KEY, AMBIENT, FADE, SHADOW_RADIUS, SHADOW, SOFTNESS, WET, PUDDLES, PUDDLE_SIZE = range(12, 21)
+
+
+@dataclasses.dataclass(frozen=True)
+class Floor:
+    """A ground plane (parameters). height: m. color: linear RGB albedo. pattern: one of PATTERNS,
+    `spacing` m apart, `contrast` in [0, 1] deep, grid lines `line` m wide; grain: the value
+    noise's depth in [0, 1]. light: the direction towards the key light (l_y > 0), key: its
+    strength, ambient: the unlit fraction in [0, 1]. fade: m, the fog distance (0: no fog).
+    shadow_pool: an fx.Particles pool whose particles cast shadows (None: none), shadow_radius: m,
+    each caster's radius, shadow: the blobs' strength >= 0, softness: the penumbra's growth per m
+    of height. wet: wetness in [0, 1] (0: dry, no reflections); puddles: the fraction of the floor
+    under standing water in [0, 1] (1: all of it), puddle_size: m."""
+
+    height: float = 0.0
+    color: tuple = (0.3, 0.3, 0.3)
+    pattern: str = "plain"
+    spacing: float = 1.0
+    contrast: float = 0.3
+    line: float = 0.02
+    grain: float = 0.0
+    light: tuple = (0.3, 1.0, 0.5)
+    key: float = 1.0
+    ambient: float = 0.35
+    fade: float = 0.0
+    shadow_pool: object = None
+    shadow_radius: float = 0.02
+    shadow: float = 0.6
+    softness: float = 0.05
+    wet: float = 0.0
+    puddles: float = 1.0
+    puddle_size: float = 1.5
+    group = "opaque"
+
+    def __post_init__(self):
+        validate.scalar("height", self.height)
+        object.__setattr__(self, "color", validate.vector3("color", self.color))
+        validate.choice("pattern", self.pattern, PATTERNS)
+        validate.scalar("spacing", self.spacing, low=0.0, low_open=True)
+        validate.scalar("contrast", self.contrast, low=0.0, high=1.0)
+        validate.scalar("line", self.line, low=0.0)
+        validate.scalar("grain", self.grain, low=0.0, high=1.0)
+        object.__setattr__(self, "light", validate.unit_vector3("light", self.light))
+        if self.light[1] <= 0.0:
+            raise ParameterError(
+                f"light={self.light} is not allowed; the floor's key light must come from above (y > 0)"
+            )
+        validate.scalar("key", self.key, low=0.0)
+        validate.scalar("ambient", self.ambient, low=0.0, high=1.0)
+        validate.scalar("fade", self.fade, low=0.0)
+        if self.shadow_pool is not None and getattr(self.shadow_pool, "columns", None) is None:
+            raise ParameterError(f"shadow_pool={self.shadow_pool!r} is not allowed; pass an fx.Particles pool or None")
+        validate.scalar("shadow_radius", self.shadow_radius, low=0.0)
+        validate.scalar("shadow", self.shadow, low=0.0)
+        validate.scalar("softness", self.softness, low=0.0)
+        validate.scalar("wet", self.wet, low=0.0, high=1.0)
+        validate.scalar("puddles", self.puddles, low=0.0, high=1.0)
+        validate.scalar("puddle_size", self.puddle_size, low=0.0, low_open=True)
+
+    @property
+    def reflects(self) -> bool:
+        """Whether the renderer draws the additive layers' reflections in it."""
+        return self.wet > 0.0
+
+    def values(self) -> np.ndarray:
+        """The kernels' numbers (run-time data: a new floor compiles nothing)."""
+        return np.asarray(
+            (
+                self.height,
+                *self.color,
+                PATTERNS.index(self.pattern),
+                self.spacing,
+                self.contrast,
+                self.line,
+                self.grain,
+                *self.light,
+                self.key,
+                self.ambient,
+                self.fade,
+                self.shadow_radius,
+                self.shadow,
+                self.softness,
+                self.wet,
+                self.puddles,
+                self.puddle_size,
+            ),
+            np.float32,
+        )
+
+    def draw(self, raster, cam, scale: float, fps: float) -> None:
+        kernels = floor_raster(raster)
+        values = self.values()
+        pool = self.shadow_pool
+        if pool is not None and self.shadow > 0.0:
+            oriented = "orientation" in pool.columns
+            kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
+        kernels.shade(raster.hdr, raster.depth, raster.albedo, cam, values, raster.background)
+
+    def add_reflection(self, raster) -> None:
+        """hdr += reflection x reflectance on the floor's pixels (and the reflection buffer cleared)."""
+        floor_raster(raster).add_reflection(raster.hdr, raster.reflection)
+
+
+def floor_raster(raster) -> "FloorRaster":
+    """The floor's buffers and kernels for this frame size, made on first use."""
+    if "floor" not in raster.extras:
+        raster.extras["floor"] = FloorRaster(raster.width, raster.height)
+    return raster.extras["floor"]
+
+
+@ti.func
+def _hash2(i, j, salt):
+    """A float in [0, 1) from two integers (a deterministic lattice hash)."""
+    h = ti.cast(i, ti.u32) * ti.u32(0x8DA6B343) ^ ti.cast(j, ti.u32) * ti.u32(0xD8163841) ^ ti.u32(salt)
+    h = (h ^ (h >> ti.u32(13))) * ti.u32(0x5BD1E995)
+    h = h ^ (h >> ti.u32(15))
+    return ti.cast(h >> ti.u32(8), ti.f32) / 16777216.0
+
+
+@ti.func
+def value_noise(x, y, salt):
+    """Smooth value noise in [0, 1) at (x, y) (lattice spacing 1)."""
+    i, j = ti.floor(x), ti.floor(y)
+    fx, fy = x - i, y - j
+    ux, uy = fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy)
+    a, b = ti.cast(i, ti.i32), ti.cast(j, ti.i32)
+    n00, n10 = _hash2(a, b, salt), _hash2(a + 1, b, salt)
+    n01, n11 = _hash2(a, b + 1, salt), _hash2(a + 1, b + 1, salt)
+    return (n00 * (1 - ux) + n10 * ux) * (1 - uy) + (n01 * (1 - ux) + n11 * ux) * uy
+
+
+@ti.func
+def _band(u, width, footprint):
+    """Coverage of lines `width` wide centred on the integers of u, box-filtered over `footprint`
+    (all in periods): the overlap of the pixel's box with the nearest line, over the box."""
+    d = ti.abs(u - ti.round(u))
+    w = ti.max(footprint, 1e-6)
+    overlap = ti.min(d + w / 2, width / 2) - ti.max(d - w / 2, -width / 2)
+    return ti.min(ti.max(overlap, 0.0) / w, 1.0)
+
+
+@ti.data_oriented
+class FloorRaster:
+    """The floor's per-frame buffers at one frame size: the shadows' optical depth and the
+    reflectance of each pixel (0 off the floor)."""
+
+    def __init__(self, width: int, height: int):
+        self.width, self.height = width, height
+        self.occlusion = ti.field(ti.f32, (width, height))
+        self.reflectance = ti.field(ti.f32, (width, height))
+
+    @ti.kernel
+    def shadows(
+        self,
+        p: ti.template(),
+        base: ti.i32,
+        n: ti.i32,
+        cam: ti.types.ndarray(),
+        values: ti.types.ndarray(),
+        oriented: ti.template(),
+    ):
+        """Each live particle's shadow blob into `occlusion` (see the module docstring)."""
+        h = values[HEIGHT]
+        light = ti.Vector([values[LIGHT], values[LIGHT + 1], values[LIGHT + 2]])
+        r0, strength, softness = values[SHADOW_RADIUS], values[SHADOW], values[SOFTNESS]
+        for k in range(base, base + n):
+            if p.alive[k]:
+                x = ti.cast(p.pos[k], ti.f32)
+                above = ti.max(x[1] - h, 0.0)
+                spot = x - light * (above / light[1])
+                spot[1] = h
+                area = r0 * r0
+                if ti.static(oriented):
+                    normal = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
+                    area *= ti.max(ti.abs(normal.dot(light)), 0.05)
+                radius = ti.sqrt(area + (softness * above) ** 2)
+                px, py, z, ppu = camera_project(cam, spot)
+                if z >= cam[16] and radius > 0.0:
+                    ray = (spot - ti.Vector([cam[0], cam[1], cam[2]])).normalized()
+                    squash = ti.max(ti.abs(ray[1]), 0.05)
+                    sx = ti.max(radius * ppu / 2.0, 0.5)
+                    sy = ti.max(sx * squash, 0.5)
+                    peak = strength * area / (radius * radius)
+                    reach_x = ti.min(ti.cast(ti.ceil(2.5 * sx), ti.i32), 64)
+                    reach_y = ti.min(ti.cast(ti.ceil(2.5 * sy), ti.i32), 64)
+                    ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
+                    for di, dj in ti.ndrange((-reach_x, reach_x + 1), (-reach_y, reach_y + 1)):
+                        i, j = ci + di, cj + dj
+                        if 0 <= i < self.width and 0 <= j < self.height:
+                            dx, dy = (i + 0.5 - px) / sx, (j + 0.5 - py) / sy
+                            self.occlusion[i, j] += peak * ti.exp(-0.5 * (dx * dx + dy * dy))
+
+    @ti.func
+    def albedo(self, values: ti.template(), x, z, footprint):
+        """The pattern's albedo factor at floor point (x, z) for a pixel footprint (m)."""
+        pattern, spacing, contrast = values[PATTERN], values[SPACING], values[CONTRAST]
+        line, grain = values[LINE], values[GRAIN]
+        u, v = x / spacing, z / spacing
+        f = footprint / spacing
+        fade = ti.min(ti.max(1.5 - f * 2.0, 0.0), 1.0)  # a period under two footprints fades to its mean
+        tone = 1.0
+        if pattern == 1.0:  # grid
+            cover = ti.max(_band(u, line / spacing, f), _band(v, line / spacing, f))
+            tone = 1.0 - contrast * cover
+        elif pattern == 2.0:  # tiles: a checker plus grout
+            parity = (ti.cast(ti.floor(u), ti.i32) + ti.cast(ti.floor(v), ti.i32)) & 1
+            check = 1.0 + contrast * (0.5 - parity) * fade
+            cover = ti.max(_band(u, line / spacing, f), _band(v, line / spacing, f))
+            tone = check * (1.0 - 0.8 * cover)
+        elif pattern == 3.0:  # boards along x: each plank its tone, with grain along it
+            plank = ti.floor(v)
+            tone_plank = 1.0 + contrast * (_hash2(ti.cast(plank, ti.i32), 7, 11) - 0.5)
+            streak = value_noise(u * 6.0, v * 40.0, 23) - 0.5
+            gap = _band(v, line / spacing, f)
+            tone = (tone_plank + contrast * 0.6 * streak * fade) * (1.0 - 0.7 * gap)
+        if grain > 0.0:
+            tone *= 1.0 + grain * (value_noise(x * 3.0, z * 3.0, 5) - 0.5) * 2.0 * fade
+        return tone
+
+    @ti.kernel
+    def shade(
+        self,
+        hdr: ti.template(),
+        depth: ti.template(),
+        surface: ti.template(),
+        cam: ti.types.ndarray(),
+        values: ti.types.ndarray(),
+        background: ti.types.ndarray(),
+    ):
+        """The floor into hdr, depth and surface (its albedo) where it is nearer than what is there
+        (module docstring)."""
+        h = values[HEIGHT]
+        color = ti.Vector([values[COLOR], values[COLOR + 1], values[COLOR + 2]])
+        light = ti.Vector([values[LIGHT], values[LIGHT + 1], values[LIGHT + 2]])
+        key, ambient, fade = values[KEY], values[AMBIENT], values[FADE]
+        wet, puddles, puddle_size = values[WET], values[PUDDLES], values[PUDDLE_SIZE]
+        eye = ti.Vector([cam[0], cam[1], cam[2]])
+        sky = ti.Vector([background[3], background[4], background[5]])
+        for i, j in hdr:
+            occlusion = self.occlusion[i, j]
+            self.occlusion[i, j] = 0.0
+            self.reflectance[i, j] = 0.0
+            surface[i, j] = ti.Vector([0.0, 0.0, 0.0])
+            d = pixel_ray(cam, i + 0.5, j + 0.5)
+            if d[1] < 0.0 and eye[1] > h:
+                t = (h - eye[1]) / d[1]
+                z = t * (d[0] * cam[9] + d[1] * cam[10] + d[2] * cam[11])
+                if z >= cam[16] and z < depth[i, j]:
+                    p = eye + t * d
+                    footprint = t / (cam[12] * ti.max(-d[1], 1e-3))
+                    albedo = color * self.albedo(values, p[0], p[2], footprint)
+                    wetness = wet
+                    if wet > 0.0 and puddles < 1.0:
+                        mask = value_noise(p[0] / puddle_size, p[2] / puddle_size, 31)
+                        wetness *= 0.25 + 0.75 * ti.min(ti.max((mask - (1.0 - puddles)) * 6.0 + 0.5, 0.0), 1.0)
+                    albedo *= 1.0 - 0.5 * wetness
+                    lit = ambient + (1.0 - ambient) * light[1] * ti.exp(-occlusion)
+                    reflect = wetness * (F0_WATER + (1.0 - F0_WATER) * (1.0 + d[1]) ** 5)
+                    colour = key * albedo * lit + reflect * sky
+                    fog = 1.0
+                    if fade > 0.0:
+                        fog = ti.exp(-t / fade)
+                    u = (j + 0.5) / self.height
+                    behind = ti.Vector([background[0], background[1], background[2]]) * (1 - u) + sky * u
+                    hdr[i, j] = colour * fog + behind * (1.0 - fog)
+                    depth[i, j] = z
+                    surface[i, j] = albedo * fog
+                    self.reflectance[i, j] = reflect * fog
+
+    @ti.kernel
+    def add_reflection(self, hdr: ti.template(), reflection: ti.template()):
+        for i, j in hdr:
+            r = self.reflectance[i, j]
+            if r > 0.0:
+                hdr[i, j] += r * reflection[i, j]
+            reflection[i, j] = ti.Vector([0.0, 0.0, 0.0])
+
+
+__all__ = ["FAR", "Floor", "FloorRaster", "floor_raster", "value_noise"]
