@@ -4,8 +4,13 @@ Flakes are thin plates with real rotation (fx.Rotation: Euler's equations with t
 inertia) and orientation-dependent drag (fx.PlateDrag: strong face-on, weak edge-on), so they
 flutter and drift as they fall. They land on a penalty floor with friction and, once down, a
 spin-damping torque stops them: they come to rest. Drawn as opaque two-sided quads that flicker
-as they turn, in a bright palette.
+as they turn, in a bright palette: the printed face brighter than the back, with a white glint as
+a flake turns through the mirror angle of the key light. They fall onto a tiled floor that takes
+their soft shadows (sharp under a landed flake, wide and faint under one high up) and where the
+landed flakes pile into a carpet under the cannons' arcs.
 """
+
+from typing import Literal
 
 import fx
 from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity
@@ -41,11 +46,20 @@ class FlakeParams(Params):
     spin: float = field(14.0, "initial spin", "rad/s", ge=0.0, le=200.0)
 
 
+class ConfettiLookParams(Params):
+    sheen: float = field(0.5, "white glint of a flake turning through the light's mirror angle", "", ge=0.0, le=10.0)
+    back: float = field(0.7, "brightness of a flake's back relative to its printed face", "", ge=0.0, le=1.0)
+    floor: Literal["on", "off"] = field("on", "a wooden floor under the flakes", "", layout=True)
+    pattern: Literal["boards", "tiles", "grid", "plain"] = field("boards", "the floor's pattern", "")
+    shadows: float = field(1.0, "strength of the flakes' shadows on the floor (0: none)", "", ge=0.0, le=5.0)
+
+
 class ConfettiParams(Params):
     """Parameters of the confetti preset."""
 
     cannon: CannonParams = CannonParams()
     flake: FlakeParams = FlakeParams()
+    look: ConfettiLookParams = ConfettiLookParams()
 
 
 # the largest position error accepted for any flake at a frame time: 0.25 px at the default camera
@@ -94,11 +108,33 @@ def build_scene(params: ConfettiParams, seed: int = 0, fps: float = 30.0, integr
 def build_view(params: ConfettiParams, scene: fx.Scene):
     import render  # here, not at the top: simulating a preset never loads the renderer
 
-    f = params.flake
-    layers = [render.Quads(scene.pools()["flakes"], extent=(f.width, f.height), light=(0.3, 1.0, 0.6), ambient=0.35)]
-    camera = render.Camera(eye=(0.0, 1.5, 5.0), target=(0.0, 1.4, 0.0), fov=62.0)
+    f, look = params.flake, params.look
+    flakes = scene.pools()["flakes"]
+    light = (0.3, 1.0, 0.6)
+    layers = [
+        render.Quads(flakes, extent=(f.width, f.height), light=light, ambient=0.35, sheen=look.sheen, back=look.back)
+    ]
+    if look.floor == "on":
+        floor = render.Floor(
+            height=FLOOR_HEIGHT,
+            color=(0.15, 0.09, 0.055),
+            pattern=look.pattern,
+            spacing=0.2,
+            contrast=0.3,
+            line=0.005,
+            grain=0.1,
+            light=light,
+            ambient=0.45,
+            fade=30.0,
+            shadow_pool=flakes,
+            shadow_radius=(f.width * f.height / 3.14159) ** 0.5,
+            shadow=look.shadows,
+            softness=0.03,
+        )
+        layers.insert(0, floor)
+    camera = render.Camera(eye=(0.0, 1.6, 5.2), target=(0.0, 1.1, 0.0), fov=62.0)
     look = render.Look(
-        background_top=(0.045, 0.05, 0.07), background_bottom=(0.22, 0.2, 0.19), tonemap="aces", exposure=1.1
+        background_top=(0.03, 0.035, 0.05), background_bottom=(0.1, 0.09, 0.09), tonemap="aces", exposure=1.1
     )
     return render.View(layers, camera, look)
 

@@ -6,6 +6,8 @@ w + g / k, so k = g / fall_speed gives the wanted fall speed and the drops lean 
 Gravity plus this linear pull is exactly what the Exponential integrator solves at any step.
 """
 
+from typing import Literal
+
 import fx
 from fx.emitters import Birth, Emitter, Flight, Shape, Velocity
 from fx.params import Params, field
@@ -37,6 +39,11 @@ class SplashParams(Params):
 class RainLookParams(Params):
     exposure: float = field(1.0, "exposure multiplier", "", gt=0.0, le=20.0)
     energy: float = field(1.4, "light per drop (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0, le=100.0)
+    ground: Literal["wet", "dry", "off"] = field(
+        "wet", "the ground: wet (it reflects the drops and splashes), dry, or none", "", layout=True
+    )
+    wetness: float = field(0.8, "how much of the light the wet ground reflects", "", ge=0.0, le=1.0)
+    puddles: float = field(0.55, "fraction of the ground under standing water", "", ge=0.0, le=1.0)
 
 
 class RainParams(Params):
@@ -100,10 +107,27 @@ def build_view(params: RainParams, scene: fx.Scene):
         ),
         render.Points(pools["splashes"], color=render.PER_PARTICLE, energy=0.5 * energy, radius=0.01, falloff=FALLOFF),
     ]
+    look = params.look
+    if look.ground != "off":
+        # dark asphalt under a night sky: what it shows is mostly the light it reflects
+        ground = render.Floor(
+            color=(0.05, 0.055, 0.065),
+            pattern="plain",
+            grain=0.5,
+            light=(0.2, 1.0, -0.3),
+            key=0.25,
+            ambient=0.6,
+            fade=28.0,
+            wet=look.wetness if look.ground == "wet" else 0.0,
+            puddles=look.puddles,
+            puddle_size=2.5,
+            reflections=look.ground == "wet",
+        )
+        layers.insert(0, ground)
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
     look = render.Look(
         background_top=(0.008, 0.01, 0.018),
-        background_bottom=(0.035, 0.04, 0.055),
+        background_bottom=(0.07, 0.075, 0.095),
         bloom=0.25,
         bloom_threshold=0.6,
         exposure=params.look.exposure,

@@ -8,7 +8,7 @@ point up, or start below the plane, miss it). At the hit point P = e + t d the f
 faded into the background with distance as fog f = exp(-t / fade): colour f + background (1 - f).
 
 - patterns (albedo(P), world units): "plain"; "grid" (lines `line` m wide every `spacing` m);
-  "tiles" (a checker of two tones with grout lines); "boards" (planks along x, each its own tone,
+  "tiles" (a checker of two tones with grout lines); "boards" (planks along z, each its own tone,
   with grain); all times a value noise of `grain` depth. A pattern whose period is smaller than a
   pixel's footprint on the floor (t / (f |d_y|) m) fades to its mean, so it does not alias.
 - shadows: each live particle of `shadow_pool` casts a soft blob where the ray from it towards the
@@ -21,8 +21,9 @@ faded into the background with distance as fog f = exp(-t / fade): colour f + ba
 - it records its albedo (times the fog) per pixel, which a light shaft lights where it lands.
 - wet: the fraction of light it reflects, Schlick's R = F0 + (1 - F0)(1 - |d_y|)^5 with F0 = 0.02
   (water), times wetness (and, with puddles, a value-noise mask of them): it reflects the sky (the
-  background's top colour) and the additive layers, drawn through the mirrored camera into a
-  reflection buffer that is added times R per pixel. A wet floor is darker (albedo x (1 - wet / 2)).
+  background's gradient, its bottom colour at grazing angles) and, with `reflections`, the additive
+  layers, drawn through the mirrored camera into a reflection buffer that is added times R per
+  pixel. A wet floor is darker (albedo x (1 - wet / 2)).
 """
 
 import dataclasses
@@ -51,7 +52,8 @@ class Floor:
     shadow_pool: an fx.Particles pool whose particles cast shadows (None: none), shadow_radius: m,
     each caster's radius, shadow: the blobs' strength >= 0, softness: the penumbra's growth per m
     of height. wet: wetness in [0, 1] (0: dry, no reflections); puddles: the fraction of the floor
-    under standing water in [0, 1] (1: all of it), puddle_size: m."""
+    under standing water in [0, 1] (1: all of it), puddle_size: m. reflections: whether the additive
+    layers are drawn again, mirrored, into a wet floor (one more pass of their kernels a frame)."""
 
     height: float = 0.0
     color: tuple = (0.3, 0.3, 0.3)
@@ -71,6 +73,7 @@ class Floor:
     wet: float = 0.0
     puddles: float = 1.0
     puddle_size: float = 1.5
+    reflections: bool = False
     group = "opaque"
 
     def __post_init__(self):
@@ -97,11 +100,12 @@ class Floor:
         validate.scalar("wet", self.wet, low=0.0, high=1.0)
         validate.scalar("puddles", self.puddles, low=0.0, high=1.0)
         validate.scalar("puddle_size", self.puddle_size, low=0.0, low_open=True)
+        validate.flag("reflections", self.reflections)
 
     @property
     def reflects(self) -> bool:
         """Whether the renderer draws the additive layers' reflections in it."""
-        return self.wet > 0.0
+        return self.reflections
 
     def values(self) -> np.ndarray:
         """The kernels' numbers (run-time data: a new floor compiles nothing)."""
@@ -132,7 +136,7 @@ class Floor:
         kernels = floor_raster(raster)
         values = self.values()
         pool = self.shadow_pool
-        if pool is not None and self.shadow > 0.0:
+        if pool is not None:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
         kernels.shade(raster.hdr, raster.depth, raster.albedo, cam, values, raster.background)
@@ -248,12 +252,13 @@ class FloorRaster:
             check = 1.0 + contrast * (0.5 - parity) * fade
             cover = ti.max(_band(u, line / spacing, f), _band(v, line / spacing, f))
             tone = check * (1.0 - 0.8 * cover)
-        elif pattern == 3.0:  # boards along x: each plank its tone, with grain along it
-            plank = ti.floor(v)
+        elif pattern == 3.0:  # boards along z: each plank its tone, with grain along it
+            plank = ti.floor(u)
             tone_plank = 1.0 + contrast * (_hash2(ti.cast(plank, ti.i32), 7, 11) - 0.5)
-            streak = value_noise(u * 6.0, v * 40.0, 23) - 0.5
-            gap = _band(v, line / spacing, f)
-            tone = (tone_plank + contrast * 0.6 * streak * fade) * (1.0 - 0.7 * gap)
+            streak_fade = ti.min(ti.max(1.5 - f * 16.0, 0.0), 1.0)  # the grain is 8 times finer than a plank
+            streak = value_noise(u * 8.0, v * 0.7 + plank * 3.1, 23) - 0.5
+            gap = _band(u, line / spacing, f)
+            tone = (tone_plank + contrast * 0.8 * streak * streak_fade) * (1.0 - 0.7 * gap)
         if grain > 0.0:
             tone *= 1.0 + grain * (value_noise(x * 3.0, z * 3.0, 5) - 0.5) * 2.0 * fade
         return tone
@@ -293,11 +298,13 @@ class FloorRaster:
                     wetness = wet
                     if wet > 0.0 and puddles < 1.0:
                         mask = value_noise(p[0] / puddle_size, p[2] / puddle_size, 31)
-                        wetness *= 0.25 + 0.75 * ti.min(ti.max((mask - (1.0 - puddles)) * 6.0 + 0.5, 0.0), 1.0)
+                        wetness *= 0.15 + 0.85 * ti.min(ti.max((mask - (1.0 - puddles)) * 6.0 + 0.5, 0.0), 1.0)
                     albedo *= 1.0 - 0.5 * wetness
                     lit = ambient + (1.0 - ambient) * light[1] * ti.exp(-occlusion)
                     reflect = wetness * (F0_WATER + (1.0 - F0_WATER) * (1.0 + d[1]) ** 5)
-                    colour = key * albedo * lit + reflect * sky
+                    rise = ti.min(-d[1] * 2.5, 1.0)  # the mirrored ray's elevation: grazing rays see the horizon
+                    seen = ti.Vector([background[0], background[1], background[2]]) * (1.0 - rise) + sky * rise
+                    colour = key * albedo * lit + reflect * seen
                     fog = 1.0
                     if fade > 0.0:
                         fog = ti.exp(-t / fade)
