@@ -51,7 +51,8 @@ class ConfettiLookParams(Params):
     back: float = field(0.7, "brightness of a flake's back relative to its printed face", "", ge=0.0, le=1.0)
     floor: Literal["on", "off"] = field("on", "a wooden floor under the flakes", "", layout=True)
     pattern: Literal["boards", "tiles", "grid", "plain"] = field("boards", "the floor's pattern", "")
-    shadows: float = field(1.0, "strength of the flakes' shadows on the floor (0: none)", "", ge=0.0, le=5.0)
+    shadows: Literal["on", "off"] = field("on", "the flakes' soft shadows on the floor", "", layout=True)
+    shadow: float = field(1.0, "strength of the flakes' shadows", "", ge=0.0, le=5.0)
 
 
 class ConfettiParams(Params):
@@ -126,9 +127,9 @@ def build_view(params: ConfettiParams, scene: fx.Scene):
             light=light,
             ambient=0.45,
             fade=30.0,
-            shadow_pool=flakes,
+            shadow_pool=flakes if look.shadows == "on" else None,
             shadow_radius=(f.width * f.height / 3.14159) ** 0.5,
-            shadow=look.shadows,
+            shadow=look.shadow,
             softness=0.03,
         )
         layers.insert(0, floor)
@@ -161,4 +162,5 @@ PRESET = fx.Preset(
     ),
     pools=("flakes",),
     emitters=("cannon1", "cannon2"),
+    looks={"floor": {"look.floor": "off"}, "shadows": {"look.shadows": "off"}, "sheen": {"look.sheen": 0.0}},
 )

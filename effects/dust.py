@@ -48,6 +48,7 @@ class BeamParams(Params):
     width: float = field(0.6, "beam half-width (gaussian sigma)", "m", gt=0.01, le=10.0)
     brightness: float = field(1.4, "light on a mote at the beam's centre", "", ge=0.0, le=50.0)
     ambient: float = field(0.12, "light on a mote outside the beam", "", ge=0.0, le=10.0)
+    shaft: Literal["on", "off"] = field("on", "the visible shaft of light (single scattering in the air)", "", layout=True)
     haze: float = field(0.5, "scattering of the air in the beam: the visible shaft (0: none)", "1/m", ge=0.0, le=20.0)
     forward: float = field(0.45, "forward scattering of the dust (Henyey-Greenstein g)", "", ge=-0.9, le=0.9)
     pool: float = field(5.0, "brightness of the patch the beam lights on the floor", "", ge=0.0, le=100.0)
@@ -116,9 +117,11 @@ def build_view(params: DustParams, scene: fx.Scene):
         fade=14.0,
     )
     layers = [floor] if room.floor == "on" else []
-    layers += [
-        render.Sprites(scene.pools()["motes"], color=render.PER_PARTICLE, alpha=m.alpha, radius=m.size, soft=m.soft),
-        render.LightShaft(
+    layers.append(
+        render.Sprites(scene.pools()["motes"], color=render.PER_PARTICLE, alpha=m.alpha, radius=m.size, soft=m.soft)
+    )
+    if b.shaft == "on":
+        shaft = render.LightShaft(
             BEAM_FROM,
             BEAM_TO,
             width=0.75 * b.width,
@@ -126,8 +129,8 @@ def build_view(params: DustParams, scene: fx.Scene):
             density=b.haze,
             anisotropy=b.forward,
             pool=b.pool,
-        ),
-    ]
+        )
+        layers.append(shaft)
     camera = render.Camera(eye=EYE, target=(0.0, 1.9, 0.0), fov=52.0, aperture=lens.aperture, focus=lens.focus)
     look = render.Look(
         background_top=(0.03, 0.025, 0.02), background_bottom=(0.012, 0.01, 0.008), bloom=0.3, bloom_threshold=0.8
@@ -149,4 +152,10 @@ PRESET = fx.Preset(
     ),
     pools=("motes",),
     emitters=("motes",),
+    looks={
+        "floor": {"room.floor": "off"},
+        "light shaft": {"beam.shaft": "off"},
+        "depth of field": {"lens.aperture": 0.0},
+        "soft particles": {"motes.soft": 0.0},
+    },
 )

@@ -149,4 +149,5 @@ PRESET = fx.Preset(
     ),
     pools=("drops", "splashes"),
     emitters=("splashes", "drops"),
+    looks={"ground": {"look.ground": "off"}, "wet reflections": {"look.ground": "dry"}},
 )

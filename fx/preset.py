@@ -97,6 +97,8 @@ class Preset:
     builder. view: the drawing builder. frames: default frame count. accuracy, bench, regression:
     see Accuracy, BenchSample, Regression (fx's own presets declare all three). pools, emitters:
     the names of the pools and emitters its scene has, the handles tests and users reach for.
+    looks: {feature: overrides that turn it off}, the look features `fx bench looks` prices (a
+    frame with each turned off against the default frame).
     """
 
     name: str
@@ -110,6 +112,7 @@ class Preset:
     regression: Regression | None = None
     pools: tuple = ()
     emitters: tuple = ()
+    looks: dict = dataclasses.field(default_factory=dict)
     source: str | None = None  # the file it was loaded from, when it is not one of fx's own
 
     def __post_init__(self):

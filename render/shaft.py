@@ -19,7 +19,10 @@ with cos theta = a . (-u) between the light's direction and the way to the camer
 scatters forward, so the shaft glows brighter looking into the light). Where the beam meets an
 floor it lights it: `pool` x color x albedo x exp(-d^2 / (2 width^2)) at the floor point, albedo the
 floor's there (render.Floor records it).
-erf: Abramowitz and Stegun 7.1.26 (error below 1.5e-7).
+erf: Abramowitz and Stegun 7.1.26 (error below 1.5e-7). The scattering is smooth across the beam
+(its sigma is tens of pixels), so it is traced at the centres of 2 x 2 pixel blocks (to the
+block's nearest surface) and interpolated bilinearly: a quarter of the rays, a quarter of the
+cost; the lit patch is computed per pixel.
 """
 
 import dataclasses
@@ -31,6 +34,8 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from render.raster import FAR, pixel_ray
+
+CUTOFF = 25.0  # rays that pass more than 5 sigma from the axis see none of the beam (exp(-12.5) of its peak)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,7 +91,11 @@ class LightShaft:
         )
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        _scatter(raster.hdr, raster.depth, raster.albedo, cam, self.values(), raster.depth_test)
+        if "shaft" not in raster.extras:
+            raster.extras["shaft"] = ti.Vector.field(3, ti.f32, ((raster.width + 1) // 2, (raster.height + 1) // 2))
+        half, values = raster.extras["shaft"], self.values()
+        _scatter_half(half, raster.depth, cam, values, raster.depth_test)
+        _compose(raster.hdr, half, raster.depth, raster.albedo, cam, values, raster.depth_test)
 
 
 @ti.func
@@ -99,56 +108,93 @@ def erf(x):
     return s * (1.0 - poly * ti.exp(-a * a))
 
 
+@ti.func
+def _in_scatter(cam: ti.template(), values: ti.template(), x, y, z_surface):
+    """The light scattered towards the camera along the ray through pixel position (x, y), up to
+    depth z_surface (FAR: none; see the module docstring)."""
+    start = ti.Vector([values[0], values[1], values[2]])
+    axis = ti.Vector([values[3], values[4], values[5]])
+    length, w = values[6], values[7]
+    light = ti.Vector([values[8], values[9], values[10]])
+    density, g, reach = values[11], values[12], values[14]
+    q = ti.Vector([cam[0], cam[1], cam[2]]) - start
+    qa = q.dot(axis)
+    u = pixel_ray(cam, x, y)
+    t_end = reach
+    if z_surface < FAR:
+        t_end = z_surface / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)
+    # the ray's stretch whose foot on the axis lies in [0, length]: s(t) = qa + t ua
+    ua = u.dot(axis)
+    t0, t1 = 0.0, t_end
+    if ti.abs(ua) > 1e-6:
+        ta, tb = -qa / ua, (length - qa) / ua
+        t0 = ti.max(t0, ti.min(ta, tb))
+        t1 = ti.min(t1, ti.max(ta, tb))
+    elif qa < 0.0 or qa > length:
+        t1 = t0
+    a = ti.max(1.0 - ua * ua, 1e-6)
+    b = q.dot(u) - qa * ua
+    c = q.dot(q) - qa * qa
+    closest = ti.max(c - b * b / a, 0.0)  # the ray's nearest squared distance to the axis line
+    added = ti.Vector([0.0, 0.0, 0.0])
+    if t1 > t0 and closest < CUTOFF * w * w:  # farther out the beam adds below exp(-CUTOFF / 2)
+        scale = ti.sqrt(2.0 * a) * w
+        span = erf((a * t1 + b) / scale) - erf((a * t0 + b) / scale)
+        integral = ti.exp(-closest / (2.0 * w * w)) * ti.sqrt(math.pi / 2.0) * (w / ti.sqrt(a)) * span
+        base = 1.0 + g * g + 2.0 * g * ua  # cos theta = -u . a
+        phase = (1.0 - g * g) / (4.0 * math.pi * base * ti.sqrt(base))
+        added = light * density * phase * integral
+    return added
+
+
 @ti.kernel
-def _scatter(
+def _scatter_half(
+    half: ti.template(), depth: ti.template(), cam: ti.types.ndarray(), values: ti.types.ndarray(), depth_test: ti.i32
+):
+    """The in-scattered light at the centre of each 2 x 2 block, up to the block's nearest surface."""
+    width, height = depth.shape
+    for i, j in half:
+        z = FAR
+        if depth_test:
+            for k in range(4):
+                a, b = ti.min(2 * i + (k >> 1), width - 1), ti.min(2 * j + (k & 1), height - 1)
+                z = ti.min(z, depth[a, b])
+        half[i, j] = _in_scatter(cam, values, 2.0 * i + 1.0, 2.0 * j + 1.0, z)
+
+
+@ti.kernel
+def _compose(
     hdr: ti.template(),
+    half: ti.template(),
     depth: ti.template(),
     albedo: ti.template(),
     cam: ti.types.ndarray(),
     values: ti.types.ndarray(),
     depth_test: ti.i32,
 ):
-    """Each pixel's in-scattered light, and the lit patch on the surface it sees (module docstring)."""
+    """hdr += the blocks' light interpolated bilinearly, plus the lit patch on the floor per pixel."""
     start = ti.Vector([values[0], values[1], values[2]])
     axis = ti.Vector([values[3], values[4], values[5]])
     length, w = values[6], values[7]
     light = ti.Vector([values[8], values[9], values[10]])
-    density, g, pool, reach = values[11], values[12], values[13], values[14]
+    pool = values[13]
     eye = ti.Vector([cam[0], cam[1], cam[2]])
-    forward = ti.Vector([cam[9], cam[10], cam[11]])
-    q = eye - start
-    qa = q.dot(axis)
+    hw, hh = half.shape
     for i, j in hdr:
-        u = pixel_ray(cam, i + 0.5, j + 0.5)
-        t_end = reach
-        surface = depth_test and depth[i, j] < FAR
-        if surface:
-            t_end = depth[i, j] / ti.max(u.dot(forward), 1e-6)
-        # the ray's stretch whose foot on the axis lies in [0, length]: s(t) = qa + t ua
-        ua = u.dot(axis)
-        t0, t1 = 0.0, t_end
-        if ti.abs(ua) > 1e-6:
-            ta, tb = -qa / ua, (length - qa) / ua
-            t0 = ti.max(t0, ti.min(ta, tb))
-            t1 = ti.min(t1, ti.max(ta, tb))
-        elif qa < 0.0 or qa > length:
-            t1 = t0
-        a = ti.max(1.0 - ua * ua, 1e-6)
-        b = q.dot(u) - qa * ua
-        c = q.dot(q) - qa * qa
-        added = ti.Vector([0.0, 0.0, 0.0])
-        if t1 > t0:
-            scale = ti.sqrt(2.0 * a) * w
-            span = erf((a * t1 + b) / scale) - erf((a * t0 + b) / scale)
-            closest = ti.max(c - b * b / a, 0.0)
-            integral = ti.exp(-closest / (2.0 * w * w)) * ti.sqrt(math.pi / 2.0) * (w / ti.sqrt(a)) * span
-            cos = -ua
-            phase = (1.0 - g * g) / (4.0 * math.pi * (1.0 + g * g - 2.0 * g * cos) ** 1.5)
-            added += light * density * phase * integral
-        if surface and pool > 0.0:
-            x = eye + t_end * u
-            along = (x - start).dot(axis)
+        x, y = (i + 0.5) / 2.0 - 0.5, (j + 0.5) / 2.0 - 0.5
+        i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
+        fx, fy = x - i0, y - j0
+        a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+        b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
+        added = (half[a0, b0] * (1 - fx) + half[a1, b0] * fx) * (1 - fy) + (
+            half[a0, b1] * (1 - fx) + half[a1, b1] * fx
+        ) * fy
+        if depth_test and pool > 0.0 and depth[i, j] < FAR:
+            u = pixel_ray(cam, i + 0.5, j + 0.5)
+            t = depth[i, j] / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)
+            p = eye + t * u - start
+            along = p.dot(axis)
             if 0.0 <= along <= length:
-                off = (x - start) - along * axis
+                off = p - along * axis
                 added += pool * light * albedo[i, j] * ti.exp(-off.dot(off) / (2.0 * w * w))
         hdr[i, j] += added

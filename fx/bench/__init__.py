@@ -103,7 +103,7 @@ def add_arguments(parser, size_type) -> None:
     rendering = commands.add_parser("render", help="splats, streaks, strands and a full frame against NumPy")
     rendering.add_argument("--repeats", type=count, default=7)
     _threads(rendering)
-    from fx.bench import encode, hair, host, latency, strand_accuracy, strands, studio, sweep
+    from fx.bench import encode, hair, host, latency, looks, strand_accuracy, strands, studio, sweep
 
     encode.add_arguments(
         commands.add_parser("encode", help="ms per frame of every writer; the GIF palette against Pillow's; bloom"),
@@ -142,6 +142,12 @@ def add_arguments(parser, size_type) -> None:
     hair.add_arguments(
         commands.add_parser("hair", help="a frame of the hair preset's groom, pass by pass"), count, size_type
     )
+    looks.add_arguments(
+        commands.add_parser("looks", help="what each look feature of a preset costs in its frame time"),
+        count,
+        size_type,
+        preset_names,
+    )
     plots = commands.add_parser("plots", help="redraw the report's figures from the CSVs in FOLDER")
     plots.add_argument("folder", metavar="FOLDER", help="the report's data folder, e.g. out/bench/cpu")
 
@@ -157,7 +163,7 @@ def main(args) -> int:
             f"write the options of `fx bench {args.benchmark}` after its name"
         )
     parts = {"step": _step, "integrators": _integrators, "render": _render, "encode": _encode}
-    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio, strands=_strands, hair=_hair)
+    parts.update(host=_host, latency=_latency, sweep=_sweep, studio=_studio, strands=_strands, hair=_hair, looks=_looks)
     return {**parts, "plots": _plots}[args.benchmark](args)
 
 
@@ -242,6 +248,12 @@ def _hair(args) -> int:
     from fx.bench import hair
 
     return hair.run(args)
+
+
+def _looks(args) -> int:
+    from fx.bench import looks
+
+    return looks.run(args)
 
 
 def _plots(args) -> int:

@@ -1,0 +1,104 @@
+"""`fx bench looks`: what each look feature of a preset costs in its frame time.
+
+For every preset with declared looks (fx.Preset.looks: {feature: overrides that turn it off}) the
+default effect and one variant per feature (that feature off) are built with the same seed and
+simulated `--warm` frames; then, repeat after repeat and variant after variant in turn (so the
+machine's load moves them alike), one frame of each is simulated and drawn at `--size` (640x360),
+between ti.sync() calls. A feature's cost is the default frame's median minus its variant's, and
+its share that cost over the default frame (target: at most LOOK_SHARE_TARGET, or off by default).
+"""
+
+import statistics
+import time
+
+LOOK_SHARE_TARGET = 0.20
+SIZE = (640, 360)
+
+
+def add_arguments(parser, count, size_type, preset_names) -> None:
+    parser.add_argument(
+        "--presets", type=preset_names, default=None, metavar="A,B", help="(default: every preset with looks)"
+    )
+    parser.add_argument("--size", type=size_type, default=SIZE, help="WIDTHxHEIGHT (default 640x360)")
+    parser.add_argument("--repeats", type=count, default=9, help="timed frames of each variant (default 9)")
+    parser.add_argument("--warm", type=count, default=60, help="frames simulated first (default 60)")
+    parser.add_argument("--threads", type=count, default=None, metavar="N", help="CPU worker threads")
+
+
+def frame_ms(effect, renderer) -> float:
+    """ms of simulating and drawing one frame of the effect."""
+    import taichi as ti
+
+    ti.sync()
+    began = time.perf_counter()
+    effect.scene.advance()
+    renderer.render(effect.scene, effect.view)
+    ti.sync()
+    return (time.perf_counter() - began) * 1e3
+
+
+def measure(name: str, size, repeats: int, warm: int) -> dict:
+    """{variant: median ms a frame}: "default" and one per look feature, measured in turn."""
+    import effects
+    import render
+
+    preset = effects.get(name)
+    variants = {"default": {}, **preset.looks}
+    built = {label: effects.build(name, overrides, seed=0) for label, overrides in variants.items()}
+    renderer = render.renderer_for(*size)
+    for effect in built.values():
+        for _ in range(warm):
+            effect.scene.advance()
+        renderer.render(effect.scene, effect.view)  # compiles
+    samples = {label: [] for label in built}
+    for _ in range(repeats):
+        for label, effect in built.items():
+            samples[label].append(frame_ms(effect, renderer))
+    return {label: statistics.median(values) for label, values in samples.items()}
+
+
+def table(name: str, medians: dict, defaults: dict) -> list:
+    """The report's lines for one preset: the default frame, then each feature's cost and share."""
+    whole = medians["default"]
+    lines = [f"{name}: {whole:.1f} ms a frame at its defaults (simulate and draw)"]
+    for label, ms in medians.items():
+        if label == "default":
+            continue
+        cost = whole - ms
+        share = cost / whole
+        if share <= LOOK_SHARE_TARGET:
+            verdict = "within 20 %"
+        elif defaults[label]:
+            verdict = "ABOVE 20 %, and on by default"
+        else:
+            verdict = "above 20 %, off by default"
+        lines.append(f"  {label:18s} {cost:+7.1f} ms  {100 * share:5.1f} %  {verdict}")
+    return lines
+
+
+def on_by_default(name: str) -> dict:
+    """{feature: whether the preset's defaults have it on} (its off overrides differ from the defaults)."""
+    import effects
+    from fx.params import flatten
+
+    preset = effects.get(name)
+    defaults = flatten(preset.parameters().model_dump())
+    return {label: any(defaults.get(k) != v for k, v in overrides.items()) for label, overrides in preset.looks.items()}
+
+
+def run(args) -> int:
+    import fx
+
+    fx.init(threads=args.threads)
+    import taichi as ti
+
+    import effects
+
+    names = args.presets or [n for n in effects.names() if effects.get(n).looks]
+    print(
+        f"look features at {args.size[0]}x{args.size[1]}: medians of {args.repeats} frames after {args.warm}, "
+        f"variants in turn, {ti.cfg.cpu_max_num_threads} threads"
+    )
+    for name in names:
+        print("\n".join(table(name, measure(name, args.size, args.repeats, args.warm), on_by_default(name))))
+    return 0
