@@ -1,0 +1,206 @@
+"""The look layers and lens: a traced floor (its shading, depth, shadows and wet reflections), a light
+shaft against a numerical integral of its scattering, depth of field, soft particles, the quads'
+two sides and sheen, each checked against what its docstring's formula gives."""
+
+import math
+
+import numpy as np
+import pytest
+
+import fx
+import render
+from fx.errors import ParameterError
+from render.raster import FAR
+from render.shaft import _scatter_half
+
+W, H = 96, 64
+BLACK = render.Look(tonemap="clamp", dither=False)
+CAMERA = render.Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 0.5, 0.0), fov=60.0)
+
+
+def pool(pos, vel=None, columns=()):
+    pos = np.atleast_2d(np.asarray(pos, dtype=float))
+    p = fx.Particles(capacity=len(pos), columns=columns)
+    p.add(pos=pos, vel=np.zeros_like(pos) if vel is None else vel)
+    return p
+
+
+def draw(layers, pool_=None, camera=CAMERA, look=BLACK, size=(W, H)):
+    """The renderer after drawing the layers (its raster holds the HDR frame and the depth)."""
+    pool_ = pool_ if pool_ is not None else pool([(50.0, 50.0, 50.0)])
+    sim = fx.Simulation(pool_, forces=[], dt=1 / 30)
+    renderer = render.Renderer(*size)
+    renderer.render(fx.Scene([sim], fps=30), render.View(layers, camera, look))
+    return renderer
+
+
+def rays(camera, size, offset=0.5):
+    """Unit ray directions (W, H, 3) through pixel positions (i + offset, j + offset), from the
+    camera's basis (float64)."""
+    right, up, forward = camera.basis()
+    f = camera.focal(size[1])
+    i, j = np.meshgrid(np.arange(size[0]) + offset, np.arange(size[1]) + offset, indexing="ij")
+    d = forward + ((i - size[0] / 2) / f)[..., None] * right + ((j - size[1] / 2) / f)[..., None] * up
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def test_a_plain_floor_is_lit_by_its_formula_and_records_the_depth_of_the_plane():
+    floor = render.Floor(height=0.2, color=(0.5, 0.4, 0.3), light=(0.0, 1.0, 0.0), key=0.8, ambient=0.3)
+    renderer = draw([floor])
+    d = rays(CAMERA, (W, H))
+    t = (0.2 - CAMERA.eye[1]) / d[..., 1]
+    on = (d[..., 1] < 0) & (t * (d @ CAMERA.basis()[2]) >= CAMERA.near)
+    assert on.mean() > 0.3 and not on.all()  # the frame shows floor and sky
+    depth = renderer.raster.depth.to_numpy()
+    np.testing.assert_allclose(depth[on], (t * (d @ CAMERA.basis()[2]))[on], rtol=1e-4)
+    assert np.all(depth[~on] == np.float32(FAR))
+    expected = 0.8 * np.array([0.5, 0.4, 0.3]) * (0.3 + 0.7 * 1.0)  # key x albedo x (ambient + (1 - ambient) l_y)
+    np.testing.assert_allclose(renderer.raster.hdr.to_numpy()[on], np.broadcast_to(expected, (on.sum(), 3)), rtol=1e-5)
+
+
+def test_points_under_the_floor_are_hidden_and_points_above_it_are_not():
+    floor = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0)
+    for y, seen in ((-0.3, False), (0.3, True)):
+        sparks = pool([(0.0, y, 0.0)])
+        renderer = draw([floor, render.Points(sparks, energy=1.0, radius=0.01)], sparks)
+        assert (renderer.raster.hdr.to_numpy().sum() > 0.01) == seen  # energy 1 x (64 / 512)^2 x 3 channels
+
+
+def test_a_shadow_blob_darkens_the_floor_under_a_caster_by_exp_of_its_optical_depth():
+    light = (0.0, 1.0, 0.0)
+    floor_of = lambda casters: render.Floor(  # noqa: E731
+        color=(1.0, 1.0, 1.0), light=light, key=1.0, ambient=0.0, shadow_pool=casters, shadow_radius=0.5,
+        shadow=0.7, softness=0.0,
+    )  # fmt: skip
+    caster = pool([(0.0, 1.0, 0.0)])
+    lit = draw([floor_of(None)], caster).raster.hdr.to_numpy()[..., 0]
+    shaded = draw([floor_of(caster)], caster).raster.hdr.to_numpy()[..., 0]
+    _, py, *_ = CAMERA.project([(0.0, 0.0, 0.0)], W, H)  # the blob's centre, straight under the caster
+    i, j = W // 2, int(py[0])
+    # no penumbra (softness 0): the centre's optical depth is `shadow` (less a little: the pixel centre is
+    # up to half a pixel off the blob's, whose sigma is 2.3 px across and 0.9 px up the screen)
+    assert shaded[i, j] / lit[i, j] == pytest.approx(math.exp(-0.7), rel=0.06)
+    far = shaded[2, 2] / lit[2, 2]
+    assert far == pytest.approx(1.0, abs=1e-6)
+
+
+def test_a_wet_floor_reflects_a_point_where_its_mirror_image_projects():
+    spark = pool([(0.5, 0.8, 0.0)])
+    dry = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0)
+    wet = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0, wet=1.0, reflections=True)
+    layers = [render.Points(spark, energy=1.0, radius=0.01)]
+    difference = (
+        draw([wet, *layers], spark).raster.hdr.to_numpy() - draw([dry, *layers], spark).raster.hdr.to_numpy()
+    ).sum(axis=2)
+    # the sky term adds nothing on a black background; what is left is the reflection
+    px, py, *_ = CAMERA.project([(0.5, -0.8, 0.0)], W, H)
+    peak = np.unravel_index(np.argmax(difference), difference.shape)
+    assert abs(peak[0] - px[0]) <= 1.0 and abs(peak[1] - py[0]) <= 1.0
+    d = np.subtract((0.5, -0.8, 0.0), CAMERA.eye)
+    cos = abs(d[1]) / np.linalg.norm(d)
+    reflectance = 0.02 + 0.98 * (1 - cos) ** 5
+    energy = (H / 512) ** 2  # a point's energy 1, in a frame H pixels high
+    assert difference.sum() / 3 == pytest.approx(energy * reflectance, rel=0.05)  # times R, in white
+
+
+def test_a_reflected_pass_skips_particles_below_the_plane():
+    sunk = pool([(0.0, -0.5, 0.0)])
+    wet = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0, wet=1.0, reflections=True)
+    renderer = draw([wet, render.Points(sunk, energy=1.0, radius=0.01)], sunk)
+    assert renderer.raster.hdr.to_numpy().sum() == 0.0
+
+
+def test_the_shafts_closed_form_matches_a_numerical_integral_along_the_ray():
+    camera = render.Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 1.5, 0.0), fov=60.0)
+    shaft = render.LightShaft((-2.0, 4.0, -1.0), (1.0, 0.0, 0.5), width=0.4, density=0.5, anisotropy=0.4, pool=0.0)
+    raster = render.Renderer(W, H).raster
+    raster.extras["shaft"] = half = __import__("taichi").Vector.field(3, float, (W // 2, H // 2))
+    values = shaft.values()
+    _scatter_half(half, raster.depth, camera.packed(W, H), values, 0)
+    got = half.to_numpy()[..., 0]
+    start, axis = np.array(shaft.start), values[3:6].astype(float)
+    length, w, g = float(values[6]), 0.4, 0.4
+    d = rays(camera, (W, H), offset=1.0)[::2, ::2]  # the block centres: pixel positions (2i + 1, 2j + 1)
+    t = np.linspace(0.0, 100.0, 200001)[:, None, None]
+    checked = 0
+    for i, j in [(10, 8), (20, 16), (24, 12), (30, 20), (5, 25)]:
+        r = np.array(camera.eye) + t[:, 0, 0, None] * d[i, j]
+        s = (r - start) @ axis
+        off = (r - start) - s[:, None] * axis
+        inside = (s >= 0) & (s <= length)
+        integral = np.trapezoid(np.exp(-(off**2).sum(1) / (2 * w * w)) * inside, t[:, 0, 0])
+        cos = -d[i, j] @ axis
+        phase = (1 - g * g) / (4 * math.pi * (1 + g * g - 2 * g * cos) ** 1.5)
+        expected = 1.0 * 0.5 * phase * integral
+        if expected > 1e-4:
+            checked += 1
+            assert got[i, j] == pytest.approx(expected, rel=2e-3)
+    assert checked >= 2
+
+
+def test_depth_of_field_keeps_a_points_energy_and_widens_it_by_the_circle_of_confusion():
+    sharp_camera = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), fov=60.0)
+    lens = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), fov=60.0, aperture=1.0, focus=10.0)
+    spark = pool([(0.0, 0.0, 0.0)])
+    layer = [render.Points(spark, energy=1.0, radius=0.002)]
+    sharp = draw(layer, spark, sharp_camera).raster.hdr.to_numpy()[..., 0]
+    blurred = draw(layer, spark, lens).raster.hdr.to_numpy()[..., 0]
+    assert blurred.sum() == pytest.approx(sharp.sum(), rel=1e-4)  # energy kept
+    i, j = np.meshgrid(np.arange(W) + 0.5, np.arange(H) + 0.5, indexing="ij")
+    spread = math.sqrt((blurred * ((i - W / 2) ** 2)).sum() / blurred.sum())  # the gaussian's sigma in x, px
+    coc = 0.5 * lens.focal(H) * abs(1 / 10.0 - 1 / 5.0)  # (aperture / 2) f |1/focus - 1/z|: 2.8 px
+    assert spread == pytest.approx(coc / 2, rel=0.1)  # sigma = half the widened radius
+    in_focus = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), fov=60.0, aperture=0.1, focus=5.0)
+    np.testing.assert_array_equal(draw(layer, spark, in_focus).raster.hdr.to_numpy()[..., 0], sharp)
+
+
+def test_a_soft_sprite_fades_linearly_with_its_gap_to_the_floor():
+    camera = render.Camera(eye=(0.0, 3.0, 0.01), target=(0.0, 0.0, 0.0), fov=60.0)  # looking down at the floor
+    floor = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0)
+    opacity = {}
+    for label, under, soft in (("free", [], 0.0), ("half", [floor], 0.2), ("hard", [floor], 0.0)):
+        mote = pool([(0.0, 0.1, 0.0)])
+        layers = [*under, render.Sprites(mote, color=(1.0, 1.0, 1.0), alpha=0.5, radius=0.05, soft=soft)]
+        renderer = draw(layers, mote, camera)
+        opacity[label] = renderer.raster.hdr.to_numpy()[W // 2, H // 2, 0]  # over black: the sprite's alpha
+    assert opacity["free"] > 0.1
+    assert opacity["hard"] == opacity["free"]  # 0.1 m above the floor: in front of it, uncut
+    assert opacity["half"] == pytest.approx(opacity["free"] / 2, rel=0.03)  # gap 0.1 m of soft 0.2 m
+
+
+def test_a_quad_shows_its_back_dimmer_and_glints_at_the_mirror_angle():
+    camera = render.Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov=40.0)
+    flakes = fx.Particles(capacity=1, columns=["orientation", "color"])
+    shade = {}
+    for label, q in (("face", (1.0, 0.0, 0.0, 0.0)), ("back", (0.0, 1.0, 0.0, 0.0))):  # w x y z: a half turn
+        flakes = fx.Particles(capacity=1, columns=["orientation", "color"])
+        flakes.add(pos=[(0.0, 0.0, 0.0)], orientation=[q], color=[(0.5, 0.5, 0.5)])
+        quad = render.Quads(flakes, extent=(0.5, 0.5), light=(0.0, 0.0, 1.0), ambient=0.2, back=0.6, sheen=0.0)
+        shade[label] = draw([quad], flakes, camera).raster.hdr.to_numpy()[W // 2, H // 2, 0]
+    assert shade["face"] == pytest.approx(0.5, rel=1e-5)  # lit face-on: colour x (ambient + (1 - ambient) 1)
+    assert shade["back"] == pytest.approx(0.6 * 0.5, rel=1e-5)
+    glinting = render.Quads(flakes, extent=(0.5, 0.5), light=(0.0, 0.0, 1.0), ambient=0.2, back=0.6, sheen=0.4)
+    assert draw([glinting], flakes, camera).raster.hdr.to_numpy()[W // 2, H // 2, 0] == pytest.approx(
+        0.6 * 0.5 + 0.4, rel=1e-3
+    )  # the half vector is the normal there: the full sheen
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: render.Floor(light=(0.0, -1.0, 0.0)), "must come from above"),
+        (lambda: render.Floor(pattern="marble"), "pattern='marble'"),
+        (lambda: render.Floor(wet=1.5), "wet=1.5"),
+        (lambda: render.Floor(shadow_pool="flakes"), "shadow_pool='flakes'"),
+        (lambda: render.LightShaft((0, 1, 0), (0, 1, 0)), "coincide"),
+        (lambda: render.LightShaft((0, 1, 0), (0, 0, 0), anisotropy=1.0), "anisotropy=1.0"),
+        (lambda: render.Camera(aperture=-0.1), "aperture=-0.1"),
+        (lambda: render.Camera(focus=0.0), "focus=0.0"),
+        (lambda: render.Sprites(pool([(0, 0, 0)]), soft=-1.0), "soft=-1.0"),
+        (lambda: render.Quads(pool([(0, 0, 0)], columns=["orientation", "color"]), back=2.0), "back=2.0"),
+        (lambda: render.View([render.Floor()], render.Camera(kind="orthographic")), "use a perspective camera"),
+    ],
+)
+def test_bad_look_parameters_are_refused_in_one_line(make, message):
+    with pytest.raises(ParameterError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        make()
