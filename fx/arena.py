@@ -28,6 +28,7 @@ OPTIONAL_COLUMNS = {
     "birth_size": (1, 0.01, "radius at birth, m (size-over-life multiplies it)"),
     "orientation": (4, (1.0, 0.0, 0.0, 0.0), "unit quaternion (w, x, y, z), body to world"),
     "angvel": (3, (0.0, 0.0, 0.0), "angular velocity, rad/s, body frame"),
+    "coupling": (1, 1.0, "unitless in [0, 1]: the particle's share of a per-particle Wind's coupling"),
 }
 
 CORE_REALS = 10  # pos (3), vel (3), mass, inv_mass, age, life: the reals of a row before its optional columns

@@ -65,17 +65,40 @@ class Wind(Force):
         n(t) = (sin(2 pi f t) + 0.5 sin(2 pi 2.37 f t + 1.3)) / 1.5 in [-1, 1]
         (two incommensurate tones, so gusts do not repeat visibly).
     gust_frequency: Hz, f, > 0.
-    Rates: gamma = k. Values: w0 (3), k, gust, 2 pi f.
+    per_particle: None, or the pool it acts on, with a coupling column: then each particle pulls
+        with its own k_i = k s_i, s_i its coupling column clamped to [0, 1] (run-time data, so any
+        mix of drops shares one kernel), a = k_i (w(t) - v), still affine in v: the Exponential
+        integrator stays exact particle by particle (e.g. drops of many sizes, each with its own
+        terminal velocity w + g / k_i).
+    Rates: gamma = k (an upper bound on every k_i). Values: w0 (3), k, gust, 2 pi f.
     """
 
-    def __init__(self, velocity, coupling=1.0, gust=0.0, gust_frequency=0.5):
+    def __init__(self, velocity, coupling=1.0, gust=0.0, gust_frequency=0.5, per_particle=None):
         self.velocity = validate.vector3("velocity", velocity)
         self.coupling = validate.scalar("coupling", coupling, low=0.0)
         self.gust = validate.scalar("gust", gust, low=0.0)
         self.gust_frequency = validate.scalar("gust_frequency", gust_frequency, low=0.0, low_open=True)
+        if per_particle is not None and "coupling" not in getattr(per_particle, "columns", ()):
+            have = ", ".join(getattr(per_particle, "columns", ())) or "none"
+            raise ParameterError(
+                f"Wind(per_particle={per_particle!r}) needs an fx.Particles pool with the coupling column;"
+                f" it has: {have} (Particles(..., columns=['coupling']))"
+            )
+        self.per_particle = per_particle is not None  # a plain bool for ti.static
 
     def values(self) -> tuple:
         return (*self.velocity, self.coupling, self.gust, 2.0 * math.pi * self.gust_frequency)
+
+    def structure(self) -> tuple:
+        return (*super().structure(), self.per_particle)
+
+    @ti.func
+    def rate(self, p, i):
+        """k_i in 1/s: the coupling, times the particle's share when per particle."""
+        k = p.s(3)
+        if ti.static(self.per_particle):
+            k *= ti.min(ti.max(p.arena.coupling[i], 0.0), 1.0)
+        return k
 
     @ti.func
     def air_velocity(self, p, t):
@@ -91,11 +114,11 @@ class Wind(Force):
 
     @ti.func
     def accel(self, p, i, x, v, t):
-        return p.s(3) * (self.air_velocity(p, t) - v)
+        return self.rate(p, i) * (self.air_velocity(p, t) - v)
 
     @ti.func
     def affine(self, p, i, t):
-        k = p.s(3)
+        k = self.rate(p, i)
         return k * self.air_velocity(p, t), k
 
     def rates(self, particles) -> Rates:
