@@ -6,6 +6,8 @@ An Emitter spawns into one pool. What it draws from is grouped:
     how fast  Velocity: a cone of directions (spread in degrees about a direction), a speed range
                         in m/s and a base velocity added to every particle
     what      Birth:    life range in s, mass in kg, tints, radius range in m, tumble in rad/s
+    each own  traits:   per-particle values from one draw each (fx.emitters.Traits: own speed,
+                        own drag coupling, size, brightness), e.g. drops of many sizes
     when      rate (particles per second, the fraction carried from frame to frame, so the count
               does not depend on the frame rate) and Bursts; or triggers: particles born where
               others die, collide or fly (fx.triggers), declared on the emitter.
@@ -44,6 +46,7 @@ SHAPES = ("point", "ball", "sphere", "disk", "box", "line", "cone")
 _BURST_STREAM = 1000  # burst k draws whether a cycle fires from stream 1000 + k, indexed by cycle
 # what a spawn draws from, per spawn index: position 10-14, velocity 20-22, life 30, tint 40, size 50
 SPAWN_STREAMS = (10, 11, 12, 13, 14, 20, 21, 22, 30, 40, 50)
+TRAIT_STREAM = 60  # an emitter's traits draw from this one (only when it has traits)
 
 
 def _basis(axis):
@@ -196,11 +199,13 @@ class Velocity:
         object.__setattr__(self, "speed", _pair("speed", self.speed))
         object.__setattr__(self, "base", validate.vector3("base", self.base))
 
-    def sample(self, seed, index, stream=20, draws=None) -> np.ndarray:
-        """(n, 3) velocities in m/s for spawn indices `index` (the base velocity not added)."""
+    def sample(self, seed, index, stream=20, draws=None, speed=None) -> np.ndarray:
+        """(n, 3) velocities in m/s for spawn indices `index` (the base velocity not added);
+        speed: (n,) m/s, each particle's own speed instead of the draw from the range."""
         lo, hi = self.speed
         draws = draws or Draws(seed, index)
-        speed = lo + (hi - lo) * draws(stream)
+        if speed is None:
+            speed = lo + (hi - lo) * draws(stream)
         return cone_directions(self.direction, self.spread, seed, index, stream + 1, draws) * speed[:, None]
 
 
@@ -250,7 +255,8 @@ class Flight:
 
     exactly (k = 0: v = v0 + g t, x = x0 + v0 t + g t^2 / 2). Give an emitter the flight of the
     forces its pool feels and sub-frame birth is exact for them; other forces are then left out
-    for at most one frame."""
+    for at most one frame. Particles with traits of their own coupling (Traits.coupling) fly
+    with their own k_i in place of k."""
 
     gravity: tuple = (0.0, 0.0, 0.0)
     coupling: float = 0.0
@@ -261,16 +267,40 @@ class Flight:
         object.__setattr__(self, "coupling", validate.scalar("coupling", self.coupling, low=0.0))
         object.__setattr__(self, "air", validate.vector3("air", self.air))
 
-    def fly(self, pos: np.ndarray, vel: np.ndarray, t: np.ndarray):
-        """(positions, velocities) after flying t s (t: (n,), pos and vel: (n, 3); t < 0 flies back)."""
+    def fly(self, pos: np.ndarray, vel: np.ndarray, t: np.ndarray, coupling=None):
+        """(positions, velocities) after flying t s (t: (n,), pos and vel: (n, 3); t < 0 flies back);
+        coupling: (n,) 1/s, > 0, each particle's own k instead of the flight's."""
         g = np.asarray(self.gravity, dtype=float)
         t = np.asarray(t, dtype=float)[:, None]
-        if self.coupling == 0.0:
+        if coupling is None and self.coupling == 0.0:
             return pos + vel * t + 0.5 * g * t * t, vel + g * t
-        k = float(self.coupling)
+        k = float(self.coupling) if coupling is None else np.asarray(coupling, dtype=float)[:, None]
         v_inf = np.asarray(self.air, dtype=float) + g / k
         decay = -np.expm1(-k * t)  # 1 - e^(-k t), accurate for small k t
         return pos + v_inf * t + (vel - v_inf) * decay / k, vel - (vel - v_inf) * decay
+
+
+@dataclasses.dataclass(frozen=True)
+class Traits:
+    """Per-particle values an emitter's traits give n particles at birth (None: the emitter's own).
+
+    An Emitter's `traits` is an object with `columns`, the pool columns its values need, and
+    `draw(u) -> Traits` for u, (n,) uniform numbers in [0, 1), one per particle (fx.rng of the
+    emitter's seed, the spawn index and TRAIT_STREAM): a pure function of u, so the same seed
+    gives the same particles.
+
+    speed: (n,) m/s, instead of the Velocity's speed draw (its direction and base still apply).
+    coupling: (n,) 1/s, > 0, each particle's own k: its Flight uses it, and the pool's coupling
+        column gets k / flight.coupling (a Wind with per_particle pulls with its coupling times
+        that: give it the flight's coupling, the largest k).
+    size: (n,) m, the pool's size column (and birth_size). brightness: (n,) unitless, >= 0,
+        multiplies the colour column at birth (the tint keeps the emitter's colour).
+    """
+
+    speed: np.ndarray | None = None
+    coupling: np.ndarray | None = None
+    size: np.ndarray | None = None
+    brightness: np.ndarray | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -301,7 +331,8 @@ class Emitter:
     rate: particles/s. bursts: Burst list. shape, velocity, birth: see Shape, Velocity, Birth.
     flight: how particles move from their birth to their spawning (straight lines by default).
     triggers: fx.triggers.OnDeath / OnCollision / Trail: particles born from other particles'
-    events, which a Scene fires every frame.
+    events, which a Scene fires every frame. traits: per-particle values from one draw each
+    (see Traits), or None.
     """
 
     def __init__(
@@ -318,6 +349,7 @@ class Emitter:
         birth: Birth = Birth(),
         flight: Flight = Flight(),
         triggers=(),
+        traits=None,
     ):
         columns = getattr(pool, "columns", None)
         if columns is None:
@@ -333,6 +365,7 @@ class Emitter:
         self.birth = _check_birth(_typed("birth", birth, Birth), columns)
         self.flight = _typed("flight", flight, Flight)
         self.triggers = tuple(triggers)
+        self.traits = _check_traits(traits, columns, self.flight)
         self.spawned = 0
         self.dropped = 0
         self._carry = 0.0
@@ -399,22 +432,24 @@ class Emitter:
         self.spawned += n
         s = self.seed
         draws = Draws(s, index, SPAWN_STREAMS)
+        traits = self.traits.draw(draws(TRAIT_STREAM)) if self.traits is not None else Traits()
         pos = self.shape.sample(s, index, stream=10, center=origin, draws=draws)
         if velocities is None:
             drawn_from = self.velocity if velocity is None else velocity
-            vel = drawn_from.sample(s, index, stream=20, draws=draws)
+            vel = drawn_from.sample(s, index, stream=20, draws=draws, speed=traits.speed)
             if inherit is not None:
                 vel = vel + np.asarray(inherit, dtype=float)
             if any(drawn_from.base):
                 vel = vel + np.asarray(drawn_from.base)
         else:
             vel = np.asarray(velocities, dtype=float)
-        pos, vel = self.flight.fly(pos, vel, since)
+        pos, vel = self.flight.fly(pos, vel, since, traits.coupling)
         lo, hi = self.birth.life
         life = lo + (hi - lo) * draws(30)
-        ids = self.pool.add(
-            pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since, **self._columns(draws, n, tint)
-        )
+        columns = self._columns(draws, n, tint)
+        if self.traits is not None:
+            columns.update(_trait_columns(traits, columns, self.flight, self.pool.columns))
+        ids = self.pool.add(pos=pos, vel=vel, mass=self.birth.mass, life=life, age=since, **columns)
         if self.birth.tumble > 0:
             self._tumble(ids, since)
         return ids
@@ -480,6 +515,40 @@ def _check_birth(birth: Birth, columns) -> Birth:
                 f"{'s' if len(missing) > 1 else ''}; it has: {', '.join(columns) or 'none'}"
             )
     return birth
+
+
+def _check_traits(traits, columns, flight: Flight):
+    """The traits object, if it names only columns the pool has (and a flight to share couplings)."""
+    if traits is None:
+        return None
+    if not callable(getattr(traits, "draw", None)):
+        raise ParameterError(f"traits={traits!r} is not allowed; use an object with draw(u) -> fx.emitters.Traits")
+    missing = [c for c in getattr(traits, "columns", ()) if c not in columns]
+    if missing:
+        raise ParameterError(
+            f"traits={traits!r} needs the pool's {' and '.join(missing)} column{'s' if len(missing) > 1 else ''};"
+            f" it has: {', '.join(columns) or 'none'}"
+        )
+    if "coupling" in getattr(traits, "columns", ()) and flight.coupling <= 0.0:
+        raise ParameterError(
+            f"traits={traits!r} sets each particle's coupling; give the emitter a Flight with coupling > 0 (1/s),"
+            " the largest one"
+        )
+    return traits
+
+
+def _trait_columns(traits: Traits, columns: dict, flight: Flight, have) -> dict:
+    """The pool columns the traits set: coupling as a share of the flight's, size, brightness x colour."""
+    out = {}
+    if traits.coupling is not None and "coupling" in have:
+        out["coupling"] = np.asarray(traits.coupling, dtype=float) / flight.coupling
+    if traits.size is not None and "size" in have:
+        out["size"] = np.asarray(traits.size, dtype=float)
+        if "birth_size" in have:
+            out["birth_size"] = out["size"]
+    if traits.brightness is not None and "color" in have:
+        out["color"] = np.asarray(columns["color"], dtype=float) * np.asarray(traits.brightness, dtype=float)[:, None]
+    return out
 
 
 def _first_rows(value, n: int, keep: int):
