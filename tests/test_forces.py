@@ -45,6 +45,26 @@ def test_wind_pulls_toward_air_velocity():
     np.testing.assert_allclose(f, [[4, -1, 0]], **F32)
 
 
+def test_a_per_particle_wind_is_exact_under_exponential_for_each_particle():
+    # k_i = k s_i: s = 1, 0.25, 0 (clamped from -1) and 1 (clamped from 3); with gravity the
+    # exact flight is Flight.fly's closed form with each particle's own k (none: free fall)
+    p = fx.Particles(4, columns=["coupling"])
+    v0 = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [-1.0, -9.0, 0.5]])
+    p.add(pos=np.zeros((4, 3)), vel=v0, coupling=np.array([1.0, 0.25, -1.0, 3.0]))
+    wind = fx.Wind((3.0, 0.0, 0.0), coupling=2.0, per_particle=p)
+    gravity = (0.0, -9.81, 0.0)
+    sim = fx.Simulation(p, forces=[fx.Gravity(gravity), wind], integrator=fx.Exponential(), dt=0.5, substeps=1)
+    sim.run(4)  # 2 s in steps far beyond explicit methods' 2 / k
+    flight = fx.Flight(gravity, 2.0, (3.0, 0.0, 0.0))
+    t = np.full(4, 2.0)
+    x, v = flight.fly(np.zeros((4, 3)), v0, t, coupling=np.array([2.0, 0.5, 1.0, 2.0]))
+    x[2], v[2] = v0[2] * 2.0 + 0.5 * np.array(gravity) * 4.0, v0[2] + np.array(gravity) * 2.0  # free fall
+    state = sim.state()
+    np.testing.assert_allclose(state["pos"], x, rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(state["vel"], v, rtol=1e-5, atol=1e-4)
+    assert wind.rates(p) == fx.Rates(0.0, 2.0)  # the bound: the largest k
+
+
 def test_wind_gusts_follow_their_signal_over_time():
     # w(t) = w0 (1 + gust n(t)), n(t) = (sin(2 pi f t) + 0.5 sin(2.37 * 2 pi f t + 1.3)) / 1.5
     wind = fx.Wind((2, 0, 0), coupling=1.0, gust=0.5, gust_frequency=0.25)
