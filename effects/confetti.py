@@ -162,5 +162,9 @@ PRESET = fx.Preset(
     ),
     pools=("flakes",),
     emitters=("cannon1", "cannon2"),
-    looks={"floor": {"look.floor": "off"}, "shadows": {"look.shadows": "off"}, "sheen": {"look.sheen": 0.0}},
+    looks={
+        "floor": {"off": {"look.floor": "off"}},
+        "shadows": {"off": {"look.shadows": "off"}},
+        "sheen": {"off": {"look.sheen": 0.0}},
+    },
 )

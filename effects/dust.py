@@ -48,7 +48,7 @@ class BeamParams(Params):
     width: float = field(0.6, "beam half-width (gaussian sigma)", "m", gt=0.01, le=10.0)
     brightness: float = field(1.4, "light on a mote at the beam's centre", "", ge=0.0, le=50.0)
     ambient: float = field(0.12, "light on a mote outside the beam", "", ge=0.0, le=10.0)
-    shaft: Literal["on", "off"] = field("on", "the visible shaft of light (single scattering in the air)", "", layout=True)
+    shaft: Literal["on", "off"] = field("on", "the visible shaft of light (scattering in the air)", "", layout=True)
     haze: float = field(0.5, "scattering of the air in the beam: the visible shaft (0: none)", "1/m", ge=0.0, le=20.0)
     forward: float = field(0.45, "forward scattering of the dust (Henyey-Greenstein g)", "", ge=-0.9, le=0.9)
     pool: float = field(5.0, "brightness of the patch the beam lights on the floor", "", ge=0.0, le=100.0)
@@ -153,9 +153,9 @@ PRESET = fx.Preset(
     pools=("motes",),
     emitters=("motes",),
     looks={
-        "floor": {"room.floor": "off"},
-        "light shaft": {"beam.shaft": "off"},
-        "depth of field": {"lens.aperture": 0.0},
-        "soft particles": {"motes.soft": 0.0},
+        "floor": {"off": {"room.floor": "off"}},
+        "light shaft": {"off": {"beam.shaft": "off"}},
+        "depth of field": {"off": {"lens.aperture": 0.0}},
+        "soft particles": {"off": {"motes.soft": 0.0}},
     },
 )

@@ -295,5 +295,9 @@ PRESET = fx.Preset(
     ),
     pools=("drops", "splashes"),
     emitters=("splashes", "drops"),
-    looks={"ground": {"look.ground": "off"}, "wet reflections": {"look.ground": "dry"}},
+    looks={
+        "ground": {"off": {"look.ground": "off"}},
+        "wet reflections": {"off": {"look.ground": "dry"}},
+        "drop sizes": {"on": {"drops.sizes": "marshall-palmer"}},
+    },
 )

@@ -97,8 +97,9 @@ class Preset:
     builder. view: the drawing builder. frames: default frame count. accuracy, bench, regression:
     see Accuracy, BenchSample, Regression (fx's own presets declare all three). pools, emitters:
     the names of the pools and emitters its scene has, the handles tests and users reach for.
-    looks: {feature: overrides that turn it off}, the look features `fx bench looks` prices (a
-    frame with each turned off against the default frame).
+    looks: {feature: {"off": overrides} for a feature on by default, or {"on": overrides} for one
+    off by default}: the look features `fx bench looks` prices (a frame with each toggled against
+    the default frame).
     """
 
     name: str

@@ -139,7 +139,8 @@ class Floor:
         if pool is not None:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
-        kernels.shade(raster.hdr, raster.depth, raster.albedo, cam, values, raster.background)
+        kernels.trace_if_changed(cam, values, raster.background)
+        kernels.shade(raster.hdr, raster.depth, raster.albedo)
 
     def add_reflection(self, raster) -> None:
         """hdr += reflection x reflectance on the floor's pixels (and the reflection buffer cleared)."""
@@ -186,13 +187,29 @@ def _band(u, width, footprint):
 
 @ti.data_oriented
 class FloorRaster:
-    """The floor's per-frame buffers at one frame size: the shadows' optical depth and the
-    reflectance of each pixel (0 off the floor)."""
+    """The floor's buffers at one frame size. What does not change from frame to frame under a still
+    camera is traced once and kept (`trace`, again whenever the camera, the floor's numbers or the
+    background change): per pixel the floor's depth (FAR off it), the unshadowed light it sends
+    (`constant`: the ambient part, the sky it reflects, the fog), the key light's part that
+    shadows dim (`keyed`), its albedo and reflectance. Each frame `shade` composes them with the
+    shadows' optical depth: hdr = constant + keyed exp(-occlusion)."""
 
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
         self.occlusion = ti.field(ti.f32, (width, height))
-        self.reflectance = ti.field(ti.f32, (width, height))
+        self.reflectance = ti.field(ti.f32, (width, height))  # this frame's: 0 where the floor is hidden
+        self.traced_depth = ti.field(ti.f32, (width, height))
+        self.constant = ti.Vector.field(3, ti.f32, (width, height))
+        self.keyed = ti.Vector.field(3, ti.f32, (width, height))
+        self.traced_albedo = ti.Vector.field(3, ti.f32, (width, height))
+        self.traced_reflectance = ti.field(ti.f32, (width, height))
+        self.traced_for = None
+
+    def trace_if_changed(self, cam, values, background) -> None:
+        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes())
+        if key != self.traced_for:
+            self.trace(cam, values, background)
+            self.traced_for = key
 
     @ti.kernel
     def shadows(
@@ -264,17 +281,8 @@ class FloorRaster:
         return tone
 
     @ti.kernel
-    def shade(
-        self,
-        hdr: ti.template(),
-        depth: ti.template(),
-        surface: ti.template(),
-        cam: ti.types.ndarray(),
-        values: ti.types.ndarray(),
-        background: ti.types.ndarray(),
-    ):
-        """The floor into hdr, depth and surface (its albedo) where it is nearer than what is there
-        (module docstring)."""
+    def trace(self, cam: ti.types.ndarray(), values: ti.types.ndarray(), background: ti.types.ndarray()):
+        """The floor's still parts per pixel (see the class docstring and the module's)."""
         h = values[HEIGHT]
         color = ti.Vector([values[COLOR], values[COLOR + 1], values[COLOR + 2]])
         light = ti.Vector([values[LIGHT], values[LIGHT + 1], values[LIGHT + 2]])
@@ -282,16 +290,13 @@ class FloorRaster:
         wet, puddles, puddle_size = values[WET], values[PUDDLES], values[PUDDLE_SIZE]
         eye = ti.Vector([cam[0], cam[1], cam[2]])
         sky = ti.Vector([background[3], background[4], background[5]])
-        for i, j in hdr:
-            occlusion = self.occlusion[i, j]
-            self.occlusion[i, j] = 0.0
-            self.reflectance[i, j] = 0.0
-            surface[i, j] = ti.Vector([0.0, 0.0, 0.0])
+        for i, j in self.traced_depth:
+            self.traced_depth[i, j] = FAR
             d = pixel_ray(cam, i + 0.5, j + 0.5)
             if d[1] < 0.0 and eye[1] > h:
                 t = (h - eye[1]) / d[1]
                 z = t * (d[0] * cam[9] + d[1] * cam[10] + d[2] * cam[11])
-                if z >= cam[16] and z < depth[i, j]:
+                if z >= cam[16]:
                     p = eye + t * d
                     footprint = t / (cam[12] * ti.max(-d[1], 1e-3))
                     albedo = color * self.albedo(values, p[0], p[2], footprint)
@@ -300,27 +305,55 @@ class FloorRaster:
                         mask = value_noise(p[0] / puddle_size, p[2] / puddle_size, 31)
                         wetness *= 0.15 + 0.85 * ti.min(ti.max((mask - (1.0 - puddles)) * 6.0 + 0.5, 0.0), 1.0)
                     albedo *= 1.0 - 0.5 * wetness
-                    lit = ambient + (1.0 - ambient) * light[1] * ti.exp(-occlusion)
                     reflect = wetness * (F0_WATER + (1.0 - F0_WATER) * (1.0 + d[1]) ** 5)
                     rise = ti.min(-d[1] * 2.5, 1.0)  # the mirrored ray's elevation: grazing rays see the horizon
                     seen = ti.Vector([background[0], background[1], background[2]]) * (1.0 - rise) + sky * rise
-                    colour = key * albedo * lit + reflect * seen
                     fog = 1.0
                     if fade > 0.0:
                         fog = ti.exp(-t / fade)
                     u = (j + 0.5) / self.height
                     behind = ti.Vector([background[0], background[1], background[2]]) * (1 - u) + sky * u
-                    hdr[i, j] = colour * fog + behind * (1.0 - fog)
-                    depth[i, j] = z
-                    surface[i, j] = albedo * fog
-                    self.reflectance[i, j] = reflect * fog
+                    self.constant[i, j] = (key * albedo * ambient + reflect * seen) * fog + behind * (1.0 - fog)
+                    self.keyed[i, j] = key * albedo * (1.0 - ambient) * light[1] * fog
+                    self.traced_depth[i, j] = z
+                    self.traced_albedo[i, j] = albedo * fog
+                    self.traced_reflectance[i, j] = reflect * fog
+
+    @ti.kernel
+    def shade(self, hdr: ti.template(), depth: ti.template(), surface: ti.template()):
+        """This frame's floor into hdr, depth and surface (its albedo) where it is nearer than what
+        is there: constant + keyed exp(-occlusion); the occlusion is cleared for the next frame."""
+        for i, j in hdr:
+            occlusion = self.occlusion[i, j]
+            self.occlusion[i, j] = 0.0
+            z = self.traced_depth[i, j]
+            shown = z < depth[i, j]
+            if shown:
+                hdr[i, j] = self.constant[i, j] + self.keyed[i, j] * ti.exp(-occlusion)
+                depth[i, j] = z
+            surface[i, j] = self.traced_albedo[i, j] if shown else ti.Vector([0.0, 0.0, 0.0])
+            self.reflectance[i, j] = self.traced_reflectance[i, j] if shown else 0.0
 
     @ti.kernel
     def add_reflection(self, hdr: ti.template(), reflection: ti.template()):
+        """hdr += reflectance x the half-size reflection buffer interpolated bilinearly (drawn with a
+        quarter of the energy scale, its texels' sum is a quarter of the frame's, and each spans
+        2 x 2 pixels: the energy is kept); then the buffer is cleared (a loop of its own: the first
+        reads neighbours)."""
+        hw, hh = reflection.shape
         for i, j in hdr:
             r = self.reflectance[i, j]
             if r > 0.0:
-                hdr[i, j] += r * reflection[i, j]
+                x, y = (i + 0.5) / 2.0 - 0.5, (j + 0.5) / 2.0 - 0.5
+                i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
+                fx, fy = x - i0, y - j0
+                a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+                b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
+                seen = (reflection[a0, b0] * (1 - fx) + reflection[a1, b0] * fx) * (1 - fy) + (
+                    reflection[a0, b1] * (1 - fx) + reflection[a1, b1] * fx
+                ) * fy
+                hdr[i, j] += r * seen
+        for i, j in reflection:
             reflection[i, j] = ti.Vector([0.0, 0.0, 0.0])
 
 

@@ -30,8 +30,10 @@ confusion (render.camera): a gaussian of a gaussian, so energy is kept; a sprite
 falls by (r / sqrt(r^2 + c^2))^2, so it keeps its summed opacity.
 
 Reflections: with `reflecting(plane_y)` the point and streak layers splat into `reflection`
-instead (the floor scales it by its reflectance per pixel and adds it), drawn through the
-mirrored camera, skipping particles below the plane and without the depth test.
+instead, a buffer of half the frame's size (the floor adds it, interpolated, times its
+reflectance per pixel: wet asphalt's reflections are soft anyway, and a quarter of the pixels
+costs about half), drawn through the mirrored camera of that size, skipping particles below the
+plane and without the depth test.
 """
 
 import numpy as np
@@ -117,13 +119,18 @@ class Raster:
                 self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
                 self.log_t[i, j] = 0.0
 
+    @property
+    def reflection_size(self) -> tuple:
+        """The reflection buffer's size: half the frame's (a wet floor's reflections are soft)."""
+        return (self.width + 1) // 2, (self.height + 1) // 2
+
     def reflecting(self, plane_y: float):
         """A context in which points and streaks draw into `reflection` (cleared by its reader):
         through a mirrored camera, without the depth test, and only particles above plane_y."""
         import contextlib
 
         if self.reflection is None:
-            self.reflection = ti.Vector.field(3, ti.f32, (self.width, self.height))
+            self.reflection = ti.Vector.field(3, ti.f32, self.reflection_size)
 
         @contextlib.contextmanager
         def scope():
@@ -154,7 +161,7 @@ class Raster:
             for tap in range(4):  # not unrolled in Python: each inlined copy costs compile time
                 di, dj = tap >> 1, tap & 1
                 i, j = i0 + di, j0 + dj
-                if 0 <= i < self.width and 0 <= j < self.height:
+                if 0 <= i < target.shape[0] and 0 <= j < target.shape[1]:
                     w = (fx if di else 1.0 - fx) * (fy if dj else 1.0 - fy)
                     target[i, j] += w * e
         else:
@@ -170,7 +177,7 @@ class Raster:
             total = sum_x * sum_y
             for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
                 i, j = ci + di, cj + dj
-                if 0 <= i < self.width and 0 <= j < self.height:
+                if 0 <= i < target.shape[0] and 0 <= j < target.shape[1]:
                     dx, dy = i + 0.5 - px, j + 0.5 - py
                     target[i, j] += (ti.exp(-(dx * dx + dy * dy) * inv) / total) * e
 
@@ -284,7 +291,7 @@ class Raster:
                         count = ti.min(ti.cast(ti.ceil(length / 0.5), ti.i32), 512) + 1
                     if nearest and not streak:
                         i, j = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
-                        if 0 <= i < self.width and 0 <= j < self.height:
+                        if 0 <= i < target.shape[0] and 0 <= j < target.shape[1]:
                             target[i, j] += e
                     else:
                         footprint = blurred_radius(cam, radius * ppu, z)

@@ -41,10 +41,11 @@ class Renderer:
         for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
             # the light of the additive layers, seen in a wet floor: drawn through the mirrored camera
             with raster.reflecting(mirror.height):
-                mirrored = camera.mirrored(self.width, self.height, mirror.height)
+                half_w, half_h = raster.reflection_size
+                mirrored = camera.mirrored(half_w, half_h, mirror.height)
                 for layer in groups["additive"]:
                     if getattr(layer, "reflected", True):
-                        layer.draw(raster, mirrored, scale, scene.fps)
+                        layer.draw(raster, mirrored, (half_h / REFERENCE_HEIGHT) ** 2, scene.fps)
             mirror.add_reflection(raster)
         return self.post.finish(raster.hdr, look, out)
 

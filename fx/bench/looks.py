@@ -1,11 +1,12 @@
 """`fx bench looks`: what each look feature of a preset costs in its frame time.
 
-For every preset with declared looks (fx.Preset.looks: {feature: overrides that turn it off}) the
-default effect and one variant per feature (that feature off) are built with the same seed and
+For every preset with declared looks (fx.Preset.looks: {feature: {"off" or "on": overrides}}) the
+default effect and one variant per feature (that feature toggled) are built with the same seed and
 simulated `--warm` frames; then, repeat after repeat and variant after variant in turn (so the
 machine's load moves them alike), one frame of each is simulated and drawn at `--size` (640x360),
-between ti.sync() calls. A feature's cost is the default frame's median minus its variant's, and
-its share that cost over the default frame (target: at most LOOK_SHARE_TARGET, or off by default).
+between ti.sync() calls. A feature's cost is the median frame with it less the median frame
+without it, and its share that cost over the frame with it (target: at most LOOK_SHARE_TARGET, or
+off by default).
 """
 
 import statistics
@@ -43,7 +44,10 @@ def measure(name: str, size, repeats: int, warm: int) -> dict:
     import render
 
     preset = effects.get(name)
-    variants = {"default": {}, **preset.looks}
+    variants = {
+        "default": {},
+        **{label: overrides for label, toggle in preset.looks.items() for overrides in toggle.values()},
+    }
     built = {label: effects.build(name, overrides, seed=0) for label, overrides in variants.items()}
     renderer = render.renderer_for(*size)
     for effect in built.values():
@@ -57,33 +61,30 @@ def measure(name: str, size, repeats: int, warm: int) -> dict:
     return {label: statistics.median(values) for label, values in samples.items()}
 
 
-def table(name: str, medians: dict, defaults: dict) -> list:
+def table(name: str, medians: dict, on: dict) -> list:
     """The report's lines for one preset: the default frame, then each feature's cost and share."""
-    whole = medians["default"]
-    lines = [f"{name}: {whole:.1f} ms a frame at its defaults (simulate and draw)"]
+    default = medians["default"]
+    lines = [f"{name}: {default:.1f} ms a frame at its defaults (simulate and draw)"]
     for label, ms in medians.items():
         if label == "default":
             continue
-        cost = whole - ms
-        share = cost / whole
+        with_it, without = (default, ms) if on[label] else (ms, default)
+        cost = with_it - without
+        share = cost / with_it
         if share <= LOOK_SHARE_TARGET:
             verdict = "within 20 %"
-        elif defaults[label]:
-            verdict = "ABOVE 20 %, and on by default"
         else:
-            verdict = "above 20 %, off by default"
-        lines.append(f"  {label:18s} {cost:+7.1f} ms  {100 * share:5.1f} %  {verdict}")
+            verdict = "ABOVE 20 %, on by default" if on[label] else "above 20 %, off by default"
+        state = "on" if on[label] else "off"
+        lines.append(f"  {label:18s} ({state:3s}) {cost:+7.1f} ms  {100 * share:5.1f} %  {verdict}")
     return lines
 
 
 def on_by_default(name: str) -> dict:
-    """{feature: whether the preset's defaults have it on} (its off overrides differ from the defaults)."""
+    """{feature: whether the preset's defaults have it on}."""
     import effects
-    from fx.params import flatten
 
-    preset = effects.get(name)
-    defaults = flatten(preset.parameters().model_dump())
-    return {label: any(defaults.get(k) != v for k, v in overrides.items()) for label, overrides in preset.looks.items()}
+    return {label: "off" in toggle for label, toggle in effects.get(name).looks.items()}
 
 
 def run(args) -> int:
