@@ -1,7 +1,7 @@
-"""Regenerate the README gallery: `python -m effects.gallery` writes, for every preset, a still
-(frame 60, 384x288 PNG) and a small GIF (240x180, 75 frames) into effects/gallery/, hair's groom at
-640x480 (frame 40), and a screenshot
-of `fx studio` (when Debian's Chromium and Playwright are installed, as the test extras do)."""
+"""Regenerate the README gallery: `python -m effects.gallery` writes, for every preset, a 16:9
+still (frame STILL_FRAME, 640x360 PNG) and a small GIF (320x180, 75 frames) into effects/gallery/,
+hair's groom at 640x480 (frame 40), and a screenshot of `fx studio` (when Debian's Chromium and
+Playwright are installed, as the test extras do)."""
 
 import tempfile
 from pathlib import Path
@@ -11,6 +11,8 @@ import fx
 import render
 
 FOLDER = Path(__file__).with_name("gallery")
+STILL_SIZE, LOOP_SIZE = (640, 360), (320, 180)
+STILL_FRAME = {"confetti": 45, "hair": 60}  # confetti mid-flight, with flakes landed; the others at frame 60
 
 
 def main() -> None:
@@ -18,8 +20,9 @@ def main() -> None:
     FOLDER.mkdir(exist_ok=True)
     for name in effects.names():
         still, loop = effects.build(name, seed=0), effects.build(name, seed=0)
-        render.still(still.scene, still.view, FOLDER / f"{name}.png", frame=60, size=(384, 288))
-        render.animate(loop.scene, loop.view, 75, FOLDER / f"{name}.gif", size=(240, 180))
+        frame = STILL_FRAME.get(name, 60)
+        render.still(still.scene, still.view, FOLDER / f"{name}.png", frame=frame, size=STILL_SIZE)
+        render.animate(loop.scene, loop.view, 75, FOLDER / f"{name}.gif", size=LOOP_SIZE)
         print(f"{name}: {FOLDER / (name + '.png')}, {FOLDER / (name + '.gif')}")
     groom = effects.build("hair", seed=0)  # the README's Hair section: the groom larger, as it turns
     render.still(groom.scene, groom.view, FOLDER / "hair-groom.png", frame=40, size=(640, 480))

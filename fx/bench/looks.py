@@ -4,7 +4,7 @@ For every preset with declared looks (fx.Preset.looks: {feature: {"off" or "on":
 default effect and one variant per feature (that feature toggled) are built with the same seed and
 simulated `--warm` frames; then, repeat after repeat and variant after variant in turn (so the
 machine's load moves them alike), one frame of each is simulated and drawn at `--size` (640x360),
-between ti.sync() calls. A feature's cost is the median frame with it less the median frame
+between ti.sync() calls, each variant by a renderer of its own. A feature's cost is the median frame with it less the median frame
 without it, and its share that cost over the frame with it (target: at most LOOK_SHARE_TARGET, or
 off by default).
 """
@@ -21,7 +21,7 @@ def add_arguments(parser, count, size_type, preset_names) -> None:
         "--presets", type=preset_names, default=None, metavar="A,B", help="(default: every preset with looks)"
     )
     parser.add_argument("--size", type=size_type, default=SIZE, help="WIDTHxHEIGHT (default 640x360)")
-    parser.add_argument("--repeats", type=count, default=9, help="timed frames of each variant (default 9)")
+    parser.add_argument("--repeats", type=count, default=15, help="timed frames of each variant (default 15)")
     parser.add_argument("--warm", type=count, default=60, help="frames simulated first (default 60)")
     parser.add_argument("--threads", type=count, default=None, metavar="N", help="CPU worker threads")
 
@@ -49,15 +49,16 @@ def measure(name: str, size, repeats: int, warm: int) -> dict:
         **{label: overrides for label, toggle in preset.looks.items() for overrides in toggle.values()},
     }
     built = {label: effects.build(name, overrides, seed=0) for label, overrides in variants.items()}
-    renderer = render.renderer_for(*size)
-    for effect in built.values():
+    # a renderer each: what a layer keeps from frame to frame (the floor's trace) stays its own
+    renderers = {label: render.Renderer(*size) for label in built}
+    for label, effect in built.items():
         for _ in range(warm):
             effect.scene.advance()
-        renderer.render(effect.scene, effect.view)  # compiles
+        renderers[label].render(effect.scene, effect.view)  # compiles
     samples = {label: [] for label in built}
     for _ in range(repeats):
         for label, effect in built.items():
-            samples[label].append(frame_ms(effect, renderer))
+            samples[label].append(frame_ms(effect, renderers[label]))
     return {label: statistics.median(values) for label, values in samples.items()}
 
 
