@@ -27,18 +27,23 @@ def _needs(pool, columns, what: str) -> None:
 
 
 class LifeLook:
-    """Colour over life: color = tint * color(u) * brightness(u) * (1 - flicker * noise), each
-    frame, with u = age / life in [0, 1] (parameters; the kernel is shared by every look of the
-    same arena and numbers of keys, its numbers are run-time values).
+    """Colour over life: color = tint' * color(u) * brightness(u) * (1 - flicker * noise), each
+    frame, with u = age / life in [0, 1] and tint' = w(u) tint + (1 - w(u)) (parameters; the
+    kernel is shared by every look of the same arena, its numbers and numbers of keys are
+    run-time values).
 
     brightness: piecewise-linear keys ((u, value), ...); color: piecewise-linear linear-RGB keys
     ((u, (r, g, b)), ...), white if not given; flicker: the depth of a per-particle, per-frame hash
     noise in [0, 1) (sparks twinkle; the same on every run); size: piecewise-linear keys
-    ((u, factor), ...) for size = birth_size * factor (needs the size and birth_size columns).
-    Needs the pool's tint and color columns.
+    ((u, factor), ...) for size = birth_size * factor (needs the size and birth_size columns);
+    tint: piecewise-linear keys ((u, w), ...) of the tint's weight w(u), how much of the particle's
+    own tint it shows (1: all, 0: white, so the colour keys alone; e.g. smoke lit by its burst's
+    colour, then grey), w = 1 if not given. Needs the pool's tint and color columns.
     """
 
-    def __init__(self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, color=None, size=None):
+    def __init__(
+        self, pool, brightness=((0.0, 1.0), (1.0, 0.0)), flicker=0.0, seed=0, color=None, size=None, tint=None
+    ):
         _needs(pool, ("tint", "color"), "LifeLook")
         if size is not None:
             _needs(pool, ("size", "birth_size"), "size over life")
@@ -46,6 +51,7 @@ class LifeLook:
         self.size_keys = tuple((float(u), float(v)) for u, v in sorted(size or ()))
         self.keys = tuple((float(u), float(v)) for u, v in sorted(brightness))
         self.color_keys = tuple((float(u), tuple(float(c) for c in rgb)) for u, rgb in sorted(color or ()))
+        self.tint_keys = tuple((float(u), float(w)) for u, w in sorted(tint or ()))
         if not self.keys:
             raise ParameterError("brightness=() is not allowed; give at least one key (u, value)")
         self.flicker = validate.scalar("flicker", flicker, low=0.0, high=1.0)
@@ -53,10 +59,11 @@ class LifeLook:
         self._kernel = _shared(_LifeLookKernel, pool.arena, (bool(self.size_keys),))
 
     def values(self) -> list:
-        """flicker, the numbers of brightness segments, size segments and colour keys, then per
-        brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first key's value, the
-        same for the size keys, then per colour key (u, r, g, b, max(u_next - u, 1e-9)); the
-        differences are taken here in float64, before they become kernel values."""
+        """flicker, the numbers of brightness segments, size segments, colour keys and tint keys,
+        then per brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first key's
+        value, the same for the size keys and the tint keys, then per colour key (u, r, g, b,
+        max(u_next - u, 1e-9)); the differences are taken here in float64, before they become
+        kernel values."""
         colors = [(u, *rgb, max(nxt[0] - u, 1e-9)) for (u, rgb), nxt in zip(self.color_keys, self.color_keys[1:])]
         if self.color_keys:
             colors.append((self.color_keys[-1][0], *self.color_keys[-1][1], 1.0))
@@ -65,8 +72,10 @@ class LifeLook:
             len(self.keys) - 1,
             max(len(self.size_keys) - 1, 0),
             len(self.color_keys),
+            len(self.tint_keys),
             *_ramp_values(self.keys),
             *_ramp_values(self.size_keys),
+            *_ramp_values(self.tint_keys),
             *[value for key in colors for value in key],
         ]
 
@@ -102,7 +111,7 @@ class _LifeLookKernel:
     """LifeLook's kernel, one per arena (and whether it sizes): the numbers of keys are run-time
     values like the keys themselves (see LifeLook.values), so every look of an arena shares it."""
 
-    HEADER = 4  # flicker, brightness segments, size segments, colour keys
+    HEADER = 5  # flicker, brightness segments, size segments, colour keys, tint keys
 
     def __init__(self, arena, sized: bool):
         self.arena, self.table, self.sized = arena, arena.values, sized
@@ -142,9 +151,11 @@ class _LifeLookKernel:
         bright_segments = ti.cast(self.table[1], ti.i32)
         size_segments = ti.cast(self.table[2], ti.i32)
         color_keys = ti.cast(self.table[3], ti.i32)
+        tint_keys = ti.cast(self.table[4], ti.i32)
         bright_at = self.HEADER
         size_at = bright_at + 4 * bright_segments + 1
-        color_at = size_at + (4 * size_segments + 1 if ti.static(self.sized) else 0)
+        tint_at = size_at + (4 * size_segments + 1 if ti.static(self.sized) else 0)
+        color_at = tint_at + (4 * tint_keys - 3 if tint_keys > 0 else 0)
         ti.loop_config(serialize=serial)
         for i in range(base, base + n):
             if p.alive[i]:
@@ -152,7 +163,11 @@ class _LifeLookKernel:
                 b = self.ramp(bright_at, bright_segments, u)
                 if flicker > 0.0:
                     b *= 1.0 - flicker * _frame_noise(seed, p.id[i], frame)
-                p.color[i] = p.tint[i] * self.color_at(color_at, color_keys, u) * b
+                if tint_keys > 0:
+                    w = self.ramp(tint_at, tint_keys - 1, u)
+                    p.color[i] = (w * p.tint[i] + (1.0 - w)) * self.color_at(color_at, color_keys, u) * b
+                else:
+                    p.color[i] = p.tint[i] * self.color_at(color_at, color_keys, u) * b
                 if ti.static(self.sized):
                     p.size[i] = p.birth_size[i] * self.ramp(size_at, size_segments, u)
 
