@@ -13,6 +13,7 @@ from render.layers import Points, Quads, Sprites, Strands, Streaks  # noqa: E402
 from render.post import Look  # noqa: E402
 from render.raster import PER_PARTICLE  # noqa: E402
 from render.renderer import Renderer, renderer_for  # noqa: E402
+from render.skyline import Skyline  # noqa: E402
 from render.view import View  # noqa: E402
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "Points",
     "Quads",
     "Renderer",
+    "Skyline",
     "Sprites",
     "Strands",
     "Streaks",

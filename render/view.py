@@ -9,6 +9,7 @@ from render.camera import Camera, CameraPath
 from render.hair import Hair
 from render.layers import LAYERS
 from render.post import Look
+from render.skyline import Skyline
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,9 +26,10 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS + (Hair,)):
+            if not isinstance(layer, LAYERS + (Hair, Skyline)):
                 raise ParameterError(
-                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites or Hair"
+                    f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites, Hair "
+                    "or Skyline"
                 )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
