@@ -1,10 +1,17 @@
-"""Fireworks: rockets climb leaving spark trails and burst at their fuse time into patterns.
+"""Fireworks: rockets climb leaving spark trails and burst at their fuse time into patterns, over
+a distant city skyline, leaving smoke that drifts in the wind.
 
 Patterns: peony (a sphere of sparks), ring (a circle in a random plane), willow (slow, long-lived
 gold sparks under heavy drag that droop), crossette (a few stars that each split in four). Sparks
-take their rocket's colour from a palette, fade, redden and flicker over their life, and are
-drawn as motion-blur streaks with bloom on a night-sky gradient. Each pool has its own simulation
-because each has its own drag; all use the Exponential integrator (gravity + linear drag, exact).
+take their rocket's colour from a palette, fade and flicker over their life and cool as black
+bodies: colour = tint x blackbody(T(u)) (unit luminance, fx.blackbody), T falling from spark.hot
+to spark.cool K evenly in mireds over u = age / life. They are drawn as motion-blur streaks with
+bloom on a night-sky gradient. Each burst leaves smoke.puffs puffs of smoke (soft translucent
+sprites under the additive sparks) that drift towards the wind, a = k (w - v) + buoyancy, grow
+over their life and are lit by their burst's colour while its sparks burn (about a spark life),
+then fade to a dim, cool, moonlit grey. A render.Skyline (a procedural city silhouette with lit
+windows against the horizon's glow) sets the scale. Each pool has its own simulation because each
+has its own drag; all use the Exponential integrator (gravity + linear drag, exact).
 """
 
 import math
@@ -13,6 +20,7 @@ from typing import Literal
 import numpy as np
 
 import fx
+from fx import blackbody
 from fx.emitters import Birth, Burst, Emitter, Flight, Shape, Velocity, cone_directions
 from fx.looks import LifeLook
 from fx.params import Params, field
@@ -26,7 +34,12 @@ PALETTES = {
 PATTERNS = ("peony", "ring", "willow", "crossette")
 GRAVITY = (0.0, -9.81, 0.0)
 WILLOW_TINT = (2.9, 1.7, 0.45)
-EMBERS = ((0.0, (1.0, 1.0, 1.0)), (0.6, (1.0, 0.95, 0.9)), (1.0, (1.0, 0.55, 0.3)))  # sparks redden as they cool
+COOLING_KEYS = 9  # colour keys of a spark's cooling (blackbody colours at evenly spaced u)
+SMOKE_COUPLING = 0.8  # 1/s, how fast smoke picks up the wind
+SMOKE_RISE = (0.0, 0.08, 0.0)  # m/s^2, the buoyancy of warm smoke (gravity and lift nearly cancel)
+SMOKE_WIND = (1.0, 0.0, -0.25)  # the wind's direction (normalised): across the view, a little away
+MOONLIGHT = (0.62, 0.68, 0.8)  # linear RGB of smoke lit by the moon and the city: a cool grey
+CITY_GLOW = (0.03, 0.018, 0.011)  # linear RGB of the city's light in the haze over the horizon
 
 
 class LaunchParams(Params):
@@ -56,6 +69,29 @@ class SparkParams(Params):
     energy: float = field(
         2.0, "light per spark (linear RGB summed over its pixels, 512 px frame)", "", ge=0.0, le=100.0
     )
+    hot: float = field(5500.0, "blackbody temperature of a spark at its birth", "K", ge=800.0, le=20000.0)
+    cool: float = field(1800.0, "blackbody temperature of a spark at its death", "K", ge=800.0, le=20000.0)
+
+
+class SmokeParams(Params):
+    puffs: int = field(16, "smoke puffs per burst (0: no smoke)", "", ge=0, le=200, layout=True)
+    life: float = field(6.0, "mean smoke puff life", "s", ge=0.5, le=30.0)
+    size: float = field(1.4, "puff radius at birth", "m", gt=0.01, le=20.0)
+    growth: float = field(2.2, "puff radius at the end of its life over its radius at birth", "", ge=0.1, le=10.0)
+    spread: float = field(6.0, "puff speed at birth (they spread round the burst)", "m/s", ge=0.0, le=30.0)
+    wind: float = field(1.5, "wind speed carrying the smoke", "m/s", ge=0.0, le=30.0)
+    alpha: float = field(0.22, "peak opacity of a puff", "", ge=0.0, le=1.0)
+    glow: float = field(0.08, "brightness of a puff lit by its burst's sparks", "", ge=0.0, le=10.0)
+    moonlight: float = field(0.05, "brightness of a puff once its burst is out", "", ge=0.0, le=10.0)
+
+
+class SkylineParams(Params):
+    distance: float = field(320.0, "distance of the nearest row of buildings", "m", gt=10.0, le=10000.0)
+    height: float = field(26.0, "mean building height (0: no city, only the horizon's glow)", "m", ge=0.0, le=500.0)
+    width: float = field(16.0, "building cell width", "m", gt=1.0, le=500.0)
+    windows: float = field(0.05, "fraction of windows lit", "", ge=0.0, le=1.0)
+    lights: float = field(0.25, "brightness of a lit window", "", ge=0.0, le=20.0)
+    haze: float = field(1.0, "brightness of the city's glow over the horizon (0: none)", "", ge=0.0, le=20.0)
 
 
 class LookParams(Params):
@@ -69,6 +105,8 @@ class FireworksParams(Params):
     launch: LaunchParams = LaunchParams()
     burst: BurstParams = BurstParams()
     spark: SparkParams = SparkParams()
+    smoke: SmokeParams = SmokeParams()
+    skyline: SkylineParams = SkylineParams()
     look: LookParams = LookParams()
 
 
@@ -85,7 +123,10 @@ def _pools(params: FireworksParams) -> dict:
         "willows": max(64, rockets * params.burst.count),
         "trails": 4000,
     }
-    return {name: fx.Particles(size, columns=["tint", "color"], name=name) for name, size in sizes.items()}
+    pools = {name: fx.Particles(size, columns=["tint", "color"], name=name) for name, size in sizes.items()}
+    smoke = max(4, rockets * params.smoke.puffs)
+    pools["smoke"] = fx.Particles(smoke, columns=["tint", "color", "size", "birth_size"], name="smoke")
+    return pools
 
 
 def _drag_rates(params: FireworksParams) -> dict:
@@ -94,9 +135,23 @@ def _drag_rates(params: FireworksParams) -> dict:
     return {"rockets": 0.25, "stars": drag, "sparks": drag, "willows": 2.0 * drag + 0.4, "trails": 2.5}
 
 
-def _simulation(pool, rate: float, dt: float, integrator):
+def _wind(params: FireworksParams) -> tuple:
+    """m/s, the air's velocity the smoke drifts towards."""
+    direction = np.asarray(SMOKE_WIND) / np.linalg.norm(SMOKE_WIND)
+    return tuple((params.smoke.wind * direction).tolist())
+
+
+def _flights(params: FireworksParams) -> dict:
+    """How each pool moves (gravity and linear drag towards its air), for exact sub-frame births."""
+    flights = {name: Flight(GRAVITY, rate) for name, rate in _drag_rates(params).items()}
+    flights["smoke"] = Flight(SMOKE_RISE, SMOKE_COUPLING, _wind(params))
+    return flights
+
+
+def _simulation(pool, flight: Flight, dt: float, integrator):
     # the drag is always there (rate 0: none), so every drag rate runs the same compiled kernel
-    return ACCURACY.simulation(pool, [fx.Gravity(GRAVITY), fx.Wind((0.0, 0.0, 0.0), coupling=rate)], dt, integrator)
+    forces = [fx.Gravity(flight.gravity), fx.Wind(flight.air, coupling=flight.coupling)]
+    return ACCURACY.simulation(pool, forces, dt, integrator)
 
 
 def ring(speed: float):
@@ -184,6 +239,7 @@ def _emitters(pools: dict, params: FireworksParams, seed: int, flights: dict) ->
                 OnDeath(pools["stars"], 4, pattern=split(0.45 * speed), inherit_tint=True, flight=flights["stars"]),
             ],
         ),
+        _smoke_emitter(pools, params, seed, flights),
         Emitter(
             pools["willows"],
             "willows",
@@ -225,34 +281,91 @@ def _emitters(pools: dict, params: FireworksParams, seed: int, flights: dict) ->
     ]
 
 
-def _looks(pools: dict, flicker: float, seed: int) -> list:
-    """Colour over life: sparks flash, fade and redden; willows glow long; stars and rockets burn."""
+def _smoke_emitter(pools: dict, params: FireworksParams, seed: int, flights: dict) -> Emitter:
+    """smoke.puffs puffs where each rocket bursts, flying out at up to smoke.spread m/s plus a
+    tenth of the rocket's velocity, in its sparks' colour (the smoke's look lights them with it):
+    the rocket's, a willow's gold."""
+    smoke, patterns = params.smoke, params.burst.patterns
+
+    def willow(is_willow):
+        return lambda rocket: (patterns[int(rocket["id"]) % len(patterns)] == "willow") == is_willow
+
+    rockets = dict(parents=pools["rockets"], count=smoke.puffs, inherit=0.1, flight=flights["rockets"])
+    return Emitter(
+        pools["smoke"],
+        "smoke",
+        key=6,
+        seed=seed,
+        velocity=Velocity(spread=180.0, speed=(0.3 * smoke.spread, smoke.spread)),
+        birth=Birth(life=(0.8 * smoke.life, 1.2 * smoke.life), radius=(0.7 * smoke.size, 1.3 * smoke.size)),
+        flight=flights["smoke"],
+        triggers=[
+            OnDeath(when=willow(False), inherit_tint=True, **rockets),
+            OnDeath(when=willow(True), tint=WILLOW_TINT, **rockets),
+        ],
+    )
+
+
+def _smoke_look(pool, params: FireworksParams, seed: int) -> LifeLook:
+    """Smoke over its life: it billows from 0.4 of its birth radius to it within a tenth of its
+    life, then grows to smoke.growth times it; it is lit by its burst's colour, at smoke.glow
+    once the stars have made smoke, dimming as the sparks do, until the last spark is out
+    (u = 1.1 spark.life / smoke.life), then by moonlight, a dim cool grey at smoke.moonlight
+    that fades towards the sky by its death."""
+    smoke = params.smoke
+    out = min(1.1 * params.spark.life / smoke.life, 0.9)  # u when the burst's last sparks die
+    fade = min(1.6 * out, 0.95)  # u when the burst's light has gone
+    glow, moon = smoke.glow, smoke.moonlight
+    brightness = ((0.0, 0.5 * glow), (0.15 * out, glow), (0.5 * out, 0.6 * glow), (out, 0.35 * glow))
+    brightness += ((fade, moon), (1.0, 0.3 * moon))
+    tint = ((0.0, 1.0), (out, 1.0), (fade, 0.0))  # how much of the burst's colour lights it
+    grey = tuple(c / (np.dot(MOONLIGHT, blackbody.LUMINANCE)) for c in MOONLIGHT)
+    color = ((0.0, (1.0, 1.0, 1.0)), (out, (1.0, 1.0, 1.0)), (fade, grey))
+    size = ((0.0, 0.4), (0.1, 1.0), (1.0, smoke.growth))
+    return LifeLook(pool, brightness, 0.0, seed, color, size=size, tint=tint)
+
+
+def _looks(pools: dict, params: FireworksParams, seed: int) -> list:
+    """Colour over life: sparks flash, fade and cool from white-hot to red; willows glow long;
+    stars and rockets burn; smoke (see _smoke_look)."""
+    flicker, spark = params.spark.flicker, params.spark
+    embers = blackbody.cooling_keys(spark.hot, spark.cool, COOLING_KEYS)
     return [
-        LifeLook(pools["sparks"], ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), flicker, seed, EMBERS),
+        LifeLook(pools["sparks"], ((0.0, 2.2), (0.08, 1.0), (0.65, 0.55), (1.0, 0.0)), flicker, seed, embers),
         LifeLook(pools["willows"], ((0.0, 1.2), (0.3, 0.7), (1.0, 0.0)), flicker * 0.6, seed + 1),
         LifeLook(pools["stars"], ((0.0, 2.0), (1.0, 1.4)), 0.2, seed + 2),
         LifeLook(pools["trails"], ((0.0, 1.0), (1.0, 0.0)), 0.5, seed + 3),
         LifeLook(pools["rockets"], ((0.0, 2.5), (1.0, 2.5)), 0.3, seed + 4),
+        _smoke_look(pools["smoke"], params, seed + 5),
     ]
 
 
 def build_scene(params: FireworksParams, seed: int = 0, fps: float = 30.0, integrator=None) -> fx.Scene:
     dt = 1.0 / fps
     pools = _pools(params)
-    rates = _drag_rates(params)
-    flights = {name: Flight(GRAVITY, rate) for name, rate in rates.items()}  # exact sub-frame births
-    sims = [_simulation(pools[name], rate, dt, integrator) for name, rate in rates.items()]
-    return fx.Scene(
-        sims, _emitters(pools, params, seed, flights), after_frame=_looks(pools, params.spark.flicker, seed), fps=fps
-    )
+    flights = _flights(params)
+    sims = [_simulation(pools[name], flight, dt, integrator) for name, flight in flights.items()]
+    return fx.Scene(sims, _emitters(pools, params, seed, flights), after_frame=_looks(pools, params, seed), fps=fps)
 
 
 def build_view(params: FireworksParams, scene: fx.Scene):
     import render  # here, not at the top: simulating a preset never loads the renderer
 
-    spark, pools = params.spark, scene.pools()
+    spark, smoke, city, pools = params.spark, params.smoke, params.skyline, scene.pools()
     own = render.PER_PARTICLE
-    layers = [
+    skyline = render.Skyline(
+        distance=city.distance,
+        height=city.height,
+        width=city.width,
+        windows=city.windows,
+        window_brightness=city.lights,
+        haze=tuple(city.haze * c for c in CITY_GLOW),
+        seed=7,
+    )
+    layers = [skyline]
+    if smoke.puffs:
+        layers.append(render.Sprites(pools["smoke"], color=own, alpha=smoke.alpha, radius=own))
+    layers += [
         render.Points(pools["trails"], color=own, energy=0.35 * spark.energy, radius=0.03),
         render.Streaks(pools["sparks"], color=own, energy=spark.energy, radius=spark.size, shutter=0.6),
         render.Streaks(pools["willows"], color=own, energy=0.7 * spark.energy, radius=spark.size, shutter=0.9),
@@ -287,6 +400,6 @@ PRESET = fx.Preset(
         resume_at=44,
         fps_pos_atol=2e-4,
     ),
-    pools=("rockets", "stars", "sparks", "willows", "trails"),
-    emitters=("rockets", "trails", "sparks", "willows", "stars"),
+    pools=("rockets", "stars", "sparks", "willows", "trails", "smoke"),
+    emitters=("rockets", "trails", "sparks", "smoke", "willows", "stars"),
 )
