@@ -117,9 +117,8 @@ class Skyline:
         )
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        j0, j1 = _rows(self, cam, raster.width, raster.height)
-        if j1 > j0:
-            _skyline(raster.hdr, cam, self.values(), self.seed & 0x7FFFFFFF, j0, j1)
+        j0, j1 = _rows(self, cam, raster.width, raster.height)  # none: launched all the same (compiled once)
+        _skyline(raster.hdr, cam, self.values(), self.seed & 0x7FFFFFFF, j0, max(j1, j0))
 
 
 @ti.func

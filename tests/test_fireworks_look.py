@@ -54,7 +54,14 @@ def test_spark_temperatures_retune_without_compiling_and_set_the_colour():
 def _smoke_run(wind):
     effect = effects.build(
         "fireworks",
-        {"launch.count": 1, "launch.salvos": 1, "burst.count": 20, "smoke.wind": wind, "smoke.life": 8.0},
+        {
+            "launch.count": 1,
+            "launch.salvos": 1,
+            "burst.count": 20,
+            "smoke.puffs": 16,
+            "smoke.wind": wind,
+            "smoke.life": 8.0,
+        },
         seed=2,
     )
     scene, rockets, smoke = effect.scene, effect.pool("rockets"), effect.pool("smoke")
