@@ -68,7 +68,7 @@ def test_the_presets_and_their_parameter_trees(studio):
     assert keys == ["wobbly.py", *effects.names()]  # the file named on the command line first
     fireworks = get(studio, "/api/presets/fireworks").json()
     controls = {c["name"]: c for section in fireworks["sections"] for c in section["controls"]}
-    assert [s["name"] for s in fireworks["sections"]] == ["launch", "burst", "spark", "look"]
+    assert [s["name"] for s in fireworks["sections"]] == ["launch", "burst", "spark", "smoke", "skyline", "look"]
     count = controls["burst.count"]
     assert (count["kind"], count["min"], count["max"], count["default"], count["layout"]) == ("int", 1, 5000, 260, True)
     assert count["log"] and count["help"] == "sparks per burst (stars for crossette)"
