@@ -140,7 +140,7 @@ def _drag_rates(params: FireworksParams) -> dict:
     return {"rockets": 0.25, "stars": drag, "sparks": drag, "willows": 2.0 * drag + 0.4, "trails": 2.5}
 
 
-def _wind(params: FireworksParams) -> tuple:
+def smoke_wind(params: FireworksParams) -> tuple:
     """m/s, the air's velocity the smoke drifts towards."""
     direction = np.asarray(SMOKE_WIND) / np.linalg.norm(SMOKE_WIND)
     return tuple((params.smoke.wind * direction).tolist())
@@ -149,7 +149,7 @@ def _wind(params: FireworksParams) -> tuple:
 def _flights(params: FireworksParams) -> dict:
     """How each pool moves (gravity and linear drag towards its air), for exact sub-frame births."""
     flights = {name: Flight(GRAVITY, rate) for name, rate in _drag_rates(params).items()}
-    flights["smoke"] = Flight(SMOKE_RISE, SMOKE_COUPLING, _wind(params))
+    flights["smoke"] = Flight(SMOKE_RISE, SMOKE_COUPLING, smoke_wind(params))
     return flights
 
 

@@ -85,7 +85,7 @@ def test_smoke_is_born_where_the_rocket_bursts_and_drifts_with_the_wind():
     for _ in range(60):
         scene.advance()
     drift = smoke.state()["pos"].mean(axis=0) - first
-    wind = effects.fireworks._wind(effect.params)
+    wind = effects.fireworks.smoke_wind(effect.params)
     expected = np.asarray(wind) * 2.0 + np.asarray(effects.fireworks.SMOKE_RISE) / 0.8 * 2.0
     assert np.linalg.norm(drift - expected) < 0.15 * np.linalg.norm(expected)
     sizes = smoke.state()["size"] / smoke.state()["birth_size"]
