@@ -11,13 +11,14 @@ from render.hair import Hair
 from render.layers import LAYERS
 from render.post import Look
 from render.shaft import LightShaft
+from render.skyline import Skyline
 
-TRACED = (Hair, Floor, LightShaft)  # layers that trace each pixel's ray: perspective cameras only
+TRACED = (Hair, Floor, LightShaft)  # layers that trace each pixel's ray through a pinhole: perspective only
 
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor or LightShaft, drawn opaque
+    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor, LightShaft or Skyline, drawn opaque
     first, translucent composited over them, additive light on top (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
     ACES tone map)."""
@@ -29,10 +30,10 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS + TRACED):
+            if not isinstance(layer, LAYERS + TRACED + (Skyline,)):
                 raise ParameterError(
                     f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites, "
-                    "Hair, Floor or LightShaft"
+                    "Hair, Floor, LightShaft or Skyline"
                 )
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
