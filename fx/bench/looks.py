@@ -4,9 +4,9 @@ For every preset with declared looks (fx.Preset.looks: {feature: {"off" or "on":
 default effect and one variant per feature (that feature toggled) are built with the same seed and
 simulated `--warm` frames; then, repeat after repeat and variant after variant in turn (so the
 machine's load moves them alike), one frame of each is simulated and drawn at `--size` (640x360),
-between ti.sync() calls, each variant by a renderer of its own. A feature's cost is the median frame with it less the median frame
-without it, and its share that cost over the frame with it (target: at most LOOK_SHARE_TARGET, or
-off by default).
+between ti.sync() calls, each variant by a renderer of its own. A feature's cost is the median
+frame with it less the median frame without it, and its share that cost over the frame with it
+(target: at most LOOK_SHARE_TARGET, or off by default).
 """
 
 import statistics
