@@ -407,4 +407,8 @@ PRESET = fx.Preset(
     ),
     pools=("rockets", "stars", "sparks", "willows", "trails", "smoke"),
     emitters=("rockets", "trails", "sparks", "smoke", "willows", "stars"),
+    looks={
+        "smoke": {"on": {"smoke.puffs": 16}},
+        "skyline": {"on": {"skyline.height": 26.0, "skyline.haze": 1.0}},
+    },
 )
