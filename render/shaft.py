@@ -22,7 +22,8 @@ floor's there (render.Floor records it).
 erf: Abramowitz and Stegun 7.1.26 (error below 1.5e-7). The scattering is smooth across the beam
 (its sigma is tens of pixels), so it is traced at the centres of 2 x 2 pixel blocks (to the
 block's nearest surface) and interpolated bilinearly: a quarter of the rays, a quarter of the
-cost; the lit patch is computed per pixel.
+cost (the patch's light too, before the floor's albedo, which is per pixel); the full-size pass
+touches only each row's stretch that the beam reaches.
 """
 
 import dataclasses
@@ -35,7 +36,7 @@ from fx import validate
 from fx.errors import ParameterError
 from render.raster import FAR, pixel_ray
 
-CUTOFF = 25.0  # rays that pass more than 5 sigma from the axis see none of the beam (exp(-12.5) of its peak)
+CUTOFF = 16.0  # rays that pass more than 4 sigma from the axis see none of the beam (below exp(-8) of its peak)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,10 +93,25 @@ class LightShaft:
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
         if "shaft" not in raster.extras:
-            raster.extras["shaft"] = ti.Vector.field(3, ti.f32, ((raster.width + 1) // 2, (raster.height + 1) // 2))
-        half, values = raster.extras["shaft"], self.values()
-        _scatter_half(half, raster.depth, cam, values, raster.depth_test)
-        _compose(raster.hdr, half, raster.depth, raster.albedo, cam, values, raster.depth_test)
+            raster.extras["shaft"] = ShaftBuffers(raster.width, raster.height)
+        buffers, values = raster.extras["shaft"], self.values()
+        _scatter_half(buffers, raster.depth, cam, values, raster.depth_test)
+        _compose(raster.hdr, buffers, raster.albedo, values)
+
+
+@ti.data_oriented
+class ShaftBuffers:
+    """At half the frame's size: the scattered light and the patch's light (its gaussian, before
+    the colour and the floor's albedo) at each block's centre; per row of blocks the first and last
+    column the beam reaches (order-free atomic min and max: the same on every run), so the
+    full-size pass skips the rest (a diagonal beam crosses each row in a short stretch)."""
+
+    def __init__(self, width: int, height: int):
+        size = ((width + 1) // 2, (height + 1) // 2)
+        self.half = ti.Vector.field(3, ti.f32, size)
+        self.patch = ti.field(ti.f32, size)
+        self.first = ti.field(ti.i32, size[1])
+        self.last = ti.field(ti.i32, size[1])
 
 
 @ti.func
@@ -149,52 +165,66 @@ def _in_scatter(cam: ti.template(), values: ti.template(), x, y, z_surface):
 
 @ti.kernel
 def _scatter_half(
-    half: ti.template(), depth: ti.template(), cam: ti.types.ndarray(), values: ti.types.ndarray(), depth_test: ti.i32
+    buffers: ti.template(),
+    depth: ti.template(),
+    cam: ti.types.ndarray(),
+    values: ti.types.ndarray(),
+    depth_test: ti.i32,
 ):
-    """The in-scattered light at the centre of each 2 x 2 block, up to the block's nearest surface."""
+    """At the centre of each 2 x 2 block: the in-scattered light up to the block's nearest surface,
+    and the patch's light on that surface; and each row's span of lit blocks."""
+    half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
     width, height = depth.shape
+    hw = half.shape[0]
+    start = ti.Vector([values[0], values[1], values[2]])
+    axis = ti.Vector([values[3], values[4], values[5]])
+    length, w, pool = values[6], values[7], values[13]
+    eye = ti.Vector([cam[0], cam[1], cam[2]])
+    for b in first:
+        first[b], last[b] = hw, -1
     for i, j in half:
         z = FAR
         if depth_test:
             for k in range(4):
                 a, b = ti.min(2 * i + (k >> 1), width - 1), ti.min(2 * j + (k & 1), height - 1)
                 z = ti.min(z, depth[a, b])
-        half[i, j] = _in_scatter(cam, values, 2.0 * i + 1.0, 2.0 * j + 1.0, z)
+        x, y = 2.0 * i + 1.0, 2.0 * j + 1.0
+        light = _in_scatter(cam, values, x, y, z)
+        lit = 0.0
+        if pool > 0.0 and z < FAR:
+            u = pixel_ray(cam, x, y)
+            p = eye + (z / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)) * u - start
+            along = p.dot(axis)
+            off = p - along * axis
+            if 0.0 <= along <= length and off.dot(off) < CUTOFF * w * w:
+                lit = pool * ti.exp(-off.dot(off) / (2.0 * w * w))
+        half[i, j], patch[i, j] = light, lit
+        if light.max() > 0.0 or lit > 0.0:
+            ti.atomic_min(first[j], i)
+            ti.atomic_max(last[j], i)
 
 
 @ti.kernel
-def _compose(
-    hdr: ti.template(),
-    half: ti.template(),
-    depth: ti.template(),
-    albedo: ti.template(),
-    cam: ti.types.ndarray(),
-    values: ti.types.ndarray(),
-    depth_test: ti.i32,
-):
-    """hdr += the blocks' light interpolated bilinearly, plus the lit patch on the floor per pixel."""
-    start = ti.Vector([values[0], values[1], values[2]])
-    axis = ti.Vector([values[3], values[4], values[5]])
-    length, w = values[6], values[7]
+def _compose(hdr: ti.template(), buffers: ti.template(), albedo: ti.template(), values: ti.types.ndarray()):
+    """hdr += the blocks' scattered light, and their patch light times the beam's colour and the
+    floor's albedo, interpolated bilinearly, on each pixel within the spans of the two block rows it
+    lies between (a block's light reaches the pixels within one block of it); the others are
+    skipped."""
+    half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
     light = ti.Vector([values[8], values[9], values[10]])
-    pool = values[13]
-    eye = ti.Vector([cam[0], cam[1], cam[2]])
     hw, hh = half.shape
+    width, height = hdr.shape
     for i, j in hdr:
-        x, y = (i + 0.5) / 2.0 - 0.5, (j + 0.5) / 2.0 - 0.5
-        i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
-        fx, fy = x - i0, y - j0
-        a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+        y = (j + 0.5) / 2.0 - 0.5
+        j0 = ti.cast(ti.floor(y), ti.i32)
         b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
-        added = (half[a0, b0] * (1 - fx) + half[a1, b0] * fx) * (1 - fy) + (
-            half[a0, b1] * (1 - fx) + half[a1, b1] * fx
-        ) * fy
-        if depth_test and pool > 0.0 and depth[i, j] < FAR:
-            u = pixel_ray(cam, i + 0.5, j + 0.5)
-            t = depth[i, j] / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)
-            p = eye + t * u - start
-            along = p.dot(axis)
-            if 0.0 <= along <= length:
-                off = p - along * axis
-                added += pool * light * albedo[i, j] * ti.exp(-off.dot(off) / (2.0 * w * w))
-        hdr[i, j] += added
+        if 2 * ti.min(first[b0], first[b1]) - 1 <= i < 2 * ti.max(last[b0], last[b1]) + 3:
+            fy = y - j0
+            x = (i + 0.5) / 2.0 - 0.5
+            i0 = ti.cast(ti.floor(x), ti.i32)
+            fx = x - i0
+            a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+            w00, w10, w01, w11 = (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy
+            added = half[a0, b0] * w00 + half[a1, b0] * w10 + half[a0, b1] * w01 + half[a1, b1] * w11
+            lit = patch[a0, b0] * w00 + patch[a1, b0] * w10 + patch[a0, b1] * w01 + patch[a1, b1] * w11
+            hdr[i, j] += added + lit * light * albedo[i, j]
