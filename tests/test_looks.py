@@ -11,7 +11,7 @@ import fx
 import render
 from fx.errors import ParameterError
 from render.raster import FAR
-from render.shaft import _scatter_half
+from render.shaft import ShaftBuffers, _scatter_half
 
 W, H = 96, 64
 BLACK = render.Look(tonemap="clamp", dither=False)
@@ -114,10 +114,10 @@ def test_the_shafts_closed_form_matches_a_numerical_integral_along_the_ray():
     camera = render.Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 1.5, 0.0), fov=60.0)
     shaft = render.LightShaft((-2.0, 4.0, -1.0), (1.0, 0.0, 0.5), width=0.4, density=0.5, anisotropy=0.4, pool=0.0)
     raster = render.Renderer(W, H).raster
-    raster.extras["shaft"] = half = __import__("taichi").Vector.field(3, float, (W // 2, H // 2))
+    buffers = ShaftBuffers(W, H)
     values = shaft.values()
-    _scatter_half(half, raster.depth, camera.packed(W, H), values, 0)
-    got = half.to_numpy()[..., 0]
+    _scatter_half(buffers, raster.depth, camera.packed(W, H), values, 0)
+    got = buffers.half.to_numpy()[..., 0]
     start, axis = np.array(shaft.start), values[3:6].astype(float)
     length, w, g = float(values[6]), 0.4, 0.4
     d = rays(camera, (W, H), offset=1.0)[::2, ::2]  # the block centres: pixel positions (2i + 1, 2j + 1)
