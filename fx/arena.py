@@ -75,7 +75,8 @@ class Arena:
     """Fields for `size` slots of one kind of pool (state), and a first-fit allocator of ranges."""
 
     def __init__(self, columns: tuple, size: int, real):
-        self.columns, self.size, self.real = columns, size, real
+        # slots: the slot count (an optional column called size would shadow an attribute `size`)
+        self.columns, self.slots, self.real = columns, size, real
         self.pos = ti.Vector.field(3, real, size)
         self.vel = ti.Vector.field(3, real, size)
         self.mass = ti.field(real, size)
@@ -141,7 +142,7 @@ class Arena:
         force buffer, indexed like the columns (one simulation steps at a time, so they share it)."""
         if name not in self._scratch:
             self._scratch[name] = (
-                ti.Vector.field(width, self.real, self.size) if width > 1 else ti.field(self.real, self.size)
+                ti.Vector.field(width, self.real, self.slots) if width > 1 else ti.field(self.real, self.slots)
             )
         return self._scratch[name]
 
@@ -191,7 +192,7 @@ def place(columns: tuple, capacity: int, real):
             taken = arena.take(capacity)
             if taken is not None:
                 return (arena, *taken)
-    size = max(FIRST_SIZE, 2 * max((a.size for a in arenas), default=0), 1 << (capacity - 1).bit_length())
+    size = max(FIRST_SIZE, 2 * max((a.slots for a in arenas), default=0), 1 << (capacity - 1).bit_length())
     arena = Arena(kind[0], size, real)
     arenas.append(arena)
     return (arena, *arena.take(capacity))
