@@ -34,7 +34,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.quat import rotate
-from render.raster import FAR, camera_project, pixel_ray
+from render.raster import FAR, REFLECTION_SHRINK, camera_project, pixel_ray
 
 PATTERNS = ("plain", "grid", "tiles", "boards")
 F0_WATER = 0.02
@@ -140,11 +140,9 @@ class Floor:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
         kernels.trace_if_changed(cam, values, raster.background)
-        kernels.shade(raster.hdr, raster.depth, raster.albedo)
-
-    def add_reflection(self, raster) -> None:
-        """hdr += reflection x reflectance on the floor's pixels (and the reflection buffer cleared)."""
-        floor_raster(raster).add_reflection(raster.hdr, raster.reflection)
+        # without reflections the frame stands in for the (absent) reflection buffer, unread
+        reflection = raster.reflection if self.reflections else raster.hdr
+        kernels.shade(raster.hdr, raster.depth, raster.albedo, reflection, self.reflections)
 
 
 def floor_raster(raster) -> "FloorRaster":
@@ -197,7 +195,6 @@ class FloorRaster:
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
         self.occlusion = ti.field(ti.f32, (width, height))
-        self.reflectance = ti.field(ti.f32, (width, height))  # this frame's: 0 where the floor is hidden
         self.traced_depth = ti.field(ti.f32, (width, height))
         self.constant = ti.Vector.field(3, ti.f32, (width, height))
         self.keyed = ti.Vector.field(3, ti.f32, (width, height))
@@ -320,41 +317,41 @@ class FloorRaster:
                     self.traced_reflectance[i, j] = reflect * fog
 
     @ti.kernel
-    def shade(self, hdr: ti.template(), depth: ti.template(), surface: ti.template()):
+    def shade(
+        self,
+        hdr: ti.template(),
+        depth: ti.template(),
+        surface: ti.template(),
+        reflection: ti.template(),
+        reflects: ti.template(),
+    ):
         """This frame's floor into hdr, depth and surface (its albedo) where it is nearer than what
-        is there: constant + keyed exp(-occlusion); the occlusion is cleared for the next frame."""
+        is there: constant + keyed exp(-occlusion), plus (reflects) its reflectance times the
+        reflection buffer interpolated bilinearly (drawn at a 1/16 of the energy scale onto texels
+        of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the next frame."""
+        hw, hh = reflection.shape
         for i, j in hdr:
             occlusion = self.occlusion[i, j]
             self.occlusion[i, j] = 0.0
             z = self.traced_depth[i, j]
             shown = z < depth[i, j]
             if shown:
-                hdr[i, j] = self.constant[i, j] + self.keyed[i, j] * ti.exp(-occlusion)
+                colour = self.constant[i, j] + self.keyed[i, j] * ti.exp(-occlusion)
+                if ti.static(reflects):
+                    r = self.traced_reflectance[i, j]
+                    if r > 0.0:
+                        x, y = (i + 0.5) / REFLECTION_SHRINK - 0.5, (j + 0.5) / REFLECTION_SHRINK - 0.5
+                        i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
+                        fx, fy = x - i0, y - j0
+                        a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+                        b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
+                        seen = (reflection[a0, b0] * (1 - fx) + reflection[a1, b0] * fx) * (1 - fy) + (
+                            reflection[a0, b1] * (1 - fx) + reflection[a1, b1] * fx
+                        ) * fy
+                        colour += r * seen
+                hdr[i, j] = colour
                 depth[i, j] = z
             surface[i, j] = self.traced_albedo[i, j] if shown else ti.Vector([0.0, 0.0, 0.0])
-            self.reflectance[i, j] = self.traced_reflectance[i, j] if shown else 0.0
-
-    @ti.kernel
-    def add_reflection(self, hdr: ti.template(), reflection: ti.template()):
-        """hdr += reflectance x the half-size reflection buffer interpolated bilinearly (drawn with a
-        quarter of the energy scale, its texels' sum is a quarter of the frame's, and each spans
-        2 x 2 pixels: the energy is kept); then the buffer is cleared (a loop of its own: the first
-        reads neighbours)."""
-        hw, hh = reflection.shape
-        for i, j in hdr:
-            r = self.reflectance[i, j]
-            if r > 0.0:
-                x, y = (i + 0.5) / 2.0 - 0.5, (j + 0.5) / 2.0 - 0.5
-                i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
-                fx, fy = x - i0, y - j0
-                a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
-                b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
-                seen = (reflection[a0, b0] * (1 - fx) + reflection[a1, b0] * fx) * (1 - fy) + (
-                    reflection[a0, b1] * (1 - fx) + reflection[a1, b1] * fx
-                ) * fy
-                hdr[i, j] += r * seen
-        for i, j in reflection:
-            reflection[i, j] = ti.Vector([0.0, 0.0, 0.0])
 
 
 __all__ = ["FAR", "Floor", "FloorRaster", "floor_raster", "value_noise"]

@@ -30,10 +30,10 @@ confusion (render.camera): a gaussian of a gaussian, so energy is kept; a sprite
 falls by (r / sqrt(r^2 + c^2))^2, so it keeps its summed opacity.
 
 Reflections: with `reflecting(plane_y)` the point and streak layers splat into `reflection`
-instead, a buffer of half the frame's size (the floor adds it, interpolated, times its
-reflectance per pixel: wet asphalt's reflections are soft anyway, and a quarter of the pixels
-costs about half), drawn through the mirrored camera of that size, skipping particles below the
-plane and without the depth test.
+instead, a buffer of a quarter of the frame's sides (the floor adds it, interpolated, times its
+reflectance per pixel as it shades: wet asphalt's reflections are soft anyway), drawn through the
+mirrored camera of that size before the opaque layers, skipping particles below the plane and
+without the depth test.
 """
 
 import numpy as np
@@ -46,6 +46,7 @@ PER_PARTICLE = "per-particle"  # a layer's colour or radius taken from each part
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
 NO_QUAD = 0x7FFFFFFFFFFFFFFF
 FAR = 1e30  # m: the depth of a pixel no opaque layer covers
+REFLECTION_SHRINK = 4  # a wet floor's reflections are drawn at a quarter of the frame's width and height
 DEPTH_BIAS = 0.02  # a point this fraction of its depth behind a surface still shows (it sits on it)
 
 
@@ -121,16 +122,17 @@ class Raster:
 
     @property
     def reflection_size(self) -> tuple:
-        """The reflection buffer's size: half the frame's (a wet floor's reflections are soft)."""
-        return (self.width + 1) // 2, (self.height + 1) // 2
+        """The reflection buffer's size: a quarter of the frame's sides (a wet floor's reflections are soft)."""
+        return -(-self.width // REFLECTION_SHRINK), -(-self.height // REFLECTION_SHRINK)
 
     def reflecting(self, plane_y: float):
-        """A context in which points and streaks draw into `reflection` (cleared by its reader):
-        through a mirrored camera, without the depth test, and only particles above plane_y."""
+        """A context in which points and streaks draw into `reflection` (cleared first): through a
+        mirrored camera, without the depth test, and only particles above plane_y."""
         import contextlib
 
         if self.reflection is None:
             self.reflection = ti.Vector.field(3, ti.f32, self.reflection_size)
+        self.reflection.fill(0.0)
 
         @contextlib.contextmanager
         def scope():

@@ -33,20 +33,20 @@ class Renderer:
         raster.clear(bottom, top, bool(groups["opaque"]), bool(groups["translucent"]))
         raster.depth_test = int(bool(groups["opaque"]))
         scale = (self.height / REFERENCE_HEIGHT) ** 2
+        for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
+            # first the light of the additive layers as a wet floor shows it, through the mirrored
+            # camera: the floor adds it as it shades, so what covers the floor covers it too
+            with raster.reflecting(mirror.height):
+                small_w, small_h = raster.reflection_size
+                mirrored = camera.mirrored(small_w, small_h, mirror.height)
+                for layer in groups["additive"]:
+                    if getattr(layer, "reflected", True):
+                        layer.draw(raster, mirrored, (small_h / REFERENCE_HEIGHT) ** 2, scene.fps)
         for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)
             if group == "translucent" and layers:
                 raster.composite_translucent()
-        for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
-            # the light of the additive layers, seen in a wet floor: drawn through the mirrored camera
-            with raster.reflecting(mirror.height):
-                half_w, half_h = raster.reflection_size
-                mirrored = camera.mirrored(half_w, half_h, mirror.height)
-                for layer in groups["additive"]:
-                    if getattr(layer, "reflected", True):
-                        layer.draw(raster, mirrored, (half_h / REFERENCE_HEIGHT) ** 2, scene.fps)
-            mirror.add_reflection(raster)
         return self.post.finish(raster.hdr, look, out)
 
 

@@ -95,7 +95,8 @@ def test_a_wet_floor_reflects_a_point_where_its_mirror_image_projects():
     # the sky term adds nothing on a black background; what is left is the reflection
     px, py, *_ = CAMERA.project([(0.5, -0.8, 0.0)], W, H)
     peak = np.unravel_index(np.argmax(difference), difference.shape)
-    assert abs(peak[0] - px[0]) <= 1.0 and abs(peak[1] - py[0]) <= 1.0
+    # drawn at a quarter of the frame's sides: the peak is the nearest pixel to a texel centre
+    assert abs(peak[0] + 0.5 - px[0]) <= 2.5 and abs(peak[1] + 0.5 - py[0]) <= 2.5
     d = np.subtract((0.5, -0.8, 0.0), CAMERA.eye)
     cos = abs(d[1]) / np.linalg.norm(d)
     reflectance = 0.02 + 0.98 * (1 - cos) ** 5
