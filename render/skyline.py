@@ -1,5 +1,7 @@
 """render.Skyline: a distant city's silhouette against a glowing horizon, an opaque backdrop layer
-traced per pixel (parameters; one kernel, its numbers run-time values).
+traced per pixel (parameters; one kernel, its numbers run-time values). It is a backdrop: it is
+traced onto the background gradient, once for a camera, its numbers and the background, and
+what it changes there is added to each frame (draw it first among the opaque layers).
 
 Each pixel's camera ray (unprojected from the packed camera, pinhole or orthographic) is traced
 against `rows` vertical backdrop planes, nearest first: row k is the plane p . a = D_k with a
@@ -117,8 +119,51 @@ class Skyline:
         )
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        j0, j1 = _rows(self, cam, raster.width, raster.height)  # none: launched all the same (compiled once)
-        _skyline(raster.hdr, cam, self.values(), self.seed & 0x7FFFFFFF, j0, max(j1, j0))
+        """Add the skyline's change to the background into the frame: traced once for a camera,
+        these numbers and this background, and kept (a still camera's city does not change)."""
+        if "skyline" not in raster.extras:
+            raster.extras["skyline"] = SkylineTrace(raster.width, raster.height)
+        trace = raster.extras["skyline"]
+        values = self.values()
+        key = (cam.tobytes(), values.tobytes(), self.seed, raster.background.tobytes())
+        if key != trace.key:
+            j0, j1 = _rows(self, cam, raster.width, raster.height)
+            j1 = max(j1, j0)  # none: launched all the same (compiled once)
+            trace.rows = (j0, j1)
+            _backdrop(trace.change, raster.background, j0, j1, 0)
+            _skyline(trace.change, cam, values, self.seed & 0x7FFFFFFF, j0, j1)
+            _backdrop(trace.change, raster.background, j0, j1, 1)
+            trace.key = key
+        _add_rows(raster.hdr, trace.change, *trace.rows)
+
+
+class SkylineTrace:
+    """What a Skyline changes in the background of a frame of one size, rows j0 to j1 (state)."""
+
+    def __init__(self, width: int, height: int):
+        self.change = ti.Vector.field(3, ti.f32, (width, height))
+        self.rows, self.key = (0, 0), None
+
+
+@ti.kernel
+def _backdrop(field: ti.template(), background: ti.types.ndarray(), j0: ti.i32, j1: ti.i32, subtract: ti.i32):
+    """Rows j0 to j1 of field: the background's vertical gradient (as Raster.clear fills it), or,
+    with subtract, what is there less it."""
+    height = field.shape[1]
+    for i, j in ti.ndrange(field.shape[0], (j0, j1)):
+        u = (j + 0.5) / height
+        bottom = ti.Vector([background[0], background[1], background[2]])
+        gradient = bottom * (1 - u) + ti.Vector([background[3], background[4], background[5]]) * u
+        if subtract:
+            field[i, j] -= gradient
+        else:
+            field[i, j] = gradient
+
+
+@ti.kernel
+def _add_rows(hdr: ti.template(), change: ti.template(), j0: ti.i32, j1: ti.i32):
+    for i, j in ti.ndrange(hdr.shape[0], (j0, j1)):
+        hdr[i, j] += change[i, j]
 
 
 @ti.func
