@@ -7,12 +7,11 @@ take their rocket's colour from a palette, fade and flicker over their life and 
 bodies: colour = tint x blackbody(T(u)) (unit luminance, fx.blackbody), T falling from spark.hot
 to spark.cool K evenly in mireds over u = age / life. They are drawn as motion-blur streaks with
 bloom on a night-sky gradient. Each burst leaves smoke.puffs puffs of smoke (soft translucent
-sprites under the additive sparks; off by default, smoke.puffs = 16 turns it on, at about a
-third of a frame more) that drift towards the wind, a = k (w - v) + buoyancy, grow
-over their life and are lit by their burst's colour while its sparks burn (about a spark life),
-then fade to a dim, cool, moonlit grey. A render.Skyline (a procedural city silhouette with lit
-windows against the horizon's glow) can set the scale (off by default: skyline.height = 26
-and skyline.haze = 1 turn it on; it costs about half a frame more). Each pool has its own
+sprites under the additive sparks; smoke.puffs = 0: none) that drift towards the wind,
+a = k (w - v) + buoyancy, grow over their life and are lit by their burst's colour while its
+sparks burn (about a spark life), then fade to a dim, cool, moonlit grey. A render.Skyline (a
+procedural city silhouette with lit windows against the horizon's glow, traced once for the
+still camera) sets the scale (skyline.height = 0 and skyline.haze = 0: none). Each pool has its own
 simulation because each has its own drag; all use the Exponential integrator (gravity + linear
 drag, exact).
 """
@@ -77,25 +76,25 @@ class SparkParams(Params):
 
 
 class SmokeParams(Params):
-    puffs: int = field(0, "smoke puffs per burst (0: no smoke; 16: a haze, at a cost)", "", ge=0, le=200, layout=True)
+    puffs: int = field(10, "smoke puffs per burst (0: no smoke)", "", ge=0, le=200, layout=True)
     life: float = field(6.0, "mean smoke puff life", "s", ge=0.5, le=30.0)
     size: float = field(1.4, "puff radius at birth", "m", gt=0.01, le=20.0)
     growth: float = field(2.2, "puff radius at the end of its life over its radius at birth", "", ge=0.1, le=10.0)
     spread: float = field(6.0, "puff speed at birth (they spread round the burst)", "m/s", ge=0.0, le=30.0)
     wind: float = field(1.5, "wind speed carrying the smoke", "m/s", ge=0.0, le=30.0)
-    alpha: float = field(0.22, "peak opacity of a puff", "", ge=0.0, le=1.0)
+    alpha: float = field(0.3, "peak opacity of a puff", "", ge=0.0, le=1.0)
     glow: float = field(0.08, "brightness of a puff lit by its burst's sparks", "", ge=0.0, le=10.0)
     moonlight: float = field(0.05, "brightness of a puff once its burst is out", "", ge=0.0, le=10.0)
 
 
 class SkylineParams(Params):
     distance: float = field(320.0, "distance of the nearest row of buildings", "m", gt=10.0, le=10000.0)
-    height: float = field(0.0, "mean building height (0: no city; 26 m: a city, at a cost)", "m", ge=0.0, le=500.0)
+    height: float = field(26.0, "mean building height (0: no city)", "m", ge=0.0, le=500.0)
     width: float = field(16.0, "building cell width", "m", gt=1.0, le=500.0)
     windows: float = field(0.05, "fraction of windows lit", "", ge=0.0, le=1.0)
     lights: float = field(0.25, "brightness of a lit window", "", ge=0.0, le=20.0)
     haze: float = field(
-        0.0, "brightness of the city's glow over the horizon (0: none; 1 with a city)", "", ge=0.0, le=20.0
+        1.0, "brightness of the city's glow over the horizon (0: none)", "", ge=0.0, le=20.0
     )
 
 
@@ -408,7 +407,7 @@ PRESET = fx.Preset(
     pools=("rockets", "stars", "sparks", "willows", "trails", "smoke"),
     emitters=("rockets", "trails", "sparks", "smoke", "willows", "stars"),
     looks={
-        "smoke": {"on": {"smoke.puffs": 16}},
-        "skyline": {"on": {"skyline.height": 26.0, "skyline.haze": 1.0}},
+        "smoke": {"off": {"smoke.puffs": 0}},
+        "skyline": {"off": {"skyline.height": 0.0, "skyline.haze": 0.0}},
     },
 )
