@@ -93,9 +93,7 @@ class SkylineParams(Params):
     width: float = field(16.0, "building cell width", "m", gt=1.0, le=500.0)
     windows: float = field(0.05, "fraction of windows lit", "", ge=0.0, le=1.0)
     lights: float = field(0.25, "brightness of a lit window", "", ge=0.0, le=20.0)
-    haze: float = field(
-        1.0, "brightness of the city's glow over the horizon (0: none)", "", ge=0.0, le=20.0
-    )
+    haze: float = field(1.0, "brightness of the city's glow over the horizon (0: none)", "", ge=0.0, le=20.0)
 
 
 class LookParams(Params):

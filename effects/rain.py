@@ -296,7 +296,7 @@ PRESET = fx.Preset(
     pools=("drops", "splashes"),
     emitters=("splashes", "drops"),
     looks={
-        "ground": {"off": {"look.ground": "off"}},
+        "ground": {"with": {"look.ground": "dry"}, "without": {"look.ground": "off"}},
         "wet reflections": {"off": {"look.ground": "dry"}},
         "drop sizes": {"on": {"drops.sizes": "marshall-palmer"}},
     },

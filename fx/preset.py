@@ -97,9 +97,9 @@ class Preset:
     builder. view: the drawing builder. frames: default frame count. accuracy, bench, regression:
     see Accuracy, BenchSample, Regression (fx's own presets declare all three). pools, emitters:
     the names of the pools and emitters its scene has, the handles tests and users reach for.
-    looks: {feature: {"off": overrides} for a feature on by default, or {"on": overrides} for one
-    off by default}: the look features `fx bench looks` prices (a frame with each toggled against
-    the default frame).
+    looks: {feature: {"off": overrides} for a feature on by default, {"on": overrides} for one
+    off by default, or {"with": overrides, "without": overrides} for a part of one on by default}:
+    the look features `fx bench looks` prices (a frame with each against one without).
     """
 
     name: str

@@ -18,7 +18,7 @@ faded into the background with distance as fog f = exp(-t / fade): colour f + ba
   `shadow` x (r^2 |n . l|) / radius^2, splatted as a gaussian (sigma = radius / 2) squashed by
   |d_y| vertically (the floor is seen at an angle). Blobs add as optical depth, so overlaps darken
   towards black without clipping.
-- it records its albedo (times the fog) per pixel, which a light shaft lights where it lands.
+- it keeps its albedo (times the fog) per pixel, which a light shaft lights where it lands.
 - wet: the fraction of light it reflects, Schlick's R = F0 + (1 - F0)(1 - |d_y|)^5 with F0 = 0.02
   (water), times wetness (and, with puddles, a value-noise mask of them): it reflects the sky (the
   background's gradient, its bottom colour at grazing angles) and, with `reflections`, the additive
@@ -139,10 +139,11 @@ class Floor:
         if pool is not None:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
-        kernels.trace_if_changed(cam, values, raster.background)
+        shadowed = pool is not None
+        kernels.trace_if_changed(cam, values, raster.background, shadowed)
         # without reflections the frame stands in for the (absent) reflection buffer, unread
         reflection = raster.reflection if self.reflections else raster.hdr
-        kernels.shade(raster.hdr, raster.depth, raster.albedo, reflection, self.reflections)
+        kernels.shade(raster.hdr, raster.depth, reflection, self.reflections, shadowed)
 
 
 def floor_raster(raster) -> "FloorRaster":
@@ -187,10 +188,10 @@ def _band(u, width, footprint):
 class FloorRaster:
     """The floor's buffers at one frame size. What does not change from frame to frame under a still
     camera is traced once and kept (`trace`, again whenever the camera, the floor's numbers or the
-    background change): per pixel the floor's depth (FAR off it), the unshadowed light it sends
-    (`constant`: the ambient part, the sky it reflects, the fog), the key light's part that
+    background change): per pixel the floor's depth (FAR off it), the light it sends fully lit
+    (`constant`: key and ambient light, the sky it reflects, the fog), the key light's part that
     shadows dim (`keyed`), its albedo and reflectance. Each frame `shade` composes them with the
-    shadows' optical depth: hdr = constant + keyed exp(-occlusion)."""
+    shadows' optical depth: hdr = constant - keyed (1 - exp(-occlusion))."""
 
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
@@ -202,10 +203,10 @@ class FloorRaster:
         self.traced_reflectance = ti.field(ti.f32, (width, height))
         self.traced_for = None
 
-    def trace_if_changed(self, cam, values, background) -> None:
-        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes())
+    def trace_if_changed(self, cam, values, background, shadowed: bool) -> None:
+        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes(), shadowed)
         if key != self.traced_for:
-            self.trace(cam, values, background)
+            self.trace(cam, values, background, int(shadowed))
             self.traced_for = key
 
     @ti.kernel
@@ -278,8 +279,11 @@ class FloorRaster:
         return tone
 
     @ti.kernel
-    def trace(self, cam: ti.types.ndarray(), values: ti.types.ndarray(), background: ti.types.ndarray()):
-        """The floor's still parts per pixel (see the class docstring and the module's)."""
+    def trace(
+        self, cam: ti.types.ndarray(), values: ti.types.ndarray(), background: ti.types.ndarray(), shadowed: ti.i32
+    ):
+        """The floor's still parts per pixel (see the class docstring and the module's): `constant`
+        is the floor fully lit, `keyed` the part of it a shadow dims."""
         h = values[HEIGHT]
         color = ti.Vector([values[COLOR], values[COLOR + 1], values[COLOR + 2]])
         light = ti.Vector([values[LIGHT], values[LIGHT + 1], values[LIGHT + 2]])
@@ -310,8 +314,10 @@ class FloorRaster:
                         fog = ti.exp(-t / fade)
                     u = (j + 0.5) / self.height
                     behind = ti.Vector([background[0], background[1], background[2]]) * (1 - u) + sky * u
-                    self.constant[i, j] = (key * albedo * ambient + reflect * seen) * fog + behind * (1.0 - fog)
-                    self.keyed[i, j] = key * albedo * (1.0 - ambient) * light[1] * fog
+                    keyed = key * albedo * (1.0 - ambient) * light[1] * fog
+                    lit = (key * albedo * ambient + reflect * seen) * fog + behind * (1.0 - fog) + keyed
+                    self.constant[i, j] = lit
+                    self.keyed[i, j] = keyed
                     self.traced_depth[i, j] = z
                     self.traced_albedo[i, j] = albedo * fog
                     self.traced_reflectance[i, j] = reflect * fog
@@ -321,22 +327,27 @@ class FloorRaster:
         self,
         hdr: ti.template(),
         depth: ti.template(),
-        surface: ti.template(),
         reflection: ti.template(),
         reflects: ti.template(),
+        shadowed: ti.template(),
     ):
-        """This frame's floor into hdr, depth and surface (its albedo) where it is nearer than what
-        is there: constant + keyed exp(-occlusion), plus (reflects) its reflectance times the
-        reflection buffer interpolated bilinearly (drawn at a 1/16 of the energy scale onto texels
-        of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the next frame."""
+        """This frame's floor into hdr and depth where it is nearer than what is there: constant -
+        keyed (1 - exp(-occlusion)) (the lit floor, less what its shadows take), plus (reflects) its
+        reflectance times the reflection buffer interpolated bilinearly (drawn at 1/16 of the energy
+        scale onto texels of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the
+        next frame. It reads and writes as little as it can a pixel: the pass is memory-bound."""
         hw, hh = reflection.shape
         for i, j in hdr:
-            occlusion = self.occlusion[i, j]
-            self.occlusion[i, j] = 0.0
             z = self.traced_depth[i, j]
-            shown = z < depth[i, j]
-            if shown:
-                colour = self.constant[i, j] + self.keyed[i, j] * ti.exp(-occlusion)
+            occlusion = 0.0
+            if ti.static(shadowed):
+                occlusion = self.occlusion[i, j]
+                if occlusion > 0.0:
+                    self.occlusion[i, j] = 0.0
+            if z < depth[i, j]:
+                colour = self.constant[i, j]
+                if occlusion > 0.0:  # most of a floor is unshadowed: its lit colour is all it reads
+                    colour -= self.keyed[i, j] * (1.0 - ti.exp(-occlusion))
                 if ti.static(reflects):
                     r = self.traced_reflectance[i, j]
                     if r > 0.0:
@@ -351,7 +362,6 @@ class FloorRaster:
                         colour += r * seen
                 hdr[i, j] = colour
                 depth[i, j] = z
-            surface[i, j] = self.traced_albedo[i, j] if shown else ti.Vector([0.0, 0.0, 0.0])
 
 
 __all__ = ["FAR", "Floor", "FloorRaster", "floor_raster", "value_noise"]

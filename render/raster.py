@@ -19,8 +19,7 @@ All footprints are energy-normalised: a point, streak or strand segment adds exa
 - translucent points: weighted blended order-independent transparency (McGuire & Bavoil 2013):
   accumulate (a c, a) and log(1 - a) per pixel, then composite over what is below.
 
-The opaque layers (a floor, quads, a skyline) keep each pixel's nearest depth in `depth` (z, m),
-and a floor its albedo in `albedo` (what a light shaft lights);
+The opaque layers (a floor, quads) keep each pixel's nearest depth in `depth` (z, m);
 points and streaks whose centre lies behind it by more than DEPTH_BIAS of their depth are hidden,
 and sprites fade out over `soft` m in front of it (soft particles: a sprite meeting the floor
 thins out instead of being cut along a line).
@@ -94,7 +93,6 @@ class Raster:
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
         self.depth = ti.field(ti.f32, (width, height))
-        self.albedo = ti.Vector.field(3, ti.f32, (width, height))  # a floor's albedo under each pixel (0 off it)
         self.reflection = None  # made on first use by a reflecting floor (see reflecting)
         self.depth_test = 0  # whether an opaque layer fills `depth` this frame (the renderer sets it)
         self.clip_below = -FAR  # m: particles below this height are skipped (reflections)

@@ -18,7 +18,7 @@ p is the Henyey-Greenstein phase function, p(cos) = (1 - g^2) / (4 pi (1 + g^2 -
 with cos theta = a . (-u) between the light's direction and the way to the camera (g > 0: dust
 scatters forward, so the shaft glows brighter looking into the light). Where the beam meets an
 floor it lights it: `pool` x color x albedo x exp(-d^2 / (2 width^2)) at the floor point, albedo the
-floor's there (render.Floor records it).
+floor's there (render.Floor keeps it).
 erf: Abramowitz and Stegun 7.1.26 (error below 1.5e-7). The scattering is smooth across the beam
 (its sigma is tens of pixels), so it is traced at the centres of 2 x 2 pixel blocks (to the
 block's nearest surface) and interpolated bilinearly: a quarter of the rays, a quarter of the
@@ -96,7 +96,11 @@ class LightShaft:
             raster.extras["shaft"] = ShaftBuffers(raster.width, raster.height)
         buffers, values = raster.extras["shaft"], self.values()
         _scatter_half(buffers, raster.depth, cam, values, raster.depth_test)
-        _compose(raster.hdr, buffers, raster.albedo, values)
+        if "floor" in raster.extras:  # the floor's albedo, where the floor is what the pixel shows
+            floor = raster.extras["floor"]
+            _compose(raster.hdr, buffers, floor.traced_albedo, floor.traced_depth, raster.depth, values, True)
+        else:  # nothing to light: the frame stands in for the absent albedo and depths, unread
+            _compose(raster.hdr, buffers, raster.hdr, raster.depth, raster.depth, values, False)
 
 
 @ti.data_oriented
@@ -205,7 +209,15 @@ def _scatter_half(
 
 
 @ti.kernel
-def _compose(hdr: ti.template(), buffers: ti.template(), albedo: ti.template(), values: ti.types.ndarray()):
+def _compose(
+    hdr: ti.template(),
+    buffers: ti.template(),
+    albedo: ti.template(),
+    floor_depth: ti.template(),
+    depth: ti.template(),
+    values: ti.types.ndarray(),
+    floored: ti.template(),
+):
     """hdr += the blocks' scattered light, and their patch light times the beam's colour and the
     floor's albedo, interpolated bilinearly, on each pixel within the spans of the two block rows it
     lies between (a block's light reaches the pixels within one block of it); the others are
@@ -227,4 +239,7 @@ def _compose(hdr: ti.template(), buffers: ti.template(), albedo: ti.template(), 
             w00, w10, w01, w11 = (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy
             added = half[a0, b0] * w00 + half[a1, b0] * w10 + half[a0, b1] * w01 + half[a1, b1] * w11
             lit = patch[a0, b0] * w00 + patch[a1, b0] * w10 + patch[a0, b1] * w01 + patch[a1, b1] * w11
-            hdr[i, j] += added + lit * light * albedo[i, j]
+            if ti.static(floored):
+                if lit > 0.0 and floor_depth[i, j] == depth[i, j]:  # the floor shows here
+                    added += lit * light * albedo[i, j]
+            hdr[i, j] += added

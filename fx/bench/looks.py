@@ -1,12 +1,14 @@
 """`fx bench looks`: what each look feature of a preset costs in its frame time.
 
-For every preset with declared looks (fx.Preset.looks: {feature: {"off" or "on": overrides}}) the
-default effect and one variant per feature (that feature toggled) are built with the same seed and
+For every preset with declared looks (fx.Preset.looks: {feature: {"off" or "on": overrides}, or
+{"with": overrides, "without": overrides} for a part of a feature on by default, such as a dry
+floor under a wet one's reflections}) the default effect and the variants are built with the same seed and
 simulated `--warm` frames; then, repeat after repeat and variant after variant in turn (so the
 machine's load moves them alike), one frame of each is simulated and drawn at `--size` (640x360),
 between ti.sync() calls, each variant by a renderer of its own. A feature's cost is the median
-frame with it less the median frame without it, and its share that cost over the frame with it
-(target: at most LOOK_SHARE_TARGET, or off by default).
+frame with it less the median frame without it, and its share that cost over the default frame
+(over the frame with it, for a feature off by default; target: at most LOOK_SHARE_TARGET, or off
+by default).
 """
 
 import statistics
@@ -44,10 +46,10 @@ def measure(name: str, size, repeats: int, warm: int) -> dict:
     import render
 
     preset = effects.get(name)
-    variants = {
-        "default": {},
-        **{label: overrides for label, toggle in preset.looks.items() for overrides in toggle.values()},
-    }
+    variants = {"default": {}}
+    for label, toggle in preset.looks.items():
+        for side, overrides in toggle.items():
+            variants[f"{label}/{side}"] = overrides
     built = {label: effects.build(name, overrides, seed=0) for label, overrides in variants.items()}
     # a renderer each: what a layer keeps from frame to frame (the floor's trace) stays its own
     renderers = {label: render.Renderer(*size) for label in built}
@@ -62,30 +64,27 @@ def measure(name: str, size, repeats: int, warm: int) -> dict:
     return {label: statistics.median(values) for label, values in samples.items()}
 
 
-def table(name: str, medians: dict, on: dict) -> list:
+def table(name: str, medians: dict, looks: dict) -> list:
     """The report's lines for one preset: the default frame, then each feature's cost and share."""
     default = medians["default"]
     lines = [f"{name}: {default:.1f} ms a frame at its defaults (simulate and draw)"]
-    for label, ms in medians.items():
-        if label == "default":
-            continue
-        with_it, without = (default, ms) if on[label] else (ms, default)
+    for label, toggle in looks.items():
+        on = "on" not in toggle
+        if "off" in toggle:
+            with_it, without = default, medians[f"{label}/off"]
+        elif "on" in toggle:
+            with_it, without = medians[f"{label}/on"], default
+        else:
+            with_it, without = medians[f"{label}/with"], medians[f"{label}/without"]
         cost = with_it - without
-        share = cost / with_it
+        share = cost / default if on else cost / with_it
         if share <= LOOK_SHARE_TARGET:
             verdict = "within 20 %"
         else:
-            verdict = "ABOVE 20 %, on by default" if on[label] else "above 20 %, off by default"
-        state = "on" if on[label] else "off"
+            verdict = "ABOVE 20 %, on by default" if on else "above 20 %, off by default"
+        state = "on" if on else "off"
         lines.append(f"  {label:18s} ({state:3s}) {cost:+7.1f} ms  {100 * share:5.1f} %  {verdict}")
     return lines
-
-
-def on_by_default(name: str) -> dict:
-    """{feature: whether the preset's defaults have it on}."""
-    import effects
-
-    return {label: "off" in toggle for label, toggle in effects.get(name).looks.items()}
 
 
 def run(args) -> int:
@@ -102,5 +101,5 @@ def run(args) -> int:
         f"variants in turn, {ti.cfg.cpu_max_num_threads} threads"
     )
     for name in names:
-        print("\n".join(table(name, measure(name, args.size, args.repeats, args.warm), on_by_default(name))))
+        print("\n".join(table(name, measure(name, args.size, args.repeats, args.warm), effects.get(name).looks)))
     return 0
