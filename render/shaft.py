@@ -16,14 +16,14 @@ integral is closed-form, a gaussian's:
 
 p is the Henyey-Greenstein phase function, p(cos) = (1 - g^2) / (4 pi (1 + g^2 - 2 g cos)^1.5),
 with cos theta = a . (-u) between the light's direction and the way to the camera (g > 0: dust
-scatters forward, so the shaft glows brighter looking into the light). Where the beam meets an
+scatters forward, so the shaft glows brighter looking into the light). Where the beam meets a
 floor it lights it: `pool` x color x albedo x exp(-d^2 / (2 width^2)) at the floor point, albedo the
 floor's there (render.Floor keeps it).
 erf: Abramowitz and Stegun 7.1.26 (error below 1.5e-7). The scattering is smooth across the beam
-(its sigma is tens of pixels), so it is traced at the centres of 2 x 2 pixel blocks (to the
-block's nearest surface) and interpolated bilinearly: a quarter of the rays, a quarter of the
-cost (the patch's light too, before the floor's albedo, which is per pixel); the full-size pass
-touches only each row's stretch that the beam reaches.
+(its sigma is tens of pixels), so it is traced at the centres of BLOCK x BLOCK pixel blocks (to
+the block's nearest surface) and interpolated bilinearly: a sixteenth of the rays (the patch's
+light too, before the floor's albedo, which is per pixel); the full-size pass touches only each
+row's stretch that the beam reaches.
 """
 
 import dataclasses
@@ -36,6 +36,7 @@ from fx import validate
 from fx.errors import ParameterError
 from render.raster import FAR, pixel_ray
 
+BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
 CUTOFF = 16.0  # rays that pass more than 4 sigma from the axis see none of the beam (below exp(-8) of its peak)
 
 
@@ -105,13 +106,13 @@ class LightShaft:
 
 @ti.data_oriented
 class ShaftBuffers:
-    """At half the frame's size: the scattered light and the patch's light (its gaussian, before
+    """At 1 / BLOCK of the frame's sides: the scattered light and the patch's light (its gaussian, before
     the colour and the floor's albedo) at each block's centre; per row of blocks the first and last
     column the beam reaches (order-free atomic min and max: the same on every run), so the
     full-size pass skips the rest (a diagonal beam crosses each row in a short stretch)."""
 
     def __init__(self, width: int, height: int):
-        size = ((width + 1) // 2, (height + 1) // 2)
+        size = (-(-width // BLOCK), -(-height // BLOCK))
         self.half = ti.Vector.field(3, ti.f32, size)
         self.patch = ti.field(ti.f32, size)
         self.first = ti.field(ti.i32, size[1])
@@ -175,7 +176,7 @@ def _scatter_half(
     values: ti.types.ndarray(),
     depth_test: ti.i32,
 ):
-    """At the centre of each 2 x 2 block: the in-scattered light up to the block's nearest surface,
+    """At the centre of each BLOCK x BLOCK block: the in-scattered light up to the block's nearest surface,
     and the patch's light on that surface; and each row's span of lit blocks."""
     half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
     width, height = depth.shape
@@ -189,10 +190,11 @@ def _scatter_half(
     for i, j in half:
         z = FAR
         if depth_test:
-            for k in range(4):
-                a, b = ti.min(2 * i + (k >> 1), width - 1), ti.min(2 * j + (k & 1), height - 1)
+            for k in range(BLOCK * BLOCK):
+                a = ti.min(BLOCK * i + k // BLOCK, width - 1)
+                b = ti.min(BLOCK * j + k % BLOCK, height - 1)
                 z = ti.min(z, depth[a, b])
-        x, y = 2.0 * i + 1.0, 2.0 * j + 1.0
+        x, y = BLOCK * (i + 0.5), BLOCK * (j + 0.5)
         light = _in_scatter(cam, values, x, y, z)
         lit = 0.0
         if pool > 0.0 and z < FAR:
@@ -227,12 +229,12 @@ def _compose(
     hw, hh = half.shape
     width, height = hdr.shape
     for i, j in hdr:
-        y = (j + 0.5) / 2.0 - 0.5
+        y = (j + 0.5) / BLOCK - 0.5
         j0 = ti.cast(ti.floor(y), ti.i32)
         b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
-        if 2 * ti.min(first[b0], first[b1]) - 1 <= i < 2 * ti.max(last[b0], last[b1]) + 3:
+        if BLOCK * (ti.min(first[b0], first[b1]) - 1) <= i < BLOCK * (ti.max(last[b0], last[b1]) + 2):
             fy = y - j0
-            x = (i + 0.5) / 2.0 - 0.5
+            x = (i + 0.5) / BLOCK - 0.5
             i0 = ti.cast(ti.floor(x), ti.i32)
             fx = x - i0
             a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)

@@ -11,7 +11,7 @@ import fx
 import render
 from fx.errors import ParameterError
 from render.raster import FAR
-from render.shaft import ShaftBuffers, _scatter_half
+from render.shaft import BLOCK, ShaftBuffers, _scatter_half
 
 W, H = 96, 64
 BLACK = render.Look(tonemap="clamp", dither=False)
@@ -115,16 +115,16 @@ def test_the_shafts_closed_form_matches_a_numerical_integral_along_the_ray():
     camera = render.Camera(eye=(0.0, 1.5, 6.0), target=(0.0, 1.5, 0.0), fov=60.0)
     shaft = render.LightShaft((-2.0, 4.0, -1.0), (1.0, 0.0, 0.5), width=0.4, density=0.5, anisotropy=0.4, pool=0.0)
     raster = render.Renderer(W, H).raster
-    buffers = ShaftBuffers(W, H)
+    buffers = ShaftBuffers(W, H)  # the scattering at the centres of BLOCK x BLOCK pixel blocks
     values = shaft.values()
     _scatter_half(buffers, raster.depth, camera.packed(W, H), values, 0)
     got = buffers.half.to_numpy()[..., 0]
     start, axis = np.array(shaft.start), values[3:6].astype(float)
     length, w, g = float(values[6]), 0.4, 0.4
-    d = rays(camera, (W, H), offset=1.0)[::2, ::2]  # the block centres: pixel positions (2i + 1, 2j + 1)
+    d = rays(camera, (W, H), offset=BLOCK / 2)[::BLOCK, ::BLOCK]  # the block centres: BLOCK (i + 1/2)
     t = np.linspace(0.0, 100.0, 200001)[:, None, None]
     checked = 0
-    for i, j in [(10, 8), (20, 16), (24, 12), (30, 20), (5, 25)]:
+    for i, j in [(5, 4), (10, 8), (12, 6), (15, 10), (3, 12), (8, 5)]:
         r = np.array(camera.eye) + t[:, 0, 0, None] * d[i, j]
         s = (r - start) @ axis
         off = (r - start) - s[:, None] * axis
