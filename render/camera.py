@@ -16,7 +16,8 @@ Depth of field (thin lens, perspective only): a lens of diameter `aperture` m fo
     c = (aperture / 2) f |1 / focus - 1 / z|   (pixels)
 
 (the pinhole's f; exact for a thin lens whose focal length is small against focus). The splatting
-layers widen each footprint by it (see render.raster); aperture 0 is a pinhole, all in focus.
+layers widen each footprint by it (see render.raster), and what the opaque layers drew is
+blurred by a gather over it (render.defocus); aperture 0 is a pinhole, all in focus.
 """
 
 import dataclasses

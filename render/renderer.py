@@ -3,6 +3,7 @@
 import numpy as np
 
 from fx import validate
+from render.defocus import defocus
 from render.post import Post
 from render.raster import Raster
 
@@ -45,6 +46,8 @@ class Renderer:
         for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)
+            if group == "opaque" and layers:
+                defocus(raster, cam)  # the lens on what the opaque layers drew (the splats do their own)
             if group == "translucent" and layers:
                 raster.composite_translucent()
         return self.post.finish(raster.hdr, look, out)
