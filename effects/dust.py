@@ -63,6 +63,9 @@ class RoomParams(Params):
 class LensParams(Params):
     aperture: float = field(0.08, "lens diameter: depth of field on the near motes (0: all sharp)", "m", ge=0.0, le=1.0)
     focus: float = field(6.8, "distance in focus (the shaft)", "m", gt=0.1, le=100.0)
+    floor: Literal["sharp", "blurred"] = field(
+        "sharp", "the floor through the lens too (blurred: a gather, a few ms a frame)", "", layout=True
+    )
 
 
 class DustParams(Params):
@@ -131,7 +134,14 @@ def build_view(params: DustParams, scene: fx.Scene):
             pool=b.pool,
         )
         layers.append(shaft)
-    camera = render.Camera(eye=EYE, target=(0.0, 1.9, 0.0), fov=52.0, aperture=lens.aperture, focus=lens.focus)
+    camera = render.Camera(
+        eye=EYE,
+        target=(0.0, 1.9, 0.0),
+        fov=52.0,
+        aperture=lens.aperture,
+        focus=lens.focus,
+        blur_surfaces=lens.floor == "blurred",
+    )
     look = render.Look(
         background_top=(0.03, 0.025, 0.02), background_bottom=(0.012, 0.01, 0.008), bloom=0.3, bloom_threshold=0.8
     )
@@ -156,6 +166,7 @@ PRESET = fx.Preset(
         "floor": {"off": {"room.floor": "off"}},
         "light shaft": {"off": {"beam.shaft": "off"}},
         "depth of field": {"off": {"lens.aperture": 0.0}},
+        "lens on the floor": {"on": {"lens.floor": "blurred"}},
         "soft particles": {"off": {"motes.soft": 0.0}},
     },
 )

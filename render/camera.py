@@ -16,8 +16,8 @@ Depth of field (thin lens, perspective only): a lens of diameter `aperture` m fo
     c = (aperture / 2) f |1 / focus - 1 / z|   (pixels)
 
 (the pinhole's f; exact for a thin lens whose focal length is small against focus). The splatting
-layers widen each footprint by it (see render.raster), and what the opaque layers drew is
-blurred by a gather over it (render.defocus); aperture 0 is a pinhole, all in focus.
+layers widen each footprint by it (see render.raster), and with blur_surfaces what the opaque
+layers drew is blurred by a gather over it (render.defocus); aperture 0 is a pinhole, all in focus.
 """
 
 import dataclasses
@@ -38,7 +38,9 @@ class Camera:
     """A camera (parameters). kind: "perspective" or "orthographic"; eye, target, up: (3,) m;
     fov: degrees (perspective); height: m of world shown vertically (orthographic); near: m.
     aperture: m, the lens diameter for depth of field (0: a pinhole, everything sharp); focus: m,
-    the distance in focus (None: the target's distance)."""
+    the distance in focus (None: the target's distance); blur_surfaces: whether the opaque layers
+    (a floor, quads) are blurred too, by a gather after them (render.defocus; it costs a few ms a
+    frame at 640x360), or stay sharp while the splatting layers blur."""
 
     eye: tuple = (0.0, 1.0, 5.0)
     target: tuple = (0.0, 1.0, 0.0)
@@ -49,6 +51,7 @@ class Camera:
     near: float = 0.05
     aperture: float = 0.0
     focus: float | None = None
+    blur_surfaces: bool = False
 
     def __post_init__(self):
         for name in ("eye", "target", "up"):
@@ -60,6 +63,7 @@ class Camera:
         validate.scalar("aperture", self.aperture, low=0.0, high=10.0)
         if self.focus is not None:
             validate.scalar("focus", self.focus, low=0.0, low_open=True)
+        validate.flag("blur_surfaces", self.blur_surfaces)
         if np.linalg.norm(np.subtract(self.target, self.eye)) < 1e-9:
             raise ParameterError(f"eye={self.eye} and target={self.target} coincide; the camera needs a direction")
         forward = np.subtract(self.target, self.eye)

@@ -20,9 +20,15 @@ import taichi as ti
 
 from render.raster import FAR
 
-SAMPLES = 12
-MIN_RADIUS = 0.5  # px: a circle of confusion smaller than this leaves the pixel as it is
+SAMPLES = 8
+MIN_RADIUS = 1.0  # px: a circle of confusion smaller than this (a blur within a pixel) leaves it as it is
 GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+# per tap: its radius on the unit disc and its offset (x, y) there
+TAPS = tuple(
+    (math.sqrt((k + 0.5) / SAMPLES),)
+    + tuple(math.sqrt((k + 0.5) / SAMPLES) * f(k * GOLDEN_ANGLE) for f in (math.cos, math.sin))
+    for k in range(SAMPLES)
+)
 
 
 def defocus(raster, cam) -> None:
@@ -49,11 +55,10 @@ def _gather(hdr: ti.template(), depth: ti.template(), out: ti.template(), cam: t
         c = _coc(cam, z)
         if z < FAR and c >= MIN_RADIUS:
             total, weight = hdr[i, j], 1.0
-            for k in range(SAMPLES):
-                r = c * ti.sqrt((k + 0.5) / SAMPLES)
-                angle = k * GOLDEN_ANGLE
-                a = ti.min(ti.max(ti.cast(ti.round(i + r * ti.cos(angle)), ti.i32), 0), width - 1)
-                b = ti.min(ti.max(ti.cast(ti.round(j + r * ti.sin(angle)), ti.i32), 0), height - 1)
+            for k in ti.static(range(SAMPLES)):  # a short loop, unrolled: its offsets are constants
+                r = c * TAPS[k][0]
+                a = ti.min(ti.max(ti.cast(ti.round(i + c * TAPS[k][1]), ti.i32), 0), width - 1)
+                b = ti.min(ti.max(ti.cast(ti.round(j + c * TAPS[k][2]), ti.i32), 0), height - 1)
                 w = ti.min(ti.max(_coc(cam, depth[a, b]) - r + 1.0, 0.0), 1.0)
                 total += w * hdr[a, b]
                 weight += w

@@ -46,7 +46,7 @@ class Renderer:
         for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)
-            if group == "opaque" and layers:
+            if group == "opaque" and layers and camera.blur_surfaces:
                 defocus(raster, cam)  # the lens on what the opaque layers drew (the splats do their own)
             if group == "translucent" and layers:
                 raster.composite_translucent()

@@ -212,14 +212,14 @@ def test_depth_of_field_blurs_the_opaque_floor_away_from_focus_and_keeps_it_shar
     pinhole = draw([floor])
     _, py, z, *_ = CAMERA.project([(0.0, 0.0, -2.0)], W, H)  # focus on the floor 2 m behind the origin
     lens = render.Camera(
-        eye=CAMERA.eye, target=CAMERA.target, fov=CAMERA.fov, aperture=0.4, focus=float(z[0])
+        eye=CAMERA.eye, target=CAMERA.target, fov=CAMERA.fov, aperture=0.4, focus=float(z[0]), blur_surfaces=True
     )  # fmt: skip
     blurred = draw([floor], camera=lens)
     sharp_hdr, soft_hdr = pinhole.raster.hdr.to_numpy()[..., 0], blurred.raster.hdr.to_numpy()[..., 0]
     depth = pinhole.raster.depth.to_numpy()
     coc = 0.2 * lens.focal(H) * np.abs(1 / z[0] - 1 / np.where(depth < FAR, depth, np.inf))
-    in_focus, defocused = (depth < FAR) & (coc < 0.5), (depth < FAR) & (coc > 2.0)
+    in_focus, defocused = (depth < FAR) & (coc < 1.0), (depth < FAR) & (coc > 2.0)
     assert in_focus.sum() > 20 and defocused.sum() > 200
-    np.testing.assert_array_equal(soft_hdr[in_focus], sharp_hdr[in_focus])  # within half a pixel: untouched
+    np.testing.assert_array_equal(soft_hdr[in_focus], sharp_hdr[in_focus])  # a blur within a pixel: untouched
     assert soft_hdr[defocused].std() < 0.8 * sharp_hdr[defocused].std()  # the tiles' contrast blurred away
     assert soft_hdr[defocused].mean() == pytest.approx(sharp_hdr[defocused].mean(), rel=0.05)  # light kept
