@@ -103,14 +103,23 @@ class Raster:
     # ------------------------------------------------------------------ frame setup
     @ti.kernel
     def clear(
-        self, bottom: ti.types.ndarray(), top: ti.types.ndarray(), opaque: ti.template(), translucent: ti.template()
+        self,
+        bottom: ti.types.ndarray(),
+        top: ti.types.ndarray(),
+        opaque: ti.template(),
+        translucent: ti.template(),
+        backdrop: ti.template(),
+        backdropped: ti.template(),
     ):
-        """Fill with a vertical gradient (linear RGB); reset the visibility, depth and OIT buffers if used."""
+        """Fill with a vertical gradient (linear RGB), plus (backdropped) the backdrop's change to it
+        (a field); reset the visibility, depth and OIT buffers if used."""
         for i, j in self.hdr:
             u = (j + 0.5) / self.height
             self.hdr[i, j] = (
                 ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
             )
+            if ti.static(backdropped):
+                self.hdr[i, j] += backdrop[i, j]
             if ti.static(opaque):
                 self.vis[i, j] = ti.i64(NO_QUAD)
                 self.depth[i, j] = FAR

@@ -31,7 +31,14 @@ class Renderer:
         top = np.asarray(look.background_top, dtype=np.float32)
         raster.background = np.concatenate([bottom, top])
         groups = dict(view.groups())
-        raster.clear(bottom, top, bool(groups["opaque"]), bool(groups["translucent"]))
+        backdrop = None  # what a backdrop layer (render.Skyline) adds to the background, kept between frames
+        for layer in groups["backdrop"]:
+            backdrop = layer.backdrop(raster, cam)
+        opaque, translucent = bool(groups["opaque"]), bool(groups["translucent"])
+        # without a backdrop the frame stands in for its field, unread
+        raster.clear(
+            bottom, top, opaque, translucent, raster.hdr if backdrop is None else backdrop, backdrop is not None
+        )
         raster.depth_test = int(bool(groups["opaque"]))
         scale = (self.height / REFERENCE_HEIGHT) ** 2
         for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
@@ -43,7 +50,7 @@ class Renderer:
                 for layer in groups["additive"]:
                     if getattr(layer, "reflected", True):
                         layer.draw(raster, mirrored, (small_h / REFERENCE_HEIGHT) ** 2, scene.fps)
-        for group, layers in view.groups():  # opaque, translucent composited over it, additive light on top
+        for group, layers in view.groups():  # backdrop, opaque, translucent over them, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)
             if group == "opaque" and layers and camera.blur_surfaces:

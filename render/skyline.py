@@ -1,7 +1,7 @@
 """render.Skyline: a distant city's silhouette against a glowing horizon, an opaque backdrop layer
 traced per pixel (parameters; one kernel, its numbers run-time values). It is a backdrop: it is
 traced onto the background gradient, once for a camera, its numbers and the background, and
-what it changes there is added to each frame (draw it first among the opaque layers).
+what it changes there is added by each frame's clear (a view holds at most one).
 
 Each pixel's camera ray (unprojected from the packed camera, pinhole or orthographic) is traced
 against `rows` vertical backdrop planes, nearest first: row k is the plane p . a = D_k with a
@@ -74,7 +74,7 @@ class Skyline:
     haze: tuple = (0.03, 0.018, 0.012)
     haze_height: float = 0.06
     seed: int = 0
-    group = "opaque"
+    group = "backdrop"  # drawn onto the background, before the opaque layers: it keeps no depth
 
     def __post_init__(self):
         validate.scalar("distance", self.distance, low=0.0, low_open=True)
@@ -118,9 +118,10 @@ class Skyline:
             dtype=np.float32,
         )
 
-    def draw(self, raster, cam, scale: float, fps: float) -> None:
-        """Add the skyline's change to the background into the frame: traced once for a camera,
-        these numbers and this background, and kept (a still camera's city does not change)."""
+    def backdrop(self, raster, cam):
+        """The field of what the skyline changes in the background, which the frame's clear adds:
+        traced once for a camera, these numbers and this background, and kept (a still camera's
+        city does not change)."""
         if "skyline" not in raster.extras:
             raster.extras["skyline"] = SkylineTrace(raster.width, raster.height)
         trace = raster.extras["skyline"]
@@ -129,20 +130,23 @@ class Skyline:
         if key != trace.key:
             j0, j1 = _rows(self, cam, raster.width, raster.height)
             j1 = max(j1, j0)  # none: launched all the same (compiled once)
-            trace.rows = (j0, j1)
+            trace.change.fill(0.0)
             _backdrop(trace.change, raster.background, j0, j1, 0)
             _skyline(trace.change, cam, values, self.seed & 0x7FFFFFFF, j0, j1)
             _backdrop(trace.change, raster.background, j0, j1, 1)
             trace.key = key
-        _add_rows(raster.hdr, trace.change, *trace.rows)
+        return trace.change
+
+    def draw(self, raster, cam, scale: float, fps: float) -> None:
+        """Nothing more: the frame's clear has added the backdrop (see backdrop)."""
 
 
 class SkylineTrace:
-    """What a Skyline changes in the background of a frame of one size, rows j0 to j1 (state)."""
+    """What a Skyline changes in the background of a frame of one size (state)."""
 
     def __init__(self, width: int, height: int):
         self.change = ti.Vector.field(3, ti.f32, (width, height))
-        self.rows, self.key = (0, 0), None
+        self.key = None
 
 
 @ti.kernel
@@ -158,12 +162,6 @@ def _backdrop(field: ti.template(), background: ti.types.ndarray(), j0: ti.i32, 
             field[i, j] -= gradient
         else:
             field[i, j] = gradient
-
-
-@ti.kernel
-def _add_rows(hdr: ti.template(), change: ti.template(), j0: ti.i32, j1: ti.i32):
-    for i, j in ti.ndrange(hdr.shape[0], (j0, j1)):
-        hdr[i, j] += change[i, j]
 
 
 @ti.func

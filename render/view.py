@@ -18,8 +18,9 @@ TRACED = (Hair, Floor, LightShaft)  # layers that trace each pixel's ray through
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor, LightShaft or Skyline, drawn opaque
-    first, translucent composited over them, additive light on top (in the given order within each group).
+    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor, LightShaft or Skyline,
+    drawn opaque first (after a backdrop), translucent composited over them, additive light on top
+    (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
     ACES tone map)."""
 
@@ -35,6 +36,8 @@ class View:
                     f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites, "
                     "Hair, Floor, LightShaft or Skyline"
                 )
+        if sum(layer.group == "backdrop" for layer in layers) > 1:
+            raise ParameterError("a view holds at most one backdrop layer (render.Skyline)")
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
@@ -53,8 +56,9 @@ class View:
         return dataclasses.replace(self, layers=layers)
 
     def groups(self):
-        """The layers in drawing order: (group name, its layers) for opaque, translucent, additive."""
+        """The layers in drawing order: (group name, its layers) for backdrop (drawn onto the
+        background, keeping no depth: render.Skyline), opaque, translucent, additive."""
         return [
             (group, [layer for layer in self.layers if layer.group == group])
-            for group in ("opaque", "translucent", "additive")
+            for group in ("backdrop", "opaque", "translucent", "additive")
         ]
