@@ -43,6 +43,7 @@ from fx.quat import rotate
 MIN_FOOTPRINT = 0.7  # px
 PER_PARTICLE = "per-particle"  # a layer's colour or radius taken from each particle's own column
 MAX_RADIUS = 24  # px; larger sprites are clamped (their energy is kept)
+SPRITE_REACH = 2.5  # sigmas: a sprite's opacity is cut where it has fallen to exp(-3.1), 4 % of its peak
 NO_QUAD = 0x7FFFFFFFFFFFFFFF
 FAR = 1e30  # m: the depth of a pixel no opaque layer covers
 REFLECTION_SHRINK = 4  # a wet floor's reflections are drawn at a quarter of the frame's width and height
@@ -92,6 +93,12 @@ class Raster:
         self.vis = ti.field(ti.i64, (width, height))
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
+        # per row, the first and last column this frame's sprites touched (order-free atomic min and
+        # max): the composite visits only those
+        self.span_first = ti.field(ti.i32, height)
+        self.span_last = ti.field(ti.i32, height)
+        self.span_first.fill(width)
+        self.span_last.fill(-1)
         self.depth = ti.field(ti.f32, (width, height))
         self.reflection = None  # made on first use by a reflecting floor (see reflecting)
         self.depth_test = 0  # whether an opaque layer fills `depth` this frame (the renderer sets it)
@@ -107,12 +114,12 @@ class Raster:
         bottom: ti.types.ndarray(),
         top: ti.types.ndarray(),
         opaque: ti.template(),
-        translucent: ti.template(),
         backdrop: ti.template(),
         backdropped: ti.template(),
     ):
         """Fill with a vertical gradient (linear RGB), plus (backdropped) the backdrop's change to it
-        (a field); reset the visibility, depth and OIT buffers if used."""
+        (a field); reset the visibility and depth buffers if used (the OIT accumulators are left
+        clear by the composite that reads them)."""
         for i, j in self.hdr:
             u = (j + 0.5) / self.height
             self.hdr[i, j] = (
@@ -123,9 +130,6 @@ class Raster:
             if ti.static(opaque):
                 self.vis[i, j] = ti.i64(NO_QUAD)
                 self.depth[i, j] = FAR
-            if ti.static(translucent):
-                self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                self.log_t[i, j] = 0.0
 
     @property
     def reflection_size(self) -> tuple:
@@ -458,28 +462,49 @@ class Raster:
                     r = ti.min(ti.max(wide, MIN_FOOTPRINT), MAX_RADIUS)
                     a0 = alpha * ti.min(1.0, (sharp / r) ** 2)  # sub-footprint or defocused motes fade, not vanish
                     sigma = r / 2.0
-                    reach = ti.cast(ti.ceil(3.0 * sigma), ti.i32)
+                    inv = 1.0 / (2.0 * sigma * sigma)
+                    reach = ti.cast(ti.ceil(SPRITE_REACH * sigma), ti.i32)
                     ci, cj = ti.cast(ti.floor(px), ti.i32), ti.cast(ti.floor(py), ti.i32)
-                    for di, dj in ti.ndrange((-reach, reach + 1), (-reach, reach + 1)):
-                        i, j = ci + di, cj + dj
-                        if 0 <= i < self.width and 0 <= j < self.height:
-                            dx, dy = i + 0.5 - px, j + 0.5 - py
-                            a = ti.min(a0 * ti.exp(-(dx * dx + dy * dy) / (2.0 * sigma * sigma)), 0.999)
-                            if depth_test:
-                                gap = self.depth[i, j] - z
-                                a *= ti.min(ti.max(gap / ti.max(soft, 1e-6), 0.0), 1.0)
-                            self.accum[i, j] += ti.Vector([a * c[0], a * c[1], a * c[2], a])
-                            self.log_t[i, j] += ti.log(1.0 - a)
+                    for dj in range(-reach, reach + 1):
+                        j = cj + dj
+                        if 0 <= j < self.height:
+                            ti.atomic_min(self.span_first[j], ti.max(ci - reach, 0))
+                            ti.atomic_max(self.span_last[j], ti.min(ci + reach, self.width - 1))
+                            dy = j + 0.5 - py
+                            row = a0 * ti.exp(-dy * dy * inv)
+                            # along the row the gaussian by recurrence, g(x + 1) = g(x) q(x), q(x + 1) =
+                            # q(x) e^(-2 inv): two products a tap instead of an exponential
+                            dx = ci - reach + 0.5 - px
+                            g = ti.exp(-dx * dx * inv)
+                            q = ti.exp(-(2.0 * dx + 1.0) * inv)
+                            step = ti.exp(-2.0 * inv)
+                            for di in range(-reach, reach + 1):
+                                i = ci + di
+                                if 0 <= i < self.width:
+                                    a = ti.min(row * g, 0.999)
+                                    if depth_test:
+                                        gap = self.depth[i, j] - z
+                                        a *= ti.min(ti.max(gap / ti.max(soft, 1e-6), 0.0), 1.0)
+                                    self.accum[i, j] += ti.Vector([a * c[0], a * c[1], a * c[2], a])
+                                    self.log_t[i, j] += ti.log(1.0 - a)
+                                g *= q
+                                q *= step
 
     @ti.kernel
     def composite_translucent(self):
-        """hdr = hdr T + (sum a c / sum a) (1 - T), T = prod (1 - a)."""
+        """hdr = hdr T + (sum a c / sum a) (1 - T), T = prod (1 - a), on each row's span the sprites
+        touched, leaving the accumulators there clear for the next frame; then the spans reset."""
         for i, j in self.hdr:
-            acc = self.accum[i, j]
-            if acc[3] > 0.0:
-                t = ti.exp(self.log_t[i, j])
-                average = ti.Vector([acc[0], acc[1], acc[2]]) / acc[3]
-                self.hdr[i, j] = self.hdr[i, j] * t + average * (1.0 - t)
+            if self.span_first[j] <= i <= self.span_last[j]:
+                acc = self.accum[i, j]
+                if acc[3] > 0.0:
+                    t = ti.exp(self.log_t[i, j])
+                    average = ti.Vector([acc[0], acc[1], acc[2]]) / acc[3]
+                    self.hdr[i, j] = self.hdr[i, j] * t + average * (1.0 - t)
+                    self.accum[i, j] = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    self.log_t[i, j] = 0.0
+        for j in self.span_first:
+            self.span_first[j], self.span_last[j] = self.width, -1
 
 
 def _uniform_color(color):

@@ -34,11 +34,9 @@ class Renderer:
         backdrop = None  # what a backdrop layer (render.Skyline) adds to the background, kept between frames
         for layer in groups["backdrop"]:
             backdrop = layer.backdrop(raster, cam)
-        opaque, translucent = bool(groups["opaque"]), bool(groups["translucent"])
+        opaque = bool(groups["opaque"])
         # without a backdrop the frame stands in for its field, unread
-        raster.clear(
-            bottom, top, opaque, translucent, raster.hdr if backdrop is None else backdrop, backdrop is not None
-        )
+        raster.clear(bottom, top, opaque, raster.hdr if backdrop is None else backdrop, backdrop is not None)
         raster.depth_test = int(bool(groups["opaque"]))
         scale = (self.height / REFERENCE_HEIGHT) ** 2
         for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
