@@ -94,11 +94,10 @@ class Raster:
         self.accum = ti.Vector.field(4, ti.f32, (width, height))
         self.log_t = ti.field(ti.f32, (width, height))
         # per row, the first and last column this frame's sprites touched (order-free atomic min and
-        # max): the composite visits only those
+        # max): the composite visits only those, and resets them. They start at (0, 0), a span of one
+        # pixel the first composite visits for nothing (a fill would be one more kernel to compile)
         self.span_first = ti.field(ti.i32, height)
         self.span_last = ti.field(ti.i32, height)
-        self.span_first.fill(width)
-        self.span_last.fill(-1)
         self.depth = ti.field(ti.f32, (width, height))
         self.reflection = None  # made on first use by a reflecting floor (see reflecting)
         self.depth_test = 0  # whether an opaque layer fills `depth` this frame (the renderer sets it)

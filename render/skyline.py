@@ -130,7 +130,6 @@ class Skyline:
         if key != trace.key:
             j0, j1 = _rows(self, cam, raster.width, raster.height)
             j1 = max(j1, j0)  # none: launched all the same (compiled once)
-            trace.change.fill(0.0)
             _backdrop(trace.change, raster.background, j0, j1, 0)
             _skyline(trace.change, cam, values, self.seed & 0x7FFFFFFF, j0, j1)
             _backdrop(trace.change, raster.background, j0, j1, 1)
@@ -151,17 +150,20 @@ class SkylineTrace:
 
 @ti.kernel
 def _backdrop(field: ti.template(), background: ti.types.ndarray(), j0: ti.i32, j1: ti.i32, subtract: ti.i32):
-    """Rows j0 to j1 of field: the background's vertical gradient (as Raster.clear fills it), or,
-    with subtract, what is there less it."""
+    """Rows j0 to j1 of field: the background's vertical gradient (as Raster.clear fills it), the
+    other rows 0; or, with subtract, what is there less it on rows j0 to j1."""
     height = field.shape[1]
-    for i, j in ti.ndrange(field.shape[0], (j0, j1)):
+    for i, j in field:
         u = (j + 0.5) / height
         bottom = ti.Vector([background[0], background[1], background[2]])
         gradient = bottom * (1 - u) + ti.Vector([background[3], background[4], background[5]]) * u
-        if subtract:
-            field[i, j] -= gradient
-        else:
-            field[i, j] = gradient
+        if j0 <= j < j1:
+            if subtract:
+                field[i, j] -= gradient
+            else:
+                field[i, j] = gradient
+        elif not subtract:
+            field[i, j] = ti.Vector([0.0, 0.0, 0.0])
 
 
 @ti.func
