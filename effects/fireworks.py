@@ -125,10 +125,11 @@ def _pools(params: FireworksParams) -> dict:
         "willows": max(64, rockets * params.burst.count),
         "trails": 4000,
     }
-    pools = {name: fx.Particles(size, columns=["tint", "color"], name=name) for name, size in sizes.items()}
-    smoke = max(4, rockets * params.smoke.puffs)
-    pools["smoke"] = fx.Particles(smoke, columns=["tint", "color", "size", "birth_size"], name="smoke")
-    return pools
+    sizes["smoke"] = max(4, rockets * params.smoke.puffs)
+    # every pool with the smoke's columns (it grows): pools of one column set share an arena, and so one
+    # compiled copy of its kernels (two fewer to compile at start-up than an arena of the smoke's own)
+    columns = ["tint", "color", "size", "birth_size"]
+    return {name: fx.Particles(size, columns=columns, name=name) for name, size in sizes.items()}
 
 
 def _drag_rates(params: FireworksParams) -> dict:
