@@ -26,6 +26,8 @@ G = 9.81
 HEIGHT = 12.0  # m: drops are born this high, already at their terminal speed
 FALLOFF = 7.0  # m from the camera: beyond it drops and splashes dim as (FALLOFF / depth)^2
 COOL = ((0.55, 0.65, 0.85), (0.45, 0.55, 0.8), (0.7, 0.78, 0.95))
+SODIUM = (1.0, 0.55, 0.22)  # linear RGB of a sodium street lamp
+LAMP_SIDE, LAMP_HEIGHT, LAMP_STEP = 5.5, 4.5, 8.0  # m: the street's half-width, the lamps' height, their spacing
 STREAK_RADIUS = 0.008  # m: a drop's streak radius (with sizes: the mean drop's in the air)
 
 # Marshall and Palmer (1948): N(D) = N0 exp(-slope D) drops per m^3 of air per mm of diameter
@@ -173,6 +175,8 @@ class RainLookParams(Params):
     )
     wetness: float = field(0.8, "how much of the light the wet ground reflects", "", ge=0.0, le=1.0)
     puddles: float = field(0.55, "fraction of the ground under standing water", "", ge=0.0, le=1.0)
+    lamps: int = field(4, "street lamps each side of the road, lighting the wet ground (0: none)", "", ge=0, le=8)
+    lamp_power: float = field(12.0, "light of a street lamp", "", ge=0.0, le=1000.0)
 
 
 class RainParams(Params):
@@ -254,6 +258,8 @@ def build_view(params: RainParams, scene: fx.Scene):
         render.Points(pools["splashes"], color=render.PER_PARTICLE, energy=0.5 * energy, radius=0.01, falloff=FALLOFF),
     ]
     look = params.look
+    # pairs of lamps down the street, one each side, every LAMP_STEP m into the rain
+    lamps = tuple((side * LAMP_SIDE, LAMP_HEIGHT, 2.0 - LAMP_STEP * k) for k in range(look.lamps) for side in (-1, 1))
     if look.ground != "off":
         # dark asphalt under a night sky: what it shows is mostly the light it reflects
         ground = render.Floor(
@@ -268,8 +274,13 @@ def build_view(params: RainParams, scene: fx.Scene):
             puddles=look.puddles,
             puddle_size=2.5,
             reflections=look.ground == "wet",
+            lamps=lamps,
+            lamp_color=SODIUM,
+            lamp_power=look.lamp_power,
+            gloss=2000.0,
         )
         layers.insert(0, ground)
+    layers.append(render.Lamps(lamps, color=SODIUM, energy=look.lamp_power, radius=0.15))
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
     look = render.Look(
         background_top=(0.008, 0.01, 0.018),
@@ -298,6 +309,7 @@ PRESET = fx.Preset(
     looks={
         "ground": {"with": {"look.ground": "dry"}, "without": {"look.ground": "off"}},
         "wet reflections": {"off": {"look.ground": "dry"}},
+        "street lamps": {"off": {"look.lamps": 0}},
         "drop sizes": {"on": {"drops.sizes": "marshall-palmer"}},
     },
 )

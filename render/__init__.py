@@ -10,6 +10,7 @@ from render.animate import Animation, animate, still  # noqa: E402
 from render.camera import Camera, CameraPath  # noqa: E402
 from render.floor import Floor  # noqa: E402
 from render.hair import Groom, Hair  # noqa: E402
+from render.lamps import Lamps  # noqa: E402
 from render.layers import Points, Quads, Sprites, Strands, Streaks  # noqa: E402
 from render.post import Look  # noqa: E402
 from render.raster import PER_PARTICLE  # noqa: E402
@@ -25,6 +26,7 @@ __all__ = [
     "Floor",
     "Groom",
     "Hair",
+    "Lamps",
     "LightShaft",
     "Look",
     "PER_PARTICLE",

@@ -19,6 +19,13 @@ faded into the background with distance as fog f = exp(-t / fade): colour f + ba
   |d_y| vertically (the floor is seen at an angle). Blobs add as optical depth, so overlaps darken
   towards black without clipping.
 - it keeps its albedo (times the fog) per pixel, which a light shaft lights where it lands.
+- lamps: point lights at given places (street lamps) light the floor, albedo x power max(l_y, 0) / d^2
+  (l towards the lamp, d its distance), and a wet floor mirrors them in a glossy lobe about the
+  reflected view ray r: R power gloss / (2 pi s) exp(-gloss (a^2 + (e / s)^2) / 2) / d^2, a and e the
+  angles between r and l across (azimuth) and up (sin of elevation), s = STREAK, R the reflectance
+  below: the lobe is s times longer up than across, the long streaks of light on a wet road (its
+  rough film of water smears each mirror image towards the eye). Lamps do not move, so they are part
+  of the trace.
 - wet: the fraction of light it reflects, Schlick's R = F0 + (1 - F0)(1 - |d_y|)^5 with F0 = 0.02
   (water), times wetness (and, with puddles, a value-noise mask of them): it reflects the sky (the
   background's gradient, its bottom colour at grazing angles) and, with `reflections`, the additive
@@ -27,6 +34,7 @@ faded into the background with distance as fog f = exp(-t / fade): colour f + ba
 """
 
 import dataclasses
+import math
 
 import numpy as np
 import taichi as ti
@@ -41,6 +49,9 @@ F0_WATER = 0.02
 # where each number sits in Floor.values()
 HEIGHT, COLOR, PATTERN, SPACING, CONTRAST, LINE, GRAIN, LIGHT = 0, 1, 4, 5, 6, 7, 8, 9
 KEY, AMBIENT, FADE, SHADOW_RADIUS, SHADOW, SOFTNESS, WET, PUDDLES, PUDDLE_SIZE = range(12, 21)
+LAMP_COUNT, LAMP_POWER, GLOSS, LAMP_COLOR, LAMP_AT = 21, 22, 23, 24, 27  # then 3 numbers a lamp
+MAX_LAMPS = 16
+STREAK = 8.0  # how much longer than wide a lamp's mirror image is on wet ground
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,6 +85,10 @@ class Floor:
     puddles: float = 1.0
     puddle_size: float = 1.5
     reflections: bool = False
+    lamps: tuple = ()
+    lamp_color: tuple = (1.0, 0.62, 0.3)
+    lamp_power: float = 10.0
+    gloss: float = 60.0
     group = "opaque"
 
     def __post_init__(self):
@@ -101,6 +116,18 @@ class Floor:
         validate.scalar("puddles", self.puddles, low=0.0, high=1.0)
         validate.scalar("puddle_size", self.puddle_size, low=0.0, low_open=True)
         validate.flag("reflections", self.reflections)
+        try:
+            lamps = np.asarray(self.lamps, dtype=float).reshape(-1, 3)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"lamps={self.lamps!r} is not allowed; give lamp positions ((x, y, z), ...) in m"
+            ) from None
+        if len(lamps) > MAX_LAMPS or not np.all(np.isfinite(lamps)):
+            raise ParameterError(f"lamps={self.lamps!r} is not allowed; give at most {MAX_LAMPS} finite positions")
+        object.__setattr__(self, "lamps", tuple(tuple(float(c) for c in row) for row in lamps))
+        object.__setattr__(self, "lamp_color", validate.vector3("lamp_color", self.lamp_color))
+        validate.scalar("lamp_power", self.lamp_power, low=0.0)
+        validate.scalar("gloss", self.gloss, low=1.0, high=100000.0)
 
     @property
     def reflects(self) -> bool:
@@ -128,6 +155,11 @@ class Floor:
                 self.wet,
                 self.puddles,
                 self.puddle_size,
+                len(self.lamps),
+                self.lamp_power,
+                self.gloss,
+                *self.lamp_color,
+                *[c for lamp in self.lamps for c in lamp],
             ),
             np.float32,
         )
@@ -315,12 +347,36 @@ class FloorRaster:
                     u = (j + 0.5) / self.height
                     behind = ti.Vector([background[0], background[1], background[2]]) * (1 - u) + sky * u
                     keyed = key * albedo * (1.0 - ambient) * light[1] * fog
-                    lit = (key * albedo * ambient + reflect * seen) * fog + behind * (1.0 - fog) + keyed
+                    lamplight = self.lamplight(values, p, d, albedo, reflect)
+                    lit = (key * albedo * ambient + reflect * seen + lamplight) * fog + behind * (1.0 - fog) + keyed
                     self.constant[i, j] = lit
                     self.keyed[i, j] = keyed
                     self.traced_depth[i, j] = z
                     self.traced_albedo[i, j] = albedo * fog
                     self.traced_reflectance[i, j] = reflect * fog
+
+    @ti.func
+    def lamplight(self, values: ti.template(), p, d, albedo, reflect):
+        """The lamps' light off floor point p seen along d: diffuse, and mirrored in the glossy lobe
+        (see the module docstring)."""
+        colour = ti.Vector([values[LAMP_COLOR], values[LAMP_COLOR + 1], values[LAMP_COLOR + 2]])
+        power, gloss = values[LAMP_POWER], values[GLOSS]
+        mirrored = ti.Vector([d[0], -d[1], d[2]])
+        total = ti.Vector([0.0, 0.0, 0.0])
+        for k in range(ti.cast(values[LAMP_COUNT], ti.i32)):
+            at = LAMP_AT + 3 * k
+            q = ti.Vector([values[at], values[at + 1], values[at + 2]]) - p
+            d2 = ti.max(q.dot(q), 1e-6)
+            towards = q / ti.sqrt(d2)
+            # the angles between the mirrored ray and the lamp, across and up: the lobe is STREAK
+            # times longer up (a wet road's rough film smears a light's mirror image towards the eye)
+            across = ti.atan2(
+                mirrored[0] * towards[2] - mirrored[2] * towards[0], mirrored[0] * towards[0] + mirrored[2] * towards[2]
+            )
+            up = (towards[1] - mirrored[1]) / STREAK
+            lobe = gloss / (2.0 * math.pi * STREAK) * ti.exp(-0.5 * gloss * (across * across + up * up))
+            total += colour * (power / d2) * (albedo * ti.max(towards[1], 0.0) + reflect * lobe)
+        return total
 
     @ti.kernel
     def shade(

@@ -8,6 +8,7 @@ from fx.errors import ParameterError
 from render.camera import Camera, CameraPath
 from render.floor import Floor
 from render.hair import Hair
+from render.lamps import Lamps
 from render.layers import LAYERS
 from render.post import Look
 from render.shaft import LightShaft
@@ -18,7 +19,7 @@ TRACED = (Hair, Floor, LightShaft)  # layers that trace each pixel's ray through
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor, LightShaft or Skyline,
+    """layers: render.Points, Streaks, Strands, Quads, Sprites, Hair, Floor, LightShaft, Skyline or Lamps,
     drawn opaque first (after a backdrop), translucent composited over them, additive light on top
     (in the given order within each group).
     camera: a render.Camera or CameraPath. look: a render.Look (the default: a black background,
@@ -31,10 +32,10 @@ class View:
     def __post_init__(self):
         layers = tuple(self.layers)
         for k, layer in enumerate(layers):
-            if not isinstance(layer, LAYERS + TRACED + (Skyline,)):
+            if not isinstance(layer, LAYERS + TRACED + (Skyline, Lamps)):
                 raise ParameterError(
                     f"layers[{k}]={layer!r} is not allowed; use render.Points, Streaks, Strands, Quads, Sprites, "
-                    "Hair, Floor, LightShaft or Skyline"
+                    "Hair, Floor, LightShaft, Skyline or Lamps"
                 )
         if sum(layer.group == "backdrop" for layer in layers) > 1:
             raise ParameterError("a view holds at most one backdrop layer (render.Skyline)")

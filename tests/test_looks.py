@@ -186,6 +186,24 @@ def test_a_quad_shows_its_back_dimmer_and_glints_at_the_mirror_angle():
     )  # the half vector is the normal there: the full sheen
 
 
+def test_a_lamp_lights_the_floor_under_it_by_the_inverse_square_and_shows_as_a_glow():
+    lamp = (0.0, 2.0, 0.0)
+    floor = render.Floor(
+        color=(0.5, 0.5, 0.5), key=0.0, ambient=0.0, lamps=(lamp,), lamp_color=(1, 1, 1), lamp_power=3.0
+    )
+    renderer = draw([floor])
+    px, py, *_ = CAMERA.project([(0.0, 0.0, 0.0)], W, H)
+    i, j = int(px[0]), int(py[0])
+    d = rays(CAMERA, (W, H))[i, j]
+    spot = np.array(CAMERA.eye) + d * (-CAMERA.eye[1] / d[1])  # the floor point the pixel sees
+    q = np.subtract(lamp, spot)
+    expected = 0.5 * 3.0 * (q[1] / np.linalg.norm(q)) / (q @ q)  # albedo x power max(l_y, 0) / d^2
+    assert renderer.raster.hdr.to_numpy()[i, j, 0] == pytest.approx(expected, rel=1e-4)
+    lit = draw([floor, render.Lamps((lamp,), color=(1, 1, 1), energy=1.0, radius=0.01)]).raster.hdr.to_numpy()
+    glow = lit.sum() - renderer.raster.hdr.to_numpy().sum()
+    assert glow == pytest.approx(3 * (H / 512) ** 2, rel=1e-3)  # the lamp's energy, in white
+
+
 @pytest.mark.parametrize(
     "make, message",
     [
@@ -200,6 +218,10 @@ def test_a_quad_shows_its_back_dimmer_and_glints_at_the_mirror_angle():
         (lambda: render.Sprites(pool([(0, 0, 0)]), soft=-1.0), "soft=-1.0"),
         (lambda: render.Quads(pool([(0, 0, 0)], columns=["orientation", "color"]), back=2.0), "back=2.0"),
         (lambda: render.View([render.Floor()], render.Camera(kind="orthographic")), "use a perspective camera"),
+        (lambda: render.Floor(lamps=[(0, 1, 0)] * 17), "at most 16"),
+        (lambda: render.Floor(lamps="north"), "lamps='north'"),
+        (lambda: render.Lamps(((0, 1, 0),), energy=-1.0), "energy=-1.0"),
+        (lambda: render.Lamps(((0, float("nan"), 0),)), "finite"),
     ],
 )
 def test_bad_look_parameters_are_refused_in_one_line(make, message):
