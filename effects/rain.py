@@ -280,7 +280,7 @@ def build_view(params: RainParams, scene: fx.Scene):
             gloss=2000.0,
         )
         layers.insert(0, ground)
-    layers.append(render.Lamps(lamps, color=SODIUM, energy=look.lamp_power, radius=0.15))
+    layers.append(render.Lamps(lamps, color=SODIUM, energy=look.lamp_power, radius=0.05))
     camera = render.Camera(eye=(0.0, 2.2, 9.0), target=(0.0, 0.9, -4.0), fov=62.0)
     look = render.Look(
         background_top=(0.008, 0.01, 0.018),
