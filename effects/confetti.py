@@ -5,7 +5,7 @@ inertia) and orientation-dependent drag (fx.PlateDrag: strong face-on, weak edge
 flutter and drift as they fall. They land on a penalty floor with friction and, once down, a
 spin-damping torque stops them: they come to rest. Drawn as opaque two-sided quads that flicker
 as they turn, in a bright palette: the printed face brighter than the back, with a white glint as
-a flake turns through the mirror angle of the key light. They fall onto a tiled floor that takes
+a flake turns through the mirror angle of the key light. They fall onto a wooden floor that takes
 their soft shadows (sharp under a landed flake, wide and faint under one high up) and where the
 landed flakes pile into a carpet under the cannons' arcs.
 """

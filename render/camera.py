@@ -64,6 +64,8 @@ class Camera:
         if self.focus is not None:
             validate.scalar("focus", self.focus, low=0.0, low_open=True)
         validate.flag("blur_surfaces", self.blur_surfaces)
+        if self.kind == "orthographic" and self.aperture > 0.0:
+            raise ParameterError(f"aperture={self.aperture} is not allowed; depth of field needs a perspective camera")
         if np.linalg.norm(np.subtract(self.target, self.eye)) < 1e-9:
             raise ParameterError(f"eye={self.eye} and target={self.target} coincide; the camera needs a direction")
         forward = np.subtract(self.target, self.eye)
@@ -95,13 +97,18 @@ class Camera:
         near, then the depth of field's (aperture / 2) f and 1 / focus (see the module docstring)."""
         return self._pack(width, height, *self.basis(), self.eye)
 
-    def mirrored(self, width: int, height: int, plane_y: float) -> np.ndarray:
+    def mirrored(self, width: int, height: int, plane_y: float, shrink: int = 1) -> np.ndarray:
         """The packed camera that draws the world reflected in the horizontal plane y = plane_y as it
         is seen in that plane: a point p under it lands where its mirror image R p lands under this
-        camera (R flips y about the plane), so the kernels need no change to draw reflections."""
+        camera (R flips y about the plane), so the kernels need no change to draw reflections. With
+        shrink, onto a buffer whose texel k spans pixels shrink k ... shrink (k + 1) of the width x
+        height frame: f, the centre and the circle of confusion divided by shrink."""
         flip = np.array([1.0, -1.0, 1.0])
         eye = np.array(self.eye) * flip + np.array([0.0, 2.0 * plane_y, 0.0])
-        return self._pack(width, height, *(v * flip for v in self.basis()), eye)
+        out = self._pack(width, height, *(v * flip for v in self.basis()), eye)
+        out[12:15] /= shrink
+        out[COC] /= shrink
+        return out
 
     def _pack(self, width, height, right, up, forward, eye) -> np.ndarray:
         out = np.zeros(PACKED, dtype=np.float32)
@@ -137,7 +144,8 @@ class Camera:
 @dataclasses.dataclass(frozen=True)
 class CameraPath:
     """A moving camera: keyframes [(t seconds, Camera)], linearly interpolated in eye, target, up,
-    fov and height, held before the first and after the last."""
+    fov, height, aperture and focus distance, held before the first and after the last; all keys
+    share one kind and one blur_surfaces."""
 
     keys: tuple
 
@@ -147,6 +155,8 @@ class CameraPath:
             raise ParameterError("CameraPath needs keyframes [(t, Camera), ...]")
         if len({c.kind for _, c in keys}) > 1:
             raise ParameterError("CameraPath keyframes must all be perspective or all orthographic")
+        if len({c.blur_surfaces for _, c in keys}) > 1:
+            raise ParameterError("CameraPath keyframes must all blur surfaces or none (blur_surfaces)")
         object.__setattr__(self, "keys", keys)
 
     def at(self, t: float) -> Camera:
@@ -170,5 +180,7 @@ class CameraPath:
             fov=(1 - u) * a.fov + u * b.fov,
             height=(1 - u) * a.height + u * b.height,
             aperture=(1 - u) * a.aperture + u * b.aperture,
-            focus=None if a.focus is None or b.focus is None else (1 - u) * a.focus + u * b.focus,
+            focus=None
+            if a.focus is None and b.focus is None
+            else (1 - u) * a.focus_distance() + u * b.focus_distance(),
         )

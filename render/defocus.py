@@ -32,9 +32,9 @@ TAPS = tuple(
 
 
 def defocus(raster, cam) -> None:
-    """Blur what the opaque layers drew by the camera's depth of field (a no-op for a pinhole)."""
-    if cam[17] <= 0.0:
-        return
+    """Blur what the opaque layers drew by the camera's depth of field. Launched even for a pinhole
+    (every circle is then 0, every pixel left as it is), so an aperture re-tuned from 0 compiles
+    nothing."""
     if "defocus" not in raster.extras:
         raster.extras["defocus"] = ti.Vector.field(3, ti.f32, (raster.width, raster.height))
     _gather(raster.hdr, raster.depth, raster.extras["defocus"], cam)

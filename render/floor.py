@@ -93,7 +93,7 @@ class Floor:
 
     def __post_init__(self):
         validate.scalar("height", self.height)
-        object.__setattr__(self, "color", validate.vector3("color", self.color))
+        object.__setattr__(self, "color", _rgb("color", self.color))
         validate.choice("pattern", self.pattern, PATTERNS)
         validate.scalar("spacing", self.spacing, low=0.0, low_open=True)
         validate.scalar("contrast", self.contrast, low=0.0, high=1.0)
@@ -125,7 +125,7 @@ class Floor:
         if len(lamps) > MAX_LAMPS or not np.all(np.isfinite(lamps)):
             raise ParameterError(f"lamps={self.lamps!r} is not allowed; give at most {MAX_LAMPS} finite positions")
         object.__setattr__(self, "lamps", tuple(tuple(float(c) for c in row) for row in lamps))
-        object.__setattr__(self, "lamp_color", validate.vector3("lamp_color", self.lamp_color))
+        object.__setattr__(self, "lamp_color", _rgb("lamp_color", self.lamp_color))
         validate.scalar("lamp_power", self.lamp_power, low=0.0)
         validate.scalar("gloss", self.gloss, low=1.0, high=100000.0)
 
@@ -176,6 +176,15 @@ class Floor:
         # without reflections the frame stands in for the (absent) reflection buffer, unread
         reflection = raster.reflection if self.reflections else raster.hdr
         kernels.shade(raster.hdr, raster.depth, reflection, self.reflections, shadowed)
+        raster.floor_drawn = True
+
+
+def _rgb(name: str, value) -> tuple:
+    """A linear RGB colour: three numbers >= 0."""
+    rgb = validate.vector3(name, value)
+    if min(rgb) < 0.0:
+        raise ParameterError(f"{name}={value!r} is not allowed; use linear RGB (r, g, b), each >= 0")
+    return rgb
 
 
 def floor_raster(raster) -> "FloorRaster":
@@ -301,7 +310,7 @@ class FloorRaster:
             tone = check * (1.0 - 0.8 * cover)
         elif pattern == 3.0:  # boards along z: each plank its tone, with grain along it
             plank = ti.floor(u)
-            tone_plank = 1.0 + contrast * (_hash2(ti.cast(plank, ti.i32), 7, 11) - 0.5)
+            tone_plank = 1.0 + contrast * (_hash2(ti.cast(plank, ti.i32), 7, 11) - 0.5) * fade
             streak_fade = ti.min(ti.max(1.5 - f * 16.0, 0.0), 1.0)  # the grain is 8 times finer than a plank
             streak = value_noise(u * 8.0, v * 0.7 + plank * 3.1, 23) - 0.5
             gap = _band(u, line / spacing, f)

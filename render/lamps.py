@@ -13,7 +13,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from render.floor import MAX_LAMPS
+from render.floor import MAX_LAMPS, _rgb
 from render.raster import camera_project
 
 
@@ -37,7 +37,7 @@ class Lamps:
         if len(rows) > MAX_LAMPS or not np.all(np.isfinite(rows)):
             raise ParameterError(f"positions={self.positions!r} is not allowed; give at most {MAX_LAMPS} finite ones")
         object.__setattr__(self, "positions", tuple(tuple(float(c) for c in row) for row in rows))
-        object.__setattr__(self, "color", validate.vector3("color", self.color))
+        object.__setattr__(self, "color", _rgb("color", self.color))
         validate.scalar("energy", self.energy, low=0.0)
         validate.scalar("radius", self.radius, low=0.0)
 

@@ -5,7 +5,7 @@ import numpy as np
 from fx import validate
 from render.defocus import defocus
 from render.post import Post
-from render.raster import Raster
+from render.raster import REFLECTION_SHRINK, Raster
 
 REFERENCE_HEIGHT = 512  # layer energies are given for a frame this many pixels high
 MAX_SIDE = 8192
@@ -38,16 +38,17 @@ class Renderer:
         # without a backdrop the frame stands in for its field, unread
         raster.clear(bottom, top, opaque, raster.hdr if backdrop is None else backdrop, backdrop is not None)
         raster.depth_test = int(bool(groups["opaque"]))
+        raster.floor_drawn = False
         scale = (self.height / REFERENCE_HEIGHT) ** 2
         for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
             # first the light of the additive layers as a wet floor shows it, through the mirrored
             # camera: the floor adds it as it shades, so what covers the floor covers it too
             with raster.reflecting(mirror.height):
-                small_w, small_h = raster.reflection_size
-                mirrored = camera.mirrored(small_w, small_h, mirror.height)
+                mirrored = camera.mirrored(self.width, self.height, mirror.height, REFLECTION_SHRINK)
+                small = (self.height / REFLECTION_SHRINK / REFERENCE_HEIGHT) ** 2  # the energy scale there
                 for layer in groups["additive"]:
                     if getattr(layer, "reflected", True):
-                        layer.draw(raster, mirrored, (small_h / REFERENCE_HEIGHT) ** 2, scene.fps)
+                        layer.draw(raster, mirrored, small, scene.fps)
         for group, layers in view.groups():  # backdrop, opaque, translucent over them, additive light on top
             for layer in layers:
                 layer.draw(raster, cam, scale, scene.fps)

@@ -34,6 +34,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
+from render.floor import _rgb
 from render.raster import FAR, pixel_ray
 
 BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
@@ -67,7 +68,7 @@ class LightShaft:
         if np.linalg.norm(np.subtract(self.end, self.start)) < 1e-6:
             raise ParameterError(f"start={self.start} and end={self.end} coincide; the beam needs a direction")
         validate.scalar("width", self.width, low=0.0, low_open=True)
-        object.__setattr__(self, "color", validate.vector3("color", self.color))
+        object.__setattr__(self, "color", _rgb("color", self.color))
         validate.scalar("density", self.density, low=0.0)
         validate.scalar("anisotropy", self.anisotropy, low=-0.99, high=0.99)
         validate.scalar("pool", self.pool, low=0.0)
@@ -97,7 +98,7 @@ class LightShaft:
             raster.extras["shaft"] = ShaftBuffers(raster.width, raster.height)
         buffers, values = raster.extras["shaft"], self.values()
         _scatter_half(buffers, raster.depth, cam, values, raster.depth_test)
-        if "floor" in raster.extras:  # the floor's albedo, where the floor is what the pixel shows
+        if raster.floor_drawn:  # this frame's floor: its albedo where it is what the pixel shows
             floor = raster.extras["floor"]
             _compose(raster.hdr, buffers, floor.traced_albedo, floor.traced_depth, raster.depth, values, True)
         else:  # nothing to light: the frame stands in for the absent albedo and depths, unread
@@ -242,6 +243,6 @@ def _compose(
             added = half[a0, b0] * w00 + half[a1, b0] * w10 + half[a0, b1] * w01 + half[a1, b1] * w11
             lit = patch[a0, b0] * w00 + patch[a1, b0] * w10 + patch[a0, b1] * w01 + patch[a1, b1] * w11
             if ti.static(floored):
-                if lit > 0.0 and floor_depth[i, j] == depth[i, j]:  # the floor shows here
+                if lit > 0.0 and depth[i, j] < FAR and floor_depth[i, j] == depth[i, j]:  # the floor shows here
                     added += lit * light * albedo[i, j]
             hdr[i, j] += added

@@ -42,6 +42,12 @@ class View:
         object.__setattr__(self, "layers", layers)
         if not isinstance(self.camera, (Camera, CameraPath)):
             raise ParameterError(f"camera={self.camera!r} is not allowed; use render.Camera or render.CameraPath")
+        if any(isinstance(layer, Hair) for layer in layers) and any(
+            layer.group == "opaque" and not isinstance(layer, Hair) for layer in layers
+        ):
+            raise ParameterError(
+                "render.Hair keeps no depth buffer, so it cannot share a view with render.Floor or render.Quads"
+            )
         traced = [type(layer).__name__ for layer in layers if isinstance(layer, TRACED)]
         kinds = {c.kind for _, c in self.camera.keys} if isinstance(self.camera, CameraPath) else {self.camera.kind}
         if traced and "orthographic" in kinds:

@@ -137,6 +137,8 @@ def test_bad_groom_and_hair_values_are_refused_in_one_line():
         render.Hair(guides, NODES, head, RADIUS, groom={"children": 2})
     with pytest.raises(ParameterError, match="use a perspective camera"):
         render.View([render.Hair(guides, NODES, head, RADIUS)], render.Camera(kind="orthographic"))
+    with pytest.raises(ParameterError, match="keeps no depth buffer"):
+        render.View([render.Floor(), render.Hair(guides, NODES, head, RADIUS)])
     half_full = fx.Particles(2 * NODES, name="half")
     half_full.add(pos=straight((0, 0.1, 0), (0, 1, 0)))
     with pytest.raises(ParameterError, match="holds 8 particles in 16 slots"):

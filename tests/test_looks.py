@@ -218,6 +218,9 @@ def test_a_lamp_lights_the_floor_under_it_by_the_inverse_square_and_shows_as_a_g
         (lambda: render.Sprites(pool([(0, 0, 0)]), soft=-1.0), "soft=-1.0"),
         (lambda: render.Quads(pool([(0, 0, 0)], columns=["orientation", "color"]), back=2.0), "back=2.0"),
         (lambda: render.View([render.Floor()], render.Camera(kind="orthographic")), "use a perspective camera"),
+        (lambda: render.Camera(kind="orthographic", aperture=0.5), "needs a perspective camera"),
+        (lambda: render.Floor(color=(-0.1, 0.2, 0.2)), "each >= 0"),
+        (lambda: render.LightShaft((0, 1, 0), (0, 0, 0), color=(1, -1, 1)), "each >= 0"),
         (lambda: render.Floor(lamps=[(0, 1, 0)] * 17), "at most 16"),
         (lambda: render.Floor(lamps="north"), "lamps='north'"),
         (lambda: render.Lamps(((0, 1, 0),), energy=-1.0), "energy=-1.0"),
@@ -245,3 +248,61 @@ def test_depth_of_field_blurs_the_opaque_floor_away_from_focus_and_keeps_it_shar
     np.testing.assert_array_equal(soft_hdr[in_focus], sharp_hdr[in_focus])  # a blur within a pixel: untouched
     assert soft_hdr[defocused].std() < 0.8 * sharp_hdr[defocused].std()  # the tiles' contrast blurred away
     assert soft_hdr[defocused].mean() == pytest.approx(sharp_hdr[defocused].mean(), rel=0.05)  # light kept
+
+
+def test_a_shared_renderer_draws_a_shaft_over_the_sky_as_a_fresh_one_does():
+    # a floor seen from above leaves its albedo in the renderer's trace; a level view must not read it
+    above = render.Camera(eye=(0.0, 6.0, 0.5), target=(0.0, 0.0, 0.0), fov=60.0)
+    level = render.Camera(eye=(0.0, 0.3, 6.0), target=(0.0, 0.3, -10.0), fov=60.0)
+    floor = render.Floor(color=(0.9, 0.9, 0.9))
+    shaft = render.LightShaft((0.0, 3.0, -30.0), (0.0, 0.0, -60.0), width=2.0, density=0.3, pool=5.0)
+    spark = pool([(50.0, 50.0, 50.0)])
+    sim = fx.Simulation(spark, forces=[], dt=1 / 30)
+    scene = fx.Scene([sim], fps=30)
+    shared = render.Renderer(W, H)
+    shared.render(scene, render.View([floor], above, BLACK))
+    view = render.View([shaft], level, BLACK)  # no floor in this view
+    np.testing.assert_array_equal(shared.render(scene, view), render.Renderer(W, H).render(scene, view))
+
+
+def test_an_aperture_retuned_from_zero_with_blurred_surfaces_compiles_nothing():
+    import effects
+    from fx import runtime
+
+    effect = effects.build("dust", {"lens.floor": "blurred", "lens.aperture": 0.0, "motes.count": 50})
+    renderer = render.renderer_for(48, 32)
+    effect.scene.advance()
+    renderer.render(effect.scene, effect.view)
+    before = runtime.kernels_compiled()
+    effect.retune({"lens.aperture": 0.1})
+    effect.scene.advance()
+    renderer.render(effect.scene, effect.view)
+    assert runtime.kernels_compiled() == before
+
+
+def test_a_camera_paths_focus_moves_smoothly_between_keys():
+    a = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), aperture=0.1)  # in focus at the target: 5 m
+    b = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), aperture=0.1, focus=10.0)
+    path = render.CameraPath([(0.0, a), (1.0, b)])
+    focus = [path.at(t).focus_distance() for t in (0.0, 0.5, 0.999, 1.0)]
+    assert focus[0] == 5.0 and focus[1] == pytest.approx(7.5) and focus[2] == pytest.approx(10.0, abs=0.01)
+    assert focus[3] == 10.0
+    with pytest.raises(ParameterError, match="blur_surfaces"):
+        render.CameraPath([(0.0, a), (1.0, render.Camera(blur_surfaces=True))])
+
+
+@pytest.mark.parametrize("size", [(64, 48), (50, 30), (321, 181)])
+def test_a_reflection_lands_where_its_mirror_image_projects_at_any_frame_size(size):
+    w, h = size
+    spark = pool([(0.5, 0.8, 0.0)])
+    dry = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0)
+    wet = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0, wet=1.0, reflections=True)
+    layers = [render.Points(spark, energy=1.0, radius=0.01)]
+    shown = draw([wet, *layers], spark, size=size)
+    reflectance = shown.raster.extras["floor"].traced_reflectance.to_numpy()
+    seen = (shown.raster.hdr.to_numpy() - draw([dry, *layers], spark, size=size).raster.hdr.to_numpy()).sum(axis=2)
+    reflection = np.where(reflectance > 0, seen / np.maximum(reflectance, 1e-9), 0.0)  # the buffer's light, before R
+    px, py, *_ = CAMERA.project([(0.5, -0.8, 0.0)], w, h)
+    i, j = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5, indexing="ij")
+    centre = (reflection * i).sum() / reflection.sum(), (reflection * j).sum() / reflection.sum()
+    assert abs(centre[0] - px[0]) < 0.6 and abs(centre[1] - py[0]) < 0.6  # its light's centre, not its texel
