@@ -42,10 +42,10 @@ class Lamps:
         validate.scalar("radius", self.radius, low=0.0)
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
-        if self.positions:
-            at = np.asarray(self.positions, np.float32)
-            light = np.asarray(self.color, np.float32) * np.float32(self.energy * scale)
-            _glow(raster, at, len(at), cam, light, self.radius, raster.depth_test)
+        # launched even with no lamps (one unread row), so a re-tune from none to some compiles nothing
+        at = np.asarray(self.positions or ((0.0, 0.0, 0.0),), np.float32)
+        light = np.asarray(self.color, np.float32) * np.float32(self.energy * scale)
+        _glow(raster, at, len(self.positions), cam, light, self.radius, raster.depth_test)
 
 
 @ti.kernel

@@ -280,6 +280,21 @@ def test_an_aperture_retuned_from_zero_with_blurred_surfaces_compiles_nothing():
     assert runtime.kernels_compiled() == before
 
 
+def test_street_lamps_retuned_from_none_compile_nothing():
+    import effects
+    from fx import runtime
+
+    effect = effects.build("rain", {"look.lamps": 0, "drops.rate": 100.0})
+    renderer = render.renderer_for(48, 32)
+    effect.scene.advance()
+    renderer.render(effect.scene, effect.view)
+    before = runtime.kernels_compiled()
+    effect.retune({"look.lamps": 3})
+    effect.scene.advance()
+    renderer.render(effect.scene, effect.view)
+    assert runtime.kernels_compiled() == before
+
+
 def test_a_camera_paths_focus_moves_smoothly_between_keys():
     a = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), aperture=0.1)  # in focus at the target: 5 m
     b = render.Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), aperture=0.1, focus=10.0)
