@@ -104,6 +104,14 @@ def vector3(name: str, value) -> tuple[float, float, float]:
     return tuple(float(c) for c in arr)
 
 
+def rgb(name: str, value) -> tuple[float, float, float]:
+    """A linear RGB colour: three finite numbers, each >= 0."""
+    colour = vector3(name, value)
+    if min(colour) < 0.0:
+        raise ParameterError(f"{name}={_shown(value)} is not allowed; use linear RGB (r, g, b), each >= 0")
+    return colour
+
+
 def unit_vector3(name: str, value) -> tuple[float, float, float]:
     """A non-zero 3-vector, normalised."""
     vec = np.asarray(vector3(name, value))

@@ -42,7 +42,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.quat import rotate
-from render.raster import FAR, REFLECTION_SHRINK, camera_project, pixel_ray
+from render.raster import FAR, REFLECTION_SHRINK, background_at, camera_project, pixel_ray, upsampled
 
 PATTERNS = ("plain", "grid", "tiles", "boards")
 F0_WATER = 0.02
@@ -93,7 +93,7 @@ class Floor:
 
     def __post_init__(self):
         validate.scalar("height", self.height)
-        object.__setattr__(self, "color", _rgb("color", self.color))
+        object.__setattr__(self, "color", validate.rgb("color", self.color))
         validate.choice("pattern", self.pattern, PATTERNS)
         validate.scalar("spacing", self.spacing, low=0.0, low_open=True)
         validate.scalar("contrast", self.contrast, low=0.0, high=1.0)
@@ -125,14 +125,9 @@ class Floor:
         if len(lamps) > MAX_LAMPS or not np.all(np.isfinite(lamps)):
             raise ParameterError(f"lamps={self.lamps!r} is not allowed; give at most {MAX_LAMPS} finite positions")
         object.__setattr__(self, "lamps", tuple(tuple(float(c) for c in row) for row in lamps))
-        object.__setattr__(self, "lamp_color", _rgb("lamp_color", self.lamp_color))
+        object.__setattr__(self, "lamp_color", validate.rgb("lamp_color", self.lamp_color))
         validate.scalar("lamp_power", self.lamp_power, low=0.0)
         validate.scalar("gloss", self.gloss, low=1.0, high=100000.0)
-
-    @property
-    def reflects(self) -> bool:
-        """Whether the renderer draws the additive layers' reflections in it."""
-        return self.reflections
 
     def values(self) -> np.ndarray:
         """The kernels' numbers (run-time data: a new floor compiles nothing)."""
@@ -177,14 +172,6 @@ class Floor:
         reflection = raster.reflection if self.reflections else raster.hdr
         kernels.shade(raster.hdr, raster.depth, reflection, self.reflections, shadowed)
         raster.floor_drawn = True
-
-
-def _rgb(name: str, value) -> tuple:
-    """A linear RGB colour: three numbers >= 0."""
-    rgb = validate.vector3(name, value)
-    if min(rgb) < 0.0:
-        raise ParameterError(f"{name}={value!r} is not allowed; use linear RGB (r, g, b), each >= 0")
-    return rgb
 
 
 def floor_raster(raster) -> "FloorRaster":
@@ -353,8 +340,7 @@ class FloorRaster:
                     fog = 1.0
                     if fade > 0.0:
                         fog = ti.exp(-t / fade)
-                    u = (j + 0.5) / self.height
-                    behind = ti.Vector([background[0], background[1], background[2]]) * (1 - u) + sky * u
+                    behind = background_at(background, j, self.height)
                     keyed = key * albedo * (1.0 - ambient) * light[1] * fog
                     lamplight = self.lamplight(values, p, d, albedo, reflect)
                     lit = (key * albedo * ambient + reflect * seen + lamplight) * fog + behind * (1.0 - fog) + keyed
@@ -401,7 +387,6 @@ class FloorRaster:
         reflectance times the reflection buffer interpolated bilinearly (drawn at 1/16 of the energy
         scale onto texels of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the
         next frame. It reads and writes as little as it can a pixel: the pass is memory-bound."""
-        hw, hh = reflection.shape
         for i, j in hdr:
             z = self.traced_depth[i, j]
             occlusion = 0.0
@@ -416,15 +401,7 @@ class FloorRaster:
                 if ti.static(reflects):
                     r = self.traced_reflectance[i, j]
                     if r > 0.0:
-                        x, y = (i + 0.5) / REFLECTION_SHRINK - 0.5, (j + 0.5) / REFLECTION_SHRINK - 0.5
-                        i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
-                        fx, fy = x - i0, y - j0
-                        a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
-                        b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
-                        seen = (reflection[a0, b0] * (1 - fx) + reflection[a1, b0] * fx) * (1 - fy) + (
-                            reflection[a0, b1] * (1 - fx) + reflection[a1, b1] * fx
-                        ) * fy
-                        colour += r * seen
+                        colour += r * upsampled(reflection, i, j, REFLECTION_SHRINK)
                 hdr[i, j] = colour
                 depth[i, j] = z
 

@@ -13,7 +13,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from render.floor import MAX_LAMPS, _rgb
+from render.floor import MAX_LAMPS
 from render.raster import camera_project
 
 
@@ -26,8 +26,7 @@ class Lamps:
     color: tuple = (1.0, 0.62, 0.3)
     energy: float = 4.0
     radius: float = 0.12
-    group = "additive"
-    reflected = False  # a wet floor mirrors the lamps itself (render.Floor's lamps)
+    group = "additive"  # not drawn again in a wet floor: the floor mirrors its lamps itself
 
     def __post_init__(self):
         try:
@@ -37,7 +36,7 @@ class Lamps:
         if len(rows) > MAX_LAMPS or not np.all(np.isfinite(rows)):
             raise ParameterError(f"positions={self.positions!r} is not allowed; give at most {MAX_LAMPS} finite ones")
         object.__setattr__(self, "positions", tuple(tuple(float(c) for c in row) for row in rows))
-        object.__setattr__(self, "color", _rgb("color", self.color))
+        object.__setattr__(self, "color", validate.rgb("color", self.color))
         validate.scalar("energy", self.energy, low=0.0)
         validate.scalar("radius", self.radius, low=0.0)
 

@@ -100,6 +100,7 @@ class Points:
     filter: str = "smooth"
     falloff: float = 0.0
     group = "additive"
+    reflected = True  # drawn again, mirrored, into a wet floor (render.Floor(reflections=True))
 
     def __post_init__(self):
         _check_light(self)
@@ -125,6 +126,7 @@ class Streaks:
     shutter: float = 0.5
     falloff: float = 0.0
     group = "additive"
+    reflected = True  # drawn again, mirrored, into a wet floor (render.Floor(reflections=True))
 
     def __post_init__(self):
         _check_light(self)
@@ -151,7 +153,6 @@ class Strands:
     tip_color: tuple = (1.0, 1.0, 1.0)
     energy: float = 1.0
     group = "additive"
-    reflected = False  # drawn straight into the frame: not seen again in a wet floor
 
     def __post_init__(self):
         _pool(self)

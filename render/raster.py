@@ -35,6 +35,8 @@ mirrored camera of that size before the opaque layers, skipping particles below 
 without the depth test.
 """
 
+import contextlib
+
 import numpy as np
 import taichi as ti
 
@@ -83,6 +85,30 @@ def pixel_ray(cam: ti.template(), x, y):
     return d.normalized()
 
 
+@ti.func
+def background_at(background: ti.template(), j, height):
+    """The background's vertical gradient at pixel row j of height: background holds the bottom
+    colour, then the top one (linear RGB)."""
+    u = (j + 0.5) / height
+    bottom = ti.Vector([background[0], background[1], background[2]])
+    return bottom * (1 - u) + ti.Vector([background[3], background[4], background[5]]) * u
+
+
+@ti.func
+def upsampled(field: ti.template(), i, j, shrink: ti.template()):
+    """field, whose texel (a, b) spans pixels shrink a ... shrink (a + 1), bilinearly interpolated at
+    the centre of pixel (i, j) (clamped at its edges)."""
+    w, h = field.shape
+    x, y = (i + 0.5) / shrink - 0.5, (j + 0.5) / shrink - 0.5
+    i0, j0 = ti.cast(ti.floor(x), ti.i32), ti.cast(ti.floor(y), ti.i32)
+    fx, fy = x - i0, y - j0
+    a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, w - 1)
+    b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, h - 1)
+    return (field[a0, b0] * (1 - fx) + field[a1, b0] * fx) * (1 - fy) + (
+        field[a0, b1] * (1 - fx) + field[a1, b1] * fx
+    ) * fy
+
+
 @ti.data_oriented
 class Raster:
     """The frame buffers of one resolution (state) and the kernels that draw into them."""
@@ -111,20 +137,16 @@ class Raster:
     @ti.kernel
     def clear(
         self,
-        bottom: ti.types.ndarray(),
-        top: ti.types.ndarray(),
+        background: ti.types.ndarray(),
         opaque: ti.template(),
         backdrop: ti.template(),
         backdropped: ti.template(),
     ):
-        """Fill with a vertical gradient (linear RGB), plus (backdropped) the backdrop's change to it
-        (a field); reset the visibility and depth buffers if used (the OIT accumulators are left
-        clear by the composite that reads them)."""
+        """Fill with the background's vertical gradient (linear RGB bottom and top), plus (backdropped)
+        the backdrop's change to it (a field); reset the visibility and depth buffers if used (the OIT
+        accumulators are left clear by the composite that reads them)."""
         for i, j in self.hdr:
-            u = (j + 0.5) / self.height
-            self.hdr[i, j] = (
-                ti.Vector([bottom[0], bottom[1], bottom[2]]) * (1 - u) + ti.Vector([top[0], top[1], top[2]]) * u
-            )
+            self.hdr[i, j] = background_at(background, j, self.height)
             if ti.static(backdropped):
                 self.hdr[i, j] += backdrop[i, j]
             if ti.static(opaque):
@@ -139,8 +161,6 @@ class Raster:
     def reflecting(self, plane_y: float):
         """A context in which points and streaks draw into `reflection` (cleared first): through a
         mirrored camera, without the depth test, and only particles above plane_y."""
-        import contextlib
-
         if self.reflection is None:
             self.reflection = ti.Vector.field(3, ti.f32, self.reflection_size)
         self.reflection.fill(0.0)

@@ -36,18 +36,18 @@ class Renderer:
             backdrop = layer.backdrop(raster, cam)
         opaque = bool(groups["opaque"])
         # without a backdrop the frame stands in for its field, unread
-        raster.clear(bottom, top, opaque, raster.hdr if backdrop is None else backdrop, backdrop is not None)
-        raster.depth_test = int(bool(groups["opaque"]))
+        raster.clear(raster.background, opaque, raster.hdr if backdrop is None else backdrop, backdrop is not None)
+        raster.depth_test = int(opaque)
         raster.floor_drawn = False
         scale = (self.height / REFERENCE_HEIGHT) ** 2
-        for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflects", False)):
+        for mirror in (layer for layer in groups["opaque"] if getattr(layer, "reflections", False)):
             # first the light of the additive layers as a wet floor shows it, through the mirrored
             # camera: the floor adds it as it shades, so what covers the floor covers it too
             with raster.reflecting(mirror.height):
                 mirrored = camera.mirrored(self.width, self.height, mirror.height, REFLECTION_SHRINK)
                 small = (self.height / REFLECTION_SHRINK / REFERENCE_HEIGHT) ** 2  # the energy scale there
                 for layer in groups["additive"]:
-                    if getattr(layer, "reflected", True):
+                    if getattr(layer, "reflected", False):
                         layer.draw(raster, mirrored, small, scene.fps)
         for group, layers in view.groups():  # backdrop, opaque, translucent over them, additive light on top
             for layer in layers:

@@ -34,8 +34,7 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from render.floor import _rgb
-from render.raster import FAR, pixel_ray
+from render.raster import FAR, pixel_ray, upsampled
 
 BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
 CUTOFF = 16.0  # rays that pass more than 4 sigma from the axis see none of the beam (below exp(-8) of its peak)
@@ -60,7 +59,6 @@ class LightShaft:
     overshoot: float = 0.25
     reach: float = 100.0
     group = "additive"
-    reflected = False  # a traced layer: not drawn again in a wet floor
 
     def __post_init__(self):
         for name in ("start", "end"):
@@ -68,7 +66,7 @@ class LightShaft:
         if np.linalg.norm(np.subtract(self.end, self.start)) < 1e-6:
             raise ParameterError(f"start={self.start} and end={self.end} coincide; the beam needs a direction")
         validate.scalar("width", self.width, low=0.0, low_open=True)
-        object.__setattr__(self, "color", _rgb("color", self.color))
+        object.__setattr__(self, "color", validate.rgb("color", self.color))
         validate.scalar("density", self.density, low=0.0)
         validate.scalar("anisotropy", self.anisotropy, low=-0.99, high=0.99)
         validate.scalar("pool", self.pool, low=0.0)
@@ -227,21 +225,13 @@ def _compose(
     skipped."""
     half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
     light = ti.Vector([values[8], values[9], values[10]])
-    hw, hh = half.shape
-    width, height = hdr.shape
+    hh = half.shape[1]
     for i, j in hdr:
-        y = (j + 0.5) / BLOCK - 0.5
-        j0 = ti.cast(ti.floor(y), ti.i32)
+        j0 = ti.cast(ti.floor((j + 0.5) / BLOCK - 0.5), ti.i32)  # the block rows it lies between
         b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
         if BLOCK * (ti.min(first[b0], first[b1]) - 1) <= i < BLOCK * (ti.max(last[b0], last[b1]) + 2):
-            fy = y - j0
-            x = (i + 0.5) / BLOCK - 0.5
-            i0 = ti.cast(ti.floor(x), ti.i32)
-            fx = x - i0
-            a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
-            w00, w10, w01, w11 = (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy
-            added = half[a0, b0] * w00 + half[a1, b0] * w10 + half[a0, b1] * w01 + half[a1, b1] * w11
-            lit = patch[a0, b0] * w00 + patch[a1, b0] * w10 + patch[a0, b1] * w01 + patch[a1, b1] * w11
+            added = upsampled(half, i, j, BLOCK)
+            lit = upsampled(patch, i, j, BLOCK)
             if ti.static(floored):
                 if lit > 0.0 and depth[i, j] < FAR and floor_depth[i, j] == depth[i, j]:  # the floor shows here
                     added += lit * light * albedo[i, j]

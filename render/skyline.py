@@ -36,6 +36,7 @@ import taichi as ti
 from fx import validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32
+from render.raster import background_at
 
 FLOOR, COLUMN = 3.2, 2.6  # m, the window grid
 PANE = (1.5, 1.4)  # m, a window's width and height
@@ -88,10 +89,7 @@ class Skyline:
         validate.integer("rows", self.rows, low=1, high=MAX_ROWS)
         validate.scalar("ground", self.ground)
         for name in ("color", "window_color", "haze"):
-            rgb = validate.vector3(name, getattr(self, name))
-            if min(rgb) < 0.0:
-                raise ParameterError(f"{name}={getattr(self, name)!r} is not allowed; use linear RGB, each >= 0")
-            object.__setattr__(self, name, rgb)
+            object.__setattr__(self, name, validate.rgb(name, getattr(self, name)))
         validate.scalar("windows", self.windows, low=0.0, high=1.0)
         validate.scalar("window_brightness", self.window_brightness, low=0.0)
         validate.scalar("haze_height", self.haze_height, low=0.0, low_open=True)
@@ -152,11 +150,8 @@ class SkylineTrace:
 def _backdrop(field: ti.template(), background: ti.types.ndarray(), j0: ti.i32, j1: ti.i32, subtract: ti.i32):
     """Rows j0 to j1 of field: the background's vertical gradient (as Raster.clear fills it), the
     other rows 0; or, with subtract, what is there less it on rows j0 to j1."""
-    height = field.shape[1]
     for i, j in field:
-        u = (j + 0.5) / height
-        bottom = ti.Vector([background[0], background[1], background[2]])
-        gradient = bottom * (1 - u) + ti.Vector([background[3], background[4], background[5]]) * u
+        gradient = background_at(background, j, field.shape[1])
         if j0 <= j < j1:
             if subtract:
                 field[i, j] -= gradient

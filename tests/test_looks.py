@@ -265,34 +265,30 @@ def test_a_shared_renderer_draws_a_shaft_over_the_sky_as_a_fresh_one_does():
     np.testing.assert_array_equal(shared.render(scene, view), render.Renderer(W, H).render(scene, view))
 
 
-def test_an_aperture_retuned_from_zero_with_blurred_surfaces_compiles_nothing():
+def kernels_a_retune_compiles(name, built_with, change):
+    """How many kernels re-tuning the effect (built with built_with, one frame drawn) by change and
+    drawing a frame compiles."""
     import effects
     from fx import runtime
 
-    effect = effects.build("dust", {"lens.floor": "blurred", "lens.aperture": 0.0, "motes.count": 50})
+    effect = effects.build(name, built_with)
     renderer = render.renderer_for(48, 32)
     effect.scene.advance()
     renderer.render(effect.scene, effect.view)
     before = runtime.kernels_compiled()
-    effect.retune({"lens.aperture": 0.1})
+    effect.retune(change)
     effect.scene.advance()
     renderer.render(effect.scene, effect.view)
-    assert runtime.kernels_compiled() == before
+    return runtime.kernels_compiled() - before
+
+
+def test_an_aperture_retuned_from_zero_with_blurred_surfaces_compiles_nothing():
+    built_with = {"lens.floor": "blurred", "lens.aperture": 0.0, "motes.count": 50}
+    assert kernels_a_retune_compiles("dust", built_with, {"lens.aperture": 0.1}) == 0
 
 
 def test_street_lamps_retuned_from_none_compile_nothing():
-    import effects
-    from fx import runtime
-
-    effect = effects.build("rain", {"look.lamps": 0, "drops.rate": 100.0})
-    renderer = render.renderer_for(48, 32)
-    effect.scene.advance()
-    renderer.render(effect.scene, effect.view)
-    before = runtime.kernels_compiled()
-    effect.retune({"look.lamps": 3})
-    effect.scene.advance()
-    renderer.render(effect.scene, effect.view)
-    assert runtime.kernels_compiled() == before
+    assert kernels_a_retune_compiles("rain", {"look.lamps": 0, "drops.rate": 100.0}, {"look.lamps": 3}) == 0
 
 
 def test_a_camera_paths_focus_moves_smoothly_between_keys():

@@ -88,7 +88,7 @@ def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, 
     images = {}
     for threshold in (float("inf"), 0.0):  # never, always
         raster.MONO_PARTICLES_PER_PIXEL = threshold
-        raster.clear(np.zeros(3, np.float32), np.zeros(3, np.float32), False, raster.hdr, False)
+        raster.clear(np.zeros(6, np.float32), False, raster.hdr, False)
         raster.points(
             p,
             cam,

@@ -12,7 +12,6 @@ by default).
 """
 
 import statistics
-import time
 
 LOOK_SHARE_TARGET = 0.20
 SIZE = (640, 360)
@@ -30,14 +29,9 @@ def add_arguments(parser, count, size_type, preset_names) -> None:
 
 def frame_ms(effect, renderer) -> float:
     """ms of simulating and drawing one frame of the effect."""
-    import taichi as ti
+    from fx.bench import timing
 
-    ti.sync()
-    began = time.perf_counter()
-    effect.scene.advance()
-    renderer.render(effect.scene, effect.view)
-    ti.sync()
-    return (time.perf_counter() - began) * 1e3
+    return 1e3 * timing.clock(lambda: (effect.scene.advance(), renderer.render(effect.scene, effect.view)))
 
 
 def measure(name: str, size, repeats: int, warm: int) -> dict:
