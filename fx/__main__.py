@@ -1,3 +1,3 @@
-from fx.cli import main
+from fx.cli import run
 
-raise SystemExit(main())
+run()

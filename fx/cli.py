@@ -327,6 +327,13 @@ COMMANDS = {
 }
 
 
+def run(argv=None) -> None:
+    """The `fx` command: main(), then the process ends at once (fx.runtime.exit_now)."""
+    from fx import runtime
+
+    runtime.exit_now(main(argv))
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:

@@ -91,4 +91,14 @@ def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
     args = [sys.executable, "-m", "fx", "render", "rain", "--frames", "2", "--size", "32x24", "-o", "r.gif"]
     done = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("wrote ") and done.stdout.endswith("30 fps\n")  # flushed before the quick exit
     assert len([p for p in cache.rglob("*") if p.is_file()]) >= 5  # the kernels it compiled, and the index
+
+
+def test_the_fx_command_exits_with_mains_status(tmp_path):
+    """`fx` ends through fx.runtime.exit_now: a refused value is still exit 2 with its one line."""
+    args = [sys.executable, "-m", "fx", "render", "rain", "--frames", "0", "-o", "r.gif"]
+    done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.startswith("fx: error: ") and done.stderr.count("\n") == 1
+    assert not (tmp_path / "r.gif").exists()
