@@ -12,6 +12,9 @@ rotated every repeat, so a burst of load hits them alike; figures are medians ov
   start-up (the rest: the interpreter, imports, fx.init and the exit), beside the floor: the wall
   time of `python -c "import fx; fx.init()"` in the same repeat. Both use one offline cache folder
   of the benchmark's, filled by an untimed round first: what a user sees from the second run on.
+  That round also leaves Python's bytecode of fx's modules, as a first run does by default, even
+  where PYTHONDONTWRITEBYTECODE is set (without it every run compiles them again, 0.1-0.25 s
+  measured, which a user's second run does not pay).
 - Re-tune: in one process, the first build plus the preset's frames (simulated and rendered, not
   encoded) against a value-only re-tune with a new seed plus the same frames, with the kernels
   compiled during the re-tunes and their frames.
@@ -55,9 +58,12 @@ def add_arguments(parser, count_type, presets_type) -> None:
 # ------------------------------------------------------------------ one fresh process each
 
 
-def _run(argv: list[str], cache: Path, what: str) -> tuple[str, float]:
-    """(stdout, wall seconds) of a command run with `cache` as Taichi's offline cache."""
+def _run(argv: list[str], cache: Path, what: str, bytecode: bool = False) -> tuple[str, float]:
+    """(stdout, wall seconds) of a command run with `cache` as Taichi's offline cache (bytecode:
+    letting Python write the bytecode of what it imports, whatever PYTHONDONTWRITEBYTECODE says)."""
     env = dict(os.environ, TI_OFFLINE_CACHE_FILE_PATH=str(cache))
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
     start = time.perf_counter()
     done = subprocess.run(argv, capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - start
@@ -96,10 +102,12 @@ def _render_command(name: str, frames, out: Path, threads) -> list[str]:
     return [sys.executable, "-c", pinned, *arguments]
 
 
-def end_to_end(name: str, frames, cache: Path, folder: Path, threads) -> dict:
-    """One end-to-end row: the floor's wall time, then `fx render`'s and its printed split."""
-    _, floor = _run(_floor_command(threads), cache, "the floor (import fx; fx.init())")
-    out, wall = _run(_render_command(name, frames, folder / f"{name}.gif", threads), cache, f"fx render {name}")
+def end_to_end(name: str, frames, cache: Path, folder: Path, threads, warming: bool = False) -> dict:
+    """One end-to-end row: the floor's wall time, then `fx render`'s and its printed split (warming:
+    the untimed round, which also writes Python's bytecode)."""
+    _, floor = _run(_floor_command(threads), cache, "the floor (import fx; fx.init())", warming)
+    command = _render_command(name, frames, folder / f"{name}.gif", threads)
+    out, wall = _run(command, cache, f"fx render {name}", warming)
     match = _VERBOSE.search(out)
     if match is None:
         raise FxError(f"fx render {name} --verbose printed no time split: {out.strip()!r}")
@@ -137,7 +145,7 @@ def measure(names, repeats: int, frames=None, retunes: int = 2, threads=None, lo
         for name in names:  # the untimed round: the shared cache holds every kernel of fx render
             if log:
                 log(f"  latency: warming the offline cache with {name}")
-            end_to_end(name, frames, shared, folder, threads)
+            end_to_end(name, frames, shared, folder, threads, warming=True)
         for repeat in range(repeats):
             shift = repeat % len(names)
             for name in names[shift:] + names[:shift]:
