@@ -56,13 +56,14 @@ class LifeLook:
             raise ParameterError("brightness=() is not allowed; give at least one key (u, value)")
         self.flicker = validate.scalar("flicker", flicker, low=0.0, high=1.0)
         self.seed = validate.seed("seed", seed) & 0x7FFFFFFF  # a kernel argument must fit an i32
-        self._kernel = _shared(_LifeLookKernel, pool.arena, (bool(self.size_keys),))
+        # one kernel for every look of the arena, sized or not: whether a look sizes is a run-time number
+        self._kernel = _shared(_LifeLookKernel, pool.arena, ("size" in pool.columns and "birth_size" in pool.columns,))
 
     def values(self) -> list:
-        """flicker, the numbers of brightness segments, size segments, colour keys and tint keys,
-        then per brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the first key's
-        value, the same for the size keys and the tint keys, then per colour key (u, r, g, b,
-        max(u_next - u, 1e-9)); the differences are taken here in float64, before they become
+        """flicker, the numbers of brightness segments, size keys (0: no size over life), colour keys
+        and tint keys, then per brightness segment (u0, v0, v1 - v0, max(u1 - u0, 1e-9)) and the
+        first key's value, the same for the size keys and the tint keys, then per colour key (u, r,
+        g, b, max(u_next - u, 1e-9)); the differences are taken here in float64, before they become
         kernel values."""
         colors = [(u, *rgb, max(nxt[0] - u, 1e-9)) for (u, rgb), nxt in zip(self.color_keys, self.color_keys[1:])]
         if self.color_keys:
@@ -70,7 +71,7 @@ class LifeLook:
         return [
             self.flicker,
             len(self.keys) - 1,
-            max(len(self.size_keys) - 1, 0),
+            len(self.size_keys),
             len(self.color_keys),
             len(self.tint_keys),
             *_ramp_values(self.keys),
@@ -111,10 +112,11 @@ class _LifeLookKernel:
     """LifeLook's kernel, one per arena (and whether it sizes): the numbers of keys are run-time
     values like the keys themselves (see LifeLook.values), so every look of an arena shares it."""
 
-    HEADER = 5  # flicker, brightness segments, size segments, colour keys, tint keys
+    HEADER = 5  # flicker, brightness segments, size keys, colour keys, tint keys
 
-    def __init__(self, arena, sized: bool):
-        self.arena, self.table, self.sized = arena, arena.values, sized
+    def __init__(self, arena, sizable: bool):
+        """sizable: the arena has the size and birth_size columns (the kernel may write sizes)."""
+        self.arena, self.table, self.sizable = arena, arena.values, sizable
 
     @ti.func
     def ramp(self, at, segments, u):
@@ -149,12 +151,12 @@ class _LifeLookKernel:
         p.copy_values(values)
         flicker = self.table[0]
         bright_segments = ti.cast(self.table[1], ti.i32)
-        size_segments = ti.cast(self.table[2], ti.i32)
+        size_keys = ti.cast(self.table[2], ti.i32)
         color_keys = ti.cast(self.table[3], ti.i32)
         tint_keys = ti.cast(self.table[4], ti.i32)
         bright_at = self.HEADER
         size_at = bright_at + 4 * bright_segments + 1
-        tint_at = size_at + (4 * size_segments + 1 if ti.static(self.sized) else 0)
+        tint_at = size_at + (4 * size_keys - 3 if size_keys > 0 else 0)
         color_at = tint_at + (4 * tint_keys - 3 if tint_keys > 0 else 0)
         ti.loop_config(serialize=serial)
         for i in range(base, base + n):
@@ -168,8 +170,9 @@ class _LifeLookKernel:
                     p.color[i] = (w * p.tint[i] + (1.0 - w)) * self.color_at(color_at, color_keys, u) * b
                 else:
                     p.color[i] = p.tint[i] * self.color_at(color_at, color_keys, u) * b
-                if ti.static(self.sized):
-                    p.size[i] = p.birth_size[i] * self.ramp(size_at, size_segments, u)
+                if ti.static(self.sizable):
+                    if size_keys > 0:
+                        p.size[i] = p.birth_size[i] * self.ramp(size_at, size_keys - 1, u)
 
 
 @ti.func
