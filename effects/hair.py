@@ -56,20 +56,22 @@ class StrandParams(Params):
 
 
 class GroomParams(Params):
-    children: int = field(10, "rendered strands per guide", "", ge=1, le=64)
-    spread: float = field(1.0, "how far toward the neighbour guides a child's root lies", "", ge=0.0, le=1.0)
-    clump: float = field(0.6, "pull of the children toward their guide at the tip", "", ge=0.0, le=1.0)
-    length_variation: float = field(0.25, "how much shorter a child may be than its guide", "", ge=0.0, le=0.95)
-    frizz: float = field(0.003, "radius of the children's helix at the tip", "m", ge=0.0, le=0.1)
+    children: int = field(10, "rendered strands per guide", "", ge=1, le=64, view=True)
+    spread: float = field(1.0, "how far toward the neighbour guides a child's root lies", "", ge=0.0, le=1.0, view=True)
+    clump: float = field(0.6, "pull of the children toward their guide at the tip", "", ge=0.0, le=1.0, view=True)
+    length_variation: float = field(
+        0.25, "how much shorter a child may be than its guide", "", ge=0.0, le=0.95, view=True
+    )
+    frizz: float = field(0.003, "radius of the children's helix at the tip", "m", ge=0.0, le=0.1, view=True)
 
 
 class LookParams(Params):
-    color: Literal["brown", "black", "auburn", "blond"] = field("brown", "hair colour", "")
+    color: Literal["brown", "black", "auburn", "blond"] = field("brown", "hair colour", "", view=True)
     skin: Literal["light", "medium", "deep"] = field("medium", "skin tone", "")
-    specular: float = field(0.25, "primary (white) highlight", "", ge=0.0, le=10.0)
-    secondary: float = field(0.7, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0)
-    shadows: Literal["on", "off"] = field("on", "self-shadowing from the key light (deep opacity map)", "")
-    shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0)
+    specular: float = field(0.25, "primary (white) highlight", "", ge=0.0, le=10.0, view=True)
+    secondary: float = field(0.7, "secondary (hair-coloured) highlight", "", ge=0.0, le=10.0, view=True)
+    shadows: Literal["on", "off"] = field("on", "self-shadowing from the key light (deep opacity map)", "", view=True)
+    shadow_density: float = field(1.0, "opacity of a strand to the key light", "", ge=0.0, le=20.0, view=True)
 
 
 class HeadParams(Params):

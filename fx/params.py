@@ -23,10 +23,15 @@ class Params(pydantic.BaseModel):
     model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True)
 
 
-def field(default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None, layout: bool = False):
+def field(
+    default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None, layout: bool = False, view=False
+):
     """A documented leaf parameter. layout: it sets how the scene is laid out (pool capacities, node
-    counts), so a re-tune re-allocates the pools; the others are values that re-tune in place."""
-    extra = {"unit": unit, "layout": bool(layout)}
+    counts), so a re-tune re-allocates the pools; the others are values that re-tune in place.
+    view: it changes only how the scene is drawn, never the scene (its builder and its frames do not
+    read it), so a re-tune of view parameters alone keeps a pre-rolled scene's frame 0 instead of
+    simulating the pre-roll again (tests/test_retune.py checks every one against a fresh build)."""
+    extra = {"unit": unit, "layout": bool(layout), "view": bool(view)}
     return pydantic.Field(
         default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra
     )
@@ -51,6 +56,7 @@ class Leaf:
     is_list: bool = False
     min_length: int | None = None
     layout: bool = False
+    view: bool = False
 
     @property
     def span(self) -> str:
@@ -98,6 +104,7 @@ def leaves(model_cls, prefix: str = "") -> list:
                 is_list=is_list,
                 min_length=bounds.get("min_length"),
                 layout=bool((info.json_schema_extra or {}).get("layout", False)),
+                view=bool((info.json_schema_extra or {}).get("view", False)),
             )
         )
     return out

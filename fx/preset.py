@@ -134,9 +134,10 @@ class Preset:
         """A new Effect of this preset (integrator: replace the preset's choice)."""
         return self.build_from(self.parameters(overrides, toml, sets), seed=seed, fps=fps, integrator=integrator)
 
-    def build_from(self, params, seed: int = 0, fps: float = 30.0, integrator=None) -> "Effect":
-        """A new Effect from validated parameters; its scene records what built it (for snapshots)."""
-        effect = Effect(self, params, validate.seed("seed", seed), fps, integrator)
+    def build_from(self, params, seed: int = 0, fps: float = 30.0, integrator=None, tweaks: bool = False) -> "Effect":
+        """A new Effect from validated parameters; its scene records what built it (for snapshots).
+        tweaks: it will be re-tuned again and again (the studio): see Effect."""
+        effect = Effect(self, params, validate.seed("seed", seed), fps, integrator, tweaks)
         effect.scene = effect.build_scene()
         return effect
 
@@ -153,29 +154,39 @@ class Retune:
     seed_changed: bool
     kernels_compiled: int
     seconds: float
+    kept_scene: bool = False  # view parameters alone changed: the pre-rolled frame 0 was restored, not simulated
 
     def __str__(self) -> str:
         if not self.changed and not self.seed_changed:
             return "nothing changed; restarted at frame 0"
         what = ", ".join([f"{k}={new!r}" for k, (_, new) in self.changed.items()] + ["the seed"] * self.seed_changed)
         layout = f"; {', '.join(self.layout)} set the layout: pools made again" if self.layout else ""
+        kept = "; only the view changed: the pre-rolled scene kept" if self.kept_scene else ""
         compiled = f", {self.kernels_compiled} kernels compiled" if self.kernels_compiled else ", nothing compiled"
-        return f"re-tuned {what}{layout} ({self.seconds:.2f} s{compiled})"
+        return f"re-tuned {what}{layout}{kept} ({self.seconds:.2f} s{compiled})"
 
 
 class Effect:
     """A built preset (state): its scene, which simulates, and its view, which draws it (built the
-    first time it is asked for). retune() gives it new values and restarts it, in place."""
+    first time it is asked for). retune() gives it new values and restarts it, in place.
 
-    def __init__(self, preset: Preset, params, seed: int, fps: float = 30.0, integrator=None):
+    tweaks: the effect is for tweaking (the studio): a scene that pre-rolls keeps its frame 0 (a
+    snapshot, 2-3 ms; its kernels compile with the build), so that a re-tune of view parameters alone
+    restores it instead of simulating the pre-roll again. A one-off render does not pay for it."""
+
+    def __init__(self, preset: Preset, params, seed: int, fps: float = 30.0, integrator=None, tweaks: bool = False):
         self.preset, self.params, self.seed, self.fps, self.integrator = preset, params, seed, fps, integrator
         self.scene = None
         self._view = None
+        self.tweaks = bool(tweaks)
+        self._start = None  # a pre-rolled scene's frame 0, for re-tunes of the view alone
 
     def build_scene(self):
-        """A fresh scene of the effect's parameters and seed (the preset's scene builder)."""
+        """A fresh scene of the effect's parameters and seed (the preset's scene builder); its frame
+        0 kept where the effect is for tweaking and the scene pre-rolls."""
         scene = self.preset.scene(self.params, seed=self.seed, fps=self.fps, integrator=self.integrator)
         scene.meta.update(preset=self.preset.name, parameters=self.params.model_dump(mode="json"), seed=self.seed)
+        self._start = scene.snapshot() if scene.preroll_frames and self.tweaks else None
         return scene
 
     def retune(self, changes=None, *, seed: int | None = None, toml=None, sets=()) -> Retune:
@@ -197,13 +208,20 @@ class Effect:
         new_seed = self.seed if seed is None else validate.seed("seed", seed)
         before, after = parameter_trees.as_flat_dict(self.params), parameter_trees.as_flat_dict(params)
         changed = {k: (before[k], after[k]) for k in after if before.get(k) != after[k]}
-        layout = tuple(
-            leaf.name for leaf in parameter_trees.leaves(self.preset.params) if leaf.layout and leaf.name in changed
-        )
+        leaves = parameter_trees.leaves(self.preset.params)
+        layout = tuple(leaf.name for leaf in leaves if leaf.layout and leaf.name in changed)
+        view_only = {leaf.name for leaf in leaves if leaf.view} >= changed.keys()
+        keep = self._start is not None and view_only and new_seed == self.seed
         old_seed, self.params, self.seed = self.seed, params, new_seed
-        self.scene, self._view = None, None  # the old pools go back to their arenas first
-        self.scene = self.build_scene()
-        return Retune(changed, layout, new_seed != old_seed, kernels_compiled() - compiled, time.perf_counter() - start)
+        if keep:  # the same scene as a fresh build: its frame 0, kept from the build, and the new view
+            self._view = None
+            self.scene.restore(self._start, checked=True)  # taken after the pre-roll's last checked step
+            self.scene.meta["parameters"] = params.model_dump(mode="json")
+        else:
+            self.scene, self._view = None, None  # the old pools go back to their arenas first
+            self.scene = self.build_scene()
+        seconds = time.perf_counter() - start
+        return Retune(changed, layout, new_seed != old_seed, kernels_compiled() - compiled, seconds, keep)
 
     def render(self, frames: int | None = None, size=(320, 240)):
         """The next `frames` frames (default: the preset's) as a render.animate.Animation, drawn from

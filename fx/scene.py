@@ -71,6 +71,7 @@ class Scene:
         self._events = FrameEvents(self.emitters)
         prewarm = validate.scalar("prewarm", prewarm, low=0.0, high=600.0)
         self.frame = -int(math.ceil(prewarm * self.fps - 1e-9))
+        self.preroll_frames = -self.frame  # simulated before frame 0
         while self.frame < 0:
             self.advance()
 
@@ -140,16 +141,18 @@ class Scene:
         meta = dict(self.meta, frame=self.frame, time=self.time, fps=self.fps)
         return snapshots.take(self.simulations, self.pools(), self.counters(), meta)
 
-    def restore(self, snap: snapshots.Snapshot) -> None:
+    def restore(self, snap: snapshots.Snapshot, checked: bool = False) -> None:
         """Continue from `snap` as if the run had never stopped (ParameterError if it does not fit:
-        another preset, capacities, columns or emitters)."""
+        another preset, capacities, columns or emitters). checked: `snap` is this process's own, of a
+        state its steps have checked for non-finite values, so the next step need not look at every
+        particle's flags (as it does after loading a snapshot from elsewhere)."""
         pools = self.pools()
         snapshots.check_fits(snap, self.simulations, pools, self.meta)
         theirs = sorted({key.split(".")[1] for key in snap.counters if key.startswith("emitter.")})
         ours = sorted(e.name for e in self.emitters)
         if theirs != ours:
             raise ParameterError(f"the snapshot does not fit: it has emitters {theirs}, this scene has {ours}")
-        snapshots.write_back(snap, self.simulations, pools)
+        snapshots.write_back(snap, self.simulations, pools, checked)
         for emitter in self.emitters:
             emitter.set_counters({key: snap.counters[f"emitter.{emitter.name}.{key}"] for key in emitter.counters()})
         self.frame = int(snap.counters["frame"])

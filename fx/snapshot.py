@@ -146,11 +146,11 @@ def restore(snap: Snapshot, simulations, pools, meta=None) -> None:
     write_back(snap, simulations, pools)
 
 
-def write_back(snap: Snapshot, simulations, pools) -> None:
-    """restore() without the check, for a caller that has made it."""
+def write_back(snap: Snapshot, simulations, pools, checked: bool = False) -> None:
+    """restore() without the fit check, for a caller that has made it (checked: see Scene.restore)."""
     for name, pool in pools.items():
         state = snap.pools[name]
-        pool.load(state.columns, state.next_id)
+        pool.load(state.columns, state.next_id, checked)
     for sim, state in zip(simulations, snap.simulations):
         sim.load_stepping_state(state)
 

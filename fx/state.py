@@ -511,17 +511,19 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         """The id the next added particle gets (ids are never reused)."""
         return self._next_id
 
-    def load(self, columns: dict, next_id: int) -> None:
+    def load(self, columns: dict, next_id: int, checked: bool = False) -> None:
         """Overwrite every slot with `columns` (name -> (capacity, ...) array: every core column and
         the optional ones) and set the next id: the pool as a snapshot recorded it. Bumps version,
-        and sets flag_count so the next step's sentinel looks at the loaded alive bytes' flags."""
+        and (unless checked: columns this process's steps have checked) sets flag_count so the next
+        step's sentinel looks at the loaded alive bytes' flags."""
         next_id = validate.integer("next_id", next_id, low=0)
         self.write(np.arange(self.capacity), columns)
         self._next_id = next_id
         if self._deaths is not None:
             self._deaths = []
         self.version += 1
-        self.arena.flag_count[self.number] = 1
+        if not checked:
+            self.arena.flag_count[self.number] = 1
 
     def free_slots(self) -> int:
         """How many more particles fit."""

@@ -115,3 +115,51 @@ def test_the_kernel_counter_counts_new_compilations_only():
     other.add(pos=np.ones((3, 3)))
     fx.Simulation(other, forces=[fx.Gravity((0, -1, 0)), fx.Attractor(strength=-1.0)], dt=0.1).step()
     assert first > before and runtime.kernels_compiled() == first  # the same structure: nothing new
+
+
+WITH_VIEW = [name for name in effects.names() if any(leaf.view for leaf in leaves(effects.get(name).params))]
+
+
+@pytest.mark.parametrize("name", WITH_VIEW)
+def test_view_parameters_change_nothing_in_the_scene(name):
+    """What view=True promises: a scene built with its view parameters changed, each alone and all at
+    once, is the same bits as the default's at frame 0 and after frames (so re-tuning them alone may
+    keep a pre-rolled scene)."""
+    case = regression_cases.case(name)
+    views = [leaf for leaf in leaves(effects.get(name).params) if leaf.view]
+    base = regression_cases.build(name)
+    changes = [{leaf.name: another_value(leaf)} for leaf in views]
+    everything = {k: v for one in changes for k, v in one.items()}
+    for change in changes + [everything]:
+        other = effects.build(name, {**case.overrides, **change}, seed=case.seed)
+        fx.compare(base.scene.snapshot(), other.scene.snapshot()).assert_equal()
+        frames(other)
+        reference = regression_cases.build(name)
+        frames(reference)
+        fx.compare(reference.scene.snapshot(), other.scene.snapshot()).assert_equal()
+
+
+def test_a_view_retune_keeps_the_prerolled_scene_and_equals_a_fresh_build():
+    overrides = {"strands.count": 8}
+    preset = effects.get("hair")
+    one_off = preset.build(overrides, seed=3)
+    assert one_off.scene.preroll_frames > 0
+    assert not one_off.retune({"look.color": "black"}).kept_scene  # it kept no frame 0
+    effect = preset.build_from(preset.parameters(overrides), seed=3, tweaks=True)
+    frames(effect)
+    before = runtime.kernels_compiled()
+    look = {"look.color": "black", "groom.clump": 0.3, "groom.children": 4}
+    report = effect.retune(look)
+    assert runtime.kernels_compiled() == before
+    assert report.kept_scene and "only the view changed" in str(report) and effect.scene.frame == 0
+    assert effect.scene.meta["parameters"]["look"]["color"] == "black"  # what a snapshot records
+    image = frames(effect)
+    fresh = effects.build("hair", {**overrides, **look}, seed=3)
+    fresh_image = frames(fresh)
+    fx.compare(effect.scene.snapshot(), fresh.scene.snapshot()).assert_equal()
+    assert np.array_equal(image, fresh_image)
+    # a scene parameter, or a new seed, simulates the pre-roll again
+    for change, seed in (({"head.radius": 0.12}, None), ({"look.color": "blond"}, 4), ({"look.skin": "deep"}, None)):
+        report = effect.retune(change, seed=seed)
+        assert not report.kept_scene and "only the view" not in str(report)
+        assert effect.scene.frame == 0

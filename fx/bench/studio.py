@@ -34,6 +34,9 @@ VALUE_CHANGES = {  # per preset, a value parameter and the factor its second val
     "hair": ("head.sway", 1.5),
     "rain": ("look.exposure", 1.5),
 }
+VIEW_CHANGES = {  # a view parameter (drawing only) of a preset that pre-rolls: its re-tune keeps the scene
+    "hair": ("look.specular", 2.0),
+}
 DONE = """(after) => {
   const s = window.fxStudio;
   return s.doneId === s.previewId && s.previewId > after;
@@ -48,13 +51,13 @@ def add_arguments(parser, count, preset_names) -> None:
 def _change(page, name: str, value) -> dict:
     """Type a value into a control, wait for its preview to finish: the page's timings of it (s)."""
     before = page.evaluate("window.fxStudio.previewId")
+    page.evaluate("document.getElementById('notice').textContent = ''")  # what this change says, alone
     box = page.locator(f'.row[data-name="{name}"] input.value')
     box.fill(str(value))
     box.press("Tab")
     page.wait_for_function(DONE, arg=before, timeout=300_000)
     timing = page.evaluate("window.fxStudio.timings.find(t => t.id === window.fxStudio.previewId)")
-    notice = page.locator("#notice")
-    said = notice.inner_text() if notice.is_visible() else ""
+    said = page.locator("#notice").text_content() or ""  # read even when hidden again (it shows for 4 s)
     return {
         "first": (timing["firstFrame"] - timing["sent"]) / 1000,
         "loop": (timing["done"] - timing["sent"]) / 1000,
@@ -81,12 +84,26 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
     name, factor = VALUE_CHANGES[preset]
     default = controls[name]["default"]
     values = [_change(page, name, round(default * (factor if k % 2 == 0 else 1.0), 6)) for k in range(repeats)]
+    views = []
+    if preset in VIEW_CHANGES:
+        view_name, view_factor = VIEW_CHANGES[preset]
+        view_default = controls[view_name]["default"]
+        views = [
+            _change(page, view_name, round(view_default * (view_factor if k % 2 == 0 else 1.0), 6))
+            for k in range(repeats)
+        ]
     layout_name, other = _layout_parameter(info)
     layout_default = controls[layout_name]["default"]
     layouts = [_change(page, layout_name, other if k % 2 == 0 else layout_default) for k in range(repeats)]
     return {
         "frames": info["frames"],
         "value": (name, statistics.median(v["first"] for v in values), statistics.median(v["loop"] for v in values)),
+        "view": views
+        and (
+            VIEW_CHANGES[preset][0],
+            statistics.median(v["first"] for v in views),
+            statistics.median(v["loop"] for v in views),
+        ),
         "layout": (
             layout_name,
             statistics.median(v["first"] for v in layouts),
@@ -127,4 +144,13 @@ def run(args) -> int:
             f"| {preset} | {row['frames']} | {name} | {first:.2f} | {loop:.2f} | {layout} | {layout_first:.2f} | "
             f"{layout_loop:.2f} | {'rebuilt' if said else 'NOT SAID'} |"
         )
+    viewed = [(preset, row["view"]) for preset, row in rows if row["view"]]
+    if viewed:
+        print(
+            "\nview-only changes (drawing parameters of a preset that pre-rolls: its frame 0 kept, not simulated again)"
+        )
+        print("| preset | view change | first frame | loop |")
+        print("|---|---|---|---|")
+        for preset, (name, first, loop) in viewed:
+            print(f"| {preset} | {name} | {first:.2f} | {loop:.2f} |")
     return 0

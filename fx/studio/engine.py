@@ -7,6 +7,7 @@ as JPEG; it checks before each frame whether its session has asked for something
 if so, so a drag never waits for the renders of the positions it passed.
 """
 
+import dataclasses
 import io
 import queue
 import struct
@@ -190,14 +191,12 @@ class Engine:
         """The preset's warm effect re-tuned to the request (built on first use, or when the fps or the
         effect file changed): (effect, summary). shown: (preset key, values, seed) the page saw last,
         which the summary's "what changed" is told against."""
-        from fx.preset import Retune
-
         effect = self._effects.get(request.preset)
         preset = request.model  # the one the request was checked against, even if a reload came since
         if effect is None or effect.preset is not preset or effect.fps != request.fps:
             start = time.perf_counter()
             effect = self._effects[request.preset] = preset.build_from(
-                request.params, seed=request.seed, fps=request.fps
+                request.params, seed=request.seed, fps=request.fps, tweaks=True
             )
             seconds = time.perf_counter() - start
             summary = f"built {preset.name} ({seconds:.2f} s; its kernels compile as the first frame draws)"
@@ -206,7 +205,8 @@ class Engine:
         if shown is not None and shown[0] == request.preset:  # what this page changed, not what the effect had
             before, now = shown[1], request.values
             changed = {k: (before.get(k), v) for k, v in now.items() if before.get(k) != v}
-            record = Retune(changed, record.layout, shown[2] != request.seed, record.kernels_compiled, record.seconds)
+            seed_changed = shown[2] != request.seed
+            record = dataclasses.replace(record, changed=changed, seed_changed=seed_changed)
         summary = {"built": False, "layout": list(record.layout), "kernels": record.kernels_compiled}
         return effect, dict(summary, seconds=record.seconds, summary=str(record))
 
