@@ -6,6 +6,8 @@ process (or let the first Particles start the defaults).
 
 import os
 
+import fx.quick_exit  # noqa: F401 - before Taichi: its atexit handler must run after Taichi's
+
 # Taichi prints a version banner on import; fx keeps stdout for the user's own output.
 os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "False")
 

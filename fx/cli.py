@@ -328,10 +328,12 @@ COMMANDS = {
 
 
 def run(argv=None) -> None:
-    """The `fx` command: main(), then the process ends at once (fx.runtime.exit_now)."""
-    from fx import runtime
+    """The `fx` command: main(), then the process ends without the interpreter's teardown (fx.quick_exit)."""
+    from fx import quick_exit
 
-    runtime.exit_now(main(argv))
+    code = main(argv)
+    quick_exit.arm(code)
+    raise SystemExit(code)
 
 
 def main(argv=None) -> int:

@@ -254,20 +254,8 @@ def machine_epsilon() -> float:
     return 2.0**-52 if ensure_init().precision == "f64" else 2.0**-23
 
 
-def exit_now(code: int):
-    """End the process with exit status `code` without the interpreter's teardown, which frees every
-    module, field and compiled kernel one by one (measured: about 0.15 s of a `fx render`, after its
-    file is written). What of the teardown matters is done first: Taichi's program is finalised
-    (that writes the offline cache of the kernels compiled here, or the next run compiles them
-    again), the atexit handlers run (temporary files), and stdout and stderr are flushed."""
-    import atexit
-
+def finalize() -> None:
+    """Finalise Taichi's program if fx started it (it writes the offline cache of the kernels compiled
+    in this process); fx.quick_exit's last step."""
     if _current is not None:
         ti.reset()
-    atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # a closed pipe or stream: nothing more can reach it
-            pass
-    os._exit(code)

@@ -91,14 +91,19 @@ def test_no_import_cycles():
     assert cycles(import_graph()) == []
 
 
+PUBLIC_UNDERSCORED = {"os._exit"}  # documented public API despite the underscore (exit without cleanup)
+
+
 def private_reads(folders=(*PACKAGES, "tests")) -> list[str]:
-    """Every `x._name` whose x is not self or cls, as "file:line expression"."""
+    """Every `x._name` whose x is not self or cls (nor in PUBLIC_UNDERSCORED), as "file:line expression"."""
     found = []
     for folder in folders:
         for path in sorted((ROOT / folder).rglob("*.py")):
             for node in ast.walk(ast.parse(path.read_text(), str(path))):
                 if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
-                    if not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+                    if not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")) and (
+                        ast.unparse(node) not in PUBLIC_UNDERSCORED
+                    ):
                         found.append(f"{path.relative_to(ROOT)}:{node.lineno} {ast.unparse(node)}")
     return found
 

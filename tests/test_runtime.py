@@ -96,7 +96,7 @@ def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
 
 
 def test_the_fx_command_exits_with_mains_status(tmp_path):
-    """`fx` ends through fx.runtime.exit_now: a refused value is still exit 2 with its one line."""
+    """`fx` ends through fx.quick_exit: a refused value is still exit 2 with its one line."""
     args = [sys.executable, "-m", "fx", "render", "rain", "--frames", "0", "-o", "r.gif"]
     done = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
