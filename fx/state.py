@@ -45,15 +45,27 @@ def bytes_per_particle(columns=(), precision: str = "f32") -> int:
     return 2 * (floats * real + 1 + 8)  # + alive (u8) and id (i64)
 
 
+def few(slots) -> bool:
+    """Whether a kernel over these slots should run on one thread: below SERIAL_BELOW of them, waking
+    the thread pool costs more than their work (measured: 0.26 ms to write one slot of a large pool)."""
+    return len(slots) < SERIAL_BELOW
+
+
 @ti.kernel
-def _scatter_vector(column: ti.template(), base: ti.i32, slots: ti.types.ndarray(), values: ti.types.ndarray()):
+def _scatter_vector(
+    column: ti.template(), base: ti.i32, serial: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()
+):
+    ti.loop_config(serialize=serial)
     for k in range(slots.shape[0]):
         for c in ti.static(range(column.n)):
             column[base + slots[k]][c] = values[k, c]
 
 
 @ti.kernel
-def _scatter(column: ti.template(), base: ti.i32, slots: ti.types.ndarray(), values: ti.types.ndarray()):
+def _scatter(
+    column: ti.template(), base: ti.i32, serial: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()
+):
+    ti.loop_config(serialize=serial)
     for k in range(slots.shape[0]):
         column[base + slots[k]] = values[k]
 
@@ -151,6 +163,7 @@ def _harvest(a: ti.template(), base: ti.i32, n: ti.i32, number: ti.i32, serial: 
 def _move(
     a: ti.template(),
     base: ti.i32,
+    serial: ti.template(),
     slots: ti.types.ndarray(),
     pos: ti.types.ndarray(),
     vel: ti.types.ndarray(),
@@ -158,6 +171,7 @@ def _move(
     set_vel: ti.i32,
 ):
     """New positions and/or velocities (the flags say which) for these slots."""
+    ti.loop_config(serialize=serial)
     for k in range(slots.shape[0]):
         i = base + slots[k]
         for c in ti.static(range(3)):
@@ -168,7 +182,8 @@ def _move(
 
 
 @ti.kernel
-def _retire(a: ti.template(), base: ti.i32, slots: ti.types.ndarray()):
+def _retire(a: ti.template(), base: ti.i32, serial: ti.template(), slots: ti.types.ndarray()):
+    ti.loop_config(serialize=serial)
     for k in range(slots.shape[0]):
         a.alive[base + slots[k]] = ti.u8(0)
 
@@ -275,7 +290,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         reals = np.empty((n, a.row_width), self.numpy_real)
         alive, ids = np.empty(n, np.uint8), np.empty(n, np.int64)
         if n:
-            _rows_out(a, self.base, self.serial, slots, reals, alive, ids)
+            _rows_out(a, self.base, few(slots), slots, reals, alive, ids)
         spans = {"pos": (0, 3), "vel": (3, 3), "mass": (6, 1), "inv_mass": (7, 1), "age": (8, 1), "life": (9, 1)}
         if extra:
             spans.update({name: (a.row_offsets[name], OPTIONAL_COLUMNS[name][0]) for name in self.columns})
@@ -314,7 +329,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         alive = np.ascontiguousarray(values["alive"], dtype=np.uint8)
         ids = np.ascontiguousarray(values["id"], dtype=np.int64)
         if n:
-            _rows_in(a, self.base, self.serial, extra, slots, reals, alive, ids)
+            _rows_in(a, self.base, few(slots), extra, slots, reals, alive, ids)
         if not extra and given:
             self.set_columns(slots, **{name: values[name] for name in given})
         self._alive[slots], self._ids[slots] = (alive & 1).astype(bool), ids
@@ -390,7 +405,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         slots = np.ascontiguousarray(slots, dtype=np.int32)
         for name, values in columns.items():
             value = np.ascontiguousarray(values, dtype=self.numpy_real)
-            (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], self.base, slots, value)
+            (_scatter_vector if value.ndim == 2 else _scatter)(self.extra[name], self.base, few(slots), slots, value)
 
     @property
     def all_columns(self) -> tuple:
@@ -437,7 +452,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
                 np.ascontiguousarray(np.broadcast_to(changes.get(k, 0.0), shape), self.numpy_real)
                 for k in ("pos", "vel")
             )
-            _move(self.arena, self.base, slots, pos, vel, "pos" in changes, "vel" in changes)
+            _move(self.arena, self.base, few(slots), slots, pos, vel, "pos" in changes, "vel" in changes)
         elif slots.size:
             core = self.rows(slots, extra=False)  # these slots' rows only
             values = {name: core[name] for name in CORE_COLUMNS}
@@ -451,7 +466,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size:
             slots = self.slots_of(ids)
-            _retire(self.arena, self.base, slots)
+            _retire(self.arena, self.base, few(slots), slots)
             self._book_retired(slots)
             self.version += 1
 
