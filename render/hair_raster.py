@@ -9,9 +9,10 @@ Per frame (five launches):
    FRIZZ_TURNS turns about the parent's chord (root to tip); a node inside the head sphere is moved
    onto it.
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
-   2 * extent m about the head. Every second child stands for itself and the one beside it: each
+   2 * extent m about the head. Every fourth child stands for itself and the three after it (the
+   shadows of every second child looked the same, measured: 0.14 of a level apart on average): each
    texel keeps the depth d0 of the nearest of its nodes (integer atomic min), and each node adds
-   2 sigma * width * segment / texel area to one of three layers of its texel, [d0, d0 + D),
+   4 sigma * width * segment / texel area to one of three layers of its texel, [d0, d0 + D),
    [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
    order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
    no node fell in takes its neighbours' nearest depth0. A point at depth d reads the layers before
@@ -48,7 +49,7 @@ NO_HIT = 0x7FFFFFFFFFFFFFFF
 OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
 LAYERS = 3
 EMPTY_DEPTH = 0x7149F2CA  # the float bits of 1e30 m: a texel no strand node fell in (finite, unlike NaN bits)
-SHADOW_STRIDE = 2  # the opacity is of every second child, each adding twice its own (half the cost)
+SHADOW_STRIDE = 4  # the opacity is of every fourth child, each adding four times its own (a quarter of the cost)
 CLUMP_SHAPE = 0.7
 FRIZZ_TURNS = 2.5
 ALPHA_R = math.radians(6.0)
@@ -182,10 +183,9 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.func
-    def shadow_texel(self, points: ti.template(), nodes, light: ti.template(), m):
-        """(texel i, j, depth m) in the light's map of the m-th node the map is made of: node m % nodes of
-        every SHADOW_STRIDE-th child."""
-        n = (m // nodes) * SHADOW_STRIDE * nodes + m % nodes
+    def shadow_texel(self, points: ti.template(), nodes, light: ti.template(), c, k):
+        """(texel i, j, depth m) in the light's map of node k of child SHADOW_STRIDE * c."""
+        n = (c * SHADOW_STRIDE) * nodes + k
         u, v, d = self.light_coords(light, ti.Vector([points[n, 0], points[n, 1], points[n, 2]]))
         return ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32), d
 
@@ -193,12 +193,18 @@ class HairRaster:
     def shadow_depth(self, points: ti.template(), nodes, light: ti.template()):
         """depth0 = the nearest child node's depth per texel (float bits: depths are positive), over the
         children the opacity is made of (dense enough that every texel the hair covers has one)."""
-        for m in range(points.shape[0] // SHADOW_STRIDE):
-            i, j, d = self.shadow_texel(points, nodes, light, m)
-            if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
-                bits = ti.bit_cast(ti.cast(ti.max(d, 0.0), ti.f32), ti.i32)  # f32 bits at any precision
-                if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
-                    ti.atomic_min(self.depth0[i, j], bits)
+        for c in range(self.shadow_children(points, nodes)):
+            for k in range(nodes):
+                i, j, d = self.shadow_texel(points, nodes, light, c, k)
+                if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
+                    bits = ti.bit_cast(ti.cast(ti.max(d, 0.0), ti.f32), ti.i32)  # f32 bits at any precision
+                    if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
+                        ti.atomic_min(self.depth0[i, j], bits)
+
+    @ti.func
+    def shadow_children(self, points: ti.template(), nodes):
+        """How many children the map is made of: every SHADOW_STRIDE-th from the first (all of each)."""
+        return (points.shape[0] // nodes + SHADOW_STRIDE - 1) // SHADOW_STRIDE
 
     @ti.func
     def shadow_opacity(self, points: ti.template(), nodes, light: ti.template(), node_opacity):
@@ -206,16 +212,17 @@ class HairRaster:
         SHADOW_STRIDE-th child stands for the children beside it (it adds SHADOW_STRIDE times its own)."""
         layer_depth = light[13]
         amount = ti.cast(SHADOW_STRIDE * node_opacity * OPACITY_SCALE + 0.5, ti.i32)
-        for m in range(points.shape[0] // SHADOW_STRIDE):
-            i, j, d = self.shadow_texel(points, nodes, light, m)
-            if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
-                gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
-                layer = 2
-                if gap < layer_depth:
-                    layer = 0
-                elif gap < 3.0 * layer_depth:
-                    layer = 1
-                ti.atomic_add(self.opacity[i, j, layer], amount)
+        for c in range(self.shadow_children(points, nodes)):
+            for k in range(nodes):
+                i, j, d = self.shadow_texel(points, nodes, light, c, k)
+                if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
+                    gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
+                    layer = 2
+                    if gap < layer_depth:
+                        layer = 0
+                    elif gap < 3.0 * layer_depth:
+                        layer = 1
+                    ti.atomic_add(self.opacity[i, j, layer], amount)
 
     @ti.func
     def shadow_blur(self):
