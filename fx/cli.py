@@ -148,15 +148,16 @@ def _parameters(args, preset):
     return preset.parameters(toml=toml, sets=args.sets)
 
 
-def _effect(args, preset, parameters):
-    """The effect, built (fx.init first: the backend and seed the user chose)."""
+def _effect(args, preset, parameters, tweaks: bool = False):
+    """The effect, built (fx.init first: the backend and seed the user chose); tweaks: for re-tuning
+    (--watch), see fx.preset.Effect."""
     fx.init(arch=args.arch, seed=args.seed)
     integrator = None
     if args.integrator is not None:
         from fx.integrators import INTEGRATORS
 
         integrator = INTEGRATORS[args.integrator]()
-    return preset.build_from(parameters, seed=args.seed, fps=args.fps, integrator=integrator)
+    return preset.build_from(parameters, seed=args.seed, fps=args.fps, integrator=integrator, tweaks=tweaks)
 
 
 def _render(args) -> int:
@@ -186,7 +187,7 @@ def _render(args) -> int:
             args.params,
             preset,
             parameters,
-            lambda p, v: _effect(args, p, v),
+            lambda p, v: _effect(args, p, v, tweaks=True),
             lambda p: _parameters(args, p),
             draw,
         )

@@ -119,3 +119,22 @@ def test_watch_without_a_file_to_watch_is_refused(tmp_path, args):
     assert done.stderr == (
         "fx: error: --watch needs a file to watch: give --params FILE.toml, or an effect file (.py)\n"
     )
+
+
+def test_watch_keeps_hairs_prerolled_scene_when_only_its_look_changes(tmp_path):
+    params = tmp_path / "h.toml"
+    params.write_text("[strands]\ncount = 8\n")
+    watching = Watching(tmp_path, "hair", "--params", "h.toml", "--frames", "2", "--size", "64x48")
+    try:
+        stream, line = watching.next()
+        assert stream == "stdout" and line.startswith("wrote out/hair.gif in ")
+        save(params, "[strands]\ncount = 8\n[look]\nspecular = 0.5\n")
+        stream, line = watching.next()
+        assert stream == "stdout"
+        assert line.startswith("re-tuned look.specular=0.5; only the view changed: the pre-rolled scene kept (")
+        save(params, "[strands]\ncount = 8\n[look]\nspecular = 0.5\n[head]\nsway = 0.2\n")
+        stream, line = watching.next()
+        assert stream == "stdout" and line.startswith("re-tuned head.sway=0.2 (") and "only the view" not in line
+    finally:
+        code = watching.stop()
+    assert code == 0
