@@ -328,13 +328,22 @@ COMMANDS = {
 }
 
 
-def run(argv=None) -> None:
-    """The `fx` command: main(), then the process ends without the interpreter's teardown (fx.quick_exit)."""
+def run(argv=None, program: bool | None = None) -> None:
+    """The `fx` command: main(), then SystemExit with its status. program: this is the process's own
+    program (default: the `fx` script or `python -m fx` is), so the process may end without the
+    interpreter's teardown (fx.quick_exit); a program that calls run() and goes on keeps its own exit."""
     from fx import quick_exit
 
     code = main(argv)
-    quick_exit.arm(code)
+    if _is_the_program() if program is None else program:
+        quick_exit.arm(code)
     raise SystemExit(code)
+
+
+def _is_the_program() -> bool:
+    """Whether the process was started as `fx` (its console script) or `python -m fx`."""
+    spec = getattr(sys.modules.get("__main__"), "__spec__", None)
+    return Path(sys.argv[0]).name == "fx" or (spec is not None and spec.name == "fx.__main__")
 
 
 def main(argv=None) -> int:

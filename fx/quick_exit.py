@@ -4,9 +4,10 @@ about 0.17 s after every `fx render`'s file was written, 0.03 s without it).
 
 fx imports this module before Taichi, so its handler is registered first and so runs last (atexit
 runs its handlers last in, first out): Taichi's and every library's handlers (temporary files) have
-run by then. It acts only when the command armed it (fx.cli.run); a program that imports fx exits
-as Python exits. Before leaving it finalises Taichi's program, which writes the offline cache of
-the kernels compiled here (else the next run compiles them again), and flushes stdout and stderr.
+run by then. It acts only when the `fx` command armed it (fx.cli.run, as the process's own
+program); a program that imports fx, or calls fx.cli.run and goes on, exits as Python exits.
+Before leaving it finalises Taichi's program, which writes the offline cache of the kernels
+compiled here (else the next run compiles them again), and flushes stdout and stderr.
 """
 
 import atexit

@@ -95,6 +95,23 @@ def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
     assert len([p for p in cache.rglob("*") if p.is_file()]) >= 5  # the kernels it compiled, and the index
 
 
+def test_a_program_that_calls_the_command_keeps_its_own_exit(tmp_path):
+    """fx.cli.run inside another program (its SystemExit caught) leaves that program's status and its
+    exit handlers alone: only the `fx` process itself ends quickly."""
+    script = (
+        "import atexit, sys\n"
+        "atexit.register(lambda: print('handler ran'))\n"
+        "import fx.cli\n"
+        "try:\n"
+        "    fx.cli.run(['render', 'rain', '--frames', '0', '-o', 'z.gif'])\n"
+        "except SystemExit as stop:\n"
+        "    print('caught', stop.code)\n"
+        "sys.exit(5)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 5 and done.stdout == "caught 2\nhandler ran\n", (done.stdout, done.stderr)
+
+
 def test_the_fx_command_exits_with_mains_status(tmp_path):
     """`fx` ends through fx.quick_exit: a refused value is still exit 2 with its one line."""
     args = [sys.executable, "-m", "fx", "render", "rain", "--frames", "0", "-o", "r.gif"]

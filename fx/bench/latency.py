@@ -97,7 +97,7 @@ def _render_command(name: str, frames, out: Path, threads) -> list[str]:
         return [sys.executable, "-m", "fx", *arguments]
     pinned = (
         "import functools, sys, fx; from fx import cli; "
-        f"fx.init = functools.partial(fx.init, threads={threads}); cli.run(sys.argv[1:])"
+        f"fx.init = functools.partial(fx.init, threads={threads}); cli.run(sys.argv[1:], program=True)"
     )
     return [sys.executable, "-c", pinned, *arguments]
 
