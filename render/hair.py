@@ -190,7 +190,10 @@ class Hair:
             if self.shadows:
                 texel = 2.0 * light[12] / SHADOW_SIZE
                 opacity = self.shadow_density * self.width * self.segment / texel**2
-                buffers.shadow_map(points, self.nodes, light, opacity)
+                # a guide's children lie together: every stride-th of them stands for the rest, so no
+                # guide with children goes without a shadow
+                stride = min(hair_raster.SHADOW_STRIDE, self.groom.children)
+                buffers.shadow_map(points, self.nodes, light, opacity, stride)
 
         def visibility():
             buffers.visibility(points, self.nodes, cam, head)

@@ -49,7 +49,7 @@ NO_HIT = 0x7FFFFFFFFFFFFFFF
 OPACITY_SCALE = 4096.0  # fixed point of the deep opacity layers (1/4096 of an optical depth)
 LAYERS = 3
 EMPTY_DEPTH = 0x7149F2CA  # the float bits of 1e30 m: a texel no strand node fell in (finite, unlike NaN bits)
-SHADOW_STRIDE = 4  # the opacity is of every fourth child, each adding four times its own (a quarter of the cost)
+SHADOW_STRIDE = 4  # the map is of every fourth child, each adding four times its own (a quarter of the cost)
 CLUMP_SHAPE = 0.7
 FRIZZ_TURNS = 2.5
 ALPHA_R = math.radians(6.0)
@@ -150,12 +150,14 @@ class HairRaster:
         nodes: ti.i32,
         light: ti.types.ndarray(),
         node_opacity: ti.f32,
+        stride: ti.i32,
     ):
         """The deep opacity map of this frame: cleared, depth0, the children's opacity into its layers,
-        blurred (one launch: each loop finishes before the next starts)."""
+        blurred (one launch: each loop finishes before the next starts). stride: every stride-th child
+        makes the map, adding stride times its own (SHADOW_STRIDE, or fewer children a guide has)."""
         self.shadow_clear()
-        self.shadow_depth(points, nodes, light)
-        self.shadow_opacity(points, nodes, light, node_opacity)
+        self.shadow_depth(points, nodes, light, stride)
+        self.shadow_opacity(points, nodes, light, node_opacity, stride)
         self.shadow_blur()
         self.shadow_fill()
 
@@ -183,38 +185,38 @@ class HairRaster:
                 self.opacity[i, j, layer] = 0
 
     @ti.func
-    def shadow_texel(self, points: ti.template(), nodes, light: ti.template(), c, k):
-        """(texel i, j, depth m) in the light's map of node k of child SHADOW_STRIDE * c."""
-        n = (c * SHADOW_STRIDE) * nodes + k
+    def shadow_texel(self, points: ti.template(), nodes, light: ti.template(), stride, c, k):
+        """(texel i, j, depth m) in the light's map of node k of child stride * c."""
+        n = (c * stride) * nodes + k
         u, v, d = self.light_coords(light, ti.Vector([points[n, 0], points[n, 1], points[n, 2]]))
         return ti.cast(ti.floor(u), ti.i32), ti.cast(ti.floor(v), ti.i32), d
 
     @ti.func
-    def shadow_depth(self, points: ti.template(), nodes, light: ti.template()):
+    def shadow_depth(self, points: ti.template(), nodes, light: ti.template(), stride):
         """depth0 = the nearest child node's depth per texel (float bits: depths are positive), over the
         children the opacity is made of (dense enough that every texel the hair covers has one)."""
-        for c in range(self.shadow_children(points, nodes)):
+        for c in range(self.shadow_children(points, nodes, stride)):
             for k in range(nodes):
-                i, j, d = self.shadow_texel(points, nodes, light, c, k)
+                i, j, d = self.shadow_texel(points, nodes, light, stride, c, k)
                 if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
                     bits = ti.bit_cast(ti.cast(ti.max(d, 0.0), ti.f32), ti.i32)  # f32 bits at any precision
                     if bits < self.depth0[i, j]:  # most nodes are behind: skip their atomic
                         ti.atomic_min(self.depth0[i, j], bits)
 
     @ti.func
-    def shadow_children(self, points: ti.template(), nodes):
-        """How many children the map is made of: every SHADOW_STRIDE-th from the first (all of each)."""
-        return (points.shape[0] // nodes + SHADOW_STRIDE - 1) // SHADOW_STRIDE
+    def shadow_children(self, points: ti.template(), nodes, stride):
+        """How many children the map is made of: every stride-th from the first (all of each)."""
+        return (points.shape[0] // nodes + stride - 1) // stride
 
     @ti.func
-    def shadow_opacity(self, points: ti.template(), nodes, light: ti.template(), node_opacity):
+    def shadow_opacity(self, points: ti.template(), nodes, light: ti.template(), node_opacity, stride):
         """Each node's opacity into its layer of its texel (fixed point); layer 0 starts at depth0. Every
-        SHADOW_STRIDE-th child stands for the children beside it (it adds SHADOW_STRIDE times its own)."""
+        stride-th child stands for the children beside it (it adds stride times its own)."""
         layer_depth = light[13]
-        amount = ti.cast(SHADOW_STRIDE * node_opacity * OPACITY_SCALE + 0.5, ti.i32)
-        for c in range(self.shadow_children(points, nodes)):
+        amount = ti.cast(stride * node_opacity * OPACITY_SCALE + 0.5, ti.i32)
+        for c in range(self.shadow_children(points, nodes, stride)):
             for k in range(nodes):
-                i, j, d = self.shadow_texel(points, nodes, light, c, k)
+                i, j, d = self.shadow_texel(points, nodes, light, stride, c, k)
                 if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
                     gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
                     layer = 2

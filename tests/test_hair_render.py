@@ -192,3 +192,25 @@ def test_a_preview_draws_a_lighter_groom_and_leaves_other_layers_alone():
     assert draft.layers[1] is other and view.preview is draft  # made once a view
     assert draft.layers[0].strand_count == 3 * 3 and draft.layers[0].supersample == 1
     assert layer.strand_count == 3 * 8 and layer.supersample == 2
+
+
+def test_every_guide_of_a_sparse_groom_casts_a_shadow():
+    """The light's map is made of every fourth child, or every child where a guide has fewer than
+    four: four guides of one child each cover four times the texels one covers (a fixed stride of
+    four would leave three of them shadowless)."""
+    from render import hair_raster
+
+    def covered(strands):
+        layer = hair(strands, shadows=True)
+        renderer = render.renderer_for(*SIZE)
+        passes = layer.passes(renderer.raster, CAMERA.at(0.0).packed(*SIZE))
+        passes["children"]()
+        passes["shadow map"]()
+        depth0 = renderer.raster.extras[("hair", layer.supersample)].depth0.to_numpy()  # the map's nearest depths
+        return int((depth0 != hair_raster.EMPTY_DEPTH).sum())
+
+    directions = np.array([(1, 0.3, 0), (-1, 0.3, 0), (0, 0.3, 1), (0, 0.3, -1)], float)
+    starts = RADIUS * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    one = covered([straight(starts[0], directions[0])])
+    assert one > 20
+    assert covered([straight(s, d) for s, d in zip(starts, directions)]) == 4 * one  # measured: 72 and 288
