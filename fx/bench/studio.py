@@ -62,6 +62,7 @@ def _change(page, name: str, value) -> dict:
         "first": (timing["firstFrame"] - timing["sent"]) / 1000,
         "loop": (timing["done"] - timing["sent"]) / 1000,
         "said": said,
+        "status": timing.get("summary") or "",  # what the server said the re-tune did
     }
 
 
@@ -103,6 +104,7 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
             VIEW_CHANGES[preset][0],
             statistics.median(v["first"] for v in views),
             statistics.median(v["loop"] for v in views),
+            all("only the view changed" in v["status"] for v in views),
         ),
         "layout": (
             layout_name,
@@ -149,8 +151,8 @@ def run(args) -> int:
         print(
             "\nview-only changes (drawing parameters of a preset that pre-rolls: its frame 0 kept, not simulated again)"
         )
-        print("| preset | view change | first frame | loop |")
-        print("|---|---|---|---|")
-        for preset, (name, first, loop) in viewed:
-            print(f"| {preset} | {name} | {first:.2f} | {loop:.2f} |")
+        print("| preset | view change | first frame | loop | page says |")
+        print("|---|---|---|---|---|")
+        for preset, (name, first, loop, kept) in viewed:
+            print(f"| {preset} | {name} | {first:.2f} | {loop:.2f} | {'scene kept' if kept else 'NOT SAID'} |")
     return 0

@@ -314,6 +314,8 @@ const handlers = {
     studio.playhead = 0;
     if (m.built || m.layout.length) notify(m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
+    const t = timing(m.id);
+    if (t) t.summary = m.summary;  // what the re-tune did, kept with its timings (fx bench studio reads it)
   },
   done(m) {
     if (m.id !== studio.previewId) return;
