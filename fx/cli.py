@@ -2,6 +2,7 @@
 and nothing is written: no file, not even the default out/ folder, until every check has passed."""
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -334,7 +335,11 @@ def run(argv=None, program: bool | None = None) -> None:
     interpreter's teardown (fx.quick_exit); a program that calls run() and goes on keeps its own exit."""
     from fx import quick_exit
 
-    code = main(argv)
+    try:
+        code = main(argv)
+    except BrokenPipeError:  # the reader of the output went away (`fx list | head -1`): no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more can reach it
+        code = 1
     if _is_the_program() if program is None else program:
         quick_exit.arm(code)
     raise SystemExit(code)

@@ -29,9 +29,10 @@ def _leave() -> None:
     from fx import runtime
 
     runtime.finalize()
+    code = _ARMED["code"]
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
-        except (OSError, ValueError):  # a closed pipe or stream: nothing more can reach it
-            pass
-    os._exit(_ARMED["code"])
+        except (OSError, ValueError):  # a closed pipe or stream: what was left for it is lost
+            code = code or 1
+    os._exit(code)

@@ -95,6 +95,19 @@ def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
     assert len([p for p in cache.rglob("*") if p.is_file()]) >= 5  # the kernels it compiled, and the index
 
 
+@pytest.mark.parametrize("unbuffered", ["1", None])
+def test_a_reader_that_goes_away_gets_no_traceback(unbuffered):
+    """`fx list | head -1`: output with nowhere to go ends the command with status 1 and no traceback,
+    whether it is lost as it is printed (unbuffered) or when it is flushed at the end."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    if unbuffered:
+        env["PYTHONUNBUFFERED"] = unbuffered
+    fx = subprocess.Popen([sys.executable, "-m", "fx", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    fx.stdout.close()  # gone before fx has printed anything (its start-up alone takes a good part of a second)
+    code = fx.wait(timeout=120)
+    assert fx.stderr.read().decode() == "" and code == 1
+
+
 def test_a_program_that_calls_the_command_keeps_its_own_exit(tmp_path):
     """fx.cli.run inside another program (its SystemExit caught) leaves that program's status and its
     exit handlers alone: only the `fx` process itself ends quickly."""
