@@ -24,7 +24,15 @@ class Params(pydantic.BaseModel):
 
 
 def field(
-    default, help: str, unit: str = "", ge=None, le=None, gt=None, min_length=None, layout: bool = False, view=False
+    default,
+    help: str,
+    unit: str = "",
+    ge=None,
+    le=None,
+    gt=None,
+    min_length=None,
+    layout: bool = False,
+    view: bool = False,
 ):
     """A documented leaf parameter. layout: it sets how the scene is laid out (pool capacities, node
     counts), so a re-tune re-allocates the pools; the others are values that re-tune in place.

@@ -9,10 +9,11 @@ Per frame (five launches):
    FRIZZ_TURNS turns about the parent's chord (root to tip); a node inside the head sphere is moved
    onto it.
 2. deep opacity map (Yuksel & Keyser 2008): from the key light, orthographic over a square of
-   2 * extent m about the head. Every fourth child stands for itself and the three after it (the
-   shadows of every second child looked the same, measured: 0.14 of a level apart on average): each
-   texel keeps the depth d0 of the nearest of its nodes (integer atomic min), and each node adds
-   4 sigma * width * segment / texel area to one of three layers of its texel, [d0, d0 + D),
+   2 * extent m about the head. Every s-th child stands for itself and the s - 1 after it, s =
+   min(SHADOW_STRIDE, children a guide has) (the shadows of every second child looked the same,
+   measured: 0.14 of a level apart on average): each texel keeps the depth d0 of the nearest of its
+   nodes (integer atomic min), and each node adds s sigma * width * segment / texel area to one of
+   three layers of its texel, [d0, d0 + D),
    [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
    order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
    no node fell in takes its neighbours' nearest depth0. A point at depth d reads the layers before

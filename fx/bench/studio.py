@@ -82,30 +82,29 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
     page.wait_for_function(DONE, arg=0, timeout=300_000)
     info = page.evaluate(f"window.fxStudio.presets[{preset!r}]")
     controls = {c["name"]: c for section in info["sections"] for c in section["controls"]}
-    name, factor = VALUE_CHANGES[preset]
-    default = controls[name]["default"]
-    values = [_change(page, name, round(default * (factor if k % 2 == 0 else 1.0), 6)) for k in range(repeats)]
-    views = []
-    if preset in VIEW_CHANGES:
-        view_name, view_factor = VIEW_CHANGES[preset]
-        view_default = controls[view_name]["default"]
-        views = [
-            _change(page, view_name, round(view_default * (view_factor if k % 2 == 0 else 1.0), 6))
-            for k in range(repeats)
-        ]
+
+    def alternating(name: str, factor: float) -> list:
+        """`repeats` changes of a parameter, between factor times its default and its default."""
+        default = controls[name]["default"]
+        return [_change(page, name, round(default * (factor if k % 2 == 0 else 1.0), 6)) for k in range(repeats)]
+
+    name, _ = VALUE_CHANGES[preset]
+    values = alternating(*VALUE_CHANGES[preset])
+    views = alternating(*VIEW_CHANGES[preset]) if preset in VIEW_CHANGES else []
     layout_name, other = _layout_parameter(info)
     layout_default = controls[layout_name]["default"]
     layouts = [_change(page, layout_name, other if k % 2 == 0 else layout_default) for k in range(repeats)]
     return {
         "frames": info["frames"],
         "value": (name, statistics.median(v["first"] for v in values), statistics.median(v["loop"] for v in values)),
-        "view": views
-        and (
+        "view": (
             VIEW_CHANGES[preset][0],
             statistics.median(v["first"] for v in views),
             statistics.median(v["loop"] for v in views),
             all("only the view changed" in v["status"] for v in views),
-        ),
+        )
+        if views
+        else None,
         "layout": (
             layout_name,
             statistics.median(v["first"] for v in layouts),
