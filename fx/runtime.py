@@ -15,6 +15,7 @@ import sys
 import textwrap
 import time
 import types
+import weakref
 
 import taichi as ti
 
@@ -114,6 +115,7 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
         ti.init(arch=target or ti.cpu, **options)
     _count_compilations()
     _quick_position_text()
+    _quick_sources()
     backend = taichi_config().arch.name
     _current = RuntimeConfig(
         arch=arch, backend=backend, threads=threads, precision=precision, seed=seed, cpu_threads=cpu_threads
@@ -203,15 +205,78 @@ def _quick_position_text() -> None:
     _taichi_internals().ast_utils.TextWrapper = _QuickWrapper
 
 
+def _quick_sources() -> None:
+    """Taichi reads a function's source again each time it inlines it into a kernel (inspect's
+    getsourcelines, which tokenizes it, then textwrap.fill on each of its lines), and writes each
+    node's compile-error message again for every inlined copy: the same text every time in a
+    process. Here each is made once: a function's lines per function, a filled line per line, a
+    message per node position and source text. The kernels' IR is the same (the offline cache
+    still finds them); turning Python into IR takes about a quarter less time."""
+    internals = _taichi_internals()
+    source = internals.kernel_impl
+    if getattr(source.getsourcelines, "fx_remembered", False):
+        return
+    lines, files, filled, messages = weakref.WeakKeyDictionary(), weakref.WeakKeyDictionary(), {}, {}
+    read_lines, read_file, message = source.getsourcelines, source.getsourcefile, internals.Context.get_pos_info
+
+    def getsourcelines(function):
+        if function not in lines:
+            lines[function] = read_lines(function)
+        text, start = lines[function]
+        return list(text), start
+
+    def getsourcefile(function):
+        if function not in files:
+            files[function] = read_file(function)
+        return files[function]
+
+    def fill(text, **options):
+        key = (text, tuple(sorted(options.items())))
+        if key not in filled:
+            filled[key] = textwrap.fill(text, **options)
+        return filled[key]
+
+    def get_pos_info(context, node):
+        body = getattr(node, "body", None)
+        key = (
+            context.file,
+            context.lineno_offset,
+            context.indent,
+            context.func.func.__name__,
+            type(node).__name__,
+            node.lineno,
+            node.end_lineno,
+            node.col_offset,
+            node.end_col_offset,
+            body[0].lineno if isinstance(body, list) and body else None,
+            tuple(context.src[node.lineno - 1 : node.end_lineno]),  # the text it quotes (an edited file differs)
+        )
+        if key not in messages:
+            messages[key] = message(context, node)
+        return messages[key]
+
+    getsourcelines.fx_remembered = True
+    source.getsourcelines, source.getsourcefile = getsourcelines, getsourcefile
+    source.textwrap = types.SimpleNamespace(fill=fill, dedent=textwrap.dedent)  # what kernel_impl calls of it
+    internals.Context.get_pos_info = get_pos_info
+
+
 def _taichi_internals():
     """The private Taichi names fx uses, and only here: is_arch_supported (Taichi 1.7.4 has no
-    public probe), the Kernel class (its materialisation is what kernels_compiled counts) and the
-    AST builder's module (its TextWrapper, see _quick_position_text)."""
+    public probe), the Kernel class (its materialisation is what kernels_compiled counts), the AST
+    builder's module (its TextWrapper, see _quick_position_text), and the kernel module and the
+    builder's context class, whose source reading and error messages _quick_sources remembers."""
+    from taichi.lang import kernel_impl
     from taichi.lang.ast import ast_transformer_utils
-    from taichi.lang.kernel_impl import Kernel
     from taichi.lang.misc import is_arch_supported
 
-    return types.SimpleNamespace(is_arch_supported=is_arch_supported, Kernel=Kernel, ast_utils=ast_transformer_utils)
+    return types.SimpleNamespace(
+        is_arch_supported=is_arch_supported,
+        Kernel=kernel_impl.Kernel,
+        ast_utils=ast_transformer_utils,
+        kernel_impl=kernel_impl,
+        Context=ast_transformer_utils.ASTTransformerContext,
+    )
 
 
 def taichi_config():

@@ -1,12 +1,16 @@
 """fx.init: the one ti.init, idempotent, refusing conflicting settings; nothing happens at import."""
 
+import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 import fx
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_python(code: str) -> subprocess.CompletedProcess:
@@ -81,6 +85,69 @@ def test_the_quick_wrapper_wraps_as_textwrap_does_long_lines_again_and_again():
         lines = _QuickWrapper(width=80).wrap(text)
         assert lines == textwrap.TextWrapper(width=80).wrap(text)
         lines.append("a caller's change")  # the remembered lines are not the caller's list
+
+
+PROBE_KERNELS = """
+import taichi as ti
+
+
+@ti.func
+def half(x):
+    return x * 0.5
+
+
+@ti.kernel
+def good() -> ti.f32:
+    return half(1.0) + half(2.0) + half(4.0)
+
+
+@ti.kernel
+def bad() -> ti.f32:
+    a = half(1.0) + half(2.0)
+    return a + half(a).missing
+"""
+
+PROBE_RUN = """
+import json, sys
+import taichi as ti
+from fx import runtime
+if sys.argv[1] == "fx":
+    runtime.init()
+else:  # Taichi as it comes, with the options fx.init passes
+    ti.init(arch=ti.cpu, default_fp=ti.f32, default_ip=ti.i32, random_seed=0, offline_cache=True,
+            log_level=ti.WARN, cpu_max_num_threads=runtime.default_threads())
+import probe_kernels
+out = {"good": probe_kernels.good()}
+try:
+    probe_kernels.bad()
+except Exception as error:
+    out["error"] = f"{type(error).__name__}: {error}"
+print(json.dumps(out))
+"""
+
+
+def test_remembered_sources_give_taichi_s_own_kernels_and_messages(tmp_path):
+    """fx.init's shortcuts for Taichi's source reading and error text (_quick_position_text,
+    _quick_sources) change nothing Taichi makes: a kernel that Taichi alone compiled into an empty
+    offline cache is found there by a process with them (no new file), and a compile error in a
+    kernel whose function was inlined before reads the same."""
+    (tmp_path / "probe_kernels.py").write_text(PROBE_KERNELS)
+    (tmp_path / "probe_run.py").write_text(PROBE_RUN)
+    cache = tmp_path / "cache"
+    env = dict(
+        os.environ, TI_OFFLINE_CACHE_FILE_PATH=str(cache), PYTHONPATH=os.pathsep.join([str(tmp_path), str(ROOT)])
+    )
+    results, files = [], []
+    for mode in ("taichi", "fx"):
+        done = subprocess.run(
+            [sys.executable, "probe_run.py", mode], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300
+        )
+        assert done.returncode == 0, done.stderr
+        results.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        files.append(sorted(p.name for p in cache.rglob("*") if p.is_file()))
+    assert results[0] == results[1] and results[0]["good"] == 3.5
+    assert "line 18, in bad:\n    return a + half(a).missing\n" in results[0]["error"]
+    assert len(files[0]) >= 2 and files[1] == files[0]  # the kernels Taichi wrote, found: none added
 
 
 def test_fx_render_leaves_its_kernels_in_the_offline_cache(tmp_path):
