@@ -232,12 +232,20 @@ class HairRaster:
         """The layers filtered by the tent [1, 2, 1] / 4 across and then down (integer arithmetic):
         a strand's shadow is a soft line, not the stairs of the texels it fell in."""
         last = self.shadow_size - 1
-        for i, j, layer in self.opacity:
-            left, right = self.opacity[ti.max(i - 1, 0), j, layer], self.opacity[ti.min(i + 1, last), j, layer]
-            self.blurred[i, j, layer] = (left + 2 * self.opacity[i, j, layer] + right + 2) // 4
-        for i, j, layer in self.opacity:
-            below, above = self.blurred[i, ti.max(j - 1, 0), layer], self.blurred[i, ti.min(j + 1, last), layer]
-            self.opacity[i, j, layer] = (below + 2 * self.blurred[i, j, layer] + above + 2) // 4
+        for i, j in self.depth0:  # a texel's three layers a thread: a third of the loop's own cost
+            left, right = ti.max(i - 1, 0), ti.min(i + 1, last)
+            for layer in ti.static(range(LAYERS)):
+                centre = self.opacity[i, j, layer]
+                self.blurred[i, j, layer] = (
+                    self.opacity[left, j, layer] + 2 * centre + self.opacity[right, j, layer] + 2
+                ) // 4
+        for i, j in self.depth0:
+            below, above = ti.max(j - 1, 0), ti.min(j + 1, last)
+            for layer in ti.static(range(LAYERS)):
+                centre = self.blurred[i, j, layer]
+                self.opacity[i, j, layer] = (
+                    self.blurred[i, below, layer] + 2 * centre + self.blurred[i, above, layer] + 2
+                ) // 4
 
     @ti.func
     def optical_depth(self, light: ti.template(), x):
