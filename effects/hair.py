@@ -76,10 +76,11 @@ class LookParams(Params):
 
 class HeadParams(Params):
     radius: float = field(0.11, "head radius", "m", gt=0.01, le=2.0)
-    sway: float = field(0.12, "side-to-side sway amplitude", "m", ge=0.0, le=2.0)
-    sway_frequency: float = field(0.45, "sway frequency", "Hz", ge=0.0, le=5.0)
-    turn: float = field(35.0, "turn amplitude about the vertical", "deg", ge=0.0, le=180.0)
-    turn_frequency: float = field(0.3, "turn frequency", "Hz", ge=0.0, le=5.0)
+    # the head moves from frame 0 on (at rest through the pre-roll): its motion is not read before
+    sway: float = field(0.12, "side-to-side sway amplitude", "m", ge=0.0, le=2.0, after_preroll=True)
+    sway_frequency: float = field(0.45, "sway frequency", "Hz", ge=0.0, le=5.0, after_preroll=True)
+    turn: float = field(35.0, "turn amplitude about the vertical", "deg", ge=0.0, le=180.0, after_preroll=True)
+    turn_frequency: float = field(0.3, "turn frequency", "Hz", ge=0.0, le=5.0, after_preroll=True)
 
 
 class HairParams(Params):

@@ -33,13 +33,17 @@ def field(
     min_length=None,
     layout: bool = False,
     view: bool = False,
+    after_preroll: bool = False,
 ):
     """A documented leaf parameter. layout: it sets how the scene is laid out (pool capacities, node
     counts), so a re-tune re-allocates the pools; the others are values that re-tune in place.
     view: it changes only how the scene is drawn, never the scene (its builder and its frames do not
     read it), so a re-tune of view parameters alone keeps a pre-rolled scene's frame 0 instead of
-    simulating the pre-roll again (tests/test_retune.py checks every one against a fresh build)."""
-    extra = {"unit": unit, "layout": bool(layout), "view": bool(view)}
+    simulating the pre-roll again (tests/test_retune.py checks every one against a fresh build).
+    after_preroll: it acts only from frame 0 on (a driver's motion, which is at rest before), so the
+    pre-roll does not read it: a re-tune of these and view parameters alone builds the scene with the
+    new values and restores the pre-rolled frame 0 into it (checked the same way)."""
+    extra = {"unit": unit, "layout": bool(layout), "view": bool(view), "after_preroll": bool(after_preroll)}
     return pydantic.Field(
         default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra
     )
@@ -65,6 +69,7 @@ class Leaf:
     min_length: int | None = None
     layout: bool = False
     view: bool = False
+    after_preroll: bool = False
 
     @property
     def span(self) -> str:
@@ -113,6 +118,7 @@ def leaves(model_cls, prefix: str = "") -> list:
                 min_length=bounds.get("min_length"),
                 layout=bool((info.json_schema_extra or {}).get("layout", False)),
                 view=bool((info.json_schema_extra or {}).get("view", False)),
+                after_preroll=bool((info.json_schema_extra or {}).get("after_preroll", False)),
             )
         )
     return out

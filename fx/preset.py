@@ -11,11 +11,13 @@ params, scene) -> render.View draws it, and is called only when something draws 
 preset never loads the renderer).
 """
 
+import contextlib
 import dataclasses
 import time
 from collections.abc import Callable
 
 from fx import params as parameter_trees
+from fx import scene as scene_module
 from fx import validate
 from fx.errors import ParameterError
 from fx.integrators import INTEGRATORS, Integrator
@@ -155,13 +157,18 @@ class Retune:
     kernels_compiled: int
     seconds: float
     kept_scene: bool = False  # view parameters alone changed: the pre-rolled frame 0 was restored, not simulated
+    kept_start: bool = False  # view and after-pre-roll ones: the new scene starts from the pre-rolled frame 0
 
     def __str__(self) -> str:
         if not self.changed and not self.seed_changed:
             return "nothing changed; restarted at frame 0"
         what = ", ".join([f"{k}={new!r}" for k, (_, new) in self.changed.items()] + ["the seed"] * self.seed_changed)
         layout = f"; {', '.join(self.layout)} set the layout: pools made again" if self.layout else ""
-        kept = "; only the view changed: the pre-rolled scene kept" if self.kept_scene else ""
+        kept = ""
+        if self.kept_scene:
+            kept = "; only the view changed: the pre-rolled scene kept"
+        elif self.kept_start:
+            kept = "; the pre-roll does not read these: its frame 0 kept"
         compiled = f", {self.kernels_compiled} kernels compiled" if self.kernels_compiled else ", nothing compiled"
         return f"re-tuned {what}{layout}{kept} ({self.seconds:.2f} s{compiled})"
 
@@ -181,12 +188,19 @@ class Effect:
         self.tweaks = bool(tweaks)
         self._start = None  # a pre-rolled scene's frame 0, for re-tunes of the view alone
 
-    def build_scene(self):
+    def build_scene(self, start=None):
         """A fresh scene of the effect's parameters and seed (the preset's scene builder); its frame
-        0 kept where the effect is for tweaking and the scene pre-rolls."""
-        scene = self.preset.scene(self.params, seed=self.seed, fps=self.fps, integrator=self.integrator)
+        0 kept where the effect is for tweaking and the scene pre-rolls. start: a pre-rolled frame 0
+        this scene's pre-roll would give (the parameters that changed are not read before frame 0):
+        restored instead of simulating the pre-roll."""
+        with scene_module.preroll_skipped() if start is not None else contextlib.nullcontext():
+            scene = self.preset.scene(self.params, seed=self.seed, fps=self.fps, integrator=self.integrator)
         scene.meta.update(preset=self.preset.name, parameters=self.params.model_dump(mode="json"), seed=self.seed)
-        self._start = scene.snapshot() if scene.preroll_frames and self.tweaks else None
+        if start is not None:
+            scene.restore(start, checked=True)  # taken after the pre-roll's last checked step
+        self._start = (
+            start if start is not None else (scene.snapshot() if scene.preroll_frames and self.tweaks else None)
+        )
         return scene
 
     def retune(self, changes=None, *, seed: int | None = None, toml=None, sets=()) -> Retune:
@@ -210,8 +224,10 @@ class Effect:
         changed = {k: (before[k], after[k]) for k in after if before.get(k) != after[k]}
         leaves = parameter_trees.leaves(self.preset.params)
         layout = tuple(leaf.name for leaf in leaves if leaf.layout and leaf.name in changed)
-        view_only = {leaf.name for leaf in leaves if leaf.view} >= changed.keys()
-        keep = self._start is not None and view_only and new_seed == self.seed
+        views = {leaf.name for leaf in leaves if leaf.view}
+        unread = views | {leaf.name for leaf in leaves if leaf.after_preroll}  # not read before frame 0
+        same_start = self._start is not None and new_seed == self.seed and unread >= changed.keys()
+        keep = same_start and views >= changed.keys()
         old_seed, self.params, self.seed = self.seed, params, new_seed
         if keep:  # the same scene as a fresh build: its frame 0, kept from the build, and the new view
             self._view = None
@@ -219,9 +235,11 @@ class Effect:
             self.scene.meta["parameters"] = params.model_dump(mode="json")
         else:
             self.scene, self._view = None, None  # the old pools go back to their arenas first
-            self.scene = self.build_scene()
+            self.scene = self.build_scene(start=self._start if same_start else None)
         seconds = time.perf_counter() - start
-        return Retune(changed, layout, new_seed != old_seed, kernels_compiled() - compiled, seconds, keep)
+        return Retune(
+            changed, layout, new_seed != old_seed, kernels_compiled() - compiled, seconds, keep, same_start and not keep
+        )
 
     def render(self, frames: int | None = None, size=(320, 240)):
         """The next `frames` frames (default: the preset's) as a render.animate.Animation, drawn from

@@ -15,6 +15,8 @@ A hook may keep no state of its own between frames beyond the pools, the emitter
 count: that is what snapshot() saves, and what makes restore() continue exactly.
 """
 
+import contextlib
+import contextvars
 import math
 
 from fx import snapshot as snapshots
@@ -27,6 +29,18 @@ from fx.triggers import FrameEvents
 
 MAX_FPS = 240.0
 MAX_FRAMES = 100_000  # frames one run renders or simulates at most
+_PREROLL_SKIPPED = contextvars.ContextVar("fx_preroll_skipped", default=False)
+
+
+@contextlib.contextmanager
+def preroll_skipped():
+    """Scenes built inside stay at frame -preroll_frames, their pre-roll not simulated: for a caller
+    that restores a pre-rolled frame 0 into them at once (fx.preset.Effect.retune)."""
+    token = _PREROLL_SKIPPED.set(True)
+    try:
+        yield
+    finally:
+        _PREROLL_SKIPPED.reset(token)
 
 
 class Scene:
@@ -72,7 +86,7 @@ class Scene:
         prewarm = validate.scalar("prewarm", prewarm, low=0.0, high=600.0)
         self.frame = -int(math.ceil(prewarm * self.fps - 1e-9))
         self.preroll_frames = -self.frame  # simulated before frame 0
-        while self.frame < 0:
+        while self.frame < 0 and not _PREROLL_SKIPPED.get():
             self.advance()
 
     @property

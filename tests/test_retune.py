@@ -139,6 +139,54 @@ def test_view_parameters_change_nothing_in_the_scene(name):
         fx.compare(reference.scene.snapshot(), other.scene.snapshot()).assert_equal()
 
 
+AFTER_PREROLL = [
+    name for name in effects.names() if any(leaf.after_preroll for leaf in leaves(effects.get(name).params))
+]
+
+
+@pytest.mark.parametrize("name", AFTER_PREROLL)
+def test_after_preroll_parameters_change_nothing_before_frame_0(name):
+    """What after_preroll=True promises: a scene built with these changed, each alone and all at once,
+    is the same bits as the default's at frame 0 (the pre-roll did not read them), and not after a
+    few frames (they do act from then on)."""
+    case = regression_cases.case(name)
+    motions = [leaf for leaf in leaves(effects.get(name).params) if leaf.after_preroll]
+    base = regression_cases.build(name)
+    assert base.scene.preroll_frames > 0
+    start = base.scene.snapshot()
+    frames(base)
+    changes = [{leaf.name: another_value(leaf)} for leaf in motions]
+    everything = {k: v for one in changes for k, v in one.items()}
+    for change in changes + [everything]:
+        other = effects.build(name, {**case.overrides, **change}, seed=case.seed)
+        fx.compare(start, other.scene.snapshot()).assert_equal()
+        frames(other)
+        assert not fx.compare(base.scene.snapshot(), other.scene.snapshot()).equal, change
+
+
+def test_a_motion_retune_starts_the_new_scene_from_the_kept_frame_0_and_equals_a_fresh_build():
+    overrides = {"strands.count": 8}
+    preset = effects.get("hair")
+    effect = preset.build_from(preset.parameters(overrides), seed=3, tweaks=True)
+    frames(effect)
+    before = runtime.kernels_compiled()
+    motion = {"head.sway": 0.3, "head.turn_frequency": 0.5, "look.color": "black"}
+    report = effect.retune(motion)
+    assert runtime.kernels_compiled() == before
+    assert report.kept_start and not report.kept_scene and effect.scene.frame == 0
+    assert "the pre-roll does not read these: its frame 0 kept" in str(report)
+    image = frames(effect, 10)
+    fresh = effects.build("hair", {**overrides, **motion}, seed=3)
+    fresh_image = frames(fresh, 10)
+    fx.compare(effect.scene.snapshot(), fresh.scene.snapshot()).assert_equal()
+    assert np.array_equal(image, fresh_image)
+    # then a look alone keeps that scene, and a strand's value or a seed simulates the pre-roll again
+    assert effect.retune({"look.color": "blond"}).kept_scene
+    for change, seed in (({"strands.length": 0.3}, None), ({"head.sway": 0.1}, 5)):
+        report = effect.retune(change, seed=seed)
+        assert not report.kept_start and not report.kept_scene and "kept" not in str(report)
+
+
 def test_a_view_retune_keeps_the_prerolled_scene_and_equals_a_fresh_build():
     overrides = {"strands.count": 8}
     preset = effects.get("hair")

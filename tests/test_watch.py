@@ -121,7 +121,7 @@ def test_watch_without_a_file_to_watch_is_refused(tmp_path, args):
     )
 
 
-def test_watch_keeps_hairs_prerolled_scene_when_only_its_look_changes(tmp_path):
+def test_watch_keeps_hairs_prerolled_scene_when_only_its_look_or_motion_changes(tmp_path):
     params = tmp_path / "h.toml"
     params.write_text("[strands]\ncount = 8\n")
     watching = Watching(tmp_path, "hair", "--params", "h.toml", "--frames", "2", "--size", "64x48")
@@ -134,7 +134,11 @@ def test_watch_keeps_hairs_prerolled_scene_when_only_its_look_changes(tmp_path):
         assert line.startswith("re-tuned look.specular=0.5; only the view changed: the pre-rolled scene kept (")
         save(params, "[strands]\ncount = 8\n[look]\nspecular = 0.5\n[head]\nsway = 0.2\n")
         stream, line = watching.next()
-        assert stream == "stdout" and line.startswith("re-tuned head.sway=0.2 (") and "only the view" not in line
+        assert stream == "stdout"
+        assert line.startswith("re-tuned head.sway=0.2; the pre-roll does not read these: its frame 0 kept (")
+        save(params, "[strands]\ncount = 8\nlength = 0.3\n[look]\nspecular = 0.5\n[head]\nsway = 0.2\n")
+        stream, line = watching.next()
+        assert stream == "stdout" and line.startswith("re-tuned strands.length=0.3 (") and "kept" not in line
     finally:
         code = watching.stop()
     assert code == 0

@@ -4,7 +4,9 @@ page is opened and a parameter changed `--repeats` times, alternating two values
 
 Timed by the page itself (performance.now, from sending the change): the first preview frame's
 arrival and the whole loop's (the preset's frames at 320x240), after a value change and after a
-layout change (a pool capacity or node count: the pools are made again, and the page says so).
+layout change (a pool capacity or node count: the pools are made again, and the page says so), and
+for a preset that pre-rolls, after changes that keep its pre-rolled frame 0 (its view, and motion
+that starts at frame 0; the server says so).
 Medians are printed. Targets: the first frame within FIRST_FRAME_TARGET_S and the whole 4 s loop
 within LOOP_TARGET_S, in a warm process.
 """
@@ -31,11 +33,14 @@ VALUE_CHANGES = {  # per preset, a value parameter and the factor its second val
     "confetti": ("flake.spin", 1.5),
     "dust": ("beam.brightness", 2.0),
     "fireworks": ("look.exposure", 1.5),
-    "hair": ("head.sway", 1.5),
+    "hair": ("strands.velocity_correction", 0.9),  # a strand's value: the pre-roll simulated again
     "rain": ("look.exposure", 1.5),
 }
-VIEW_CHANGES = {  # a view parameter (drawing only) of a preset that pre-rolls: its re-tune keeps the scene
-    "hair": ("look.specular", 2.0),
+KEPT_CHANGES = {  # changes of a preset that pre-rolls that keep its frame 0, and what the server says of them
+    "hair": (
+        ("look.specular", 2.0, "only the view changed"),  # drawing only: the scene itself kept
+        ("head.sway", 1.5, "the pre-roll does not read these"),  # motion from frame 0 on: frame 0 kept
+    ),
 }
 DONE = """(after) => {
   const s = window.fxStudio;
@@ -90,21 +95,18 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
 
     name, _ = VALUE_CHANGES[preset]
     values = alternating(*VALUE_CHANGES[preset])
-    views = alternating(*VIEW_CHANGES[preset]) if preset in VIEW_CHANGES else []
+    kept = []
+    for kept_name, factor, says in KEPT_CHANGES.get(preset, ()):
+        changes = alternating(kept_name, factor)
+        first, loop = (statistics.median(v[part] for v in changes) for part in ("first", "loop"))
+        kept.append((kept_name, first, loop, all(says in v["status"] for v in changes)))
     layout_name, other = _layout_parameter(info)
     layout_default = controls[layout_name]["default"]
     layouts = [_change(page, layout_name, other if k % 2 == 0 else layout_default) for k in range(repeats)]
     return {
         "frames": info["frames"],
         "value": (name, statistics.median(v["first"] for v in values), statistics.median(v["loop"] for v in values)),
-        "view": (
-            VIEW_CHANGES[preset][0],
-            statistics.median(v["first"] for v in views),
-            statistics.median(v["loop"] for v in views),
-            all("only the view changed" in v["status"] for v in views),
-        )
-        if views
-        else None,
+        "kept": kept,
         "layout": (
             layout_name,
             statistics.median(v["first"] for v in layouts),
@@ -145,13 +147,14 @@ def run(args) -> int:
             f"| {preset} | {row['frames']} | {name} | {first:.2f} | {loop:.2f} | {layout} | {layout_first:.2f} | "
             f"{layout_loop:.2f} | {'rebuilt' if said else 'NOT SAID'} |"
         )
-    viewed = [(preset, row["view"]) for preset, row in rows if row["view"]]
-    if viewed:
+    kept_rows = [(preset, change) for preset, row in rows for change in row["kept"]]
+    if kept_rows:
         print(
-            "\nview-only changes (drawing parameters of a preset that pre-rolls: its frame 0 kept, not simulated again)"
+            "\nchanges that keep a pre-rolled frame 0 (drawing parameters, and motion from frame 0 on: "
+            "the pre-roll not simulated again)"
         )
-        print("| preset | view change | first frame | loop | page says |")
+        print("| preset | change | first frame | loop | server says |")
         print("|---|---|---|---|---|")
-        for preset, (name, first, loop, kept) in viewed:
-            print(f"| {preset} | {name} | {first:.2f} | {loop:.2f} | {'scene kept' if kept else 'NOT SAID'} |")
+        for preset, (name, first, loop, said) in kept_rows:
+            print(f"| {preset} | {name} | {first:.2f} | {loop:.2f} | {'frame 0 kept' if said else 'NOT SAID'} |")
     return 0
