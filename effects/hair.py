@@ -5,7 +5,8 @@ interpolated children, tangent-shaded and self-shadowed over an opaque, lit head
 Each guide is a chain of particles, root first. Roots are pinned (inverse mass 0) and moved
 kinematically with the head: each frame they get the velocity that carries them to the head's new
 pose, so the solver moves them there exactly. The head is a sphere whose centre follows the sway.
-A pre-roll of 1.5 s with the head still lets the strands drape before frame 0. The older model,
+The strands start combed down over the head (combed()), and a pre-roll of 1.0 s with the head still
+settles them before frame 0. The older model,
 stretch and bend springs on a penalty head (strands.solver = "springs"), stays as an option.
 """
 
@@ -34,7 +35,9 @@ HAIR_COLORS = {
     "blond": ((0.25, 0.15, 0.07), (0.75, 0.55, 0.3)),
 }
 SKINS = {"light": (0.62, 0.42, 0.33), "medium": (0.5, 0.3, 0.22), "deep": (0.2, 0.11, 0.07)}
-PREROLL = 1.5  # s of simulation before the first frame: frame 0 shows draped hair
+PREROLL = 1.0  # s of simulation before the first frame: frame 0 shows draped hair (combed, it settles in this)
+COMB = (0.0, -1.0, -0.35)  # the direction strands start combed in (down, and back from the face, +z)
+COMB_CLEARANCE = 0.01  # m: the combed strands start this far off the head, outside its collider (0.006 m)
 # The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
 # drags draped strands along as the head sways and stretches them; a softer one lets them slide.
 COLLIDER_STIFFNESS = 0.4
@@ -150,13 +153,35 @@ def _springs(count: int, nodes: int, rest: float, st: StrandParams) -> list:
     ]
 
 
+def combed(roots: np.ndarray, center, clear: float, nodes: int, segment: float) -> np.ndarray:
+    """(count, nodes, 3) m: strands laid from their roots along the head and then down, as if combed:
+    each segment of `segment` m goes along COMB (down and a little back), or where that would enter the
+    head (its upper half), along the head's surface, which the segment then keeps `clear` m off."""
+    out = np.empty((len(roots), nodes, 3))
+    out[:, 0] = roots
+    comb = np.asarray(COMB) / np.linalg.norm(COMB)
+    for j in range(1, nodes):
+        r = out[:, j - 1] - center
+        normal = r / np.linalg.norm(r, axis=1, keepdims=True)
+        into = normal @ comb  # < 0: comb points into the head here
+        step = np.where((into < 0.0)[:, None], comb - into[:, None] * normal, comb)  # along the surface there
+        step /= np.maximum(np.linalg.norm(step, axis=1, keepdims=True), 1e-12)
+        p = out[:, j - 1] + segment * step
+        q = p - center
+        distance = np.linalg.norm(q, axis=1, keepdims=True)
+        p = np.where(distance < clear, center + q * (clear / distance), p)  # back out to the clear shell
+        d = p - out[:, j - 1]
+        out[:, j] = out[:, j - 1] + segment * d / np.linalg.norm(d, axis=1, keepdims=True)  # exactly one segment
+    return out
+
+
 def _strands(params: HairParams, scalp: np.ndarray):
-    """The strand pool, straight out from the scalp (clear of the head), roots pinned."""
+    """The strand pool, combed down over the head from the scalp (clear of it), roots pinned."""
     st = params.strands
     rest = st.length / (st.nodes - 1)
     k = np.arange(st.nodes)
-    start = roots(params, scalp, 0.0)
-    pos = start[:, None, :] + k[None, :, None] * rest * yawed(scalp, head_pose(params.head, 0.0)[1])[:, None, :]
+    center = head_pose(params.head, 0.0)[0]
+    pos = combed(roots(params, scalp, 0.0), center, params.head.radius + COMB_CLEARANCE, st.nodes, rest)
     hair = fx.Particles(st.count * st.nodes, name="hair")
     hair.add(pos=pos.reshape(-1, 3), mass=st.node_mass, pinned=np.tile(k == 0, st.count))
     return hair, rest

@@ -5,6 +5,7 @@ import numpy as np
 import effects
 import fx
 import render
+from effects import hair as hair_preset
 from fx import runtime
 
 LENGTH, MASS = 0.3, 1e-3  # m, kg: the test strand (mass spread evenly over its nodes)
@@ -213,3 +214,26 @@ def test_the_walk_is_the_documented_substep_with_bend_and_its_damping_at_every_n
     got = pool.state()
     assert np.abs(got["pos"] - x).max() < 1e-6  # m; measured 6e-8 in float32
     assert np.abs(got["vel"] - v).max() < 1e-4  # m/s, of up to 4.6 m/s; measured 1.1e-5
+
+
+def test_hair_starts_combed_clear_of_the_head_in_whole_segments():
+    params = effects.get("hair").params()
+    scalp = hair_preset.scalp_directions(params, 0)
+    center = hair_preset.head_pose(params.head, 0.0)[0]
+    segment = params.strands.length / (params.strands.nodes - 1)
+    x = hair_preset.combed(
+        hair_preset.roots(params, scalp, 0.0), center, params.head.radius + 0.01, params.strands.nodes, segment
+    )
+    lengths = np.linalg.norm(np.diff(x, axis=1), axis=2)
+    assert np.abs(lengths / segment - 1.0).max() < 1e-12
+    # outside the collider (radius + 6 mm) beyond the root; measured 7.2 mm clear at the least
+    assert np.linalg.norm(x[:, 1:] - center, axis=2).min() > params.head.radius + 0.006
+    assert (x[:, -1, 1] < x[:, 0, 1]).all()  # every tip below its root: combed down
+
+
+def test_hairs_frame_0_is_settled():
+    """The default groom after its pre-roll: no tip still whipping (strands started straight out from
+    the scalp left a few at 6.5 m/s)."""
+    effect = effects.build("hair")
+    speeds = np.linalg.norm(effect.scene.pools()["hair"].state()["vel"], axis=1)
+    assert speeds.max() < 1.0  # m/s; measured 0.22
