@@ -37,7 +37,9 @@ HAIR_COLORS = {
 SKINS = {"light": (0.62, 0.42, 0.33), "medium": (0.5, 0.3, 0.22), "deep": (0.2, 0.11, 0.07)}
 PREROLL = 1.0  # s of simulation before the first frame: frame 0 shows draped hair (combed, it settles in this)
 COMB = (0.0, -1.0, -0.35)  # the direction strands start combed in (down, and back from the face, +z)
-COMB_CLEARANCE = 0.01  # m: the combed strands start this far off the head, outside its collider (0.006 m)
+# m: the combed strands start this far off the head, outside its collider (0.006 m) where a segment is long
+# enough to get there (a strand's first node lies one segment from its root, which is on the scalp)
+COMB_CLEARANCE = 0.01
 # The head's penalty stiffness relative to the stretch springs: a collider stiffer than the strands
 # drags draped strands along as the head sways and stretches them; a softer one lets them slide.
 COLLIDER_STIFFNESS = 0.4

@@ -42,7 +42,9 @@ def field(
     simulating the pre-roll again (tests/test_retune.py checks every one against a fresh build).
     after_preroll: it acts only from frame 0 on (a driver's motion, which is at rest before), so the
     pre-roll does not read it: a re-tune of these and view parameters alone builds the scene with the
-    new values and restores the pre-rolled frame 0 into it (checked the same way)."""
+    new values and restores the pre-rolled frame 0 into it (checked the same way). The builder of such a
+    scene must read nothing of its pre-rolled state (what Scene(..., prewarm=) has simulated when it
+    returns): on that re-tune every Scene the builder makes skips its pre-roll until the restore."""
     extra = {"unit": unit, "layout": bool(layout), "view": bool(view), "after_preroll": bool(after_preroll)}
     return pydantic.Field(
         default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra

@@ -227,7 +227,7 @@ class Effect:
         views = {leaf.name for leaf in leaves if leaf.view}
         unread = views | {leaf.name for leaf in leaves if leaf.after_preroll}  # not read before frame 0
         same_start = self._start is not None and new_seed == self.seed and unread >= changed.keys()
-        keep = same_start and views >= changed.keys()
+        keep = same_start and views >= changed.keys() and self.scene is not None  # None: the last build failed
         old_seed, self.params, self.seed = self.seed, params, new_seed
         if keep:  # the same scene as a fresh build: its frame 0, kept from the build, and the new view
             self._view = None

@@ -211,3 +211,28 @@ def test_a_view_retune_keeps_the_prerolled_scene_and_equals_a_fresh_build():
         report = effect.retune(change, seed=seed)
         assert not report.kept_scene and "only the view" not in str(report)
         assert effect.scene.frame == 0
+
+
+def test_a_retune_after_a_failed_build_builds_again():
+    """A scene builder that raised left no scene: the next re-tune, even to the same values, builds one
+    (it does not try to restore a kept frame 0 into nothing), and the skipped pre-roll is not left on."""
+    import dataclasses
+
+    preset = effects.get("hair")
+    effect = preset.build_from(preset.parameters({"strands.count": 8}), seed=0, tweaks=True)
+    working, calls = preset.scene, []
+
+    def fails_once(params, **options):
+        calls.append(1)
+        if len(calls) == 1:
+            raise RuntimeError("the builder failed")
+        return working(params, **options)
+
+    effect.preset = dataclasses.replace(preset, scene=fails_once)
+    with pytest.raises(RuntimeError, match="the builder failed"):
+        effect.retune({"head.sway": 0.3})
+    assert effect.scene is None
+    effect.retune({"head.sway": 0.3})
+    fresh = effects.build("hair", {"strands.count": 8, "head.sway": 0.3}, seed=0)
+    assert fresh.scene.frame == 0 and fresh.scene.preroll_frames == 30  # pre-rolled, not skipped
+    fx.compare(effect.scene.snapshot(), fresh.scene.snapshot()).assert_equal()
