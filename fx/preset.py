@@ -186,7 +186,7 @@ class Effect:
         self.scene = None
         self._view = None
         self.tweaks = bool(tweaks)
-        self._start = None  # a pre-rolled scene's frame 0, for re-tunes of the view alone
+        self._start = None  # a pre-rolled scene's frame 0, for re-tunes of what the pre-roll does not read
 
     def build_scene(self, start=None):
         """A fresh scene of the effect's parameters and seed (the preset's scene builder); its frame
@@ -198,9 +198,9 @@ class Effect:
         scene.meta.update(preset=self.preset.name, parameters=self.params.model_dump(mode="json"), seed=self.seed)
         if start is not None:
             scene.restore(start, checked=True)  # taken after the pre-roll's last checked step
-        self._start = (
-            start if start is not None else (scene.snapshot() if scene.preroll_frames and self.tweaks else None)
-        )
+            self._start = start
+        else:
+            self._start = scene.snapshot() if scene.preroll_frames and self.tweaks else None
         return scene
 
     def retune(self, changes=None, *, seed: int | None = None, toml=None, sets=()) -> Retune:

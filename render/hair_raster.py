@@ -231,21 +231,18 @@ class HairRaster:
     def shadow_blur(self):
         """The layers filtered by the tent [1, 2, 1] / 4 across and then down (integer arithmetic):
         a strand's shadow is a soft line, not the stairs of the texels it fell in."""
+        self.shadow_tent(self.opacity, self.blurred, 1, 0)
+        self.shadow_tent(self.blurred, self.opacity, 0, 1)
+
+    @ti.func
+    def shadow_tent(self, src: ti.template(), dst: ti.template(), di: ti.template(), dj: ti.template()):
+        """dst = src filtered by [1, 2, 1] / 4 along (di, dj), rounded, edges clamped; a texel's three
+        layers a thread (a third of the loop's own cost)."""
         last = self.shadow_size - 1
-        for i, j in self.depth0:  # a texel's three layers a thread: a third of the loop's own cost
-            left, right = ti.max(i - 1, 0), ti.min(i + 1, last)
-            for layer in ti.static(range(LAYERS)):
-                centre = self.opacity[i, j, layer]
-                self.blurred[i, j, layer] = (
-                    self.opacity[left, j, layer] + 2 * centre + self.opacity[right, j, layer] + 2
-                ) // 4
         for i, j in self.depth0:
-            below, above = ti.max(j - 1, 0), ti.min(j + 1, last)
+            i0, i1, j0, j1 = ti.max(i - di, 0), ti.min(i + di, last), ti.max(j - dj, 0), ti.min(j + dj, last)
             for layer in ti.static(range(LAYERS)):
-                centre = self.blurred[i, j, layer]
-                self.opacity[i, j, layer] = (
-                    self.blurred[i, below, layer] + 2 * centre + self.blurred[i, above, layer] + 2
-                ) // 4
+                dst[i, j, layer] = (src[i0, j0, layer] + 2 * src[i, j, layer] + src[i1, j1, layer] + 2) // 4
 
     @ti.func
     def optical_depth(self, light: ti.template(), x):
