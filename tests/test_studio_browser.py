@@ -185,3 +185,34 @@ def test_a_refused_render_size_says_why_and_the_buttons_work_again(studio, page)
     page.locator("#render").click()
     page.locator("#written a").wait_for(timeout=60_000)
     assert error.inner_text() == ""
+
+
+PLAYER_WRITES = """async (ms) => {
+  // DOM mutations of the player's labels and rAF callbacks the page asks for, over ms
+  let mutations = 0, frames = 0;
+  const observer = new MutationObserver((records) => { mutations += records.length; });
+  for (const id of ["frame-label", "fps-label"]) {
+    observer.observe(document.getElementById(id), { childList: true, characterData: true, subtree: true });
+  }
+  const original = window.requestAnimationFrame;
+  window.requestAnimationFrame = (callback) => { frames += 1; return original(callback); };
+  await new Promise((done) => setTimeout(done, ms));
+  window.requestAnimationFrame = original;
+  observer.disconnect();
+  return { mutations, frames, playhead: window.fxStudio.playhead };
+}"""
+
+
+def test_the_player_writes_only_what_changes_and_rests_when_paused(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=20")
+    wait_for_preview(page)
+    playing = page.evaluate(PLAYER_WRITES, 1000)
+    # at 30 fps a second shows about 30 frames: the frame label changes with each, the fps label never
+    assert 20 <= playing["mutations"] <= 40 and playing["frames"] >= 30
+    page.locator("#play").click()  # pause
+    page.wait_for_timeout(100)  # the tick already asked for runs once more, and asks for none
+    paused = page.evaluate(PLAYER_WRITES, 500)
+    assert paused == {"mutations": 0, "frames": 0, "playhead": paused["playhead"]}
+    page.locator("#play").click()  # play again: the player ticks and moves on
+    again = page.evaluate(PLAYER_WRITES, 500)
+    assert again["frames"] > 0 and again["mutations"] > 0 and again["playhead"] != paused["playhead"]

@@ -396,7 +396,7 @@ function frameArrived(buffer) {
   const t = timing(id);
   if (t && t.firstFrame === null) t.firstFrame = performance.now();
   studio.total = total;
-  $("scrubber").max = total - 1;
+  setProperty($("scrubber"), "max", String(total - 1));
   createImageBitmap(new Blob([buffer.slice(HEADER_BYTES)], { type: "image/jpeg" })).then((bitmap) => {
     if (id !== studio.previewId) return;
     studio.frames[index] = bitmap;
@@ -430,21 +430,34 @@ function connect() {
 
 // ---- the player: loops the frames drawn so far; waits at the newest while a render streams
 
+// a DOM write only where the value changes: an unchanged write still lays out and paints the page again
+// (headless Chromium, measured: a paused page's 60 unchanged writes a second took 27 % of a core)
+function setProperty(element, name, value) {
+  if (element[name] !== value) element[name] = value;
+}
+
 function draw(index) {
   const bitmap = studio.frames[index];
   if (!bitmap) return;
   const canvas = $("preview");
   if (canvas.width !== bitmap.width) Object.assign(canvas, { width: bitmap.width, height: bitmap.height });
   canvas.getContext("2d").drawImage(bitmap, 0, 0);
-  $("scrubber").value = index;
-  $("frame-label").textContent = `frame ${index + 1} / ${studio.total || "–"}`;
+  setProperty($("scrubber"), "value", String(index));
+  setProperty($("frame-label"), "textContent", `frame ${index + 1} / ${studio.total || "–"}`);
+  showFps();
+}
+
+function showFps() {
+  setProperty($("fps-label"), "textContent", `${studio.run.fps || 30} fps`);
 }
 
 function tick(now) {
+  studio.ticking = studio.playing;  // paused, it asks for no frames: an idle page costs the browser nothing
+  if (!studio.playing) return;
   requestAnimationFrame(tick);
+  showFps();
   const fps = studio.run.fps || 30;
-  $("fps-label").textContent = `${fps} fps`;
-  if (!studio.playing || !studio.frames.length || now - studio.lastTick < 1000 / fps) return;
+  if (!studio.frames.length || now - studio.lastTick < 1000 / fps) return;
   studio.lastTick = now;
   let next = studio.playhead + 1;
   if (next >= studio.total) next = studio.complete ? 0 : studio.playhead;
@@ -455,6 +468,10 @@ function tick(now) {
 
 function setPlaying(playing) {
   studio.playing = playing;
+  if (playing && !studio.ticking) {
+    studio.ticking = true;
+    requestAnimationFrame(tick);
+  }
   $("play").textContent = playing ? "❚❚" : "▶";
   $("play").setAttribute("aria-label", playing ? "pause" : "play");
 }
@@ -586,7 +603,7 @@ async function start() {
   for (const button of document.querySelectorAll(".copy")) button.addEventListener("click", () => copy(button));
   connect();
   await choose(key, state.preset === key ? state : null);
-  requestAnimationFrame(tick);
+  setPlaying(studio.playing);
 }
 
 start();
