@@ -212,33 +212,46 @@ class StepProgram:
         springs: ti.types.ndarray(),
         values: ti.types.ndarray(),
         harvest: ti.types.ndarray(),
+        serial: ti.template(),
     ):
-        """Every substep of a frame, substep k at time times[k], on one thread: each substep
-        gathers the springs' forces (springs[f] = (first spring, count, first row) of the f-th
-        Springs), advances every slot, then turns it (rotation); the last one tests for NaN/Inf.
-        The same arithmetic as the per-substep kernels, in one launch instead of 2 per Springs
-        + 1 (+ 1 rotating) per substep: for small pools, where launching is what a substep costs.
-        It loads the simulation's values first and harvests the pool's deaths last (fx.state.harvest)."""
+        """Every substep of a frame, substep k at time times[k]: each substep gathers the springs'
+        forces (springs[f] = (first spring, count, first row) of the f-th Springs), advances every
+        slot, then turns it (rotation); the last one tests for NaN/Inf. The same arithmetic as the
+        per-substep kernels, in one launch instead of 2 per Springs + 1 (+ 1 rotating) per substep:
+        for small pools, where launching is what a substep costs. Springs couple the slots, so
+        their substeps run on one thread, one after another; without springs a slot's substeps
+        depend on it alone, so each slot is taken through all of them in turn, on the thread pool
+        unless serial (frame_serial). It loads the simulation's values first and harvests the
+        pool's deaths last (fx.state.harvest)."""
         self.arena.copy_values(values)
-        ti.loop_config(serialize=True)
-        for k in range(times.shape[0]):
-            t = times[k]
-            check = k == times.shape[0] - 1
-            for f in ti.static(range(len(self.spring_tables))):
-                table = self.spring_tables[f]
-                for s in range(springs[f, 0], springs[f, 0] + springs[f, 1]):
-                    table.spring_force[s] = table.force_of(self.arena, self.arena.pos, self.arena.vel, s)
-                for i in range(n):
-                    if ti.static(f == 0):
-                        self.pair_force[base + i] = table.gathered(springs[f, 0], springs[f, 2], i)
-                    else:
-                        self.pair_force[base + i] += table.gathered(springs[f, 0], springs[f, 2], i)
+        last = times.shape[0] - 1
+        if ti.static(len(self.spring_tables) == 0):
+            ti.loop_config(serialize=serial)
             for i in range(base, base + n):
-                self.integrator.advance(self, i, number, h, t, check)
-            if ti.static(self.rotates):
+                for k in range(times.shape[0]):
+                    self.substep(i, number, h, times[k], k == last)
+        else:
+            ti.loop_config(serialize=True)
+            for k in range(times.shape[0]):
+                for f in ti.static(range(len(self.spring_tables))):
+                    table = self.spring_tables[f]
+                    for s in range(springs[f, 0], springs[f, 0] + springs[f, 1]):
+                        table.spring_force[s] = table.force_of(self.arena, self.arena.pos, self.arena.vel, s)
+                    for i in range(n):
+                        if ti.static(f == 0):
+                            self.pair_force[base + i] = table.gathered(springs[f, 0], springs[f, 2], i)
+                        else:
+                            self.pair_force[base + i] += table.gathered(springs[f, 0], springs[f, 2], i)
                 for i in range(base, base + n):
-                    self.rotation.rotate(self, i, number, h, t, check)
+                    self.substep(i, number, h, times[k], k == last)
         harvest_deaths(self.arena, base, n, number, True, harvest)
+
+    @ti.func
+    def substep(self, i, number, h, t, check):
+        """Slot i advanced by h from time t, then turned (rotation)."""
+        self.integrator.advance(self, i, number, h, t, check)
+        if ti.static(self.rotates):
+            self.rotation.rotate(self, i, number, h, t, check)
 
     # ------------------------------------------------------------------ the sentinel, inspection
     @ti.kernel

@@ -26,7 +26,7 @@ from fx.errors import NumericalError, ParameterError, StabilityError
 from fx.forces.base import Force, Rates
 from fx.integrators import Integrator, SymplecticEuler
 from fx.program import is_finite, program_for, values_of
-from fx.state import Particles
+from fx.state import Particles, frame_serial
 
 _FIELD_BITS = {1: "pos", 2: "vel", 4: "orientation/angvel"}
 __all__ = ["Simulation", "is_finite"]
@@ -103,6 +103,8 @@ class Simulation:
         self._program = program_for(self)
         # fused frames (StepProgram.frame): the springs' table ranges, one row per Springs (at least one row)
         self._fused = self._program.fuses and particles.serial
+        least = self.min_substeps if self.auto_substeps else self.substeps  # per frame, whatever the values
+        self._frame_serial = frame_serial(particles.capacity, least)
         self._spring_tables = np.array([f.table() for f in self.pair_forces] or [(0, 0, 0)], dtype=np.int32)
         self._stability_version = None
         self._report = None
@@ -126,7 +128,15 @@ class Simulation:
             times = np.array([self.time + k * h for k in range(self.substeps)], dtype=pool.numpy_real)
             values = pool.arena.staged(values_of(self))
             program.frame(
-                pool.base, pool.capacity, pool.number, h, times, self._spring_tables, values, pool.harvest_buffer
+                pool.base,
+                pool.capacity,
+                pool.number,
+                h,
+                times,
+                self._spring_tables,
+                values,
+                pool.harvest_buffer,
+                self._frame_serial,
             )
             self.steps_done += 1
             self._check_finite(pool.take_harvest())

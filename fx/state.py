@@ -51,6 +51,14 @@ def few(slots) -> bool:
     return len(slots) < SERIAL_BELOW
 
 
+def frame_serial(capacity: int, substeps: int) -> bool:
+    """Whether a frame fused into one launch, each slot taken through its `substeps` substeps by one
+    thread, should run all on one thread: below SERIAL_BELOW slot-substeps (the same crossover as
+    `few`). substeps is the least a frame takes (a floor or a fixed count, set by the scene's code,
+    never by a value), so a re-tune does not change the choice (nor compile the other kernel)."""
+    return capacity * substeps < SERIAL_BELOW
+
+
 @ti.kernel
 def _scatter_vector(
     column: ti.template(), base: ti.i32, serial: ti.template(), slots: ti.types.ndarray(), values: ti.types.ndarray()

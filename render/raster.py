@@ -257,6 +257,7 @@ class Raster:
             self.clip_below,
             self.weight if mono else (self.reflection if reflected else self.hdr),
             mono,
+            p.serial,
         )
         if mono:
             self._add_weighted(color)
@@ -267,7 +268,7 @@ class Raster:
         color, use_color = _uniform_color(color)
         size, use_size = _uniform_radius(radius)
         self.translucent(
-            p.arena, p.base, p.capacity, cam, color, alpha, size, soft, self.depth_test, use_color, use_size
+            p.arena, p.base, p.capacity, cam, color, alpha, size, soft, self.depth_test, use_color, use_size, p.serial
         )
 
     @ti.kernel
@@ -300,10 +301,12 @@ class Raster:
         clip_below: float,
         target: ti.template(),
         mono: ti.template(),
+        serial: ti.template(),
     ):
         """points() into target: the HDR buffer, the reflection buffer, or (mono) the weight buffer
         with scalar energies. streak, nearest and the depth test are run-time flags: points and
-        streaks of a pool share one compile."""
+        streaks of a pool share one compile. serial: the pool's (see Raster.points)."""
+        ti.loop_config(serialize=serial)
         for k in range(base, base + n):
             if p.alive[k] and p.pos[k][1] >= clip_below:
                 x = p.pos[k]
@@ -469,9 +472,12 @@ class Raster:
         depth_test: ti.i32,
         use_color: ti.template(),
         use_size: ti.template(),
+        serial: ti.template(),
     ):
         """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators, each
-        tap faded by clamp((depth - z) / soft, 0, 1) in front of the opaque depth."""
+        tap faded by clamp((depth - z) / soft, 0, 1) in front of the opaque depth. serial: the
+        pool's (see Raster.points)."""
+        ti.loop_config(serialize=serial)
         for k in range(base, base + n):
             if p.alive[k]:
                 px, py, z, ppu = camera_project(cam, p.pos[k])
