@@ -276,16 +276,33 @@ class Simulation:
                 self._warned = message
                 warnings.warn(message, RuntimeWarning, stacklevel=3)
 
-    def configure(self, substeps=None, allow_unstable=None) -> None:
+    def configure(self, substeps=None, allow_unstable=None, fused=None, serial=None) -> None:
         """Change how the simulation steps after construction: substeps ("auto" or a count) and
         allow_unstable. Stability is checked again at once, as at construction (StabilityError for
-        a fixed count beyond the bound unless allow_unstable)."""
+        a fixed count beyond the bound unless allow_unstable). fused: False launches a kernel per
+        substep where a frame would be one launch (see fused_frames); serial: a fused frame on one
+        thread (True) or on the thread pool (False). Both change the speed only, never a bit."""
+        if fused is not None:
+            self._fused = validate.flag("fused", fused) and self._program.fuses and self.particles.serial
+        if serial is not None:
+            self._frame_serial = validate.flag("serial", serial)
         if allow_unstable is not None:
             self.allow_unstable = validate.flag("allow_unstable", allow_unstable)
         if substeps is not None:
             self.auto_substeps = substeps == "auto"
             self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
         self._adopt_rates(self._rates_key())
+
+    @property
+    def fused_frames(self) -> bool:
+        """Whether a frame's substeps run in one launch (StepProgram.frame): for a small pool (below
+        fx.state.SERIAL_BELOW slots) whose N-ary forces are springs, under a one-stage integrator."""
+        return self._fused
+
+    @property
+    def frame_serial(self) -> bool:
+        """Whether a fused frame runs on one thread (fx.state.frame_serial), else on the thread pool."""
+        return self._frame_serial
 
     def stability(self) -> stability.StabilityReport:
         """The stability bound, the substeps in use and the force that set the bound (checked

@@ -28,6 +28,7 @@ from fx import runtime, validate
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
+ACES_WHITE = 7.25  # the exposed linear value from which ACES (below) is white: 7.2414 and up map to 1
 MIN_BLOCK = 512  # iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long
 SMALL_LEVEL = 16384  # texels: bloom levels this small run on one CPU thread (see Post)
 _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
@@ -71,6 +72,12 @@ def tonemap_value(x, mode: ti.template()):
     else:
         y = ti.min(ti.max(x, 0.0), 1.0)
     return y
+
+
+def aces_exact(x):
+    """The ACES filmic curve (Narkowicz's fit, as tonemap_value has it) in float64 numpy, clamped to [0, 1]."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.clip((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0)
 
 
 def srgb_exact(y):
@@ -127,10 +134,14 @@ class Post:
         self.first_down = 2 if self.twice and w0 == 2 * w1 and h0 == 2 * h1 else 1
         self.threads = runtime.ensure_init().cpu_threads if cpu else None
         self.bayer = ti.field(ti.f32, 16)
-        self.srgb_table = ti.field(ti.f32, SRGB_TABLE + 1)
+        # row 0: sRGB of [0, 1]; row 1: sRGB of ACES of [0, ACES_WHITE], the default tone map in one
+        # lookup (its division was a quarter of the encode pass, measured): within 0.05 of a level of
+        # the exact curve in the darkest toe, x < 0.01, and within 0.02 above it
+        self.srgb_table = ti.field(ti.f32, (2, SRGB_TABLE + 1))
+        x = np.linspace(0.0, 1.0, SRGB_TABLE + 1)
         self._load_tables(
             (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
-            srgb_exact(np.linspace(0.0, 1.0, SRGB_TABLE + 1)).astype(np.float32),
+            srgb_exact(np.stack([x, aces_exact(ACES_WHITE * x)])).astype(np.float32),
             np.array(levels, dtype=np.int32),
         )
 
@@ -150,16 +161,31 @@ class Post:
             self.geometry[k, a] = levels[k, a]
         for k in range(16):
             self.bayer[k] = bayer[k]
-        for k in range(SRGB_TABLE + 1):
-            self.srgb_table[k] = srgb[k]
+        for row, k in ti.ndrange(2, SRGB_TABLE + 1):
+            self.srgb_table[row, k] = srgb[row, k]
 
     @ti.func
     def srgb(self, y):
         """sRGB encoding of y in [0, 1] from the table (linear interpolation)."""
+        return self.table(0, y)
+
+    @ti.func
+    def table(self, row: ti.template(), y):
+        """Row `row` of the sRGB tables at y in [0, 1] of its domain (linear interpolation)."""
         x = ti.min(ti.max(y, 0.0), 1.0) * SRGB_TABLE
         k = ti.min(ti.cast(x, ti.i32), SRGB_TABLE - 1)
         f = x - k
-        return self.srgb_table[k] * (1.0 - f) + self.srgb_table[k + 1] * f
+        return self.srgb_table[row, k] * (1.0 - f) + self.srgb_table[row, k + 1] * f
+
+    @ti.func
+    def encode_value(self, x, mode: ti.template()):
+        """The sRGB encoding in [0, 1] of exposed linear x >= 0 under tone map `mode`."""
+        s = 0.0
+        if ti.static(mode == "aces"):
+            s = self.table(1, x * (1.0 / ACES_WHITE))
+        else:
+            s = self.srgb(tonemap_value(x, mode))
+        return s
 
     # ------------------------------------------------------------------ the bloom chain
 
@@ -341,7 +367,7 @@ class Post:
             shift = self.bayer[(j % 4) * 4 + i % 4]
         pixel = ti.Vector([0, 0, 0], ti.u8)
         for c in ti.static(range(3)):  # per channel: as vector operations it ran 9 % slower (measured)
-            s = self.srgb(tonemap_value(ti.max(x[c], 0.0), mode))
+            s = self.encode_value(ti.max(x[c], 0.0), mode)
             pixel[c] = ti.cast(ti.min(ti.max(ti.floor(s * 255.0 + 0.5 + shift), 0.0), 255.0), ti.u8)
         for c in ti.static(range(3)):
             frame[self.height - 1 - j, i, c] = pixel[c]

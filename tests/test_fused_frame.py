@@ -28,13 +28,15 @@ def assert_same_bits(a: dict, b: dict) -> None:
 
 
 def per_substep(sim):
-    sim._fused = False
+    sim.configure(fused=False)
+    assert not sim.fused_frames
 
 
 def fused(serial: bool):
     def configure(sim):
-        assert sim._fused  # the scenes below are small enough to fuse
-        sim._frame_serial = serial
+        assert sim.fused_frames  # the scenes below are small enough to fuse
+        sim.configure(serial=serial)
+        assert sim.frame_serial is serial
 
     return configure
 
@@ -42,7 +44,7 @@ def fused(serial: bool):
 def test_confetti_s_fused_frames_are_its_per_substep_kernels_on_one_thread_or_many():
     # tumbling flakes (rotation), drag by orientation, a floor they land on, deaths: 48 substeps a frame
     build = lambda: effects.build("confetti", sets=["cannon.count=120"]).scene  # noqa: E731
-    assert not build().simulations[0]._frame_serial  # 256 slots x 48 substeps: on the thread pool
+    assert not build().simulations[0].frame_serial  # 256 slots x 48 substeps: on the thread pool
     reference = run(build(), 40, per_substep)
     assert_same_bits(run(build(), 40, fused(False)), reference)
     assert_same_bits(run(build(), 40, fused(True)), reference)

@@ -52,7 +52,7 @@ def test_preset_snapshots_match_their_references(name, fx_regression, image_regr
     check(image_regression.check, buffer.getvalue(), basename=f"{name}_frame{max(frames)}", diff_threshold=0.5)
     check(
         ndarrays_regression.check,
-        {"rgb": image.astype(np.int16)},
+        {"rgb": image.astype(np.float32)},  # floats: an integer array would be compared exactly
         basename=f"{name}_frame{max(frames)}_rgb",
         default_tolerance={"atol": 3, "rtol": 0},
     )

@@ -11,7 +11,7 @@ from PIL import Image
 import fx
 import render
 from render import palette, writers
-from render.post import srgb_to_linear
+from render.post import aces_exact, srgb_exact, srgb_to_linear
 
 W = H = 128
 BLACK = render.Look(tonemap="clamp", dither=False)
@@ -243,6 +243,16 @@ def test_srgb_matches_the_standard_at_known_points():
     out = encoded([0.0, 0.0031308, 0.0508761, 0.5, 1.0, 4.0])
     np.testing.assert_array_equal(out, [0, 10, 64, 188, 255, 255])
     np.testing.assert_allclose(srgb_to_linear([0.04045, 0.25, 0.735357]), [0.0031308, 0.0508761, 0.5], rtol=1e-4)
+
+
+def test_aces_is_encoded_within_a_twentieth_of_a_level_of_the_exact_curve():
+    # ACES and sRGB are one table: its levels are those of the exact chain in float64, where that is
+    # not within 0.05 of a level of rounding the other way
+    x = np.concatenate([np.linspace(0.0, 0.05, 2000), np.geomspace(0.05, 20.0, 2000)])
+    exact = 255.0 * srgb_exact(aces_exact(x))
+    out = encoded(x, "aces").astype(float)
+    assert np.all(np.abs(out - exact) <= 0.55)
+    assert out[-1] == 255 and out[0] == 0
 
 
 def test_dither_changes_values_by_at_most_one_level_and_keeps_the_mean():
@@ -579,7 +589,9 @@ def test_golden_frame(image_regression, ndarrays_regression):
     # more (pytest --force-regen rewrites both)
     image_regression.check(_png_bytes(frame), diff_threshold=0.5)
     ndarrays_regression.check(
-        {"rgb": frame.astype(np.int16)}, basename="test_golden_frame_rgb", default_tolerance={"atol": 3, "rtol": 0}
+        {"rgb": frame.astype(np.float32)},  # floats: an integer array would be compared exactly, tolerance or not
+        basename="test_golden_frame_rgb",
+        default_tolerance={"atol": 3, "rtol": 0},
     )
 
 
