@@ -121,7 +121,7 @@ class Post:
             offset += w * h
         self.chain_levels = tuple(levels)  # (offset, width, height) per level
         self.chain = ti.Vector.field(3, ti.f32, offset)
-        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))  # filled by _load_tables
+        self.geometry = ti.field(ti.i32, (self.LEVELS, 3))  # the tables: filled by the first encode (load_tables)
         # on a CPU the levels from first_small on run on one thread, which costs less than waking the
         # thread pool for their few texels (measured); on a GPU every level is a parallel loop
         cpu = runtime.ensure_init().backend in ("x64", "arm64")
@@ -139,11 +139,12 @@ class Post:
         # the exact curve in the darkest toe, x < 0.01, and within 0.02 above it
         self.srgb_table = ti.field(ti.f32, (2, SRGB_TABLE + 1))
         x = np.linspace(0.0, 1.0, SRGB_TABLE + 1)
-        self._load_tables(
-            (np.array(_BAYER, dtype=np.float32) + 0.5) / 16 - 0.5,
-            srgb_exact(np.stack([x, aces_exact(ACES_WHITE * x)])).astype(np.float32),
-            np.array(levels, dtype=np.int32),
-        )
+        bayer = (np.array(_BAYER, dtype=np.float64) + 0.5) / 16 - 0.5
+        srgb = srgb_exact(np.stack([x, aces_exact(ACES_WHITE * x)]))
+        # what load_tables copies into the fields, flat: the dither, the sRGB rows, the levels' geometry
+        # (small integers, exact in float32)
+        self.tables = np.concatenate([bayer, srgb.ravel(), np.asarray(levels, np.float64).ravel()]).astype(np.float32)
+        self.tables_loaded = False
 
     def pieces(self, rows: int, length: int) -> int:
         """How many pieces to cut each of `rows` rows of `length` into for a parallel loop over (row,
@@ -153,16 +154,18 @@ class Post:
             return length
         return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
 
-    @ti.kernel
-    def _load_tables(self, bayer: ti.types.ndarray(), srgb: ti.types.ndarray(), levels: ti.types.ndarray()):
-        """The dither and sRGB tables and the levels' geometry (one kernel: field.from_numpy is one more
-        to compile and load per process)."""
-        for k, a in ti.ndrange(self.LEVELS, 3):
-            self.geometry[k, a] = levels[k, a]
-        for k in range(16):
-            self.bayer[k] = bayer[k]
-        for row, k in ti.ndrange(2, SRGB_TABLE + 1):
-            self.srgb_table[row, k] = srgb[row, k]
+    @ti.func
+    def load_tables(self, tables: ti.template(), load):
+        """The dither and sRGB tables and the levels' geometry from `tables` (see __init__) when load:
+        done by the first encode (a kernel of its own was one more to compile and load a process)."""
+        if load:
+            geometry_at = ti.static(16 + 2 * (SRGB_TABLE + 1))
+            for k in range(16):
+                self.bayer[k] = tables[k]
+            for row, k in ti.ndrange(2, SRGB_TABLE + 1):
+                self.srgb_table[row, k] = tables[16 + row * (SRGB_TABLE + 1) + k]
+            for k, a in ti.ndrange(self.LEVELS, 3):
+                self.geometry[k, a] = ti.cast(tables[geometry_at + 3 * k + a], ti.i32)
 
     @ti.func
     def srgb(self, y):
@@ -461,14 +464,27 @@ class Post:
         threshold: float,
         bloom: ti.template(),
         frame: ti.types.ndarray(dtype=ti.u8, ndim=3),
+        tables: ti.types.ndarray(),
+        load: ti.i32,
     ):
-        """The frame into `frame`: one kernel, the bloom chain's passes first if bloom."""
+        """The frame into `frame`: one kernel, the tables first if load, the bloom chain's passes
+        first if bloom."""
+        self.load_tables(tables, load)
         if ti.static(bloom):
             self._bloom_chain(hdr, threshold)
         self._finish(hdr, exposure, mode, dither, strength, bloom, 0, frame)
 
     @ti.kernel
-    def _read_bloomed(self, hdr: ti.template(), out: ti.types.ndarray(), strength: float, threshold: float):
+    def _read_bloomed(
+        self,
+        hdr: ti.template(),
+        out: ti.types.ndarray(),
+        strength: float,
+        threshold: float,
+        tables: ti.types.ndarray(),
+        load: ti.i32,
+    ):
+        self.load_tables(tables, load)
         self._bloom_chain(hdr, threshold)
         self._finish(hdr, 1.0, "clamp", False, strength, True, out, 0)
 
@@ -476,7 +492,8 @@ class Post:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
         [i, j] with j up, like hdr (which is left as it is). The encode pass's own code computes it."""
         out = np.empty((self.width, self.height, 3), np.float32)
-        self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold)
+        self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold, self.tables, int(not self.tables_loaded))
+        self.tables_loaded = True  # by the launch that has run
         return out
 
     def finish(self, hdr, look: Look, out: np.ndarray | None = None) -> np.ndarray:
@@ -484,7 +501,19 @@ class Post:
         shape, e.g. a row of the animation's frames) or a new array; hdr is left as it is."""
         frame = np.empty((self.height, self.width, 3), np.uint8) if out is None else out
         bloom = look.bloom > 0
-        self._encode(hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom, frame)
+        self._encode(
+            hdr,
+            look.exposure,
+            look.tonemap,
+            look.dither,
+            look.bloom,
+            look.bloom_threshold,
+            bloom,
+            frame,
+            self.tables,
+            int(not self.tables_loaded),
+        )
+        self.tables_loaded = True  # by the launch that has run
         return frame
 
 
