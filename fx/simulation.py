@@ -103,8 +103,7 @@ class Simulation:
         self._program = program_for(self)
         # fused frames (StepProgram.frame): the springs' table ranges, one row per Springs (at least one row)
         self._fused = self._program.fuses and particles.serial
-        least = self.min_substeps if self.auto_substeps else self.substeps  # per frame, whatever the values
-        self._frame_serial = frame_serial(particles.capacity, least)
+        self._frame_serial = frame_serial(particles.capacity, self.min_substeps)
         self._spring_tables = np.array([f.table() for f in self.pair_forces] or [(0, 0, 0)], dtype=np.int32)
         self._stability_version = None
         self._report = None
@@ -281,7 +280,9 @@ class Simulation:
         allow_unstable. Stability is checked again at once, as at construction (StabilityError for
         a fixed count beyond the bound unless allow_unstable). fused: False launches a kernel per
         substep where a frame would be one launch (see fused_frames); serial: a fused frame on one
-        thread (True) or on the thread pool (False). Both change the speed only, never a bit."""
+        thread (True) or on the thread pool (False). Both change the speed only, never a bit; fused=True
+        where the structure cannot fuse (a pool of SERIAL_BELOW slots or more, another integrator,
+        N-ary forces other than springs) leaves a kernel per substep."""
         if fused is not None:
             self._fused = validate.flag("fused", fused) and self._program.fuses and self.particles.serial
         if serial is not None:

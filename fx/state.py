@@ -51,12 +51,16 @@ def few(slots) -> bool:
     return len(slots) < SERIAL_BELOW
 
 
-def frame_serial(capacity: int, substeps: int) -> bool:
-    """Whether a frame fused into one launch, each slot taken through its `substeps` substeps by one
-    thread, should run all on one thread: below SERIAL_BELOW slot-substeps (the same crossover as
-    `few`). substeps is the least a frame takes (a floor or a fixed count, set by the scene's code,
-    never by a value), so a re-tune does not change the choice (nor compile the other kernel)."""
-    return capacity * substeps < SERIAL_BELOW
+THREAD_BLOCK = 512  # iterations: Taichi's CPU backend runs a parallel loop of no more than this on one thread
+
+
+def frame_serial(capacity: int, floor: int) -> bool:
+    """Whether a frame fused into one launch, each slot taken through its substeps by one thread,
+    should run all on one thread: below SERIAL_BELOW slot-substeps at the simulation's substep floor
+    (the same crossover as `few`), or within one of Taichi's thread blocks (waking the thread pool
+    would buy nothing). The floor, like the capacity, is structure: automatic substeps above it
+    change with values, so they do not choose (the other choice would be another kernel to compile)."""
+    return capacity <= THREAD_BLOCK or capacity * floor < SERIAL_BELOW
 
 
 @ti.kernel

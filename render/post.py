@@ -28,7 +28,7 @@ from fx import runtime, validate
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
-ACES_WHITE = 7.25  # the exposed linear value from which ACES (below) is white: 7.2414 and up map to 1
+ACES_WHITE = 7.25  # the exposed linear value from which ACES (below) is white: 7.2417 and up map to 1
 MIN_BLOCK = 512  # iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long
 SMALL_LEVEL = 16384  # texels: bloom levels this small run on one CPU thread (see Post)
 _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)

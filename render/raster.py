@@ -229,6 +229,10 @@ class Raster:
         into the one pixel under the point (the cheapest splat; it shimmers as points cross pixel
         edges); falloff: m, beyond this depth z the energy falls as (falloff / z)^2, the light a
         lit (not glowing) object sends to the camera (0: no falloff).
+
+        A pool of fewer than fx.state.SERIAL_BELOW slots (p.serial) splats on one thread, as do its
+        sprites: waking the thread pool and the atomic adds' contention between threads cost more
+        (measured, at 512x384 and 320x240: 0.4-0.8 ms a frame less on fireworks, rain and dust).
         """
         color, use_color = _uniform_color(color)
         size, use_size = _uniform_radius(radius)
@@ -305,7 +309,7 @@ class Raster:
     ):
         """points() into target: the HDR buffer, the reflection buffer, or (mono) the weight buffer
         with scalar energies. streak, nearest and the depth test are run-time flags: points and
-        streaks of a pool share one compile. serial: the pool's (see Raster.points)."""
+        streaks of a pool share one compile. serial: one thread (see Raster.points)."""
         ti.loop_config(serialize=serial)
         for k in range(base, base + n):
             if p.alive[k] and p.pos[k][1] >= clip_below:
@@ -475,8 +479,8 @@ class Raster:
         serial: ti.template(),
     ):
         """Soft translucent sprites (gaussian alpha, peak `alpha`) into the WBOIT accumulators, each
-        tap faded by clamp((depth - z) / soft, 0, 1) in front of the opaque depth. serial: the
-        pool's (see Raster.points)."""
+        tap faded by clamp((depth - z) / soft, 0, 1) in front of the opaque depth. serial: one thread
+        (see Raster.points)."""
         ti.loop_config(serialize=serial)
         for k in range(base, base + n):
             if p.alive[k]:

@@ -6,7 +6,7 @@ import pytest
 
 import effects
 import fx
-from fx.state import SERIAL_BELOW, frame_serial
+from fx.state import SERIAL_BELOW, THREAD_BLOCK, frame_serial
 
 
 def states(scene) -> dict:
@@ -42,12 +42,40 @@ def fused(serial: bool):
 
 
 def test_confetti_s_fused_frames_are_its_per_substep_kernels_on_one_thread_or_many():
-    # tumbling flakes (rotation), drag by orientation, a floor they land on, deaths: 48 substeps a frame
-    build = lambda: effects.build("confetti", sets=["cannon.count=120"]).scene  # noqa: E731
-    assert not build().simulations[0].frame_serial  # 256 slots x 48 substeps: on the thread pool
+    # tumbling flakes (rotation), drag by orientation, a floor they land on: 48 substeps a frame
+    build = lambda: effects.build("confetti", sets=["cannon.count=300"]).scene  # noqa: E731
+    sim = build().simulations[0]
+    assert sim.particles.capacity > THREAD_BLOCK and not sim.frame_serial  # more than one thread's block
     reference = run(build(), 40, per_substep)
     assert_same_bits(run(build(), 40, fused(False)), reference)
     assert_same_bits(run(build(), 40, fused(True)), reference)
+
+
+def dying_scene() -> fx.Scene:
+    """2,000 particles of lives from 0.05 to 1.5 s under gravity, drag and a floor, 12 substeps a
+    frame: deaths in the middle of frames, on the thread pool."""
+    rng = np.random.default_rng(3)
+    p = fx.Particles(capacity=2000)
+    p.add(
+        pos=rng.uniform(-1.0, 1.0, (2000, 3)) + (0.0, 2.0, 0.0),
+        vel=rng.normal(0.0, 3.0, (2000, 3)),
+        mass=rng.uniform(0.5, 2.0, 2000),
+        life=rng.uniform(0.05, 1.5, 2000),
+    )
+    floor = fx.PlaneWall(point=(0.0, 0.0, 0.0), normal=(0, 1, 0), stiffness=2e3, damping=20.0, friction=0.5)
+    sim = fx.Simulation(
+        p, forces=[fx.Gravity(), fx.Drag(0.05), floor], integrator=fx.SymplecticEuler(), dt=1 / 30, min_substeps=12
+    )
+    return fx.Scene([sim], [])
+
+
+def test_fused_frames_with_deaths_mid_frame_are_the_per_substep_kernels():
+    scene = dying_scene()
+    assert not scene.simulations[0].frame_serial
+    reference = run(dying_scene(), 30, per_substep)
+    assert 0 < len(reference["particles.id"]) < 2000  # some died, some live
+    assert_same_bits(run(dying_scene(), 30, fused(False)), reference)
+    assert_same_bits(run(dying_scene(), 30, fused(True)), reference)
 
 
 def chain_scene() -> fx.Scene:
@@ -65,8 +93,14 @@ def test_a_spring_chain_s_fused_frames_are_its_per_substep_kernels():
 
 
 @pytest.mark.parametrize(
-    "capacity, substeps, serial",
-    [(SERIAL_BELOW - 1, 1, True), (SERIAL_BELOW // 48, 48, True), (SERIAL_BELOW // 48 + 1, 48, False)],
+    "capacity, floor, serial",
+    [
+        (SERIAL_BELOW - 1, 1, True),  # a substep a frame: as the per-substep kernels choose
+        (SERIAL_BELOW // 8, 8, False),  # enough work at the floor
+        (SERIAL_BELOW // 8 - 1, 8, True),
+        (THREAD_BLOCK, 48, True),  # one thread's block at most: the pool would run it on one thread
+        (THREAD_BLOCK + 1, 48, False),
+    ],
 )
-def test_a_fused_frame_takes_the_thread_pool_from_enough_slot_substeps(capacity, substeps, serial):
-    assert frame_serial(capacity, substeps) is serial
+def test_a_fused_frame_takes_the_thread_pool_from_enough_slot_substeps_at_its_floor(capacity, floor, serial):
+    assert frame_serial(capacity, floor) is serial

@@ -196,23 +196,26 @@ PLAYER_WRITES = """async (ms) => {
   }
   const original = window.requestAnimationFrame;
   window.requestAnimationFrame = (callback) => { frames += 1; return original(callback); };
+  const start = performance.now();
   await new Promise((done) => setTimeout(done, ms));
+  const seconds = (performance.now() - start) / 1000;
   window.requestAnimationFrame = original;
   observer.disconnect();
-  return { mutations, frames, playhead: window.fxStudio.playhead };
+  return { mutations, frames, seconds, playhead: window.fxStudio.playhead };
 }"""
 
 
-def test_the_player_writes_only_what_changes_and_rests_when_paused(studio, page):
+def test_the_player_keeps_time_writes_only_what_changes_and_rests_when_paused(studio, page):
     page.goto(f"{studio.base}/?preset=fireworks&frames=20")
     wait_for_preview(page)
-    playing = page.evaluate(PLAYER_WRITES, 1000)
-    # at 30 fps a second shows about 30 frames: the frame label changes with each, the fps label never
-    assert 20 <= playing["mutations"] <= 40 and playing["frames"] >= 30
+    playing = page.evaluate(PLAYER_WRITES, 2000)
+    # it plays at the preview's 30 fps: the frame label changes with each frame, the fps label never
+    shown = 30 * playing["seconds"]
+    assert 0.9 * shown - 2 <= playing["mutations"] <= 1.05 * shown + 2 and playing["frames"] >= shown
     page.locator("#play").click()  # pause
     page.wait_for_timeout(100)  # the tick already asked for runs once more, and asks for none
     paused = page.evaluate(PLAYER_WRITES, 500)
-    assert paused == {"mutations": 0, "frames": 0, "playhead": paused["playhead"]}
+    assert (paused["mutations"], paused["frames"]) == (0, 0)
     page.locator("#play").click()  # play again: the player ticks and moves on
     again = page.evaluate(PLAYER_WRITES, 500)
     assert again["frames"] > 0 and again["mutations"] > 0 and again["playhead"] != paused["playhead"]

@@ -4,6 +4,7 @@
 
 const DEBOUNCE_MS = 40;        // a drag sends at most one change per this long
 const HEADER_BYTES = 12;       // u32 request id, frame index, frame count (little-endian), then a JPEG
+const TICK_SLACK_MS = 2;       // a display tick this much early still shows the next frame
 const RUN_KEYS = ["seed", "frames", "fps"];
 
 const $ = (id) => document.getElementById(id);
@@ -258,6 +259,7 @@ function send(message) {
 }
 
 function preview() {
+  showFps();  // paused, the label follows a new fps even before its first frame arrives
   const message = request("preview", { size: [320, 240] });
   studio.previewId = message.id;
   if (!send(message)) return;
@@ -456,12 +458,14 @@ function tick(now) {
   if (!studio.playing) return;
   requestAnimationFrame(tick);
   showFps();
-  const fps = studio.run.fps || 30;
-  if (!studio.frames.length || now - studio.lastTick < 1000 / fps) return;
-  studio.lastTick = now;
+  const interval = 1000 / (studio.run.fps || 30);
+  // a frame is due one interval after the last was (the display's ticks need not divide it: 30 fps on a
+  // 60 Hz display is every other tick, less a hair of float); after a stall the beat starts again
+  if (!studio.frames.length || now - studio.lastTick < interval - TICK_SLACK_MS) return;
+  studio.lastTick = now - studio.lastTick > 3 * interval ? now : studio.lastTick + interval;
   let next = studio.playhead + 1;
   if (next >= studio.total) next = studio.complete ? 0 : studio.playhead;
-  if (!studio.frames[next]) return;  // not drawn yet
+  if (next === studio.playhead || !studio.frames[next]) return;  // waiting for the next frame to arrive
   studio.playhead = next;
   draw(next);
 }
