@@ -29,8 +29,8 @@ CASES = {
     "hair": ("head.sway", "strands.nodes", "1"),
 }
 
-FRAME_PIXELS = """(k) => {
-  const bitmap = window.fxStudio.frames[k];
+FRAME_PIXELS = """async (k) => {
+  const bitmap = await createImageBitmap(window.fxStudio.jpegs[k]);  // as the player decodes it
   const canvas = new OffscreenCanvas(bitmap.width, bitmap.height);
   const context = canvas.getContext("2d");
   context.drawImage(bitmap, 0, 0);
@@ -38,9 +38,9 @@ FRAME_PIXELS = """(k) => {
 }"""
 PREVIEW_DONE = """(after) => {
   const s = window.fxStudio;
-  if (!(s.doneId === s.previewId && s.previewId > after) || s.frames.length !== s.total) return false;
-  for (let k = 0; k < s.total; k++) if (!s.frames[k]) return false;  // decoded, every one
-  return true;
+  if (!(s.doneId === s.previewId && s.previewId > after) || s.jpegs.length !== s.total) return false;
+  for (let k = 0; k < s.total; k++) if (!s.jpegs[k]) return false;  // arrived, every one
+  return s.frames[0] !== undefined;  // and the first drawn
 }"""
 
 

@@ -18,7 +18,10 @@ const studio = {
   nextId: 1,
   previewId: 0,         // the newest preview asked for
   doneId: 0,            // the newest preview whose every frame has arrived
-  frames: [],           // ImageBitmaps of the newest preview, by frame index
+  jpegs: [],            // the newest preview's frames as they came (Blobs), by frame index
+  frames: [],           // those decoded so far (ImageBitmaps): the player decodes a frame as it nears it
+  decoding: new Set(),  // indices being decoded
+  generation: 0,        // bumped when the frames are dropped: a decode of older ones is let go
   total: 0,
   complete: false,
   playhead: 0,
@@ -310,7 +313,7 @@ const handlers = {
   },
   tuned(m) {
     if (m.id !== studio.previewId) return;
-    studio.frames = [];
+    dropFrames();
     studio.total = 0;
     studio.complete = false;
     studio.playhead = 0;
@@ -399,10 +402,29 @@ function frameArrived(buffer) {
   if (t && t.firstFrame === null) t.firstFrame = performance.now();
   studio.total = total;
   setProperty($("scrubber"), "max", String(total - 1));
-  createImageBitmap(new Blob([buffer.slice(HEADER_BYTES)], { type: "image/jpeg" })).then((bitmap) => {
-    if (id !== studio.previewId) return;
+  studio.jpegs[index] = new Blob([buffer.slice(HEADER_BYTES)], { type: "image/jpeg" });
+  if (index === 0) draw(0);  // the others as the player reaches them: while a preview streams in faster
+  // than it plays, decoding every frame as it came was a third of the browser's work (measured)
+}
+
+function dropFrames() {
+  for (const bitmap of studio.frames) bitmap?.close();  // their pixels go now, not at the next collection
+  studio.jpegs = [];
+  studio.frames = [];
+  studio.decoding.clear();
+  studio.generation += 1;
+}
+
+function decode(index) {
+  // the frame's bitmap, made once; draws it when done if the player is at it
+  if (studio.frames[index] || studio.decoding.has(index) || !studio.jpegs[index]) return;
+  const generation = studio.generation;
+  studio.decoding.add(index);
+  createImageBitmap(studio.jpegs[index]).then((bitmap) => {
+    if (generation !== studio.generation) return bitmap.close();
+    studio.decoding.delete(index);
     studio.frames[index] = bitmap;
-    if (index === 0) draw(0);
+    if (index === studio.playhead) draw(index);
   });
 }
 
@@ -440,7 +462,7 @@ function setProperty(element, name, value) {
 
 function draw(index) {
   const bitmap = studio.frames[index];
-  if (!bitmap) return;
+  if (!bitmap) return decode(index);  // drawn once decoded
   const canvas = $("preview");
   if (canvas.width !== bitmap.width) Object.assign(canvas, { width: bitmap.width, height: bitmap.height });
   canvas.getContext("2d").drawImage(bitmap, 0, 0);
@@ -461,13 +483,18 @@ function tick(now) {
   const interval = 1000 / (studio.run.fps || 30);
   // a frame is due one interval after the last was (the display's ticks need not divide it: 30 fps on a
   // 60 Hz display is every other tick, less a hair of float); after a stall the beat starts again
-  if (!studio.frames.length || now - studio.lastTick < interval - TICK_SLACK_MS) return;
+  if (!studio.jpegs.length || now - studio.lastTick < interval - TICK_SLACK_MS) return;
   studio.lastTick = now - studio.lastTick > 3 * interval ? now : studio.lastTick + interval;
   let next = studio.playhead + 1;
   if (next >= studio.total) next = studio.complete ? 0 : studio.playhead;
-  if (next === studio.playhead || !studio.frames[next]) return;  // waiting for the next frame to arrive
+  if (next === studio.playhead || !studio.frames[next]) {  // waiting for the next frame to arrive or decode
+    decode(next);
+    studio.lastTick -= interval;  // it is still due
+    return;
+  }
   studio.playhead = next;
   draw(next);
+  decode(next + 1 < studio.total ? next + 1 : 0);  // ready by its tick
 }
 
 function setPlaying(playing) {
@@ -533,7 +560,7 @@ async function choose(key, fromUrl) {
   const response = await fetch(`/api/presets/${encodeURIComponent(key)}`);  // afresh: an effect file may have changed
   if (!response.ok) return showError(null, (await response.json()).error);
   const info = studio.presets[key] = await response.json();
-  studio.frames = [];
+  dropFrames();
   studio.total = 0;
   studio.complete = false;
   const canvas = $("preview");
@@ -597,10 +624,10 @@ async function start() {
     if (event.key === " ") {
       event.preventDefault();
       setPlaying(!studio.playing);
-    } else if ((event.key === "ArrowRight" || event.key === "ArrowLeft") && studio.frames.length) {
+    } else if ((event.key === "ArrowRight" || event.key === "ArrowLeft") && studio.jpegs.length) {
       setPlaying(false);
       const step = event.key === "ArrowRight" ? 1 : -1;
-      studio.playhead = Math.min(Math.max(studio.playhead + step, 0), studio.frames.length - 1);
+      studio.playhead = Math.min(Math.max(studio.playhead + step, 0), studio.jpegs.length - 1);
       draw(studio.playhead);
     }
   });
