@@ -16,7 +16,7 @@ Per frame (five launches):
    three layers of its texel, [d0, d0 + D),
    [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
    order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
-   no node fell in takes its neighbours' nearest depth0. A point at depth d reads the layers before
+   no node fell in takes its neighbours' nearest depth0 (the filled map, which the frame reads). A point at depth d reads the layers before
    its own in full and its own linearly over its width (D, 2D, and 4D for the open last one),
    bilinearly over texels, and its light is exp(-opacity); the head sphere blocks the light
    analytically.
@@ -24,7 +24,7 @@ Per frame (five launches):
    along its longer screen axis, each sample landing in one subpixel of a supersample x supersample
    grid, which keeps the nearest segment by an integer atomic min of (float bits of depth << 32 |
    segment): the same picture whatever the thread order. A segment whose ends the head hides from
-   the eye is skipped.
+   the eye is skipped. The subpixels start empty: the resolve empties each as it reads it.
 4. resolve: the segments some subpixel shows are shaded once each (at their midpoints), then each
    subpixel shows the nearer of its segment and the body (ray-traced), shaded:
    hair  c (a(s) + I sqrt(1 - (T.L)^2) s) + I s (R + TRT c), I the light's intensity, T the segment's unit
@@ -71,6 +71,9 @@ class HairRaster:
     def __init__(self, width: int, height: int, supersample: int, shadow_size: int):
         self.width, self.height, self.ss = width, height, supersample
         self.vis = ti.field(ti.i64, (width * supersample, height * supersample))
+        # resolve leaves vis empty (NO_HIT) for the next frame as it reads it: a frame's visibility clears
+        # it only where no resolve has (a new buffer, whose zeros are not NO_HIT)
+        self.vis_empty = False
         self.shadow_size = shadow_size
         self.depth0 = ti.field(ti.i32, (shadow_size, shadow_size))
         self.opacity = ti.field(ti.i32, (shadow_size, shadow_size, LAYERS))
@@ -165,7 +168,7 @@ class HairRaster:
     @ti.func
     def shadow_fill(self):
         """A texel no node fell in takes the nearest depth0 of its eight neighbours, so the opacity the
-        blur spread into it is read (a shadow's soft edge); depth0 then holds the filled map."""
+        blur spread into it is read (a shadow's soft edge): `filled`, the map the frame reads."""
         last = self.shadow_size - 1
         for i, j in self.depth0:
             nearest = self.depth0[i, j]
@@ -175,8 +178,6 @@ class HairRaster:
                         nearest, self.depth0[ti.min(ti.max(i + di, 0), last), ti.min(ti.max(j + dj, 0), last)]
                     )
             self.filled[i, j] = nearest
-        for i, j in self.depth0:
-            self.depth0[i, j] = self.filled[i, j]
 
     @ti.func
     def shadow_clear(self):
@@ -256,7 +257,7 @@ class HairRaster:
             di, dj = tap >> 1, tap & 1
             i, j = i0 + di, j0 + dj
             if 0 <= i < self.shadow_size and 0 <= j < self.shadow_size:
-                gap = d - ti.bit_cast(self.depth0[i, j], ti.f32)
+                gap = d - ti.bit_cast(self.filled[i, j], ti.f32)
                 if gap > 0.0:
                     a0 = ti.cast(self.opacity[i, j, 0], ti.f32)
                     a1 = ti.cast(self.opacity[i, j, 1], ti.f32)
@@ -287,9 +288,23 @@ class HairRaster:
         return s
 
     # ------------------------------------------------------------------ 3. visibility
+    def visibility(self, points, nodes: int, cam, head) -> None:
+        """The frame's visibility pass (3. in the module docstring) into vis, emptied first unless the
+        last resolve left it so."""
+        self._visibility(points, nodes, cam, head, int(not self.vis_empty))
+        self.vis_empty = False
+
     @ti.kernel
-    def visibility(self, points: ti.types.ndarray(), nodes: ti.i32, cam: ti.types.ndarray(), head: ti.types.ndarray()):
-        self.visibility_clear()
+    def _visibility(
+        self,
+        points: ti.types.ndarray(),
+        nodes: ti.i32,
+        cam: ti.types.ndarray(),
+        head: ti.types.ndarray(),
+        clear: ti.i32,
+    ):
+        if clear:
+            self.visibility_clear()
         self.visibility_walk(points, nodes, cam, head)
 
     @ti.func
@@ -333,7 +348,8 @@ class HairRaster:
 
     @ti.func
     def visibility_clear(self):
-        for i, j in self.vis:
+        """vis all NO_HIT (a loop inside a test: on one thread; a new buffer's first frame only)."""
+        for i, j in ti.ndrange(self.vis.shape[0], self.vis.shape[1]):
             self.vis[i, j] = ti.i64(NO_HIT)
 
     # ------------------------------------------------------------------ 4. resolve
@@ -522,8 +538,13 @@ class HairRaster:
                 shaded[seg, 0], shaded[seg, 1], shaded[seg, 2] = c[0], c[1], c[2]
                 seen[seg] = ti.u8(0)
 
+    def resolve(self, hdr, shaded, cam, light, head, skin, shade, face, shadows: int) -> None:
+        """The frame's resolve (4. in the module docstring) into hdr; it leaves vis empty for the next frame."""
+        self._resolve(hdr, shaded, cam, light, head, skin, shade, face, shadows)
+        self.vis_empty = True
+
     @ti.kernel
-    def resolve(
+    def _resolve(
         self,
         hdr: ti.template(),
         shaded: ti.types.ndarray(),
@@ -538,7 +559,7 @@ class HairRaster:
         """Each pixel: the mean of its subpixels' nearer hair (its segment's shaded colour) or body,
         the background elsewhere. The body is traced once at the pixel's centre, and at every
         subpixel only where an outline passes within half a pixel of it (head[10]: pixels per metre
-        at the head)."""
+        at the head). Each subpixel read is emptied (NO_HIT) for the next frame's visibility."""
         ss = ti.static(self.ss)
         for i, j in hdr:
             total = ti.Vector([0.0, 0.0, 0.0])
@@ -554,6 +575,7 @@ class HairRaster:
                     key = self.vis[i * ss + si, j * ss + sj]
                     if key != ti.i64(NO_HIT):
                         hair_depth = ti.bit_cast(ti.cast(key >> 32, ti.i32), ti.f32)
+                        self.vis[i * ss + si, j * ss + sj] = ti.i64(NO_HIT)
                 depth, colour = body_depth, body
                 if in_body_box and (sub < 0 or not uniform):  # the centre, or a subpixel an outline crosses
                     px, py = i + 0.5, j + 0.5

@@ -206,7 +206,7 @@ def test_every_guide_of_a_sparse_groom_casts_a_shadow():
         passes = layer.passes(renderer.raster, CAMERA.at(0.0).packed(*SIZE))
         passes["children"]()
         passes["shadow map"]()
-        depth0 = renderer.raster.extras[("hair", layer.supersample)].depth0.to_numpy()  # the map's nearest depths
+        depth0 = renderer.raster.extras[("hair", layer.supersample)].filled.to_numpy()  # the nearest depths, as read
         return int((depth0 != hair_raster.EMPTY_DEPTH).sum())
 
     directions = np.array([(1, 0.3, 0), (-1, 0.3, 0), (0, 0.3, 1), (0, 0.3, -1)], float)
