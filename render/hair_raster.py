@@ -16,9 +16,10 @@ Per frame (five launches):
    three layers of its texel, [d0, d0 + D),
    [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
    order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
-   no node fell in takes its neighbours' nearest depth0 (the filled map, which the frame reads). A point at depth d reads the layers before
-   its own in full and its own linearly over its width (D, 2D, and 4D for the open last one),
-   bilinearly over texels, and its light is exp(-opacity); the head sphere blocks the light
+   no node fell in takes its neighbours' nearest depth0 (the filled map, which the frame reads). A point
+   at depth d reads the layers before its own in full and its own linearly over its width (D, 2D, and 4D
+   for the open last one), bilinearly over texels, and its light is exp(-opacity); the head sphere
+   blocks the light
    analytically.
 3. visibility: a strand is thinner than a pixel, so each segment is stepped at one sample a pixel
    along its longer screen axis, each sample landing in one subpixel of a supersample x supersample
