@@ -13,14 +13,12 @@ Per frame (five launches):
    min(SHADOW_STRIDE, children a guide has) (the shadows of every second child looked the same,
    measured: 0.14 of a level apart on average): each texel keeps the depth d0 of the nearest of its
    nodes (integer atomic min), and each node adds s sigma * width * segment / texel area to one of
-   three layers of its texel, [d0, d0 + D),
-   [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point (integer adds: the same bits in any thread
-   order). The layers are blurred by a [1, 2, 1] tent each way (soft strand shadows), and a texel
-   no node fell in takes its neighbours' nearest depth0 (the filled map, which the frame reads). A point
-   at depth d reads the layers before its own in full and its own linearly over its width (D, 2D, and 4D
-   for the open last one), bilinearly over texels, and its light is exp(-opacity); the head sphere
-   blocks the light
-   analytically.
+   three layers of its texel, [d0, d0 + D), [d0 + D, d0 + 3D) or [d0 + 3D, inf), in fixed point
+   (integer adds: the same bits in any thread order). The layers are blurred by a [1, 2, 1] tent each
+   way (soft strand shadows), and a texel no node fell in takes its neighbours' nearest depth0 (the
+   filled map, which the frame reads). A point at depth d reads the layers before its own in full and
+   its own linearly over its width (D, 2D, and 4D for the open last one), bilinearly over texels, and
+   its light is exp(-opacity); the head sphere blocks the light analytically.
 3. visibility: a strand is thinner than a pixel, so each segment is stepped at one sample a pixel
    along its longer screen axis, each sample landing in one subpixel of a supersample x supersample
    grid, which keeps the nearest segment by an integer atomic min of (float bits of depth << 32 |
