@@ -62,7 +62,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from fx import stability, validate
+from fx import stability, validate, vec3
 from fx.errors import ParameterError
 from fx.forces.base import max_inv_mass
 from fx.integrators import Integrator
@@ -201,10 +201,10 @@ class FollowTheLeader(Integrator):
     def follow(self, leader, q, fallback, length):
         """The point at `length` from `leader` toward q (toward `fallback` when q is on it)."""
         r = q - leader
-        n = r.norm()
+        n = vec3.norm(r)
         if n < _TINY:
             r = fallback
-            n = ti.max(r.norm(), _TINY)
+            n = ti.max(vec3.norm(r), _TINY)
         return leader + (length / n) * r
 
     @ti.func
@@ -214,24 +214,24 @@ class FollowTheLeader(Integrator):
         negative: no sphere) is over radius^2: |r| < radius implies |r|^2 < near2, so the square root is
         taken near the sphere only, and the test is |r| < radius exactly."""
         r = q - center
-        r2 = r.norm_sqr()
+        r2 = vec3.norm_sqr(r)
         inside = False
         if r2 < near2:  # (`and` evaluates both sides in a kernel)
             inside = ti.sqrt(r2) < radius
         if inside:
             axis = leader - center
-            gap = axis.norm()
+            gap = vec3.norm(axis)
             if gap > _TINY:
                 e = axis / gap
                 along = (gap * gap + radius * radius - length * length) / (2.0 * gap)
                 rho2 = radius * radius - along * along
                 if rho2 > 0.0:  # else the spheres do not meet (a leader deep inside): q stays
-                    side = r - r.dot(e) * e
-                    if side.norm() < _TINY:  # q straight below the leader: any side will do
-                        side = e.cross(ti.Vector([1.0, 0.0, 0.0]))
-                        if side.norm() < 0.5:
-                            side = e.cross(ti.Vector([0.0, 1.0, 0.0]))
-                    q = center + along * e + (ti.sqrt(rho2) / side.norm()) * side
+                    side = r - vec3.dot(r, e) * e
+                    if vec3.norm(side) < _TINY:  # q straight below the leader: any side will do
+                        side = vec3.cross(e, ti.Vector([1.0, 0.0, 0.0]))
+                        if vec3.norm(side) < 0.5:
+                            side = vec3.cross(e, ti.Vector([0.0, 1.0, 0.0]))
+                    q = center + along * e + (ti.sqrt(rho2) / vec3.norm(side)) * side
         return q
 
     @ti.kernel

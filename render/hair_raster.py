@@ -43,6 +43,7 @@ import math
 
 import taichi as ti
 
+from fx import vec3
 from render.raster import camera_project
 
 NO_HIT = 0x7FFFFFFFFFFFFFFF
@@ -108,10 +109,10 @@ class HairRaster:
             # the helix winds about the parent's chord (root to tip): one frame a child, not a node
             chord = ti.cast(guides.pos[first0 + nodes - 1], ti.f32) - ti.cast(guides.pos[first0], ti.f32)
             e1 = ti.Vector([-chord[2], 0.0, chord[0]])  # chord x (0, 1, 0)
-            if e1.norm_sqr() < 1e-6 * chord.norm_sqr() + 1e-30:
+            if vec3.norm_sqr(e1) < 1e-6 * vec3.norm_sqr(chord) + 1e-30:
                 e1 = ti.Vector([0.0, chord[2], -chord[1]])  # chord x (1, 0, 0)
-            e1 *= ti.rsqrt(ti.max(e1.norm_sqr(), 1e-30))
-            e2 = chord.cross(e1) * ti.rsqrt(ti.max(chord.norm_sqr(), 1e-30))
+            e1 *= ti.rsqrt(ti.max(vec3.norm_sqr(e1), 1e-30))
+            e2 = vec3.cross(chord, e1) * ti.rsqrt(ti.max(vec3.norm_sqr(chord), 1e-30))
             for k in range(nodes):
                 s = k * lam_c
                 k0 = ti.min(ti.cast(s, ti.i32), nodes - 2)  # s >= 0: the cast is the floor
@@ -128,7 +129,7 @@ class HairRaster:
                     sin_a = sin_p * profile[k, 1] + cos_p * profile[k, 2]
                     x += (frizz * profile[k, 3]) * (cos_a * e1 + sin_a * e2)
                 r = x - centre
-                r2 = r.norm_sqr()
+                r2 = vec3.norm_sqr(r)
                 if r2 < radius * radius:
                     x = centre + (radius * ti.rsqrt(ti.max(r2, 1e-30))) * r
                 n = c * nodes + k
@@ -142,9 +143,9 @@ class HairRaster:
         d = x - ti.Vector([light[0], light[1], light[2]])
         extent = light[12]
         scale = self.shadow_size / (2.0 * extent)
-        u = (d.dot(ti.Vector([light[3], light[4], light[5]])) + extent) * scale
-        v = (d.dot(ti.Vector([light[6], light[7], light[8]])) + extent) * scale
-        return u, v, d.dot(ti.Vector([light[9], light[10], light[11]])) + 2.0 * extent
+        u = (vec3.dot(d, ti.Vector([light[3], light[4], light[5]])) + extent) * scale
+        v = (vec3.dot(d, ti.Vector([light[6], light[7], light[8]])) + extent) * scale
+        return u, v, vec3.dot(d, ti.Vector([light[9], light[10], light[11]])) + 2.0 * extent
 
     @ti.kernel
     def shadow_map(
@@ -281,8 +282,8 @@ class HairRaster:
         if by_head:
             to_light = -ti.Vector([light[9], light[10], light[11]])
             r = x - ti.Vector([head[0], head[1], head[2]])
-            along = r.dot(to_light)
-            if along < 0.0 and r.dot(r) - along * along < head[3] * head[3] * 0.98:
+            along = vec3.dot(r, to_light)
+            if along < 0.0 and vec3.dot(r, r) - along * along < head[3] * head[3] * 0.98:
                 s = 0.0  # the ray to the light passes through the head
         return s
 
@@ -372,18 +373,18 @@ class HairRaster:
         a = ti.Vector([points[n, 0], points[n, 1], points[n, 2]])
         b = ti.Vector([points[n + 1, 0], points[n + 1, 1], points[n + 1, 2]])
         x = 0.5 * (a + b)
-        tangent = (b - a).normalized(1e-12)
+        tangent = vec3.normalized(b - a, 1e-12)
         to_light = -ti.Vector([light[9], light[10], light[11]])
-        to_eye = (ti.Vector([cam[0], cam[1], cam[2]]) - x).normalized(1e-12)
-        half = (to_light + to_eye).normalized(1e-12)
+        to_eye = vec3.normalized(ti.Vector([cam[0], cam[1], cam[2]]) - x, 1e-12)
+        half = vec3.normalized(to_light + to_eye, 1e-12)
         t = (k + 0.5) / (nodes - 1)
         root = ti.Vector([colors[0], colors[1], colors[2]])
         tip = ti.Vector([colors[3], colors[4], colors[5]])
         base = (root + t * (tip - root)) * tints[c]
         s = self.light_through(light, head, x, shadows, shadows)
-        tl = tangent.dot(to_light)
+        tl = vec3.dot(tangent, to_light)
         diffuse = ti.sqrt(ti.max(1.0 - tl * tl, 0.0))
-        sin_h = ti.min(ti.max(tangent.dot(half), -1.0), 1.0)
+        sin_h = ti.min(ti.max(vec3.dot(tangent, half), -1.0), 1.0)
         cos_h = ti.sqrt(1.0 - sin_h * sin_h)
         # cos(theta - alpha) = cos theta cos alpha + sin theta sin alpha
         r_lobe = ti.max(cos_h * ti.cos(-ALPHA_R) + sin_h * ti.sin(-ALPHA_R), 0.0) ** shade[3]
@@ -408,16 +409,16 @@ class HairRaster:
             + ((px - cam[13]) / cam[12]) * ti.Vector([cam[3], cam[4], cam[5]])
             + ((py - cam[14]) / cam[12]) * ti.Vector([cam[6], cam[7], cam[8]])
         )
-        ray_len = ray.norm()
+        ray_len = vec3.norm(ray)
         rd = ray / ray_len
         centre = ti.Vector([head[0], head[1], head[2]])
         radius = head[3]
         best, hit, normal, on_head, margin = 1e30, centre, ti.Vector([0.0, 1.0, 0.0]), 0.0, 1e30
         if in_box(head, 15, px, py):
             oc = eye - centre
-            b = oc.dot(rd)
-            disc = b * b - (oc.dot(oc) - radius * radius)
-            margin = ti.abs(ti.sqrt(ti.max(oc.dot(oc) - b * b, 0.0)) - radius)
+            b = vec3.dot(oc, rd)
+            disc = b * b - (vec3.dot(oc, oc) - radius * radius)
+            margin = ti.abs(ti.sqrt(ti.max(vec3.dot(oc, oc) - b * b, 0.0)) - radius)
             if disc > 0.0:
                 t = -b - ti.sqrt(disc)
                 if t > 0.0:
@@ -429,14 +430,14 @@ class HairRaster:
             pb = centre + radius * ti.Vector([0.0, -NECK_BOTTOM, -NECK_BACK])
             neck = NECK_RADIUS * radius
             ba, oa = pb - pa, eye - pa
-            baba, bard, baoa = ba.dot(ba), ba.dot(rd), ba.dot(oa)
+            baba, bard, baoa = vec3.dot(ba, ba), vec3.dot(ba, rd), vec3.dot(ba, oa)
             qa = baba - bard * bard
-            qb = baba * rd.dot(oa) - baoa * bard
-            qc = baba * oa.dot(oa) - baoa * baoa - neck * neck * baba
+            qb = baba * vec3.dot(rd, oa) - baoa * bard
+            qc = baba * vec3.dot(oa, oa) - baoa * baoa - neck * neck * baba
             h = qb * qb - qa * qc
-            across = rd.cross(ba)  # the ray's distance from the neck's axis (a line: its ends are hidden)
-            if across.norm_sqr() > 1e-12:
-                margin = ti.min(margin, ti.abs(ti.abs(oa.dot(across)) / across.norm() - neck))
+            across = vec3.cross(rd, ba)  # the ray's distance from the neck's axis (a line: its ends are hidden)
+            if vec3.norm_sqr(across) > 1e-12:
+                margin = ti.min(margin, ti.abs(ti.abs(vec3.dot(oa, across)) / vec3.norm(across) - neck))
             if h >= 0.0 and qa > 1e-12:
                 t = (-qb - ti.sqrt(h)) / qa
                 y = baoa + t * bard
@@ -449,16 +450,16 @@ class HairRaster:
             semi = radius * ti.Vector([TORSO[3], TORSO[4], TORSO[5]])
             o = (eye - centre - radius * ti.Vector([TORSO[0], TORSO[1], TORSO[2]])) / semi
             d = rd / semi
-            qa, qb, qc = d.dot(d), o.dot(d), o.dot(o) - 1.0
+            qa, qb, qc = vec3.dot(d, d), vec3.dot(o, d), vec3.dot(o, o) - 1.0
             h = qb * qb - qa * qc
-            closest = ti.sqrt(ti.max(o.dot(o) - qb * qb / qa, 0.0))  # the scaled ray's from the centre
+            closest = ti.sqrt(ti.max(vec3.dot(o, o) - qb * qb / qa, 0.0))  # the scaled ray's from the centre
             margin = ti.min(margin, ti.abs(closest - 1.0) * ti.min(semi[0], ti.min(semi[1], semi[2])))
             if h > 0.0:
                 t = (-qb - ti.sqrt(h)) / qa
                 if 0.0 < t < best:
                     best, on_head = t, -1.0
                     hit = eye + t * rd
-                    normal = ((o + t * d) / semi).normalized(1e-12)
+                    normal = vec3.normalized((o + t * d) / semi, 1e-12)
         depth = -1.0
         if best < 1e29:
             depth = best / ray_len  # forward . ray = 1: depth = t |ray|^-1 along rd's unit length
@@ -482,7 +483,7 @@ class HairRaster:
         to_light = -ti.Vector([light[9], light[10], light[11]])
         # the dark cloth shows no hair shadow worth a lookup: only the head's
         s = self.light_through(light, head, x + 0.002 * normal, shadows and on_head >= 0.0, shadows and on_head <= 0.0)
-        wrap = ti.max((normal.dot(to_light) + SKIN_WRAP) / (1.0 + SKIN_WRAP), 0.0)
+        wrap = ti.max((vec3.dot(normal, to_light) + SKIN_WRAP) / (1.0 + SKIN_WRAP), 0.0)
         albedo = ti.Vector([skin[0], skin[1], skin[2]])
         if on_head < 0.0:
             albedo = ti.Vector(CLOTH)
@@ -604,11 +605,11 @@ def behind_sphere(eye, centre, radius, p):
     """Whether the sphere hides p from the eye: the ray meets it nearer than p (a hair's width short of
     its surface, so strands lying on it stay seen)."""
     ray = p - eye
-    distance2 = ray.norm_sqr()
+    distance2 = vec3.norm_sqr(ray)
     oc = centre - eye
-    along = oc.dot(ray)  # |ray| times the distance along the ray to the centre's nearest point
+    along = vec3.dot(oc, ray)  # |ray| times the distance along the ray to the centre's nearest point
     r = 0.995 * radius
-    miss2 = oc.norm_sqr() * distance2 - along * along  # |ray|^2 times the ray's distance from the centre, squared
+    miss2 = vec3.norm_sqr(oc) * distance2 - along * along  # |ray|^2 times the ray's distance from the centre, squared
     hidden = False
     if along > 0.0 and miss2 < r * r * distance2:
         near = along - ti.sqrt(ti.max(r * r * distance2 - miss2, 0.0))  # |ray| times the distance to the sphere
