@@ -9,6 +9,8 @@ exp uses a series below 1e-4 rad.
 import numpy as np
 import taichi as ti
 
+from fx import vec3
+
 
 @ti.func
 def multiply(a, b):
@@ -26,7 +28,7 @@ def multiply(a, b):
 @ti.func
 def exp(r):
     """exp of the pure quaternion (0, r / 2): the rotation by |r| radians about r / |r| (r in rad)."""
-    angle = r.norm()
+    angle = vec3.norm(r)
     half = 0.5 * angle
     # sin(half) / angle, with its series near 0 (no division by a vanishing angle)
     s = 0.5 - angle * angle / 48.0
@@ -39,8 +41,8 @@ def exp(r):
 def rotate(q, v):
     """v rotated by the unit quaternion q (body to world)."""
     u = ti.Vector([q[1], q[2], q[3]])
-    t = 2.0 * u.cross(v)
-    return v + q[0] * t + u.cross(t)
+    t = 2.0 * vec3.cross(u, v)
+    return v + q[0] * t + vec3.cross(u, t)
 
 
 def multiply_np(a, b):

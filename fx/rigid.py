@@ -21,7 +21,7 @@ import copy
 
 import taichi as ti
 
-from fx import quat, validate
+from fx import quat, validate, vec3
 from fx.arena import ValueView
 from fx.errors import ParameterError
 
@@ -180,13 +180,13 @@ class Rotation:
             for k in ti.static(range(len(self.torques))):
                 tau += self.torques[k].torque(self.torque_views[k], i, q, w, x, v, t)
             torque_rate = tau / (mass * inertia)  # tau / I, held over the substep
-            k1 = torque_rate - w.cross(inertia * w) / inertia
+            k1 = torque_rate - vec3.cross(w, inertia * w) / inertia
             w2 = w + 0.5 * h * k1
-            k2 = torque_rate - w2.cross(inertia * w2) / inertia
+            k2 = torque_rate - vec3.cross(w2, inertia * w2) / inertia
             w3 = w + 0.5 * h * k2
-            k3 = torque_rate - w3.cross(inertia * w3) / inertia
+            k3 = torque_rate - vec3.cross(w3, inertia * w3) / inertia
             w4 = w + h * k3
-            k4 = torque_rate - w4.cross(inertia * w4) / inertia
+            k4 = torque_rate - vec3.cross(w4, inertia * w4) / inertia
             w_new = w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             q_new = quat.multiply(q, quat.exp(h * 0.5 * (w + w_new)))
             q_new /= q_new.norm()

@@ -39,7 +39,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.errors import ParameterError
 from fx.quat import rotate
 from render.raster import FAR, REFLECTION_SHRINK, background_at, camera_project, pixel_ray, upsampled
@@ -260,11 +260,11 @@ class FloorRaster:
                 area = r0 * r0
                 if ti.static(oriented):
                     normal = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
-                    area *= ti.max(ti.abs(normal.dot(light)), 0.05)
+                    area *= ti.max(ti.abs(vec3.dot(normal, light)), 0.05)
                 radius = ti.sqrt(area + (softness * above) ** 2)
                 px, py, z, ppu = camera_project(cam, spot)
                 if z >= cam[16] and radius > 0.0:
-                    ray = (spot - ti.Vector([cam[0], cam[1], cam[2]])).normalized()
+                    ray = vec3.normalized(spot - ti.Vector([cam[0], cam[1], cam[2]]), 0.0)
                     squash = ti.max(ti.abs(ray[1]), 0.05)
                     sx = ti.max(radius * ppu / 2.0, 0.5)
                     sy = ti.max(sx * squash, 0.5)
@@ -361,7 +361,7 @@ class FloorRaster:
         for k in range(ti.cast(values[LAMP_COUNT], ti.i32)):
             at = LAMP_AT + 3 * k
             q = ti.Vector([values[at], values[at + 1], values[at + 2]]) - p
-            d2 = ti.max(q.dot(q), 1e-6)
+            d2 = ti.max(vec3.dot(q, q), 1e-6)
             towards = q / ti.sqrt(d2)
             # the angles between the mirrored ray and the lamp, across and up: the lobe is STREAK
             # times longer up (a wet road's rough film smears a light's mirror image towards the eye)

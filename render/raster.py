@@ -40,6 +40,7 @@ import contextlib
 import numpy as np
 import taichi as ti
 
+from fx import vec3
 from fx.quat import rotate
 
 MIN_FOOTPRINT = 0.7  # px
@@ -82,7 +83,7 @@ def pixel_ray(cam: ti.template(), x, y):
     d = ti.Vector(
         [cam[9] + a * cam[3] + b * cam[6], cam[10] + a * cam[4] + b * cam[7], cam[11] + a * cam[5] + b * cam[8]]
     )
-    return d.normalized()
+    return vec3.normalized(d, 0.0)
 
 
 @ti.func
@@ -452,13 +453,13 @@ class Raster:
                 if z <= self.depth[i, j]:
                     k = ti.cast(key & ti.i64(0xFFFFFFFF), ti.i32)
                     n = rotate(ti.cast(p.orientation[k], ti.f32), ti.Vector([0.0, 0.0, 1.0]))
-                    view = (eye - ti.cast(p.pos[k], ti.f32)).normalized()
+                    view = vec3.normalized(eye - ti.cast(p.pos[k], ti.f32), 0.0)
                     facing = 1.0
-                    if n.dot(view) < 0.0:
+                    if vec3.dot(n, view) < 0.0:
                         n, facing = -n, back
-                    half = (l_dir + view).normalized()
-                    shade = ambient + (1.0 - ambient) * ti.abs(n.dot(l_dir))
-                    glint = sheen * ti.max(n.dot(half), 0.0) ** exponent
+                    half = vec3.normalized(l_dir + view, 0.0)
+                    shade = ambient + (1.0 - ambient) * ti.abs(vec3.dot(n, l_dir))
+                    glint = sheen * ti.max(vec3.dot(n, half), 0.0) ** exponent
                     self.hdr[i, j] = energy * (shade * facing * ti.cast(p.color[k], ti.f32) + glint)
                     self.depth[i, j] = z
 

@@ -6,7 +6,7 @@ import math
 
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.forces.base import Force, Rates, max_inv_mass
 
 # Below this distance from a sphere's centre the outward normal is undefined; push along +y.
@@ -47,7 +47,7 @@ class Penalty(Force):
     def contact_force(self, p, d, n, v):
         """(-k d - c v . n) n  [N], for a caller that has tested d < 0 itself (its own test decides
         how the compiler arranges the arithmetic, and with it the rounding)."""
-        return (-p.s(0) * d - p.s(1) * v.dot(n)) * n
+        return (-p.s(0) * d - p.s(1) * vec3.dot(v, n)) * n
 
     def rates(self, particles) -> Rates:
         inv_m = max_inv_mass(particles)
@@ -76,12 +76,12 @@ class PlaneWall(Penalty):
     @ti.func
     def force(self, p, i, x, v, t):
         n = p.v3(5)
-        d = (x - p.v3(2)).dot(n)
+        d = vec3.dot(x - p.v3(2), n)
         f = self.contact(p, d, n, v)
         friction = p.s(8)
         if friction > 0.0:
             if d < 0.0:
-                f -= friction * (v - v.dot(n) * n)
+                f -= friction * (v - vec3.dot(v, n) * n)
         return f
 
     def rates(self, particles) -> Rates:
@@ -191,7 +191,7 @@ class Attractor(Force):
     @ti.func
     def accel(self, p, i, x, v, t):
         r = p.v3(0) - x
-        s = r.dot(r) + p.s(4)
+        s = vec3.dot(r, r) + p.s(4)
         return p.s(3) * r / (s * ti.sqrt(s))
 
     def rates(self, particles) -> Rates:
