@@ -40,7 +40,9 @@ class Integrator:
     evaluations = 1  # force evaluations per substep
     implicit_forces = ()  # force types the method treats implicitly (left out of the stability bound)
     fuses_substeps = False  # whether a frame's substeps can run in one kernel (OneStage's can)
-    steps_frames = False  # whether it runs a frame's substeps itself: frame(prog, sim, h, t, substeps)
+    # whether it runs a frame's substeps itself: frame(prog, sim, h, t, substeps), which harvests the pool's
+    # deaths and returns the sentinel's count (Particles.take_harvest)
+    steps_frames = False
 
     def settings(self) -> dict:
         """The constructor arguments that make an integrator like this one (none by default)."""

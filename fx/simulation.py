@@ -141,10 +141,10 @@ class Simulation:
             self._check_finite(pool.take_harvest())
             return
         pool.arena.load_values(values_of(self))
-        if program.integrator.steps_frames:  # a frame's substeps in one launch (fx.strands)
-            program.integrator.frame(program, self, h, self.time, self.substeps)
+        if program.integrator.steps_frames:  # a frame's substeps in one launch (fx.strands), its harvest too
+            flagged = program.integrator.frame(program, self, h, self.time, self.substeps)
             self.steps_done += 1
-            self._check_finite()
+            self._check_finite(flagged)
             return
         for k in range(self.substeps):
             t = self.time + k * h

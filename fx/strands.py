@@ -67,6 +67,7 @@ from fx.errors import ParameterError
 from fx.forces.base import max_inv_mass
 from fx.integrators import Integrator
 from fx.simulation import Simulation
+from fx.state import harvest_deaths
 
 _TINY = 1e-12  # m: below this a direction is undefined and the node keeps the old one
 # the values' order in the kernel's `k` argument
@@ -189,12 +190,26 @@ class FollowTheLeader(Integrator):
     def step(self, prog, sim, h, t, check):
         self.frame(prog, sim, h, t, 1)
 
-    def frame(self, prog, sim, h: float, t: float, substeps: int) -> None:
-        """`substeps` substeps of h s from time t s, in one launch (the last tests for NaN/Inf)."""
+    def frame(self, prog, sim, h: float, t: float, substeps: int) -> int:
+        """`substeps` substeps of h s from time t s, in one launch (the last tests for NaN/Inf), which
+        harvests the pool's deaths last; they are booked here. Returns the sentinel's count."""
         pool = sim.particles
         values = np.asarray(sim.integrator.values(), dtype=pool.numpy_real)
         nodes = sim.integrator.nodes
-        self._frame(prog, pool.base, pool.capacity // nodes, nodes, pool.number, h, t, substeps, pool.serial, values)
+        self._frame(
+            prog,
+            pool.base,
+            pool.capacity // nodes,
+            nodes,
+            pool.number,
+            h,
+            t,
+            substeps,
+            pool.serial,
+            values,
+            pool.harvest_buffer,
+        )
+        return pool.take_harvest()
 
     # ------------------------------------------------------------------ kernels
     @ti.func
@@ -247,6 +262,7 @@ class FollowTheLeader(Integrator):
         substeps: ti.i32,
         serial: ti.template(),
         k: ti.types.ndarray(),
+        harvest: ti.types.ndarray(),
     ):
         p = prog.arena
         pairs = (strands + 1) // 2
@@ -343,6 +359,7 @@ class FollowTheLeader(Integrator):
                 self.store(prog, first_a + nodes - 1, number, xa, va, pa, zero, s, h, t, check)  # d_N = 0
                 if second:
                     self.store(prog, first_b + nodes - 1, number, xb, vb, pb, zero, s, h, t, check)
+        harvest_deaths(p, base, strands * nodes, number, serial, harvest)  # one launch less a frame
 
     @ti.func
     def curvatures(self, p, i, x, v, left, bends, viscous, zero):

@@ -237,3 +237,21 @@ def test_hairs_frame_0_is_settled():
     effect = effects.build("hair")
     speeds = np.linalg.norm(effect.scene.pools()["hair"].state()["vel"], axis=1)
     assert speeds.max() < 1.0  # m/s; measured 0.22
+
+
+def test_strand_nodes_that_die_leave_the_pool_s_books():
+    """The solver's launch harvests the pool's deaths: nodes whose life runs out leave the pool's
+    count and its state."""
+    nodes = 12
+    segment = LENGTH / (nodes - 1)
+    pool = fx.Particles(nodes, name="mortal")
+    pos = np.zeros((nodes, 3))
+    pos[:, 0] = np.arange(nodes) * segment
+    lives = np.where(np.arange(nodes) >= 8, 0.25, np.inf)  # the last four die after 0.25 s
+    pool.add(pos=pos, mass=MASS / nodes, pinned=np.arange(nodes) < 1, life=lives)
+    solver = fx.FollowTheLeader(nodes, segment, rigidity=0.0)
+    sim = fx.strand_simulation(pool, [fx.Gravity()], solver, 1.0 / 30.0)
+    sim.run(7)  # 0.233 s: all alive
+    assert pool.count == nodes
+    sim.run(2)  # 0.3 s: the four are gone, from the books and from the state
+    assert pool.count == 8 and sorted(pool.state()["id"]) == list(range(8))
