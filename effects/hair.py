@@ -6,8 +6,8 @@ Each guide is a chain of particles, root first. Roots are pinned (inverse mass 0
 kinematically with the head: each frame they get the velocity that carries them to the head's new
 pose, so the solver moves them there exactly. The head is a sphere whose centre follows the sway.
 The strands start combed down over the head (combed()), and a pre-roll of 1.0 s with the head still
-settles them before frame 0. The older model,
-stretch and bend springs on a penalty head (strands.solver = "springs"), stays as an option.
+settles them before frame 0. The older model, stretch and bend springs on a penalty head
+(strands.solver = "springs"), stays as an option.
 """
 
 import math

@@ -23,6 +23,9 @@ class Params(pydantic.BaseModel):
     model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, strict=True)
 
 
+FLAGS = ("layout", "view", "after_preroll")  # a leaf's yes-or-no properties (see field)
+
+
 def field(
     default,
     help: str,
@@ -45,7 +48,7 @@ def field(
     new values and restores the pre-rolled frame 0 into it (checked the same way). The builder of such a
     scene must read nothing of its pre-rolled state (what Scene(..., prewarm=) has simulated when it
     returns): on that re-tune every Scene the builder makes skips its pre-roll until the restore."""
-    extra = {"unit": unit, "layout": bool(layout), "view": bool(view), "after_preroll": bool(after_preroll)}
+    extra = {"unit": unit, **{flag: bool(value) for flag, value in zip(FLAGS, (layout, view, after_preroll))}}
     return pydantic.Field(
         default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra
     )
@@ -118,9 +121,7 @@ def leaves(model_cls, prefix: str = "") -> list:
                 choices=choices,
                 is_list=is_list,
                 min_length=bounds.get("min_length"),
-                layout=bool((info.json_schema_extra or {}).get("layout", False)),
-                view=bool((info.json_schema_extra or {}).get("view", False)),
-                after_preroll=bool((info.json_schema_extra or {}).get("after_preroll", False)),
+                **{flag: bool((info.json_schema_extra or {}).get(flag, False)) for flag in FLAGS},
             )
         )
     return out

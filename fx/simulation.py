@@ -102,7 +102,7 @@ class Simulation:
         integrator.check(self)
         self._program = program_for(self)
         # fused frames (StepProgram.frame): the springs' table ranges, one row per Springs (at least one row)
-        self._fused = self._program.fuses and particles.serial
+        self._fused = self._can_fuse()
         self._frame_serial = frame_serial(particles.capacity, self.min_substeps)
         self._spring_tables = np.array([f.table() for f in self.pair_forces] or [(0, 0, 0)], dtype=np.int32)
         self._stability_version = None
@@ -284,7 +284,7 @@ class Simulation:
         where the structure cannot fuse (a pool of SERIAL_BELOW slots or more, another integrator,
         N-ary forces other than springs) leaves a kernel per substep."""
         if fused is not None:
-            self._fused = validate.flag("fused", fused) and self._program.fuses and self.particles.serial
+            self._fused = validate.flag("fused", fused) and self._can_fuse()
         if serial is not None:
             self._frame_serial = validate.flag("serial", serial)
         if allow_unstable is not None:
@@ -293,6 +293,9 @@ class Simulation:
             self.auto_substeps = substeps == "auto"
             self.substeps = 1 if self.auto_substeps else validate.integer("substeps", substeps, low=1)
         self._adopt_rates(self._rates_key())
+
+    def _can_fuse(self) -> bool:
+        return self._program.fuses and self.particles.serial
 
     @property
     def fused_frames(self) -> bool:

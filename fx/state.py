@@ -51,7 +51,9 @@ def few(slots) -> bool:
     return len(slots) < SERIAL_BELOW
 
 
-THREAD_BLOCK = 512  # iterations: Taichi's CPU backend runs a parallel loop of no more than this on one thread
+# iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long (so a loop of
+# no more runs on one thread)
+THREAD_BLOCK = 512
 
 
 def frame_serial(capacity: int, floor: int) -> bool:

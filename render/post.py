@@ -25,11 +25,11 @@ import numpy as np
 import taichi as ti
 
 from fx import runtime, validate
+from fx.state import THREAD_BLOCK
 
 TONEMAPS = ("aces", "reinhard", "clamp")
 SRGB_TABLE = 4096
 ACES_WHITE = 7.25  # the exposed linear value from which ACES (below) is white: 7.2417 and up map to 1
-MIN_BLOCK = 512  # iterations: Taichi's CPU backend hands each thread a block of a parallel loop at least this long
 SMALL_LEVEL = 16384  # texels: bloom levels this small run on one CPU thread (see Post)
 _BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)
 
@@ -97,7 +97,7 @@ class Post:
     passes are compiled once whatever their number (one per level, as fields of their own were, cost
     about 20 ms of compilation each); a larger level is a parallel loop of its own, as is every level
     on a GPU. A parallel loop runs over (row, piece of a row) with `pieces` per row, each piece walked
-    in memory order: Taichi's CPU backend hands every thread a block of at least MIN_BLOCK iterations,
+    in memory order: Taichi's CPU backend hands every thread a block of at least THREAD_BLOCK iterations,
     so a loop over level 0's rows alone would run on one thread.
 
     An upsample onto a level exactly twice the size of the one below (every level of a frame whose
@@ -149,10 +149,10 @@ class Post:
     def pieces(self, rows: int, length: int) -> int:
         """How many pieces to cut each of `rows` rows of `length` into for a parallel loop over (row,
         piece): on a CPU enough for every thread to get a block (Taichi hands each at least
-        MIN_BLOCK iterations, so a loop over 256 rows would run on one), on a GPU one per element."""
+        THREAD_BLOCK iterations, so a loop over 256 rows would run on one), on a GPU one per element."""
         if self.threads is None:
             return length
-        return max(1, min(length, -(-MIN_BLOCK * self.threads // rows)))
+        return max(1, min(length, -(-THREAD_BLOCK * self.threads // rows)))
 
     @ti.func
     def load_tables(self, tables: ti.template(), load):
@@ -492,28 +492,22 @@ class Post:
         """hdr with look's bloom added, as the tone map sees it: a (W, H, 3) float32 array indexed
         [i, j] with j up, like hdr (which is left as it is). The encode pass's own code computes it."""
         out = np.empty((self.width, self.height, 3), np.float32)
-        self._read_bloomed(hdr, out, look.bloom, look.bloom_threshold, self.tables, int(not self.tables_loaded))
-        self.tables_loaded = True  # by the launch that has run
+        self._with_tables(self._read_bloomed, hdr, out, look.bloom, look.bloom_threshold)
         return out
+
+    def _with_tables(self, kernel, *args) -> None:
+        """kernel(*args, tables, load): the first launch loads the tables (load_tables)."""
+        kernel(*args, self.tables, int(not self.tables_loaded))
+        self.tables_loaded = True  # by the launch that has run
 
     def finish(self, hdr, look: Look, out: np.ndarray | None = None) -> np.ndarray:
         """The (H, W, 3) u8 frame of hdr under look, written into out (a C-contiguous array of that
         shape, e.g. a row of the animation's frames) or a new array; hdr is left as it is."""
         frame = np.empty((self.height, self.width, 3), np.uint8) if out is None else out
         bloom = look.bloom > 0
-        self._encode(
-            hdr,
-            look.exposure,
-            look.tonemap,
-            look.dither,
-            look.bloom,
-            look.bloom_threshold,
-            bloom,
-            frame,
-            self.tables,
-            int(not self.tables_loaded),
+        self._with_tables(
+            self._encode, hdr, look.exposure, look.tonemap, look.dither, look.bloom, look.bloom_threshold, bloom, frame
         )
-        self.tables_loaded = True  # by the launch that has run
         return frame
 
 

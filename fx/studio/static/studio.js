@@ -314,8 +314,6 @@ const handlers = {
   tuned(m) {
     if (m.id !== studio.previewId) return;
     dropFrames();
-    studio.total = 0;
-    studio.complete = false;
     studio.playhead = 0;
     if (m.built || m.layout.length) notify(m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
@@ -413,6 +411,8 @@ function dropFrames() {
   studio.frames = [];
   studio.decoding.clear();
   studio.generation += 1;
+  studio.total = 0;
+  studio.complete = false;
 }
 
 function decode(index) {
@@ -479,7 +479,6 @@ function tick(now) {
   studio.ticking = studio.playing;  // paused, it asks for no frames: an idle page costs the browser nothing
   if (!studio.playing) return;
   requestAnimationFrame(tick);
-  showFps();
   const interval = 1000 / (studio.run.fps || 30);
   // a frame is due one interval after the last was (the display's ticks need not divide it: 30 fps on a
   // 60 Hz display is every other tick, less a hair of float); after a stall the beat starts again
@@ -561,8 +560,6 @@ async function choose(key, fromUrl) {
   if (!response.ok) return showError(null, (await response.json()).error);
   const info = studio.presets[key] = await response.json();
   dropFrames();
-  studio.total = 0;
-  studio.complete = false;
   const canvas = $("preview");
   canvas.getContext("2d").clearRect(0, 0, canvas.width, canvas.height);
   $("frame-label").textContent = "frame – / –";
