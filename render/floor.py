@@ -34,7 +34,6 @@ faded into the background with distance as fog f = exp(-t / fade): colour f + ba
 """
 
 import dataclasses
-import math
 
 import numpy as np
 import taichi as ti
@@ -42,16 +41,12 @@ import taichi as ti
 from fx import validate, vec3
 from fx.errors import ParameterError
 from fx.quat import rotate
-from render.raster import FAR, REFLECTION_SHRINK, background_at, camera_project, pixel_ray, upsampled
+from render import floor_trace
+from render.floor_trace import HEIGHT, LIGHT, SHADOW, SHADOW_RADIUS, SOFTNESS
+from render.raster import FAR, REFLECTION_SHRINK, camera_project, upsampled
 
 PATTERNS = ("plain", "grid", "tiles", "boards")
-F0_WATER = 0.02
-# where each number sits in Floor.values()
-HEIGHT, COLOR, PATTERN, SPACING, CONTRAST, LINE, GRAIN, LIGHT = 0, 1, 4, 5, 6, 7, 8, 9
-KEY, AMBIENT, FADE, SHADOW_RADIUS, SHADOW, SOFTNESS, WET, PUDDLES, PUDDLE_SIZE = range(12, 21)
-LAMP_COUNT, LAMP_POWER, GLOSS, LAMP_COLOR, LAMP_AT = 21, 22, 23, 24, 27  # then 3 numbers a lamp
 MAX_LAMPS = 16
-STREAK = 8.0  # how much longer than wide a lamp's mirror image is on wet ground
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,10 +162,10 @@ class Floor:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
         shadowed = pool is not None
-        kernels.trace_if_changed(cam, values, raster.background, shadowed)
+        kernels.trace_if_changed(cam, values, raster.background)
         # without reflections the frame stands in for the (absent) reflection buffer, unread
         reflection = raster.reflection if self.reflections else raster.hdr
-        kernels.shade(raster.hdr, raster.depth, reflection, self.reflections, shadowed)
+        kernels.shade(raster.hdr, raster.depth, kernels.traced, reflection, self.reflections, shadowed)
         raster.floor_drawn = True
 
 
@@ -182,34 +177,9 @@ def floor_raster(raster) -> "FloorRaster":
 
 
 @ti.func
-def _hash2(i, j, salt):
-    """A float in [0, 1) from two integers (a deterministic lattice hash)."""
-    h = ti.cast(i, ti.u32) * ti.u32(0x8DA6B343) ^ ti.cast(j, ti.u32) * ti.u32(0xD8163841) ^ ti.u32(salt)
-    h = (h ^ (h >> ti.u32(13))) * ti.u32(0x5BD1E995)
-    h = h ^ (h >> ti.u32(15))
-    return ti.cast(h >> ti.u32(8), ti.f32) / 16777216.0
-
-
-@ti.func
-def value_noise(x, y, salt):
-    """Smooth value noise in [0, 1) at (x, y) (lattice spacing 1)."""
-    i, j = ti.floor(x), ti.floor(y)
-    fx, fy = x - i, y - j
-    ux, uy = fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy)
-    a, b = ti.cast(i, ti.i32), ti.cast(j, ti.i32)
-    n00, n10 = _hash2(a, b, salt), _hash2(a + 1, b, salt)
-    n01, n11 = _hash2(a, b + 1, salt), _hash2(a + 1, b + 1, salt)
-    return (n00 * (1 - ux) + n10 * ux) * (1 - uy) + (n01 * (1 - ux) + n11 * ux) * uy
-
-
-@ti.func
-def _band(u, width, footprint):
-    """Coverage of lines `width` wide centred on the integers of u, box-filtered over `footprint`
-    (all in periods): the overlap of the pixel's box with the nearest line, over the box."""
-    d = ti.abs(u - ti.round(u))
-    w = ti.max(footprint, 1e-6)
-    overlap = ti.min(d + w / 2, width / 2) - ti.max(d - w / 2, -width / 2)
-    return ti.min(ti.max(overlap, 0.0) / w, 1.0)
+def _vector(a: ti.template(), i, j, at: ti.template()):
+    """Numbers at, at + 1, at + 2 of pixel (i, j) of a (W, H, k) array, as a vector."""
+    return ti.Vector([a[i, j, at], a[i, j, at + 1], a[i, j, at + 2]])
 
 
 @ti.data_oriented
@@ -224,18 +194,19 @@ class FloorRaster:
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
         self.occlusion = ti.field(ti.f32, (width, height))
-        self.traced_depth = ti.field(ti.f32, (width, height))
-        self.constant = ti.Vector.field(3, ti.f32, (width, height))
-        self.keyed = ti.Vector.field(3, ti.f32, (width, height))
-        self.traced_albedo = ti.Vector.field(3, ti.f32, (width, height))
-        self.traced_reflectance = ti.field(ti.f32, (width, height))
+        self.traced = self.albedo = None  # render.floor_trace's arrays, [i, j] like the frame
         self.traced_for = None
 
-    def trace_if_changed(self, cam, values, background, shadowed: bool) -> None:
-        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes(), shadowed)
+    def trace_if_changed(self, cam, values, background) -> None:
+        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes())
         if key != self.traced_for:
-            self.trace(cam, values, background, int(shadowed))
+            self.traced, self.albedo = floor_trace.trace(cam, values, background, self.width, self.height)
             self.traced_for = key
+
+    @property
+    def traced_reflectance(self) -> np.ndarray:
+        """(W, H) the floor's reflectance times its fog per pixel (0 off the floor)."""
+        return self.traced[..., floor_trace.REFLECTANCE]
 
     @ti.kernel
     def shadows(
@@ -278,106 +249,12 @@ class FloorRaster:
                             dx, dy = (i + 0.5 - px) / sx, (j + 0.5 - py) / sy
                             self.occlusion[i, j] += peak * ti.exp(-0.5 * (dx * dx + dy * dy))
 
-    @ti.func
-    def albedo(self, values: ti.template(), x, z, footprint):
-        """The pattern's albedo factor at floor point (x, z) for a pixel footprint (m)."""
-        pattern, spacing, contrast = values[PATTERN], values[SPACING], values[CONTRAST]
-        line, grain = values[LINE], values[GRAIN]
-        u, v = x / spacing, z / spacing
-        f = footprint / spacing
-        fade = ti.min(ti.max(1.5 - f * 2.0, 0.0), 1.0)  # a period under two footprints fades to its mean
-        tone = 1.0
-        if pattern == 1.0:  # grid
-            cover = ti.max(_band(u, line / spacing, f), _band(v, line / spacing, f))
-            tone = 1.0 - contrast * cover
-        elif pattern == 2.0:  # tiles: a checker plus grout
-            parity = (ti.cast(ti.floor(u), ti.i32) + ti.cast(ti.floor(v), ti.i32)) & 1
-            check = 1.0 + contrast * (0.5 - parity) * fade
-            cover = ti.max(_band(u, line / spacing, f), _band(v, line / spacing, f))
-            tone = check * (1.0 - 0.8 * cover)
-        elif pattern == 3.0:  # boards along z: each plank its tone, with grain along it
-            plank = ti.floor(u)
-            tone_plank = 1.0 + contrast * (_hash2(ti.cast(plank, ti.i32), 7, 11) - 0.5) * fade
-            streak_fade = ti.min(ti.max(1.5 - f * 16.0, 0.0), 1.0)  # the grain is 8 times finer than a plank
-            streak = value_noise(u * 8.0, v * 0.7 + plank * 3.1, 23) - 0.5
-            gap = _band(u, line / spacing, f)
-            tone = (tone_plank + contrast * 0.8 * streak * streak_fade) * (1.0 - 0.7 * gap)
-        if grain > 0.0:
-            tone *= 1.0 + grain * (value_noise(x * 3.0, z * 3.0, 5) - 0.5) * 2.0 * fade
-        return tone
-
-    @ti.kernel
-    def trace(
-        self, cam: ti.types.ndarray(), values: ti.types.ndarray(), background: ti.types.ndarray(), shadowed: ti.i32
-    ):
-        """The floor's still parts per pixel (see the class docstring and the module's): `constant`
-        is the floor fully lit, `keyed` the part of it a shadow dims."""
-        h = values[HEIGHT]
-        color = ti.Vector([values[COLOR], values[COLOR + 1], values[COLOR + 2]])
-        light = ti.Vector([values[LIGHT], values[LIGHT + 1], values[LIGHT + 2]])
-        key, ambient, fade = values[KEY], values[AMBIENT], values[FADE]
-        wet, puddles, puddle_size = values[WET], values[PUDDLES], values[PUDDLE_SIZE]
-        eye = ti.Vector([cam[0], cam[1], cam[2]])
-        sky = ti.Vector([background[3], background[4], background[5]])
-        for i, j in self.traced_depth:
-            self.traced_depth[i, j] = FAR
-            d = pixel_ray(cam, i + 0.5, j + 0.5)
-            if d[1] < 0.0 and eye[1] > h:
-                t = (h - eye[1]) / d[1]
-                z = t * (d[0] * cam[9] + d[1] * cam[10] + d[2] * cam[11])
-                if z >= cam[16]:
-                    p = eye + t * d
-                    footprint = t / (cam[12] * ti.max(-d[1], 1e-3))
-                    albedo = color * self.albedo(values, p[0], p[2], footprint)
-                    wetness = wet
-                    if wet > 0.0 and puddles < 1.0:
-                        mask = value_noise(p[0] / puddle_size, p[2] / puddle_size, 31)
-                        wetness *= 0.15 + 0.85 * ti.min(ti.max((mask - (1.0 - puddles)) * 6.0 + 0.5, 0.0), 1.0)
-                    albedo *= 1.0 - 0.5 * wetness
-                    reflect = wetness * (F0_WATER + (1.0 - F0_WATER) * (1.0 + d[1]) ** 5)
-                    rise = ti.min(-d[1] * 2.5, 1.0)  # the mirrored ray's elevation: grazing rays see the horizon
-                    seen = ti.Vector([background[0], background[1], background[2]]) * (1.0 - rise) + sky * rise
-                    fog = 1.0
-                    if fade > 0.0:
-                        fog = ti.exp(-t / fade)
-                    behind = background_at(background, j, self.height)
-                    keyed = key * albedo * (1.0 - ambient) * light[1] * fog
-                    lamplight = self.lamplight(values, p, d, albedo, reflect)
-                    lit = (key * albedo * ambient + reflect * seen + lamplight) * fog + behind * (1.0 - fog) + keyed
-                    self.constant[i, j] = lit
-                    self.keyed[i, j] = keyed
-                    self.traced_depth[i, j] = z
-                    self.traced_albedo[i, j] = albedo * fog
-                    self.traced_reflectance[i, j] = reflect * fog
-
-    @ti.func
-    def lamplight(self, values: ti.template(), p, d, albedo, reflect):
-        """The lamps' light off floor point p seen along d: diffuse, and mirrored in the glossy lobe
-        (see the module docstring)."""
-        colour = ti.Vector([values[LAMP_COLOR], values[LAMP_COLOR + 1], values[LAMP_COLOR + 2]])
-        power, gloss = values[LAMP_POWER], values[GLOSS]
-        mirrored = ti.Vector([d[0], -d[1], d[2]])
-        total = ti.Vector([0.0, 0.0, 0.0])
-        for k in range(ti.cast(values[LAMP_COUNT], ti.i32)):
-            at = LAMP_AT + 3 * k
-            q = ti.Vector([values[at], values[at + 1], values[at + 2]]) - p
-            d2 = ti.max(vec3.dot(q, q), 1e-6)
-            towards = q / ti.sqrt(d2)
-            # the angles between the mirrored ray and the lamp, across and up: the lobe is STREAK
-            # times longer up (a wet road's rough film smears a light's mirror image towards the eye)
-            across = ti.atan2(
-                mirrored[0] * towards[2] - mirrored[2] * towards[0], mirrored[0] * towards[0] + mirrored[2] * towards[2]
-            )
-            up = (towards[1] - mirrored[1]) / STREAK
-            lobe = gloss / (2.0 * math.pi * STREAK) * ti.exp(-0.5 * gloss * (across * across + up * up))
-            total += colour * (power / d2) * (albedo * ti.max(towards[1], 0.0) + reflect * lobe)
-        return total
-
     @ti.kernel
     def shade(
         self,
         hdr: ti.template(),
         depth: ti.template(),
+        traced: ti.types.ndarray(dtype=ti.f32, ndim=3),
         reflection: ti.template(),
         reflects: ti.template(),
         shadowed: ti.template(),
@@ -388,22 +265,22 @@ class FloorRaster:
         scale onto texels of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the
         next frame. It reads and writes as little as it can a pixel: the pass is memory-bound."""
         for i, j in hdr:
-            z = self.traced_depth[i, j]
+            z = traced[i, j, floor_trace.DEPTH]
             occlusion = 0.0
             if ti.static(shadowed):
                 occlusion = self.occlusion[i, j]
                 if occlusion > 0.0:
                     self.occlusion[i, j] = 0.0
             if z < depth[i, j]:
-                colour = self.constant[i, j]
+                colour = _vector(traced, i, j, floor_trace.CONSTANT)
                 if occlusion > 0.0:  # most of a floor is unshadowed: its lit colour is all it reads
-                    colour -= self.keyed[i, j] * (1.0 - ti.exp(-occlusion))
+                    colour -= _vector(traced, i, j, floor_trace.KEYED) * (1.0 - ti.exp(-occlusion))
                 if ti.static(reflects):
-                    r = self.traced_reflectance[i, j]
+                    r = traced[i, j, floor_trace.REFLECTANCE]
                     if r > 0.0:
                         colour += r * upsampled(reflection, i, j, REFLECTION_SHRINK)
                 hdr[i, j] = colour
                 depth[i, j] = z
 
 
-__all__ = ["FAR", "Floor", "FloorRaster", "floor_raster", "value_noise"]
+__all__ = ["FAR", "Floor", "FloorRaster", "floor_raster"]

@@ -140,16 +140,16 @@ class Raster:
         self,
         background: ti.types.ndarray(),
         opaque: ti.template(),
-        backdrop: ti.template(),
+        backdrop: ti.types.ndarray(dtype=ti.f32, ndim=3),
         backdropped: ti.template(),
     ):
         """Fill with the background's vertical gradient (linear RGB bottom and top), plus (backdropped)
-        the backdrop's change to it (a field); reset the visibility and depth buffers if used (the OIT
+        the backdrop's change to it (a (W, H, 3) array); reset the visibility and depth buffers if used (the OIT
         accumulators are left clear by the composite that reads them)."""
         for i, j in self.hdr:
             self.hdr[i, j] = background_at(background, j, self.height)
             if ti.static(backdropped):
-                self.hdr[i, j] += backdrop[i, j]
+                self.hdr[i, j] += ti.Vector([backdrop[i, j, 0], backdrop[i, j, 1], backdrop[i, j, 2]])
             if ti.static(opaque):
                 self.vis[i, j] = ti.i64(NO_QUAD)
                 self.depth[i, j] = FAR

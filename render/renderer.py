@@ -9,6 +9,7 @@ from render.raster import REFLECTION_SHRINK, Raster
 
 REFERENCE_HEIGHT = 512  # layer energies are given for a frame this many pixels high
 MAX_SIDE = 8192
+NO_BACKDROP = np.zeros((1, 1, 3), np.float32)  # the clear's backdrop argument when a view has none (unread)
 
 
 class Renderer:
@@ -35,8 +36,7 @@ class Renderer:
         for layer in groups["backdrop"]:
             backdrop = layer.backdrop(raster, cam)
         opaque = bool(groups["opaque"])
-        # without a backdrop the frame stands in for its field, unread
-        raster.clear(raster.background, opaque, raster.hdr if backdrop is None else backdrop, backdrop is not None)
+        raster.clear(raster.background, opaque, NO_BACKDROP if backdrop is None else backdrop, backdrop is not None)
         raster.depth_test = int(opaque)
         raster.floor_drawn = False
         scale = (self.height / REFERENCE_HEIGHT) ** 2

@@ -34,9 +34,12 @@ import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
+from render import floor_trace
 from render.raster import FAR, pixel_ray, upsampled
 
 BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
+NO_ALBEDO = np.zeros((1, 1, 3), np.float32)  # _compose's floor arguments when no floor is drawn (unread)
+NO_TRACE = np.zeros((1, 1, floor_trace.TRACED_WIDTH), np.float32)
 CUTOFF = 16.0  # rays that pass more than 4 sigma from the axis see none of the beam (below exp(-8) of its peak)
 
 
@@ -98,9 +101,9 @@ class LightShaft:
         _scatter_half(buffers, raster.depth, cam, values, raster.depth_test)
         if raster.floor_drawn:  # this frame's floor: its albedo where it is what the pixel shows
             floor = raster.extras["floor"]
-            _compose(raster.hdr, buffers, floor.traced_albedo, floor.traced_depth, raster.depth, values, True)
-        else:  # nothing to light: the frame stands in for the absent albedo and depths, unread
-            _compose(raster.hdr, buffers, raster.hdr, raster.depth, raster.depth, values, False)
+            _compose(raster.hdr, buffers, floor.albedo, floor.traced, raster.depth, values, True)
+        else:  # nothing to light: one-pixel stand-ins for the absent albedo and depths, unread
+            _compose(raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, values, False)
 
 
 @ti.data_oriented
@@ -213,8 +216,8 @@ def _scatter_half(
 def _compose(
     hdr: ti.template(),
     buffers: ti.template(),
-    albedo: ti.template(),
-    floor_depth: ti.template(),
+    albedo: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    traced: ti.types.ndarray(dtype=ti.f32, ndim=3),
     depth: ti.template(),
     values: ti.types.ndarray(),
     floored: ti.template(),
@@ -233,6 +236,6 @@ def _compose(
             added = upsampled(half, i, j, BLOCK)
             lit = upsampled(patch, i, j, BLOCK)
             if ti.static(floored):
-                if lit > 0.0 and depth[i, j] < FAR and floor_depth[i, j] == depth[i, j]:  # the floor shows here
-                    added += lit * light * albedo[i, j]
+                if lit > 0.0 and depth[i, j] < FAR and traced[i, j, floor_trace.DEPTH] == depth[i, j]:  # floor here
+                    added += lit * light * ti.Vector([albedo[i, j, 0], albedo[i, j, 1], albedo[i, j, 2]])
             hdr[i, j] += added

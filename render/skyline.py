@@ -31,12 +31,10 @@ its colour at the horizon, and only the rows of pixels it may reach are visited)
 import dataclasses
 
 import numpy as np
-import taichi as ti
 
 from fx import validate
 from fx.errors import ParameterError
-from fx.rng import hash_u32
-from render.raster import background_at
+from fx.rng import hash_u32_np
 
 FLOOR, COLUMN = 3.2, 2.6  # m, the window grid
 PANE = (1.5, 1.4)  # m, a window's width and height
@@ -117,168 +115,148 @@ class Skyline:
         )
 
     def backdrop(self, raster, cam):
-        """The field of what the skyline changes in the background, which the frame's clear adds:
-        traced once for a camera, these numbers and this background, and kept (a still camera's
-        city does not change)."""
-        if "skyline" not in raster.extras:
-            raster.extras["skyline"] = SkylineTrace(raster.width, raster.height)
-        trace = raster.extras["skyline"]
-        values = self.values()
-        key = (cam.tobytes(), values.tobytes(), self.seed, raster.background.tobytes())
-        if key != trace.key:
-            j0, j1 = _rows(self, cam, raster.width, raster.height)
-            j1 = max(j1, j0)  # none: launched all the same (compiled once)
-            _backdrop(trace.change, raster.background, j0, j1, 0)
-            _skyline(trace.change, cam, values, self.seed & 0x7FFFFFFF, j0, j1)
-            _backdrop(trace.change, raster.background, j0, j1, 1)
-            trace.key = key
-        return trace.change
+        """What the skyline changes in the background, a (W, H, 3) float32 array indexed [i, j] like
+        the HDR buffer, which the frame's clear adds: traced once for a camera, these numbers and this
+        background, and kept (a still camera's city does not change)."""
+        key = (cam.tobytes(), self.values().tobytes(), self.seed, raster.background.tobytes())
+        kept = raster.extras.get("skyline")
+        if kept is None or kept[0] != key:
+            kept = raster.extras["skyline"] = (key, trace(self, cam, raster.background, raster.width, raster.height))
+        return kept[1]
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
         """Nothing more: the frame's clear has added the backdrop (see backdrop)."""
 
 
-class SkylineTrace:
-    """What a Skyline changes in the background of a frame of one size (state)."""
-
-    def __init__(self, width: int, height: int):
-        self.change = ti.Vector.field(3, ti.f32, (width, height))
-        self.key = None
+F32 = np.float32
 
 
-@ti.kernel
-def _backdrop(field: ti.template(), background: ti.types.ndarray(), j0: ti.i32, j1: ti.i32, subtract: ti.i32):
-    """Rows j0 to j1 of field: the background's vertical gradient (as Raster.clear fills it), the
-    other rows 0; or, with subtract, what is there less it on rows j0 to j1."""
-    for i, j in field:
-        gradient = background_at(background, j, field.shape[1])
-        if j0 <= j < j1:
-            if subtract:
-                field[i, j] -= gradient
-            else:
-                field[i, j] = gradient
-        elif not subtract:
-            field[i, j] = ti.Vector([0.0, 0.0, 0.0])
+def _dot(a: np.ndarray, b) -> np.ndarray:
+    """Row-wise a . b of (..., 3) vectors, summed in x, y, z order (as the kernels do)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
-@ti.func
-def _ray(cam: ti.template(), x, y):
-    """The camera ray through pixel position (x, y): (origin, direction), from the packed camera (the
-    direction is not normalised: the planes' crossings and the elevation do not need it)."""
-    right = ti.Vector([cam[3], cam[4], cam[5]])
-    up = ti.Vector([cam[6], cam[7], cam[8]])
-    forward = ti.Vector([cam[9], cam[10], cam[11]])
-    a, b = (x - cam[13]) / cam[12], (y - cam[14]) / cam[12]
-    origin = ti.Vector([cam[0], cam[1], cam[2]])
-    direction = forward
+def _rays(cam: np.ndarray, x: np.ndarray, y: np.ndarray):
+    """The camera rays through pixel positions (x, y) (arrays of one shape): (origins, directions),
+    (n, 3) each, from the packed camera (directions not normalised: the planes' crossings and the
+    elevation do not need it)."""
+    a, b = ((x - cam[13]) / cam[12])[:, None], ((y - cam[14]) / cam[12])[:, None]
+    eye, right, up, forward = cam[0:3], cam[3:6], cam[6:9], cam[9:12]
     if cam[15] == 0.0:
-        direction = forward + a * right + b * up
-    else:
-        origin += a * right + b * up
-    return origin, direction
+        return np.broadcast_to(eye, (len(a), 3)), forward + a * right + b * up
+    return eye + a * right + b * up, np.broadcast_to(forward, (len(a), 3))
 
 
-@ti.func
-def _vec(v: ti.template(), at):
-    return ti.Vector([v[at], v[at + 1], v[at + 2]])
+def _elevation(direction: np.ndarray) -> np.ndarray:
+    """tan of the rays' elevation."""
+    flat = np.sqrt(direction[:, 0] * direction[:, 0] + direction[:, 2] * direction[:, 2])
+    return direction[:, 1] / np.maximum(flat, F32(1e-6))
 
 
-@ti.func
-def _byte(h, k):
-    """Byte k of the 32-bit hash h as a number in [0, 1)."""
-    return ti.cast((h >> ti.u32(8 * k)) & ti.u32(255), ti.f32) * (1.0 / 256.0)
+def _byte(h: np.ndarray, k: int) -> np.ndarray:
+    """Byte k of the 32-bit hashes h as numbers in [0, 1)."""
+    return ((h >> np.uint32(8 * k)) & np.uint32(255)).astype(F32) * F32(1.0 / 256.0)
 
 
-@ti.func
-def _sample(v: ti.template(), seed, origin, direction, sky):
-    """The colour along one ray: the nearest row's building, window or ground it meets, else the
-    sky (the pixel's background) with the horizon's glow."""
-    axis = ti.Vector([v[1], v[2], v[3]])
-    along = ti.Vector([-axis[2], 0.0, axis[0]])  # axis x up: the horizontal direction along the planes
-    height, width, rows, ground = v[4], v[5], ti.cast(v[6], ti.i32), v[7]
-    toward = direction.dot(axis)
-    haze = _vec(v, 16)
-    flat = ti.sqrt(direction[0] * direction[0] + direction[2] * direction[2])
-    elevation = direction[1] / ti.max(flat, 1e-6)  # tan of the ray's elevation
-    out = sky + haze * ti.exp(-ti.max(elevation, 0.0) / v[19])
-    hit = 0
-    if toward > 1e-6 and height > 0.0:
-        for k in range(rows):
-            if hit == 0:
-                t = (v[0] * (1.0 + ROW_STEP * k) - origin.dot(axis)) / toward
-                p = origin + t * direction
-                row_height = height * (1.0 + ROW_HEIGHT * k)
-                fog = ROW_HAZE * k
-                wall = _vec(v, 8) * (1.0 - fog) + haze * fog
-                y = p[1] - ground
-                if t > 0.0 and y < 0.0:  # the ground in front of the row, under the glow's reflection
-                    hit = 1
-                    out = wall + GROUND_GLOW * haze * ti.exp(elevation / v[19])
-                elif t > 0.0 and y < TALLEST * row_height:
-                    s = p.dot(along) / width + 0.37 * k
-                    cell = ti.floor(s)
-                    key = ti.cast(cell, ti.i64) * MAX_ROWS + k
-                    h = hash_u32(seed, key, 1)  # the building's four numbers, a byte each
-                    half = 0.5 * (0.55 + 0.4 * _byte(h, 0))
-                    local = (s - cell - half - (1.0 - 2.0 * half) * _byte(h, 2)) * width  # m from its axis
-                    top = row_height * (0.35 + 1.3 * _byte(h, 1) ** 2)
-                    if ti.abs(local) < half * width and y < top:
-                        hit = 1
-                        out = wall
-                        fx, fy = (local + half * width) / COLUMN, y / FLOOR
-                        inside = fx - ti.floor(fx) < PANE[0] / COLUMN and fy - ti.floor(fy) < PANE[1] / FLOOR
-                        if inside and y < top - 0.5 * FLOOR and local + half * width > 0.6:
-                            pane = ti.cast(ti.floor(fx), ti.i64) * 4096 + ti.cast(ti.floor(fy), ti.i64)
-                            w = hash_u32(seed, key * 65536 + pane, 5)  # the pane's: lit, shade, cool
-                            if _byte(w, 0) < v[11] * 2.0 * _byte(h, 3):  # some buildings busy, some asleep
-                                light = _vec(v, 12)
-                                if _byte(w, 2) < 1.0 / 3.0:
-                                    light = ti.Vector(COOL_WINDOW)
-                                out = wall + light * v[15] * (0.4 + 0.6 * _byte(w, 1)) * (1.0 - fog)
-                    elif _byte(h, 3) * 8.0 % 1.0 < SPIRE[0] and ti.abs(local) < 0.5 * SPIRE[2]:
-                        if y < top * (1.0 + SPIRE[1]):
-                            hit = 1
-                            out = wall
+def _samples(v: np.ndarray, seed: int, origin: np.ndarray, direction: np.ndarray, sky: np.ndarray) -> np.ndarray:
+    """The colours along rays (n, 3): the nearest row's building, window or ground each meets, else
+    the sky (its pixel's background) with the horizon's glow."""
+    axis, haze, colour = v[1:4], v[16:19], v[8:11]
+    along = np.array([-axis[2], 0.0, axis[0]], F32)  # axis x up: the horizontal direction along the planes
+    height, width, ground = v[4], v[5], v[7]
+    elevation = _elevation(direction)
+    out = sky + haze * np.exp(-np.maximum(elevation, F32(0.0)) / v[19])[:, None]
+    toward = _dot(direction, axis)
+    open_ = np.flatnonzero(toward > F32(1e-6)) if height > 0.0 else np.empty(0, np.int64)  # rays not yet hit
+    for k in range(int(v[6])):
+        o, d = origin[open_], direction[open_]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (v[0] * F32(1.0 + ROW_STEP * k) - _dot(o, axis)) / toward[open_]
+        p = o + t[:, None] * d
+        row_height = height * F32(1.0 + ROW_HEIGHT * k)
+        fog = F32(ROW_HAZE * k)
+        wall = colour * (F32(1.0) - fog) + haze * fog
+        y = p[:, 1] - ground
+        floor_hit = (t > 0.0) & (y < 0.0)  # the ground in front of the row, under the glow's reflection
+        rays = open_[floor_hit]
+        out[rays] = wall + F32(GROUND_GLOW) * haze * np.exp(elevation[rays] / v[19])[:, None]
+        near = np.flatnonzero(~floor_hit & (t > 0.0) & (y < F32(TALLEST) * row_height))
+        p, y = p[near], y[near]
+        s = _dot(p, along) / width + F32(0.37 * k)
+        cell = np.floor(s)
+        key = cell.astype(np.int64) * MAX_ROWS + k
+        h = hash_u32_np(seed, key, 1)  # the building's four numbers, a byte each
+        half = F32(0.5) * (F32(0.55) + F32(0.4) * _byte(h, 0))
+        local = (s - cell - half - (F32(1.0) - F32(2.0) * half) * _byte(h, 2)) * width  # m from its axis
+        top = row_height * (F32(0.35) + F32(1.3) * _byte(h, 1) ** 2)
+        building = (np.abs(local) < half * width) & (y < top)
+        spire = ~building & (_byte(h, 3) * F32(8.0) % F32(1.0) < F32(SPIRE[0])) & (np.abs(local) < F32(0.5 * SPIRE[2]))
+        spire &= y < top * F32(1.0 + SPIRE[1])
+        hit = building | spire
+        out[open_[near[hit]]] = wall
+        # the lit windows of the buildings hit
+        b = np.flatnonzero(building)
+        fx_, fy_ = (local[b] + half[b] * width) / F32(COLUMN), y[b] / F32(FLOOR)
+        inside = (fx_ - np.floor(fx_) < F32(PANE[0] / COLUMN)) & (fy_ - np.floor(fy_) < F32(PANE[1] / FLOOR))
+        inside &= (y[b] < top[b] - F32(0.5 * FLOOR)) & (local[b] + half[b] * width > F32(0.6))
+        b, fx_, fy_ = b[inside], fx_[inside], fy_[inside]
+        pane = np.floor(fx_).astype(np.int64) * 4096 + np.floor(fy_).astype(np.int64)
+        w = hash_u32_np(seed, key[b] * 65536 + pane, 5)  # the pane's: lit, shade, cool
+        lit = _byte(w, 0) < v[11] * F32(2.0) * _byte(h[b], 3)  # some buildings busy, some asleep
+        b, w = b[lit], w[lit]
+        light = np.where((_byte(w, 2) < F32(1.0 / 3.0))[:, None], np.array(COOL_WINDOW, F32), v[12:15])
+        out[open_[near[b]]] = wall + light * v[15] * (F32(0.4) + F32(0.6) * _byte(w, 1))[:, None] * (F32(1.0) - fog)
+        open_ = np.delete(open_, np.concatenate([np.flatnonzero(floor_hit), near[hit]]))
     return out
 
 
-@ti.kernel
-def _skyline(hdr: ti.template(), cam: ti.types.ndarray(), v: ti.types.ndarray(), seed: ti.i32, j0: ti.i32, j1: ti.i32):
-    """Pixel rows j0 to j1 (those the glow or a building may reach): the ground or the glow, or in
-    the skyline's band, the mean of 2 samples (see the module docstring)."""
-    for i in range(hdr.shape[0]):  # a column a thread: every thread gets its share of the band
-        for j in range(j0, j1):
-            origin, direction = _ray(cam, i + 0.5, j + 0.5)
-            # the pixel's top edge: below the ground, above every building or in between (the band)
-            up = (0.5 / cam[12]) * ti.Vector([cam[6], cam[7], cam[8]])
-            top_origin, top = origin, direction + up
-            if cam[15] != 0.0:
-                top_origin, top = origin + up, direction
-            axis = ti.Vector([v[1], v[2], v[3]])
-            toward = top.dot(axis)
-            kind = SKY
-            if toward > 1e-6 and v[4] > 0.0:
-                t = (v[0] - top_origin.dot(axis)) / toward
-                if t > 0.0 and top_origin[1] + t * top[1] < v[7]:
-                    kind = GROUND
-                elif t > 0.0:
-                    for k in range(ti.cast(v[6], ti.i32)):
-                        t = (v[0] * (1.0 + ROW_STEP * k) - top_origin.dot(axis)) / toward
-                        if top_origin[1] + t * top[1] < v[7] + TALLEST * v[4] * (1.0 + ROW_HEIGHT * k):
-                            kind = BAND
-            flat = ti.sqrt(direction[0] * direction[0] + direction[2] * direction[2])
-            elevation = direction[1] / ti.max(flat, 1e-6)  # tan of the ray's elevation
-            if kind == BAND:
-                sky = hdr[i, j]
-                total = ti.Vector([0.0, 0.0, 0.0])
-                for s in range(2):  # two samples on the pixel's diagonal
-                    origin, direction = _ray(cam, i + 0.25 + 0.5 * s, j + 0.25 + 0.5 * s)
-                    total += _sample(v, seed, origin, direction, sky)
-                hdr[i, j] = 0.5 * total
-            elif kind == GROUND:
-                hdr[i, j] = _vec(v, 8) + GROUND_GLOW * _vec(v, 16) * ti.exp(ti.min(elevation, 0.0) / v[19])
-            elif elevation < HAZE_REACH * v[19]:
-                hdr[i, j] += _vec(v, 16) * ti.exp(-ti.max(elevation, 0.0) / v[19])
+def trace(skyline: Skyline, camera_packed: np.ndarray, background: np.ndarray, width: int, height: int) -> np.ndarray:
+    """What the skyline changes in the background gradient of a width x height frame: (W, H, 3)
+    float32, [i, j] with j up, zero outside the rows it may reach (_rows). In the skyline's band a
+    pixel is the mean of 2 samples on its diagonal; on the ground or in the glow, its centre's
+    (see the module docstring)."""
+    change = np.zeros((width, height, 3), F32)
+    j0, j1 = _rows(skyline, camera_packed, width, height)
+    if j1 <= j0:
+        return change
+    cam, v = np.asarray(camera_packed, F32), skyline.values()
+    seed = skyline.seed & 0x7FFFFFFF
+    i, j = (a.ravel().astype(F32) for a in np.meshgrid(np.arange(width), np.arange(j0, j1), indexing="ij"))
+    u = (j + F32(0.5)) / F32(height)
+    bottom, top_colour = np.asarray(background[0:3], F32), np.asarray(background[3:6], F32)
+    gradient = bottom * (F32(1.0) - u)[:, None] + top_colour * u[:, None]
+    origin, direction = _rays(cam, i + F32(0.5), j + F32(0.5))
+    # what each pixel's top edge sees: the ground, the sky above every building, or the band between
+    up = F32(0.5) / cam[12] * cam[6:9]
+    top_origin, top = (origin, direction + up) if cam[15] == 0.0 else (origin + up, direction)
+    axis = v[1:4]
+    toward = _dot(top, axis)
+    kind = np.full(len(i), SKY, np.int8)
+    if v[4] > 0.0:
+        facing = toward > F32(1e-6)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (v[0] - _dot(top_origin, axis)) / toward
+            kind[facing & (t > 0.0) & (top_origin[:, 1] + t * top[:, 1] < v[7])] = GROUND
+            for k in range(int(v[6])):
+                t_k = (v[0] * F32(1.0 + ROW_STEP * k) - _dot(top_origin, axis)) / toward
+                reach = v[7] + F32(TALLEST) * v[4] * F32(1.0 + ROW_HEIGHT * k)
+                kind[facing & (t > 0.0) & (kind != GROUND) & (top_origin[:, 1] + t_k * top[:, 1] < reach)] = BAND
+    elevation = _elevation(direction)
+    hdr = gradient.copy()
+    band = np.flatnonzero(kind == BAND)
+    total = np.zeros((len(band), 3), F32)
+    for s in range(2):  # two samples on the pixel's diagonal
+        o, d = _rays(cam, i[band] + F32(0.25 + 0.5 * s), j[band] + F32(0.25 + 0.5 * s))
+        total += _samples(v, seed, o, d, gradient[band])
+    hdr[band] = F32(0.5) * total
+    on_ground = kind == GROUND
+    hdr[on_ground] = (
+        v[8:11] + F32(GROUND_GLOW) * v[16:19] * np.exp(np.minimum(elevation[on_ground], F32(0.0)) / v[19])[:, None]
+    )
+    glow = (kind == SKY) & (elevation < F32(HAZE_REACH) * v[19])
+    hdr[glow] += v[16:19] * np.exp(-np.maximum(elevation[glow], F32(0.0)) / v[19])[:, None]
+    change[:, j0:j1] = (hdr - gradient).reshape(width, j1 - j0, 3)
+    return change
 
 
 def _rows(skyline: Skyline, camera_packed: np.ndarray, width: int, height: int) -> tuple:

@@ -12,6 +12,7 @@ import fx
 import render
 from render import palette, writers
 from render.post import aces_exact, srgb_exact, srgb_to_linear
+from render.renderer import NO_BACKDROP
 
 W = H = 128
 BLACK = render.Look(tonemap="clamp", dither=False)
@@ -88,7 +89,7 @@ def test_a_one_colour_layer_splats_one_channel_to_the_same_image(kind, nearest, 
     images = {}
     for threshold in (float("inf"), 0.0):  # never, always
         raster.MONO_PARTICLES_PER_PIXEL = threshold
-        raster.clear(np.zeros(6, np.float32), False, raster.hdr, False)
+        raster.clear(np.zeros(6, np.float32), False, NO_BACKDROP, False)
         raster.points(
             p,
             cam,
