@@ -116,6 +116,10 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     _count_compilations()
     _quick_position_text()
     _quick_sources()
+    if os.environ.get("FX_TAICHI_LAUNCH") != "1":  # 1: every launch through Taichi's own path (to compare)
+        from fx import launch
+
+        launch.install(_taichi_internals())
     backend = taichi_config().arch.name
     _current = RuntimeConfig(
         arch=arch, backend=backend, threads=threads, precision=precision, seed=seed, cpu_threads=cpu_threads
@@ -263,12 +267,17 @@ def _quick_sources() -> None:
 
 def _taichi_internals():
     """The private Taichi names fx uses, and only here: is_arch_supported (Taichi 1.7.4 has no
-    public probe), the Kernel class (its materialisation is what kernels_compiled counts), the AST
-    builder's module (its TextWrapper, see _quick_position_text), and the kernel module and the
-    builder's context class, whose source reading and error messages _quick_sources remembers."""
+    public probe), the Kernel class (its materialisation is what kernels_compiled counts, its call
+    what fx.launch shortens), the AST builder's module (its TextWrapper, see _quick_position_text),
+    the kernel module and the builder's context class, whose source reading and error messages
+    _quick_sources remembers, and the argument types fx.launch reads."""
     from taichi.lang import kernel_impl
     from taichi.lang.ast import ast_transformer_utils
+    from taichi.lang.enums import AutodiffMode, Layout
     from taichi.lang.misc import is_arch_supported
+    from taichi.lang.util import cook_dtype
+    from taichi.types import ndarray_type, primitive_types, template
+    from taichi.types.utils import is_signed
 
     return types.SimpleNamespace(
         is_arch_supported=is_arch_supported,
@@ -276,6 +285,16 @@ def _taichi_internals():
         ast_utils=ast_transformer_utils,
         kernel_impl=kernel_impl,
         Context=ast_transformer_utils.ASTTransformerContext,
+        # what fx.launch reads of a kernel's arguments
+        template=template,
+        NdarrayType=ndarray_type.NdarrayType,
+        AOS=Layout.AOS,
+        NONE=AutodiffMode.NONE,
+        real_type_ids=primitive_types.real_type_ids,
+        integer_type_ids=primitive_types.integer_type_ids,
+        primitive_type_ids=primitive_types.type_ids,
+        is_signed=is_signed,
+        cook_dtype=cook_dtype,
     )
 
 
