@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import inspect
 import io
+import linecache
 import os
 import sys
 import textwrap
@@ -116,6 +118,7 @@ def init(arch: str = "cpu", threads: int | None = None, precision: str = "f32", 
     _count_compilations()
     _quick_position_text()
     _quick_sources()
+    _quick_frame_lines()
     if os.environ.get("FX_TAICHI_LAUNCH") != "1":  # 1: every launch through Taichi's own path (to compare)
         from fx import launch
 
@@ -263,6 +266,35 @@ def _quick_sources() -> None:
     source.getsourcelines, source.getsourcefile = getsourcelines, getsourcefile
     source.textwrap = types.SimpleNamespace(fill=fill, dedent=textwrap.dedent)  # what kernel_impl calls of it
     internals.Context.get_pos_info = get_pos_info
+
+
+class _QuickInspect:
+    """The inspect module as Taichi's kernel module sees it, but for getframeinfo with one line of
+    context, which reads that line from linecache: Taichi calls it for every kernel and function it
+    decorates, to tell a class body by its source line, and inspect's own version looks for the
+    frame's module among all those loaded first (about 1.5 ms a call here; Taichi's matrix module,
+    which it imports on the first compilation of a process, decorates 28 functions)."""
+
+    def __getattr__(self, name):
+        return getattr(inspect, name)
+
+    @staticmethod
+    def getframeinfo(frame, context=1):
+        if context != 1:
+            return inspect.getframeinfo(frame, context)
+        code = frame.f_code
+        line = linecache.getline(code.co_filename, frame.f_lineno, frame.f_globals)
+        return inspect.Traceback(
+            code.co_filename, frame.f_lineno, code.co_name, [line] if line else None, 0 if line else None
+        )
+
+
+def _quick_frame_lines() -> None:
+    """Taichi's kernel module's inspect, the _QuickInspect (installed by init: kernels defined
+    before it, such as fx's own at import, take Taichi's path)."""
+    internals = _taichi_internals()
+    if not isinstance(internals.kernel_impl.inspect, _QuickInspect):
+        internals.kernel_impl.inspect = _QuickInspect()
 
 
 def _taichi_internals():
