@@ -10,7 +10,7 @@ Each look is a frame hook: `look(scene)` after the frame's emission, so it sees 
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.arena import ValueView
 from fx.errors import ParameterError
 from fx.rng import uniform
@@ -224,7 +224,7 @@ class _BeamKernel:
         for i in range(base, base + n):
             if p.alive[i]:
                 r = p.pos[i] - start
-                along = r.dot(axis)
-                d2 = r.dot(r) - along * along
+                along = vec3.dot(r, axis)
+                d2 = vec3.dot(r, r) - along * along
                 light = v.s(8) + v.s(7) * ti.exp(-d2 / v.s(6))
                 p.color[i] *= light

@@ -24,7 +24,7 @@ import numpy as np
 import taichi as ti
 
 from fx import arena as arenas
-from fx import memory, validate
+from fx import memory, validate, vec3
 from fx.arena import CORE_REALS, OPTIONAL_COLUMNS
 from fx.errors import CapacityError, ParameterError
 from fx.runtime import ensure_init
@@ -241,7 +241,7 @@ def _live_maxima(a: ti.template(), base: ti.i32, n: ti.i32, serial: ti.template(
     for i in range(base, base + n):
         if a.alive[i] != 0:
             ti.atomic_max(out[0], ti.cast(a.inv_mass[i], ti.f64))
-            ti.atomic_max(out[1], ti.cast(a.vel[i].norm(), ti.f64))
+            ti.atomic_max(out[1], ti.cast(vec3.norm(a.vel[i]), ti.f64))
 
 
 class Particles:  # not @ti.data_oriented: kernels take its arena, and plain attribute access is fast

@@ -32,7 +32,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.errors import ParameterError
 from render import floor_trace
 from render.raster import FAR, pixel_ray, upsampled
@@ -141,13 +141,13 @@ def _in_scatter(cam: ti.template(), values: ti.template(), x, y, z_surface):
     light = ti.Vector([values[8], values[9], values[10]])
     density, g, reach = values[11], values[12], values[14]
     q = ti.Vector([cam[0], cam[1], cam[2]]) - start
-    qa = q.dot(axis)
+    qa = vec3.dot(q, axis)
     u = pixel_ray(cam, x, y)
     t_end = reach
     if z_surface < FAR:
         t_end = z_surface / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)
     # the ray's stretch whose foot on the axis lies in [0, length]: s(t) = qa + t ua
-    ua = u.dot(axis)
+    ua = vec3.dot(u, axis)
     t0, t1 = 0.0, t_end
     if ti.abs(ua) > 1e-6:
         ta, tb = -qa / ua, (length - qa) / ua
@@ -156,8 +156,8 @@ def _in_scatter(cam: ti.template(), values: ti.template(), x, y, z_surface):
     elif qa < 0.0 or qa > length:
         t1 = t0
     a = ti.max(1.0 - ua * ua, 1e-6)
-    b = q.dot(u) - qa * ua
-    c = q.dot(q) - qa * qa
+    b = vec3.dot(q, u) - qa * ua
+    c = vec3.dot(q, q) - qa * qa
     closest = ti.max(c - b * b / a, 0.0)  # the ray's nearest squared distance to the axis line
     added = ti.Vector([0.0, 0.0, 0.0])
     if t1 > t0 and closest < CUTOFF * w * w:  # farther out the beam adds below exp(-CUTOFF / 2)
@@ -202,10 +202,10 @@ def _scatter_half(
         if pool > 0.0 and z < FAR:
             u = pixel_ray(cam, x, y)
             p = eye + (z / ti.max(u[0] * cam[9] + u[1] * cam[10] + u[2] * cam[11], 1e-6)) * u - start
-            along = p.dot(axis)
+            along = vec3.dot(p, axis)
             off = p - along * axis
-            if 0.0 <= along <= length and off.dot(off) < CUTOFF * w * w:
-                lit = pool * ti.exp(-off.dot(off) / (2.0 * w * w))
+            if 0.0 <= along <= length and vec3.dot(off, off) < CUTOFF * w * w:
+                lit = pool * ti.exp(-vec3.dot(off, off) / (2.0 * w * w))
         half[i, j], patch[i, j] = light, lit
         if light.max() > 0.0 or lit > 0.0:
             ti.atomic_min(first[j], i)

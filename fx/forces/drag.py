@@ -6,7 +6,7 @@ import math
 
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.errors import ParameterError
 from fx.forces.base import Force, Rates, max_inv_mass
 from fx.quat import rotate
@@ -35,7 +35,7 @@ class Drag(Force):
         f = -p.s(0) * v
         c2 = p.s(1)
         if c2 > 0.0:
-            f -= c2 * v.norm() * v
+            f -= c2 * vec3.norm(v) * v
         return f
 
     @property
@@ -154,7 +154,7 @@ class PlateDrag(Force):
     @ti.func
     def force(self, p, i, x, v, t):
         n = rotate(p.arena.orientation[i], ti.Vector([0.0, 0.0, 1.0]))
-        vn = v.dot(n) * n
+        vn = vec3.dot(v, n) * n
         return -p.s(0) * vn - p.s(1) * (v - vn)
 
     def rates(self, particles) -> Rates:

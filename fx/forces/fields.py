@@ -113,7 +113,7 @@ class SpherePenalty(Penalty):
     @ti.func
     def force(self, p, i, x, v, t):
         r = x - p.v3(2)
-        dist = r.norm()
+        dist = vec3.norm(r)
         n = ti.Vector([0.0, 1.0, 0.0])
         if dist > _MIN_RADIUS:
             n = r / dist
@@ -163,7 +163,7 @@ class MovingSphere(Penalty):
     @ti.func
     def force(self, p, i, x, v, t):
         r = x - self.center_at(p, t)
-        dist = r.norm()
+        dist = vec3.norm(r)
         f = ti.Vector([0.0, 0.0, 0.0])
         radius = p.s(2)
         if dist < radius and dist > _MIN_RADIUS:  # d < 0, as its own test (the hair preset's bits)

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.errors import ParameterError
 from fx.forces.base import Force, Rates
 from fx.rng import uniform_np
@@ -65,7 +65,7 @@ class Vortex(FlowField):
 
     @ti.func
     def velocity(self, p, x, t):
-        return p.s(7) * p.v3(4).cross(x - p.v3(1))
+        return p.s(7) * vec3.cross(p.v3(4), x - p.v3(1))
 
 
 @ti.data_oriented
@@ -114,7 +114,7 @@ class CurlNoise(FlowField):
         u = ti.Vector([0.0, 0.0, 0.0])
         for m in range(self.modes):  # a loop at run time, not unrolled: one short compile for any M
             base = 1 + 8 * m
-            arg = p.v3(base).dot(x) + p.s(base + 6) + p.s(base + 7) * t
+            arg = vec3.dot(p.v3(base), x) + p.s(base + 6) + p.s(base + 7) * t
             u += p.v3(base + 3) * ti.cos(arg)
         return u
 

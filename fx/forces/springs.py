@@ -26,7 +26,7 @@ import weakref
 import numpy as np
 import taichi as ti
 
-from fx import validate
+from fx import validate, vec3
 from fx.arena import Ranges
 from fx.errors import ParameterError
 from fx.forces.base import PairForce, Rates
@@ -139,7 +139,7 @@ class _SpringKernels:
         docstring's f_i; 0 when it is slack for good or its ends coincide)."""
         i, j = self.end_a[s], self.end_b[s]
         dx = x[i] - x[j]
-        length = dx.norm()
+        length = vec3.norm(dx)
         f = ti.Vector([0.0, 0.0, 0.0])
         if self.active(p, s):
             if self.rest_length[s] == 0.0:
@@ -148,7 +148,7 @@ class _SpringKernels:
                 d = dx / length
                 if self.rest_length[s] > 0.0:
                     f = -self.stiffness[s] * (length - self.rest_length[s]) * d
-                f -= self.damping[s] * (v[i] - v[j]).dot(d) * d
+                f -= self.damping[s] * vec3.dot(v[i] - v[j], d) * d
         return f
 
     @ti.func
@@ -242,7 +242,7 @@ class _SpringKernels:
             i, j = self.end_a[s], self.end_b[s]
             wi, wj = p.inv_mass[i], p.inv_mass[j]
             dx = p.pos[i] - p.pos[j]
-            length = dx.norm()
+            length = vec3.norm(dx)
             ks = self.stiffness[s]
             if self.active(p, s) and wi + wj > 0.0 and length > MIN_LENGTH and ks > 0.0:
                 n = dx / length
@@ -250,7 +250,7 @@ class _SpringKernels:
                 gamma = self.damping[s] / (ks * h)
                 moved = (p.pos[i] - prev_x[i]) - (p.pos[j] - prev_x[j])
                 c = length - self.rest_length[s]
-                dlam = (-c - alpha * self.lam[s] - gamma * n.dot(moved)) / ((1.0 + gamma) * (wi + wj) + alpha)
+                dlam = (-c - alpha * self.lam[s] - gamma * vec3.dot(n, moved)) / ((1.0 + gamma) * (wi + wj) + alpha)
                 p.pos[i] += wi * dlam * n
                 p.pos[j] -= wj * dlam * n
                 self.lam[s] += dlam
