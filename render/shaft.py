@@ -115,8 +115,7 @@ class ShaftBuffers:
 
     def __init__(self, width: int, height: int):
         size = (-(-width // BLOCK), -(-height // BLOCK))
-        self.half = ti.Vector.field(3, ti.f32, size)
-        self.patch = ti.field(ti.f32, size)
+        self.half = ti.Vector.field(4, ti.f32, size)  # the scattered light (rgb) and the patch's, together
         self.first = ti.field(ti.i32, size[1])
         self.last = ti.field(ti.i32, size[1])
 
@@ -180,7 +179,7 @@ def _scatter_half(
 ):
     """At the centre of each BLOCK x BLOCK block: the in-scattered light up to the block's nearest surface,
     and the patch's light on that surface; and each row's span of lit blocks."""
-    half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
+    half, first, last = ti.static(buffers.half, buffers.first, buffers.last)
     width, height = depth.shape
     hw = half.shape[0]
     start = ti.Vector([values[0], values[1], values[2]])
@@ -206,7 +205,7 @@ def _scatter_half(
             off = p - along * axis
             if 0.0 <= along <= length and vec3.dot(off, off) < CUTOFF * w * w:
                 lit = pool * ti.exp(-vec3.dot(off, off) / (2.0 * w * w))
-        half[i, j], patch[i, j] = light, lit
+        half[i, j] = ti.Vector([light[0], light[1], light[2], lit])
         if light.max() > 0.0 or lit > 0.0:
             ti.atomic_min(first[j], i)
             ti.atomic_max(last[j], i)
@@ -226,15 +225,15 @@ def _compose(
     floor's albedo, interpolated bilinearly, on each pixel within the spans of the two block rows it
     lies between (a block's light reaches the pixels within one block of it); the others are
     skipped."""
-    half, patch, first, last = ti.static(buffers.half, buffers.patch, buffers.first, buffers.last)
+    half, first, last = ti.static(buffers.half, buffers.first, buffers.last)
     light = ti.Vector([values[8], values[9], values[10]])
     hh = half.shape[1]
     for i, j in hdr:
         j0 = ti.cast(ti.floor((j + 0.5) / BLOCK - 0.5), ti.i32)  # the block rows it lies between
         b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
         if BLOCK * (ti.min(first[b0], first[b1]) - 1) <= i < BLOCK * (ti.max(last[b0], last[b1]) + 2):
-            added = upsampled(half, i, j, BLOCK)
-            lit = upsampled(patch, i, j, BLOCK)
+            both = upsampled(half, i, j, BLOCK)  # one interpolation of the two: the same sums per channel
+            added, lit = ti.Vector([both[0], both[1], both[2]]), both[3]
             if ti.static(floored):
                 if lit > 0.0 and depth[i, j] < FAR and traced[i, j, floor_trace.DEPTH] == depth[i, j]:  # floor here
                     added += lit * light * ti.Vector([albedo[i, j, 0], albedo[i, j, 1], albedo[i, j, 2]])
