@@ -2,17 +2,19 @@
 
 Each call of a Taichi 1.7 kernel works out from its arguments, in Python, which compiled kernel
 they select (every template argument and array type), then checks and sets each argument through
-several layers of Python: about 50 of the 60-70 microseconds a launch costs on these machines, and
-a frame of a preset launches 10 to 30 kernels. Here a kernel's first call with a given set of
-template arguments and array types goes through Taichi as usual (compiling on its first call, and
-counted by fx.runtime), and is remembered: its later calls with the same ones look the compiled
-kernel up by the arguments' identities and set the run-time arguments straight into the launch
-context. The same compiled kernel, the same arguments: the same results, bit for bit (tested
-against Taichi's own path).
+several layers of Python. Measured here for a small serial kernel of three run-time arguments:
+30 microseconds a launch through Taichi, 10 through the shortcut (a kernel of a data_oriented
+object: 40 against 17); a frame of a preset launches 4 to 30 kernels. A kernel's first call with a
+given set of template arguments and array types (their dtypes, dimensions and element shapes)
+goes through Taichi's lookup (compiling on its first call, and counted by fx.runtime), and the
+compiled kernel is remembered: later calls with the same ones find it by the arguments'
+identities and set the run-time arguments straight into the launch context. The same compiled
+kernel, the same arguments: the same results, bit for bit (tested against Taichi's own path, which
+FX_TAICHI_LAUNCH=1 restores). Each Taichi runtime has its own (ti.reset makes a new one).
 
 A call the shortcut does not cover goes through Taichi unchanged: keyword arguments, kernels that
-return values or print, autodiff, and arguments other than template arguments, Python scalars and
-C-contiguous NumPy arrays.
+return values or print, autodiff, arguments other than template arguments, Python scalars and
+C-contiguous NumPy arrays, and template arguments that cannot be referenced weakly.
 """
 
 import weakref
@@ -28,12 +30,12 @@ _INTEGERS = (int, np.integer)
 
 
 class _Plan:
-    """How to launch one kernel directly: per argument its kind and launch-context index (and for an
-    array the number of element dimensions its shape drops), and the compiled kernels found so far
-    by their template arguments' identities and array types."""
+    """How to launch one kernel of one Taichi runtime directly: per argument its kind and
+    launch-context index (and for an array the number of element dimensions its shape ends with),
+    and the compiled kernels found so far by their template arguments' identities and array types."""
 
     def __init__(self, kernel, internals):
-        self.entries, self.kinds, self.kept = {}, [], []
+        self.runtime, self.entries, self.kinds = kernel.runtime, {}, []  # ti.reset makes a new runtime
         _PLANS.add(self)
         self.supported = kernel.return_type is None and not kernel.has_print
         slot = 0
@@ -49,33 +51,37 @@ class _Plan:
                 slot += 1
 
     def signature(self, args):
-        """The arguments' key (template identities and values, array types), or None when a call is
-        not for the shortcut."""
+        """The arguments' key (template identities and values, array types and element shapes), or
+        None when a call is not for the shortcut."""
         parts = []
-        for (kind, _, _), value in zip(self.kinds, args):
+        for (kind, _, drop), value in zip(self.kinds, args):
             if kind == TEMPLATE:
                 parts.append(_token(value))
             elif kind == ARRAY:
                 if type(value) is not np.ndarray or not value.flags.c_contiguous:
                     return None
-                parts.append((value.dtype, value.ndim))
+                parts.append((value.dtype, value.ndim, value.shape[value.ndim - drop :] if drop else ()))
         return tuple(parts)
 
     def remember(self, key, args, compiled) -> None:
         """Keep the compiled kernel for this key; an entry goes when an object it names dies (so its
-        identity is never taken for another's)."""
+        identity is never taken for another's). An object that cannot be referenced weakly is not
+        remembered: its calls keep going through Taichi's lookup."""
+        objects = [obj for (kind, _, _), value in zip(self.kinds, args) if kind == TEMPLATE for obj in _objects(value)]
+        finalizers = []
+        try:
+            for obj in objects:
+                finalizers.append(weakref.finalize(obj, self.entries.pop, key, None))
+        except TypeError:
+            for finalizer in finalizers:
+                finalizer.detach()
+            return
         self.entries[key] = compiled
-        for (kind, _, _), value in zip(self.kinds, args):
-            if kind == TEMPLATE:
-                for obj in _objects(value):
-                    try:
-                        weakref.finalize(obj, self.entries.pop, key, None)
-                    except TypeError:  # not weakly referable: kept alive with the plan instead
-                        self.kept.append(obj)
 
-    def launch(self, compiled, args, prog) -> bool:
+    def launch(self, compiled, args, prog, internals) -> bool:
         """Set the run-time arguments and launch; False (nothing launched) when a value is not of
-        its argument's type, for Taichi's own path to report."""
+        its argument's type, for Taichi's own path to report. Taichi's errors are raised as Taichi
+        raises them."""
         context = compiled.make_launch_context()
         for (kind, index, drop), value in zip(self.kinds, args):
             if kind == TEMPLATE:
@@ -94,8 +100,11 @@ class _Plan:
             else:
                 shape = value.shape[: value.ndim - drop]
                 context.set_arg_external_array_with_shape(index, value.ctypes.data, value.nbytes, shape, 0)
-        data = prog.compile_kernel(prog.config(), prog.get_device_caps(), compiled)
-        prog.launch_kernel(data, context)
+        try:
+            data = prog.compile_kernel(prog.config(), prog.get_device_caps(), compiled)
+            prog.launch_kernel(data, context)
+        except Exception as error:
+            raise internals.handle_exception_from_cpp(error) from None
         return True
 
 
@@ -122,19 +131,22 @@ def _kind(annotation, internals):
 
 
 def _token(value):
-    """A template argument's part of the key: a Python value itself, a tuple's items', else the object's identity."""
+    """A template argument's part of the key: a Python or NumPy value itself (with its type), a
+    tuple's items', else the object's identity."""
     if isinstance(value, _PRIMITIVE):
         return (type(value), value)
-    if type(value) is tuple:
-        return tuple(_token(item) for item in value)
+    if isinstance(value, np.generic):
+        return (type(value), value.item())
+    if isinstance(value, tuple):
+        return (type(value), tuple(_token(item) for item in value))
     return id(value)
 
 
 def _objects(value):
     """The objects whose identities a template argument's token holds."""
-    if isinstance(value, _PRIMITIVE):
+    if isinstance(value, (*_PRIMITIVE, np.generic)):
         return
-    if type(value) is tuple:
+    if isinstance(value, tuple):
         for item in value:
             yield from _objects(item)
     else:
@@ -153,15 +165,19 @@ def install(internals) -> None:
         plan = None
         if not (kwargs or runtime.fwd_mode_manager or runtime.target_tape or self.autodiff_mode != internals.NONE):
             plan = self.__dict__.get("fx_plan")
-            if plan is None:
+            if plan is None or plan.runtime is not runtime:
                 plan = self.fx_plan = _Plan(self, internals)
         key = plan.signature(args) if plan is not None and plan.supported and len(args) == len(plan.kinds) else None
         if key is not None:
             compiled = plan.entries.get(key)
             if compiled is None:
                 compiled = self.compiled_kernels[self.ensure_compiled(*args)]
+                if self.has_print:  # known once compiled: Taichi waits for a printing kernel's output
+                    plan.supported = False
+                    LAUNCHES["taichi"] += 1
+                    return original(self, *args)
                 plan.remember(key, args, compiled)
-            if plan.launch(compiled, args, runtime.prog):
+            if plan.launch(compiled, args, runtime.prog, internals):
                 LAUNCHES["shortcut"] += 1
                 return None
         LAUNCHES["taichi"] += 1

@@ -306,6 +306,7 @@ def _taichi_internals():
     from taichi.lang import kernel_impl
     from taichi.lang.ast import ast_transformer_utils
     from taichi.lang.enums import AutodiffMode, Layout
+    from taichi.lang.exception import handle_exception_from_cpp
     from taichi.lang.misc import is_arch_supported
     from taichi.lang.util import cook_dtype
     from taichi.types import ndarray_type, primitive_types, template
@@ -327,6 +328,7 @@ def _taichi_internals():
         primitive_type_ids=primitive_types.type_ids,
         is_signed=is_signed,
         cook_dtype=cook_dtype,
+        handle_exception_from_cpp=handle_exception_from_cpp,
     )
 
 

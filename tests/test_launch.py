@@ -129,3 +129,80 @@ def test_an_object_that_dies_takes_its_kernels_entries_with_it():
         gone.append(alive - launch.remembered())
     assert results == [[(k + 1) * (i + 1) for i in range(4)] for k in range(6)]
     assert held == [1] * 6 and gone == [1] * 6  # one entry while its object lives, none after
+
+
+def test_an_array_of_another_element_shape_gets_taichis_error_not_a_wrong_stride():
+    target = ti.field(ti.f32, 4)
+    _spread(target, np.ones((4, 3), np.float32))
+    with pytest.raises(ValueError, match="element_shape"):
+        _spread(target, np.ones((4, 4), np.float32))
+
+
+@ti.kernel
+def _say(n: ti.i32):
+    print("n =", n)
+
+
+def test_a_printing_kernel_goes_through_taichi_which_waits_for_its_output():
+    before = dict(launch.LAUNCHES)
+    for n in range(3):
+        _say(n)
+    assert launch.LAUNCHES["taichi"] - before["taichi"] == 3
+    assert launch.LAUNCHES["shortcut"] == before["shortcut"]
+
+
+@ti.kernel
+def _constant(target: ti.template(), c: ti.template()):
+    for i in target:
+        target[i] = c
+
+
+def test_numpy_scalars_and_named_tuples_as_template_arguments_are_remembered_once():
+    import collections
+
+    pair = collections.namedtuple("pair", "a b")
+    target = ti.field(ti.f32, 4)
+    before = launch.remembered()
+    for _ in range(50):
+        _constant(target, np.int64(3))
+        _constant(target, pair(1.0, 2.0)[0])
+    assert launch.remembered() - before == 2  # one kernel each, not one entry a call
+    np.testing.assert_array_equal(target.to_numpy(), 1.0)
+
+
+RESET = """
+import numpy as np, taichi as ti, fx
+fx.init()
+from fx import launch
+
+@ti.kernel
+def fill(a: ti.template(), v: ti.f32):
+    for i in a:
+        a[i] = v
+
+@ti.kernel
+def check(v: ti.f32):
+    assert v < 1.0
+
+a = ti.field(ti.f32, 4)
+fill(a, 2.0); fill(a, 2.0)
+ti.reset()
+ti.init(arch=ti.cpu, debug=True)
+b = ti.field(ti.f32, 4)
+fill(b, 3.0); fill(b, 3.0)
+print(b.to_numpy().tolist(), launch.LAUNCHES["taichi"], launch.LAUNCHES["shortcut"] >= 4)
+try:
+    check(2.0)
+except ti.TaichiAssertionError:
+    print("TaichiAssertionError")
+"""
+
+
+def test_after_a_reset_kernels_compile_for_the_new_runtime_and_taichis_errors_keep_their_types(tmp_path):
+    script = tmp_path / "reset_run.py"  # kernels need a source file
+    script.write_text(RESET)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.strip().splitlines()
+    assert lines[-2] == "[3.0, 3.0, 3.0, 3.0] 0 True"  # every launch took the shortcut, before and after the reset
+    assert lines[-1] == "TaichiAssertionError"
