@@ -6,7 +6,10 @@ available() reads the kernel's MemAvailable (Linux), else free pages (other POSI
 are not freed before the runtime ends), so several pools together are judged too.
 """
 
+import mmap
 import os
+
+import numpy as np
 
 from fx.errors import CapacityError
 
@@ -53,3 +56,17 @@ def reserve(nbytes: float, what: str, hint: str) -> None:
         hint,
     )
     _reserved += nbytes
+
+
+def small_pages(shape, dtype) -> np.ndarray:
+    """A zeroed array in fresh anonymous memory on the OS's small pages, which it maps (zeroed) as
+    they are first touched. NumPy asks for huge pages for large arrays, and a fresh process on this
+    machine often waits for the OS to make them by compacting memory: measured, filling 70 MB took
+    12 to 200 ms on huge pages, 27 to 30 ms on small ones."""
+    dtype = np.dtype(dtype)
+    size = max(1, int(np.prod(shape)) * dtype.itemsize)
+    if hasattr(mmap, "MAP_ANONYMOUS"):
+        memory = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+    else:
+        memory = mmap.mmap(-1, size)
+    return np.frombuffer(memory, dtype, count=int(np.prod(shape))).reshape(shape)

@@ -66,7 +66,7 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
     check_memory(frames, size)
     renderer = renderer_for(*size)
     timings = {"simulate": 0.0, "render": 0.0}
-    images = np.empty((frames, renderer.height, renderer.width, 3), dtype=np.uint8)
+    images = memory.small_pages((frames, renderer.height, renderer.width, 3), np.uint8)
     progress = _progress(frames, label)
     try:
         with gc_paused():

@@ -3,8 +3,7 @@ median cut of the colour histogram of its frames, and every pixel mapped to the 
 
 - histogram: every STRIDE-th pixel of all the frames (odd, so that both column parities and every
   phase of the 4 x 4 dither are sampled), counted per 24-bit colour in one parallel pass, in a table of 2^24
-  int32 (64 MB of address space, on huge pages where the OS offers them; pages no colour falls in
-  are never touched).
+  int32 (64 MB of address space; pages no colour falls in are never touched).
 - palette: render.median_cut of the histogram's colours, weighted by their counts, into COLORS boxes.
 - mapping: each pixel to the palette colour nearest in squared RGB distance (ties to the lower
   index), searched among the candidates of its cell of a GRID^3 grid (the colours whose distance to
@@ -24,6 +23,7 @@ import numpy as np
 import taichi as ti
 
 from fx import runtime
+from fx.memory import small_pages
 from render import median_cut
 
 COLORS = 256  # a GIF palette's most
@@ -64,19 +64,11 @@ def sample_stride(pixels: int) -> int:
 
 
 def zeroed_table(dtype=np.int32) -> np.ndarray:
-    """KEYS zeros in fresh anonymous memory, on huge pages where the OS offers them (Linux's
-    MADV_HUGEPAGE): the table's scattered first touches then fault in a few pages of 2 MB instead of
-    thousands of 4 KB (measured here: 15 to 25 ms against 190 to 280 ms for 200,000 scattered colours)."""
-    import mmap
-
-    size = KEYS * np.dtype(dtype).itemsize
-    if hasattr(mmap, "MAP_ANONYMOUS"):
-        memory = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
-    else:
-        memory = mmap.mmap(-1, size)
-    if hasattr(mmap, "MADV_HUGEPAGE"):
-        memory.madvise(mmap.MADV_HUGEPAGE)
-    return np.frombuffer(memory, dtype)
+    """KEYS zeros on small pages (fx.memory.small_pages), which the OS maps as they are first touched:
+    the colours' scattered counts touch a few thousand of them. On huge pages a fresh process here
+    waited 100 to 170 ms for the OS to make them, and the whole palette of 120 fireworks frames took
+    0.30-0.34 s against 0.23-0.24 s on small pages (and no less later in the process)."""
+    return small_pages(KEYS, dtype)
 
 
 def histogram(px: np.ndarray, table: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
