@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 
+from fx.memory import small_pages
 from render.raster import FAR
 
 F32 = np.float32
@@ -116,9 +117,9 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
     """(TRACED, ALBEDO) of the floor for a frame of width x height (see the module docstring)."""
     cam, v = np.asarray(camera_packed, F32), np.asarray(values, F32)
     background = np.asarray(background, F32)
-    traced = np.zeros((width, height, TRACED_WIDTH), F32)
+    traced = small_pages((width, height, TRACED_WIDTH), F32)  # (6 MB at 512 x 384: see fx.memory)
     traced[..., DEPTH] = F32(FAR)
-    albedo_out = np.zeros((width, height, 3), F32)
+    albedo_out = small_pages((width, height, 3), F32)
     h, eye = v[HEIGHT], cam[0:3]
     if not eye[1] > h:  # an eye below the plane sees none of it
         return traced, albedo_out
