@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from fx import rng, validate
+from fx import memory, rng, validate
 from fx.errors import ParameterError
 from render import hair_raster
 
@@ -136,9 +136,10 @@ class Hair:
             object.__setattr__(self, "scalp", (unit, validate.scalar("scalp half angle", angle, low=0.0, high=180.0)))
         guides = self.guides.capacity // self.nodes
         count = guides * self.groom.children
-        object.__setattr__(self, "points", np.zeros((count * self.nodes, 3), np.float32))
-        object.__setattr__(self, "seen", np.zeros(count * (self.nodes - 1), np.uint8))  # segments shown
-        object.__setattr__(self, "shaded", np.zeros((count * (self.nodes - 1), 3), np.float32))  # their RGB
+        # (5.8 MB for the default groom: on small pages, see fx.memory)
+        object.__setattr__(self, "points", memory.small_pages((count * self.nodes, 3), np.float32))
+        object.__setattr__(self, "seen", memory.small_pages(count * (self.nodes - 1), np.uint8))  # segments shown
+        object.__setattr__(self, "shaded", memory.small_pages((count * (self.nodes - 1), 3), np.float32))  # RGB
         built = self.guides.state()["pos"]  # the guides as built: their roots and rest segment
         object.__setattr__(self, "tables", _groom_tables(built, self.nodes, self.groom, self.tint_variation))
         object.__setattr__(self, "segment", float(np.linalg.norm(built[1] - built[0])))
