@@ -177,9 +177,9 @@ def floor_raster(raster) -> "FloorRaster":
 
 
 @ti.func
-def _vector(a: ti.template(), i, j, at: ti.template()):
-    """Numbers at, at + 1, at + 2 of pixel (i, j) of a (W, H, k) array, as a vector."""
-    return ti.Vector([a[i, j, at], a[i, j, at + 1], a[i, j, at + 2]])
+def _vector(a: ti.template(), at: ti.template(), i, j):
+    """Planes at, at + 1, at + 2 of a (k, W, H) array at pixel (i, j), as a vector."""
+    return ti.Vector([a[at, i, j], a[at + 1, i, j], a[at + 2, i, j]])
 
 
 @ti.data_oriented
@@ -194,7 +194,7 @@ class FloorRaster:
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
         self.occlusion = ti.field(ti.f32, (width, height))
-        self.traced = self.albedo = None  # render.floor_trace's arrays, [i, j] like the frame
+        self.traced = self.albedo = None  # render.floor_trace's arrays of planes, [i, j] like the frame
         self.traced_for = None
 
     def trace_if_changed(self, cam, values, background) -> None:
@@ -206,7 +206,7 @@ class FloorRaster:
     @property
     def traced_reflectance(self) -> np.ndarray:
         """(W, H) the floor's reflectance times its fog per pixel (0 off the floor)."""
-        return self.traced[..., floor_trace.REFLECTANCE]
+        return self.traced[floor_trace.REFLECTANCE]
 
     @ti.kernel
     def shadows(
@@ -265,18 +265,18 @@ class FloorRaster:
         scale onto texels of 4 x 4 pixels, so the energy is kept); the occlusion is cleared for the
         next frame. It reads and writes as little as it can a pixel: the pass is memory-bound."""
         for i, j in hdr:
-            z = traced[i, j, floor_trace.DEPTH]
+            z = traced[floor_trace.DEPTH, i, j]
             occlusion = 0.0
             if ti.static(shadowed):
                 occlusion = self.occlusion[i, j]
                 if occlusion > 0.0:
                     self.occlusion[i, j] = 0.0
             if z < depth[i, j]:
-                colour = _vector(traced, i, j, floor_trace.CONSTANT)
+                colour = _vector(traced, floor_trace.CONSTANT, i, j)
                 if occlusion > 0.0:  # most of a floor is unshadowed: its lit colour is all it reads
-                    colour -= _vector(traced, i, j, floor_trace.KEYED) * (1.0 - ti.exp(-occlusion))
+                    colour -= _vector(traced, floor_trace.KEYED, i, j) * (1.0 - ti.exp(-occlusion))
                 if ti.static(reflects):
-                    r = traced[i, j, floor_trace.REFLECTANCE]
+                    r = traced[floor_trace.REFLECTANCE, i, j]
                     if r > 0.0:
                         colour += r * upsampled(reflection, i, j, REFLECTION_SHRINK)
                 hdr[i, j] = colour

@@ -6,11 +6,12 @@ faded below a pixel's footprint, puddles, Schlick's reflectance, fog, the lamps'
 glossy mirror images); done once and not every frame, it need not be a kernel, and a kernel would
 cost every fresh process its compilation (about 0.1 s here) for one call.
 
-trace() returns two arrays indexed [i, j] with j up, like the HDR buffer:
-- TRACED (W, H, 4 + 3 + 1): the depth z in m (FAR off the floor), the colour fully lit
+trace() returns two arrays of planes, each indexed [i, j] with j up like the HDR buffer (planes: a
+frame's pass reads the depth of every pixel and the rest only where the floor shows):
+- TRACED (1 + 3 + 3 + 1, W, H): the depth z in m (FAR off the floor), the colour fully lit
   (`constant`: key and ambient light, the reflected sky, the lamps, the fog), the key light's part
   that shadows dim (`keyed`) and the reflectance times the fog;
-- ALBEDO (W, H, 3): the albedo times the fog (a light shaft lights it).
+- ALBEDO (3, W, H): the albedo times the fog (a light shaft lights it).
 """
 
 import math
@@ -21,7 +22,7 @@ from fx.memory import small_pages
 from render.raster import FAR
 
 F32 = np.float32
-DEPTH, CONSTANT, KEYED, REFLECTANCE = 0, 1, 4, 7  # where each part sits along a traced pixel
+DEPTH, CONSTANT, KEYED, REFLECTANCE = 0, 1, 4, 7  # each part's first plane
 TRACED_WIDTH = 8
 F0_WATER = 0.02
 STREAK = 8.0  # how much longer than wide a lamp's mirror image is on wet ground
@@ -117,9 +118,9 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
     """(TRACED, ALBEDO) of the floor for a frame of width x height (see the module docstring)."""
     cam, v = np.asarray(camera_packed, F32), np.asarray(values, F32)
     background = np.asarray(background, F32)
-    traced = small_pages((width, height, TRACED_WIDTH), F32)  # (6 MB at 512 x 384: see fx.memory)
-    traced[..., DEPTH] = F32(FAR)
-    albedo_out = small_pages((width, height, 3), F32)
+    traced = small_pages((TRACED_WIDTH, width, height), F32)  # (6 MB at 512 x 384: see fx.memory)
+    traced[DEPTH] = F32(FAR)
+    albedo_out = small_pages((3, width, height), F32)
     h, eye = v[HEIGHT], cam[0:3]
     if not eye[1] > h:  # an eye below the plane sees none of it
         return traced, albedo_out
@@ -152,10 +153,10 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
     keyed = key * albedo * (F32(1.0) - ambient) * v[LIGHT + 1] * fog[:, None]
     lamps = lamplight(v, p, d, albedo, reflect)
     lit = (key * albedo * ambient + reflect[:, None] * seen + lamps) * fog[:, None] + behind * (F32(1.0) - fog)[:, None]
-    flat = traced.reshape(-1, TRACED_WIDTH)
-    flat[pixels, DEPTH] = z
-    flat[pixels, CONSTANT : CONSTANT + 3] = lit + keyed
-    flat[pixels, KEYED : KEYED + 3] = keyed
-    flat[pixels, REFLECTANCE] = reflect * fog
-    albedo_out.reshape(-1, 3)[pixels] = albedo * fog[:, None]
+    planes = traced.reshape(TRACED_WIDTH, -1)
+    planes[DEPTH, pixels] = z
+    planes[CONSTANT : CONSTANT + 3, pixels] = (lit + keyed).T
+    planes[KEYED : KEYED + 3, pixels] = keyed.T
+    planes[REFLECTANCE, pixels] = reflect * fog
+    albedo_out.reshape(3, -1)[:, pixels] = (albedo * fog[:, None]).T
     return traced, albedo_out

@@ -38,8 +38,8 @@ from render import floor_trace
 from render.raster import FAR, pixel_ray, upsampled
 
 BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
-NO_ALBEDO = np.zeros((1, 1, 3), np.float32)  # _compose's floor arguments when no floor is drawn (unread)
-NO_TRACE = np.zeros((1, 1, floor_trace.TRACED_WIDTH), np.float32)
+NO_ALBEDO = np.zeros((3, 1, 1), np.float32)  # _compose's floor arguments when no floor is drawn (unread)
+NO_TRACE = np.zeros((floor_trace.TRACED_WIDTH, 1, 1), np.float32)
 CUTOFF = 16.0  # rays that pass more than 4 sigma from the axis see none of the beam (below exp(-8) of its peak)
 
 
@@ -235,6 +235,6 @@ def _compose(
             both = upsampled(half, i, j, BLOCK)  # one interpolation of the two: the same sums per channel
             added, lit = ti.Vector([both[0], both[1], both[2]]), both[3]
             if ti.static(floored):
-                if lit > 0.0 and depth[i, j] < FAR and traced[i, j, floor_trace.DEPTH] == depth[i, j]:  # floor here
-                    added += lit * light * ti.Vector([albedo[i, j, 0], albedo[i, j, 1], albedo[i, j, 2]])
+                if lit > 0.0 and depth[i, j] < FAR and traced[floor_trace.DEPTH, i, j] == depth[i, j]:  # floor here
+                    added += lit * light * ti.Vector([albedo[0, i, j], albedo[1, i, j], albedo[2, i, j]])
             hdr[i, j] += added
