@@ -165,11 +165,11 @@ class _LifeLookKernel:
                 b = self.ramp(bright_at, bright_segments, u)
                 if flicker > 0.0:
                     b *= 1.0 - flicker * _frame_noise(seed, p.id[i], frame)
+                tint = p.tint[i]
                 if tint_keys > 0:
                     w = self.ramp(tint_at, tint_keys - 1, u)
-                    p.color[i] = (w * p.tint[i] + (1.0 - w)) * self.color_at(color_at, color_keys, u) * b
-                else:
-                    p.color[i] = p.tint[i] * self.color_at(color_at, color_keys, u) * b
+                    tint = w * tint + (1.0 - w)
+                p.color[i] = tint * self.color_at(color_at, color_keys, u) * b  # one inlined colour ramp
                 if ti.static(self.sizable):
                     if size_keys > 0:
                         p.size[i] = p.birth_size[i] * self.ramp(size_at, size_keys - 1, u)
