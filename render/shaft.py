@@ -98,12 +98,11 @@ class LightShaft:
         if "shaft" not in raster.extras:
             raster.extras["shaft"] = ShaftBuffers(raster.width, raster.height)
         buffers, values = raster.extras["shaft"], self.values()
-        _scatter_half(buffers, raster.depth, cam, values, raster.depth_test)
         if raster.floor_drawn:  # this frame's floor: its albedo where it is what the pixel shows
             floor = raster.extras["floor"]
-            _compose(raster.hdr, buffers, floor.albedo, floor.traced, raster.depth, values, True)
+            scatter_and_compose(raster.hdr, buffers, floor.albedo, floor.traced, raster.depth, cam, values, 1, True)
         else:  # nothing to light: one-pixel stand-ins for the absent albedo and depths, unread
-            _compose(raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, values, False)
+            scatter_and_compose(raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, cam, values, 0, False)
 
 
 @ti.data_oriented
@@ -170,13 +169,24 @@ def _in_scatter(cam: ti.template(), values: ti.template(), x, y, z_surface):
 
 
 @ti.kernel
-def _scatter_half(
+def scatter_and_compose(
+    hdr: ti.template(),
     buffers: ti.template(),
+    albedo: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    traced: ti.types.ndarray(dtype=ti.f32, ndim=3),
     depth: ti.template(),
     cam: ti.types.ndarray(),
     values: ti.types.ndarray(),
     depth_test: ti.i32,
+    floored: ti.template(),
 ):
+    """The shaft's frame in one launch: the blocks' light (_scatter_half), then onto hdr (_compose)."""
+    _scatter_half(buffers, depth, cam, values, depth_test)
+    _compose(hdr, buffers, albedo, traced, depth, values, floored)
+
+
+@ti.func
+def _scatter_half(buffers: ti.template(), depth: ti.template(), cam: ti.template(), values: ti.template(), depth_test):
     """At the centre of each BLOCK x BLOCK block: the in-scattered light up to the block's nearest surface,
     and the patch's light on that surface; and each row's span of lit blocks."""
     half, first, last = ti.static(buffers.half, buffers.first, buffers.last)
@@ -211,14 +221,14 @@ def _scatter_half(
             ti.atomic_max(last[j], i)
 
 
-@ti.kernel
+@ti.func
 def _compose(
     hdr: ti.template(),
     buffers: ti.template(),
-    albedo: ti.types.ndarray(dtype=ti.f32, ndim=3),
-    traced: ti.types.ndarray(dtype=ti.f32, ndim=3),
+    albedo: ti.template(),
+    traced: ti.template(),
     depth: ti.template(),
-    values: ti.types.ndarray(),
+    values: ti.template(),
     floored: ti.template(),
 ):
     """hdr += the blocks' scattered light, and their patch light times the beam's colour and the

@@ -11,7 +11,7 @@ import fx
 import render
 from fx.errors import ParameterError
 from render.raster import FAR
-from render.shaft import BLOCK, ShaftBuffers, _scatter_half
+from render.shaft import BLOCK, NO_ALBEDO, NO_TRACE, ShaftBuffers, scatter_and_compose
 
 W, H = 96, 64
 BLACK = render.Look(tonemap="clamp", dither=False)
@@ -117,7 +117,7 @@ def test_the_shafts_closed_form_matches_a_numerical_integral_along_the_ray():
     raster = render.Renderer(W, H).raster
     buffers = ShaftBuffers(W, H)  # the scattering at the centres of BLOCK x BLOCK pixel blocks
     values = shaft.values()
-    _scatter_half(buffers, raster.depth, camera.packed(W, H), values, 0)
+    scatter_and_compose(raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, camera.packed(W, H), values, 0, False)
     got = buffers.half.to_numpy()[..., 0]
     start, axis = np.array(shaft.start), values[3:6].astype(float)
     length, w, g = float(values[6]), 0.4, 0.4
