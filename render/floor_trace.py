@@ -92,30 +92,34 @@ def albedo_factor(values: np.ndarray, x: np.ndarray, z: np.ndarray, footprint: n
     return tone
 
 
-def lamplight(values: np.ndarray, p: np.ndarray, d: np.ndarray, albedo: np.ndarray, reflect: np.ndarray) -> np.ndarray:
-    """The lamps' light off floor points p (n, 3) seen along rays d: diffuse, and mirrored in the
-    glossy lobe (see render.floor's docstring)."""
+def lamplight(values: np.ndarray, p, d, albedo, reflect: np.ndarray) -> list:
+    """The lamps' light off floor points p seen along rays d (x, y, z components, arrays of n): diffuse,
+    and mirrored in the glossy lobe (see render.floor's docstring); albedo: its components."""
     colour = values[LAMP_COLOR : LAMP_COLOR + 3]
     power, gloss = values[LAMP_POWER], values[GLOSS]
-    total = np.zeros_like(p)
+    total = [np.zeros_like(reflect) for _ in range(3)]
+    m0, m1, m2 = d[0], -d[1], d[2]
     for k in range(int(values[LAMP_COUNT])):
         at = LAMP_AT + 3 * k
-        q = values[at : at + 3] - p
-        d2 = np.maximum(q[:, 0] * q[:, 0] + q[:, 1] * q[:, 1] + q[:, 2] * q[:, 2], F32(1e-6))
-        towards = q / np.sqrt(d2)[:, None]
+        q = [values[at + c] - p[c] for c in range(3)]
+        d2 = np.maximum(q[0] * q[0] + q[1] * q[1] + q[2] * q[2], F32(1e-6))
+        root = np.sqrt(d2)
+        towards = [q[c] / root for c in range(3)]
         # the angles between the mirrored ray and the lamp, across and up: the lobe is STREAK times
         # longer up (a wet road's rough film smears a light's mirror image towards the eye)
-        m0, m1, m2 = d[:, 0], -d[:, 1], d[:, 2]
-        across = np.arctan2(m0 * towards[:, 2] - m2 * towards[:, 0], m0 * towards[:, 0] + m2 * towards[:, 2])
-        up = (towards[:, 1] - m1) / F32(STREAK)
+        across = np.arctan2(m0 * towards[2] - m2 * towards[0], m0 * towards[0] + m2 * towards[2])
+        up = (towards[1] - m1) / F32(STREAK)
         lobe = gloss / F32(2.0 * math.pi * STREAK) * np.exp(F32(-0.5) * gloss * (across * across + up * up))
-        diffuse = np.maximum(towards[:, 1], F32(0.0))
-        total += colour * (power / d2)[:, None] * (albedo * diffuse[:, None] + (reflect * lobe)[:, None])
+        diffuse, glint, falloff = np.maximum(towards[1], F32(0.0)), reflect * lobe, power / d2
+        for c in range(3):
+            total[c] += colour[c] * falloff * (albedo[c] * diffuse + glint)
     return total
 
 
 def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray, width: int, height: int):
-    """(TRACED, ALBEDO) of the floor for a frame of width x height (see the module docstring)."""
+    """(TRACED, ALBEDO) of the floor for a frame of width x height (see the module docstring). Vectors
+    are worked on as their three components, arrays of one number a pixel (faster in NumPy than
+    (n, 3) arrays; the same arithmetic)."""
     cam, v = np.asarray(camera_packed, F32), np.asarray(values, F32)
     background = np.asarray(background, F32)
     traced = small_pages((TRACED_WIDTH, width, height), F32)  # (6 MB at 512 x 384: see fx.memory)
@@ -126,37 +130,40 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
         return traced, albedo_out
     i, j = (a.ravel() for a in np.meshgrid(np.arange(width, dtype=F32), np.arange(height, dtype=F32), indexing="ij"))
     a, b = (i + F32(0.5) - cam[13]) / cam[12], (j + F32(0.5) - cam[14]) / cam[12]
-    raw = cam[9:12] + a[:, None] * cam[3:6] + b[:, None] * cam[6:9]
-    d = (F32(1.0) / np.sqrt(raw[:, 0] * raw[:, 0] + raw[:, 1] * raw[:, 1] + raw[:, 2] * raw[:, 2]))[:, None] * raw
-    down = np.flatnonzero(d[:, 1] < 0.0)
-    d = d[down]
-    t = (h - eye[1]) / d[:, 1]
-    z = t * (d[:, 0] * cam[9] + d[:, 1] * cam[10] + d[:, 2] * cam[11])
+    raw = [cam[9 + c] + a * cam[3 + c] + b * cam[6 + c] for c in range(3)]
+    inverse = F32(1.0) / np.sqrt(raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2])
+    down = np.flatnonzero(inverse * raw[1] < 0.0)
+    d = [(inverse * raw[c])[down] for c in range(3)]
+    t = (h - eye[1]) / d[1]
+    z = t * (d[0] * cam[9] + d[1] * cam[10] + d[2] * cam[11])
     near = np.flatnonzero(z >= cam[16])
-    pixels, d, t, z = down[near], d[near], t[near], z[near]
-    p = eye + t[:, None] * d
-    footprint = t / (cam[12] * np.maximum(-d[:, 1], F32(1e-3)))
-    albedo = v[COLOR : COLOR + 3] * albedo_factor(v, p[:, 0], p[:, 2], footprint)[:, None]
+    pixels, t, z = down[near], t[near], z[near]
+    d = [component[near] for component in d]
+    p = [eye[c] + t * d[c] for c in range(3)]
+    footprint = t / (cam[12] * np.maximum(-d[1], F32(1e-3)))
+    factor = albedo_factor(v, p[0], p[2], footprint)
     wetness = np.full(len(t), v[WET], F32)
     if v[WET] > 0.0 and v[PUDDLES] < 1.0:
-        mask = value_noise(p[:, 0] / v[PUDDLE_SIZE], p[:, 2] / v[PUDDLE_SIZE], 31)
+        mask = value_noise(p[0] / v[PUDDLE_SIZE], p[2] / v[PUDDLE_SIZE], 31)
         standing = np.clip((mask - (F32(1.0) - v[PUDDLES])) * F32(6.0) + F32(0.5), F32(0.0), F32(1.0))
         wetness = wetness * (F32(0.15) + F32(0.85) * standing)
-    albedo = albedo * (F32(1.0) - F32(0.5) * wetness)[:, None]
-    reflect = wetness * (F32(F0_WATER) + F32(1.0 - F0_WATER) * (F32(1.0) + d[:, 1]) ** 5)
-    rise = np.minimum(-d[:, 1] * F32(2.5), F32(1.0))  # the mirrored ray's elevation: grazing rays see the horizon
-    seen = background[0:3] * (F32(1.0) - rise)[:, None] + background[3:6] * rise[:, None]
+    darker = F32(1.0) - F32(0.5) * wetness
+    albedo = [v[COLOR + c] * factor * darker for c in range(3)]
+    reflect = wetness * (F32(F0_WATER) + F32(1.0 - F0_WATER) * (F32(1.0) + d[1]) ** 5)
+    rise = np.minimum(-d[1] * F32(2.5), F32(1.0))  # the mirrored ray's elevation: grazing rays see the horizon
     fog = np.exp(-t / v[FADE]) if v[FADE] > 0.0 else np.ones_like(t)
     u = (j[pixels] + F32(0.5)) / F32(height)
-    behind = background[0:3] * (F32(1) - u)[:, None] + background[3:6] * u[:, None]
     key, ambient = v[KEY], v[AMBIENT]
-    keyed = key * albedo * (F32(1.0) - ambient) * v[LIGHT + 1] * fog[:, None]
     lamps = lamplight(v, p, d, albedo, reflect)
-    lit = (key * albedo * ambient + reflect[:, None] * seen + lamps) * fog[:, None] + behind * (F32(1.0) - fog)[:, None]
-    planes = traced.reshape(TRACED_WIDTH, -1)
+    planes, albedos = traced.reshape(TRACED_WIDTH, -1), albedo_out.reshape(3, -1)
     planes[DEPTH, pixels] = z
-    planes[CONSTANT : CONSTANT + 3, pixels] = (lit + keyed).T
-    planes[KEYED : KEYED + 3, pixels] = keyed.T
     planes[REFLECTANCE, pixels] = reflect * fog
-    albedo_out.reshape(3, -1)[:, pixels] = (albedo * fog[:, None]).T
+    for c in range(3):
+        seen = background[c] * (F32(1.0) - rise) + background[3 + c] * rise
+        behind = background[c] * (F32(1) - u) + background[3 + c] * u
+        keyed = key * albedo[c] * (F32(1.0) - ambient) * v[LIGHT + 1] * fog
+        lit = (key * albedo[c] * ambient + reflect * seen + lamps[c]) * fog + behind * (F32(1.0) - fog)
+        planes[CONSTANT + c, pixels] = lit + keyed
+        planes[KEYED + c, pixels] = keyed
+        albedos[c, pixels] = albedo[c] * fog
     return traced, albedo_out
