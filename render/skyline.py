@@ -139,12 +139,12 @@ def _dot(a: np.ndarray, b) -> np.ndarray:
 def _rays(cam: np.ndarray, x: np.ndarray, y: np.ndarray):
     """The camera rays through pixel positions (x, y) (arrays of one shape): (origins, directions),
     (n, 3) each, from the packed camera (directions not normalised: the planes' crossings and the
-    elevation do not need it)."""
-    a, b = ((x - cam[13]) / cam[12])[:, None], ((y - cam[14]) / cam[12])[:, None]
-    eye, right, up, forward = cam[0:3], cam[3:6], cam[6:9], cam[9:12]
+    elevation do not need it). Made as (3, n) and handed out transposed: NumPy's loops run along n."""
+    a, b = ((x - cam[13]) / cam[12])[None, :], ((y - cam[14]) / cam[12])[None, :]
+    eye, right, up, forward = (cam[k : k + 3, None] for k in (0, 3, 6, 9))
     if cam[15] == 0.0:
-        return np.broadcast_to(eye, (len(a), 3)), forward + a * right + b * up
-    return eye + a * right + b * up, np.broadcast_to(forward, (len(a), 3))
+        return np.broadcast_to(eye.T, (a.shape[1], 3)), (forward + a * right + b * up).T
+    return (eye + a * right + b * up).T, np.broadcast_to(forward.T, (a.shape[1], 3))
 
 
 def _elevation(direction: np.ndarray) -> np.ndarray:
@@ -224,7 +224,7 @@ def trace(skyline: Skyline, camera_packed: np.ndarray, background: np.ndarray, w
     i, j = (a.ravel().astype(F32) for a in np.meshgrid(np.arange(width), np.arange(j0, j1), indexing="ij"))
     u = (j + F32(0.5)) / F32(height)
     bottom, top_colour = np.asarray(background[0:3], F32), np.asarray(background[3:6], F32)
-    gradient = bottom * (F32(1.0) - u)[:, None] + top_colour * u[:, None]
+    gradient = (bottom[:, None] * (F32(1.0) - u)[None, :] + top_colour[:, None] * u[None, :]).T
     origin, direction = _rays(cam, i + F32(0.5), j + F32(0.5))
     # what each pixel's top edge sees: the ground, the sky above every building, or the band between
     up = F32(0.5) / cam[12] * cam[6:9]
