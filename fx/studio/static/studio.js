@@ -461,13 +461,15 @@ function setProperty(element, name, value) {
 }
 
 function draw(index) {
+  // the scrubber and the label follow the playhead at once (a scrub reads them back); the picture comes
+  // when its frame is decoded, if it is still the one wanted
+  setProperty($("scrubber"), "value", String(index));
+  setProperty($("frame-label"), "textContent", `frame ${index + 1} / ${studio.total || "–"}`);
   const bitmap = studio.frames[index];
-  if (!bitmap) return decode(index);  // drawn once decoded
+  if (!bitmap) return decode(index);
   const canvas = $("preview");
   if (canvas.width !== bitmap.width) Object.assign(canvas, { width: bitmap.width, height: bitmap.height });
   canvas.getContext("2d").drawImage(bitmap, 0, 0);
-  setProperty($("scrubber"), "value", String(index));
-  setProperty($("frame-label"), "textContent", `frame ${index + 1} / ${studio.total || "–"}`);
   showFps();
 }
 
