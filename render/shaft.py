@@ -100,9 +100,13 @@ class LightShaft:
         buffers, values = raster.extras["shaft"], self.values()
         if raster.floor_drawn:  # this frame's floor: its albedo where it is what the pixel shows
             floor = raster.extras["floor"]
-            scatter_and_compose(raster.hdr, buffers, floor.albedo, floor.traced, raster.depth, cam, values, 1, True)
+            scatter_and_compose(
+                raster.hdr, buffers, floor.albedo, floor.traced, raster.depth, cam, values, raster.depth_test, True
+            )
         else:  # nothing to light: one-pixel stand-ins for the absent albedo and depths, unread
-            scatter_and_compose(raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, cam, values, 0, False)
+            scatter_and_compose(
+                raster.hdr, buffers, NO_ALBEDO, NO_TRACE, raster.depth, cam, values, raster.depth_test, False
+            )
 
 
 @ti.data_oriented

@@ -317,3 +317,17 @@ def test_a_reflection_lands_where_its_mirror_image_projects_at_any_frame_size(si
     i, j = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5, indexing="ij")
     centre = (reflection * i).sum() / reflection.sum(), (reflection * j).sum() / reflection.sum()
     assert abs(centre[0] - px[0]) < 0.6 and abs(centre[1] - py[0]) < 0.6  # its light's centre, not its texel
+
+
+def test_a_light_shaft_behind_an_opaque_quad_does_not_show_through_it_without_a_floor():
+    camera = render.Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov=40.0)
+    flakes = fx.Particles(capacity=1, columns=["orientation", "color"])
+    flakes.add(pos=[(0.0, 0.0, 0.0)], orientation=[(1.0, 0.0, 0.0, 0.0)], color=[(0.0, 0.0, 0.0)])
+    quad = render.Quads(flakes, extent=(1.5, 1.5), light=(0.0, 0.0, 1.0), ambient=0.0, back=0.6, sheen=0.0)
+    shaft = render.LightShaft((-3.0, 0.0, -2.0), (3.0, 0.0, -2.0), width=0.3, density=0.5, pool=0.0)  # behind it
+    scene = fx.Scene([fx.Simulation(flakes, forces=[], dt=1 / 30)], fps=30)
+    renderer = render.Renderer(96, 64)
+    renderer.render(scene, render.View([quad, shaft], camera, render.Look(tonemap="clamp", dither=False)))
+    hdr = renderer.raster.hdr.to_numpy()
+    assert hdr[48, 32].max() == 0.0  # the black quad, unlit by the beam behind it
+    assert hdr[2, 32].max() > 1e-3  # beside the quad the beam shows
