@@ -140,6 +140,8 @@ class Camera:
     def at(self, t: float) -> "Camera":
         return self
 
+    moves = False  # a still camera (see CameraPath.moves)
+
 
 @dataclasses.dataclass(frozen=True)
 class CameraPath:
@@ -158,6 +160,11 @@ class CameraPath:
         if len({c.blur_surfaces for _, c in keys}) > 1:
             raise ParameterError("CameraPath keyframes must all blur surfaces or none (blur_surfaces)")
         object.__setattr__(self, "keys", keys)
+
+    @property
+    def moves(self) -> bool:
+        """Whether its keyframes differ (what is traced per pixel under it is traced every frame)."""
+        return len({camera for _, camera in self.keys}) > 1
 
     def at(self, t: float) -> Camera:
         times = [k for k, _ in self.keys]

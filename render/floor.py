@@ -41,7 +41,7 @@ import taichi as ti
 from fx import validate, vec3
 from fx.errors import ParameterError
 from fx.quat import rotate
-from render import floor_trace
+from render import floor_retrace, floor_trace
 from render.floor_trace import HEIGHT, LIGHT, SHADOW, SHADOW_RADIUS, SOFTNESS
 from render.raster import FAR, REFLECTION_SHRINK, camera_project, upsampled
 
@@ -162,7 +162,7 @@ class Floor:
             oriented = "orientation" in pool.columns
             kernels.shadows(pool.arena, pool.base, pool.capacity, cam, values, oriented)
         shadowed = pool is not None
-        kernels.trace_if_changed(cam, values, raster.background)
+        kernels.trace_if_changed(cam, values, raster.background, raster.camera_moves)
         # without reflections the frame stands in for the (absent) reflection buffer, unread
         reflection = raster.reflection if self.reflections else raster.hdr
         kernels.shade(raster.hdr, raster.depth, kernels.traced, reflection, self.reflections, shadowed)
@@ -185,11 +185,11 @@ def _vector(a: ti.template(), at: ti.template(), i, j):
 @ti.data_oriented
 class FloorRaster:
     """The floor's buffers at one frame size. What does not change from frame to frame under a still
-    camera is traced once and kept (`trace`, again whenever the camera, the floor's numbers or the
-    background change): per pixel the floor's depth (FAR off it), the light it sends fully lit
-    (`constant`: key and ambient light, the sky it reflects, the fog), the key light's part that
-    shadows dim (`keyed`), its albedo and reflectance. Each frame `shade` composes them with the
-    shadows' optical depth: hdr = constant - keyed (1 - exp(-occlusion))."""
+    camera is traced once and kept (trace_if_changed, again whenever the camera, the floor's numbers
+    or the background change), as render.floor_trace's planes: per pixel the floor's depth (FAR off
+    it), the light it sends fully lit (constant: key and ambient light, the sky it reflects, the fog),
+    the key light's part that shadows dim (keyed), its albedo and reflectance. Each frame `shade`
+    composes them with the shadows' optical depth: hdr = constant - keyed (1 - exp(-occlusion))."""
 
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
@@ -197,11 +197,18 @@ class FloorRaster:
         self.traced = self.albedo = None  # render.floor_trace's arrays of planes, [i, j] like the frame
         self.traced_for = None
 
-    def trace_if_changed(self, cam, values, background) -> None:
+    def trace_if_changed(self, cam, values, background, camera_moves: bool) -> None:
+        """Trace again if the camera, the floor's numbers or the background changed: in NumPy, or,
+        under a moving camera (which traces every frame), with render.floor_retrace's kernel into
+        the same arrays once they are there."""
         key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes())
-        if key != self.traced_for:
+        if key == self.traced_for:
+            return
+        if camera_moves and self.traced is not None:
+            floor_retrace.retrace(cam, values, np.asarray(background, np.float32), self.traced, self.albedo)
+        else:
             self.traced, self.albedo = floor_trace.trace(cam, values, background, self.width, self.height)
-            self.traced_for = key
+        self.traced_for = key
 
     @property
     def traced_reflectance(self) -> np.ndarray:

@@ -129,6 +129,7 @@ class Raster:
         self.reflection = None  # made on first use by a reflecting floor (see reflecting)
         self.depth_test = 0  # whether an opaque layer fills `depth` this frame (the renderer sets it)
         self.floor_drawn = False  # whether a render.Floor drew this frame (it sets it; the renderer clears it)
+        self.camera_moves = False  # whether the view's camera moves (the renderer sets it; render.CameraPath.moves)
         self.clip_below = -FAR  # m: particles below this height are skipped (reflections)
         self.background = np.zeros(6, np.float32)  # this frame's bottom and top colours (the renderer sets them)
         self.weight = None  # one channel for layers of one colour, allocated on first use (see points)

@@ -31,6 +31,7 @@ class Renderer:
         bottom = np.asarray(look.background_bottom, dtype=np.float32)
         top = np.asarray(look.background_top, dtype=np.float32)
         raster.background = np.concatenate([bottom, top])
+        raster.camera_moves = view.camera.moves  # the traced layers re-trace every frame with kernels then
         groups = dict(view.groups())
         backdrop = None  # what a backdrop layer (render.Skyline) adds to the background, kept between frames
         for layer in groups["backdrop"]:

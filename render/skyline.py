@@ -1,7 +1,8 @@
 """render.Skyline: a distant city's silhouette against a glowing horizon, an opaque backdrop layer
-traced per pixel (parameters; one kernel, its numbers run-time values). It is a backdrop: it is
-traced onto the background gradient, once for a camera, its numbers and the background, and
-what it changes there is added by each frame's clear (a view holds at most one).
+traced per pixel (parameters). It is a backdrop: it is traced onto the background gradient, once for
+a camera, its numbers and the background (in NumPy; a moving camera's traces with a kernel, in
+render.skyline_retrace), and what it changes there is added by each frame's clear (a view holds at
+most one).
 
 Each pixel's camera ray (unprojected from the packed camera, pinhole or orthographic) is traced
 against `rows` vertical backdrop planes, nearest first: row k is the plane p . a = D_k with a
@@ -35,17 +36,23 @@ import numpy as np
 from fx import validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32_np
-
-FLOOR, COLUMN = 3.2, 2.6  # m, the window grid
-PANE = (1.5, 1.4)  # m, a window's width and height
-ROW_STEP, ROW_HEIGHT, ROW_HAZE = 0.7, 0.4, 0.35  # per row farther: distance, height and haze growth
-SPIRE = (0.125, 0.12, 0.6)  # the chance of a mast, its height (of the building's) and width (m)
-COOL_WINDOW = (0.75, 0.85, 1.0)
-MAX_ROWS = 4
-GROUND_GLOW = 0.35  # the glow's share the ground below the horizon shows (its light off the haze)
-SKY, GROUND, BAND = 0, 1, 2  # what a pixel's top edge sees
-HAZE_REACH = 7.0  # the glow is drawn up to this many haze_heights (it is then below 1e-3 of its colour)
-TALLEST = 1.65  # the tallest building (mast included) as a multiple of its row's height
+from render.skyline_shape import (
+    BAND,
+    COLUMN,
+    COOL_WINDOW,
+    FLOOR,
+    GROUND,
+    GROUND_GLOW,
+    HAZE_REACH,
+    MAX_ROWS,
+    PANE,
+    ROW_HAZE,
+    ROW_HEIGHT,
+    ROW_STEP,
+    SKY,
+    SPIRE,
+    TALLEST,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,7 +101,7 @@ class Skyline:
         validate.seed("seed", self.seed)
 
     def values(self) -> np.ndarray:
-        """The kernel's numbers: distance, axis (3), height, width, rows, ground, color (3),
+        """The trace's numbers: distance, axis (3), height, width, rows, ground, color (3),
         windows, window_color (3), window_brightness, haze (3), haze_height."""
         return np.asarray(
             [
@@ -117,12 +124,24 @@ class Skyline:
     def backdrop(self, raster, cam):
         """What the skyline changes in the background, a (W, H, 3) float32 array indexed [i, j] like
         the HDR buffer, which the frame's clear adds: traced once for a camera, these numbers and this
-        background, and kept (a still camera's city does not change)."""
+        background, and kept (a still camera's city does not change). Traced in NumPy, or, under a
+        moving camera (which traces every frame), with render.skyline_retrace's kernel into the same
+        array once it is there."""
         key = (cam.tobytes(), self.values().tobytes(), self.seed, raster.background.tobytes())
-        kept = raster.extras.get("skyline")
-        if kept is None or kept[0] != key:
-            kept = raster.extras["skyline"] = (key, trace(self, cam, raster.background, raster.width, raster.height))
-        return kept[1]
+        kept = raster.extras.get("skyline")  # (key, change)
+        if kept is not None and kept[0] == key:
+            return kept[1]
+        if raster.camera_moves and kept is not None:
+            from render import skyline_retrace  # here: a still camera never loads its kernel
+
+            j0, j1 = _rows(self, cam, raster.width, raster.height)
+            seed = self.seed & 0x7FFFFFFF
+            skyline_retrace.retrace(kept[1], raster.background, cam, self.values(), seed, j0, max(j1, j0))
+            change = kept[1]
+        else:
+            change = trace(self, cam, raster.background, raster.width, raster.height)
+        raster.extras["skyline"] = (key, change)
+        return change
 
     def draw(self, raster, cam, scale: float, fps: float) -> None:
         """Nothing more: the frame's clear has added the backdrop (see backdrop)."""
@@ -132,7 +151,7 @@ F32 = np.float32
 
 
 def _dot(a: np.ndarray, b) -> np.ndarray:
-    """Row-wise a . b of (..., 3) vectors, summed in x, y, z order (as the kernels do)."""
+    """Row-wise a . b of (..., 3) vectors, summed in x, y, z order (as Taichi sums a dot product)."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
