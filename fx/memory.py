@@ -1,5 +1,6 @@
 """Memory estimates, checked before allocating, so a request that cannot fit is refused up front
-with the estimate instead of swapping or being killed half-way.
+with the estimate instead of swapping or being killed half-way; and large host buffers on small pages
+(small_pages).
 
 available() reads the kernel's MemAvailable (Linux), else free pages (other POSIX), else None
 (no check). reserve() keeps a running total of what this process has asked for (Taichi fields
@@ -69,4 +70,6 @@ def small_pages(shape, dtype) -> np.ndarray:
         memory = mmap.mmap(-1, size, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
     else:
         memory = mmap.mmap(-1, size)
+    if hasattr(mmap, "MADV_NOHUGEPAGE"):  # where the OS gives huge pages unasked (transparent huge pages "always")
+        memory.madvise(mmap.MADV_NOHUGEPAGE)
     return np.frombuffer(memory, dtype, count=int(np.prod(shape))).reshape(shape)

@@ -43,7 +43,7 @@ from fx.errors import ParameterError
 from fx.quat import rotate
 from render import floor_retrace, floor_trace
 from render.floor_trace import HEIGHT, LIGHT, SHADOW, SHADOW_RADIUS, SOFTNESS
-from render.raster import FAR, REFLECTION_SHRINK, camera_project, upsampled
+from render.raster import REFLECTION_SHRINK, camera_project, upsampled
 
 PATTERNS = ("plain", "grid", "tiles", "boards")
 MAX_LAMPS = 16
@@ -125,7 +125,8 @@ class Floor:
         validate.scalar("gloss", self.gloss, low=1.0, high=100000.0)
 
     def values(self) -> np.ndarray:
-        """The kernels' numbers (run-time data: a new floor compiles nothing)."""
+        """The trace's and the kernels' numbers (run-time data: a new floor compiles nothing), in the
+        order render.floor_trace names (HEIGHT, COLOR, ..., LAMP_AT)."""
         return np.asarray(
             (
                 self.height,
@@ -210,11 +211,6 @@ class FloorRaster:
             self.traced, self.albedo = floor_trace.trace(cam, values, background, self.width, self.height)
         self.traced_for = key
 
-    @property
-    def traced_reflectance(self) -> np.ndarray:
-        """(W, H) the floor's reflectance times its fog per pixel (0 off the floor)."""
-        return self.traced[floor_trace.REFLECTANCE]
-
     @ti.kernel
     def shadows(
         self,
@@ -290,4 +286,4 @@ class FloorRaster:
                 depth[i, j] = z
 
 
-__all__ = ["FAR", "Floor", "FloorRaster", "floor_raster"]
+__all__ = ["Floor", "FloorRaster", "floor_raster"]

@@ -65,9 +65,8 @@ def sample_stride(pixels: int) -> int:
 
 def zeroed_table(dtype=np.int32) -> np.ndarray:
     """KEYS zeros on small pages (fx.memory.small_pages), which the OS maps as they are first touched:
-    the colours' scattered counts touch a few thousand of them. On huge pages a fresh process here
-    waited 100 to 170 ms for the OS to make them, and the whole palette of 120 fireworks frames took
-    0.30-0.34 s against 0.23-0.24 s on small pages (and no less later in the process)."""
+    the colours' scattered counts touch a few thousand of them. Measured here, a fresh process's
+    palette of 120 fireworks frames: 0.23-0.24 s so, 0.30-0.34 s on NumPy's huge pages."""
     return small_pages(KEYS, dtype)
 
 

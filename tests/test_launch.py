@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import taichi as ti
 
+import effects
 from fx import launch
 from fx.runtime import kernels_compiled
 
@@ -31,7 +32,7 @@ def run_presets(taichi_path: bool) -> tuple[list[str], dict]:
 def test_every_preset_steps_and_draws_the_same_bits_through_the_shortcut_as_through_taichi():
     taichi_digests, taichi_counts = run_presets(taichi_path=True)
     shortcut_digests, shortcut_counts = run_presets(taichi_path=False)
-    assert len(taichi_digests) == 5
+    assert len(taichi_digests) == len(effects.names())
     assert shortcut_digests == taichi_digests
     assert taichi_counts == {"shortcut": 0, "taichi": 0}  # not installed: Taichi's own __call__
     # after each kernel's first call per template argument, nearly every launch takes the shortcut
@@ -105,10 +106,10 @@ def test_wrong_arguments_get_taichis_own_errors():
         _fill(a, 8.5, 1.0, offsets)  # a float for an i32
     with pytest.raises(ValueError, match="Non contiguous"):
         _fill(a, 4, 1.0, np.zeros(16, np.float32)[::2])
-    fortran = np.asfortranarray(np.ones((3, 4), np.float32))  # Taichi copies it in and back
-    _spread(a, np.zeros((8, 3), np.float32))
-    _fill(a, 2, 3.0, fortran.reshape(-1, order="F").copy())
-    assert a.to_numpy()[:2].tolist() == [4.0, 4.0]
+    fortran = np.asfortranarray(np.arange(24, dtype=np.float32).reshape(8, 3))  # Taichi copies it in and back
+    rows = ti.field(ti.f32, 8)
+    _spread(rows, fortran)  # not C-contiguous: Taichi's own path, which reads it by rows all the same
+    np.testing.assert_array_equal(rows.to_numpy(), fortran @ np.array([1.0, 10.0, 100.0], np.float32))
 
 
 def test_an_object_that_dies_takes_its_kernels_entries_with_it():
@@ -157,16 +158,24 @@ def _constant(target: ti.template(), c: ti.template()):
         target[i] = c
 
 
+@ti.kernel
+def _first(target: ti.template(), c: ti.template()):
+    for i in target:
+        target[i] = c[0]
+
+
 def test_numpy_scalars_and_named_tuples_as_template_arguments_are_remembered_once():
     import collections
 
     pair = collections.namedtuple("pair", "a b")
     target = ti.field(ti.f32, 4)
     before = launch.remembered()
+    shortcuts = launch.LAUNCHES["shortcut"]
     for _ in range(50):
         _constant(target, np.int64(3))
-        _constant(target, pair(1.0, 2.0)[0])
+        _first(target, pair(1.0, 2.0))
     assert launch.remembered() - before == 2  # one kernel each, not one entry a call
+    assert launch.LAUNCHES["shortcut"] - shortcuts == 100
     np.testing.assert_array_equal(target.to_numpy(), 1.0)
 
 
@@ -191,10 +200,12 @@ ti.init(arch=ti.cpu, debug=True)
 b = ti.field(ti.f32, 4)
 fill(b, 3.0); fill(b, 3.0)
 print(b.to_numpy().tolist(), launch.LAUNCHES["taichi"], launch.LAUNCHES["shortcut"] >= 4)
+check(0.5)
+before = launch.LAUNCHES["taichi"]
 try:
     check(2.0)
 except ti.TaichiAssertionError:
-    print("TaichiAssertionError")
+    print("TaichiAssertionError", launch.LAUNCHES["taichi"] - before)
 """
 
 
@@ -205,4 +216,6 @@ def test_after_a_reset_kernels_compile_for_the_new_runtime_and_taichis_errors_ke
     assert out.returncode == 0, out.stderr
     lines = out.stdout.strip().splitlines()
     assert lines[-2] == "[3.0, 3.0, 3.0, 3.0] 0 True"  # every launch took the shortcut, before and after the reset
-    assert lines[-1] == "TaichiAssertionError"
+    assert (
+        lines[-1] == "TaichiAssertionError 0"
+    )  # raised from the shortcut's launch (none went to Taichi's), as Taichi raises it

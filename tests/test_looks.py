@@ -10,6 +10,7 @@ import pytest
 import fx
 import render
 from fx.errors import ParameterError
+from render import floor_trace
 from render.raster import FAR
 from render.shaft import BLOCK, NO_ALBEDO, NO_TRACE, ShaftBuffers, scatter_and_compose
 
@@ -310,7 +311,7 @@ def test_a_reflection_lands_where_its_mirror_image_projects_at_any_frame_size(si
     wet = render.Floor(color=(0.0, 0.0, 0.0), ambient=0.0, key=0.0, wet=1.0, reflections=True)
     layers = [render.Points(spark, energy=1.0, radius=0.01)]
     shown = draw([wet, *layers], spark, size=size)
-    reflectance = shown.raster.extras["floor"].traced_reflectance
+    reflectance = shown.raster.extras["floor"].traced[floor_trace.REFLECTANCE]  # its planes, [i, j]
     seen = (shown.raster.hdr.to_numpy() - draw([dry, *layers], spark, size=size).raster.hdr.to_numpy()).sum(axis=2)
     reflection = np.where(reflectance > 0, seen / np.maximum(reflectance, 1e-9), 0.0)  # the buffer's light, before R
     px, py, *_ = CAMERA.project([(0.5, -0.8, 0.0)], w, h)
