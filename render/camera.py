@@ -143,6 +143,16 @@ class Camera:
     moves = False  # a still camera (see CameraPath.moves)
 
 
+def through_pixels(cam: np.ndarray, x, y, base) -> list:
+    """base + a right + b up, as its three components (arrays broadcast from x and y), with (a, b) pixel
+    position (x, y)'s offset from the image centre over the focal length in pixels, from the packed
+    camera (PACKED): with base its forward axis, a perspective camera's ray directions (unnormalised,
+    as the kernels' pixel_ray makes them before it normalises); with base its eye, an orthographic
+    camera's ray origins. NumPy, for the traces made on the host."""
+    a, b = (x - cam[13]) / cam[12], (y - cam[14]) / cam[12]
+    return [base[c] + a * cam[3 + c] + b * cam[6 + c] for c in range(3)]
+
+
 @dataclasses.dataclass(frozen=True)
 class CameraPath:
     """A moving camera: keyframes [(t seconds, Camera)], linearly interpolated in eye, target, up,

@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from fx.memory import small_pages
+from render.camera import through_pixels
 from render.raster import FAR
 
 F32 = np.float32
@@ -129,8 +130,7 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
     if not eye[1] > h:  # an eye below the plane sees none of it
         return traced, albedo_out
     i, j = (a.ravel() for a in np.meshgrid(np.arange(width, dtype=F32), np.arange(height, dtype=F32), indexing="ij"))
-    a, b = (i + F32(0.5) - cam[13]) / cam[12], (j + F32(0.5) - cam[14]) / cam[12]
-    raw = [cam[9 + c] + a * cam[3 + c] + b * cam[6 + c] for c in range(3)]
+    raw = through_pixels(cam, i + F32(0.5), j + F32(0.5), cam[9:12])
     inverse = F32(1.0) / np.sqrt(raw[0] * raw[0] + raw[1] * raw[1] + raw[2] * raw[2])
     down = np.flatnonzero(inverse * raw[1] < 0.0)
     d = [(inverse * raw[c])[down] for c in range(3)]

@@ -36,6 +36,7 @@ import numpy as np
 from fx import validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32_np
+from render.camera import through_pixels
 from render.skyline_shape import (
     BAND,
     COLUMN,
@@ -159,11 +160,11 @@ def _rays(cam: np.ndarray, x: np.ndarray, y: np.ndarray):
     """The camera rays through pixel positions (x, y) (arrays of one shape): (origins, directions),
     (n, 3) each, from the packed camera (directions not normalised: the planes' crossings and the
     elevation do not need it). Made as (3, n) and handed out transposed: NumPy's loops run along n."""
-    a, b = ((x - cam[13]) / cam[12])[None, :], ((y - cam[14]) / cam[12])[None, :]
-    eye, right, up, forward = (cam[k : k + 3, None] for k in (0, 3, 6, 9))
     if cam[15] == 0.0:
-        return np.broadcast_to(eye.T, (a.shape[1], 3)), (forward + a * right + b * up).T
-    return (eye + a * right + b * up).T, np.broadcast_to(forward.T, (a.shape[1], 3))
+        direction = np.stack(through_pixels(cam, x, y, cam[9:12])).T
+        return np.broadcast_to(cam[0:3], direction.shape), direction
+    origin = np.stack(through_pixels(cam, x, y, cam[0:3])).T
+    return origin, np.broadcast_to(cam[9:12], origin.shape)
 
 
 def _elevation(direction: np.ndarray) -> np.ndarray:
@@ -287,10 +288,8 @@ def _rows(skyline: Skyline, camera_packed: np.ndarray, width: int, height: int) 
         return 0, height
     columns = np.linspace(0.5, width - 0.5, 5)
     rows = np.arange(height) + 0.5
-    a = (columns[None, :] - cam[13]) / cam[12]
-    b = (rows[:, None] - cam[14]) / cam[12]
-    d = cam[9:12] + a[..., None] * cam[3:6] + b[..., None] * cam[6:9]
-    tan = d[..., 1] / np.maximum(np.hypot(d[..., 0], d[..., 2]), 1e-9)
+    d = through_pixels(cam, columns[None, :], rows[:, None], cam[9:12])
+    tan = d[1] / np.maximum(np.hypot(d[0], d[2]), 1e-9)
     nearest = skyline.distance - float(np.dot(cam[0:3], skyline.axis))
     reach = HAZE_REACH * skyline.haze_height if max(skyline.haze) > 0.0 else -np.inf
     if skyline.height > 0.0 and nearest > 0.0:
