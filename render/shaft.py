@@ -35,7 +35,7 @@ import taichi as ti
 from fx import validate, vec3
 from fx.errors import ParameterError
 from render import floor_trace
-from render.raster import FAR, pixel_ray, upsampled
+from render.raster import FAR, pixel_ray
 
 BLOCK = 4  # the scattering is traced at the centres of BLOCK x BLOCK pixel blocks
 NO_ALBEDO = np.zeros((3, 1, 1), np.float32)  # _compose's floor arguments when no floor is drawn (unread)
@@ -241,14 +241,29 @@ def _compose(
     skipped."""
     half, first, last = ti.static(buffers.half, buffers.first, buffers.last)
     light = ti.Vector([values[8], values[9], values[10]])
-    hh = half.shape[1]
-    for i, j in hdr:
-        j0 = ti.cast(ti.floor((j + 0.5) / BLOCK - 0.5), ti.i32)  # the block rows it lies between
-        b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
-        if BLOCK * (ti.min(first[b0], first[b1]) - 1) <= i < BLOCK * (ti.max(last[b0], last[b1]) + 2):
-            both = upsampled(half, i, j, BLOCK)  # one interpolation of the two: the same sums per channel
-            added, lit = ti.Vector([both[0], both[1], both[2]]), both[3]
-            if ti.static(floored):
-                if lit > 0.0 and depth[i, j] < FAR and traced[floor_trace.DEPTH, i, j] == depth[i, j]:  # floor here
-                    added += lit * light * ti.Vector([albedo[0, i, j], albedo[1, i, j], albedo[2, i, j]])
-            hdr[i, j] += added
+    hw, hh = half.shape
+    width, height = hdr.shape
+    for i in range(width):  # a column a thread, walked along j (contiguous), as upsampled() interpolates:
+        x = (i + 0.5) / BLOCK - 0.5  # the block columns it lies between are the same down the column,
+        i0 = ti.cast(ti.floor(x), ti.i32)  # so each block row's mix of them is made once and carried
+        fx = x - i0
+        a0, a1 = ti.max(i0, 0), ti.min(i0 + 1, hw - 1)
+        mixed = -1  # the block row whose mixes low and high hold
+        low = ti.Vector([0.0, 0.0, 0.0, 0.0])
+        high = ti.Vector([0.0, 0.0, 0.0, 0.0])
+        for j in range(height):
+            y = (j + 0.5) / BLOCK - 0.5
+            j0 = ti.cast(ti.floor(y), ti.i32)  # the block rows it lies between
+            b0, b1 = ti.max(j0, 0), ti.min(j0 + 1, hh - 1)
+            if BLOCK * (ti.min(first[b0], first[b1]) - 1) <= i < BLOCK * (ti.max(last[b0], last[b1]) + 2):
+                if mixed != j0:
+                    low = half[a0, b0] * (1 - fx) + half[a1, b0] * fx
+                    high = half[a0, b1] * (1 - fx) + half[a1, b1] * fx
+                    mixed = j0
+                fy = y - j0
+                both = low * (1 - fy) + high * fy  # upsampled(half, i, j, BLOCK), the same sums per channel
+                added, lit = ti.Vector([both[0], both[1], both[2]]), both[3]
+                if ti.static(floored):
+                    if lit > 0.0 and depth[i, j] < FAR and traced[floor_trace.DEPTH, i, j] == depth[i, j]:  # floor
+                        added += lit * light * ti.Vector([albedo[0, i, j], albedo[1, i, j], albedo[2, i, j]])
+                hdr[i, j] = hdr[i, j] + added  # no +=: Taichi would make it an atomic add
