@@ -4,13 +4,15 @@ Each call of a Taichi 1.7 kernel works out from its arguments, in Python, which 
 they select (every template argument and array type), then checks and sets each argument through
 several layers of Python. Measured here for a small serial kernel of three run-time arguments:
 30 microseconds a launch through Taichi, 10 through the shortcut (a kernel of a data_oriented
-object: 40 against 17); a frame of a preset launches 4 to 30 kernels. A kernel's first call with a
-given set of template arguments and array types (their dtypes, dimensions and element shapes)
-goes through Taichi's lookup (compiling on its first call, and counted by fx.runtime), and the
-compiled kernel is remembered: later calls with the same ones find it by the arguments'
-identities and set the run-time arguments straight into the launch context. The same compiled
-kernel, the same arguments: the same results, bit for bit (tested against Taichi's own path, which
-FX_TAICHI_LAUNCH=1 restores). Each Taichi runtime has its own (ti.reset makes a new one).
+object: 40 against 17); a preset's frame, stepped and drawn, launches about 7 to 25 kernels.
+
+A kernel's first call with a given set of template arguments and array types (their dtypes,
+dimensions and element shapes) goes through Taichi's lookup (compiling on its first call, and
+counted by fx.runtime), and the compiled kernel is remembered: later calls with the same ones find
+it by the arguments' identities and set the run-time arguments straight into the launch context.
+The same compiled kernel, the same arguments: the same results, bit for bit (tested against
+Taichi's own path, which FX_TAICHI_LAUNCH=1 restores). Each Taichi runtime has its own (ti.reset
+makes a new one).
 
 A call the shortcut does not cover goes through Taichi unchanged: keyword arguments, kernels that
 return values or print, autodiff, arguments other than template arguments, Python scalars and
