@@ -21,6 +21,7 @@ layers drew is blurred by a gather over it (render.defocus); aperture 0 is a pin
 """
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -171,7 +172,7 @@ class CameraPath:
             raise ParameterError("CameraPath keyframes must all blur surfaces or none (blur_surfaces)")
         object.__setattr__(self, "keys", keys)
 
-    @property
+    @functools.cached_property  # the renderer asks every frame
     def moves(self) -> bool:
         """Whether its keyframes differ (what is traced per pixel under it is traced every frame)."""
         return len({camera for _, camera in self.keys}) > 1

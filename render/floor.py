@@ -202,11 +202,12 @@ class FloorRaster:
         """Trace again if the camera, the floor's numbers or the background changed: in NumPy, or,
         under a moving camera (which traces every frame), with render.floor_retrace's kernel into
         the same arrays once they are there."""
-        key = (cam.tobytes(), values.tobytes(), np.asarray(background, np.float32).tobytes())
+        background = np.asarray(background, np.float32)
+        key = (cam.tobytes(), values.tobytes(), background.tobytes())
         if key == self.traced_for:
             return
         if camera_moves and self.traced is not None:
-            floor_retrace.retrace(cam, values, np.asarray(background, np.float32), self.traced, self.albedo)
+            floor_retrace.retrace(cam, values, background, self.traced, self.albedo)
         else:
             self.traced, self.albedo = floor_trace.trace(cam, values, background, self.width, self.height)
         self.traced_for = key

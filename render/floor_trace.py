@@ -20,7 +20,7 @@ import numpy as np
 
 from fx.memory import small_pages
 from render.camera import through_pixels
-from render.raster import FAR
+from render.raster import FAR, background_mix
 
 F32 = np.float32
 DEPTH, CONSTANT, KEYED, REFLECTANCE = 0, 1, 4, 7  # each part's first plane
@@ -158,9 +158,9 @@ def trace(camera_packed: np.ndarray, values: np.ndarray, background: np.ndarray,
     planes, albedos = traced.reshape(TRACED_WIDTH, -1), albedo_out.reshape(3, -1)
     planes[DEPTH, pixels] = z
     planes[REFLECTANCE, pixels] = reflect * fog
+    seens, behinds = background_mix(background, rise), background_mix(background, u)
     for c in range(3):
-        seen = background[c] * (F32(1.0) - rise) + background[3 + c] * rise
-        behind = background[c] * (F32(1) - u) + background[3 + c] * u
+        seen, behind = seens[c], behinds[c]
         keyed = key * albedo[c] * (F32(1.0) - ambient) * v[LIGHT + 1] * fog
         lit = (key * albedo[c] * ambient + reflect * seen + lamps[c]) * fog + behind * (F32(1.0) - fog)
         planes[CONSTANT + c, pixels] = lit + keyed

@@ -95,6 +95,13 @@ def background_at(background: ti.template(), j, height):
     return bottom * (1 - u) + ti.Vector([background[3], background[4], background[5]]) * u
 
 
+def background_mix(background: np.ndarray, u) -> list:
+    """NumPy, for the host's traces: the background's bottom colour mixed towards its top by u (arrays),
+    as its three components; at u = (j + 0.5) / height, background_at's gradient at pixel row j."""
+    one = background.dtype.type(1.0)
+    return [background[c] * (one - u) + background[3 + c] * u for c in range(3)]
+
+
 @ti.func
 def upsampled(field: ti.template(), i, j, shrink: ti.template()):
     """field, whose texel (a, b) spans pixels shrink a ... shrink (a + 1), bilinearly interpolated at

@@ -37,6 +37,7 @@ from fx import validate
 from fx.errors import ParameterError
 from fx.rng import hash_u32_np
 from render.camera import through_pixels
+from render.raster import background_mix
 from render.skyline_shape import (
     BAND,
     COLUMN,
@@ -128,7 +129,8 @@ class Skyline:
         background, and kept (a still camera's city does not change). Traced in NumPy, or, under a
         moving camera (which traces every frame), with render.skyline_retrace's kernel into the same
         array once it is there."""
-        key = (cam.tobytes(), self.values().tobytes(), self.seed, raster.background.tobytes())
+        values = self.values()
+        key = (cam.tobytes(), values.tobytes(), self.seed, raster.background.tobytes())
         kept = raster.extras.get("skyline")  # (key, change)
         if kept is not None and kept[0] == key:
             return kept[1]
@@ -137,7 +139,7 @@ class Skyline:
 
             j0, j1 = _rows(self, cam, raster.width, raster.height)
             seed = self.seed & 0x7FFFFFFF
-            skyline_retrace.retrace(kept[1], raster.background, cam, self.values(), seed, j0, max(j1, j0))
+            skyline_retrace.retrace(kept[1], raster.background, cam, values, seed, j0, max(j1, j0))
             change = kept[1]
         else:
             change = trace(self, cam, raster.background, raster.width, raster.height)
@@ -243,8 +245,7 @@ def trace(skyline: Skyline, camera_packed: np.ndarray, background: np.ndarray, w
     seed = skyline.seed & 0x7FFFFFFF
     i, j = (a.ravel().astype(F32) for a in np.meshgrid(np.arange(width), np.arange(j0, j1), indexing="ij"))
     u = (j + F32(0.5)) / F32(height)
-    bottom, top_colour = np.asarray(background[0:3], F32), np.asarray(background[3:6], F32)
-    gradient = (bottom[:, None] * (F32(1.0) - u)[None, :] + top_colour[:, None] * u[None, :]).T
+    gradient = np.stack(background_mix(np.asarray(background, F32), u)).T  # (3, n) made, (n, 3) handed on
     origin, direction = _rays(cam, i + F32(0.5), j + F32(0.5))
     # what each pixel's top edge sees: the ground, the sky above every building, or the band between
     up = F32(0.5) / cam[12] * cam[6:9]
