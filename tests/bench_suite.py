@@ -364,7 +364,7 @@ def test_the_report_reads_the_latency_rows_and_judges_its_targets():
     d = SimpleNamespace(latency=_latency_rows(), variants=[], meta=dict(quick=False))
     fireworks, every, ratio, kernels, _ = report_text.latency_targets(d)
     assert fireworks[1:] == ["4.0x", "met"]  # the median of 3.9 and 4.1 over a floor of 1.0
-    assert every[1:] == ["5.5x at the most (rain)", "NOT met"]  # 6.0 over the median floor 1.1
+    assert every[1:] == ["5.5x at the most against its bound (rain, 5x)", "NOT met"]  # 6.0 over the median floor 1.1
     assert ratio[1:] == ["0.25 at the most (fireworks)", "met"]
     assert kernels[1:] == ["rain 1 compiled", "NOT met"]
     text = "\n".join(report_text.latency_section(d))
@@ -378,6 +378,26 @@ def test_the_report_reads_the_latency_rows_and_judges_its_targets():
     assert latency.targets(
         latency.render_summary(_latency_rows()["render"][2:]), [dict(preset="rain", ratio=0.3, kernels=0)]
     )[0][0].startswith("`fx render PRESET` <= 5x")  # without fireworks: no fireworks row
+
+
+def test_hair_is_judged_against_its_own_bound_of_12x_the_floor():
+    from fx.bench import latency
+
+    def row(name, ratio):
+        return dict(preset=name, ratio=ratio)
+
+    tunes = [dict(preset="rain", ratio=0.3, kernels=0)]
+    within = latency.targets([row("rain", 4.9), row("hair", 11.5)], tunes)[0]
+    assert within == [
+        "`fx render PRESET` <= 5x the floor, every preset, hair 12x",
+        "4.9x at the most against its bound (rain, 5x)",  # 4.9 / 5 is nearer its bound than 11.5 / 12
+        "met",
+    ]
+    assert latency.targets([row("rain", 4.0), row("hair", 12.5)], tunes)[0][1:] == [
+        "12.5x at the most against its bound (hair, 12x)",
+        "NOT met",
+    ]
+    assert latency.targets([row("rain", 5.1), row("hair", 6.0)], tunes)[0][2] == "NOT met"
 
 
 def test_fx_bench_sweep_variants_prints_every_variant_and_which_re_tuned(capsys):

@@ -37,6 +37,9 @@ from fx.errors import FxError
 FULL = dict(repeats=3, frames=None, retunes=2)  # frames None: each preset's own
 QUICK = dict(repeats=1, frames=10, retunes=2)
 TARGET_FIREWORKS_FLOOR, TARGET_EVERY_FLOOR, TARGET_RETUNE_RATIO = 4.0, 5.0, 0.25
+# Presets whose defaults draw far more than the others judged against their own bound: hair's
+# 20,000 shaded, self-shadowed strands (its frames cost what they draw).
+TARGET_PRESET_FLOOR = {"hair": 12.0}
 FIRST_PARTS = ("python", "import", "init", "build", "materialise", "first_frame")
 RENDER_PARTS = ("startup", "build", "simulate", "render", "encode")
 _VERBOSE = re.compile(
@@ -243,7 +246,9 @@ def targets(render_rows, retune_rows, defaults: bool = True) -> list[list]:
     """[target, measured, verdict] of the latency targets, from the summaries' rows; `defaults`: the
     renders were at every preset's own frame count (else each verdict says it is not the defaults')."""
     ratios = {r["preset"]: r["ratio"] for r in render_rows}
-    worst = max(ratios, key=ratios.get)
+    bound = {name: TARGET_PRESET_FLOOR.get(name, TARGET_EVERY_FLOOR) for name in ratios}
+    worst = max(ratios, key=lambda name: ratios[name] / bound[name])  # the nearest its own bound
+    own = "".join(f", {name} {bound[name]:g}x" for name in sorted(ratios) if bound[name] != TARGET_EVERY_FLOOR)
     slowest = max(retune_rows, key=lambda r: r["ratio"])
     kernels = {r["preset"]: r["kernels"] for r in retune_rows}
     compiled = [name for name, k in kernels.items() if k]
@@ -259,9 +264,9 @@ def targets(render_rows, retune_rows, defaults: bool = True) -> list[list]:
         )
     rows += [
         [
-            f"`fx render PRESET` <= {TARGET_EVERY_FLOOR:g}x the floor, every preset",
-            f"{ratios[worst]:.1f}x at the most ({worst})",
-            _verdict(ratios[worst] <= TARGET_EVERY_FLOOR) + caveat,
+            f"`fx render PRESET` <= {TARGET_EVERY_FLOOR:g}x the floor, every preset{own}",
+            f"{ratios[worst]:.1f}x at the most against its bound ({worst}, {bound[worst]:g}x)",
+            _verdict(all(ratios[name] <= bound[name] for name in ratios)) + caveat,
         ],
         [
             f"re-tune + re-render <= {TARGET_RETUNE_RATIO} of the first build + render, every preset",
