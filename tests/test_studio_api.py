@@ -418,3 +418,16 @@ def test_listening_beyond_this_machine_warns(tmp_path):
     finally:
         err = running.stop()
     assert "fx: warning: --host 0.0.0.0 lets other machines reach the studio and write into out/" in err
+
+
+def test_the_first_preview_after_start_compiles_nothing(tmp_path):
+    running = studio_server.start(tmp_path, "fireworks")  # a fresh process: its kernels are not loaded yet
+    try:
+        client = running.socket()
+        first = client.send("preview", "fireworks", frames=30, size=list(requests.PREVIEW_SIZE))
+        messages, frames = client.until(first)
+        client.close()
+    finally:
+        running.stop()
+    assert sorted(frames) == list(range(30))  # the frames where fireworks' bursts first spawn among them
+    assert messages["tuned"][0]["kernels"] == 0 and messages["done"][0]["kernels"] == 0  # the warm-up loaded them

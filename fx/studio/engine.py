@@ -23,6 +23,7 @@ from fx.errors import FxError
 FRAME_HEADER = struct.Struct("<III")  # request id, frame index, frame count; the JPEG follows
 JPEG_QUALITY = 88
 PROGRESS_EVERY = 4  # frames between a render's progress messages
+WARM_FRAMES = 5  # preview frames the start-up warm-up draws: every kernel of a preset's loop has run by then
 
 
 def jpeg(frame: np.ndarray) -> bytes:
@@ -88,12 +89,14 @@ class Engine:
     # jobs: each reports to its session and never raises
 
     def warm(self, key: str) -> None:
-        """Build a preset at its defaults and draw one preview frame: the page's first change then
-        compiles nothing."""
+        """Build a preset at its defaults and draw its first WARM_FRAMES preview frames: the page's
+        first preview then compiles nothing (the presets' emitters first spawn on frame 1)."""
         from fx.studio import requests
 
         preset = self.presets[key]
-        request = requests.Request("preview", 0, key, preset, preset.parameters(), 0, 1, 30.0, requests.PREVIEW_SIZE)
+        request = requests.Request(
+            "preview", 0, key, preset, preset.parameters(), 0, WARM_FRAMES, 30.0, requests.PREVIEW_SIZE
+        )
         self.preview(Session(lambda message: None, latest=0), request)
 
     def preview(self, session: Session, request) -> None:
