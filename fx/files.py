@@ -7,6 +7,7 @@ file where a good one was; the temporary is removed on any error, Ctrl-C include
 
 import contextlib
 import os
+import tempfile
 from pathlib import Path
 
 from fx.errors import OutputError
@@ -14,18 +15,40 @@ from fx.errors import OutputError
 
 def check_folder(path, example: str, create: bool = False) -> None:
     """OutputError, before any work, when `path` cannot be written: a missing or read-only folder,
-    or a folder in its place. `example` is a file name to suggest. create: a missing folder is
-    fine if its parent exists and is writable (the caller makes it when it writes, not before)."""
+    a file where its folder should be, or a folder in its place. `example` is a file name to
+    suggest. create: a missing folder is fine if its parent exists and is writable (the caller makes
+    it when it writes, not before)."""
     path = Path(path)
     folder = path.parent
-    if create and not folder.exists() and folder.parent.is_dir() and os.access(folder.parent, os.W_OK):
+    check_not_folder(path, example)
+    if create and not folder.exists() and folder.parent.is_dir() and _writable(folder.parent):
         return
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"output folder {str(folder)!r} is a file, not a folder; choose another -o path")
     if not folder.is_dir():
         raise OutputError(f"output folder {str(folder)!r} does not exist; create it or choose another -o path")
-    if not os.access(folder, os.W_OK):
+    if not _writable(folder):
         raise OutputError(f"output folder {str(folder)!r} is not writable; choose another -o path")
-    if path.is_dir():
-        raise OutputError(f"output {str(path)!r} is a folder; give a file name such as {str(path / example)!r}")
+
+
+def check_not_folder(path, example: str) -> None:
+    """OutputError when `path` is a folder (a file name is wanted; `example` is one to suggest)."""
+    if Path(path).is_dir():
+        raise OutputError(f"output {str(path)!r} is a folder; give a file name such as {str(Path(path) / example)!r}")
+
+
+def _writable(folder: Path) -> bool:
+    """Whether a file can be made in `folder`, by making one: the permission bits alone pass for root,
+    and a file system such as /proc refuses what they allow."""
+    if not os.access(folder, os.W_OK):
+        return False
+    try:
+        handle, probe = tempfile.mkstemp(prefix=".fx-probe-", dir=folder)
+    except OSError:
+        return False
+    os.close(handle)
+    os.unlink(probe)
+    return True
 
 
 @contextlib.contextmanager
@@ -36,6 +59,11 @@ def atomic(path):
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as error:  # the disk filled, or the folder went away, while writing: one line, not a traceback
+        if isinstance(error, OutputError):
+            raise
+        reason = error.strerror or type(error).__name__
+        raise OutputError(f"could not write {str(path)!r}: {reason}; nothing was written there") from error
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()

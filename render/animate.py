@@ -97,7 +97,7 @@ def animate(scene, view, frames: int, out, size=DEFAULT_SIZE, fps=None) -> dict:
     fps = scene.fps if fps is None else validate.scalar("fps", fps, low=1.0, high=MAX_FPS)
     if abs(fps - scene.fps) > 1e-9:
         raise ParameterError(f"fps={fps:g} differs from the scene's {scene.fps:g}; build the scene at that fps")
-    writers.check_output(out)
+    writers.check_output(out, size=size)
     images, timings = render_frames(scene, view, frames, size, f"rendering {os.path.basename(str(out))}")
     start = time.perf_counter()
     timings["files"] = writers.write(out, images, fps)

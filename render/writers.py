@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fx.errors import OutputError
-from fx.files import atomic, check_folder
+from fx.files import atomic, check_folder, check_not_folder
 from render.gc_pause import gc_paused
 
 FORMATS = {".png": "png", ".gif": "gif", ".mp4": "mp4", ".webp": "webp"}
@@ -41,12 +41,19 @@ def output_format(path) -> str:
     return FORMATS[suffix]
 
 
-def check_output(path, create_folder: bool = False) -> str:
+def check_output(path, create_folder: bool = False, size=None) -> str:
     """Refuse, before any work, an output that cannot be written: unknown extension, a missing or
-    read-only folder (create_folder: one that could be made is fine), MP4 without its extra.
-    Returns the format."""
+    read-only folder (create_folder: one that could be made is fine), MP4 without its extra or of
+    an odd size (width, height). Returns the format."""
+    check_not_folder(path, "out.gif")  # before the extension: a folder's name has none to speak of
     kind = output_format(path)
     check_folder(path, "out.gif", create=create_folder)
+    if kind == "mp4" and size is not None and (size[0] % 2 or size[1] % 2):
+        width, height = size
+        raise OutputError(
+            f"size {width}x{height} is not allowed for MP4, whose H.264 4:2:0 colour needs an even width and "
+            f"height; use {width - width % 2}x{height - height % 2}, or .gif, .webp or .png"
+        )
     if kind == "mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
@@ -92,8 +99,8 @@ MP4_OPTIONS = ["-crf", "8", "-preset", "veryfast"]  # libx264
 
 def write(path, frames, fps: float) -> list[Path]:
     """Write (n, H, W, 3) u8 frames to path in the format of its extension; returns the files written."""
-    kind = check_output(path)
     frames = np.asarray(frames, dtype=np.uint8)
+    kind = check_output(path, size=(frames.shape[2], frames.shape[1]))
     path = Path(path)
     if kind == "png":
         return _write_pngs(path, frames)

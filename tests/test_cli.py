@@ -96,6 +96,8 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "--params", "missing.toml"], "parameter file 'missing.toml' does not exist"),
         (["render", "fireworks", "-o", "nowhere/x.gif"], "output folder 'nowhere' does not exist"),
         (["render", "fireworks", "-o", "x.avi"], "unknown extension '.avi'"),
+        (["render", "fireworks", "--size", "641x481", "-o", "x.mp4"], "size 641x481 is not allowed for MP4"),
+        (["render", "fireworks", "-o", "."], "output '.' is a folder; give a file name such as 'out.gif'"),
         (["show", "rian"], "unknown preset 'rian'"),
         (["render", "fireworks", "--set", "burst.patterns=[]"], "burst.patterns=[]: list should have at least 1 item"),
         (["render", "fireworks", "--set", "burst.count=true"], "burst.count=True: input should be a valid integer"),

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import fx
-from fx import memory
+from fx import files, memory
 from fx.errors import CapacityError, OutputError
 from render import writers
 
@@ -112,9 +112,41 @@ def test_an_unwritable_output_folder_is_refused(tmp_path):
 
 def test_an_output_folder_that_is_a_file_or_missing_is_refused(tmp_path):
     (tmp_path / "file").write_text("")
-    for path in (tmp_path / "file" / "x.gif", tmp_path / "missing" / "x.gif"):
-        with pytest.raises(OutputError, match="does not exist"):
-            writers.check_output(path)
+    with pytest.raises(OutputError, match=r"output folder '.*file' is a file, not a folder"):
+        writers.check_output(tmp_path / "file" / "x.gif")
+    with pytest.raises(OutputError, match="does not exist"):
+        writers.check_output(tmp_path / "missing" / "x.gif")
+
+
+def test_a_folder_given_as_the_output_is_named_as_a_folder(tmp_path):
+    with pytest.raises(OutputError, match=r"output '.*' is a folder; give a file name such as '.*out.gif'"):
+        writers.check_output(tmp_path)  # not "unknown extension": a folder's name has none to speak of
+
+
+def test_a_folder_that_refuses_files_is_refused_before_any_work(tmp_path, monkeypatch):
+    # root passes os.access everywhere, and /proc refuses files that its permission bits allow:
+    # the check makes a file to know
+    def refused(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(files.tempfile, "mkstemp", refused)
+    with pytest.raises(OutputError, match=r"output folder '.*' is not writable; choose another -o path"):
+        writers.check_output(tmp_path / "x.gif")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_that_fails_midway_is_one_error_and_leaves_nothing(tmp_path, monkeypatch):
+    (tmp_path / "x.gif").write_bytes(b"the user's earlier file")
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(writers, "write_gif", full)
+    frames = np.zeros((2, 8, 8, 3), np.uint8)
+    with pytest.raises(OutputError, match=r"could not write '.*x.gif': No space left on device; nothing was written"):
+        writers.write(tmp_path / "x.gif", frames, 30.0)
+    assert [p.name for p in tmp_path.iterdir()] == ["x.gif"]  # no temporary left, the old file whole
+    assert (tmp_path / "x.gif").read_bytes() == b"the user's earlier file"
 
 
 def test_mp4_without_its_extra_says_how_to_get_it(monkeypatch):

@@ -134,7 +134,7 @@ class Engine:
             start = time.perf_counter()
             name = f"{request.model.name}.{request.format}"
             path = self.out_dir / name
-            writers.check_output(path, create_folder=True)
+            writers.check_output(path, create_folder=True, size=request.size)
             check_memory(request.frames, request.size)
             effect, _ = self._tuned(request)
 
