@@ -10,10 +10,10 @@ from pathlib import Path
 import fx
 from fx import interrupts, validate
 from fx.errors import FxError, ParameterError
+from fx.files import OUT
 from fx.scene import MAX_FPS, MAX_FRAMES
 
 DEFAULT_SIZE = (512, 384)
-OUT = Path("out")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 from fx.errors import OutputError
 
+OUT = Path("out")  # where fx writes when no path is given (fx render, sweep, snapshot, the studio)
+
 
 def check_folder(path, example: str, create: bool = False) -> None:
     """OutputError, before any work, when `path` cannot be written: a missing or read-only folder,

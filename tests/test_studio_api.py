@@ -431,3 +431,14 @@ def test_the_first_preview_after_start_compiles_nothing(tmp_path):
         running.stop()
     assert sorted(frames) == list(range(30))  # the frames where fireworks' bursts first spawn among them
     assert messages["tuned"][0]["kernels"] == 0 and messages["done"][0]["kernels"] == 0  # the warm-up loaded them
+
+
+def test_a_new_page_is_not_told_what_another_page_changed(studio):
+    other = studio.socket()
+    other.until(other.send("preview", "fireworks", frames=2, size=[32, 24], values={"look.exposure": 2.0}))
+    other.close()
+    page = studio.socket()
+    messages, _ = page.until(page.send("preview", "fireworks", frames=2, size=[32, 24]))
+    page.close()
+    summary = messages["tuned"][0]["summary"]  # not "re-tuned look.exposure=1.0": this page changed nothing
+    assert summary.startswith("fireworks from the warm effect (") and summary.endswith(", nothing compiled)"), summary

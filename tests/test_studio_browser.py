@@ -219,3 +219,71 @@ def test_the_player_keeps_time_writes_only_what_changes_and_rests_when_paused(st
     page.locator("#play").click()  # play again: the player ticks and moves on
     again = page.evaluate(PLAYER_WRITES, 500)
     assert again["frames"] > 0 and again["mutations"] > 0 and again["playhead"] != paused["playhead"]
+
+
+DRAG_WITH_A_PAUSE = """async (name) => {
+  // a drag that pauses long enough for one position to be sent, then moves on at once: the server's
+  // answer to the position sent comes while the next one waits for the debounce
+  const slider = document.querySelector(`.row[data-name="${name}"] input[type=range]`);
+  const s = window.fxStudio;
+  const at = (fraction) => Number(slider.min) + fraction * (Number(slider.max) - Number(slider.min));
+  const move = (fraction) => { slider.value = at(fraction); slider.dispatchEvent(new Event("input")); };
+  const before = s.previewId;
+  move(0.7);
+  while (s.previewId === before) await new Promise((done) => setTimeout(done, 1));  // sent
+  move(0.4);
+}"""
+
+
+def test_the_end_of_a_drag_is_what_renders_and_what_the_command_says(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=10")
+    first = wait_for_preview(page)
+    page.evaluate(DRAG_WITH_A_PAUSE, "launch.speed")
+    page.wait_for_function("(after) => window.fxStudio.previewId > after + 1", arg=first, timeout=30_000)
+    wait_for_preview(page, first + 1)
+    shown = float(page.locator('.row[data-name="launch.speed"] input.value').input_value())
+    assert page.evaluate("window.fxStudio.values['launch.speed']") == shown
+    assert f"--set launch.speed={shown!r}" in page.locator("#command").inner_text()
+    assert f"launch.speed={shown!r}" in page.url
+
+
+def test_a_change_while_paused_stays_on_the_frame_shown(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=20")
+    first = wait_for_preview(page)
+    page.locator("#play").click()  # pause
+    page.locator("#scrubber").fill("12")
+    box = page.locator('.row[data-name="look.exposure"] input.value')
+    box.fill("2.5")
+    box.press("Tab")
+    shown = """(after) => {
+      const s = window.fxStudio;  // the new preview done, and its frame 13 decoded to be drawn
+      return s.doneId === s.previewId && s.previewId > after && s.frames[12] !== undefined;
+    }"""
+    page.wait_for_function(shown, arg=first, timeout=60_000)
+    assert page.locator("#frame-label").inner_text() == "frame 13 / 20"
+    assert page.evaluate("window.fxStudio.playhead") == 12 and not page.evaluate("window.fxStudio.playing")
+
+
+def test_a_link_with_several_bad_values_says_each_it_left_out(studio, page):
+    page.goto(f"{studio.base}/?preset=rain&seed=abc&frames=0&bogus=1")
+    wait_for_preview(page)
+    problem = page.locator("#problem").inner_text()
+    assert problem.count("the link's value was left out") == 3, problem
+    for said in ("seed='abc'", "frames=0", "'bogus'"):
+        assert said in problem, problem
+    assert page.locator("#command").inner_text() == "fx render rain"
+
+
+def test_the_command_line_reproduces_what_render_writes(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    wait_for_preview(page)
+    assert page.locator("#notice").is_hidden()  # "loading fireworks…" went with the first frame
+    page.locator("#render-size").fill("96x72")
+    page.locator("#render-format").select_option("webp")
+    assert page.locator("#command").inner_text() == "fx render fireworks --frames 4 --size 96x72 -o out/fireworks.webp"
+    page.locator("#render").click()
+    page.locator("#written a").wait_for(timeout=60_000)
+    assert page.locator("#written a").inner_text() == "out/fireworks.webp"
+    page.locator("#render-size").fill("512x384")
+    page.locator("#render-format").select_option("gif")
+    assert page.locator("#command").inner_text() == "fx render fireworks --frames 4"

@@ -17,6 +17,7 @@ from urllib.parse import quote
 
 from fx import interrupts
 from fx.errors import OutputError, ParameterError
+from fx.files import OUT
 from fx.studio.guard import LOCAL_NAMES
 
 DEFAULT_PORT = 8765
@@ -31,7 +32,7 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help="address to listen on (default 127.0.0.1: this machine only)"
     )
-    parser.add_argument("--out-dir", default="out", help="folder Render and Snapshot write into (default out)")
+    parser.add_argument("--out-dir", default=str(OUT), help=f"folder Render and Snapshot write into (default {OUT})")
     parser.add_argument("--no-browser", action="store_true", help="do not open the page in a browser")
     parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
 

@@ -205,12 +205,14 @@ class Engine:
             summary = f"built {preset.name} ({seconds:.2f} s; its kernels compile as the first frame draws)"
             return effect, {"built": True, "layout": [], "seconds": seconds, "summary": summary}
         record = effect.retune(request.params, seed=request.seed)
-        if shown is not None and shown[0] == request.preset:  # what this page changed, not what the effect had
-            before, now = shown[1], request.values
-            changed = {k: (before.get(k), v) for k, v in now.items() if before.get(k) != v}
-            seed_changed = shown[2] != request.seed
-            record = dataclasses.replace(record, changed=changed, seed_changed=seed_changed)
         summary = {"built": False, "layout": list(record.layout), "kernels": record.kernels_compiled}
+        if shown is None or shown[0] != request.preset:  # the page's first look: nothing of its own changed
+            compiled = f"{record.kernels_compiled} kernels compiled" if record.kernels_compiled else "nothing compiled"
+            said = f"{preset.name} from the warm effect ({record.seconds:.2f} s, {compiled})"
+            return effect, dict(summary, seconds=record.seconds, summary=said)
+        before, now = shown[1], request.values  # what this page changed, not what the effect had
+        changed = {k: (before.get(k), v) for k, v in now.items() if before.get(k) != v}
+        record = dataclasses.replace(record, changed=changed, seed_changed=shown[2] != request.seed)
         return effect, dict(summary, seconds=record.seconds, summary=str(record))
 
     def _written(self, session: Session, request, files, start: float) -> None:

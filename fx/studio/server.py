@@ -11,6 +11,7 @@ import contextlib
 import json
 import threading
 from importlib import resources
+from pathlib import Path
 
 from starlette.applications import Starlette
 from starlette.requests import Request as HttpRequest
@@ -19,6 +20,7 @@ from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from fx.errors import ParameterError
+from fx.files import OUT
 from fx.studio import requests, tree
 from fx.studio.engine import Engine, Session
 from fx.studio.guard import HostGuard
@@ -40,8 +42,9 @@ def _error(message: str, status: int = 400, key: str | None = None) -> JSONRespo
     return JSONResponse({"error": message, "key": key}, status_code=status)
 
 
-def preset_info(key: str, preset) -> dict:
-    """A preset as the page's picker and controls see it."""
+def preset_info(key: str, preset, out_dir: Path) -> dict:
+    """A preset as the page's picker and controls see it; where Render writes it (output, without
+    the format's extension) and where `fx render` would without -o (default_output)."""
     return {
         "key": key,
         "name": preset.name,
@@ -49,6 +52,8 @@ def preset_info(key: str, preset) -> dict:
         "file": preset.source is not None,
         "frames": preset.frames,
         "sections": tree.sections(preset.params),
+        "output": str(out_dir / preset.name),
+        "default_output": str(OUT / f"{preset.name}.gif"),
     }
 
 
@@ -104,13 +109,13 @@ class Studio:
         return Response(_static(name), media_type=STATIC[name], headers=NO_STORE)
 
     async def presets(self, request: HttpRequest) -> Response:
-        return JSONResponse([preset_info(key, p) for key, p in self.engine.presets.items()])
+        return JSONResponse([preset_info(key, p, self.engine.out_dir) for key, p in self.engine.presets.items()])
 
     async def preset(self, request: HttpRequest) -> Response:
         key = request.path_params["key"]
         if key not in self.engine.presets:
             return _error(f"no preset {key!r}; the studio has: {', '.join(self.engine.presets)}", 404)
-        return JSONResponse(preset_info(key, self.engine.presets[key]))
+        return JSONResponse(preset_info(key, self.engine.presets[key], self.engine.out_dir))
 
     async def check(self, request: HttpRequest) -> Response:
         """Check a request's values without rendering: the command line and TOML, or the error."""
@@ -221,7 +226,9 @@ class Studio:
             if error is not None:
                 session.send({"type": "error", "id": None, "kind": "reload", "message": error, "key": None})
                 continue
-            session.send({"type": "reloaded", "preset": preset_info(key, self.engine.presets[key])})
+            session.send(
+                {"type": "reloaded", "preset": preset_info(key, self.engine.presets[key], self.engine.out_dir)}
+            )
 
 
 async def _send_all(websocket: WebSocket, outbox: asyncio.Queue) -> None:

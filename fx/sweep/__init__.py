@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from fx import validate
+from fx import files, validate
 from fx.errors import ParameterError
 from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.sweep import cache as caching
@@ -171,7 +171,7 @@ def _plan(preset, frames, frame, animate, size, fps, seeds, toml, out) -> _Plan:
     if not seeds:
         raise ParameterError("--seeds is empty; give at least one seed, e.g. 0 or 0-3")
     defaulted = out is None
-    out = Path("out") / f"{found.name}-sweep.png" if defaulted else Path(out)
+    out = files.OUT / f"{found.name}-sweep.png" if defaulted else Path(out)
     if out.suffix.lower() != ".png":
         raise ParameterError(
             f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is written beside it)"

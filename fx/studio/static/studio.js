@@ -6,6 +6,7 @@ const DEBOUNCE_MS = 40;        // a drag sends at most one change per this long
 const HEADER_BYTES = 12;       // u32 request id, frame index, frame count (little-endian), then a JPEG
 const TICK_SLACK_MS = 2;       // a display tick this much early still shows the next frame
 const RUN_KEYS = ["seed", "frames", "fps"];
+const DEFAULT_RENDER_SIZE = "512x384";  // fx render's --size when it is not given
 
 const $ = (id) => document.getElementById(id);
 const studio = {
@@ -28,6 +29,7 @@ const studio = {
   playing: true,
   lastTick: 0,
   pending: null,        // the debounce timer
+  unsent: false,        // a change waits for the debounce: answers to older requests must not undo it
   timings: [],          // per preview: {id, sent, firstFrame, done} in ms of performance.now()
   lastGood: null,       // the last state the server accepted
 };
@@ -40,7 +42,7 @@ function readUrl() {
   const state = { preset: query.get("preset"), values: {}, run: {} };
   for (const [key, text] of query) {
     if (key === "preset") continue;
-    if (RUN_KEYS.includes(key)) state.run[key] = Number(text);
+    if (RUN_KEYS.includes(key)) state.run[key] = typed({ kind: key === "fps" ? "float" : "int" }, text);  // "abc" stays text: the server says what is wrong
     else state.values[key] = text;
   }
   return state;
@@ -199,7 +201,7 @@ function buildControls(info) {
 
 function showValues() {
   for (const [name, value] of Object.entries(studio.values)) studio.controls[name]?.set(value);
-  for (const key of RUN_KEYS) $(key).value = studio.run[key];
+  for (const key of RUN_KEYS) if (typeof studio.run[key] === "number") $(key).value = studio.run[key];  // text: refused
   markChanged();
 }
 
@@ -244,8 +246,15 @@ function changed(name, value, dragging) {
   if (RUN_KEYS.includes(name)) studio.run[name] = value;
   else studio.values[name] = value;
   clearTimeout(studio.pending);
+  studio.unsent = dragging;
   if (dragging) studio.pending = setTimeout(preview, DEBOUNCE_MS);
   else preview();
+}
+
+// an answer to a request older than the newest sent, or one that came while a change waits to be
+// sent: the page's values are newer than its, so it must not set them back (the newer one answers)
+function stale(m) {
+  return studio.unsent || m.id < studio.nextId - 1;
 }
 
 function request(type, extra = {}) {
@@ -262,6 +271,7 @@ function send(message) {
 }
 
 function preview() {
+  studio.unsent = false;
   showFps();  // paused, the label follows a new fps even before its first frame arrives
   const message = request("preview", { size: [320, 240] });
   studio.previewId = message.id;
@@ -279,20 +289,26 @@ function timing(id) {
 
 const handlers = {
   checked(m) {
+    if (stale(m)) return;
     for (const { row, set, control } of Object.values(studio.controls)) {
       if (control && row.classList.contains("invalid")) set(m.values[control.name]);  // back to what is in use
     }
     clearErrors();
     studio.lastGood = { values: m.values, run: { ...studio.run } };
     studio.values = { ...m.values };
-    $("command").textContent = m.command;
+    studio.command = m.command;
+    showCommand();
     $("toml").textContent = m.toml;
     markChanged();
     writeUrl();
   },
   invalid(m) {
+    if (m.id === studio.outputId) {
+      showError(m.key, m.message);
+      return busy(false);
+    }
+    if (stale(m)) return;
     showError(m.key, m.message);
-    if (m.id === studio.outputId) return busy(false);
     if (studio.lastGood) {  // the preview keeps the last good state; the control keeps what was typed
       studio.values = { ...studio.lastGood.values };
       if (RUN_KEYS.includes(m.key)) studio.run[m.key] = studio.lastGood.run[m.key];
@@ -306,7 +322,8 @@ const handlers = {
     else if (RUN_KEYS.includes(m.key)) studio.run[m.key] = { seed: 0, frames: info.frames, fps: 30 }[m.key];
     else if (m.key in studio.values) delete studio.values[m.key];
     else return;
-    studio.note = `${m.message}: the link's value was left out`;
+    const note = `${m.message}: the link's value was left out`;  // every one the link had, not only the last
+    studio.note = studio.note ? `${studio.note}; ${note}` : note;
     showValues();
     clearErrors();
     preview();
@@ -314,8 +331,9 @@ const handlers = {
   tuned(m) {
     if (m.id !== studio.previewId) return;
     dropFrames();
-    studio.playhead = 0;
-    if (m.built || m.layout.length) notify(m.built ? m.summary : `rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
+    if (studio.playing) studio.playhead = 0;  // paused, the page stays on its frame and shows it when it comes
+    if (m.built) notify(m.summary, true);
+    else if (m.layout.length) notify(`rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
     const t = timing(m.id);
     if (t) t.summary = m.summary;  // what the re-tune did, kept with its timings (fx bench studio reads it)
@@ -327,10 +345,14 @@ const handlers = {
     const t = timing(m.id);
     if (t) t.done = performance.now();
     const wall = t ? ((t.done - t.sent) / 1000).toFixed(2) : m.seconds.toFixed(2);
-    const compiled = m.kernels ? `; ${m.kernels} kernels compiled` : "";
+    const compiled = m.kernels ? `; ${m.kernels} kernels compiled while drawing` : "";
     const first = t && t.firstFrame ? ((t.firstFrame - t.sent) / 1000).toFixed(2) : "–";
     const shortened = studio.total < studio.run.frames ? ` (the preview stops at ${studio.total} of ${studio.run.frames})` : "";
     $("status").textContent = `${studio.total} frames in ${wall} s, the first after ${first} s${compiled}${shortened}`;
+    if (studio.playhead >= studio.total) {  // paused beyond a shorter preview: its last frame
+      studio.playhead = studio.total - 1;
+      draw(studio.playhead);
+    }
   },
   error(m) {
     if (m.kind === "preview" && m.id !== studio.previewId) return;
@@ -401,8 +423,10 @@ function frameArrived(buffer) {
   studio.total = total;
   setProperty($("scrubber"), "max", String(total - 1));
   studio.jpegs[index] = new Blob([buffer.slice(HEADER_BYTES)], { type: "image/jpeg" });
-  if (index === 0) draw(0);  // the others as the player reaches them: while a preview streams in faster
-  // than it plays, decoding every frame as it came was a third of the browser's work (measured)
+  if (index === 0 && studio.noticeUntilFrame) $("notice").hidden = true;  // "loading…" is over
+  if (index === (studio.playing ? 0 : studio.playhead)) draw(index);  // the others as the player reaches
+  // them: while a preview streams in faster than it plays, decoding every frame as it came was a third of
+  // the browser's work (measured)
 }
 
 function dropFrames() {
@@ -517,10 +541,12 @@ function busy(on, id = 0) {
   $("cancel").hidden = !on;
 }
 
-function notify(text) {
+// a notice over the preview for 4 s, or (untilFrame) until the preview's first frame arrives
+function notify(text, untilFrame = false) {
   const notice = $("notice");
   notice.textContent = text;
   notice.hidden = false;
+  studio.noticeUntilFrame = untilFrame;
   clearTimeout(studio.noticeTimer);
   studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
 }
@@ -532,6 +558,22 @@ function output(type, extra) {
   studio.outputStart = null;
   $("output-error").textContent = "";
   $("written").textContent = "waiting for the engine…";
+}
+
+// the checked values' command line, with the --size and -o that Render's size and format add
+function showCommand() {
+  if (!studio.command) return;
+  const info = studio.presets[studio.preset];
+  const flags = [];
+  const size = renderSize();
+  if (Array.isArray(size) && size.join("x") !== DEFAULT_RENDER_SIZE) flags.push("--size", size.join("x"));
+  const path = `${info.output}.${$("render-format").value}`;
+  if (path !== info.default_output) flags.push("-o", shellQuoted(path));
+  $("command").textContent = [studio.command, ...flags].join(" ");
+}
+
+function shellQuoted(word) {  // as Python's shlex.quote
+  return /^[\w@%+=:,./-]+$/.test(word) ? word : `'${word.replace(/'/g, `'"'"'`)}'`;
 }
 
 function renderSize() {
@@ -565,7 +607,7 @@ async function choose(key, fromUrl) {
   const canvas = $("preview");
   canvas.getContext("2d").clearRect(0, 0, canvas.width, canvas.height);
   $("frame-label").textContent = "frame – / –";
-  notify(`loading ${info.name}…`);
+  notify(`loading ${info.name}…`, true);
   studio.preset = key;
   $("preset").value = key;
   $("summary").textContent = info.summary;
@@ -615,6 +657,8 @@ async function start() {
     studio.playhead = Number($("scrubber").value);
     draw(studio.playhead);
   });
+  $("render-size").addEventListener("input", showCommand);
+  $("render-format").addEventListener("change", showCommand);
   $("render").addEventListener("click", () => output("render", { size: renderSize(), format: $("render-format").value }));
   $("snapshot").addEventListener("click", () => output("snapshot", { frame: studio.playhead + 1 }));
   $("cancel").addEventListener("click", () => send({ type: "cancel", id: studio.outputId }));
