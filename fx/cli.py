@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 import fx
-from fx import interrupts, validate
+from fx import arguments, interrupts, validate
 from fx.errors import FxError, ParameterError
 from fx.files import OUT
 from fx.scene import MAX_FPS, MAX_FRAMES
@@ -51,11 +51,12 @@ def _preset_arguments(parser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a parameter (repeatable), e.g. --set burst.count=400",
+        help="override a parameter (repeatable; wins over --params), e.g. --set burst.count=400; a list as "
+        "--set burst.patterns=peony,ring",
     )
-    parser.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (before --set)")
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--params", metavar="FILE.toml", help="parameters from a TOML file (--set wins over it)")
+    parser.add_argument("--fps", type=arguments.number, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--seed", type=arguments.whole, default=0, help="random seed (default 0)")
     parser.add_argument("--arch", choices=("cpu", "gpu"), default="cpu", help="Taichi backend (default cpu)")
     parser.add_argument(
         "--integrator",
@@ -64,7 +65,9 @@ def _preset_arguments(parser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="fx", description="Headless particle-effects simulator: render presets to GIF/MP4/PNG.")
+    parser = _Parser(
+        prog="fx", description="Headless particle-effects simulator: render presets to GIF, MP4, WebP or PNG."
+    )
     parser.add_argument("--version", action="version", version=f"fx {fx.__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     commands.required = True
@@ -74,13 +77,14 @@ def parser() -> argparse.ArgumentParser:
     rend = commands.add_parser("render", help="simulate and render a preset to a file")
     _preset_arguments(rend)
     frames = rend.add_mutually_exclusive_group()
-    frames.add_argument("--frames", type=int, help="frames to render (default: the preset's)")
-    frames.add_argument("--frame", type=int, help="write one PNG still of the state after this many frames")
+    frames.add_argument("--frames", type=arguments.whole, help="frames to render (default: the preset's)")
+    frames.add_argument("--frame", type=arguments.whole, help="write one PNG still of the state after this many frames")
     rend.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT (default 512x384)")
     rend.add_argument(
         "-o",
         "--out",
-        help="output .gif, .mp4, .webp or .png (default out/PRESET.gif, or out/PRESET-frameK.png with --frame)",
+        help="output .gif, .mp4, .webp or .png, replaced whole when the render is done (default out/PRESET.gif, or "
+        "out/PRESET-frameK.png with --frame); a .png of several frames is a sequence NAME_0000.png, NAME_0001.png ...",
     )
     rend.add_argument("--verbose", action="store_true", help="print the time split: build, simulate, render, encode")
     rend.add_argument(
@@ -90,13 +94,15 @@ def parser() -> argparse.ArgumentParser:
     )
     snap = commands.add_parser("snapshot", help="simulate a preset to a frame and save its state (.npz)")
     _preset_arguments(snap)
-    snap.add_argument("--frame", type=int, required=True, help="frames to simulate before the snapshot (0 = as built)")
+    snap.add_argument(
+        "--frame", type=arguments.whole, required=True, help="frames to simulate before the snapshot (0 = as built)"
+    )
     snap.add_argument("-o", "--out", help="output .npz (default out/PRESET-frameN.npz)")
     diff = commands.add_parser("diff", help="compare two snapshots by particle id; exit 0 equal, 1 different")
     diff.add_argument("a", help="snapshot .npz (compared)")
     diff.add_argument("b", help="snapshot .npz (the reference)")
-    diff.add_argument("--atol", type=float, default=0.0, help="absolute tolerance (default 0: bit for bit)")
-    diff.add_argument("--rtol", type=float, default=0.0, help="relative tolerance, of |b| (default 0)")
+    diff.add_argument("--atol", type=arguments.number, default=0.0, help="absolute tolerance (default 0: bit for bit)")
+    diff.add_argument("--rtol", type=arguments.number, default=0.0, help="relative tolerance, of |b| (default 0)")
     from fx import sweep
 
     sweep.add_arguments(

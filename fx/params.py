@@ -144,6 +144,16 @@ def parse_value(text: str):
         return text
 
 
+def parse_list(text: str):
+    """A --set value of a list parameter: a TOML list (["peony", "ring"]), or words split at commas,
+    each a TOML literal if it parses (peony,ring and [peony, ring] alike)."""
+    value = parse_value(text)
+    if not isinstance(value, str):
+        return value
+    inner = text[1:-1] if text.startswith("[") and text.endswith("]") else text
+    return [parse_value(word.strip()) for word in inner.split(",") if word.strip()]
+
+
 def _nested(flat: dict) -> dict:
     tree: dict = {}
     for key, value in flat.items():
@@ -205,12 +215,15 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     for key, value in (overrides or {}).items():
         flat[key] = value
         where.pop(key, None)
+    lists = {leaf.name for leaf in leaves(model_cls) if isinstance(leaf.default, list | tuple)}
+    typed = set()  # the keys --set gave, whose errors show how to write a list there
     for item in sets:
         if "=" not in item:
             raise ParameterError(f"--set {item!r} is not allowed; use name=value, e.g. burst.count=400")
-        key, text = item.split("=", 1)
-        flat[key.strip()] = parse_value(text.strip())
-        where.pop(key.strip(), None)
+        key, text = (part.strip() for part in item.split("=", 1))
+        flat[key] = parse_list(text) if key in lists else parse_value(text)
+        where.pop(key, None)
+        typed.add(key)
     names = _leaf_names(model_cls)
     for key, value in flat.items():
         if key not in names:
@@ -223,11 +236,17 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         return model_cls.model_validate(_nested(flat))
     except pydantic.ValidationError as error:
         problem = error.errors()[0]
-        key = ".".join(str(part) for part in problem["loc"])
+        location = problem["loc"]
+        item = ""
+        if len(location) > 1 and isinstance(location[-1], int):  # an item of a list: the message names the list
+            item, location = f"item {problem.get('input')!r}: ", location[:-1]
+        key = ".".join(str(part) for part in location)
+        given = flat.get(key, problem.get("input")) if item else problem.get("input")
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
+        example = f"; e.g. --set {key}={','.join(map(str, allowed[1][:2]))}" if key in lists & typed else ""
         raise ParameterError(
-            f"{key}={problem.get('input')!r}{where.get(key, '')}: {problem['msg'].lower()}{span}", key
+            f"{key}={given!r}{where.get(key, '')}: {item}{problem['msg'].lower()}{span}{example}", key
         ) from None
 
 

@@ -167,3 +167,25 @@ def test_a_bad_key_or_value_in_a_toml_file_names_the_file(tmp_path):
     with pytest.raises(fx.ParameterError, match=r"burst.count=-3 in parameter file '.*show.toml': input should be"):
         effects.parameters("fireworks", toml=fx.params.load_toml(show))
     effects.parameters("fireworks", toml=fx.params.load_toml(show), sets=["burst.count=3"])  # --set wins, no error
+
+
+@pytest.mark.parametrize("text", ["peony,ring", "[peony, ring]", '["peony", "ring"]', " peony , ring "])
+def test_a_list_parameter_is_set_as_words_split_at_commas_or_as_a_toml_list(text):
+    assert effects.parameters("fireworks", sets=[f"burst.patterns={text}"]).burst.patterns == ["peony", "ring"]
+    assert effects.parameters("fireworks", sets=["burst.patterns=willow"]).burst.patterns == ["willow"]
+
+
+def test_a_bad_item_of_a_list_names_the_list_its_value_and_how_to_write_it(tmp_path):
+    with pytest.raises(
+        fx.ParameterError,
+        match=r"^burst.patterns=\['peony', 'star'\]: item 'star': input should be 'peony', 'ring', 'willow' or "
+        r"'crossette' \(allowed: a list from peony, ring, willow, crossette\); e.g. --set burst.patterns=peony,ring$",
+    ):
+        effects.parameters("fireworks", sets=["burst.patterns=peony,star"])
+    show = tmp_path / "show.toml"
+    show.write_text('[burst]\npatterns = ["peony", "star"]\n')
+    with pytest.raises(
+        fx.ParameterError, match=r"^burst.patterns=\['peony', 'star'\] in parameter file '.*show.toml': item 'star': "
+    ) as refused:
+        effects.parameters("fireworks", toml=fx.params.load_toml(show))
+    assert "--set" not in str(refused.value)  # the file's own syntax is TOML's

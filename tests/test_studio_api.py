@@ -387,7 +387,7 @@ def studio_command(folder, *args):
         (["nope"], "fx: error: unknown preset 'nope' (presets: confetti, dust, fireworks, hair, rain;"),
         (["missing.py"], "fx: error: effect file 'missing.py' does not exist"),
         (["--port", "70000"], "fx: error: --port 70000 is out of range; use 0 to 65535 (0: any free port)"),
-        (["--port", "x"], "fx: error: argument --port: invalid int value: 'x'"),
+        (["--port", "x"], "fx: error: argument --port: 'x' is not a whole number; write one such as 120"),
         (["--out-dir", "no/such/folder"], "fx: error: --out-dir 'no/such/folder' cannot be made: 'no/such' does not"),
         (["--out-dir", "a_file"], "fx: error: --out-dir 'a_file' is a file; give a folder"),
     ],

@@ -15,7 +15,7 @@ import webbrowser
 from pathlib import Path
 from urllib.parse import quote
 
-from fx import interrupts
+from fx import arguments, interrupts
 from fx.errors import OutputError, ParameterError
 from fx.files import OUT
 from fx.studio.guard import LOCAL_NAMES
@@ -28,7 +28,9 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "preset", nargs="?", default="fireworks", help="a preset (default fireworks), or your own effect file (.py)"
     )
-    parser.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0: any free)")
+    parser.add_argument(
+        "--port", type=arguments.whole, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0: any free)"
+    )
     parser.add_argument(
         "--host", default=DEFAULT_HOST, help="address to listen on (default 127.0.0.1: this machine only)"
     )

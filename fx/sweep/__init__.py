@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from fx import files, validate
+from fx import arguments, files, validate
 from fx.errors import ParameterError
 from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.sweep import cache as caching
@@ -317,18 +317,20 @@ def add_arguments(parser, size_type) -> None:
     )
     parser.add_argument("--seeds", default="0", help="seeds: 0-3, 0,5,9 or 0-2,7 (default 0)")
     parser.add_argument("--params", metavar="FILE.toml", help="base parameters from a TOML file (before --set)")
-    parser.add_argument("--frames", type=int, help="frames to simulate (default: the preset's)")
-    parser.add_argument("--frame", type=int, help="the frame each cell shows, 1 to --frames (default: the last)")
+    parser.add_argument("--frames", type=arguments.whole, help="frames to simulate (default: the preset's)")
+    parser.add_argument(
+        "--frame", type=arguments.whole, help="the frame each cell shows, 1 to --frames (default: the last)"
+    )
     parser.add_argument(
         "--gif", action="store_true", help="also render every frame and write an animated sheet (.gif beside the .png)"
     )
     parser.add_argument(
         "--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT of each cell (default 192x144)"
     )
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--fps", type=arguments.number, default=30.0, help="frames per second (default 30)")
     parser.add_argument(
         "--workers",
-        type=int,
+        type=arguments.whole,
         help="local cluster size (default: one per core; 0: run the jobs one after another in this process)",
     )
     parser.add_argument(
