@@ -39,7 +39,7 @@ def get(spec) -> Preset:
     if is_file(spec):
         return load_file(spec)
     if spec not in BUILTIN:
-        close = difflib.get_close_matches(spec, names(), n=1)
+        close = difflib.get_close_matches(spec.lower(), names(), n=1)  # FIREWORKS and Firework too
         hint = f"; did you mean {close[0]!r}?" if close else ""
         raise ParameterError(f"unknown preset {spec!r}{hint} (presets: {', '.join(names())}; {HOW_TO_LOAD})")
     return importlib.import_module(f"effects.{spec}").PRESET

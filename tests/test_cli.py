@@ -76,6 +76,7 @@ def test_render_writes_a_gif(tmp_path):
     "args, message",
     [
         (["render", "firework"], "unknown preset 'firework'; did you mean 'fireworks'?"),
+        (["render", "FIREWORKS"], "unknown preset 'FIREWORKS'; did you mean 'fireworks'?"),
         (["render", "firework"], "or give the path of your own effect file"),
         (["render", "missing.py"], "effect file 'missing.py' does not exist"),
         (["render", "fireworks", "--frame", "3", "-o", "x.gif"], "--frame writes one PNG still; -o 'x.gif' is not"),

@@ -158,7 +158,12 @@ def check(studio, body):
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "seed": -3}), 422, "seed", "seed=-3"),
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "frames": 0}), 422, "frames", "frames=0"),
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "fps": "x"}), 422, "fps", "fps='x'"),
-        (json.dumps({"type": "render", "id": 1, "preset": "fireworks", "size": [8, 8]}), 422, "size", "size=8"),
+        (
+            json.dumps({"type": "render", "id": 1, "preset": "fireworks", "size": [8, 8]}),
+            422,
+            "size",
+            "size 8x8 is not allowed: width=8",
+        ),
         (json.dumps({"type": "render", "id": 1, "preset": "fireworks", "size": "big"}), 422, "size", "size='big'"),
         (json.dumps({"type": "render", "id": 1, "preset": "fireworks", "format": "exe"}), 422, "format", "format="),
         (b"x" * (requests.MAX_MESSAGE_BYTES + 1), 413, None, "too large"),

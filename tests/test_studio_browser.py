@@ -179,7 +179,7 @@ def test_a_refused_render_size_says_why_and_the_buttons_work_again(studio, page)
     page.locator("#render").click()
     error = page.locator("#output-error")
     error.wait_for(state="visible", timeout=30_000)
-    assert error.inner_text() == "size=10 is not allowed; use an integer in [16, 4096]"
+    assert error.inner_text() == "size 10x10 is not allowed: width=10 is not allowed; use an integer in [16, 4096]"
     assert page.locator("#render").is_enabled() and page.locator("#snapshot").is_enabled()
     page.locator("#render-size").fill("64x48")
     page.locator("#render").click()

@@ -60,7 +60,12 @@ def _keyed(key: str, check, *args, **limits):
 def _size(value, high: int) -> tuple:
     if not (isinstance(value, list | tuple) and len(value) == 2):
         raise ParameterError(f"size={value!r} is not allowed; use [width, height], e.g. [320, 240]", "size")
-    return tuple(_keyed("size", validate.integer, "size", side, low=MIN_SIDE, high=high) for side in value)
+    sides = ("width", "height")
+    try:
+        return tuple(validate.integer(side, given, low=MIN_SIDE, high=high) for side, given in zip(sides, value))
+    except ParameterError as error:  # the whole size, then what is wrong with the side
+        shown = "x".join(map(str, value)) if all(type(v) is int for v in value) else repr(list(value))
+        raise ParameterError(f"size {shown} is not allowed: {error}", "size") from None
 
 
 def parse(message, presets: dict) -> Request:
