@@ -246,7 +246,10 @@ def test_a_newer_change_cancels_an_older_preview(client):
         ('{"type": "preview", "id": 1e400, "preset": "fireworks"}', "id=inf"),
         ('{"type": "preview", "id": 1, "preset": "fireworks", "values": {"spark.life": NaN}}', "finite"),
         ('{"type": "preview", "id": 1, "preset": "fireworks", "values": {"burst": 3}}', "unknown parameter"),
-        ('{"type": "preview", "id": 1, "preset": "fireworks", "size": [99999, 1]}', "size=99999"),
+        (
+            '{"type": "preview", "id": 1, "preset": "fireworks", "size": [99999, 1]}',
+            "size 99999x1 is not allowed: width=99999",
+        ),
         ('{"type": "render", "id": 1, "preset": "fireworks", "frames": 99999999}', "frames=99999999"),
         ("x" * (requests.MAX_MESSAGE_BYTES + 1), "at most 65536 bytes"),
         ("[" * 60000, "nested at most a little"),
@@ -300,6 +303,9 @@ def test_a_render_can_be_cancelled_and_writes_nothing(studio, client):
     client.raw(json.dumps({"type": "cancel", "id": request_id}))
     messages, _ = client.until(request_id, ends=("cancelled", "written", "error"))
     assert "cancelled" in messages and not (studio.folder / "out" / "wobbly.gif").exists()
+    # read at once, though the render's thread holds the GIL: within a few frames, not thousands
+    after = max((m["done"] for m in messages.get("progress", [])), default=item["done"]) - item["done"]
+    assert after < 400, f"{after} frames were drawn after the cancel was sent"
 
 
 def test_a_stability_error_is_its_message_and_the_next_change_works(client):

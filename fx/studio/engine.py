@@ -54,11 +54,21 @@ class Session:
         self.closed = False
 
     def superseded(self, request_id: int) -> bool:
+        _let_the_server_read()
         return self.closed or self.latest != request_id
 
     def check_cancelled(self, request_id: int) -> None:
+        _let_the_server_read()
         if self.closed or request_id in self.cancelled:
             raise Cancelled()
+
+
+def _let_the_server_read() -> None:
+    """Hand the GIL to the server's thread, which reads the pages' messages and sends the frames,
+    before a job asks whether a newer message came (once a frame). A job's loop holds the GIL but
+    for the switch interval, and each of the server's sends and reads waits for it again: a cancel
+    sent during a render took 1 to 20 s to be read, or was never read before it finished (measured)."""
+    time.sleep(0)
 
 
 class Engine:
