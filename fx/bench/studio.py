@@ -6,7 +6,8 @@ Timed by the page itself (performance.now, from sending the change): the first p
 arrival and the whole loop's (the preset's frames at 320x240), after a value change and after a
 layout change (a pool capacity or node count: the pools are made again, and the page says so), and
 for a preset that pre-rolls, after changes that keep its pre-rolled frame 0 (its view, and motion
-that starts at frame 0; the server says so).
+that starts at frame 0; the server says so); and the first frame of a change made while the one
+before it is still streaming (as in a drag: the older render has to stop first).
 Medians are printed. Targets: the first frame within FIRST_FRAME_TARGET_S and the whole 4 s loop
 within LOOP_TARGET_S, in a warm process.
 """
@@ -71,6 +72,29 @@ def _change(page, name: str, value) -> dict:
     }
 
 
+STREAMING = """(args) => {
+  const [after, frames] = args, s = window.fxStudio;  // the newest preview has sent this many frames
+  return s.previewId > after && s.jpegs.filter((j) => j).length >= frames;
+}"""
+STREAMED_FRAMES = 10  # the frames of one change that arrive before the next change comes, as in a drag
+
+
+def _change_while_streaming(page, name: str, first_value, second_value) -> float:
+    """Change a value, and change it again once STREAMED_FRAMES of its preview have arrived (as a drag
+    does): the second change's first frame, in s from sending it (the first one's render stopped)."""
+    before = page.evaluate("window.fxStudio.previewId")
+    box = page.locator(f'.row[data-name="{name}"] input.value')
+    box.fill(str(first_value))
+    box.press("Tab")
+    page.wait_for_function(STREAMING, arg=[before, STREAMED_FRAMES], timeout=300_000)
+    streaming = page.evaluate("window.fxStudio.previewId")
+    box.fill(str(second_value))
+    box.press("Tab")
+    page.wait_for_function(DONE, arg=streaming, timeout=300_000)
+    timing = page.evaluate("window.fxStudio.timings.find(t => t.id === window.fxStudio.previewId)")
+    return (timing["firstFrame"] - timing["sent"]) / 1000
+
+
 def _layout_parameter(info: dict):
     """The first integer layout parameter of a preset and a second value for it."""
     for section in info["sections"]:
@@ -93,8 +117,11 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
         default = controls[name]["default"]
         return [_change(page, name, round(default * (factor if k % 2 == 0 else 1.0), 6)) for k in range(repeats)]
 
-    name, _ = VALUE_CHANGES[preset]
-    values = alternating(*VALUE_CHANGES[preset])
+    name, factor = VALUE_CHANGES[preset]
+    values = alternating(name, factor)
+    default = controls[name]["default"]
+    pairs = [(round(default * (1.0 + 0.1 * (k + 1) * (factor - 1.0)), 6), default) for k in range(repeats)]
+    streaming = statistics.median(_change_while_streaming(page, name, *pair) for pair in pairs)
     kept = []
     for kept_name, factor, says in KEPT_CHANGES.get(preset, ()):
         changes = alternating(kept_name, factor)
@@ -106,6 +133,7 @@ def measure(page, base: str, preset: str, repeats: int) -> dict:
     return {
         "frames": info["frames"],
         "value": (name, statistics.median(v["first"] for v in values), statistics.median(v["loop"] for v in values)),
+        "streaming": streaming,
         "kept": kept,
         "layout": (
             layout_name,
@@ -138,14 +166,21 @@ def run(args) -> int:
             studio.stop()
     print(f"fx studio, as its page sees it (medians of {args.repeats} changes; preview 320x240; seconds)")
     print(f"targets: first frame <= {FIRST_FRAME_TARGET_S} s, the whole loop <= {LOOP_TARGET_S} s")
-    print("| preset | frames | value change | first frame | loop | layout change | first frame | loop | page says |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print(
+        f"(mid-stream: the first frame of a value change made while the one before it streams, after its first "
+        f"{STREAMED_FRAMES} frames, as in a drag)"
+    )
+    print(
+        "| preset | frames | value change | first frame | loop | mid-stream | layout change | first frame | loop "
+        "| page says |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for preset, row in rows:
         name, first, loop = row["value"]
         layout, layout_first, layout_loop, said = row["layout"]
         print(
-            f"| {preset} | {row['frames']} | {name} | {first:.2f} | {loop:.2f} | {layout} | {layout_first:.2f} | "
-            f"{layout_loop:.2f} | {'rebuilt' if said else 'NOT SAID'} |"
+            f"| {preset} | {row['frames']} | {name} | {first:.2f} | {loop:.2f} | {row['streaming']:.2f} | {layout} | "
+            f"{layout_first:.2f} | {layout_loop:.2f} | {'rebuilt' if said else 'NOT SAID'} |"
         )
     kept_rows = [(preset, change) for preset, row in rows for change in row["kept"]]
     if kept_rows:
