@@ -45,6 +45,9 @@ COMB_CLEARANCE = 0.01
 COLLIDER_STIFFNESS = 0.4
 
 
+SPRINGS, FTL = ("solver", "springs"), ("solver", "ftl")  # the parameters each strand solver alone reads
+
+
 class StrandParams(Params):
     solver: Literal["ftl", "springs"] = field(
         "ftl", "strand solver: inextensible follow-the-leader, or stretch and bend springs", "", layout=True
@@ -52,12 +55,16 @@ class StrandParams(Params):
     count: int = field(2000, "simulated guide strands", "", ge=1, le=20000, layout=True)
     nodes: int = field(24, "particles per strand", "", ge=3, le=128, layout=True)
     length: float = field(0.26, "strand length", "m", gt=0.01, le=3.0)
-    stiffness: float = field(25.0, "stretch spring stiffness (springs solver)", "N/m", ge=1e-3, le=1e5)
-    bend: float = field(2.0, "bend spring stiffness (springs solver)", "N/m", ge=0.0, le=1e5)
-    damping: float = field(6e-4, "spring dashpot (springs solver)", "kg/s", ge=0.0, le=10.0)
+    stiffness: float = field(
+        25.0, "stretch spring stiffness (springs solver)", "N/m", ge=1e-3, le=1e5, applies_when=SPRINGS
+    )
+    bend: float = field(2.0, "bend spring stiffness (springs solver)", "N/m", ge=0.0, le=1e5, applies_when=SPRINGS)
+    damping: float = field(6e-4, "spring dashpot (springs solver)", "kg/s", ge=0.0, le=10.0, applies_when=SPRINGS)
     node_mass: float = field(1e-5, "mass of each particle", "kg", ge=1e-8, le=1.0)
-    rigidity: float = field(5e-7, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0)
-    velocity_correction: float = field(0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0)
+    rigidity: float = field(5e-7, "bending rigidity EI (ftl solver)", "N m^2", ge=0.0, le=1.0, applies_when=FTL)
+    velocity_correction: float = field(
+        0.9, "follow-the-leader velocity correction (ftl solver)", "", ge=0.0, le=1.0, applies_when=FTL
+    )
 
 
 class GroomParams(Params):

@@ -37,6 +37,7 @@ def field(
     layout: bool = False,
     view: bool = False,
     after_preroll: bool = False,
+    applies_when: tuple | None = None,
 ):
     """A documented leaf parameter. layout: it sets how the scene is laid out (pool capacities, node
     counts), so a re-tune re-allocates the pools; the others are values that re-tune in place.
@@ -47,8 +48,12 @@ def field(
     pre-roll does not read it: a re-tune of these and view parameters alone builds the scene with the
     new values and restores the pre-rolled frame 0 into it (checked the same way). The builder of such a
     scene must read nothing of its pre-rolled state (what Scene(..., prewarm=) has simulated when it
-    returns): on that re-tune every Scene the builder makes skips its pre-roll until the restore."""
+    returns): on that re-tune every Scene the builder makes skips its pre-roll until the restore.
+    applies_when: (name, value): the parameter is read only while its section's parameter `name` has
+    that value (the springs solver's stiffness); the studio greys it out otherwise."""
     extra = {"unit": unit, **{flag: bool(value) for flag, value in zip(FLAGS, (layout, view, after_preroll))}}
+    if applies_when is not None:
+        extra["applies_when"] = list(applies_when)
     return pydantic.Field(
         default, description=help, ge=ge, le=le, gt=gt, min_length=min_length, json_schema_extra=extra
     )
@@ -75,6 +80,7 @@ class Leaf:
     layout: bool = False
     view: bool = False
     after_preroll: bool = False
+    applies_when: tuple | None = None  # (dotted name, value) while which the parameter is read
 
     @property
     def span(self) -> str:
@@ -107,6 +113,7 @@ def leaves(model_cls, prefix: str = "") -> list:
         literal = args[0] if is_list and args else annotation
         choices = typing.get_args(literal) if typing.get_origin(literal) is typing.Literal else ()
         kind = type(choices[0]) if choices else annotation
+        when = (info.json_schema_extra or {}).get("applies_when")
         out.append(
             Leaf(
                 name=key,
@@ -122,6 +129,7 @@ def leaves(model_cls, prefix: str = "") -> list:
                 is_list=is_list,
                 min_length=bounds.get("min_length"),
                 **{flag: bool((info.json_schema_extra or {}).get(flag, False)) for flag in FLAGS},
+                applies_when=(f"{prefix}{when[0]}", when[1]) if when else None,
             )
         )
     return out

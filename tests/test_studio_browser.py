@@ -287,3 +287,18 @@ def test_the_command_line_reproduces_what_render_writes(studio, page):
     page.locator("#render-size").fill("512x384")
     page.locator("#render-format").select_option("gif")
     assert page.locator("#command").inner_text() == "fx render fireworks --frames 4"
+
+
+def test_the_other_strand_solver_s_parameters_are_greyed_out(studio, page):
+    page.goto(f"{studio.base}/?preset=hair&frames=2")
+    first = wait_for_preview(page)
+
+    def inactive(name):
+        return "inactive" in page.locator(f'.row[data-name="{name}"]').get_attribute("class").split()
+
+    assert inactive("strands.stiffness") and not inactive("strands.rigidity")
+    page.locator('.row[data-name="strands.solver"] select').select_option("springs")
+    wait_for_preview(page, first)
+    assert not inactive("strands.stiffness") and inactive("strands.rigidity")
+    title = page.locator('.row[data-name="strands.rigidity"]').get_attribute("title")
+    assert title == "not used: applies when strands.solver = ftl"

@@ -90,3 +90,21 @@ def test_an_error_key_names_its_leaf():
     assert tree.leaf_of(model, "burst.patterns.0") == "burst.patterns"
     assert tree.leaf_of(model, "burst.count") == "burst.count"
     assert tree.leaf_of(model, "burst.countx") is None and tree.leaf_of(model, None) is None
+
+
+@pytest.mark.parametrize("name", effects.names())
+def test_a_parameter_that_applies_only_under_another_names_a_real_choice_of_it(name):
+    leaves = {leaf.name: leaf for leaf in params.leaves(effects.get(name).params)}
+    for leaf in leaves.values():
+        if leaf.applies_when is not None:
+            other, value = leaf.applies_when
+            assert other in leaves and value in leaves[other].choices, (leaf.name, leaf.applies_when)
+
+
+def test_each_strand_solver_s_own_parameters_say_so():
+    controls = {c["name"]: c for s in tree.sections(effects.get("hair").params) for c in s["controls"]}
+    for name in ("strands.stiffness", "strands.bend", "strands.damping"):
+        assert controls[name]["applies_when"] == ["strands.solver", "springs"]
+    for name in ("strands.rigidity", "strands.velocity_correction"):
+        assert controls[name]["applies_when"] == ["strands.solver", "ftl"]
+    assert controls["strands.length"]["applies_when"] is None  # both read it

@@ -44,6 +44,7 @@ def control(leaf) -> dict:
         "default": leaf.default,
         "range": leaf.span,
         "layout": leaf.layout,
+        "applies_when": list(leaf.applies_when) if leaf.applies_when else None,  # else always read
     }
     if leaf.choices:
         out.update(kind="choices" if leaf.is_list else "choice", choices=list(leaf.choices))

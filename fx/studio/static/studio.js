@@ -207,7 +207,14 @@ function showValues() {
 
 function markChanged() {  // a value off its default is marked, as the command line's --set shows it
   for (const { row, control } of Object.values(studio.controls)) {
-    if (control) row.classList.toggle("changed", JSON.stringify(studio.values[control.name]) !== JSON.stringify(control.default));
+    if (!control) continue;
+    row.classList.toggle("changed", JSON.stringify(studio.values[control.name]) !== JSON.stringify(control.default));
+    if (control.applies_when) {  // read only while another parameter has a value (one solver's springs)
+      const [name, value] = control.applies_when;
+      const idle = studio.values[name] !== value;
+      row.classList.toggle("inactive", idle);
+      row.title = idle ? `not used: applies when ${name} = ${value}` : "";
+    }
   }
 }
 
