@@ -44,13 +44,11 @@ def _writable(folder: Path) -> bool:
     and a file system such as /proc refuses what they allow."""
     if not os.access(folder, os.W_OK):
         return False
-    try:
-        handle, probe = tempfile.mkstemp(prefix=".fx-probe-", dir=folder)
-    except OSError:
+    try:  # unnamed where the OS allows (O_TMPFILE): no name is made, none can be left behind
+        with tempfile.TemporaryFile(prefix=".fx-probe-", dir=folder):
+            return True
+    except OSError:  # refused, or made but not removable (an append-only folder): not a place to write
         return False
-    os.close(handle)
-    os.unlink(probe)
-    return True
 
 
 @contextlib.contextmanager

@@ -152,13 +152,16 @@ def parse_value(text: str):
         return text
 
 
-def parse_list(text: str):
+def parse_list(text: str) -> list:
     """A --set value of a list parameter: a TOML list (["peony", "ring"]), or words split at commas,
-    each a TOML literal if it parses (peony,ring and [peony, ring] alike)."""
+    each a TOML literal if it parses (peony,ring, "peony,ring" and [peony, ring] alike); one value
+    alone is a list of it."""
     value = parse_value(text)
-    if not isinstance(value, str):
+    if isinstance(value, list):
         return value
-    inner = text[1:-1] if text.startswith("[") and text.endswith("]") else text
+    if not isinstance(value, str):
+        return [value]
+    inner = value[1:-1] if value.startswith("[") and value.endswith("]") else value
     return [parse_value(word.strip()) for word in inner.split(",") if word.strip()]
 
 
@@ -223,7 +226,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     for key, value in (overrides or {}).items():
         flat[key] = value
         where.pop(key, None)
-    lists = {leaf.name for leaf in leaves(model_cls) if isinstance(leaf.default, list | tuple)}
+    lists = {leaf.name: leaf for leaf in leaves(model_cls) if leaf.is_list}
     typed = set()  # the keys --set gave, whose errors show how to write a list there
     for item in sets:
         if "=" not in item:
@@ -252,7 +255,9 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         given = flat.get(key, problem.get("input")) if item else problem.get("input")
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
-        example = f"; e.g. --set {key}={','.join(map(str, allowed[1][:2]))}" if key in lists & typed else ""
+        example = ""
+        if key in typed and key in lists and lists[key].choices:  # from --set: how to write a list (two choices)
+            example = f"; e.g. --set {key}={','.join(map(str, lists[key].choices[:2]))}"
         raise ParameterError(
             f"{key}={given!r}{where.get(key, '')}: {item}{problem['msg'].lower()}{span}{example}", key
         ) from None

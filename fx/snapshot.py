@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fx.errors import OutputError, ParameterError
-from fx.files import atomic, check_folder
+from fx.files import atomic, check_folder, check_not_folder
 from fx.forces.base import Rates
 from fx.runtime import ensure_init
 from fx.version import __version__
@@ -188,6 +188,7 @@ def _parameter_hint(theirs, ours) -> str:
 def check_output(path, create_folder: bool = False) -> None:
     """OutputError, before any work, when a snapshot cannot be written to `path` (create_folder: a
     missing folder that could be made is fine)."""
+    check_not_folder(path, "snap.npz")  # before the extension: a folder's name has none to speak of
     if Path(path).suffix.lower() != ".npz":
         raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
     check_folder(path, "snap.npz", create=create_folder)

@@ -129,10 +129,20 @@ def test_a_folder_that_refuses_files_is_refused_before_any_work(tmp_path, monkey
     def refused(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(files.tempfile, "mkstemp", refused)
+    monkeypatch.setattr(files.tempfile, "TemporaryFile", refused)
     with pytest.raises(OutputError, match=r"output folder '.*' is not writable; choose another -o path"):
         writers.check_output(tmp_path / "x.gif")
-    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="a Linux /proc")
+def test_proc_is_refused_up_front_even_for_root():
+    with pytest.raises(OutputError, match=r"output folder '/proc' is not writable"):
+        writers.check_output("/proc/x.gif")
+
+
+def test_the_check_leaves_nothing_in_a_folder_it_can_write(tmp_path):
+    assert writers.check_output(tmp_path / "x.gif") == "gif"
+    assert list(tmp_path.iterdir()) == []  # its probe had no name, or was removed
 
 
 def test_a_write_that_fails_midway_is_one_error_and_leaves_nothing(tmp_path, monkeypatch):

@@ -169,7 +169,7 @@ def test_a_bad_key_or_value_in_a_toml_file_names_the_file(tmp_path):
     effects.parameters("fireworks", toml=fx.params.load_toml(show), sets=["burst.count=3"])  # --set wins, no error
 
 
-@pytest.mark.parametrize("text", ["peony,ring", "[peony, ring]", '["peony", "ring"]', " peony , ring "])
+@pytest.mark.parametrize("text", ["peony,ring", "[peony, ring]", '["peony", "ring"]', " peony , ring ", '"peony,ring"'])
 def test_a_list_parameter_is_set_as_words_split_at_commas_or_as_a_toml_list(text):
     assert effects.parameters("fireworks", sets=[f"burst.patterns={text}"]).burst.patterns == ["peony", "ring"]
     assert effects.parameters("fireworks", sets=["burst.patterns=willow"]).burst.patterns == ["willow"]

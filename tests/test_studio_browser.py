@@ -302,3 +302,14 @@ def test_the_other_strand_solver_s_parameters_are_greyed_out(studio, page):
     assert not inactive("strands.stiffness") and inactive("strands.rigidity")
     title = page.locator('.row[data-name="strands.rigidity"]').get_attribute("title")
     assert title == "not used: applies when strands.solver = ftl"
+
+
+def test_a_refused_value_then_render_at_once_keeps_the_last_good_state(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    wait_for_preview(page)
+    box = page.locator('.row[data-name="look.exposure"] input.value')
+    box.fill("-5")
+    page.locator("#render").click()  # the box's change sends a preview, the click a render just after it
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('not rendered')")
+    assert page.evaluate("window.fxStudio.values['look.exposure']") == 1.0  # the last good value, not -5
+    assert page.locator('.row[data-name="look.exposure"] .error').inner_text().startswith("look.exposure=-5")

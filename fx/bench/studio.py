@@ -73,8 +73,11 @@ def _change(page, name: str, value) -> dict:
 
 
 STREAMING = """(args) => {
-  const [after, frames] = args, s = window.fxStudio;  // the newest preview has sent this many frames
-  return s.previewId > after && s.jpegs.filter((j) => j).length >= frames;
+  // the newest preview has sent this many frames of its own: its re-tune is told ("tuned" drops the
+  // frames of the one before), and they came after it
+  const [after, frames] = args, s = window.fxStudio;
+  const t = s.timings.find((t) => t.id === s.previewId);
+  return s.previewId > after && t && t.summary !== undefined && s.jpegs.filter((j) => j).length >= frames;
 }"""
 STREAMED_FRAMES = 10  # the frames of one change that arrive before the next change comes, as in a drag
 

@@ -23,6 +23,7 @@ from fx.errors import FxError
 FRAME_HEADER = struct.Struct("<III")  # request id, frame index, frame count; the JPEG follows
 JPEG_QUALITY = 88
 PROGRESS_EVERY = 4  # frames between a render's progress messages
+YIELD_S = 0.002  # s: how often a job hands the GIL to the server's thread at the most
 WARM_FRAMES = 5  # preview frames the start-up warm-up draws: every kernel of a preset's loop has run by then
 
 
@@ -65,10 +66,18 @@ class Session:
 
 def _let_the_server_read() -> None:
     """Hand the GIL to the server's thread, which reads the pages' messages and sends the frames,
-    before a job asks whether a newer message came (once a frame). A job's loop holds the GIL but
-    for the switch interval, and each of the server's sends and reads waits for it again: a cancel
-    sent during a render took 1 to 20 s to be read, or was never read before it finished (measured)."""
-    time.sleep(0)
+    before a job asks whether a newer message came (once a frame, at most every YIELD_S). A job's loop
+    holds the GIL but for the switch interval, and each of the server's sends and reads waits for it
+    again: a cancel sent during a render took 1 to 20 s to be read, or was never read before it
+    finished (measured). time.sleep(0) costs 75-100 us here (the kernel's timer slack): a snapshot's
+    frames, which only simulate, can be shorter than that."""
+    global _yielded_at
+    if time.perf_counter() - _yielded_at >= YIELD_S:
+        time.sleep(0)
+        _yielded_at = time.perf_counter()
+
+
+_yielded_at = 0.0  # when the engine's thread last handed over the GIL (it alone calls the above)
 
 
 class Engine:

@@ -44,7 +44,9 @@ def _error(message: str, status: int = 400, key: str | None = None) -> JSONRespo
 
 def preset_info(key: str, preset, out_dir: Path) -> dict:
     """A preset as the page's picker and controls see it; where Render writes it (output, without
-    the format's extension) and where `fx render` would without -o (default_output)."""
+    the format's extension), and where and at what size `fx render` would without -o and --size."""
+    from render.animate import DEFAULT_SIZE
+
     return {
         "key": key,
         "name": preset.name,
@@ -54,6 +56,7 @@ def preset_info(key: str, preset, out_dir: Path) -> dict:
         "sections": tree.sections(preset.params),
         "output": str(out_dir / preset.name),
         "default_output": str(OUT / f"{preset.name}.gif"),
+        "default_size": "x".join(map(str, DEFAULT_SIZE)),  # fx render's --size when none is given
     }
 
 

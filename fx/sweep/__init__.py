@@ -172,6 +172,7 @@ def _plan(preset, frames, frame, animate, size, fps, seeds, toml, out) -> _Plan:
         raise ParameterError("--seeds is empty; give at least one seed, e.g. 0 or 0-3")
     defaulted = out is None
     out = files.OUT / f"{found.name}-sweep.png" if defaulted else Path(out)
+    files.check_not_folder(out, f"{found.name}-sweep.png")  # before the extension, as fx render's -o
     if out.suffix.lower() != ".png":
         raise ParameterError(
             f"-o {str(out)!r} is not allowed; the sheet is a .png (with --gif, a .gif is written beside it)"

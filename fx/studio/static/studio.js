@@ -2,11 +2,10 @@
 // change and receives the frames as they are drawn, and a player that loops them.
 "use strict";
 
-const DEBOUNCE_MS = 40;        // a drag sends at most one change per this long
+const DEBOUNCE_MS = 40;        // a drag sends its position once the pointer has rested this long
 const HEADER_BYTES = 12;       // u32 request id, frame index, frame count (little-endian), then a JPEG
 const TICK_SLACK_MS = 2;       // a display tick this much early still shows the next frame
 const RUN_KEYS = ["seed", "frames", "fps"];
-const DEFAULT_RENDER_SIZE = "512x384";  // fx render's --size when it is not given
 
 const $ = (id) => document.getElementById(id);
 const studio = {
@@ -258,10 +257,10 @@ function changed(name, value, dragging) {
   else preview();
 }
 
-// an answer to a request older than the newest sent, or one that came while a change waits to be
+// an answer to a preview older than the newest sent, or one that came while a change waits to be
 // sent: the page's values are newer than its, so it must not set them back (the newer one answers)
 function stale(m) {
-  return studio.unsent || m.id < studio.nextId - 1;
+  return studio.unsent || m.id < studio.previewId;  // a render's or snapshot's answers carry the same values
 }
 
 function request(type, extra = {}) {
@@ -339,7 +338,7 @@ const handlers = {
     if (m.id !== studio.previewId) return;
     dropFrames();
     if (studio.playing) studio.playhead = 0;  // paused, the page stays on its frame and shows it when it comes
-    if (m.built) notify(m.summary, true);
+    if (m.built) notify(m.summary);
     else if (m.layout.length) notify(`rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
     const t = timing(m.id);
@@ -555,6 +554,7 @@ function notify(text, untilFrame = false) {
   notice.hidden = false;
   studio.noticeUntilFrame = untilFrame;
   clearTimeout(studio.noticeTimer);
+  if (untilFrame) return;  // however long the first frame takes
   studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
 }
 
@@ -573,7 +573,7 @@ function showCommand() {
   const info = studio.presets[studio.preset];
   const flags = [];
   const size = renderSize();
-  if (Array.isArray(size) && size.join("x") !== DEFAULT_RENDER_SIZE) flags.push("--size", size.join("x"));
+  if (Array.isArray(size) && size.join("x") !== info.default_size) flags.push("--size", size.join("x"));
   const path = `${info.output}.${$("render-format").value}`;
   if (path !== info.default_output) flags.push("-o", shellQuoted(path));
   $("command").textContent = [studio.command, ...flags].join(" ");
