@@ -179,9 +179,9 @@ def _render(args) -> int:
         raise ParameterError(f"{flag} {count} is out of range; use {0 if still else 1} to {MAX_FRAMES}")
     parameters = _parameters(args, preset)
     out = _output(args, OUT / (f"{preset.name}-frame{count}.png" if still else f"{preset.name}.gif"))
-    size = None if still else args.size  # a still is a PNG: its own check below says so first
-    if writers.check_output(out, create_folder=args.out is None, size=size) != "png" and still:
+    if still and Path(out).suffix.lower() != ".png" and not Path(out).is_dir():  # before what other formats need
         raise ParameterError(f"--frame writes one PNG still; -o {str(out)!r} is not a .png path")
+    writers.check_output(out, create_folder=args.out is None, size=None if still else args.size)
     check_memory(max(count, 1), args.size)
 
     def draw(effect):
