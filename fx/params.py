@@ -227,14 +227,18 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         flat[key] = value
         where.pop(key, None)
     lists = {leaf.name: leaf for leaf in leaves(model_cls) if leaf.is_list}
-    typed = set()  # the keys --set gave, whose errors show how to write a list there
+    typed = {}  # what --set gave, as typed: its errors show that (not 'inf' for 1e400), and how to write a list
     for item in sets:
         if "=" not in item:
             raise ParameterError(f"--set {item!r} is not allowed; use name=value, e.g. burst.count=400")
         key, text = (part.strip() for part in item.split("=", 1))
         flat[key] = parse_list(text) if key in lists else parse_value(text)
         where.pop(key, None)
-        typed.add(key)
+        typed[key] = text
+
+    def shown(key, value) -> str:
+        return typed[key] if key in typed else repr(value)
+
     names = _leaf_names(model_cls)
     for key, value in flat.items():
         if key not in names:
@@ -242,7 +246,8 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
             hint = f"; did you mean {close[0]!r}?" if close else "; see the list with fx show"
             raise ParameterError(f"unknown parameter {key!r}{where.get(key, '')}{hint}", key)
         if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f"{key}={value!r}{where.get(key, '')} is not allowed; use a finite number", key)
+            said = f"{key}={shown(key, value)}{where.get(key, '')}"
+            raise ParameterError(f"{said} is not allowed; use a finite number", key)
     try:
         return model_cls.model_validate(_nested(flat))
     except pydantic.ValidationError as error:
@@ -259,7 +264,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         if key in typed and key in lists and lists[key].choices:  # from --set: how to write a list (two choices)
             example = f"; e.g. --set {key}={','.join(map(str, lists[key].choices[:2]))}"
         raise ParameterError(
-            f"{key}={given!r}{where.get(key, '')}: {item}{problem['msg'].lower()}{span}{example}", key
+            f"{key}={shown(key, given)}{where.get(key, '')}: {item}{problem['msg'].lower()}{span}{example}", key
         ) from None
 
 

@@ -87,7 +87,8 @@ def test_render_writes_a_gif(tmp_path):
             ["render", "fireworks", "--set", "burst.cout=3"],
             "unknown parameter 'burst.cout'; did you mean 'burst.count'?",
         ),
-        (["render", "fireworks", "--set", "burst.count=abc"], "burst.count='abc'"),
+        (["render", "fireworks", "--set", "burst.count=abc"], "burst.count=abc: input should be a valid integer"),
+        (["render", "fireworks", "--set", "spark.hot=1e400"], "spark.hot=1e400 is not allowed; use a finite number"),
         (["render", "fireworks", "--set", "burst.count=-1"], "greater than or equal to 1"),
         (["render", "fireworks", "--set", "launch.speed=nan"], "launch.speed=nan is not allowed; use a finite number"),
         (["render", "fireworks", "--frames", "0"], "--frames 0 is out of range"),
@@ -104,7 +105,7 @@ def test_render_writes_a_gif(tmp_path):
         (["render", "fireworks", "-o", "x.mp4", "--size", "511x384", "--frame", "3"], "--frame writes one PNG still"),
         (["show", "rian"], "unknown preset 'rian'"),
         (["render", "fireworks", "--set", "burst.patterns=[]"], "burst.patterns=[]: list should have at least 1 item"),
-        (["render", "fireworks", "--set", "burst.count=true"], "burst.count=True: input should be a valid integer"),
+        (["render", "fireworks", "--set", "burst.count=true"], "burst.count=true: input should be a valid integer"),
         (["render", "fireworks", "-o", ""], "-o '' is not allowed"),
         (
             ["render", "hair", "--set", "strands.solver=springs", "--integrator", "euler", "--frames", "1"],

@@ -80,7 +80,7 @@ def test_parameters_are_validated_with_clear_messages(tmp_path):
         effects.parameters("fireworks", sets=["burst.cout=3"])
     with pytest.raises(fx.ParameterError, match=r"launch.speed=900.0: input should be less than or equal to 80"):
         effects.parameters("fireworks", {"launch.speed": 900.0})
-    with pytest.raises(fx.ParameterError, match=r"burst.palette='neon'"):
+    with pytest.raises(fx.ParameterError, match=r"burst.palette=neon: "):  # as typed
         effects.parameters("fireworks", sets=["burst.palette=neon"])
     bad = tmp_path / "bad.toml"
     bad.write_text("[burst]\ncount = = 3\n")
@@ -178,7 +178,7 @@ def test_a_list_parameter_is_set_as_words_split_at_commas_or_as_a_toml_list(text
 def test_a_bad_item_of_a_list_names_the_list_its_value_and_how_to_write_it(tmp_path):
     with pytest.raises(
         fx.ParameterError,
-        match=r"^burst.patterns=\['peony', 'star'\]: item 'star': input should be 'peony', 'ring', 'willow' or "
+        match=r"^burst.patterns=peony,star: item 'star': input should be 'peony', 'ring', 'willow' or "
         r"'crossette' \(allowed: a list from peony, ring, willow, crossette\); e.g. --set burst.patterns=peony,ring$",
     ):
         effects.parameters("fireworks", sets=["burst.patterns=peony,star"])
