@@ -223,11 +223,14 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     """The model from defaults <- a TOML tree <- overrides (dict of dotted keys) <- --set strings."""
     flat = dict(flatten(toml or {}))
     where = {key: f" in parameter file {str(toml.path)!r}" for key in flat} if isinstance(toml, TomlTree) else {}
+    typed = {}  # values as the user typed them (--set's text, a studio box's): errors show that, not 'inf' for 1e400
     for key, value in (overrides or {}).items():
         flat[key] = value
         where.pop(key, None)
+        if isinstance(value, str):  # a box's text (the studio): shown as typed there, as --set's is
+            typed[key] = value
     lists = {leaf.name: leaf for leaf in leaves(model_cls) if leaf.is_list}
-    typed = {}  # what --set gave, as typed: its errors show that (not 'inf' for 1e400), and how to write a list
+    from_sets = set()  # their errors show how to write a list in --set
     for item in sets:
         if "=" not in item:
             raise ParameterError(f"--set {item!r} is not allowed; use name=value, e.g. burst.count=400")
@@ -235,6 +238,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         flat[key] = parse_list(text) if key in lists else parse_value(text)
         where.pop(key, None)
         typed[key] = text
+        from_sets.add(key)
 
     def shown(key, value) -> str:
         return typed[key] if key in typed else repr(value)
@@ -261,7 +265,7 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
         allowed = {row[0]: row for row in rows(model_cls)}.get(key)
         span = f" (allowed: {allowed[3]} {allowed[2]})".replace(" )", ")") if allowed and allowed[3] else ""
         example = ""
-        if key in typed and key in lists and lists[key].choices:  # from --set: how to write a list (two choices)
+        if key in from_sets and key in lists and lists[key].choices:  # from --set: how to write a list (two choices)
             example = f"; e.g. --set {key}={','.join(map(str, lists[key].choices[:2]))}"
         raise ParameterError(
             f"{key}={shown(key, given)}{where.get(key, '')}: {item}{problem['msg'].lower()}{span}{example}", key

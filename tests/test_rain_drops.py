@@ -146,7 +146,7 @@ def test_rain_with_sizes_is_bit_identical_across_thread_counts():
 @pytest.mark.parametrize(
     "overrides, match",
     [
-        ({"drops.sizes": "gamma"}, r"drops.sizes='gamma'.*uniform.*marshall-palmer"),
+        ({"drops.sizes": "gamma"}, r"drops.sizes=gamma.*uniform.*marshall-palmer"),
         ({"drops.rain_rate": 0.0}, r"drops.rain_rate=0.0.*\[0.5, 100.0\] mm/h"),
     ],
 )
