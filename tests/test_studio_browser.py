@@ -310,6 +310,8 @@ def test_a_refused_value_then_render_at_once_keeps_the_last_good_state(studio, p
     box = page.locator('.row[data-name="look.exposure"] input.value')
     box.fill("-5")
     page.locator("#render").click()  # the box's change sends a preview, the click a render just after it
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('not rendered')")
-    assert page.evaluate("window.fxStudio.values['look.exposure']") == 1.0  # the last good value, not -5
+    kept = """() => document.getElementById('status').textContent.startsWith('not rendered')
+      && window.fxStudio.values['look.exposure'] === 1.0"""  # the last good value, not -5
+    page.wait_for_function(kept, timeout=60_000)
     assert page.locator('.row[data-name="look.exposure"] .error').inner_text().startswith("look.exposure=-5")
+    assert page.locator("#render").is_enabled()  # the refused render let the buttons go
