@@ -15,14 +15,13 @@ from fx.errors import OutputError
 OUT = Path("out")  # where fx writes when no path is given (fx render, sweep, snapshot, the studio)
 
 
-def check_folder(path, example: str, create: bool = False) -> None:
+def check_folder(path, create: bool = False) -> None:
     """OutputError, before any work, when `path` cannot be written: a missing or read-only folder,
-    a file where its folder should be, or a folder in its place. `example` is a file name to
-    suggest. create: a missing folder is fine if its parent exists and is writable (the caller makes
-    it when it writes, not before)."""
+    or a file where its folder should be (the callers test for a folder in its place first, with
+    check_not_folder, before its extension). create: a missing folder is fine if its parent exists and
+    is writable (the caller makes it when it writes, not before)."""
     path = Path(path)
     folder = path.parent
-    check_not_folder(path, example)
     if create and not folder.exists() and folder.parent.is_dir() and _writable(folder.parent):
         return
     if folder.exists() and not folder.is_dir():

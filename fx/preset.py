@@ -169,8 +169,12 @@ class Retune:
             kept = "; only the view changed: the pre-rolled scene kept"
         elif self.kept_start:
             kept = "; the pre-roll does not read these: its frame 0 kept"
-        compiled = f", {self.kernels_compiled} kernels compiled" if self.kernels_compiled else ", nothing compiled"
-        return f"re-tuned {what}{layout}{kept} ({self.seconds:.2f} s{compiled})"
+        return f"re-tuned {what}{layout}{kept} ({self.seconds:.2f} s, {self.compiled})"
+
+    @property
+    def compiled(self) -> str:
+        """ "N kernels compiled", or "nothing compiled"."""
+        return f"{self.kernels_compiled} kernels compiled" if self.kernels_compiled else "nothing compiled"
 
 
 class Effect:

@@ -191,7 +191,7 @@ def check_output(path, create_folder: bool = False) -> None:
     check_not_folder(path, "snap.npz")  # before the extension: a folder's name has none to speak of
     if Path(path).suffix.lower() != ".npz":
         raise OutputError(f"snapshot file {str(path)!r} must end in .npz")
-    check_folder(path, "snap.npz", create=create_folder)
+    check_folder(path, create=create_folder)
 
 
 def save(snap: Snapshot, path) -> Path:

@@ -47,7 +47,7 @@ def check_output(path, create_folder: bool = False, size=None) -> str:
     an odd size (width, height). Returns the format."""
     check_not_folder(path, "out.gif")  # before the extension: a folder's name has none to speak of
     kind = output_format(path)
-    check_folder(path, "out.gif", create=create_folder)
+    check_folder(path, create=create_folder)
     if kind == "mp4" and size is not None and (size[0] % 2 or size[1] % 2):
         width, height = size
         raise OutputError(

@@ -226,8 +226,7 @@ class Engine:
         record = effect.retune(request.params, seed=request.seed)
         summary = {"built": False, "layout": list(record.layout), "kernels": record.kernels_compiled}
         if shown is None or shown[0] != request.preset:  # the page's first look: nothing of its own changed
-            compiled = f"{record.kernels_compiled} kernels compiled" if record.kernels_compiled else "nothing compiled"
-            said = f"{preset.name} from the warm effect ({record.seconds:.2f} s, {compiled})"
+            said = f"{preset.name} from the warm effect ({record.seconds:.2f} s, {record.compiled})"
             return effect, dict(summary, seconds=record.seconds, summary=said)
         before, now = shown[1], request.values  # what this page changed, not what the effect had
         changed = {k: (before.get(k), v) for k, v in now.items() if before.get(k) != v}
