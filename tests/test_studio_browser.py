@@ -114,8 +114,16 @@ def test_tweak_see_it_render_it_reload_it(studio, page, preset, tmp_path):
     assert page.locator("#command").inner_text() == command
     assert page.evaluate("window.fxStudio.doneId") == changed and page.evaluate(FRAME_PIXELS, last) == after
 
-    # Render: the full output into out/, linked from the page
+    # Render: refused while a box shows a refused value; its name's double-click brings back the default
     page.locator("#render-size").fill("96x72")
+    page.locator("#render").click()
+    assert page.locator("#output-error").inner_text() == f"not rendered: {error.inner_text()}"
+    page.locator(f'.row[data-name="{bad_name}"] label').dblclick()
+    wait_for_preview(page, changed)
+    assert error.inner_text() == "" and page.locator("#output-error").inner_text() == ""
+    assert page.locator("#command").inner_text() == f"{command} --size 96x72"  # bad_name was at its default
+
+    # Render: the full output into out/, linked from the page
     page.locator("#render").click()
     link = page.locator("#written a")
     link.wait_for(timeout=120_000)
@@ -313,5 +321,27 @@ def test_a_refused_value_then_render_at_once_keeps_the_last_good_state(studio, p
     kept = """() => document.getElementById('status').textContent.startsWith('not rendered')
       && window.fxStudio.values['look.exposure'] === 1.0"""  # the last good value, not -5
     page.wait_for_function(kept, timeout=60_000)
+    # whichever came first, the refused preview's answer or the click, nothing is rendered and the row says why
+    page.wait_for_function("() => document.getElementById('output-error').textContent.startsWith('not rendered')")
     assert page.locator('.row[data-name="look.exposure"] .error').inner_text().startswith("look.exposure=-5")
+    assert page.locator("#output-error").inner_text().startswith("not rendered: look.exposure=-5")
     assert page.locator("#render").is_enabled()  # the refused render let the buttons go
+    assert page.locator("#written").inner_text() == ""
+
+
+def test_render_is_refused_while_a_box_shows_a_refused_value(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    wait_for_preview(page)
+    box = page.locator('.row[data-name="look.exposure"] input.value')
+    box.fill("-5")
+    box.press("Enter")  # the preview's refusal comes back before Render is clicked
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('not rendered')")
+    before = sorted(studio.folder.rglob("*"))
+    page.locator("#snapshot").click()
+    assert page.locator("#output-error").inner_text().startswith("not saved: look.exposure=-5")
+    page.locator("#render").click()
+    assert page.locator("#output-error").inner_text().startswith("not rendered: look.exposure=-5")
+    assert page.locator("#render").is_enabled() and page.locator("#written").inner_text() == ""
+    assert box.input_value() == "-5"  # what was typed stays, to be fixed
+    page.wait_for_timeout(500)  # time enough for a request that did go out to be checked and begin
+    assert sorted(studio.folder.rglob("*")) == before

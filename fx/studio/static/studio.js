@@ -31,6 +31,8 @@ const studio = {
   unsent: false,        // a change waits for the debounce: answers to older requests must not undo it
   timings: [],          // per preview: {id, sent, firstFrame, done} in ms of performance.now()
   lastGood: null,       // the last state the server accepted
+  outputId: 0,          // the render or snapshot under way, if any
+  outputKind: null,     // "render" or "snapshot": the last one asked for
 };
 window.fxStudio = studio;  // the browser tests read timings and state here
 
@@ -311,6 +313,8 @@ const handlers = {
   invalid(m) {
     if (m.id === studio.outputId) {
       showError(m.key, m.message);
+      if (!OUTPUT_KEYS.includes(m.key)) notMade(studio.outputKind, m.message);  // said by the button too
+      $("written").textContent = "";  // no longer waiting for the engine
       return busy(false);
     }
     if (stale(m)) return;
@@ -558,8 +562,21 @@ function notify(text, untilFrame = false) {
   studio.noticeTimer = setTimeout(() => { notice.hidden = true; }, 4000);
 }
 
+// a box still showing a refused value: Render or Snapshot would make the last good state, not what the
+// page shows, so neither goes out (as when the server refuses it, whichever answer comes first)
+function refusedRow() {
+  return Object.values(studio.controls).find(({ row }) => row?.classList.contains("invalid"));
+}
+
+function notMade(type, message) {
+  $("output-error").textContent = `not ${type === "render" ? "rendered" : "saved"}: ${message}`;
+}
+
 function output(type, extra) {
+  const refused = refusedRow();
+  if (refused) return notMade(type, refused.row.querySelector(".error").textContent);
   const message = request(type, extra);
+  studio.outputKind = type;
   if (!send(message)) return;
   busy(true, message.id);
   studio.outputStart = null;
