@@ -31,6 +31,7 @@ OPTIONAL_COLUMNS = {
     "coupling": (1, 1.0, "unitless in [0, 1]: the particle's share of a per-particle Wind's coupling"),
 }
 
+ALIVE = 1  # bit 0 of a slot's alive byte; bits 1-3 are the sentinel's non-finite flags (pos, vel, rotation)
 CORE_REALS = 10  # pos (3), vel (3), mass, inv_mass, age, life: the reals of a row before its optional columns
 FIRST_SIZE = 1 << 17  # slots in the first arena of a kind: every preset at its defaults fits
 MAX_POOLS = 4096  # pools one arena holds at once (its sentinel counters)

@@ -11,9 +11,7 @@ import fx
 from fx import arguments, interrupts, validate
 from fx.errors import FxError, ParameterError
 from fx.files import OUT
-from fx.scene import MAX_FPS, MAX_FRAMES
-
-DEFAULT_SIZE = (512, 384)
+from fx.scene import DEFAULT_SIZE, MAX_FPS, MAX_FRAMES
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,7 +77,8 @@ def parser() -> argparse.ArgumentParser:
     frames = rend.add_mutually_exclusive_group()
     frames.add_argument("--frames", type=arguments.whole, help="frames to render (default: the preset's)")
     frames.add_argument("--frame", type=arguments.whole, help="write one PNG still of the state after this many frames")
-    rend.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help="WIDTHxHEIGHT (default 512x384)")
+    default_size = "x".join(map(str, DEFAULT_SIZE))
+    rend.add_argument("--size", type=size_type, default=DEFAULT_SIZE, help=f"WIDTHxHEIGHT (default {default_size})")
     rend.add_argument(
         "-o",
         "--out",

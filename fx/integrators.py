@@ -130,7 +130,7 @@ class OneStage(Integrator):
 
 @ti.data_oriented
 class Euler(OneStage):
-    """Explicit (forward) Euler, the method of the notes: p(t + h) = p(t) + h pdot(t).
+    """Explicit (forward) Euler, the first-order method: p(t + h) = p(t) + h pdot(t).
 
     x' = x + h v, v' = v + h a, both from the old state. Order 1, one force evaluation, R = 1 + z.
     Undamped oscillators gain energy by (1 + h^2 w^2) every step at any h: no stable step.

@@ -126,7 +126,7 @@ class Preset:
         for name in ("scene", "view"):
             if not callable(getattr(self, name)):
                 raise ParameterError(f"{name}={getattr(self, name)!r} is not allowed; give a function")
-        validate.integer("frames", self.frames, low=1, high=100_000)
+        validate.integer("frames", self.frames, low=1, high=scene_module.MAX_FRAMES)
 
     def parameters(self, overrides=None, toml=None, sets=()):
         """The validated parameters: defaults <- TOML tree <- overrides <- --set strings."""

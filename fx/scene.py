@@ -29,6 +29,7 @@ from fx.triggers import FrameEvents
 
 MAX_FPS = 240.0
 MAX_FRAMES = 100_000  # frames one run renders or simulates at most
+DEFAULT_SIZE = (512, 384)  # pixels, width x height, of a render when no size is given
 _PREROLL_SKIPPED = contextvars.ContextVar("fx_preroll_skipped", default=False)
 
 

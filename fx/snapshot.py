@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fx.arena import ALIVE
 from fx.errors import OutputError, ParameterError
 from fx.files import atomic, check_folder, check_not_folder
 from fx.forces.base import Rates
@@ -45,7 +46,7 @@ class PoolState:
 
     def live(self) -> dict:
         """The live particles' rows ordered by id: "id" and every column but alive."""
-        alive = self.columns["alive"] & 1 == 1
+        alive = self.columns["alive"] & ALIVE == ALIVE
         order = np.argsort(self.columns["id"][alive], kind="stable")
         return {name: values[alive][order] for name, values in self.columns.items() if name != "alive"}
 
@@ -76,9 +77,8 @@ class Snapshot:
         return self.meta.get("frame")
 
     def __repr__(self) -> str:
-        pools = ", ".join(
-            f"{name}: {int(np.count_nonzero(p.columns['alive'] & 1))}/{p.capacity}" for name, p in self.pools.items()
-        )
+        alive = {name: int(np.count_nonzero(p.columns["alive"] & ALIVE)) for name, p in self.pools.items()}
+        pools = ", ".join(f"{name}: {alive[name]}/{p.capacity}" for name, p in self.pools.items())
         return f"Snapshot(preset={self.meta.get('preset')!r}, frame={self.frame}, pools={{{pools}}})"
 
 

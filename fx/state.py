@@ -25,7 +25,7 @@ import taichi as ti
 
 from fx import arena as arenas
 from fx import memory, validate, vec3
-from fx.arena import CORE_REALS, OPTIONAL_COLUMNS
+from fx.arena import ALIVE, CORE_REALS, OPTIONAL_COLUMNS
 from fx.errors import CapacityError, ParameterError
 from fx.runtime import ensure_init
 
@@ -221,7 +221,7 @@ def _take_behind(
     ti.loop_config(serialize=serial)
     for k in range(n):
         i = base + k
-        if a.alive[i] & 1:
+        if a.alive[i] & ALIVE:
             x = a.pos[i]
             depth = (x[0] - plane[0]) * plane[3] + (x[1] - plane[1]) * plane[4] + (x[2] - plane[2]) * plane[5]
             if depth <= 0.0:
@@ -346,7 +346,7 @@ class Particles:  # not @ti.data_oriented: kernels take its arena, and plain att
             _rows_in(a, self.base, few(slots), extra, slots, reals, alive, ids)
         if not extra and given:
             self.set_columns(slots, **{name: values[name] for name in given})
-        self._alive[slots], self._ids[slots] = (alive & 1).astype(bool), ids
+        self._alive[slots], self._ids[slots] = (alive & ALIVE).astype(bool), ids
 
     # ------------------------------------------------------------------ host-side API
     def add(

@@ -8,36 +8,18 @@ shows on a terminal and stays quiet when stderr is piped or CI is set.
 import base64
 import dataclasses
 import os
-import sys
 import time
 
 import numpy as np
 
 from fx import memory, validate
 from fx.errors import ParameterError
-from fx.scene import MAX_FPS, MAX_FRAMES
+from fx.progress import bar as progress_bar
+from fx.scene import DEFAULT_SIZE, MAX_FPS, MAX_FRAMES
 from render import writers
 from render.gc_pause import gc_paused
 from render.renderer import renderer_for
 from render.view import View
-
-
-def _progress(total: int, label: str):
-    """A rich progress bar on a terminal; None when piped or under CI."""
-    if not sys.stderr.isatty() or os.environ.get("CI"):
-        return None
-    from rich.progress import BarColumn, Progress, TimeRemainingColumn
-
-    progress = Progress(
-        "[progress.description]{task.description}",
-        BarColumn(),
-        "{task.completed}/{task.total}",
-        TimeRemainingColumn(),
-        transient=True,
-    )
-    progress.start()
-    progress.add_task(label, total=total)
-    return progress
 
 
 def check_memory(frames: int, size) -> None:
@@ -47,9 +29,6 @@ def check_memory(frames: int, size) -> None:
     frame_bytes = frames * width * height * 3
     buffers = width * height * 4 * 3 * 4  # HDR image, bloom levels and scratch, float32 RGB
     memory.check(frame_bytes + buffers, f"{frames} frames of {width}x{height}", "render fewer frames or a smaller size")
-
-
-DEFAULT_SIZE = (512, 384)
 
 
 def _check_view(view) -> None:
@@ -67,7 +46,7 @@ def render_frames(scene, view, frames: int, size=DEFAULT_SIZE, label: str = "ren
     renderer = renderer_for(*size)
     timings = {"simulate": 0.0, "render": 0.0}
     images = memory.small_pages((frames, renderer.height, renderer.width, 3), np.uint8)
-    progress = _progress(frames, label)
+    progress = progress_bar(frames, label)
     try:
         with gc_paused():
             for k in range(frames):

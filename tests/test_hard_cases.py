@@ -1,4 +1,4 @@
-"""The numerically hard cases of ../shared/reference/numerics.md section 2, on the real kernels.
+"""The numerically hard cases (docs/numerics.md, "The hard cases": T1 to T10), on the real kernels.
 
 Each test states its analytic reference. Tolerances depend on the precision this process runs in
 (float32 here; tests/test_precision.py reruns this file in float64, where the tight ones apply).

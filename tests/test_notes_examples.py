@@ -1,10 +1,10 @@
-"""The two worked examples of the lecture notes (seed/), with the arithmetic redone by hand.
+"""The two worked examples of docs/design.md's Forces, with the arithmetic redone by hand.
 
 Particle under gravity, x0 = (-2, 0), v0 = (0, 3), g = (0, -5), m = 1, explicit Euler, dt = 0.5:
     t = 0.5: x = (-2, 0 + 0.5*3) = (-2, 1.5),   v = (0, 3 + 0.5*(-5)) = (0, 0.5)
     t = 1.0: x = (-2, 1.5 + 0.5*0.5) = (-2, 1.75), v = (0, 0.5 + 0.5*(-5)) = (0, -2)
-The notes write v = (0, 1.5) at t = 0.5 (a slip: 3 - 2.5 = 0.5), yet their t = 1.0 result
-(-2, 1.75), (0, -2) only follows from v = (0, 0.5), which is what the method computes.
+v = (0, 1.5) at t = 0.5 is an easy slip here (3 - 2.5 = 0.5): the t = 1.0 result (-2, 1.75), (0, -2) only
+follows from v = (0, 0.5), which is what the method computes.
 
 Two particles on a spring, r = 1, ks = 1, P1 - P2 = (-2, 0): |dx| = 2, dx/|dx| = (-1, 0),
     f1 = -1 * (2 - 1) * (-1, 0) = (1, 0),  f2 = -f1 = (-1, 0)

@@ -73,7 +73,7 @@ def drops_in_the_air(effect, frames):
 
 def test_in_the_scene_each_drop_falls_at_its_own_terminal_speed_and_the_air_is_marshall_palmer():
     effect = effects.build("rain", {**SIZES, "drops.rate": 300.0}, seed=3)
-    sizes = effect.scene.emitters[1].traits
+    sizes = effect.emitter("drops").traits
     drops = drops_in_the_air(effect, 240)  # 8 s: every drop in the air was born at the steady rate
     d = drops["size"].astype(float) * sizes.mean_diameter / STREAK_RADIUS
     speed = terminal_speed(d)
@@ -87,7 +87,7 @@ def test_in_the_scene_each_drop_falls_at_its_own_terminal_speed_and_the_air_is_m
     # brightness D^2 / <D^2> and radius D / <D>: the mean drop looks like a uniform one
     brightness = drops["color"].sum(axis=1) / drops["tint"].sum(axis=1)
     assert abs(brightness.mean() - 1.0) < 0.1 and abs(drops["size"].mean() / STREAK_RADIUS - 1.0) < 0.05
-    assert effect.scene.emitters[1].dropped == 0
+    assert effect.emitter("drops").dropped == 0
 
 
 def test_sizes_off_is_todays_rain():

@@ -26,6 +26,7 @@ from fx import stability
 from fx.bench import problems as bp
 from fx.bench.tables import write_csv
 from fx.errors import NumericalError
+from fx.files import atomic
 from fx.integrators import INTEGRATORS
 
 CONVERGENCE_FIELDS = (
@@ -343,9 +344,8 @@ def main(argv=None) -> int:
     log(f"  stability maps {time.perf_counter() - started - t_conv:5.1f} s")
     meta = _meta(runtime, problems, copies, repeats)
     meta["seconds"] = time.perf_counter() - started
-    tmp = out / "accuracy_meta.json.tmp"
-    tmp.write_text(json.dumps(meta, indent=1))
-    tmp.replace(out / "accuracy_meta.json")
+    with atomic(out / "accuracy_meta.json") as tmp:
+        tmp.write_text(json.dumps(meta, indent=1))
     return 0
 
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from fx.bench.tables import read_csv
 from fx.errors import ParameterError
+from fx.files import atomic
 
 COLOURS = {
     "euler": "#d62728",
@@ -45,9 +46,8 @@ def _tidy(ax):
 def _save(fig, path: Path):
     for ax in fig.get_axes():
         _tidy(ax)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    tmp.replace(path)
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
 
 
 def _finite(rows, key):

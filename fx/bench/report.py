@@ -20,6 +20,7 @@ import fx
 from fx.bench import plots, presets, report_text, speed, summaries
 from fx.bench.tables import write_csv
 from fx.errors import OutputError, ParameterError
+from fx.files import atomic
 
 
 def _log(text: str) -> None:
@@ -227,8 +228,7 @@ def run(out=None, quick: bool = False, arch: str = "cpu", threads=None) -> Path:
     (folder / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
     report = out / ("report.md" if arch == "cpu" else f"report-{arch}.md")
     text = report_text.write_report(folder, report, meta, speed_meta, choices, drawn)
-    tmp = report.with_name(report.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(report)
+    with atomic(report) as tmp:
+        tmp.write_text(text)
     _log(f"fx bench: wrote {report} and {folder}/ in {meta['seconds']:.0f} s")
     return report

@@ -4,16 +4,16 @@ report.md are drawn from these files alone)."""
 import csv
 from pathlib import Path
 
+from fx.files import atomic
+
 
 def write_csv(path: Path, rows: list[dict], fields=None) -> None:
     fields = fields or list(dict.fromkeys(k for row in rows for k in row))
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+    with atomic(path) as tmp, open(tmp, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         for row in rows:
             writer.writerow({k: row.get(k, "") for k in fields})
-    tmp.replace(path)
 
 
 def read_csv(path: Path) -> list[dict]:

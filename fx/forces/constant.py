@@ -1,4 +1,4 @@
-"""Constant forces: the same on every particle at every time (the notes' force type 1)."""
+"""Constant forces: the same on every particle at every time (kind 1 of docs/design.md's Forces)."""
 
 import taichi as ti
 

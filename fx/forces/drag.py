@@ -1,4 +1,4 @@
-"""Velocity-dependent forces: drag through still air, and wind (the notes' force type 3)."""
+"""Velocity-dependent forces: drag through still air, and wind (kind 3 of docs/design.md's Forces)."""
 
 from __future__ import annotations
 

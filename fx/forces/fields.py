@@ -1,4 +1,4 @@
-"""Force fields: walls, spheres and attractors that act by position (the notes' force type 2)."""
+"""Force fields: walls, spheres and attractors that act by position (kind 2 of docs/design.md's Forces)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Flow fields: particles dragged toward a moving air velocity u(x, t) (the notes' force type 2).
+"""Flow fields: particles dragged toward a moving air velocity u(x, t) (kind 2 of docs/design.md's Forces).
 
     a = k (u(x, t) - v)  [m/s^2]
 

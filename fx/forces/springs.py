@@ -1,4 +1,4 @@
-"""Springs: the N-ary force of the notes (force type 4), damped along the spring.
+"""Springs: the N-ary force (kind 4 of docs/design.md's Forces), damped along the spring.
 
 For a spring between particles i and j with dx = x_i - x_j, L = |dx|, d = dx / L, dv = v_i - v_j:
 

@@ -21,6 +21,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 
 from fx.errors import ParameterError
 from fx.files import OUT
+from fx.scene import DEFAULT_SIZE
 from fx.studio import requests, tree
 from fx.studio.engine import Engine, Session
 from fx.studio.guard import HostGuard
@@ -45,8 +46,6 @@ def _error(message: str, status: int = 400, key: str | None = None) -> JSONRespo
 def preset_info(key: str, preset, out_dir: Path) -> dict:
     """A preset as the page's picker and controls see it; where Render writes it (output, without
     the format's extension), and where and at what size `fx render` would without -o and --size."""
-    from render.animate import DEFAULT_SIZE
-
     return {
         "key": key,
         "name": preset.name,

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from fx import arguments, files, validate
 from fx.errors import ParameterError
+from fx.progress import bar as progress_bar
 from fx.scene import MAX_FPS, MAX_FRAMES
 from fx.sweep import cache as caching
 from fx.sweep import engine, grid
@@ -53,23 +54,6 @@ class Report:
     layout: object
     seconds: float
     job_seconds: float
-
-
-def _progress(total: int):
-    if not sys.stderr.isatty() or os.environ.get("CI"):
-        return None
-    from rich.progress import BarColumn, Progress, TimeRemainingColumn
-
-    bar = Progress(
-        "[progress.description]{task.description}",
-        BarColumn(),
-        "{task.completed}/{task.total}",
-        TimeRemainingColumn(),
-        transient=True,
-    )
-    bar.start()
-    bar.add_task("rendering variants", total=total)
-    return bar
 
 
 def _title(preset: str, axes, frame: int, frames: int, size, animate: bool) -> str:
@@ -264,7 +248,7 @@ def _render(how, todo, jobs: dict, store, frames_by_key: dict, shown: int, anima
     """Run the jobs, keeping and caching each result as it comes: (rendered keys, {key: error},
     {key: where it ran}, the jobs' summed seconds)."""
     errors, rendered, where, seconds = {}, [], {}, [0.0]
-    bar = _progress(len(todo)) if todo else None
+    bar = progress_bar(len(todo), "rendering variants") if todo else None
 
     def on_result(result):
         seconds[0] += result.seconds

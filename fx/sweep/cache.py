@@ -12,15 +12,15 @@ animations; a GIF would quantise the colours before the sheet is assembled) and 
 name and renamed into place, the JSON last: an entry without its JSON is not there.
 """
 
-import contextlib
 import functools
 import hashlib
 import io
 import json
-import os
 from pathlib import Path
 
 import numpy as np
+
+from fx.files import atomic
 
 PACKAGES = ("fx", "effects", "render")
 
@@ -66,13 +66,8 @@ def key(preset, parameters: dict, seed: int, mode: str, frames: int, size, fps: 
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
+    with atomic(path) as tmp:
         tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
 
 
 class Cache:
