@@ -27,7 +27,12 @@ class StabilityError(FxError):
 
 
 class NumericalError(FxError, ArithmeticError):
-    """The state became non-finite (NaN or Inf)."""
+    """The state became non-finite (NaN or Inf). particle: the smallest id that did; count: how many
+    did, in the pool called pool, at the step numbered frame (None where the caller does not know)."""
+
+    def __init__(self, message: str, particle: int | None = None, count: int | None = None, pool=None, frame=None):
+        super().__init__(message)
+        self.particle, self.count, self.pool, self.frame = particle, count, pool, frame
 
 
 class CapacityError(FxError):

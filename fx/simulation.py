@@ -340,7 +340,11 @@ class Simulation:
             f"{fields} "
             f"({count} particles in all) with {self.integrator.name}, dt={self.dt:.4g} s, "
             f"substeps={self.substeps}; those particles keep their values from before the frame's last substep. "
-            f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator"
+            f"Try more substeps (or substeps='auto'), a smaller dt, or another integrator",
+            particle=key // 8,
+            count=count,
+            pool=self.particles.name,
+            frame=self.steps_done,
         )
 
     # ------------------------------------------------------------------ inspection

@@ -89,13 +89,17 @@ BOUNDS = [0.98, 1.02]  # run each case at 2 % inside and 2 % outside the theoret
 
 
 def _grows(sim, p, omega, steps=150):
-    """Amplitude after `steps` over the initial one, per bob; inf for a bob that overflowed
-    (the NaN sentinel stops the run then, and every finite bob is judged where it got to)."""
+    """Amplitude after `steps` over the initial one, per bob; inf for the bob that overflowed. The
+    NaN sentinel stops the run then, and names it: it keeps its last finite values, so it is known
+    by the error, and every other bob is judged where it got to."""
     start = amplitude(p, omega)
     try:
         sim.run(steps)
-    except fx.NumericalError:
-        return np.where(np.isfinite(amplitude(p, omega)), amplitude(p, omega) / start, np.inf) * [1, np.inf]
+    except fx.NumericalError as error:
+        assert error.count == 1 and error.particle % 2 == 1, error  # one bob (odd ids; anchors are even)
+        grown = amplitude(p, omega) / start
+        grown[error.particle // 2] = np.inf
+        return grown
     return amplitude(p, omega) / start
 
 
@@ -555,8 +559,10 @@ def test_t11_injected_nan_is_caught_by_the_sentinel():
     sim.restore(snap)
     with pytest.raises(
         fx.NumericalError, match=r"frame 3: particle id 1 of pool 'particles' got a non-finite pos and vel"
-    ):
+    ) as caught:
         sim.step()
+    error = caught.value  # what the message says, as attributes: the NaN spread from id 2 to id 1 by the spring
+    assert (error.frame, error.particle, error.pool) == (3, 1, "particles") and error.count == 2
     state = sim.state()
     # the particle that went bad keeps its last finite values; the injected one never was finite
     assert np.all(np.isfinite(state["pos"][:2])) and np.all(np.isfinite(state["vel"][:2]))
