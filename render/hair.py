@@ -151,9 +151,10 @@ class Hair:
 
     def preview(self) -> "Hair":
         """A draft for live previews, as a viewport's display amount: at most PREVIEW_CHILDREN children a
-        guide, one sample a pixel (the renders keep the whole groom)."""
+        guide (the renders keep the whole groom). It keeps the layer's samples a pixel: at one, a
+        320x240 preview's hair edges are stair steps, for about a quarter less of its drawing."""
         groom = dataclasses.replace(self.groom, children=min(self.groom.children, PREVIEW_CHILDREN))
-        return dataclasses.replace(self, groom=groom, supersample=1)
+        return dataclasses.replace(self, groom=groom)
 
     @property
     def strand_count(self) -> int:

@@ -58,7 +58,7 @@ class View:
     @functools.cached_property
     def preview(self) -> "View":
         """The view as a live preview draws it (`fx studio`): each layer that has a lighter draft
-        (render.Hair: fewer children, one sample a pixel) replaced by it, the others as they are."""
+        (render.Hair: fewer children) replaced by it, the others as they are."""
         layers = tuple(layer.preview() if hasattr(layer, "preview") else layer for layer in self.layers)
         return dataclasses.replace(self, layers=layers)
 

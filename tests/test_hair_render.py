@@ -190,8 +190,8 @@ def test_a_preview_draws_a_lighter_groom_and_leaves_other_layers_alone():
     view = render.View([layer, other], CAMERA)
     draft = view.preview
     assert draft.layers[1] is other and view.preview is draft  # made once a view
-    assert draft.layers[0].strand_count == 3 * 3 and draft.layers[0].supersample == 1
-    assert layer.strand_count == 3 * 8 and layer.supersample == 2
+    assert draft.layers[0].strand_count == 3 * 3 and draft.layers[0].supersample == layer.supersample == 2
+    assert layer.strand_count == 3 * 8
 
 
 def test_every_guide_of_a_sparse_groom_casts_a_shadow():
