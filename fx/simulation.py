@@ -352,7 +352,7 @@ class Simulation:
         """The live particles as numpy arrays ordered by id (see Particles.state)."""
         return self.particles.state()
 
-    def forces(self) -> np.ndarray:
+    def net_forces(self) -> np.ndarray:
         """(n, 3) N: the net force on each live particle now (ordered by id), m a + sum of forces.
 
         Pinned particles report the force that acts on them (m g included) even though it does

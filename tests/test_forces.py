@@ -1,6 +1,6 @@
 """Every force against its formula on hand-picked states, with its sign conventions.
 
-The engine's numbers come from sim.forces(): the net force in N (m a for acceleration-type forces).
+The engine's numbers come from sim.net_forces(): the net force in N (m a for acceleration-type forces).
 Expected values are worked out by hand from the formula in each force's docstring.
 """
 
@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import net_forces, pool
+from helpers import net_forces, pool
 
 import fx
 
@@ -75,7 +75,7 @@ def test_wind_gusts_follow_their_signal_over_time():
         t = sim.time
         phase = 2 * math.pi * 0.25 * t
         n = (math.sin(phase) + 0.5 * math.sin(2.37 * phase + 1.3)) / 1.5
-        seen.append((sim.forces()[0, 0], 2 * (1 + 0.5 * n)))
+        seen.append((sim.net_forces()[0, 0], 2 * (1 + 0.5 * n)))
         sim.step()
     got, expected = np.array(seen).T
     np.testing.assert_allclose(got, expected, **F32)
@@ -372,7 +372,7 @@ def test_moving_sphere_pushes_out_along_the_normal_of_its_current_centre():
     np.testing.assert_allclose(f, [[0, 8, 0], [0, 0, 0], [0, 0, 0]], **F32)  # at the centre itself: none
     sphere.move(center=(3, 0, 0), velocity=(0, 0, 0), start_time=0.0)  # no rebuild: the same kernel sees it
     sim = fx.Simulation(pool([[3, 0.5, 0]]), forces=[sphere])
-    np.testing.assert_allclose(sim.forces(), [[0, 5, 0]], **F32)
+    np.testing.assert_allclose(sim.net_forces(), [[0, 5, 0]], **F32)
     p = pool([[0, 0, 0]], mass=0.5)
     assert sphere.rates(p) == fx.Rates(omega=math.sqrt(10.0 / 0.5), gamma=3.0 / 0.5)
     with pytest.raises(fx.ParameterError, match=r"radius=0.0 is out of range"):

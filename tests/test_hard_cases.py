@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import PRECISION, by_precision, pool, unstable_simulation
+from helpers import PRECISION, by_precision, pool, unstable_simulation
 
 import fx
 

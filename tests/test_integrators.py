@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import pool, unstable_simulation
+from helpers import pool, unstable_simulation
 
 import fx
 
@@ -85,7 +85,7 @@ def test_springs_add_no_net_force():
     p = pool(rng.normal(size=(n, 3)), vel=rng.normal(size=(n, 3)), mass=rng.uniform(0.5, 2.0, n))
     springs = fx.Springs(pairs, rest=rng.uniform(0.2, 1.5, len(pairs)), ks=rng.uniform(1, 10, len(pairs)), kd=0.3)
     sim = fx.Simulation(p, forces=[springs])
-    f = sim.forces()
+    f = sim.net_forces()
     scale = np.abs(f).max()
     assert scale > 1.0
     np.testing.assert_allclose(f.sum(axis=0), 0.0, atol=1e-5 * scale * len(pairs) ** 0.5)
@@ -98,7 +98,7 @@ def test_springs_add_no_net_force():
 
 def test_spring_ends_get_exactly_opposite_forces():
     p = pool([[0.1, 0.2, 0.3], [1.7, -0.4, 2.2]], vel=[[0.3, 0, 1], [-2, 0.5, 0]])
-    f = fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=0.7, ks=13.0, kd=0.9)]).forces()
+    f = fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=0.7, ks=13.0, kd=0.9)]).net_forces()
     np.testing.assert_array_equal(f[0], -f[1])
 
 
@@ -167,9 +167,9 @@ def test_springs_to_a_retired_particle_go_slack_and_never_grab_its_successor():
     sim = fx.Simulation(p, forces=[fx.Springs([(0, 1)], rest=0.5, ks=10.0)], dt=0.1)
     sim.step()
     assert sim.state()["id"].tolist() == [0]
-    np.testing.assert_array_equal(sim.forces(), [[0, 0, 0]])
+    np.testing.assert_array_equal(sim.net_forces(), [[0, 0, 0]])
     p.add(pos=[[0, 3, 0]])  # reuses id 1's slot as id 2
-    np.testing.assert_array_equal(sim.forces(), [[0, 0, 0], [0, 0, 0]])
+    np.testing.assert_array_equal(sim.net_forces(), [[0, 0, 0], [0, 0, 0]])
     assert sim.stability().omega == 0.0
 
 

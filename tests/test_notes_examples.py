@@ -12,7 +12,7 @@ Two particles on a spring, r = 1, ks = 1, P1 - P2 = (-2, 0): |dx| = 2, dx/|dx| =
 """
 
 import numpy as np
-from conftest import net_forces
+from helpers import net_forces
 
 import fx
 

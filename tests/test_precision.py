@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import PRECISION
+from helpers import PRECISION
 
 TESTS = Path(__file__).parent
 

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import by_precision
+from helpers import by_precision
 
 import fx
 
