@@ -34,9 +34,9 @@ def size_type(text: str):
     try:
         width, height = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--size {text!r} is not allowed; use WIDTHxHEIGHT, e.g. 640x360") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed; use WIDTHxHEIGHT, e.g. 640x360") from None
     if not (16 <= width <= 4096 and 16 <= height <= 4096):
-        raise argparse.ArgumentTypeError(f"--size {text!r} is out of range; each side from 16 to 4096 pixels")
+        raise argparse.ArgumentTypeError(f"{text!r} is out of range; each side from 16 to 4096 pixels")
     return width, height
 
 

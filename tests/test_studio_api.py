@@ -164,7 +164,12 @@ def check(studio, body):
             "size",
             "size 8x8 is not allowed: width=8",
         ),
-        (json.dumps({"type": "render", "id": 1, "preset": "fireworks", "size": "big"}), 422, "size", "size='big'"),
+        (
+            json.dumps({"type": "render", "id": 1, "preset": "fireworks", "size": "big"}),
+            422,
+            "size",
+            "size 'big' is not allowed; use WIDTHxHEIGHT, e.g. 640x360",
+        ),
         (json.dumps({"type": "render", "id": 1, "preset": "fireworks", "format": "exe"}), 422, "format", "format="),
         (b"x" * (requests.MAX_MESSAGE_BYTES + 1), 413, None, "too large"),
     ],

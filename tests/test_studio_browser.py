@@ -345,3 +345,51 @@ def test_render_is_refused_while_a_box_shows_a_refused_value(studio, page):
     assert box.input_value() == "-5"  # what was typed stays, to be fixed
     page.wait_for_timeout(500)  # time enough for a request that did go out to be checked and begin
     assert sorted(studio.folder.rglob("*")) == before
+
+
+def test_a_refused_value_stays_with_its_error_while_other_controls_change(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    first = wait_for_preview(page)
+    count = page.locator('.row[data-name="burst.count"] input.value')
+    count.fill("99999")
+    count.press("Enter")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('not rendered')")
+    page.locator('.row[data-name="look.exposure"] input[type=range]').press("End")  # another control changes
+    wait_for_preview(page, first)
+    error = page.locator('.row[data-name="burst.count"] .error')
+    assert count.input_value() == "99999" and error.inner_text() == cli_message("fireworks", "burst.count", "99999")
+    page.locator("#render").click()
+    assert page.locator("#output-error").inner_text().startswith("not rendered: burst.count=99999")
+    page.locator('.row[data-name="burst.count"] label').dblclick()  # put right: back to its default
+    wait_for_preview(page, page.evaluate("window.fxStudio.previewId") - 1)
+    default = page.evaluate("window.fxStudio.controls['burst.count'].control.default")
+    assert error.inner_text() == "" and count.input_value() == str(default)
+
+
+def test_a_fresh_page_is_not_told_of_the_layout_another_page_left(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4&burst.count=400")  # the warm effect's layout now
+    wait_for_preview(page)
+    page.locator("#render-size").fill("96x72")
+    page.locator("#render").click()
+    page.locator("#written a").wait_for(timeout=120_000)
+    shown = page.evaluate("window.fxStudio.previewId")
+    page.locator("#preset").select_option("rain")  # another effect: the last render's line goes
+    wait_for_preview(page, shown)
+    assert page.locator("#written").inner_text() == ""
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4&burst.count=400")
+    wait_for_preview(page)
+    page.add_init_script(NOTICES)
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")  # a fresh page, at the default burst.count
+    wait_for_preview(page)
+    notices = page.evaluate("window.notices")
+    assert notices and not any(text.startswith("rebuilt") for text in notices), notices
+    page.locator('.row[data-name="burst.count"] input.value').fill("300")  # a layout change it makes itself
+    page.locator('.row[data-name="burst.count"] input.value').press("Enter")
+    page.wait_for_function("() => window.notices.some((text) => text.startsWith('rebuilt: burst.count'))")
+
+
+NOTICES = """window.notices = [];
+document.addEventListener("DOMContentLoaded", () => {
+  const notice = document.getElementById("notice");
+  new MutationObserver(() => window.notices.push(notice.textContent)).observe(notice, { childList: true });
+});"""

@@ -59,7 +59,8 @@ def _keyed(key: str, check, *args, **limits):
 
 def _size(value, high: int) -> tuple:
     if not (isinstance(value, list | tuple) and len(value) == 2):
-        raise ParameterError(f"size={value!r} is not allowed; use [width, height], e.g. [320, 240]", "size")
+        shown = f" {value!r}" if isinstance(value, str) else f"={value!r}"  # the box's text, or what a script sent
+        raise ParameterError(f"size{shown} is not allowed; use WIDTHxHEIGHT, e.g. 640x360", "size")
     sides = ("width", "height")
     try:
         return tuple(validate.integer(side, given, low=MIN_SIDE, high=high) for side, given in zip(sides, value))

@@ -33,6 +33,8 @@ const studio = {
   lastGood: null,       // the last state the server accepted
   outputId: 0,          // the render or snapshot under way, if any
   outputKind: null,     // "render" or "snapshot": the last one asked for
+  refused: {},          // name -> message: a box that still shows a refused value, until it is changed
+  firstLookId: 0,       // the page's first preview of a preset: the warm effect's layout is not news to it
 };
 window.fxStudio = studio;  // the browser tests read timings and state here
 
@@ -251,6 +253,7 @@ function showError(key, message) {
 
 function changed(name, value, dragging) {
   studio.note = null;
+  delete studio.refused[name];  // changed again: the answer to it says whether it is still refused
   if (RUN_KEYS.includes(name)) studio.run[name] = value;
   else studio.values[name] = value;
   clearTimeout(studio.pending);
@@ -299,9 +302,11 @@ const handlers = {
   checked(m) {
     if (stale(m)) return;
     for (const { row, set, control } of Object.values(studio.controls)) {
-      if (control && row.classList.contains("invalid")) set(m.values[control.name]);  // back to what is in use
+      const kept = control && control.name in studio.refused;  // what was typed stays until it is put right
+      if (control && !kept && row.classList.contains("invalid")) set(m.values[control.name]);  // back to what is in use
     }
     clearErrors();
+    for (const [name, message] of Object.entries(studio.refused)) showError(name, message);
     studio.lastGood = { values: m.values, run: { ...studio.run } };
     studio.values = { ...m.values };
     studio.command = m.command;
@@ -320,6 +325,7 @@ const handlers = {
     if (stale(m)) return;
     showError(m.key, m.message);
     if (studio.lastGood) {  // the preview keeps the last good state; the control keeps what was typed
+      if (studio.controls[m.key]) studio.refused[m.key] = m.message;
       studio.values = { ...studio.lastGood.values };
       if (RUN_KEYS.includes(m.key)) studio.run[m.key] = studio.lastGood.run[m.key];
       $("status").textContent = "not rendered: " + m.message;
@@ -343,7 +349,7 @@ const handlers = {
     dropFrames();
     if (studio.playing) studio.playhead = 0;  // paused, the page stays on its frame and shows it when it comes
     if (m.built) notify(m.summary);
-    else if (m.layout.length) notify(`rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
+    else if (m.layout.length && m.id !== studio.firstLookId) notify(`rebuilt: ${m.layout.join(", ")} set the layout (pools made again)`);
     $("status").textContent = m.summary;
     const t = timing(m.id);
     if (t) t.summary = m.summary;  // what the re-tune did, kept with its timings (fx bench studio reads it)
@@ -416,6 +422,7 @@ const handlers = {
     }
     studio.values = kept;
     studio.fileError = null;
+    studio.refused = {};  // the controls are made again, with the values in use
     buildControls(m.preset);
     showValues();
     clearErrors();
@@ -640,6 +647,8 @@ async function choose(key, fromUrl) {
   for (const section of info.sections) for (const c of section.controls) studio.values[c.name] = c.default;
   studio.run = { seed: studio.run.seed || 0, frames: info.frames, fps: studio.run.fps || 30 };  // seed, fps: kept
   studio.lastGood = null;
+  studio.refused = {};
+  $("written").textContent = "";  // the last render was of another effect
   if (fromUrl) {
     for (const [name, text] of Object.entries(fromUrl.values)) {
       const control = studio.controls[name]?.control;
@@ -650,6 +659,7 @@ async function choose(key, fromUrl) {
   showValues();
   clearErrors();
   preview();
+  studio.firstLookId = studio.previewId;
 }
 
 async function start() {
