@@ -25,6 +25,8 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         if message.endswith("expected one argument"):  # e.g. --size -64x48: argparse took the value for an option
             message += "; write a value that starts with '-' as --option=value"
+        if message.endswith("required: COMMAND"):  # plain `fx`: say what the commands are
+            message += f"; one of {', '.join(COMMANDS)} (fx --help says what each does)"
         print(f"fx: error: {message}", file=sys.stderr)
         raise SystemExit(2)
 

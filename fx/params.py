@@ -211,6 +211,8 @@ def load_toml(path) -> dict:
         text = path.read_text()
     except FileNotFoundError:
         raise ParameterError(f"parameter file {str(path)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ParameterError(f"parameter file {str(path)!r} is a folder; give a .toml file") from None
     except (OSError, UnicodeDecodeError) as error:
         raise ParameterError(f"parameter file {str(path)!r} cannot be read: {error}") from None
     try:

@@ -34,6 +34,9 @@ FORMATS = {".png": "png", ".gif": "gif", ".mp4": "mp4", ".webp": "webp"}
 def output_format(path) -> str:
     """The format of an output path, or OutputError naming the allowed extensions."""
     suffix = Path(path).suffix.lower()
+    name = Path(path).name
+    if not suffix and name.startswith(".") and name.lower() in FORMATS:  # '.gif' is a hidden file's name, no extension
+        raise OutputError(f"output {str(path)!r} has no name before its extension; give one, such as 'out{name}'")
     if suffix not in FORMATS:
         raise OutputError(
             f"output {str(path)!r} has an unknown extension {suffix or '(none)'!r}; use one of {', '.join(FORMATS)}"
