@@ -393,3 +393,23 @@ document.addEventListener("DOMContentLoaded", () => {
   const notice = document.getElementById("notice");
   new MutationObserver(() => window.notices.push(notice.textContent)).observe(notice, { childList: true });
 });"""
+
+
+def test_the_url_keeps_render_s_size_and_format(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    wait_for_preview(page)
+    page.locator("#render-size").fill("160x120")
+    page.locator("#render-size").press("Tab")
+    page.locator("#render-format").select_option("webp")
+    assert "size=160x120" in page.url and "format=webp" in page.url
+    command = page.locator("#command").inner_text()
+    assert command.endswith("--size 160x120 -o out/fireworks.webp")
+    page.reload()
+    wait_for_preview(page)
+    assert page.locator("#render-size").input_value() == "160x120"
+    assert page.locator("#render-format").input_value() == "webp"
+    assert page.locator("#command").inner_text() == command
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4&format=avi")  # one the page cannot write
+    wait_for_preview(page)
+    assert page.locator("#problem").inner_text().startswith('no format "avi" here; Render writes one of gif')
+    assert page.locator("#render-format").input_value() == "gif" and "format=" not in page.url

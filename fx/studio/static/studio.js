@@ -40,11 +40,23 @@ window.fxStudio = studio;  // the browser tests read timings and state here
 
 // ---- the URL holds the state: ?preset=fireworks&seed=3&burst.count=400&burst.patterns=peony,ring
 
+// Render's size and format, in the URL as size=640x360&format=webp when they are not the page's defaults
+const OUTPUT_URL = { size: "render-size", format: "render-format" };
+
+function outputDefault(key) {
+  const box = $(OUTPUT_URL[key]);
+  return box.tagName === "SELECT" ? [...box.options].find((o) => o.defaultSelected)?.value ?? box.options[0].value : box.defaultValue;
+}
+
 function readUrl() {
   const query = new URLSearchParams(location.search);
-  const state = { preset: query.get("preset"), values: {}, run: {} };
+  const state = { preset: query.get("preset"), values: {}, run: {}, output: {} };
   for (const [key, text] of query) {
     if (key === "preset") continue;
+    if (key in OUTPUT_URL) {
+      state.output[key] = text;
+      continue;
+    }
     if (RUN_KEYS.includes(key)) state.run[key] = typed({ kind: key === "fps" ? "float" : "int" }, text);  // "abc" stays text: the server says what is wrong
     else state.values[key] = text;
   }
@@ -64,6 +76,10 @@ function writeUrl() {
         query.set(c.name, Array.isArray(value) ? value.join(",") : String(value));
       }
     }
+  }
+  for (const [key, id] of Object.entries(OUTPUT_URL)) {
+    const value = $(id).value.trim();
+    if (value !== outputDefault(key)) query.set(key, value);
   }
   history.replaceState(null, "", "?" + query.toString());
 }
@@ -669,9 +685,17 @@ async function start() {
     $("preset").append(el("option", { value: info.key, text: info.file ? `${info.name} (${info.key})` : info.name }));
   }
   const state = readUrl();
+  const format = $("render-format");
+  if (state.output.format && ![...format.options].some((o) => o.value === state.output.format)) {
+    studio.note = `no format ${JSON.stringify(state.output.format)} here; Render writes one of ${[...format.options].map((o) => o.value).join(", ")}`;
+  } else if (state.output.format) {
+    format.value = state.output.format;
+  }
+  if (state.output.size) $("render-size").value = state.output.size;  // a bad one is said when Render is pressed
   const key = state.preset && studio.presets[state.preset] ? state.preset : list[0].key;
   if (state.preset && key !== state.preset) {
-    studio.note = `no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`;
+    const note = `no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`;
+    studio.note = studio.note ? `${studio.note}; ${note}` : note;
   }
   $("preset").addEventListener("change", () => {
     studio.note = null;
@@ -692,7 +716,11 @@ async function start() {
     draw(studio.playhead);
   });
   $("render-size").addEventListener("input", showCommand);
-  $("render-format").addEventListener("change", showCommand);
+  $("render-size").addEventListener("change", () => studio.preset && writeUrl());
+  $("render-format").addEventListener("change", () => {
+    showCommand();
+    if (studio.preset) writeUrl();
+  });
   $("render").addEventListener("click", () => output("render", { size: renderSize(), format: $("render-format").value }));
   $("snapshot").addEventListener("click", () => output("snapshot", { frame: studio.playhead + 1 }));
   $("cancel").addEventListener("click", () => send({ type: "cancel", id: studio.outputId }));
