@@ -175,7 +175,10 @@ def test_a_link_with_a_bad_value_renders_the_rest_and_says_what_it_left_out(stud
     page.goto(f"{studio.base}/?preset=fireworks&burst.count=lots&burst.palette=gold&bogus=1")
     wait_for_preview(page)
     problem = page.locator("#problem")
-    assert "the link's value was left out" in problem.inner_text()
+    assert (
+        "left out of the link: burst.count=lots: input should be a valid integer"
+        in problem.inner_text().splitlines()[1]
+    )
     assert page.locator('.row[data-name="burst.count"] input.value').input_value() == "260"  # its default
     assert page.locator("#command").inner_text() == "fx render fireworks --set burst.palette=gold"
 
@@ -276,7 +279,8 @@ def test_a_link_with_several_bad_values_says_each_it_left_out(studio, page):
     page.goto(f"{studio.base}/?preset=rain&seed=abc&frames=0&bogus=1")
     wait_for_preview(page)
     problem = page.locator("#problem").inner_text()
-    assert problem.count("the link's value was left out") == 3, problem
+    lines = problem.splitlines()
+    assert len(lines) == 3 and all(line.startswith("left out of the link: ") for line in lines), problem
     for said in ("seed='abc'", "frames=0", "'bogus'"):
         assert said in problem, problem
     assert page.locator("#command").inner_text() == "fx render rain"

@@ -354,8 +354,8 @@ const handlers = {
     else if (RUN_KEYS.includes(m.key)) studio.run[m.key] = { seed: 0, frames: info.frames, fps: 30 }[m.key];
     else if (m.key in studio.values) delete studio.values[m.key];
     else return;
-    const note = `${m.message}: the link's value was left out`;  // every one the link had, not only the last
-    studio.note = studio.note ? `${studio.note}; ${note}` : note;
+    const note = `left out of the link: ${m.message}`;  // every one the link had, a line each
+    studio.note = studio.note ? `${studio.note}\n${note}` : note;
     showValues();
     clearErrors();
     preview();
@@ -695,7 +695,7 @@ async function start() {
   const key = state.preset && studio.presets[state.preset] ? state.preset : list[0].key;
   if (state.preset && key !== state.preset) {
     const note = `no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`;
-    studio.note = studio.note ? `${studio.note}; ${note}` : note;
+    studio.note = studio.note ? `${studio.note}\n${note}` : note;
   }
   $("preset").addEventListener("change", () => {
     studio.note = null;
