@@ -155,6 +155,12 @@ def check(studio, body):
             "burst.patterns",
             "burst.patterns",
         ),
+        (
+            json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "values": {"look.exposure": "nan"}}),
+            422,
+            "look.exposure",
+            "look.exposure=nan is not allowed; use a finite number",  # a box's text, read as --set's is
+        ),
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "seed": -3}), 422, "seed", "seed=-3"),
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "frames": 0}), 422, "frames", "frames=0"),
         (json.dumps({"type": "preview", "id": 1, "preset": "fireworks", "fps": "x"}), 422, "fps", "fps='x'"),
