@@ -135,7 +135,7 @@ def test_tweak_see_it_render_it_reload_it(studio, page, preset, tmp_path):
     page.reload()
     wait_for_preview(page)
     assert page.locator(f'.row[data-name="{slider_name}"] input.value').input_value() == value
-    assert page.locator("#command").inner_text() == command
+    assert page.locator("#command").inner_text() == f"{command} --size 96x72"  # the URL keeps Render's size too
 
 
 def test_the_seed_box_and_new_seed_button(studio, page):
@@ -417,3 +417,18 @@ def test_the_url_keeps_render_s_size_and_format(studio, page):
     wait_for_preview(page)
     assert page.locator("#problem").inner_text().startswith('no format "avi" here; Render writes one of gif')
     assert page.locator("#render-format").input_value() == "gif" and "format=" not in page.url
+
+
+def test_the_command_line_wraps_between_words_only(studio, page):
+    page.set_viewport_size({"width": 900, "height": 900})
+    sets = "&".join(f"{name}={value}" for name, value in [("burst.speed", 20), ("launch.speed", 40), ("spark.life", 2)])
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4&{sets}&look.exposure=2")
+    wait_for_preview(page)
+    command = page.locator("#command")
+    assert command.inner_text().count("--set") == 4
+    lines = page.evaluate("""() => {
+      const words = [...document.querySelectorAll('#command .word')];
+      return { tops: new Set(words.map((w) => Math.round(w.getBoundingClientRect().top))).size,
+               broken: words.filter((w) => w.getClientRects().length > 1).map((w) => w.textContent) };
+    }""")
+    assert lines["tops"] > 1 and lines["broken"] == []  # it does wrap, and no word is cut in two

@@ -616,7 +616,9 @@ function showCommand() {
   if (Array.isArray(size) && size.join("x") !== info.default_size) flags.push("--size", size.join("x"));
   const path = `${info.output}.${$("render-format").value}`;
   if (path !== info.default_output) flags.push("-o", shellQuoted(path));
-  $("command").textContent = [studio.command, ...flags].join(" ");
+  // a word a span, so a line breaks between words and never inside one ("--" / "set"); the text copies as is
+  const words = [studio.command, ...flags].join(" ").split(" ");
+  $("command").replaceChildren(...words.flatMap((word, k) => [...(k ? [" "] : []), el("span", { class: "word", text: word })]));
 }
 
 function shellQuoted(word) {  // as Python's shlex.quote
