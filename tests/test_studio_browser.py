@@ -432,3 +432,15 @@ def test_the_command_line_wraps_between_words_only(studio, page):
                broken: words.filter((w) => w.getClientRects().length > 1).map((w) => w.textContent) };
     }""")
     assert lines["tops"] > 1 and lines["broken"] == []  # it does wrap, and no word is cut in two
+
+
+def test_a_size_error_goes_when_the_size_is_put_right(studio, page):
+    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
+    wait_for_preview(page)
+    page.locator("#render-size").fill("160x")
+    page.locator("#render").click()
+    error = page.locator("#output-error")
+    page.wait_for_function("() => document.getElementById('output-error').textContent !== ''")
+    assert error.inner_text() == "size '160x' is not allowed; use WIDTHxHEIGHT, e.g. 640x360"
+    page.locator("#render-size").fill("160x120")
+    assert error.inner_text() == ""

@@ -717,9 +717,13 @@ async function start() {
     studio.playhead = Number($("scrubber").value);
     draw(studio.playhead);
   });
-  $("render-size").addEventListener("input", showCommand);
+  $("render-size").addEventListener("input", () => {
+    $("output-error").textContent = "";  // it said what was wrong with the size before this one
+    showCommand();
+  });
   $("render-size").addEventListener("change", () => studio.preset && writeUrl());
   $("render-format").addEventListener("change", () => {
+    $("output-error").textContent = "";
     showCommand();
     if (studio.preset) writeUrl();
   });
