@@ -192,6 +192,11 @@ def test_a_refused_render_size_says_why_and_the_buttons_work_again(studio, page)
     error.wait_for(state="visible", timeout=30_000)
     assert error.inner_text() == "size 10x10 is not allowed: width=10 is not allowed; use an integer in [16, 4096]"
     assert page.locator("#render").is_enabled() and page.locator("#snapshot").is_enabled()
+    page.locator("#render-size").fill("160x")
+    assert error.inner_text() == ""  # the message was of the size before this one
+    page.locator("#render").click()
+    page.wait_for_function("() => document.getElementById('output-error').textContent !== ''")
+    assert error.inner_text() == "size '160x' is not allowed; use WIDTHxHEIGHT, e.g. 640x360"
     page.locator("#render-size").fill("64x48")
     page.locator("#render").click()
     page.locator("#written a").wait_for(timeout=60_000)
@@ -432,15 +437,3 @@ def test_the_command_line_wraps_between_words_only(studio, page):
                broken: words.filter((w) => w.getClientRects().length > 1).map((w) => w.textContent) };
     }""")
     assert lines["tops"] > 1 and lines["broken"] == []  # it does wrap, and no word is cut in two
-
-
-def test_a_size_error_goes_when_the_size_is_put_right(studio, page):
-    page.goto(f"{studio.base}/?preset=fireworks&frames=4")
-    wait_for_preview(page)
-    page.locator("#render-size").fill("160x")
-    page.locator("#render").click()
-    error = page.locator("#output-error")
-    page.wait_for_function("() => document.getElementById('output-error').textContent !== ''")
-    assert error.inner_text() == "size '160x' is not allowed; use WIDTHxHEIGHT, e.g. 640x360"
-    page.locator("#render-size").fill("160x120")
-    assert error.inner_text() == ""
