@@ -95,7 +95,7 @@ def test_unreadable_or_invalid_parameter_files_name_the_file_and_line(tmp_path):
     assert "line 3" in result.stderr and len(result.stderr.strip().splitlines()) == 1
     (tmp_path / "folder.toml").mkdir()
     result = fx_cmd("render", "fireworks", "--params", "folder.toml", cwd=tmp_path)
-    assert result.returncode == 2 and "parameter file 'folder.toml' cannot be read" in result.stderr
+    assert result.returncode == 2 and "parameter file 'folder.toml' is a folder; give a .toml file" in result.stderr
     (tmp_path / "wrong.toml").write_text("[burst]\ncount = 'many'\n")
     result = fx_cmd("render", "fireworks", "--params", "wrong.toml", cwd=tmp_path)
     assert result.returncode == 2 and "burst.count='many'" in result.stderr
