@@ -8,6 +8,7 @@ json_schema_extra={"unit": ...})), so `fx show` can print the tree and errors ca
 import dataclasses
 import difflib
 import math
+import re
 import typing
 from pathlib import Path
 
@@ -197,11 +198,35 @@ def flatten(tree: dict, prefix: str = "") -> dict:
 
 
 class TomlTree(dict):
-    """A parameter tree read from a TOML file, which remembers the file (errors name it)."""
+    """A parameter tree read from a TOML file, which remembers the file and the line of each dotted
+    name (errors name both)."""
 
-    def __init__(self, tree: dict, path: Path):
+    def __init__(self, tree: dict, path: Path, text: str = ""):
         super().__init__(tree)
         self.path = path
+        self.lines = _key_lines(text)
+
+    def where(self, key: str) -> str:
+        """ " in parameter file 'p.toml', line 3": where `key` was set."""
+        line = self.lines.get(key)
+        return f" in parameter file {str(self.path)!r}" + (f", line {line}" if line else "")
+
+
+def _key_lines(text: str) -> dict:
+    """{dotted name: line number} of each `name = value` under its [table] header. A plain scan, for
+    error messages only: a key it does not find (inside an inline table, say) is named without its line."""
+    lines, table = {}, ""
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        header = re.fullmatch(r"\[\s*([\w.\s-]+?)\s*\]", line)
+        if header:
+            table = re.sub(r"\s*\.\s*", ".", header.group(1))
+            continue
+        assignment = re.match(r"([\w.\s-]+?)\s*=", line)
+        if assignment:
+            name = re.sub(r"\s*\.\s*", ".", assignment.group(1))
+            lines.setdefault(f"{table}.{name}" if table else name, number)
+    return lines
 
 
 def load_toml(path) -> dict:
@@ -216,7 +241,7 @@ def load_toml(path) -> dict:
     except (OSError, UnicodeDecodeError) as error:
         raise ParameterError(f"parameter file {str(path)!r} cannot be read: {error}") from None
     try:
-        return TomlTree(tomllib.loads(text), path)
+        return TomlTree(tomllib.loads(text), path, text)
     except tomllib.TOMLDecodeError as error:
         raise ParameterError(f"parameter file {str(path)!r} is not valid TOML: {error}") from None
 
@@ -224,7 +249,7 @@ def load_toml(path) -> dict:
 def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     """The model from defaults <- a TOML tree <- overrides (dict of dotted keys) <- --set strings."""
     flat = dict(flatten(toml or {}))
-    where = {key: f" in parameter file {str(toml.path)!r}" for key in flat} if isinstance(toml, TomlTree) else {}
+    where = {key: toml.where(key) for key in flat} if isinstance(toml, TomlTree) else {}
     typed = {}  # values as the user typed them (--set's text, a studio box's): errors show that, not 'inf' for 1e400
     numeric = {leaf.name for leaf in leaves(model_cls) if leaf.kind in (int, float)}
     for key, value in (overrides or {}).items():

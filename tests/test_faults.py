@@ -98,7 +98,10 @@ def test_unreadable_or_invalid_parameter_files_name_the_file_and_line(tmp_path):
     assert result.returncode == 2 and "parameter file 'folder.toml' is a folder; give a .toml file" in result.stderr
     (tmp_path / "wrong.toml").write_text("[burst]\ncount = 'many'\n")
     result = fx_cmd("render", "fireworks", "--params", "wrong.toml", cwd=tmp_path)
-    assert result.returncode == 2 and "burst.count='many'" in result.stderr
+    assert result.returncode == 2 and "burst.count='many' in parameter file 'wrong.toml', line 2:" in result.stderr
+    (tmp_path / "wrong.toml").write_text("# a look\n[ spark ]\nlife = 2.0\n\n[burst]  # its bursts\ncount = 0\n")
+    result = fx_cmd("render", "fireworks", "--params", "wrong.toml", cwd=tmp_path)
+    assert result.returncode == 2 and "burst.count=0 in parameter file 'wrong.toml', line 6:" in result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "folder.toml", "wrong.toml"]
 
 

@@ -159,12 +159,13 @@ def test_a_bad_key_or_value_in_a_toml_file_names_the_file(tmp_path):
     show.write_text("[burst]\ncout = 3\n")
     with pytest.raises(
         fx.ParameterError,
-        match=r"unknown parameter 'burst.cout' in parameter file '.*show.toml'; "
+        match=r"unknown parameter 'burst.cout' in parameter file '.*show.toml', line 2; "
         r"did you mean 'burst.count'\?",
     ):
         effects.parameters("fireworks", toml=fx.params.load_toml(show))
     show.write_text("[burst]\ncount = -3\n")
-    with pytest.raises(fx.ParameterError, match=r"burst.count=-3 in parameter file '.*show.toml': input should be"):
+    said = r"burst.count=-3 in parameter file '.*show.toml', line 2: input should be"
+    with pytest.raises(fx.ParameterError, match=said):
         effects.parameters("fireworks", toml=fx.params.load_toml(show))
     effects.parameters("fireworks", toml=fx.params.load_toml(show), sets=["burst.count=3"])  # --set wins, no error
 
@@ -185,7 +186,8 @@ def test_a_bad_item_of_a_list_names_the_list_its_value_and_how_to_write_it(tmp_p
     show = tmp_path / "show.toml"
     show.write_text('[burst]\npatterns = ["peony", "star"]\n')
     with pytest.raises(
-        fx.ParameterError, match=r"^burst.patterns=\['peony', 'star'\] in parameter file '.*show.toml': item 'star': "
+        fx.ParameterError,
+        match=r"^burst.patterns=\['peony', 'star'\] in parameter file '.*show.toml', line 2: item 'star': ",
     ) as refused:
         effects.parameters("fireworks", toml=fx.params.load_toml(show))
     assert "--set" not in str(refused.value)  # the file's own syntax is TOML's

@@ -75,8 +75,8 @@ def test_watch_re_tunes_reloads_and_keeps_the_last_good_file(tmp_path):
 
         save(params, "rate = 5e9\n")
         stream, line = watching.next()
-        assert (stream, line) == ("stderr", "fx: error: rate=5000000000.0 in parameter file 'p.toml': input should "
-                                            "be less than or equal to 20000 (allowed: [0.0, 20000.0] 1/s)")  # fmt: skip
+        said = "rate=5000000000.0 in parameter file 'p.toml', line 1: input should be less than or equal to 20000"
+        assert (stream, line) == ("stderr", f"fx: error: {said} (allowed: [0.0, 20000.0] 1/s)")
 
         save(params, "rate = 900.0\nspeed = 2.0\n")
         stream, line = watching.next()  # the refused values never took: these are the ones it has
