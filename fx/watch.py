@@ -14,6 +14,7 @@ from fx import interrupts
 from fx.errors import FxError, ParameterError
 
 POLL_SECONDS = 0.2
+SETTLE_SECONDS = 0.05  # a save is read once the file holds still this long: not between truncating and writing
 
 
 def stamp(path) -> tuple:
@@ -58,6 +59,9 @@ def run(spec: str, toml_path, preset, parameters, build, parameters_of, draw) ->
             gone = missing
             saved = [path for path in watched if now[path] != stamps[path]]
             if not saved or missing:
+                continue
+            time.sleep(SETTLE_SECONDS)
+            if {path: stamp(path) for path in watched} != now:  # still being written: a later poll reads it
                 continue
             stamps.update({path: now[path] for path in saved})
             start, compiled = time.perf_counter(), kernels_compiled()

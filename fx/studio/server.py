@@ -25,7 +25,7 @@ from fx.scene import DEFAULT_SIZE
 from fx.studio import requests, tree
 from fx.studio.engine import Engine, Session
 from fx.studio.guard import HostGuard
-from fx.watch import stamp
+from fx.watch import SETTLE_SECONDS, stamp
 
 STATIC = {  # the only files it serves besides what it wrote: name -> media type
     "studio.js": "text/javascript; charset=utf-8",
@@ -215,6 +215,9 @@ class Studio:
             for key, seen in list(self._stamps.items()):
                 now = stamp(key)
                 if now != seen:
+                    await asyncio.sleep(SETTLE_SECONDS)
+                    if stamp(key) != now:  # still being written: a later look loads it
+                        continue
                     self._stamps[key] = now
                     self.engine.submit(self.engine.reload, key, self._reloaded)
 
