@@ -251,14 +251,15 @@ def build(model_cls, overrides=None, toml: dict | None = None, sets=()):
     flat = dict(flatten(toml or {}))
     where = {key: toml.where(key) for key in flat} if isinstance(toml, TomlTree) else {}
     typed = {}  # values as the user typed them (--set's text, a studio box's): errors show that, not 'inf' for 1e400
-    numeric = {leaf.name for leaf in leaves(model_cls) if leaf.kind in (int, float)}
+    every = leaves(model_cls)
+    numeric = {leaf.name for leaf in every if leaf.kind in (int, float)}
     for key, value in (overrides or {}).items():
         where.pop(key, None)
         if isinstance(value, str):  # a box's text (the studio): read as --set's is, and shown as typed
             typed[key] = value
             value = parse_value(value) if key in numeric else value  # 'nan' is a float there, as on the command line
         flat[key] = value
-    lists = {leaf.name: leaf for leaf in leaves(model_cls) if leaf.is_list}
+    lists = {leaf.name: leaf for leaf in every if leaf.is_list}
     from_sets = set()  # their errors show how to write a list in --set
     for item in sets:
         if "=" not in item:

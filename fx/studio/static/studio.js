@@ -237,6 +237,10 @@ function markChanged() {  // a value off its default is marked, as the command l
   }
 }
 
+function addNote(line) {  // what a link had that the page could not take: a line each, until the next change
+  studio.note = studio.note ? `${studio.note}\n${line}` : line;
+}
+
 function clearErrors() {
   for (const { row } of Object.values(studio.controls)) {
     row.classList.remove("invalid");
@@ -354,8 +358,7 @@ const handlers = {
     else if (RUN_KEYS.includes(m.key)) studio.run[m.key] = { seed: 0, frames: info.frames, fps: 30 }[m.key];
     else if (m.key in studio.values) delete studio.values[m.key];
     else return;
-    const note = `left out of the link: ${m.message}`;  // every one the link had, a line each
-    studio.note = studio.note ? `${studio.note}\n${note}` : note;
+    addNote(`left out of the link: ${m.message}`);  // every one the link had, a line each
     showValues();
     clearErrors();
     preview();
@@ -689,15 +692,14 @@ async function start() {
   const state = readUrl();
   const format = $("render-format");
   if (state.output.format && ![...format.options].some((o) => o.value === state.output.format)) {
-    studio.note = `no format ${JSON.stringify(state.output.format)} here; Render writes one of ${[...format.options].map((o) => o.value).join(", ")}`;
+    addNote(`no format ${JSON.stringify(state.output.format)} here; Render writes one of ${[...format.options].map((o) => o.value).join(", ")}`);
   } else if (state.output.format) {
     format.value = state.output.format;
   }
   if (state.output.size) $("render-size").value = state.output.size;  // a bad one is said when Render is pressed
   const key = state.preset && studio.presets[state.preset] ? state.preset : list[0].key;
   if (state.preset && key !== state.preset) {
-    const note = `no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`;
-    studio.note = studio.note ? `${studio.note}\n${note}` : note;
+    addNote(`no preset ${JSON.stringify(state.preset)} here; showing ${key} (the studio has: ${list.map((p) => p.key).join(", ")})`);
   }
   $("preset").addEventListener("change", () => {
     studio.note = null;
